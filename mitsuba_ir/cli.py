@@ -1,0 +1,81 @@
+"""Command-line interface: ``mitsuba-ir demo`` (more subcommands in later stages).
+
+Bad input is reported in one line naming what is wrong, with exit status 2.
+"""
+from __future__ import annotations
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
+console = Console()
+
+
+@app.callback()
+def _root() -> None:
+    """mitsuba-ir: spectral infrared camera simulator on Mitsuba 3."""
+
+
+def radiometry_summary(scenario=None) -> list[dict]:
+    """In-band blackbody radiances of the default scenario's peak and body
+    temperatures in both bands, W/(m^2 sr) and photons/(s m^2 sr)."""
+    from .radiometry import band_radiance
+    from .scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    rows = []
+    for band in sc.bands.values():
+        for label, t in (("peak", sc.peak_temperature_k), ("body", sc.body_temperature_k)):
+            rows.append(dict(band=band.name, lo_m=band.lo_m, hi_m=band.hi_m, detector=band.detector,
+                             what=label, temperature_k=t,
+                             radiance_w=band_radiance(t, band.lo_m, band.hi_m),
+                             radiance_q=band_radiance(t, band.lo_m, band.hi_m, photon=True)))
+    return rows
+
+
+@app.command()
+def demo() -> None:
+    """Run the main job on the embedded default scenario (Table 4.1)."""
+    from .scenario import DEFAULT as sc
+
+    t = Table(title="Default scenario (thesis Table 4.1, SI units)")
+    t.add_column("parameter"); t.add_column("value", justify="right"); t.add_column("thesis")
+    for name, val, ref in [
+        ("slant range [m]", f"{sc.slant_range_m:.1f}", "15794 (s_trg)"),
+        ("elevation [deg]", f"{sc.elevation_deg:.2f}", "61.6"),
+        ("aperture / obscuration [m]", f"{sc.aperture_m} / {sc.obscuration_m}", "0.6 / 0.2"),
+        ("focal length [m], F/#", f"{sc.focal_length_m}, {sc.f_number:.1f}", "6, 10"),
+        ("A_eff [m^2] (eq. 3.14)", f"{sc.effective_aperture_m2:.5f}", "pi/4 (D^2 - D_obsc^2)"),
+        ("pixel pitch [m], FPA", f"{sc.pixel_pitch_m:g}, {sc.fpa_pixels}x{sc.fpa_pixels}", "25e-6, 256"),
+        ("IFOV [rad] / footprint [m]", f"{sc.ifov_rad:.3e} / {sc.pixel_footprint_m:.4f}", ""),
+        ("peak / body temperature [K]", f"{sc.peak_temperature_k:g} / {sc.body_temperature_k:g}", "800 / 300"),
+        ("hot-spot sigma [m], radius [m]", f"{sc.hotspot_sigma_m}, {sc.target_radius_m}", "0.2, 0.5"),
+        ("rho_spec / rho_diff", f"{sc.rho_spec} / {sc.rho_diff}", "0-1 (study)"),
+        ("integration times [s]", ", ".join(f"{x:g}" for x in sc.integration_times_s), "0.125e-3, 1e-3"),
+    ]:
+        t.add_row(escape(name), val, escape(ref))
+    console.print(t)
+
+    r = Table(title="In-band blackbody radiance (eq. 2.14)")
+    for col in ("band", "detector", "T [K]", "L [W/(m^2 sr)]", "L_q [photons/(s m^2 sr)]"):
+        r.add_column(escape(col), justify="right")
+    for row in radiometry_summary(sc):
+        r.add_row(f"{row['band']} {row['lo_m']*1e6:g}-{row['hi_m']*1e6:g} um", row["detector"],
+                  f"{row['temperature_k']:g} ({row['what']})", f"{row['radiance_w']:.6g}", f"{row['radiance_q']:.6g}")
+    console.print(r)
+
+
+def main() -> None:
+    try:
+        import mitsuba_ir  # noqa: F401  (sets up libLLVM, registers plugins)
+    except Exception as exc:  # one clear line, exit 2
+        typer.echo(f"mitsuba-ir: error: {exc}", err=True)
+        raise SystemExit(2)
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,11 @@
+"""Mitsuba plugins of mitsuba-ir, one plugin per file.
+
+This folder ships inside the wheel as ``mitsuba_ir.plugins``.  Each module
+registers its plugin with Mitsuba when imported under a spectral variant; use
+``import mitsuba_ir`` (which calls :func:`mitsuba_ir.register`) rather than
+importing these modules directly.
+"""
+#: module names, in registration order
+PLUGINS: list[str] = []
+#: the ``type=`` names a Mitsuba XML scene can use
+PLUGIN_NAMES: list[str] = []

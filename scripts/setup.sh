@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Bootstrap for `make demo` / `make test`: libLLVM >= 16 for Dr.Jit, then .venv.
+set -euo pipefail
+VENV="${1:-.venv}"
+cd "$(dirname "$0")/.."
+
+# 1. Dr.Jit's LLVM backend needs libLLVM >= 16 (Debian 12 ships 14/15; 15 crashes the JIT).
+if [ -z "${DRJIT_LIBLLVM_PATH:-}" ] && ! python3 mitsuba_ir/_llvm.py >/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "setup: no libLLVM >= 16 found; installing Debian package libllvm19"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get install -y -q libllvm19 >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q libllvm19 >/dev/null; }
+        python3 mitsuba_ir/_llvm.py >/dev/null || { echo "setup: error: libllvm19 installed but no libLLVM >= 16 found" >&2; exit 1; }
+    else
+        echo "setup: error: Dr.Jit needs libLLVM >= 16 and none is installed; run: sudo apt-get install -y libllvm19" >&2
+        exit 1
+    fi
+fi
+echo "setup: libLLVM for Dr.Jit: ${DRJIT_LIBLLVM_PATH:-$(python3 mitsuba_ir/_llvm.py)}"
+
+# 2. The virtual environment with the package and its test extras.
+if [ ! -x "$VENV/bin/python" ]; then
+    echo "setup: creating $VENV"
+    python3 -m venv "$VENV"
+fi
+echo "setup: installing mitsuba-ir and its dependencies into $VENV"
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check -e '.[test]'

@@ -1,0 +1,72 @@
+"""Package set-up: libLLVM discovery, variant registration, wheel layout, CLI."""
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from mitsuba_ir import _llvm
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_finder_picks_newest_supported(tmp_path, monkeypatch):
+    for name in ("libLLVM-14.so.1", "libLLVM-15.so", "libLLVM.so.17.0", "libLLVM-16.so", "libfoo.so"):
+        (tmp_path / name).write_bytes(b"")
+    monkeypatch.setattr(_llvm, "_SEARCH_DIRS", (str(tmp_path),))
+    monkeypatch.setenv("LD_LIBRARY_PATH", "")
+    majors = [m for m, _ in _llvm.candidates()]
+    assert majors == sorted(majors, reverse=True) and set(majors) == {14, 15, 16, 17}
+    assert _llvm.find_libllvm().endswith("libLLVM.so.17.0")
+
+
+def test_finder_error_names_package(tmp_path, monkeypatch):
+    (tmp_path / "libLLVM-15.so").write_bytes(b"")
+    monkeypatch.setattr(_llvm, "_SEARCH_DIRS", (str(tmp_path),))
+    monkeypatch.setenv("LD_LIBRARY_PATH", "")
+    monkeypatch.delenv("DRJIT_LIBLLVM_PATH", raising=False)
+    monkeypatch.delenv("MITSUBA_IR_SKIP_LLVM_CHECK", raising=False)
+    with pytest.raises(_llvm.LibLLVMNotFoundError, match="libllvm19"):
+        _llvm.ensure_libllvm()
+
+
+def test_user_setting_is_respected(monkeypatch):
+    monkeypatch.setenv("DRJIT_LIBLLVM_PATH", "/somewhere/libLLVM.so")
+    assert _llvm.ensure_libllvm() == "/somewhere/libLLVM.so"
+
+
+def test_import_sets_path_and_llvm_variant_runs_without_env():
+    env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"}
+    code = ("import mitsuba_ir, mitsuba as mi, os, drjit as dr; mi.set_variant('llvm_ad_spectral'); "
+            "x = dr.arange(mi.Float, 5); print(os.environ['DRJIT_LIBLLVM_PATH'], dr.sum(x * x)[0])")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    path, total = out.stdout.split()
+    assert float(total) == 30.0
+    assert _llvm._major(os.path.basename(path)) >= 16
+
+
+def test_wheel_ships_plugins_inside_package(tmp_path):
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(tmp_path)],
+                   check=True, capture_output=True, timeout=300)
+    (whl,) = tmp_path.glob("mitsuba_ir-*.whl")
+    names = zipfile.ZipFile(whl).namelist()
+    assert "mitsuba_ir/plugins/__init__.py" in names
+    assert not any(n.startswith("plugins/") for n in names)
+    plugin_files = {p.name for p in (ROOT / "plugins").glob("*.py")}
+    assert plugin_files <= {Path(n).name for n in names if n.startswith("mitsuba_ir/plugins/")}
+
+
+def test_cli_demo_prints_band_radiances():
+    exe = Path(sys.executable).with_name("mitsuba-ir")
+    out = subprocess.run([str(exe), "demo"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "1059.3" in out.stdout and "808.162" in out.stdout and "0.424593" in out.stdout and "33.8351" in out.stdout
+
+
+def test_cli_bad_command_exits_2():
+    exe = Path(sys.executable).with_name("mitsuba-ir")
+    out = subprocess.run([str(exe), "no-such-command"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
