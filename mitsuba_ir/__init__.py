@@ -19,9 +19,9 @@ from ._llvm import LibLLVMNotFoundError, ensure_libllvm
 ensure_libllvm()
 
 from . import radiometry  # noqa: E402
-from .registry import register, registered_plugins  # noqa: E402
+from .registry import attach_scene, register, registered_plugins  # noqa: E402
 
 __version__ = "0.1.0"
-__all__ = ["radiometry", "register", "registered_plugins", "LibLLVMNotFoundError", "__version__"]
+__all__ = ["radiometry", "register", "attach_scene", "registered_plugins", "LibLLVMNotFoundError", "__version__"]
 
 register()

@@ -58,3 +58,13 @@ def registered_plugins() -> list[str]:
     from . import plugins as _pkg
 
     return list(_pkg.PLUGIN_NAMES)
+
+
+def attach_scene(scene):
+    """Give the project's environment emitters the scene's bounding sphere (needed by
+    their ``sample_ray`` for light tracing; Python emitters cannot hook ``set_scene``).
+    Returns the scene."""
+    for em in scene.emitters():
+        if hasattr(em, "attach_scene"):
+            em.attach_scene(scene)
+    return scene

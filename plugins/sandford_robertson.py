@@ -1,0 +1,250 @@
+"""Sandford-Robertson BSDF (:monosp:`sandford_robertson`).
+
+.. pluginparameters::
+
+ * - emissivity
+   - |spectrum| or |float|
+   - Hemispherical emissivity eps(lambda) (dimensionless). (Default: 0.11, bare aluminium, thesis A)
+   - |exposed|, |differentiable|
+ * - diffuse_reflectivity
+   - |spectrum| or |float|
+   - Diffuse reflectivity rho_d(lambda) (dimensionless). (Default: 0.02)
+   - |exposed|, |differentiable|
+ * - b
+   - |float|
+   - Grazing-angle parameter, 0..1 (dimensionless). (Default: 0.05)
+   - |exposed|
+ * - e
+   - |float|
+   - Specular lobe width ("eccentricity"), > 0 (dimensionless). Below 1e-4 the lobe is a
+     delta mirror. (Default: 0.0042)
+   - |exposed|
+ * - cutoff
+   - |bool|
+   - Multiply the specular lobe by d(b, theta_r) = g(b, theta_r) (eqs. A.14-A.15). (Default: true)
+
+The model of Sandford and Robertson (1985) as written in appendix A of Orth (2007)::
+
+    eps(theta)    = eps g(b, theta) / G(b)                         (A.1)
+    f_d           = rho_d g(theta_i) g(theta_r) / (pi G(b)^2)        (A.5)
+    rho_spec(th_i)= 1 - rho_d g(theta_i)/G - eps g(theta_i)/G        (A.11)
+    f_s           = rho_spec(theta_i) h(e, beta) / (4 pi H(e, theta_i) cos theta_r)
+
+**Errata implemented** (see :mod:`mitsuba_ir.sandford_robertson`): G(b) has the
+opposite sign on its log term to the printed eq. A.3, and f_s divides by
+cos(theta_r) (the printed A.10 has cos(theta_i)); both are required for energy
+conservation: eps(theta) + rho_d(theta) + rho_spec(theta) = 1 without the cutoff.
+
+The model is **not reciprocal**: theta_i is the direction towards the light and
+theta_r the direction towards the viewer.  In Radiance mode that is
+(wo, si.wi); in Importance mode (light tracing) (si.wi, wo).
+
+Sampling: the specular lobe is h = (pi/e^2) D_GGX(alpha = e), sampled with
+visible-normal GGX sampling from si.wi; the diffuse lobe with a cosine
+hemisphere; the two are mixed by their albedos at si.wi.  Lobes that are zero for
+the given constant parameters (e.g. rho_spec = 0 when eps + rho_d = 1, b = 0)
+are not sampled at all.
+"""
+import drjit as dr
+import mitsuba as mi
+
+from mitsuba_ir import sandford_robertson as sr
+
+_xp = sr.DR
+
+
+def _scalar(v):
+    """First element of a Python float or a Dr.Jit array, as float."""
+    if isinstance(v, (int, float)):
+        return float(v)
+    return float(dr.ravel(v)[0])
+
+
+def _const_value(tex):
+    """The value of a texture that is constant over space and wavelength, else None."""
+    try:
+        if tex.is_spatially_varying():
+            return None
+        mean, mx = _scalar(tex.mean()), _scalar(tex.max())
+        return mean if abs(mx - mean) <= 1e-7 * max(abs(mx), 1e-30) else None
+    except Exception:
+        return None
+
+
+def _max_value(tex):
+    """Upper bound of a texture's values (for validation), or None if unknown."""
+    try:
+        return _scalar(tex.max())
+    except Exception:
+        return None
+
+
+class SandfordRobertsonBSDF(mi.BSDF):
+    def __init__(self, props):
+        mi.BSDF.__init__(self, props)
+        self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if props.has_property("emissivity") \
+            else mi.load_dict({"type": "uniform", "value": 0.11})
+        self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if props.has_property("diffuse_reflectivity") \
+            else mi.load_dict({"type": "uniform", "value": 0.02})
+        self.m_b = mi.Float(float(props.get("b", 0.05)))
+        self.m_e = mi.Float(float(props.get("e", 0.0042)))
+        self.m_cutoff = bool(props.get("cutoff", True))
+        self._update()
+
+    # -- parameters ---------------------------------------------------------
+    def _update(self):
+        b = float(dr.ravel(self.m_b)[0])
+        e = float(dr.ravel(self.m_e)[0])
+        eps_max = _max_value(self.m_eps)
+        rho_max = _max_value(self.m_rho_d)
+        self.G_b = sr.validate(eps_max if eps_max is not None else 0.0,
+                               rho_max if rho_max is not None else 0.0, b, e)
+        self.m_delta = e < sr.DELTA_E
+        eps_c, rho_c = _const_value(self.m_eps), _const_value(self.m_rho_d)
+        # skip lobes that are identically zero
+        self.m_has_diffuse = not (rho_c is not None and rho_c == 0.0)
+        self.m_has_specular = not (eps_c is not None and rho_c is not None and b == 0.0
+                                   and eps_c + rho_c >= 1.0 - 1e-7)
+        dr.make_opaque(self.m_b, self.m_e)
+        self.m_Gb = dr.opaque(mi.Float, self.G_b)
+        flags = mi.BSDFFlags.FrontSide
+        comps = []
+        if self.m_has_diffuse:
+            flags |= mi.BSDFFlags.DiffuseReflection
+            comps.append(mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide)
+        if self.m_has_specular:
+            f = mi.BSDFFlags.DeltaReflection if self.m_delta else mi.BSDFFlags.GlossyReflection
+            flags |= f
+            comps.append(f | mi.BSDFFlags.FrontSide)
+        if not comps:
+            comps.append(mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide)
+        self.m_flags = flags
+        self.m_components = comps
+
+    def traverse(self, cb):
+        cb.put("emissivity", self.m_eps, mi.ParamFlags.Differentiable)
+        cb.put("diffuse_reflectivity", self.m_rho_d, mi.ParamFlags.Differentiable)
+        cb.put("b", self.m_b, mi.ParamFlags.NonDifferentiable)
+        cb.put("e", self.m_e, mi.ParamFlags.NonDifferentiable)
+
+    def parameters_changed(self, keys):
+        self._update()
+
+    # -- helpers ------------------------------------------------------------
+    def _params(self, si, active):
+        return self.m_eps.eval(si, active), self.m_rho_d.eval(si, active)
+
+    def _lobe_prob(self, ctx, si, eps, rho_d, cos_wi):
+        """Probability of choosing the specular lobe, from the lobe albedos at si.wi."""
+        has_d = self.m_has_diffuse and ctx.is_enabled(mi.BSDFFlags.DiffuseReflection, 0)
+        spec_flag = mi.BSDFFlags.DeltaReflection if self.m_delta else mi.BSDFFlags.GlossyReflection
+        has_s = self.m_has_specular and ctx.is_enabled(spec_flag, 1 if self.m_has_diffuse else 0)
+        if not has_s:
+            return mi.Float(0.0), has_d, has_s
+        if not has_d:
+            return mi.Float(1.0), has_d, has_s
+        ws = dr.mean(sr.rho_spec(_xp, eps, rho_d, self.m_b, self.m_Gb, cos_wi))
+        wd = dr.mean(rho_d * sr.g(_xp, self.m_b, cos_wi) / self.m_Gb)
+        tot = ws + wd
+        return dr.select(tot > 0, ws / dr.select(tot > 0, tot, 1.0), 0.5), has_d, has_s
+
+    def _distr(self):
+        return mi.MicrofacetDistribution(mi.MicrofacetType.GGX, self.m_e, True)
+
+    def _value(self, ctx, si, wo, eps, rho_d, has_d, has_s):
+        """f(theta_i, theta_r) * cos(theta_wo), non-delta lobes only."""
+        cos_wi = mi.Frame3f.cos_theta(si.wi)
+        cos_wo = mi.Frame3f.cos_theta(wo)
+        if ctx.mode == mi.TransportMode.Radiance:
+            ci, cr = cos_wo, cos_wi
+        else:
+            ci, cr = cos_wi, cos_wo
+        val = dr.zeros(mi.UnpolarizedSpectrum)
+        if has_d:
+            val += sr.diffuse_brdf(_xp, rho_d, self.m_b, self.m_Gb, ci, cr)
+        if has_s and not self.m_delta:
+            m = dr.normalize(si.wi + wo)
+            cos2 = m.z * m.z
+            sin2 = m.x * m.x + m.y * m.y
+            val += sr.specular_brdf(_xp, eps, rho_d, self.m_b, self.m_e, self.m_Gb, ci, cr, cos2, sin2, self.m_cutoff)
+        return val * cos_wo
+
+    def _pdf(self, si, wo, p_spec, has_d, has_s):
+        cos_wo = mi.Frame3f.cos_theta(wo)
+        pdf = mi.Float(0.0)
+        if has_d:
+            pdf += (1.0 - p_spec) * mi.warp.square_to_cosine_hemisphere_pdf(wo)
+        if has_s and not self.m_delta:
+            m = dr.normalize(si.wi + wo)
+            pdf_m = self._distr().pdf(si.wi, m)
+            pdf += p_spec * pdf_m / (4.0 * dr.abs(dr.dot(wo, m)))
+        return dr.select(cos_wo > 0, pdf, 0.0)
+
+    # -- BSDF interface -----------------------------------------------------
+    def sample(self, ctx, si, sample1, sample2, active=True):
+        cos_wi = mi.Frame3f.cos_theta(si.wi)
+        active = mi.Bool(active) & (cos_wi > 0)
+        eps, rho_d = self._params(si, active)
+        p_spec, has_d, has_s = self._lobe_prob(ctx, si, eps, rho_d, cos_wi)
+        bs = dr.zeros(mi.BSDFSample3f)
+        bs.eta = 1.0
+        choose_spec = active & (sample1 < p_spec)
+        wo_d = mi.warp.square_to_cosine_hemisphere(sample2)
+        if self.m_delta:
+            wo_s = mi.reflect(si.wi)
+        else:
+            m, _ = self._distr().sample(si.wi, sample2)
+            wo_s = mi.reflect(si.wi, m)
+        bs.wo = dr.select(choose_spec, wo_s, wo_d)
+        if self.m_delta:
+            bs.sampled_type = dr.select(choose_spec, mi.UInt32(+mi.BSDFFlags.DeltaReflection),
+                                        mi.UInt32(+mi.BSDFFlags.DiffuseReflection))
+            bs.sampled_component = dr.select(choose_spec, mi.UInt32(len(self.m_components) - 1), mi.UInt32(0))
+            w_delta = sr.rho_spec(_xp, eps, rho_d, self.m_b, self.m_Gb, cos_wi)
+            if self.m_cutoff:
+                w_delta = w_delta * sr.g(_xp, self.m_b, cos_wi)
+            pdf_d = mi.warp.square_to_cosine_hemisphere_pdf(wo_d)
+            val_d = self._value(ctx, si, wo_d, eps, rho_d, has_d, False)
+            bs.pdf = dr.select(choose_spec, p_spec, (1.0 - p_spec) * pdf_d)
+            weight = dr.select(choose_spec, w_delta / dr.maximum(p_spec, 1e-30),
+                               val_d / dr.maximum((1.0 - p_spec) * pdf_d, 1e-30))
+            active &= mi.Frame3f.cos_theta(bs.wo) > 0
+            return bs, dr.select(active & (bs.pdf > 0), weight, 0.0)
+        bs.sampled_type = dr.select(choose_spec, mi.UInt32(+mi.BSDFFlags.GlossyReflection),
+                                    mi.UInt32(+mi.BSDFFlags.DiffuseReflection))
+        bs.sampled_component = dr.select(choose_spec, mi.UInt32(len(self.m_components) - 1), mi.UInt32(0))
+        bs.pdf = self._pdf(si, bs.wo, p_spec, has_d, has_s)
+        val = self._value(ctx, si, bs.wo, eps, rho_d, has_d, has_s)
+        active &= (mi.Frame3f.cos_theta(bs.wo) > 0) & (bs.pdf > 0)
+        return bs, dr.select(active, val / dr.select(active, bs.pdf, 1.0), 0.0)
+
+    def eval(self, ctx, si, wo, active=True):
+        cos_wi = mi.Frame3f.cos_theta(si.wi)
+        cos_wo = mi.Frame3f.cos_theta(wo)
+        active = mi.Bool(active) & (cos_wi > 0) & (cos_wo > 0)
+        eps, rho_d = self._params(si, active)
+        _, has_d, has_s = self._lobe_prob(ctx, si, eps, rho_d, cos_wi)
+        val = self._value(ctx, si, wo, eps, rho_d, has_d, has_s)
+        return dr.select(active, val, 0.0)
+
+    def pdf(self, ctx, si, wo, active=True):
+        cos_wi = mi.Frame3f.cos_theta(si.wi)
+        active = mi.Bool(active) & (cos_wi > 0)
+        eps, rho_d = self._params(si, active)
+        p_spec, has_d, has_s = self._lobe_prob(ctx, si, eps, rho_d, cos_wi)
+        return dr.select(active, self._pdf(si, wo, p_spec, has_d, has_s), 0.0)
+
+    def eval_pdf(self, ctx, si, wo, active=True):
+        return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
+
+    def eval_diffuse_reflectance(self, si, active=True):
+        eps, rho_d = self._params(si, active)
+        return rho_d * sr.g(_xp, self.m_b, mi.Frame3f.cos_theta(si.wi)) / self.m_Gb
+
+    def to_string(self):
+        return (f"SandfordRobertsonBSDF[b={dr.ravel(self.m_b)[0]:g}, e={dr.ravel(self.m_e)[0]:g}, "
+                f"G(b)={self.G_b:.6g}, cutoff={self.m_cutoff}, emissivity={self.m_eps}, "
+                f"diffuse_reflectivity={self.m_rho_d}]")
+
+
+mi.register_bsdf("sandford_robertson", lambda props: SandfordRobertsonBSDF(props))

@@ -1,0 +1,183 @@
+"""Thermal area emitter (:monosp:`thermal`).
+
+.. pluginparameters::
+
+ * - temperature
+   - |float| or |texture|
+   - Surface temperature T(x) in **kelvin**: a constant, or a texture evaluated with
+     ``eval_1`` (e.g. :monosp:`gaussian_hotspot`, :monosp:`temperature_map`). (Default: 300)
+   - |exposed|, |differentiable|
+ * - emissivity
+   - |spectrum| or |float|
+   - Hemispherical emissivity eps(lambda), the same parameter as the
+     :monosp:`sandford_robertson` BSDF's. (Default: 1)
+   - |exposed|, |differentiable|
+ * - b
+   - |float|
+   - Sandford-Robertson grazing parameter, 0..1, the same as the BSDF's. (Default: 0)
+   - |exposed|
+ * - wavelength_min, wavelength_max
+   - |float|
+   - Wavelength range in **nm** used only when the emitter samples wavelengths itself
+     (light tracing). (Default: 1000, 15000)
+
+Emitted spectral radiance, W/(m^2 sr nm) (Mitsuba works in nm)::
+
+    L(lambda, x, theta) = eps(lambda) g(b, theta) / G(b) * B(lambda, T(x))
+
+with B Planck's law (thesis eq. 2.12) per nm and g, G the Sandford-Robertson
+angular distribution and its (corrected) normalisation.  eps(lambda, theta) is the
+same Kirchhoff-consistent directional emissivity that the BSDF uses
+(1 - rho_d(theta) - rho_spec(theta)), so a shape whose ``thermal`` emitter and
+``sandford_robertson`` BSDF are given the same ``emissivity`` and ``b`` is in
+radiative equilibrium with an isothermal enclosure.  The scene builder
+(:mod:`mitsuba_ir.scene`) writes both from one material record so they cannot
+diverge.
+
+T = 0 K emits exactly 0.  The radiance is differentiable in T and eps.
+"""
+import drjit as dr
+import mitsuba as mi
+from scipy import constants as _c
+
+from mitsuba_ir import sandford_robertson as sr
+
+_xp = sr.DR
+
+# Planck constants folded for wavelength in nm and radiance per nm (float64 -> float32 safe):
+# B = 2 h c^2 / lam_m^5 / expm1(h c/(lam_m k T)) [W/(m^2 sr m)];  lam_m = 1e-9 lam_nm; per nm: x 1e-9
+_C1_NM = 2.0 * _c.h * _c.c**2 * 1e45 * 1e-9  # W nm^4 / (m^2 sr)
+_C2_NM = _c.h * _c.c / _c.k * 1e9  # nm K
+
+
+def planck_nm(lam_nm, temperature_k):
+    """Planck spectral radiance [W/(m^2 sr nm)] at wavelength [nm], temperature [K] (Dr.Jit).
+
+    Exactly 0 at T <= 0 and where the exponent overflows; expm1 by series for small x.
+    """
+    t_ok = temperature_k > 0
+    t = dr.select(t_ok, temperature_k, 1.0)
+    x = _C2_NM / (lam_nm * t)
+    em1 = dr.select(x < 1e-3, x * (1.0 + x * (0.5 + x / 6.0)), dr.exp(dr.minimum(x, 80.0)) - 1.0)
+    lam2 = lam_nm * lam_nm
+    val = _C1_NM / (lam2 * lam2 * lam_nm) / em1
+    return dr.select(t_ok & (x < 80.0), val, 0.0)
+
+
+class ThermalEmitter(mi.Emitter):
+    def __init__(self, props):
+        mi.Emitter.__init__(self, props)
+        if props.has_property("temperature"):
+            self.m_temperature = props.get_unbounded_texture("temperature", 300.0) \
+                if not isinstance(props["temperature"], (int, float)) else None
+            self.m_t_const = mi.Float(float(props["temperature"])) if self.m_temperature is None else None
+        else:
+            self.m_temperature, self.m_t_const = None, mi.Float(300.0)
+        if self.m_t_const is not None and float(dr.ravel(self.m_t_const)[0]) < 0:
+            raise ValueError(f"thermal: temperature must be >= 0 K, got {float(dr.ravel(self.m_t_const)[0])}")
+        self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if props.has_property("emissivity") \
+            else mi.load_dict({"type": "uniform", "value": 1.0})
+        self.m_b = mi.Float(float(props.get("b", 0.0)))
+        self.m_lmin = float(props.get("wavelength_min", 1000.0))
+        self.m_lmax = float(props.get("wavelength_max", 15000.0))
+        if not 0 < self.m_lmin < self.m_lmax:
+            raise ValueError("thermal: need 0 < wavelength_min < wavelength_max (nm)")
+        self.m_flags = mi.EmitterFlags.Surface | mi.EmitterFlags.SpatiallyVarying
+        self._update()
+
+    def _update(self):
+        b = float(dr.ravel(self.m_b)[0])
+        self.G_b = sr.G(b)
+        self.m_Gb = dr.opaque(mi.Float, self.G_b)
+        dr.make_opaque(self.m_b)
+        if self.m_t_const is not None:
+            dr.make_opaque(self.m_t_const)
+
+    def traverse(self, cb):
+        if self.m_temperature is not None:
+            cb.put("temperature", self.m_temperature, mi.ParamFlags.Differentiable)
+        else:
+            cb.put("temperature", self.m_t_const, mi.ParamFlags.Differentiable)
+        cb.put("emissivity", self.m_eps, mi.ParamFlags.Differentiable)
+        cb.put("b", self.m_b, mi.ParamFlags.NonDifferentiable)
+
+    def parameters_changed(self, keys):
+        self._update()
+
+    # -- radiance -----------------------------------------------------------
+    def temperature(self, si, active=True):
+        """Temperature [K] at the surface interaction."""
+        if self.m_temperature is not None:
+            return self.m_temperature.eval_1(si, active)
+        return dr.full(mi.Float, 0.0, dr.width(si.p)) + self.m_t_const
+
+    def _radiance(self, si, active):
+        cos_t = mi.Frame3f.cos_theta(si.wi)
+        eps = self.m_eps.eval(si, active)
+        e_dir = eps * sr.g(_xp, self.m_b, cos_t) / self.m_Gb
+        val = e_dir * planck_nm(si.wavelengths, self.temperature(si, active))
+        return dr.select(active & (cos_t > 0), val, 0.0)
+
+    def eval(self, si, active=True):
+        return self._radiance(si, mi.Bool(active))
+
+    def _si_from_ds(self, ds, wavelengths, active):
+        si = mi.SurfaceInteraction3f(ds, wavelengths)
+        return si
+
+    def sample_direction(self, it, sample, active=True):
+        active = mi.Bool(active)
+        ds = self.get_shape().sample_direction(it, sample, active)
+        active &= (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
+        si = self._si_from_ds(ds, it.wavelengths, active)
+        si.wi = si.to_local(-ds.d)
+        val = self._radiance(si, active)
+        ds.emitter = mi.EmitterPtr(self)
+        return ds, dr.select(active, val / dr.select(active, ds.pdf, 1.0), 0.0)
+
+    def pdf_direction(self, it, ds, active=True):
+        active = mi.Bool(active) & (dr.dot(ds.d, ds.n) < 0)
+        return dr.select(active, self.get_shape().pdf_direction(it, ds, active), 0.0)
+
+    def eval_direction(self, it, ds, active=True):
+        active = mi.Bool(active) & (dr.dot(ds.d, ds.n) < 0)
+        si = self._si_from_ds(ds, it.wavelengths, active)
+        si.wi = si.to_local(-ds.d)
+        return self._radiance(si, active)
+
+    def sample_position(self, time, sample, active=True):
+        ps = self.get_shape().sample_position(time, sample, active)
+        return ps, dr.select(ps.pdf > 0, 1.0 / ps.pdf, 0.0)
+
+    def pdf_position(self, ps, active=True):
+        return self.get_shape().pdf_position(ps, active)
+
+    def sample_wavelengths(self, si, sample, active=True):
+        lam = self.m_lmin + (self.m_lmax - self.m_lmin) * sample
+        return lam, dr.full(mi.UnpolarizedSpectrum, self.m_lmax - self.m_lmin)
+
+    def sample_ray(self, time, sample1, sample2, sample3, active=True):
+        active = mi.Bool(active)
+        ps = self.get_shape().sample_position(time, sample2, active)
+        si = mi.SurfaceInteraction3f(ps, dr.zeros(mi.Spectrum))
+        lam, w_lam = self.sample_wavelengths(si, mi.sample_shifted(sample1), active)
+        si.wavelengths = lam
+        local = mi.warp.square_to_cosine_hemisphere(sample3)
+        si.wi = local
+        val = self._radiance(si, active)
+        ray = mi.Ray3f(si.spawn_ray(si.to_world(local)))
+        ray.time = time
+        ray.wavelengths = lam
+        # weight = L cos / (pdf_pos pdf_dir pdf_lam), pdf_dir = cos/pi
+        weight = val * dr.pi * w_lam / dr.select(ps.pdf > 0, ps.pdf, 1.0)
+        return ray, dr.select(active & (ps.pdf > 0), weight, 0.0)
+
+    def bbox(self):
+        return self.get_shape().bbox()
+
+    def to_string(self):
+        t = self.m_temperature if self.m_temperature is not None else f"{dr.ravel(self.m_t_const)[0]:g} K"
+        return f"ThermalEmitter[temperature={t}, emissivity={self.m_eps}, b={dr.ravel(self.m_b)[0]:g}]"
+
+
+mi.register_emitter("thermal", lambda props: ThermalEmitter(props))
