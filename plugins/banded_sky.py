@@ -43,6 +43,8 @@ import math
 import drjit as dr
 import mitsuba as mi
 
+from mitsuba_ir._drutil import opaque, scalar
+
 
 def _floats(s, name):
     try:
@@ -62,7 +64,7 @@ class BandedSky(mi.Emitter):
         self.m_bands = []
         for k in range(n):
             key = f"band_{k}"
-            if not props.has_property(key):
+            if not (key in props):
                 raise ValueError(f"banded_sky: missing spectrum {key} ({n} bands for {len(edges)} edges)")
             self.m_bands.append(props.get_unbounded_texture(key))
         extra = [k for k in props.keys() if k.startswith("band_") and k not in {f"band_{i}" for i in range(n)}]
@@ -70,7 +72,7 @@ class BandedSky(mi.Emitter):
             raise ValueError(f"banded_sky: {extra} given but only band_0..band_{n - 1} fit {len(edges)} edges")
         self.m_interp = bool(props.get("interpolate", False))
         full = [0.0] + edges + [180.0]
-        if props.has_property("profile_zenith"):
+        if ("profile_zenith" in props):
             pz = _floats(props["profile_zenith"], "profile_zenith")
         else:
             pz = [0.0] + [0.5 * (a + b) for a, b in zip(edges, edges[1:])] + [180.0]
@@ -78,7 +80,8 @@ class BandedSky(mi.Emitter):
             raise ValueError(f"banded_sky: profile_zenith needs {n} increasing angles, got {pz}")
         self.m_profile_zenith = pz
         self.m_cos_edges = [math.cos(math.radians(z)) for z in full]  # decreasing, 1 .. -1
-        self.m_to_world = mi.Transform4f(props.get("to_world", mi.ScalarTransform4f()))
+        tw = props.get("to_world", None) if ("to_world" in props) else None
+        self.m_to_world = mi.Transform4f(mi.Matrix4f(tw.matrix)) if tw is not None else mi.Transform4f()
         self.m_radius = float(props.get("scene_radius", 1e4))
         c = props.get("scene_center", mi.ScalarPoint3f(0, 0, 0))
         self.m_center = mi.ScalarPoint3f(c)
@@ -91,7 +94,7 @@ class BandedSky(mi.Emitter):
     # -- parameters ---------------------------------------------------------
     def _update(self):
         omegas = [2 * math.pi * (a - b) for a, b in zip(self.m_cos_edges, self.m_cos_edges[1:])]
-        means = [max(float(dr.ravel(t.mean())[0]), 0.0) for t in self.m_bands]
+        means = [max(scalar(t.mean()), 0.0) for t in self.m_bands]
         if self.m_interp:  # sampling weight: mean of the two neighbouring profiles
             means = [0.5 * (means[max(k - 1, 0)] + means[min(k + 1, len(means) - 1)]) * 0.5 + 0.5 * means[k]
                      for k in range(len(means))]
@@ -185,7 +188,7 @@ class BandedSky(mi.Emitter):
         v = self._sample_local(sample)
         d = dr.normalize(self.m_to_world @ v)
         dist = 2.0 * self.m_radius + dr.norm(it.p - mi.Point3f(self.m_center))
-        ds = dr.zeros(mi.DirectionSample3f)
+        ds = mi.DirectionSample3f() if not dr.is_jit_v(mi.Float) else dr.zeros(mi.DirectionSample3f)
         ds.p = it.p + d * dist
         ds.n = -d
         ds.d = d
@@ -193,7 +196,7 @@ class BandedSky(mi.Emitter):
         ds.time = it.time
         ds.delta = False
         ds.pdf = self._pdf_local(v.z)
-        ds.emitter = mi.EmitterPtr(self)
+        ds.emitter = mi.EmitterPtr(self) if hasattr(mi, "EmitterPtr") else self
         val = self._radiance_local(v, it.wavelengths, mi.Bool(active))
         return ds, dr.select(ds.pdf > 0, val / dr.select(ds.pdf > 0, ds.pdf, 1.0), 0.0)
 

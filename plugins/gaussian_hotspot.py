@@ -38,6 +38,8 @@ temperatures and sigma.
 import drjit as dr
 import mitsuba as mi
 
+from mitsuba_ir._drutil import opaque, scalar
+
 
 class GaussianHotspot(mi.Texture):
     def __init__(self, props):
@@ -51,10 +53,11 @@ class GaussianHotspot(mi.Texture):
         self.m_normal = dr.normalize(mi.Vector3f(n))
         self.m_one_sided = bool(props.get("one_sided", True))
         self._check()
-        dr.make_opaque(self.m_peak, self.m_body, self.m_sigma, self.m_center, self.m_normal)
+        for _v in (self.m_peak, self.m_body, self.m_sigma, self.m_center, self.m_normal):
+            opaque(_v)
 
     def _check(self):
-        pk, bd, sg = (float(dr.ravel(v)[0]) for v in (self.m_peak, self.m_body, self.m_sigma))
+        pk, bd, sg = (scalar(v) for v in (self.m_peak, self.m_body, self.m_sigma))
         if pk < 0 or bd < 0:
             raise ValueError(f"gaussian_hotspot: temperatures must be >= 0 K (peak {pk}, body {bd})")
         if not sg > 0:
@@ -70,7 +73,8 @@ class GaussianHotspot(mi.Texture):
     def parameters_changed(self, keys):
         self._check()
         self.m_normal = dr.normalize(self.m_normal)
-        dr.make_opaque(self.m_peak, self.m_body, self.m_sigma, self.m_center, self.m_normal)
+        for _v in (self.m_peak, self.m_body, self.m_sigma, self.m_center, self.m_normal):
+            opaque(_v)
 
     def eval_1(self, si, active=True):
         d = si.p - self.m_center
@@ -85,17 +89,17 @@ class GaussianHotspot(mi.Texture):
         return dr.full(mi.UnpolarizedSpectrum, 0.0) + self.eval_1(si, active)
 
     def mean(self):
-        return float(dr.ravel(self.m_peak)[0])  # an upper bound, used only for sampling weights
+        return scalar(self.m_peak)  # an upper bound, used only for sampling weights
 
     def max(self):
-        return float(dr.ravel(self.m_peak)[0])
+        return scalar(self.m_peak)
 
     def is_spatially_varying(self):
         return True
 
     def to_string(self):
-        return (f"GaussianHotspot[peak={dr.ravel(self.m_peak)[0]:g} K, body={dr.ravel(self.m_body)[0]:g} K, "
-                f"sigma={dr.ravel(self.m_sigma)[0]:g}]")
+        return (f"GaussianHotspot[peak={scalar(self.m_peak):g} K, body={scalar(self.m_body):g} K, "
+                f"sigma={scalar(self.m_sigma):g}]")
 
 
 mi.register_texture("gaussian_hotspot", lambda props: GaussianHotspot(props))

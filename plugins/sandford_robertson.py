@@ -48,16 +48,11 @@ are not sampled at all.
 import drjit as dr
 import mitsuba as mi
 
+from mitsuba_ir._drutil import opaque, scalar
+
 from mitsuba_ir import sandford_robertson as sr
 
 _xp = sr.DR
-
-
-def _scalar(v):
-    """First element of a Python float or a Dr.Jit array, as float."""
-    if isinstance(v, (int, float)):
-        return float(v)
-    return float(dr.ravel(v)[0])
 
 
 def _const_value(tex):
@@ -65,7 +60,7 @@ def _const_value(tex):
     try:
         if tex.is_spatially_varying():
             return None
-        mean, mx = _scalar(tex.mean()), _scalar(tex.max())
+        mean, mx = scalar(tex.mean()), scalar(tex.max())
         return mean if abs(mx - mean) <= 1e-7 * max(abs(mx), 1e-30) else None
     except Exception:
         return None
@@ -74,7 +69,7 @@ def _const_value(tex):
 def _max_value(tex):
     """Upper bound of a texture's values (for validation), or None if unknown."""
     try:
-        return _scalar(tex.max())
+        return scalar(tex.max())
     except Exception:
         return None
 
@@ -82,9 +77,9 @@ def _max_value(tex):
 class SandfordRobertsonBSDF(mi.BSDF):
     def __init__(self, props):
         mi.BSDF.__init__(self, props)
-        self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if props.has_property("emissivity") \
+        self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if ("emissivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 0.11})
-        self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if props.has_property("diffuse_reflectivity") \
+        self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if ("diffuse_reflectivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 0.02})
         self.m_b = mi.Float(float(props.get("b", 0.05)))
         self.m_e = mi.Float(float(props.get("e", 0.0042)))
@@ -93,8 +88,8 @@ class SandfordRobertsonBSDF(mi.BSDF):
 
     # -- parameters ---------------------------------------------------------
     def _update(self):
-        b = float(dr.ravel(self.m_b)[0])
-        e = float(dr.ravel(self.m_e)[0])
+        b = scalar(self.m_b)
+        e = scalar(self.m_e)
         eps_max = _max_value(self.m_eps)
         rho_max = _max_value(self.m_rho_d)
         self.G_b = sr.validate(eps_max if eps_max is not None else 0.0,
@@ -105,8 +100,8 @@ class SandfordRobertsonBSDF(mi.BSDF):
         self.m_has_diffuse = not (rho_c is not None and rho_c == 0.0)
         self.m_has_specular = not (eps_c is not None and rho_c is not None and b == 0.0
                                    and eps_c + rho_c >= 1.0 - 1e-7)
-        dr.make_opaque(self.m_b, self.m_e)
-        self.m_Gb = dr.opaque(mi.Float, self.G_b)
+        opaque(self.m_b); opaque(self.m_e)
+        self.m_Gb = opaque(mi.Float(self.G_b))
         flags = mi.BSDFFlags.FrontSide
         comps = []
         if self.m_has_diffuse:
@@ -242,7 +237,7 @@ class SandfordRobertsonBSDF(mi.BSDF):
         return rho_d * sr.g(_xp, self.m_b, mi.Frame3f.cos_theta(si.wi)) / self.m_Gb
 
     def to_string(self):
-        return (f"SandfordRobertsonBSDF[b={dr.ravel(self.m_b)[0]:g}, e={dr.ravel(self.m_e)[0]:g}, "
+        return (f"SandfordRobertsonBSDF[b={scalar(self.m_b):g}, e={scalar(self.m_e):g}, "
                 f"G(b)={self.G_b:.6g}, cutoff={self.m_cutoff}, emissivity={self.m_eps}, "
                 f"diffuse_reflectivity={self.m_rho_d}]")
 

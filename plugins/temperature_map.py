@@ -41,9 +41,9 @@ def _load(filename):
 class TemperatureMap(mi.Texture):
     def __init__(self, props):
         mi.Texture.__init__(self, props)
-        if props.has_property("filename"):
+        if ("filename" in props):
             arr = _load(str(props["filename"]))
-        elif props.has_property("data"):
+        elif ("data" in props):
             arr = np.asarray(props["data"], dtype=np.float32)
             if arr.ndim == 3:
                 arr = arr[:, :, 0]

@@ -38,6 +38,8 @@ T = 0 K emits exactly 0.  The radiance is differentiable in T and eps.
 """
 import drjit as dr
 import mitsuba as mi
+
+from mitsuba_ir._drutil import opaque, scalar
 from scipy import constants as _c
 
 from mitsuba_ir import sandford_robertson as sr
@@ -53,12 +55,14 @@ _C2_NM = _c.h * _c.c / _c.k * 1e9  # nm K
 def planck_nm(lam_nm, temperature_k):
     """Planck spectral radiance [W/(m^2 sr nm)] at wavelength [nm], temperature [K] (Dr.Jit).
 
-    Exactly 0 at T <= 0 and where the exponent overflows; expm1 by series for small x.
+    Exactly 0 at T <= 0 and where h c/(lambda k T) > 80 (radiance < 1e-34 of its peak there).
     """
     t_ok = temperature_k > 0
     t = dr.select(t_ok, temperature_k, 1.0)
     x = _C2_NM / (lam_nm * t)
-    em1 = dr.select(x < 1e-3, x * (1.0 + x * (0.5 + x / 6.0)), dr.exp(dr.minimum(x, 80.0)) - 1.0)
+    # expm1: Taylor series below 0.1 (float32 exp(x) - 1 would lose digits there)
+    series = x * (1.0 + x * (1.0 / 2.0 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x / 120.0))))
+    em1 = dr.select(x < 0.1, series, dr.exp(dr.minimum(x, 80.0)) - 1.0)
     lam2 = lam_nm * lam_nm
     val = _C1_NM / (lam2 * lam2 * lam_nm) / em1
     return dr.select(t_ok & (x < 80.0), val, 0.0)
@@ -67,15 +71,15 @@ def planck_nm(lam_nm, temperature_k):
 class ThermalEmitter(mi.Emitter):
     def __init__(self, props):
         mi.Emitter.__init__(self, props)
-        if props.has_property("temperature"):
+        if ("temperature" in props):
             self.m_temperature = props.get_unbounded_texture("temperature", 300.0) \
                 if not isinstance(props["temperature"], (int, float)) else None
             self.m_t_const = mi.Float(float(props["temperature"])) if self.m_temperature is None else None
         else:
             self.m_temperature, self.m_t_const = None, mi.Float(300.0)
-        if self.m_t_const is not None and float(dr.ravel(self.m_t_const)[0]) < 0:
-            raise ValueError(f"thermal: temperature must be >= 0 K, got {float(dr.ravel(self.m_t_const)[0])}")
-        self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if props.has_property("emissivity") \
+        if self.m_t_const is not None and scalar(self.m_t_const) < 0:
+            raise ValueError(f"thermal: temperature must be >= 0 K, got {scalar(self.m_t_const)}")
+        self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if ("emissivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 1.0})
         self.m_b = mi.Float(float(props.get("b", 0.0)))
         self.m_lmin = float(props.get("wavelength_min", 1000.0))
@@ -86,12 +90,12 @@ class ThermalEmitter(mi.Emitter):
         self._update()
 
     def _update(self):
-        b = float(dr.ravel(self.m_b)[0])
+        b = scalar(self.m_b)
         self.G_b = sr.G(b)
-        self.m_Gb = dr.opaque(mi.Float, self.G_b)
-        dr.make_opaque(self.m_b)
+        self.m_Gb = opaque(mi.Float(self.G_b))
+        opaque(self.m_b)
         if self.m_t_const is not None:
-            dr.make_opaque(self.m_t_const)
+            opaque(self.m_t_const)
 
     def traverse(self, cb):
         if self.m_temperature is not None:
@@ -132,7 +136,7 @@ class ThermalEmitter(mi.Emitter):
         si = self._si_from_ds(ds, it.wavelengths, active)
         si.wi = si.to_local(-ds.d)
         val = self._radiance(si, active)
-        ds.emitter = mi.EmitterPtr(self)
+        ds.emitter = mi.EmitterPtr(self) if hasattr(mi, "EmitterPtr") else self
         return ds, dr.select(active, val / dr.select(active, ds.pdf, 1.0), 0.0)
 
     def pdf_direction(self, it, ds, active=True):
@@ -176,8 +180,8 @@ class ThermalEmitter(mi.Emitter):
         return self.get_shape().bbox()
 
     def to_string(self):
-        t = self.m_temperature if self.m_temperature is not None else f"{dr.ravel(self.m_t_const)[0]:g} K"
-        return f"ThermalEmitter[temperature={t}, emissivity={self.m_eps}, b={dr.ravel(self.m_b)[0]:g}]"
+        t = self.m_temperature if self.m_temperature is not None else f"{scalar(self.m_t_const):g} K"
+        return f"ThermalEmitter[temperature={t}, emissivity={self.m_eps}, b={scalar(self.m_b):g}]"
 
 
 mi.register_emitter("thermal", lambda props: ThermalEmitter(props))

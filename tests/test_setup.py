@@ -70,3 +70,23 @@ def test_cli_bad_command_exits_2():
     exe = Path(sys.executable).with_name("mitsuba-ir")
     out = subprocess.run([str(exe), "no-such-command"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
+
+
+def test_plugins_registered_in_every_spectral_variant():
+    """Registration follows mi.set_variant (variant callback), including scalar_spectral."""
+    code = """
+import mitsuba_ir, mitsuba as mi
+for v in ("scalar_spectral", "llvm_ad_spectral", "scalar_spectral"):
+    mi.set_variant(v)
+    for name in mitsuba_ir.registered_plugins():
+        d = {"type": name}
+        if name == "banded_sky":
+            d.update({f"band_{k}": {"type": "uniform", "value": 1.0} for k in range(5)})
+        if name == "temperature_map":
+            import numpy as np
+            d["data"] = mi.TensorXf(np.full((2, 2), 300.0, dtype=np.float32))
+        mi.load_dict(d)
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
