@@ -30,9 +30,9 @@ angular distribution and its (corrected) normalisation.  eps(lambda, theta) is t
 same Kirchhoff-consistent directional emissivity that the BSDF uses
 (1 - rho_d(theta) - rho_spec(theta)), so a shape whose ``thermal`` emitter and
 ``sandford_robertson`` BSDF are given the same ``emissivity`` and ``b`` is in
-radiative equilibrium with an isothermal enclosure.  The scene builder
-(:mod:`mitsuba_ir.scene`) writes both from one material record so they cannot
-diverge.
+radiative equilibrium with an isothermal enclosure.
+:func:`mitsuba_ir.materials.thermal_surface` writes both plugin dictionaries
+from one material record so they cannot diverge.
 
 T = 0 K emits exactly 0.  The radiance is differentiable in T and eps.
 """

@@ -257,3 +257,27 @@ def test_plugins_load_from_xml(mi_spectral, tmp_path):
     scene = mi.load_string(xml)
     names = sorted(type(e).__name__ for e in scene.emitters())
     assert names == ["BandedSky", "ThermalEmitter"]
+
+
+def test_kirchhoff_consistency_of_thermal_surface(mi_spectral):
+    """Emitter's directional emissivity = 1 - (BSDF reflectance) at each angle (no cutoff)."""
+    mi = mi_spectral
+    from mitsuba_ir.materials import SRMaterial, thermal_surface
+
+    mat = SRMaterial(emissivity=0.4, rho_diff=0.3, b=0.2, e=0.1, cutoff=False)
+    bsdf_d, em_d = thermal_surface(mat, 700.0)
+    bsdf, em = mi.load_dict(bsdf_d), mi.load_dict(em_d)
+    n = 1_000_000
+    rng = np.random.default_rng(5)
+    for th in (0.0, 45.0, 75.0):
+        t = math.radians(th)
+        wi = mi.Vector3f(math.sin(t), 0.0, math.cos(t))
+        si = _si(mi, mi.Point3f(0, 0, 0), mi.Normal3f(0, 0, 1), wi)
+        eps_dir = float(em.eval(si)[0][0]) / (R.planck(4e-6, 700.0) * 1e-9)
+        si_n = _si(mi, dr.zeros(mi.Point3f, n), mi.Normal3f(0, 0, 1) + dr.zeros(mi.Normal3f, n),
+                   mi.Vector3f(math.sin(t), 0.0, math.cos(t)) + dr.zeros(mi.Vector3f, n))
+        _, w = bsdf.sample(mi.BSDFContext(mi.TransportMode.Importance), si_n, mi.Float(rng.random(n)),
+                           mi.Point2f(rng.random(n), rng.random(n)))
+        assert eps_dir + float(dr.mean(w[0])[0]) == pytest.approx(1.0, abs=4e-3)
+    with pytest.raises(ValueError, match="exceeds G"):
+        thermal_surface(SRMaterial(emissivity=1.0, rho_diff=0.0, b=0.05), 300.0)
