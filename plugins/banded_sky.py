@@ -209,7 +209,10 @@ class BandedSky(mi.Emitter):
         return self._radiance_local(v, it.wavelengths, mi.Bool(active))
 
     def sample_position(self, time, sample, active=True):
-        raise NotImplementedError("banded_sky: sample_position is not defined for an environment emitter")
+        # an environment has no position to sample; integrators that ask (ptracer, in a
+        # vectorised call over all emitters) get a zero-weight sample
+        ps = dr.zeros(mi.PositionSample3f) if dr.is_jit_v(mi.Float) else mi.PositionSample3f()
+        return ps, mi.Float(0.0)
 
     def pdf_position(self, ps, active=True):
         return mi.Float(0.0)

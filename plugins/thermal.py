@@ -156,15 +156,26 @@ class ThermalEmitter(mi.Emitter):
     def pdf_position(self, ps, active=True):
         return self.get_shape().pdf_position(ps, active)
 
-    def sample_wavelengths(self, si, sample, active=True):
+    def _sample_lambda(self, sample):
+        """Uniform wavelengths [nm] in [wavelength_min, wavelength_max] and 1/pdf."""
         lam = self.m_lmin + (self.m_lmax - self.m_lmin) * sample
-        return lam, dr.full(mi.UnpolarizedSpectrum, self.m_lmax - self.m_lmin)
+        return lam, self.m_lmax - self.m_lmin
+
+    def sample_wavelengths(self, si, sample, active=True):
+        """Wavelengths for light tracing; weight = L(lambda, x, normal) / pdf(lambda), as
+        Mitsuba's area emitter returns (the directional factor g(b, theta) is applied
+        in sample_ray, not here)."""
+        lam, inv_pdf = self._sample_lambda(sample)
+        si2 = mi.SurfaceInteraction3f(si)
+        si2.wavelengths = lam
+        si2.wi = mi.Vector3f(0.0, 0.0, 1.0)
+        return lam, self._radiance(si2, mi.Bool(active)) * inv_pdf
 
     def sample_ray(self, time, sample1, sample2, sample3, active=True):
         active = mi.Bool(active)
         ps = self.get_shape().sample_position(time, sample2, active)
         si = mi.SurfaceInteraction3f(ps, dr.zeros(mi.Spectrum))
-        lam, w_lam = self.sample_wavelengths(si, mi.sample_shifted(sample1), active)
+        lam, inv_pdf = self._sample_lambda(mi.sample_shifted(sample1))
         si.wavelengths = lam
         local = mi.warp.square_to_cosine_hemisphere(sample3)
         si.wi = local
@@ -173,7 +184,7 @@ class ThermalEmitter(mi.Emitter):
         ray.time = time
         ray.wavelengths = lam
         # weight = L cos / (pdf_pos pdf_dir pdf_lam), pdf_dir = cos/pi
-        weight = val * dr.pi * w_lam / dr.select(ps.pdf > 0, ps.pdf, 1.0)
+        weight = val * dr.pi * inv_pdf / dr.select(ps.pdf > 0, ps.pdf, 1.0)
         return ray, dr.select(active & (ps.pdf > 0), weight, 0.0)
 
     def bbox(self):
