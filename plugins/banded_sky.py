@@ -95,8 +95,9 @@ class BandedSky(mi.Emitter):
     def _update(self):
         omegas = [2 * math.pi * (a - b) for a, b in zip(self.m_cos_edges, self.m_cos_edges[1:])]
         means = [max(scalar(t.mean()), 0.0) for t in self.m_bands]
-        if self.m_interp:  # sampling weight: mean of the two neighbouring profiles
-            means = [0.5 * (means[max(k - 1, 0)] + means[min(k + 1, len(means) - 1)]) * 0.5 + 0.5 * means[k]
+        if self.m_interp:  # band k also carries radiance interpolated from its neighbours' profiles
+            last = len(means) - 1
+            means = [0.5 * means[k] + 0.25 * (means[max(k - 1, 0)] + means[min(k + 1, last)])
                      for k in range(len(means))]
         power = [o * m for o, m in zip(omegas, means)]
         tot = sum(power)
@@ -220,8 +221,6 @@ class BandedSky(mi.Emitter):
     def sample_wavelengths(self, si, sample, active=True):
         lo, hi = self.m_lrange
         lam = lo + (hi - lo) * sample
-        si2 = dr.zeros(mi.SurfaceInteraction3f)
-        si2.wavelengths = lam
         return lam, dr.full(mi.UnpolarizedSpectrum, hi - lo)
 
     def sample_ray(self, time, sample1, sample2, sample3, active=True):

@@ -230,7 +230,15 @@ class SandfordRobertsonBSDF(mi.BSDF):
         return dr.select(active, self._pdf(si, wo, p_spec, has_d, has_s), 0.0)
 
     def eval_pdf(self, ctx, si, wo, active=True):
-        return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
+        # one texture lookup and one lobe-probability evaluation for both results
+        cos_wi = mi.Frame3f.cos_theta(si.wi)
+        active = mi.Bool(active) & (cos_wi > 0)
+        eps, rho_d = self._params(si, active)
+        p_spec, has_d, has_s = self._lobe_prob(ctx, si, eps, rho_d, cos_wi)
+        val = self._value(ctx, si, wo, eps, rho_d, has_d, has_s)
+        pdf = self._pdf(si, wo, p_spec, has_d, has_s)
+        val_ok = active & (mi.Frame3f.cos_theta(wo) > 0)
+        return dr.select(val_ok, val, 0.0), dr.select(active, pdf, 0.0)
 
     def eval_diffuse_reflectance(self, si, active=True):
         eps, rho_d = self._params(si, active)

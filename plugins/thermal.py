@@ -125,15 +125,11 @@ class ThermalEmitter(mi.Emitter):
     def eval(self, si, active=True):
         return self._radiance(si, mi.Bool(active))
 
-    def _si_from_ds(self, ds, wavelengths, active):
-        si = mi.SurfaceInteraction3f(ds, wavelengths)
-        return si
-
     def sample_direction(self, it, sample, active=True):
         active = mi.Bool(active)
         ds = self.get_shape().sample_direction(it, sample, active)
         active &= (dr.dot(ds.d, ds.n) < 0) & (ds.pdf != 0)
-        si = self._si_from_ds(ds, it.wavelengths, active)
+        si = mi.SurfaceInteraction3f(ds, it.wavelengths)
         si.wi = si.to_local(-ds.d)
         val = self._radiance(si, active)
         ds.emitter = mi.EmitterPtr(self) if hasattr(mi, "EmitterPtr") else self
@@ -145,7 +141,7 @@ class ThermalEmitter(mi.Emitter):
 
     def eval_direction(self, it, ds, active=True):
         active = mi.Bool(active) & (dr.dot(ds.d, ds.n) < 0)
-        si = self._si_from_ds(ds, it.wavelengths, active)
+        si = mi.SurfaceInteraction3f(ds, it.wavelengths)
         si.wi = si.to_local(-ds.d)
         return self._radiance(si, active)
 
