@@ -158,13 +158,15 @@ class ThermalEmitter(mi.Emitter):
         return lam, self.m_lmax - self.m_lmin
 
     def sample_wavelengths(self, si, sample, active=True):
-        """Wavelengths for light tracing; weight = L(lambda, x, normal) / pdf(lambda), as
-        Mitsuba's area emitter returns (the directional factor g(b, theta) is applied
-        in sample_ray, not here)."""
+        """Wavelengths for light tracing; weight = L(lambda, x, direction) / pdf(lambda), as
+        Mitsuba's area emitter returns.  ``si.wi`` is taken as the *world-space* direction
+        towards the observer (Mitsuba's ptracer sets it so before calling); where it is
+        zero the surface normal is used."""
         lam, inv_pdf = self._sample_lambda(sample)
         si2 = mi.SurfaceInteraction3f(si)
         si2.wavelengths = lam
-        si2.wi = mi.Vector3f(0.0, 0.0, 1.0)
+        given = dr.squared_norm(si.wi) > 0
+        si2.wi = dr.select(given, si.to_local(dr.normalize(si.wi)), mi.Vector3f(0.0, 0.0, 1.0))
         return lam, self._radiance(si2, mi.Bool(active)) * inv_pdf
 
     def sample_ray(self, time, sample1, sample2, sample3, active=True):

@@ -281,3 +281,59 @@ def test_kirchhoff_consistency_of_thermal_surface(mi_spectral):
         assert eps_dir + float(dr.mean(w[0])[0]) == pytest.approx(1.0, abs=4e-3)
     with pytest.raises(ValueError, match="exceeds G"):
         thermal_surface(SRMaterial(emissivity=1.0, rho_diff=0.0, b=0.05), 300.0)
+
+
+def _vis_scene(mi, emitters, spp, res=8, tilt_deg=0.0):
+    """Visible-range scene for light tracing (ptracer cannot write a specfilm).  ``tilt_deg``
+    tilts the cylinder axis towards the camera, so the camera sees the surface at that angle
+    from its normal."""
+    import mitsuba_ir
+
+    t = math.radians(tilt_deg)
+    axis = [2 * math.sin(t), 0.0, 2 * math.cos(t)]
+
+    d = {"type": "scene",
+         "sensor": {"type": "perspective", "fov": 2.0,
+                    "to_world": mi.ScalarTransform4f().look_at(origin=[5, 0, 0], target=[0, 0, 0], up=[0, 0, 1]),
+                    "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": "box"},
+                             "pixel_format": "luminance"},
+                    "sampler": {"type": "independent", "sample_count": spp}},
+         "cyl": {"type": "cylinder", "radius": 0.5, "p0": [-a for a in axis], "p1": axis,
+                 "bsdf": {"type": "diffuse", "reflectance": 1.0}, **emitters.get("shape", {})}}
+    d.update(emitters.get("scene", {}))
+    return mitsuba_ir.attach_scene(mi.load_dict(d))
+
+
+def _mean_and_se(img):
+    v = np.asarray(img)[..., 0]
+    return v.mean(), v.std() / math.sqrt(v.size)
+
+
+def test_light_tracing_sky_matches_path_tracing(mi_spectral):
+    """banded_sky.sample_ray: ptracer image of a diffuse cylinder agrees with the path tracer
+    (and the built-in constant emitter) within 4 standard errors."""
+    mi = mi_spectral
+    vals = [1.0, 2.0, 3.0, 4.0, 5.0]
+    sky = {"scene": {"sky": {"type": "banded_sky", **{f"band_{k}": {"type": "uniform", "value": v}
+                                                       for k, v in enumerate(vals)}}}}
+    ref, _ = _mean_and_se(mi.render(_vis_scene(mi, sky, 1024), integrator=mi.load_dict({"type": "path"})))
+    lt, se = _mean_and_se(mi.render(_vis_scene(mi, sky, 131072), integrator=mi.load_dict({"type": "ptracer"})))
+    assert abs(lt - ref) < 4 * se
+    assert se / ref < 0.03  # the check has teeth
+
+
+@pytest.mark.parametrize("b", [0.0, 0.9])
+def test_light_tracing_thermal_matches_path_tracing(mi_spectral, b):
+    """thermal.sample_ray / sample_wavelengths: a 5000 K cylinder, visible band, seen at 60 deg
+    from its normal; with b = 0.9 the emission there is g = 0.29 of its normal value, so a
+    light-tracing path that ignored the direction would be off by a factor 3."""
+    mi = mi_spectral
+    em = {"shape": {"emitter": {"type": "thermal", "temperature": 5000.0, "emissivity": S.G(b), "b": b,
+                                "wavelength_min": 360.0, "wavelength_max": 830.0},
+                    "bsdf": {"type": "sandford_robertson", "emissivity": S.G(b), "diffuse_reflectivity": 0.0,
+                             "b": b}}}
+    ref, _ = _mean_and_se(mi.render(_vis_scene(mi, em, 256, tilt_deg=60), integrator=mi.load_dict({"type": "path"})))
+    lt, se = _mean_and_se(mi.render(_vis_scene(mi, em, 131072, tilt_deg=60),
+                                    integrator=mi.load_dict({"type": "ptracer"})))
+    assert abs(lt - ref) < 4 * se
+    assert se / ref < 0.03
