@@ -170,3 +170,33 @@ def validate(eps: float, rho_d: float, b: float, e: float) -> float:
             f"sandford_robertson: emissivity + diffuse_reflectivity = {eps + rho_d:g} exceeds G(b={b:g}) = {Gb:.6g}; "
             "the specular reflectivity would be negative at normal incidence (a blackbody, emissivity 1, exists only at b = 0)")
     return Gb
+
+
+def closure_emissivity(rho_spec: float, rho_diff: float) -> float:
+    """Emissivity from the fractional-specularity closure eps = 1 - rho_spec - rho_diff
+    (thesis eq. 3.8; dimensionless).  Raises ValueError naming the parameters when the
+    reflectivities are negative or sum above 1."""
+    for name, v in (("specular_reflectivity", rho_spec), ("diffuse_reflectivity", rho_diff)):
+        if not math.isfinite(v) or v < 0:
+            raise ValueError(f"sandford_robertson: {name} must be finite and >= 0, got {v}")
+    eps = 1.0 - rho_spec - rho_diff
+    if eps < -1e-12:
+        raise ValueError(f"sandford_robertson: specular_reflectivity + diffuse_reflectivity = {rho_spec + rho_diff:g} > 1")
+    return max(eps, 0.0)
+
+
+def emissivity_from_props(props, plugin: str, default: float):
+    """Emissivity for a plugin's Properties: ``emissivity`` as given, or the eq. 3.8 closure
+    from ``specular_reflectivity`` and ``diffuse_reflectivity`` (floats).  Returns a float
+    when it comes from the closure, else None (the caller reads the texture)."""
+    if "specular_reflectivity" not in props:
+        return None
+    if "emissivity" in props:
+        raise ValueError(f"{plugin}: give emissivity or specular_reflectivity, not both")
+    try:
+        rho_s = float(props["specular_reflectivity"])
+        rho_d = float(props["diffuse_reflectivity"]) if "diffuse_reflectivity" in props else default
+    except (TypeError, ValueError):
+        raise ValueError(f"{plugin}: specular_reflectivity and diffuse_reflectivity must be numbers "
+                         "to form eps = 1 - rho_spec - rho_diff (eq. 3.8)") from None
+    return closure_emissivity(rho_s, rho_d)

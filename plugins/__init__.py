@@ -6,6 +6,6 @@ registers its plugin with Mitsuba when imported under a spectral variant; use
 importing these modules directly.
 """
 #: module names, in registration order
-PLUGINS: list[str] = ["sandford_robertson", "gaussian_hotspot", "temperature_map", "thermal", "banded_sky"]
+PLUGINS: list[str] = ["sandford_robertson", "gaussian_hotspot", "temperature_map", "thermal", "banded_sky", "target_path"]
 #: the ``type=`` names a Mitsuba XML scene can use
-PLUGIN_NAMES: list[str] = ["sandford_robertson", "gaussian_hotspot", "temperature_map", "thermal", "banded_sky"]
+PLUGIN_NAMES: list[str] = ["sandford_robertson", "gaussian_hotspot", "temperature_map", "thermal", "banded_sky", "target_path"]

@@ -10,6 +10,11 @@
    - |spectrum| or |float|
    - Diffuse reflectivity rho_d(lambda) (dimensionless). (Default: 0.02)
    - |exposed|, |differentiable|
+ * - specular_reflectivity
+   - |float|
+   - Instead of ``emissivity``: rho_spec of the fractional-specularity closure
+     eps = 1 - rho_spec - rho_diff (thesis eq. 3.8).  At b = 0 it is the specular
+     reflectivity at every angle. (Default: unused)
  * - b
    - |float|
    - Grazing-angle parameter, 0..1 (dimensionless). (Default: 0.05)
@@ -77,8 +82,12 @@ def _max_value(tex):
 class SandfordRobertsonBSDF(mi.BSDF):
     def __init__(self, props):
         mi.BSDF.__init__(self, props)
-        self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if ("emissivity" in props) \
-            else mi.load_dict({"type": "uniform", "value": 0.11})
+        eps_closure = sr.emissivity_from_props(props, "sandford_robertson", 0.02)
+        if eps_closure is not None:
+            self.m_eps = mi.load_dict({"type": "uniform", "value": eps_closure})
+        else:
+            self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if ("emissivity" in props) \
+                else mi.load_dict({"type": "uniform", "value": 0.11})
         self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if ("diffuse_reflectivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 0.02})
         self.m_b = mi.Float(float(props.get("b", 0.05)))

@@ -12,6 +12,10 @@
    - Hemispherical emissivity eps(lambda), the same parameter as the
      :monosp:`sandford_robertson` BSDF's. (Default: 1)
    - |exposed|, |differentiable|
+ * - specular_reflectivity, diffuse_reflectivity
+   - |float|
+   - Instead of ``emissivity``: eps = 1 - rho_spec - rho_diff (thesis eq. 3.8), the
+     same closure the :monosp:`sandford_robertson` BSDF accepts. (Default: unused)
  * - b
    - |float|
    - Sandford-Robertson grazing parameter, 0..1, the same as the BSDF's. (Default: 0)
@@ -79,8 +83,12 @@ class ThermalEmitter(mi.Emitter):
             self.m_temperature, self.m_t_const = None, mi.Float(300.0)
         if self.m_t_const is not None and scalar(self.m_t_const) < 0:
             raise ValueError(f"thermal: temperature must be >= 0 K, got {scalar(self.m_t_const)}")
-        self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if ("emissivity" in props) \
-            else mi.load_dict({"type": "uniform", "value": 1.0})
+        eps_closure = sr.emissivity_from_props(props, "thermal", 0.0)
+        if eps_closure is not None:
+            self.m_eps = mi.load_dict({"type": "uniform", "value": eps_closure})
+        else:
+            self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if ("emissivity" in props) \
+                else mi.load_dict({"type": "uniform", "value": 1.0})
         self.m_b = mi.Float(float(props.get("b", 0.0)))
         self.m_lmin = float(props.get("wavelength_min", 1000.0))
         self.m_lmax = float(props.get("wavelength_max", 15000.0))

@@ -1,0 +1,378 @@
+"""Render a scene to at-aperture spectral radiance in a spectral EXR (scene -> render stage).
+
+For each wavelength bin k of the band [lo, hi] (K equal bins), the render records
+
+    S0_k = tau_k * L_target,k + alpha L_path,target,k + (1 - alpha) L_path,space,k   [W/(m^2 sr nm)]
+
+per pixel, where alpha is the pixel's geometric coverage by the target and the
+target term is split by source into the layers ``emission``, ``diffuse`` and
+``specular`` (each already attenuated by the atmosphere, so the four layers sum
+to S0).  ``tau L`` is rendered exactly: the film channel of bin k has the
+spectral response w_k(lambda) tau_atm(lambda), so the product is integrated
+per wavelength, not as a product of bin means.
+
+Bin responses w_k: unit boxes of width Delta = (hi - lo)/K whose edges are
+linear ramps +-Delta/(2 M) wide (M = 32 sub-intervals per bin), a partition of
+unity over the band (sum_k w_k = 1), so that every bin's film has the same
+structure and **one kernel compile per pass serves all bins**.  Bin values are
+means over w_k: S0_k = int w_k S0 dlambda / int w_k dlambda.
+
+Passes (each a :monosp:`target_path` render of the target only; the background
+is analytic path radiance):
+- ``emission``  -- first-hit self-emission (max_depth 1, cheap);
+- ``diffuse``   -- background reflected by the diffuse lobes;
+- ``specular``  -- background reflected by the glossy/delta lobes;
+- ``coverage``  -- alpha, once for all bins.
+Work the scene does not need is skipped: no specular pass when no BSDF has a
+specular lobe (rho_spec = 0 at b = 0), no diffuse pass when rho_diff = 0, no
+reflection passes when the environment is black in the band and the target is a
+single convex mesh, and only the crop window around the target (plus a
+2-FPA-pixel margin) is rendered.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import atmosphere as atm_mod
+from .scene import SceneError, SceneInfo, scene_info
+from .spectral_exr import SpectralImage
+
+SUB_PER_BIN = 32
+DEFAULT_BINS = 16
+_MAX_SAMPLES_PER_LAUNCH = 1 << 24
+
+
+class RenderError(ValueError):
+    """Bad render input (one line naming the problem)."""
+
+
+# --------------------------------------------------------------------------- bins
+@dataclass(frozen=True)
+class Bins:
+    """K equal wavelength bins over [lo_m, hi_m] with trapezoid-edged responses (see module doc).
+
+    grid_m: (K*M+1,) wavelengths [m] of the piecewise-linear responses; weights: (K, K*M+1)."""
+
+    lo_m: float
+    hi_m: float
+    k: int
+    m: int = SUB_PER_BIN
+
+    @property
+    def width_m(self) -> float:
+        return (self.hi_m - self.lo_m) / self.k
+
+    @property
+    def edges_m(self) -> np.ndarray:
+        return np.linspace(self.lo_m, self.hi_m, self.k + 1)
+
+    @property
+    def centers_m(self) -> np.ndarray:
+        e = self.edges_m
+        return 0.5 * (e[1:] + e[:-1])
+
+    @property
+    def grid_m(self) -> np.ndarray:
+        return np.linspace(self.lo_m, self.hi_m, self.k * self.m + 1)
+
+    @property
+    def weights(self) -> np.ndarray:
+        K, M = self.k, self.m
+        w = np.zeros((K, K * M + 1))
+        for i in range(K):
+            w[i, i * M:(i + 1) * M + 1] = 1.0
+            if i > 0:
+                w[i, i * M] = 0.5
+            if i < K - 1:
+                w[i, (i + 1) * M] = 0.5
+        return w
+
+    def mean(self, fn, n_sub: int = 8) -> np.ndarray:
+        """Bin means int w_k f / int w_k of a function f(lambda [m]) (vectorised), with the
+        piecewise-linear responses integrated exactly on a grid refined n_sub times."""
+        g = self.grid_m
+        fine = np.linspace(self.lo_m, self.hi_m, (len(g) - 1) * n_sub + 1)
+        f = np.asarray(fn(fine), float)
+        out = np.empty(self.k)
+        for i, w in enumerate(self.weights):
+            wf = np.interp(fine, g, w)
+            out[i] = np.trapezoid(wf * f, fine) / np.trapezoid(wf, fine)
+        return out
+
+
+# --------------------------------------------------------------------------- helpers
+def _mi():
+    import mitsuba_ir  # noqa: F401  (libLLVM + plugins)
+    import mitsuba as mi
+
+    return mi
+
+
+def default_variant() -> str:
+    """``cuda_ad_spectral`` where Dr.Jit has a CUDA device, else ``llvm_ad_spectral``."""
+    import drjit as dr
+
+    try:
+        if dr.has_backend(dr.JitBackend.CUDA):
+            return "cuda_ad_spectral"
+    except Exception:
+        pass
+    return "llvm_ad_spectral"
+
+
+def _sensor_transform(mi, sensor):
+    m = np.array(sensor.world_transform().matrix)
+    if m.ndim == 3:
+        m = m[..., 0]
+    return mi.ScalarTransform4f(m)
+
+
+def _make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
+    film = {"type": "specfilm", "width": size, "height": size, "rfilter": {"type": "box"},
+            "component_format": "float32",
+            "bin": {"type": "regular", "wavelength_min": float(srf_nm[0]), "wavelength_max": float(srf_nm[-1]),
+                    "values": ", ".join(f"{v:.9g}" for v in srf_vals)}}
+    if crop is not None:
+        film.update(crop_offset_x=crop[0], crop_offset_y=crop[1], crop_width=crop[2], crop_height=crop[3])
+    return mi.load_dict({"type": "orthographic", "to_world": base, "near_clip": near, "far_clip": far,
+                         "sampler": {"type": "independent", "sample_count": spp}, "film": film})
+
+
+def _render(mi, scene, sensor, integrator, spp, seed):
+    """Render, splitting spp so that no launch exceeds 2^24 samples; returns (H, W) float64."""
+    film = sensor.film()
+    px = int(np.prod(film.crop_size()))
+    per = max(1, min(spp, _MAX_SAMPLES_PER_LAUNCH // max(px, 1)))
+    acc, done, i = None, 0, 0
+    while done < spp:
+        n = min(per, spp - done)
+        img = np.array(mi.render(scene, sensor=sensor, integrator=integrator, spp=n, seed=seed * 1000 + i),
+                       dtype=np.float64)[..., 0]
+        acc = img * n if acc is None else acc + img * n
+        done += n
+        i += 1
+    return acc / spp
+
+
+def _env_is_black(mi, scene, lo_nm, hi_nm) -> bool:
+    import drjit as dr
+
+    env = scene.environment()
+    if env is None:
+        return True
+    n = 4096
+    rng = np.random.default_rng(1)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    si = dr.zeros(mi.SurfaceInteraction3f, n)
+    si.wi = mi.Vector3f(-d[:, 0], -d[:, 1], -d[:, 2])
+    lam = rng.uniform(lo_nm, hi_nm, size=(n, 4))
+    si.wavelengths = mi.Spectrum(*[mi.Float(lam[:, j]) for j in range(4)])
+    return float(np.max(np.array(env.eval(si)))) == 0.0
+
+
+def _single_convex(mi, scene) -> bool:
+    shapes = list(scene.shapes())
+    if len(shapes) != 1 or not shapes[0].is_mesh():
+        return False
+    import trimesh
+
+    s = shapes[0]
+    v = np.array(s.vertex_positions_buffer()).reshape(-1, 3)
+    f = np.array(s.faces_buffer()).reshape(-1, 3)
+    m = trimesh.Trimesh(v, f, process=True)
+    m.merge_vertices()
+    return bool(m.is_convex)
+
+
+def _flags(mi, scene):
+    has_em = has_d = has_s = False
+    for s in scene.shapes():
+        has_em |= s.emitter() is not None
+        b = s.bsdf()
+        if b is not None:
+            fl = b.flags()
+            has_d |= mi.has_flag(fl, mi.BSDFFlags.DiffuseReflection)
+            has_s |= mi.has_flag(fl, mi.BSDFFlags.GlossyReflection) or mi.has_flag(fl, mi.BSDFFlags.DeltaReflection)
+    return has_em, has_d, has_s
+
+
+def _crop_window(cov, margin, size):
+    ys, xs = np.nonzero(cov > 0)
+    if len(xs) == 0:
+        return None
+    x0, x1 = max(xs.min() - margin, 0), min(xs.max() + margin + 1, size)
+    y0, y1 = max(ys.min() - margin, 0), min(ys.max() + margin + 1, size)
+    return (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
+
+
+# --------------------------------------------------------------------------- main entry
+@dataclass
+class RenderResult:
+    path: Path | None
+    image: SpectralImage
+    info: SceneInfo
+    seconds: dict = field(default_factory=dict)
+    passes: list = field(default_factory=list)
+    skipped: dict = field(default_factory=dict)
+    crop: tuple | None = None
+
+
+def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant: str | None = None,
+                 spp: int | None = None, bins: int = DEFAULT_BINS, atmosphere: atm_mod.Atmosphere | None = None,
+                 progress=None, seed: int = 0, max_depth: int | None = None) -> RenderResult:
+    """Render ``xml_path`` to at-aperture spectral radiance; write a spectral EXR to
+    ``out_path`` (if given).  ``overrides``: XML ``<default>`` values (``-D``), as strings
+    or numbers.  ``spp`` overrides the scene's; ``bins`` = K; ``atmosphere`` overrides
+    the scene's ``atmosphere`` default.  ``progress(advance, description)`` is called
+    after each pass and bin.  Returns a :class:`RenderResult`."""
+    t_start = time.perf_counter()
+    xml_path = Path(xml_path)
+    if not xml_path.is_file():
+        raise RenderError(f"scene file not found: {xml_path}")
+    overrides = {k: str(v) for k, v in (overrides or {}).items()}
+    if spp is not None:
+        if int(spp) < 1:
+            raise RenderError(f"spp must be >= 1, got {spp}")
+        overrides["spp"] = str(int(spp))
+    if int(bins) < 1:
+        raise RenderError(f"bins must be >= 1, got {bins}")
+    info = scene_info(xml_path, overrides)
+    if atmosphere is None:
+        spec = info.atmosphere
+        atmosphere = atm_mod.default(spec) if spec in atm_mod.AEROSOL_TAGS else \
+            atm_mod.from_csv_dir(spec, overrides.get("atmosphere_tag", read_tag(xml_path)))
+    B = Bins(info.lo_m, info.hi_m, int(bins))
+    mi = _mi()
+    mi.set_variant(variant or default_variant())
+    try:
+        scene = mi.load_file(str(xml_path), **overrides)
+    except Exception as exc:
+        msg = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
+        raise RenderError(f"{xml_path}: {msg}") from None
+    import mitsuba_ir
+
+    mitsuba_ir.attach_scene(scene)
+    sensor0 = scene.sensors()[0]
+    base = _sensor_transform(mi, sensor0)
+    size = info.film_size
+    depth = int(max_depth if max_depth is not None else float(read_default(xml_path, overrides, "max_depth", 3)))
+    near, far = 0.5, 1e4
+    grid_nm = B.grid_m * 1e9
+    tau_grid = atmosphere.transmittance(B.grid_m)
+    W = B.weights
+    delta_nm = B.width_m * 1e9
+    t_load = time.perf_counter()
+
+    def tick(desc):
+        if progress is not None:
+            progress(1, desc)
+
+    # coverage: a 1-spp probe of the full film finds the crop window, then alpha in the crop
+    cov_int = mi.load_dict({"type": "target_path", "mode": "coverage"})
+    probe = _make_sensor(mi, base, size, None, grid_nm, W[0], 1, near, far)
+    cov_probe = _render(mi, scene, probe, cov_int, 1, seed)
+    margin = int(max(2, math.ceil(2 * info.oversampling)))
+    crop = _crop_window(cov_probe, margin, size)
+    passes, skipped = [], {}
+    emis = diff = spec = None
+    alpha_c = None
+    if crop is not None:
+        cs = _make_sensor(mi, base, size, crop, grid_nm, W[0], info.spp, near, far)
+        alpha_c = np.clip(_render(mi, scene, cs, cov_int, max(4 * info.spp, 64), seed + 1) /
+                          (np.trapezoid(W[0], grid_nm)), 0.0, 1.0)
+        passes.append("coverage")
+        tick("coverage")
+        has_em, has_d, has_s = _flags(mi, scene)
+        black = _env_is_black(mi, scene, grid_nm[0], grid_nm[-1])
+        refl_ok = not (black and _single_convex(mi, scene))
+        plan = [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
+                ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
+                 "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
+                ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
+                 "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
+        out = {}
+        for name, props, run, why in plan:
+            if not run:
+                skipped[name] = why
+                for _ in range(B.k):
+                    tick(f"{name} (skipped)")
+                continue
+            integ = mi.load_dict({"type": "target_path", **props})
+            cube = np.empty((B.k, crop[3], crop[2]))
+            for k in range(B.k):
+                s = _make_sensor(mi, base, size, crop, grid_nm, W[k] * tau_grid, info.spp, near, far)
+                cube[k] = _render(mi, scene, s, integ, info.spp, seed + 17 * (k + 1) + len(passes) * 1009) / delta_nm
+                tick(f"{name} bin {k + 1}/{B.k}")
+            out[name] = cube
+            passes.append(name)
+        emis, diff, spec = out.get("emission"), out.get("diffuse"), out.get("specular")
+    else:
+        skipped["all"] = "target not in the field of view"
+    t_render = time.perf_counter()
+
+    # composite
+    lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
+    lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
+    tau_b = B.mean(atmosphere.transmittance)
+    alpha = np.zeros((size, size))
+    layers = {n: np.zeros((B.k, size, size)) for n in ("emission", "diffuse", "specular")}
+    if crop is not None:
+        x0, y0, w, h = crop
+        alpha[y0:y0 + h, x0:x0 + w] = alpha_c
+        for n, c in (("emission", emis), ("diffuse", diff), ("specular", spec)):
+            if c is not None:
+                layers[n][:, y0:y0 + h, x0:x0 + w] = c
+    path_layer = alpha[None] * lp_t[:, None, None] + (1 - alpha[None]) * lp_s[:, None, None]
+    total = layers["emission"] + layers["diffuse"] + layers["specular"] + path_layer
+    attrs = {
+        "mitsubaIR.band": info.band, "mitsubaIR.bandLo_m": f"{info.lo_m:.9g}", "mitsubaIR.bandHi_m": f"{info.hi_m:.9g}",
+        "mitsubaIR.bins": int(B.k), "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
+        "mitsubaIR.binResponse": f"trapezoid boxes, ramps +-width/{2 * B.m}, partition of unity",
+        "mitsubaIR.range_m": float(info.range_m), "mitsubaIR.focalLength_m": float(info.focal_length_m),
+        "mitsubaIR.fpaPixelPitch_m": float(info.pixel_pitch_m), "mitsubaIR.fpaPixels": int(info.fpa_pixels),
+        "mitsubaIR.oversampling": float(info.oversampling),
+        "mitsubaIR.imagePlanePixel_m": float(info.pixel_pitch_m / info.oversampling),
+        "mitsubaIR.objectPlanePixel_m": float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
+        "mitsubaIR.spp": int(info.spp), "mitsubaIR.variant": mi.variant(),
+        "mitsubaIR.tauAtm": list(tau_b), "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(lp_t),
+        "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(lp_s),
+        "mitsubaIR.atmosphere": atmosphere.source, "mitsubaIR.scene": str(xml_path.name),
+        "mitsubaIR.layers": "S0 = emission + diffuse + specular + alpha*pathTarget + (1-alpha)*pathSpace; "
+                            "target layers are at-aperture (x tau_atm)",
+        "mitsubaIR.passes": ",".join(passes), "mitsubaIR.crop": list(crop) if crop else [0, 0, 0, 0],
+    }
+    img = SpectralImage(B.centers_m, {"": total.astype(np.float32),
+                                      **{n: v.astype(np.float32) for n, v in layers.items()}},
+                        {"A": alpha.astype(np.float32)}, attrs)
+    path = img.write(out_path) if out_path is not None else None
+    t_end = time.perf_counter()
+    return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,
+                                          "write": t_end - t_render, "total": t_end - t_start},
+                        passes, skipped, crop)
+
+
+def read_default(xml_path, overrides, name, fallback):
+    from .scene import read_defaults
+
+    d = {**read_defaults(xml_path), **(overrides or {})}
+    return d.get(name, fallback)
+
+
+def read_tag(xml_path):
+    from .scene import read_defaults
+
+    return read_defaults(xml_path).get("atmosphere_tag", "")
+
+
+def n_steps(bins: int) -> int:
+    """Progress steps of one render: coverage + 3 passes x bins."""
+    return 1 + 3 * bins
+
+
+__all__ = ["Bins", "render_scene", "RenderResult", "RenderError", "SceneError", "default_variant", "n_steps"]

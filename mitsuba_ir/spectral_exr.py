@@ -1,0 +1,125 @@
+"""Spectral OpenEXR files in the layout of Fichet, Pacanowski and Wilkie (JCGT 10(3), 2021).
+
+Emissive channels are named ``S0.<wavelength>nm`` with a comma as the decimal
+separator (``S0.3425,000000nm``); other layers prefix the same names
+(``emission.S0.3425,000000nm``).  The header carries
+``spectralLayoutVersion = "1.0"`` and ``emissiveUnits``.  Files are read and
+written with the ``OpenEXR`` package, which keeps channel names whole
+(``mi.Bitmap`` splits them at the last dot).
+
+:class:`SpectralImage` holds wavelengths in **metres** (SI); names carry nm.
+Writing goes to a temporary file that is renamed at the end, so a failure never
+leaves a half-written EXR.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+EMISSIVE_UNITS = "W.m^-2.sr^-1.nm^-1"
+_CH_RE = re.compile(r"^(?:(?P<layer>.+)\.)?S0\.(?P<int>\d+),(?P<frac>\d+)nm$")
+
+
+class SpectralExrError(ValueError):
+    """A file that is not a spectral EXR of this layout (message names the file)."""
+
+
+def channel_name(wavelength_m: float, layer: str | None = None) -> str:
+    """``[layer.]S0.<nm with comma, 6 decimals>nm`` for a wavelength in metres."""
+    s = f"{wavelength_m * 1e9:.6f}".replace(".", ",")
+    return (f"{layer}." if layer else "") + f"S0.{s}nm"
+
+
+def parse_channel(name: str):
+    """(layer or None, wavelength [m]) of a spectral channel name, or None if not spectral."""
+    m = _CH_RE.match(name)
+    if not m:
+        return None
+    return m.group("layer"), float(f"{m.group('int')}.{m.group('frac')}") * 1e-9
+
+
+@dataclass
+class SpectralImage:
+    """Spectral layers on one pixel grid.
+
+    wavelength_m: bin centres [m] (K,); layers: {name: (K, H, W) float32 array,
+    radiance W/(m^2 sr nm)}; the main layer is ``""`` (channels ``S0.*``);
+    extra: {name: (H, W)} single channels (e.g. ``"A"`` coverage); attrs: header."""
+
+    wavelength_m: np.ndarray
+    layers: dict
+    extra: dict = field(default_factory=dict)
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def radiance(self) -> np.ndarray:
+        """Main layer, (K, H, W), W/(m^2 sr nm)."""
+        return self.layers[""]
+
+    def write(self, path) -> Path:
+        import OpenEXR
+
+        path = Path(path)
+        K = len(self.wavelength_m)
+        chans = {}
+        for lname, cube in self.layers.items():
+            cube = np.asarray(cube, np.float32)
+            if cube.shape[0] != K:
+                raise SpectralExrError(f"layer {lname!r} has {cube.shape[0]} bins, need {K}")
+            for k, lam in enumerate(self.wavelength_m):
+                chans[channel_name(lam, lname or None)] = np.ascontiguousarray(cube[k])
+        for n, img in self.extra.items():
+            chans[n] = np.ascontiguousarray(np.asarray(img, np.float32))
+        hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+               "spectralLayoutVersion": "1.0", "emissiveUnits": EMISSIVE_UNITS}
+        for k, v in self.attrs.items():
+            hdr[k] = np.asarray(v, np.float32) if isinstance(v, (list, tuple, np.ndarray)) else v
+        tmp = path.with_name(path.name + ".part.exr")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            OpenEXR.File(hdr, chans).write(str(tmp))
+            tmp.replace(path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return path
+
+
+def read(path) -> SpectralImage:
+    """Read a spectral EXR written in this layout (any layers)."""
+    import OpenEXR
+
+    path = Path(path)
+    if not path.is_file():
+        raise SpectralExrError(f"{path}: no such file")
+    try:
+        f = OpenEXR.File(str(path))
+    except Exception as exc:
+        raise SpectralExrError(f"{path}: not an OpenEXR file ({exc})") from None
+    hdr = dict(f.header())
+    if hdr.get("spectralLayoutVersion") is None:
+        raise SpectralExrError(f"{path}: no spectralLayoutVersion attribute; not a spectral EXR")
+    by_layer: dict = {}
+    extra = {}
+    for name, ch in f.channels().items():
+        p = parse_channel(name)
+        if p is None:
+            extra[name] = np.asarray(ch.pixels, np.float32)
+            continue
+        layer, lam = p
+        by_layer.setdefault(layer or "", {})[lam] = np.asarray(ch.pixels, np.float32)
+    if "" not in by_layer:
+        raise SpectralExrError(f"{path}: no S0.<wavelength>nm channels")
+    lams = np.array(sorted(by_layer[""]))
+    layers = {}
+    for lname, d in by_layer.items():
+        if sorted(d) != list(lams):
+            raise SpectralExrError(f"{path}: layer {lname!r} has different wavelengths from S0")
+        layers[lname] = np.stack([d[l] for l in lams])
+    skip = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+            "screenWindowCenter", "screenWindowWidth", "type"}
+    attrs = {k: v for k, v in hdr.items() if k not in skip}
+    return SpectralImage(lams, layers, extra, attrs)
