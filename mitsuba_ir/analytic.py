@@ -98,13 +98,31 @@ def profile_at(zenith_deg, profile_zenith_deg, profiles, interpolate: bool = Tru
 
 
 def irradiance(profile_zenith_deg, profiles, normal_zenith_deg: float = 90.0, interpolate: bool = True,
-               edges_deg=None, n: int = 20001) -> np.ndarray:
+               edges_deg=None, nodes: int = 96) -> np.ndarray:
     """Exact irradiance [W/(m^2 m)] on a surface whose normal is ``normal_zenith_deg`` from the
-    zenith, under the azimuthally symmetric sky of :func:`profile_at` (radiance per m)."""
-    z = np.linspace(0.0, math.pi, n)
-    K = _azimuth_kernel(z, math.radians(normal_zenith_deg)) * np.sin(z)
+    zenith, under the azimuthally symmetric sky of :func:`profile_at` (radiance per m).
+
+    Gauss-Legendre quadrature on each piece between the profile angles / band edges and the
+    kinks of the azimuth kernel (where the surface's horizon crosses the zenith circle), so
+    steps and kinks sit on piece boundaries (relative error < 1e-9)."""
+    tilt = math.radians(normal_zenith_deg)
+    brk = {0.0, math.pi}
+    brk.update(math.radians(float(z)) for z in (profile_zenith_deg if interpolate else
+                                                  (edges_deg if edges_deg is not None else THESIS_EDGES_DEG)))
+    for k in (math.pi / 2 - tilt, math.pi / 2 + tilt, tilt - math.pi / 2, 3 * math.pi / 2 - tilt):
+        if 0 < k < math.pi:
+            brk.add(k)
+    brk = sorted(brk)
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    zs, ws = [], []
+    for a, b in zip(brk, brk[1:]):
+        if b - a > 1e-15:
+            zs.append(0.5 * (b - a) * x + 0.5 * (a + b))
+            ws.append(0.5 * (b - a) * w)
+    z, wq = np.concatenate(zs), np.concatenate(ws)
+    K = _azimuth_kernel(z, tilt) * np.sin(z)
     L = profile_at(np.degrees(z), profile_zenith_deg, profiles, interpolate, edges_deg)
-    return np.trapezoid(K[:, None] * L, z, axis=0)
+    return np.tensordot(wq * K, L, axes=1)
 
 
 def thesis_background_irradiance(band_radiances) -> np.ndarray:

@@ -1,8 +1,11 @@
-"""Command-line interface: ``mitsuba-ir demo`` (more subcommands in later stages).
+"""Command-line interface: ``mitsuba-ir demo``, ``mitsuba-ir render``.
 
 Bad input is reported in one line naming what is wrong, with exit status 2.
 """
 from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
 
 import typer
 from rich.console import Console
@@ -68,13 +71,96 @@ def demo() -> None:
     console.print(r)
 
 
+class CliError(Exception):
+    """Bad input: printed as one line, exit status 2."""
+
+
+def _parse_defines(defines) -> dict:
+    out = {}
+    for d in defines or []:
+        if "=" not in d or not d.split("=", 1)[0].strip():
+            raise CliError(f"-D expects name=value, got {d!r}")
+        k, v = d.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _progress():
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=console, transient=False)
+
+
+def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bins=16, mesh=None, label=None):
+    """Render one scene with a progress bar; returns the RenderResult."""
+    import tempfile
+
+    from .geometry import GeometryError, load_mesh, write_ply
+    from .render import n_steps, render_scene
+
+    from .scene import scene_info
+
+    if out.suffix.lower() != ".exr":
+        raise CliError(f"output must end in .exr, got {out}")
+    if not Path(scene).is_file():
+        raise CliError(f"scene file not found: {scene}")
+    if bins < 1:
+        raise CliError(f"--bins must be >= 1, got {bins}")
+    scene_info(scene, defines)  # validates the defaults before any work
+    with tempfile.TemporaryDirectory() as tmp:
+        if mesh is not None:
+            try:
+                defines = {**defines, "mesh": str(write_ply(load_mesh(mesh), Path(tmp) / "user_mesh.ply"))}
+            except GeometryError as exc:
+                raise CliError(str(exc)) from None
+        with _progress() as prog:
+            task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins))
+            res = render_scene(scene, out, defines, variant=variant, spp=spp, bins=bins,
+                               progress=lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}"))
+    return res
+
+
+@app.command()
+def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene (e.g. scenes/detec_mwir.xml)"),
+           out: Path = typer.Option(..., "-o", "--output", help="output spectral EXR"),
+           define: Optional[List[str]] = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
+           variant: Optional[str] = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, else llvm_ad_spectral)"),
+           spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
+           bins: int = typer.Option(16, help="wavelength bins over the band"),
+           mesh: Optional[Path] = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)")) -> None:
+    """Render a scene to at-aperture spectral radiance, W/(m^2 sr nm), as a spectral EXR."""
+    res = run_render(scene, out, _parse_defines(define), variant, spp, bins, mesh)
+    console.print(f"wrote {res.path}  ({res.info.band}, {bins} bins, {res.info.film_size}^2 px, "
+                  f"passes {', '.join(res.passes)}; skipped {res.skipped or 'none'}; {res.seconds['total']:.1f} s)")
+
+
 def main() -> None:
     try:
         import mitsuba_ir  # noqa: F401  (sets up libLLVM, registers plugins)
     except Exception as exc:  # one clear line, exit 2
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
         raise SystemExit(2)
-    app()
+    from .atmosphere import AtmosphereError
+    from .geometry import GeometryError
+    from .render import RenderError
+    from .scene import SceneError
+    from .spectral_exr import SpectralExrError
+
+    try:
+        app(standalone_mode=False)
+    except (CliError, RenderError, SceneError, AtmosphereError, GeometryError, SpectralExrError, ValueError) as exc:
+        typer.echo(f"mitsuba-ir: error: {exc}", err=True)
+        raise SystemExit(2)
+    except Exception as exc:  # click usage errors
+        import click
+
+        if isinstance(exc, click.exceptions.Abort):
+            raise SystemExit(1)
+        if isinstance(exc, click.ClickException):
+            typer.echo(f"mitsuba-ir: error: {exc.format_message()}", err=True)
+            raise SystemExit(2)
+        raise
 
 
 if __name__ == "__main__":

@@ -82,8 +82,12 @@ def cylinder(radius_m: float = 0.5, length_m: float = 3.0, segments: int = 256, 
     return mesh
 
 
-def load_mesh(path):
-    """Load a user mesh (OBJ/PLY/STL/... anything trimesh reads) as one ``trimesh.Trimesh``, metres."""
+def load_mesh(path, smooth: bool = False):
+    """Load a user mesh (OBJ/PLY/STL/... anything trimesh reads) as one ``trimesh.Trimesh``, metres.
+
+    ``smooth=False`` (default) unmerges the vertices so every triangle carries its own
+    (flat) normal: trimesh would otherwise average normals across sharp edges (a box
+    would shade like a sphere).  ``smooth=True`` keeps shared vertices and averaged normals."""
     import trimesh
 
     p = Path(path)
@@ -95,6 +99,8 @@ def load_mesh(path):
         raise GeometryError(f"{p}: trimesh cannot read it ({exc})") from None
     if len(m.faces) == 0:
         raise GeometryError(f"{p}: mesh has no faces")
+    if not smooth:
+        m.unmerge_vertices()
     return m
 
 

@@ -17,7 +17,7 @@ Exposed defaults (all SI except where Mitsuba's units are named):
 ``b``, ``e`` (dimensionless, eq. 3.8 closure eps = 1 - rho_spec - rho_diff);
 ``sigma`` [m]; ``spp``; ``max_depth``; ``film_size`` [render pixels];
 ``fpa_pixels``; ``range_m``; ``focal_length_m``; ``pixel_pitch_m``;
-``band_lo_nm``, ``band_hi_nm`` [nm]; ``atmosphere`` (``maritime23`` or ``none``,
+``band_lo_nm``, ``band_hi_nm`` [nm]; ``mesh`` (PLY file, relative to the scene); ``atmosphere`` (``maritime23`` or ``none``,
 or a directory of CSV tables with ``atmosphere_tag``).
 """
 from __future__ import annotations
@@ -108,7 +108,7 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         ("range_m", sc.target_distance_m), ("focal_length_m", sc.focal_length_m),
         ("pixel_pitch_m", sc.pixel_pitch_m), ("elevation_deg", sc.elevation_deg),
         ("band", cfg.band), ("band_lo_nm", band.lo_m * 1e9), ("band_hi_nm", band.hi_m * 1e9),
-        ("atmosphere", cfg.aerosol),
+        ("atmosphere", cfg.aerosol), ("mesh", cfg.mesh_file),
     ]
     root.remove(root[0])
     for k, v in defaults:
@@ -145,7 +145,7 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         ET.SubElement(sp, "string", name="values", value=", ".join(_fmt(x) for x in row))
 
     shape = ET.SubElement(root, "shape", type="ply", id="target")
-    ET.SubElement(shape, "string", name="filename", value=cfg.mesh_file)
+    ET.SubElement(shape, "string", name="filename", value="$mesh")
     ET.SubElement(shape, "boolean", name="face_normals", value="false")
     bsdf = ET.SubElement(shape, "bsdf", type="sandford_robertson")
     em = ET.SubElement(shape, "emitter", type="thermal")

@@ -20,6 +20,7 @@
   <default name="band_lo_nm" value="8500" />
   <default name="band_hi_nm" value="12000" />
   <default name="atmosphere" value="maritime23" />
+  <default name="mesh" value="data/missile.ply" />
   <integrator type="path">
     <integer name="max_depth" value="$max_depth" />
     <boolean name="hide_emitters" value="true" />
@@ -75,7 +76,7 @@
     </spectrum>
   </emitter>
   <shape type="ply" id="target">
-    <string name="filename" value="data/missile.ply" />
+    <string name="filename" value="$mesh" />
     <boolean name="face_normals" value="false" />
     <bsdf type="sandford_robertson">
       <float name="specular_reflectivity" value="$rho_spec" />

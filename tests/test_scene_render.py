@@ -1,0 +1,345 @@
+"""Issue 4: geometry, atmosphere, spectral EXR, analytic forms, and render regressions against them."""
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mitsuba_ir import analytic as an
+from mitsuba_ir import atmosphere as am
+from mitsuba_ir import geometry as geo
+from mitsuba_ir.render import Bins, render_scene
+from mitsuba_ir.scene import DetecConfig, build_xml, scene_info
+from mitsuba_ir.spectral_exr import SpectralImage, channel_name, parse_channel, read
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = ROOT / "scenes"
+EL = 61.6501055
+
+
+# --------------------------------------------------------------------------- geometry
+def test_faceting_tolerance_and_mesh_area():
+    n = geo.segments_for_tolerance(1e-4)
+    assert geo.faceting_error(n) <= 1e-4 < geo.faceting_error(n - 1)
+    m = geo.cylinder(0.5, 3.0, 256)
+    # N-gon prism: side area N * chord * L, caps N/2 r^2 sin(2 pi/N)
+    chord = 2 * 0.5 * math.sin(math.pi / 256)
+    exact = 256 * chord * 3.0 + 2 * 0.5 * 256 * 0.25 * math.sin(2 * math.pi / 256)
+    assert m.area == pytest.approx(exact, rel=1e-9)
+    assert abs(m.area / (2 * math.pi * 0.5 * 3 + 2 * math.pi * 0.25) - 1) < 1e-4
+    assert m.visual.uv.min() >= 0 and m.visual.uv.max() <= 1
+
+
+def test_shipped_mesh_is_the_generated_one(tmp_path):
+    import trimesh
+
+    m = trimesh.load(SCENES / "data" / "missile.ply", process=False)
+    assert len(m.faces) == 4 * 256
+    r = np.hypot(m.vertices[:, 0], m.vertices[:, 1])
+    side = np.abs(np.abs(m.vertices[:, 2]) - 1.5) < 1e-6
+    assert np.allclose(r[side & (r > 0.1)], 0.5, atol=1e-6)
+    # one flat face looks straight at the observer (-Y): its centre is at azimuth -90 deg
+    az = np.degrees(np.arctan2(m.vertices[side & (r > 0.1), 1], m.vertices[side & (r > 0.1), 0]))
+    assert np.min(np.abs(((az + 90 + 180) % 360) - 180)) == pytest.approx(180 / 256, abs=1e-4)
+
+
+def test_shipped_scenes_match_the_generator():
+    for band in ("mwir", "lwir"):
+        assert (SCENES / f"detec_{band}.xml").read_text() == build_xml(DetecConfig(band=band)), \
+            f"scenes/detec_{band}.xml is stale: run mitsuba_ir.scene.write_scene_files()"
+
+
+def test_projected_area_formula_vs_rendered_coverage_free():
+    # projected area of a cylinder from above equals the cap; from the side 2 r L
+    assert geo.projected_area_cylinder(0.5, 3, math.pi / 2) == pytest.approx(math.pi * 0.25)
+    assert geo.projected_area_cylinder(0.5, 3, 0.0) == pytest.approx(3.0)
+
+
+# --------------------------------------------------------------------------- atmosphere
+def test_default_atmosphere_band_means_and_units():
+    a = am.default()
+    assert a.band_mean("tau", 3.4e-6, 4.2e-6) == pytest.approx(0.618, abs=5e-4)
+    assert a.band_mean("tau", 8.5e-6, 12e-6) == pytest.approx(0.617, abs=5e-4)
+    # README: earthshine peak 8.6e-4 W/(cm^2 sr um) near 10.2 um -> SI x 1e10
+    k = a.incident_zenith_deg.index(180.0)
+    assert a.incident[k].max() == pytest.approx(8.6e-4 * 1e10, rel=0.01)
+    assert a.wavelength_m[0] == pytest.approx(2.994e-6, rel=1e-3)
+
+
+def test_per_wavenumber_column_agrees_with_per_um_column():
+    # read_table cross-checks two units of one quantity; the shipped file has both
+    lam, t = am.read_table(am.data_dir() / "obs_to_target_ihaze4_vis23.csv")
+    assert "path_radiance" in t and np.all(t["path_radiance"] > 0)
+
+
+def test_csv_with_wavelength_axis_and_si_units(tmp_path):
+    a = am.default()
+    lam_um = a.wavelength_m * 1e6
+    p = tmp_path / "t.csv"
+    rows = ["wavelength_um,transmittance,path_radiance_W_m-2_sr-1_um-1"]
+    rows += [f"{l:.9g},{t:.9g},{r * 1e-6:.9g}" for l, t, r in zip(lam_um[::-1], a.tau[::-1], a.path_target[::-1])]
+    p.write_text("\n".join(rows))
+    lam, d = am.read_table(p)
+    assert np.allclose(lam, a.wavelength_m, rtol=1e-8)
+    assert np.allclose(d["path_radiance"], a.path_target, rtol=1e-6)
+
+
+def test_bad_csv_names_the_problem(tmp_path):
+    p = tmp_path / "bad.csv"
+    p.write_text("freq,transmittance\n1,2\n3,4\n")
+    with pytest.raises(am.AtmosphereError, match="spectral axis"):
+        am.read_table(p)
+    p.write_text("wavelength_um,transmittance\n1,0.5\n2,x\n")
+    with pytest.raises(am.AtmosphereError, match="non-numeric"):
+        am.read_table(p)
+
+
+def test_tape7_reader_round_trip(tmp_path):
+    a = am.default()
+    nu = 1e-2 / a.wavelength_m  # cm^-1
+    rad_cm = a.path_target / 1e4 * 100 / nu**2 / 1e4  # W/(m^2 sr m) -> W/(cm^2 sr cm^-1)
+    # check the inverse by the thesis eq. 3.18: L_lambda[W/(cm2 sr um)] = 1e-4 nu^2 L_nu
+    assert np.allclose(1e-4 * nu**2 * rad_cm, a.path_target * 1e-10, rtol=1e-12)
+    lines = ["tape7 synthetic (MODTRAN layout)", " FREQ TOT_TRANS PTH_THRML THRML_SCT TOTAL_RAD",
+             " CM-1 TRANS W/CM2-SR-CM-1 W/CM2-SR-CM-1 W/CM2-SR-CM-1"]
+    lines += [f" {n:9.2f} {t:.6e} {r:.6e} 0.0 {r:.6e}" for n, t, r in zip(nu, a.tau, rad_cm)]
+    lines.append(" -9999.")
+    p = tmp_path / "tape7"
+    p.write_text("\n".join(lines))
+    lam, d = am.read_tape7(p)
+    assert np.allclose(lam, a.wavelength_m, rtol=1e-6)
+    assert np.allclose(d["path_radiance"], a.path_target, rtol=1e-5)
+    assert np.allclose(d["transmittance"], a.tau, rtol=1e-6)
+
+
+def test_lowtran_path_runs_or_is_skipped_with_reason():
+    ok, why = am.lowtran_available()
+    if not ok:
+        with pytest.raises(am.AtmosphereError, match="unavailable"):
+            am.from_lowtran()
+        pytest.skip(f"lowtran path: {why}")
+    a = am.from_lowtran()  # pragma: no cover - needs gfortran
+    ref = am.default("none")
+    assert a.band_mean("tau", 3.4e-6, 4.2e-6) == pytest.approx(ref.band_mean("tau", 3.4e-6, 4.2e-6), abs=0.02)
+
+
+# --------------------------------------------------------------------------- analytic
+def test_band_weights_thesis_exact_and_erratum():
+    t = an.thesis_band_weights()
+    assert np.allclose(t, an.THESIS_WEIGHTS_PRINTED_SR, atol=0.005)  # eq. 3.24's printed values
+    assert t.sum() == pytest.approx(math.pi)
+    # printed eq. 3.23 RHS pi(sin^2 t2 - sin^2 t1) is twice its integral: band 1 would be 0.46
+    assert math.pi * math.sin(math.radians(22.5)) ** 2 == pytest.approx(2 * t[0])
+    v = an.vertical_band_weights()
+    assert np.allclose(v, [0.0391, 0.7854, 1.4925, 0.7854, 0.0391], atol=1e-4)
+    assert v.sum() == pytest.approx(math.pi)
+    # independent quadrature of max(0, n.w) over each zenith band for a horizontal normal
+    z = np.linspace(0, math.pi, 200001)
+    k = 2 * np.sin(z) ** 2  # int max(0, sin z cos phi) dphi * sin z
+    edges = np.radians([0, 22.5, 67.5, 112.5, 157.5, 180])
+    q = [np.trapezoid(np.where((z >= a) & (z <= b), k, 0), z) for a, b in zip(edges, edges[1:])]
+    assert np.allclose(q, v, atol=1e-4)
+
+
+def test_irradiance_general_tilt_matches_closed_forms():
+    one = np.ones((6, 1))
+    pz = (0, 28.4, 45, 90, 135, 180)
+    for tilt in (0.0, 37.0, 90.0, 151.0, 180.0):
+        assert an.irradiance(pz, one, tilt)[0] == pytest.approx(math.pi, rel=1e-6)  # uniform sky: pi L
+    # a sky bright only above the horizon: up-facing sees pi, down-facing 0, vertical pi/2
+    L = np.array([[1.0], [1.0], [1.0], [1.0], [0.0], [0.0]])
+    flat = an.irradiance(pz, L, 90.0, interpolate=False, edges_deg=(10, 30, 60, 90, 150))
+    assert flat[0] == pytest.approx(math.pi / 2, rel=1e-6)
+    assert an.irradiance(pz, L, 0.0, interpolate=False, edges_deg=(10, 30, 60, 90, 150))[0] == pytest.approx(math.pi, rel=1e-9)
+    assert an.irradiance(pz, L, 180.0, interpolate=False, edges_deg=(10, 30, 60, 90, 150))[0] == pytest.approx(0, abs=1e-12)
+    # tilted 60 deg from zenith under the upper-hemisphere sky: (pi/2)(1 + cos 60)
+    assert an.irradiance(pz, L, 60.0, interpolate=False, edges_deg=(10, 30, 60, 90, 150))[0] == \
+        pytest.approx(math.pi / 2 * 1.5, rel=1e-7)
+
+
+def test_specular_direction_and_lens():
+    assert an.specular_zenith_deg(EL, 90.0) == pytest.approx(90 - EL)
+    assert an.specular_zenith_deg(EL, 180.0) == pytest.approx(90 + EL)
+    s_img = an.image_distance(6.0, 15794.0)
+    assert 1 / 6.0 == pytest.approx(1 / 15794.0 + 1 / s_img)
+    assert an.effective_aperture(0.6, 0.2) == pytest.approx(math.pi / 4 * 0.32)
+
+
+# --------------------------------------------------------------------------- spectral EXR
+def test_channel_names_follow_fichet():
+    assert channel_name(3.4e-6) == "S0.3400,000000nm"
+    assert channel_name(3.425e-6, "emission") == "emission.S0.3425,000000nm"
+    assert parse_channel("emission.S0.3425,000000nm") == ("emission", pytest.approx(3.425e-6))
+    assert parse_channel("A") is None
+
+
+def test_exr_round_trip_and_no_partial_file(tmp_path):
+    lam = np.array([3.5e-6, 3.7e-6])
+    cube = np.random.default_rng(0).random((2, 8, 9)).astype(np.float32)
+    img = SpectralImage(lam, {"": cube, "emission": cube * 2}, {"A": cube[0]}, {"mitsubaIR.range_m": 15794.0})
+    p = img.write(tmp_path / "x.exr")
+    back = read(p)
+    assert np.array_equal(back.radiance, cube) and np.array_equal(back.layers["emission"], cube * 2)
+    assert back.attrs["spectralLayoutVersion"] == "1.0" and "nm" in back.attrs["emissiveUnits"]
+    assert back.attrs["mitsubaIR.range_m"] == pytest.approx(15794.0)
+    bad = SpectralImage(lam, {"": cube[:1]})
+    with pytest.raises(ValueError):
+        bad.write(tmp_path / "y.exr")
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["x.exr"]
+
+
+# --------------------------------------------------------------------------- bins
+def test_bins_partition_of_unity_and_means():
+    B = Bins(3.4e-6, 4.2e-6, 8)
+    w = B.weights
+    assert np.allclose(w.sum(0), 1.0)
+    integ = [np.trapezoid(wk, B.grid_m) for wk in w]
+    assert np.allclose(integ, B.width_m, rtol=1e-12)
+    # the mean of a linear function over a symmetric response is its value at the centre
+    m = B.mean(lambda l: 2 * l + 1)
+    assert np.allclose(m[1:-1], 2 * B.centers_m[1:-1] + 1, rtol=1e-12)
+    assert np.sum(B.mean(lambda l: l**3) * B.width_m) == pytest.approx((4.2e-6**4 - 3.4e-6**4) / 4, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- render regressions
+def _uniform_render(band, T, rho_s, rho_d, film=128, spp=512, bins=4, **kw):
+    ov = {"film_size": film, "peak_temperature": T, "body_temperature": T, "rho_spec": rho_s, "rho_diff": rho_d}
+    return render_scene(SCENES / f"detec_{band}.xml", None, ov, spp=spp, bins=bins, **kw)
+
+
+def _surface_reference(atm, B, T, rho_s, rho_d, normal_zenith):
+    zen = atm.incident_zenith_deg
+
+    def f(l):
+        prof = np.array([atm.incident_radiance(l, k) for k in range(len(zen))])
+        E = an.irradiance(zen, prof, normal_zenith)
+        Ls = an.profile_at(an.specular_zenith_deg(EL, normal_zenith), zen, prof)[0]
+        Ls_ = an.lambertian_surface_radiance(l, T, rho_s, rho_d, E, Ls)
+        return an.at_aperture_radiance(l, atm.transmittance(l), Ls_, atm.path_radiance(l, "target")) * 1e-9
+    return B.mean(f)
+
+
+@pytest.fixture(scope="module")
+def mwir_uniform(mi_spectral):
+    return _uniform_render("mwir", 300.0, 0.2, 0.3)
+
+
+@pytest.fixture(scope="module")
+def lwir_uniform(mi_spectral):
+    return _uniform_render("lwir", 300.0, 0.2, 0.3)
+
+
+def _side_and_cap(img):
+    A = img.extra["A"]
+    ys, xs = np.nonzero(A > 0.99999)
+    span = ys.max() - ys.min()
+    side = ys <= ys.min() + int(0.55 * span)
+    cap = ys >= ys.max() - int(0.15 * span)
+    return (ys[side], xs[side]), (ys[cap], xs[cap])
+
+
+@pytest.mark.parametrize("which", ["mwir", "lwir"])
+def test_lambertian_limit_pixels_match_analytic(which, mwir_uniform, lwir_uniform):
+    r = mwir_uniform if which == "mwir" else lwir_uniform
+    T = 300.0
+    img = r.image
+    B = Bins(r.info.lo_m, r.info.hi_m, 4)
+    atm = am.default()
+    (sy, sx), (cy, cx) = _side_and_cap(img)
+    assert len(sy) >= 40
+    side_ref = _surface_reference(atm, B, T, 0.2, 0.3, 90.0)
+    cap_ref = _surface_reference(atm, B, T, 0.2, 0.3, 180.0)
+    side = img.radiance[:, sy, sx].mean(1)
+    assert np.max(np.abs(side / side_ref - 1)) < 1e-3
+    cap = img.radiance[:, cy, cx].mean(1)
+    assert np.max(np.abs(cap / cap_ref - 1)) < 3e-3
+    # the side and the cap differ by much more than the tolerance (the test has teeth)
+    assert np.max(np.abs(side_ref / cap_ref - 1)) > 0.02
+
+
+def test_background_pixels_are_the_space_path_radiance_exactly(mwir_uniform):
+    img = mwir_uniform.image
+    B = Bins(mwir_uniform.info.lo_m, mwir_uniform.info.hi_m, 4)
+    lp = B.mean(lambda l: am.per_nm(am.default().path_radiance(l, "space")))
+    bg = img.extra["A"] == 0
+    assert bg.sum() > 0.9 * bg.size
+    assert np.allclose(img.radiance[:, bg], lp[:, None].astype(np.float32), rtol=1e-6, atol=0)
+
+
+def test_layers_sum_and_image_energy_equals_silhouette_flux(mwir_uniform):
+    r = mwir_uniform
+    img = r.image
+    A = img.extra["A"]
+    atm = am.default()
+    B = Bins(r.info.lo_m, r.info.hi_m, 4)
+    lp_t = B.mean(lambda l: am.per_nm(atm.path_radiance(l, "target")))
+    lp_s = B.mean(lambda l: am.per_nm(atm.path_radiance(l, "space")))
+    parts = img.layers["emission"] + img.layers["diffuse"] + img.layers["specular"]
+    path = A[None] * lp_t[:, None, None] + (1 - A[None]) * lp_s[:, None, None]
+    assert np.allclose(parts + path, img.radiance, rtol=2e-6, atol=1e-12)
+    # energy: sum over pixels of (target radiance) x pixel area = sum over faces of L x projected area
+    px_m = 2 * 8.42346667 / r.info.film_size
+    el = math.radians(EL)
+    a_side = 2 * 0.5 * 3.0 * math.cos(el) * (1 - geo.faceting_error(256) / 2)
+    a_cap = 256 / 2 * 0.25 * math.sin(2 * math.pi / 256) * math.sin(el)
+    assert A.sum() * px_m**2 == pytest.approx(a_side + a_cap, rel=2e-3)
+    tgt_rad = lambda nz: _surface_reference(atm, B, 300.0, 0.2, 0.3, nz) - lp_t  # noqa: E731  (tau L_surface)
+    expected = tgt_rad(90.0) * a_side + tgt_rad(180.0) * a_cap  # W/(sr nm)
+    got = parts.sum(axis=(1, 2)) * px_m**2
+    assert np.allclose(got, expected, rtol=3e-3)
+
+
+def test_skips_work_the_scene_does_not_need(mi_spectral):
+    r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 64, "rho_spec": 0.0}, spp=4, bins=2)
+    assert "specular" in r.skipped and "specular" not in r.passes
+    assert r.crop is not None and r.crop[2] * r.crop[3] < 0.25 * 64 * 64
+    assert np.all(r.image.layers["specular"] == 0)
+
+
+def test_b_positive_blackbody_corner_error_names_b0(mi_spectral):
+    from mitsuba_ir.render import RenderError
+
+    with pytest.raises(RenderError, match="b = 0"):
+        render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 64, "rho_spec": 0.0, "rho_diff": 0.0, "b": 0.05},
+                     spp=1, bins=1)
+
+
+def test_cli_render_writes_exr_and_bad_input_exits_2(tmp_path):
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    out = tmp_path / "m.exr"
+    p = subprocess.run([str(exe), "render", str(SCENES / "detec_lwir.xml"), "-o", str(out), "-D", "film_size=64",
+                        "--spp", "2", "--bins", "2"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    img = read(out)
+    assert img.radiance.shape == (2, 64, 64)
+    assert img.attrs["mitsubaIR.band"] == "lwir" and img.attrs["mitsubaIR.fpaPixels"] == 256
+    for args, msg in ((["-D", "rho_spec=0.9"], "> 1"), (["-D", "film_size=100"], "film_size"),
+                      (["-D", "oops"], "name=value"), (["--bins", "0"], "bins")):
+        bad = tmp_path / "bad.exr"
+        p = subprocess.run([str(exe), "render", str(SCENES / "detec_lwir.xml"), "-o", str(bad), "--spp", "1", *args],
+                           capture_output=True, text=True, timeout=300)
+        assert p.returncode == 2, (args, p.stderr)
+        assert msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+        assert not bad.exists() and not list(tmp_path.glob("*.part*"))
+
+
+def test_user_mesh_replaces_target(tmp_path, mi_spectral):
+    import trimesh
+
+    box = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    p = tmp_path / "box.stl"
+    box.export(p)
+    ply = geo.write_ply(geo.load_mesh(p), tmp_path / "box.ply")
+    r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 128, "mesh": str(ply)}, spp=4, bins=1)
+    px_m = 2 * 8.42346667 / 128
+    el = math.radians(EL)
+    # unit cube, one face towards the observer: projected area cos(el) + sin(el)
+    assert r.image.extra["A"].sum() * px_m**2 == pytest.approx(math.cos(el) + math.sin(el), rel=0.02)
+
+
+def test_scene_info_reads_defaults():
+    info = scene_info(SCENES / "detec_mwir.xml")
+    assert info.fpa_pixels == 256 and info.oversampling == 4 and info.lo_m == pytest.approx(3.4e-6)
+    assert scene_info(SCENES / "detec_mwir.xml", {"film_size": "512"}).oversampling == 2
