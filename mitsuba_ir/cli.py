@@ -14,7 +14,7 @@ from rich.table import Table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
-console = Console()
+console = Console(width=None if Console().is_terminal else 120)
 
 
 @app.callback()
@@ -40,8 +40,10 @@ def radiometry_summary(scenario=None) -> list[dict]:
 
 
 @app.command()
-def demo() -> None:
-    """Run the main job on the embedded default scenario (Table 4.1)."""
+def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
+         spp: Optional[int] = typer.Option(None, help="samples per pixel (default: the scenes')"),
+         bins: int = typer.Option(16, help="wavelength bins per band")) -> None:
+    """Run the main job on the embedded default scenario (Table 4.1): render both bands."""
     from .scenario import DEFAULT as sc
 
     t = Table(title="Default scenario (thesis Table 4.1, SI units)")
@@ -70,6 +72,46 @@ def demo() -> None:
                   f"{row['temperature_k']:g} ({row['what']})", f"{row['radiance_w']:.6g}", f"{row['radiance_q']:.6g}")
     console.print(r)
 
+    from .scenes import path as scene_path
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for band in ("mwir", "lwir"):
+        results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", {}, None, spp,
+                                   bins, label=f"render {band.upper()}")
+    s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
+    for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
+        s.add_column(escape(col), justify="right")
+    for band, res in results.items():
+        img = res.image
+        import numpy as np
+
+        dl = (res.info.hi_m - res.info.lo_m) * 1e9 / len(img.wavelength_m)  # nm per bin
+        tot = img.radiance.sum(0) * dl
+        emis = img.layers["emission"].sum(0)
+        hy, hx = np.unravel_index(np.argmax(emis), emis.shape)
+        A = img.extra["A"]
+        ys, xs = np.nonzero(A > 0.999)
+        by, bx = ys.min() + 2, int(np.median(xs[ys == ys.min() + 2]))
+        s.add_row(band, f"{tot[hy, hx]:.4g}", f"{tot[by, bx]:.4g}", f"{tot[0, 0]:.4g}",
+                  "+".join(p[:4] for p in res.passes), f"{res.seconds['total']:.1f}")
+    console.print(s)
+    for band, res in results.items():
+        console.print(f"wrote {res.path}")
+
+    # camera stage: SNR maps of both bands (thesis figures 4.6/4.7) and the three-pixel summary
+    from .camera.output import preview_png
+
+    snr_maps = {}
+    for band, det in (("mwir", "insb"), ("lwir", "hgcdte")):
+        for tau in sc.integration_times_s:
+            cam_out = out_dir / f"camera_{band}_{det}_{tau * 1e3:g}ms.exr"
+            cres, pix = run_camera_cli(results[band].path, det, tau, cam_out)
+            print_pixels(cres, pix, f"{band.upper()} / {det}, tau = {tau:g} s  (Table 4.15-style)")
+            snr_maps[f"{band.upper()} {det}, {tau * 1e3:g} ms"] = cres.snr
+    fig = preview_png(snr_maps, out_dir / "snr_maps.png", "SNR per FPA pixel (cf. thesis figures 4.6/4.7)")
+    console.print(f"SNR maps: {fig}")
+    console.print(f"spectral EXRs in {out_dir.resolve()}")
 
 class CliError(Exception):
     """Bad input: printed as one line, exit status 2."""
@@ -133,6 +175,54 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene (e.g. scene
     res = run_render(scene, out, _parse_defines(define), variant, spp, bins, mesh)
     console.print(f"wrote {res.path}  ({res.info.band}, {bins} bins, {res.info.film_size}^2 px, "
                   f"passes {', '.join(res.passes)}; skipped {res.skipped or 'none'}; {res.seconds['total']:.1f} s)")
+
+
+def run_camera_cli(exr: Path, detector: str, tau: float, out: Path, alignment: str = "edge_center",
+                   thesis_pixel_mtf: bool = False, seed: int = 0):
+    """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png; returns (result, pixels)."""
+    from .camera.output import named_pixels, preview_png, write_exr
+    from .camera.pipeline import run_camera
+    from .spectral_exr import read
+
+    if out.suffix.lower() != ".exr":
+        raise CliError(f"output must end in .exr, got {out}")
+    if not tau > 0:
+        raise CliError(f"--integration-time must be > 0 s, got {tau}")
+    img = read(exr)
+    with console.status(f"camera: {exr.name} ({detector}, {tau:g} s)"):
+        res = run_camera(img, detector, tau, alignment=alignment, thesis_pixel_mtf=thesis_pixel_mtf, seed=seed)
+    write_exr(res, out)
+    preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
+                out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
+    return res, named_pixels(res, img)
+
+
+def print_pixels(res, pix, title):
+    t = Table(title=title)
+    for col in ("pixel", "(row, col)", "signal [e-]", "photon", "johnson", "transfer", "total noise [e-]", "SNR"):
+        t.add_column(escape(col), justify="right")
+    for name, (r, c) in pix.items():
+        n = res.noise
+        t.add_row(name, f"({r}, {c})", f"{res.signal_e[r, c]:.4g}", f"{n['photon'][r, c]:.4g}",
+                  f"{n['johnson'][r, c]:.4g}", f"{n['transfer'][r, c]:.4g}", f"{n['total'][r, c]:.4g}",
+                  f"{res.snr[r, c]:.4g}")
+    console.print(t)
+
+
+@app.command()
+def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
+           detector: str = typer.Option("insb", help="insb or hgcdte"),
+           integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
+           out: Path = typer.Option(..., "-o", "--output", help="output EXR (also writes OUT.png)"),
+           alignment: str = typer.Option("edge_center", help="FPA alignment: edge_center or det_center"),
+           thesis_pixel_mtf: bool = typer.Option(False, help="also apply MTF_det x MTF_samp as the thesis' eq. 3.30"),
+           seed: int = typer.Option(0, help="seed of the noisy frame")) -> None:
+    """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
+    if detector.lower() not in ("insb", "hgcdte", "mct"):
+        raise CliError(f"--detector must be insb or hgcdte, got {detector!r}")
+    res, pix = run_camera_cli(exr, detector, integration_time, out, alignment, thesis_pixel_mtf, seed)
+    print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s")
+    console.print(f"wrote {out}, {out.with_name(out.stem + '_irradiance.exr')}, {out.with_suffix('.png')}")
 
 
 def main() -> None:

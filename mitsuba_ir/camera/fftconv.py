@@ -1,0 +1,72 @@
+"""Applying a real, even MTF to Dr.Jit image stacks with numpy FFTs, differentiably.
+
+Dr.Jit has no FFT.  :func:`apply_mtf` wraps pad -> FFT -> x MTF -> inverse FFT ->
+crop in a ``dr.CustomOp``.  For a real MTF that is even in frequency the kernel
+is real and symmetric, so the operator is self-adjoint: the backward (and
+forward-mode) pass applies the same operation to the gradient.  Images are
+zero-padded to at least twice their size (next 5-smooth length) so the
+circular convolution of the FFT does not wrap; subtract a uniform background
+first (MTF(0) = 1 passes it through unchanged) to avoid dark borders.
+
+Units: whatever the image has (the operator is dimensionless).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft as sfft
+
+import drjit as dr
+
+
+def padded_size(n: int, support: int | None = None) -> int:
+    """FFT length >= 2 n (or n + support), 5-smooth."""
+    want = 2 * n if support is None else n + support
+    return sfft.next_fast_len(want, real=True)
+
+
+def _apply_np(x: np.ndarray, mtf: np.ndarray, pad: tuple) -> np.ndarray:
+    """x: (K, H, W); mtf: (K, Py, Px//2+1) real on the rfft2 grid of the padded size ``pad``."""
+    K, H, W = x.shape
+    spec = sfft.rfft2(x, s=pad, axes=(1, 2), workers=-1)
+    out = sfft.irfft2(spec * mtf, s=pad, axes=(1, 2), workers=-1)
+    return out[:, :H, :W]
+
+
+class _MTFOp(dr.CustomOp):
+    def eval(self, img, mtf, pad):
+        self.mtf, self.pad = mtf, pad
+        self.tensor_type = type(img)
+        return self.tensor_type(_apply_np(np.asarray(img, np.float64), mtf, pad).astype(np.float32))
+
+    def forward(self):
+        g = np.asarray(self.grad_in("img"), np.float64)
+        self.set_grad_out(self.tensor_type(_apply_np(g, self.mtf, self.pad).astype(np.float32)))
+
+    def backward(self):
+        g = np.asarray(self.grad_out(), np.float64)
+        self.set_grad_in("img", self.tensor_type(_apply_np(g, self.mtf, self.pad).astype(np.float32)))
+
+    def name(self):
+        return "ApplyMTF"
+
+
+def rfft_frequencies(pad: tuple, dx_m: float):
+    """(fx, fy) [cycles/m] on the rfft2 grid of a padded (Py, Px) image with pixel dx_m."""
+    fy = np.fft.fftfreq(pad[0], d=dx_m)
+    fx = np.fft.rfftfreq(pad[1], d=dx_m)
+    return np.meshgrid(fx, fy, indexing="xy")
+
+
+def apply_mtf(img, mtf_fn, dx_m: float):
+    """Blur a (K, H, W) Dr.Jit tensor (or numpy array) bin by bin with MTF_k.
+
+    ``mtf_fn(k, fx, fy)`` returns the real, even MTF of bin k on frequency arrays [cycles/m].
+    Returns the same type as ``img``; differentiable through Dr.Jit AD."""
+    shape = tuple(img.shape)
+    K, H, W = shape
+    pad = (padded_size(H), padded_size(W))
+    fx, fy = rfft_frequencies(pad, dx_m)
+    mtf = np.stack([np.asarray(mtf_fn(k, fx, fy), np.float64) for k in range(K)])
+    if isinstance(img, np.ndarray):
+        return _apply_np(img.astype(np.float64), mtf, pad)
+    return dr.custom(_MTFOp, img, mtf, pad)

@@ -1,0 +1,118 @@
+"""The seven noise terms of thesis section 3.4.3, in electrons (rms), added in quadrature (eq. 3.38).
+
+SI inputs: temperatures K, times s, capacitances F, transconductance S,
+resistance-area ohm m^2, areas m^2, current density A/m^2.  Constants from
+scipy.constants.  Each function works on numbers, numpy arrays or Dr.Jit arrays
+(elementwise).  Noise-equivalent bandwidth Delta f = 1/(2 tau) (eq. 2.39).
+
+Table 4.15 of the thesis does not always follow its own equations; the
+equations are implemented as printed and the disagreements documented, e.g.
+HgCdTe Johnson noise (eq. 3.43, RA = 1.5e-3 ohm m^2, 25 um pixel, 77 K):
+2077 e- at 0.125 ms and 5875 e- at 1 ms from the equation, 2207 and 5875 in
+the table (its 0.125 ms value is not sqrt(1/8) of its 1 ms value).
+"""
+from __future__ import annotations
+
+import math
+
+from scipy import constants as C
+
+from .detectors import K_EV
+
+Q = C.e
+KB = C.k
+
+
+def _sqrt(x):
+    try:
+        import drjit as dr
+
+        if dr.is_array_v(x):
+            return dr.sqrt(dr.maximum(x, 0))
+    except Exception:
+        pass
+    import numpy as np
+
+    return np.sqrt(np.maximum(x, 0))
+
+
+def noise_bandwidth_hz(tau_s):
+    """Delta f = 1 / (2 tau) [Hz] (eq. 2.39)."""
+    return 1.0 / (2.0 * tau_s)
+
+
+def photon_noise(signal_e):
+    """N_photon = sqrt(eta E_q A_d tau) = sqrt(S) [e-] (eq. 3.39), S = photo-electrons."""
+    return _sqrt(signal_e)
+
+
+def dark_current_constant(d_fm_a_m2: float, area_m2: float, t_amb_k: float, eg_amb_ev: float) -> float:
+    """Janesick's constant C [e-/(s K^1.5)] (eq. 3.40), re-derived for the detector material:
+    C = D_FM A_d / (q T_amb^1.5 exp(-Eg(T_amb) / (2 k T_amb)))."""
+    return d_fm_a_m2 * area_m2 / (Q * t_amb_k**1.5 * math.exp(-eg_amb_ev / (2 * K_EV * t_amb_k)))
+
+
+def dark_current_e_per_s(c_const: float, t_opr_k: float, eg_opr_ev: float) -> float:
+    """i_dark = C T_opr^1.5 exp(-Eg(T_opr) / (2 k T_opr)) [e-/s] (eq. 3.41)."""
+    return c_const * t_opr_k**1.5 * math.exp(-eg_opr_ev / (2 * K_EV * t_opr_k))
+
+
+def dark_noise(i_dark_e_s: float, tau_s: float) -> float:
+    """N_dark = sqrt(i_dark tau) [e-] (eq. 3.42)."""
+    return math.sqrt(i_dark_e_s * tau_s)
+
+
+def johnson_noise(t_opr_k: float, tau_s: float, ra_ohm_m2: float, area_m2: float) -> float:
+    """N_Johnson = sqrt(2 k T tau / (q^2 R_det)), R_det = RA / A_d [e-] (eq. 3.43)."""
+    r_det = ra_ohm_m2 / area_m2
+    return math.sqrt(2 * KB * t_opr_k * tau_s / (Q**2 * r_det))
+
+
+def transfer_noise(signal_e, cte: float = 0.99999, n_pixels: int = 256):
+    """N_trsfr = sqrt(2 (1 - CTE) N_pixel S_pixel) [e-] (eq. 3.44)."""
+    return _sqrt(2 * (1 - cte) * n_pixels * signal_e)
+
+
+def fat_zero_noise(t_opr_k: float, c_input_f: float = 1e-14) -> float:
+    """N_FatZero = sqrt(k T C_I / q^2) [e-] (eq. 3.45)."""
+    return math.sqrt(KB * t_opr_k * c_input_f / Q**2)
+
+
+def ktc_noise(t_opr_k: float, c_output_f: float = 1e-13) -> float:
+    """N_kTC = sqrt(k T C_S / q^2) [e-] (eq. 3.46)."""
+    return math.sqrt(KB * t_opr_k * c_output_f / Q**2)
+
+
+def preamp_noise(t_opr_k: float, tau_s: float, c_output_f: float = 1e-13, gm_s: float = 5e-4) -> float:
+    """N_preamp = (C_S / q) sqrt(4 k T / (3 g_m tau)) [e-] (eq. 3.47)."""
+    return c_output_f / Q * math.sqrt(4 * KB * t_opr_k / (3 * gm_s * tau_s))
+
+
+NOISE_NAMES = ("photon", "dark", "johnson", "transfer", "fat_zero", "ktc", "preamp")
+
+
+def noise_terms(signal_e, tau_s: float, detector, scenario=None) -> dict:
+    """All seven terms [e-] for photo-electron signal(s) ``signal_e`` plus ``total`` (eq. 3.38).
+
+    ``detector``: :class:`mitsuba_ir.camera.detectors.Detector`; ``scenario``: Table 4.1
+    values (:data:`mitsuba_ir.scenario.DEFAULT`)."""
+    from ..scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    area = sc.pixel_pitch_m**2
+    T = detector.temperature_k
+    c = dark_current_constant(sc.dark_current_fom_a_m2, area, sc.ambient_temperature_k,
+                              float(detector.bandgap_ev(sc.ambient_temperature_k)))
+    i_dark = dark_current_e_per_s(c, T, float(detector.bandgap_ev(T)))
+    out = {
+        "photon": photon_noise(signal_e),
+        "dark": dark_noise(i_dark, tau_s),
+        "johnson": johnson_noise(T, tau_s, detector.ra_ohm_m2, area),
+        "transfer": transfer_noise(signal_e, sc.cte, sc.fpa_pixels),
+        "fat_zero": fat_zero_noise(T, sc.c_input_f),
+        "ktc": ktc_noise(T, sc.c_output_f),
+        "preamp": preamp_noise(T, tau_s, sc.c_output_f, sc.transconductance_s),
+    }
+    out["total"] = _sqrt(sum(v * v for v in out.values()))
+    out["dark_current_e_s"] = i_dark
+    return out

@@ -1,0 +1,204 @@
+"""At-aperture spectral EXR -> what the IR camera records (thesis sections 3.3-3.4; render -> camera stage).
+
+Per wavelength bin k (centre lambda_k, width Delta lambda_k):
+
+1. image-plane irradiance E_k = tau_opt tau_filter (A_eff / s_img^2) L_k  [W/(m^2 nm)]
+   (eqs. 3.14-3.22; s_img from the lens equation 3.1);
+2. blur by MTF_sys,k = MTF_opt MTF_atm [MTF_jitter] on the render grid (eq. 3.30) with a
+   differentiable FFT op;
+3. flux per render pixel phi = E dx^2 [W/nm] (3.31), photons phi_q = lambda/(h c) phi (3.32);
+4. sum over each FPA pixel (25 um, alignment ``edge_center`` or ``det_center``);
+5. electrons S = tau sum_k eta(lambda_k) phi_q,k Delta lambda_k  (eqs. 2.33, 3.33, 3.34).
+
+The pixel footprint is applied by the integration of step 4.  The thesis also
+multiplies eq. 3.30 by MTF_det and MTF_samp *and* integrates over pixels, which
+applies the footprint two more times; that is available as
+``thesis_pixel_mtf=True`` and off by default.
+
+Everything up to the signal S is Dr.Jit (LLVM or CUDA backend) and differentiable;
+noise terms follow :mod:`mitsuba_ir.camera.noise`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import constants as C
+
+from . import mtf as M
+from .detectors import Detector, detector as make_detector
+from .fftconv import apply_mtf
+from .noise import NOISE_NAMES, noise_terms
+
+ALIGNMENTS = ("edge_center", "det_center")
+
+
+def _dr():
+    import mitsuba_ir  # noqa: F401  (libLLVM)
+    import drjit as dr
+
+    try:
+        if dr.has_backend(dr.JitBackend.CUDA):
+            import drjit.cuda.ad as m
+            return dr, m
+    except Exception:
+        pass
+    import drjit.llvm.ad as m
+
+    return dr, m
+
+
+@dataclass(frozen=True)
+class Optics:
+    """Optical system (SI).  tau_opt, tau_filter: dimensionless (scalars or callables of lambda [m])."""
+
+    aperture_m: float = 0.6
+    obscuration_m: float = 0.2
+    focal_length_m: float = 6.0
+    tau_opt: object = 1.0
+    tau_filter: object = 0.95
+    r0_m: float = 0.25
+    r0_wavelength_m: float | None = None
+    turbulence: str = "long"  # "long", "short" or "none"
+    jitter_rms_rad: float = 0.0
+
+    def transmission(self, lam_m):
+        f = lambda t: np.asarray(t(lam_m) if callable(t) else np.full_like(np.asarray(lam_m, float), t))  # noqa: E731
+        return f(self.tau_opt) * f(self.tau_filter)
+
+    @property
+    def f_number(self):
+        return self.focal_length_m / self.aperture_m
+
+    @property
+    def a_eff_m2(self):
+        return math.pi / 4 * (self.aperture_m**2 - self.obscuration_m**2)
+
+
+def system_mtf(lam_m, fx, fy, optics: Optics, pixel_m: float | None = None, thesis_pixel_mtf: bool = False):
+    """MTF_sys at wavelength lam_m on frequency arrays [cycles/m]."""
+    nu = np.hypot(fx, fy)
+    m = M.optical_mtf(nu, lam_m, optics.f_number, optics.obscuration_m / optics.aperture_m)
+    if optics.turbulence != "none":
+        m = m * M.turbulence_mtf(nu, lam_m, optics.focal_length_m, optics.r0_m, optics.r0_wavelength_m,
+                                 short_exposure=optics.turbulence == "short", aperture_m=optics.aperture_m)
+    if optics.jitter_rms_rad > 0:
+        m = m * M.jitter_mtf(nu, optics.jitter_rms_rad * optics.focal_length_m)
+    if thesis_pixel_mtf:
+        m = m * M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m)
+    return m
+
+
+@dataclass
+class CameraResult:
+    """Outputs of Table 4.2 on the FPA grid (numpy float64 unless noted).
+
+    irradiance_w_m2: band-integrated image-plane irradiance on the render grid [W/m^2] (blurred);
+    photon_flux: photons/s per FPA pixel (band); signal_e: photo-electrons per pixel;
+    noise: {name: e- rms} (seven terms + total); snr; frame: noisy frame [e-];
+    signal_dr: the Dr.Jit tensor of signal_e (for gradients)."""
+
+    irradiance_w_m2: np.ndarray
+    photon_flux: np.ndarray
+    signal_e: np.ndarray
+    noise: dict
+    snr: np.ndarray
+    frame: np.ndarray
+    meta: dict = field(default_factory=dict)
+    signal_dr: object = None
+
+
+def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det: Detector,
+               tau_s: float, optics: Optics = Optics(), s_img_m: float | None = None,
+               alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6):
+    """Differentiable core: at-aperture radiance (K, H, W) [W/(m^2 sr nm)] (Dr.Jit tensor or numpy)
+    -> (signal electrons per FPA pixel (Dr.Jit TensorXf, (H/os', W/os')), blurred irradiance (K,H,W)).
+
+    ``radiance`` may carry gradients (e.g. w.r.t. temperatures)."""
+    dr, m = _dr()
+    if alignment not in ALIGNMENTS:
+        raise ValueError(f"alignment must be one of {ALIGNMENTS}, got {alignment!r}")
+    os_ = int(round(oversampling))
+    if os_ < 1 or abs(os_ - oversampling) > 1e-9:
+        raise ValueError(f"camera needs an integer oversampling >= 1 (film_size a multiple of the FPA), got {oversampling}")
+    if alignment == "det_center" and os_ % 2:
+        raise ValueError("alignment det_center needs an even oversampling (half-pixel shift on the render grid)")
+    L = radiance if not isinstance(radiance, np.ndarray) else m.TensorXf(radiance.astype(np.float32))
+    K, H, W = L.shape
+    lam = np.asarray(lam_m, float)
+    s_img = s_img_m if s_img_m is not None else optics.focal_length_m
+    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2  # (K,)
+    E = L * m.TensorXf(np.repeat(geo, H * W).astype(np.float32), (K, H, W))
+    # background (corner pixel per bin) removed before the zero-padded convolution, restored after
+    E_np_bg = np.asarray(E.array, np.float64).reshape(K, H, W)[:, 0, 0]  # a corner pixel: background
+    bgT = m.TensorXf(np.repeat(E_np_bg, H * W).astype(np.float32), (K, H, W))
+    Eb = apply_mtf(E - bgT, lambda k, fx, fy: system_mtf(lam[k], fx, fy, optics, pixel_m, thesis_pixel_mtf),
+                   dx_img_m) + bgT
+    # photons per render pixel per nm, weighted by eta and d lambda -> electrons per second
+    eta = det.quantum_efficiency(lam)
+    w = eta * lam / (C.h * C.c) * dx_img_m**2 * np.asarray(dlam_nm, float)  # (K,) [e-/s per (W/(m^2 nm))]
+    rate = dr.sum(Eb * m.TensorXf(np.repeat(w, H * W).astype(np.float32), (K, H, W)), axis=0)  # (H, W) e-/s
+    # FPA integration: shift for det_center, then block sums of os x os render pixels
+    shift = os_ // 2 if alignment == "det_center" else 0
+    nh, nw = (H - shift) // os_, (W - shift) // os_
+    yy, xx = np.meshgrid(np.arange(H), np.arange(W), indexing="ij")
+    fy_, fx_ = (yy - shift) // os_, (xx - shift) // os_
+    ok = (yy >= shift) & (xx >= shift) & (fy_ < nh) & (fx_ < nw)
+    idx = np.where(ok, fy_ * nw + fx_, nh * nw).ravel().astype(np.uint32)
+    acc = dr.zeros(m.Float, nh * nw + 1)
+    dr.scatter_reduce(dr.ReduceOp.Add, acc, rate.array, m.UInt32(idx))
+    sig = m.TensorXf(dr.gather(m.Float, acc, m.UInt32(np.arange(nh * nw, dtype=np.uint32))) * tau_s, (nh, nw))
+    return sig, Eb
+
+
+def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics: Optics = Optics(),
+               alignment: str = "edge_center", thesis_pixel_mtf: bool = False, seed: int = 0,
+               scenario=None) -> CameraResult:
+    """Full camera model for a :class:`mitsuba_ir.spectral_exr.SpectralImage` from the renderer."""
+    from ..analytic import image_distance
+    from ..scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    if not integration_time_s > 0:
+        raise ValueError(f"integration time must be > 0 s, got {integration_time_s}")
+    det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
+                                                                        sc.detector_thickness_m)
+    a = image.attrs
+    need = ["mitsubaIR.oversampling", "mitsubaIR.imagePlanePixel_m", "mitsubaIR.range_m", "mitsubaIR.binEdges_nm"]
+    miss = [k for k in need if k not in a]
+    if miss:
+        raise ValueError(f"spectral EXR lacks the header attributes {miss}; render it with mitsuba-ir render")
+    edges = np.asarray(a["mitsubaIR.binEdges_nm"], float)
+    dlam = np.diff(edges)
+    os_ = float(a["mitsubaIR.oversampling"])
+    dx = float(a["mitsubaIR.imagePlanePixel_m"])
+    pitch = float(a.get("mitsubaIR.fpaPixelPitch_m", sc.pixel_pitch_m))
+    s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+    sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, optics, s_img,
+                         alignment, thesis_pixel_mtf, pitch)
+    dr, m = _dr()
+    S = np.asarray(sig, np.float64)
+    K, H, W = image.radiance.shape
+    Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
+    irr = np.tensordot(dlam, Ebn, axes=1)
+    osi = int(round(os_))
+    shift = osi // 2 if alignment == "det_center" else 0
+    nh, nw = S.shape
+    ph = np.zeros((nh, nw))
+    for k in range(K):  # photon flux per FPA pixel [photons/s] (eq. 3.32)
+        q = Ebn[k] * image.wavelength_m[k] / (C.h * C.c) * dx**2 * dlam[k]
+        ph += q[shift:shift + nh * osi, shift:shift + nw * osi].reshape(nh, osi, nw, osi).sum(axis=(1, 3))
+    sc_ = sc
+    nz = noise_terms(S, integration_time_s, det, sc_)
+    noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
+             if k in NOISE_NAMES or k == "total"}
+    snr = S / noise["total"]
+    rng = np.random.default_rng(seed)
+    dark_mean = nz["dark_current_e_s"] * integration_time_s
+    read = np.sqrt(sum(noise[k] ** 2 for k in ("johnson", "transfer", "fat_zero", "ktc", "preamp")))
+    frame = rng.poisson(S) + rng.poisson(dark_mean, S.shape) + rng.normal(0.0, 1.0, S.shape) * read
+    meta = {"detector": det.name, "cutoff_m": det.cutoff_m(), "integration_time_s": integration_time_s,
+            "alignment": alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
+            "thesis_pixel_mtf": thesis_pixel_mtf, "band": a.get("mitsubaIR.band", "")}
+    return CameraResult(irr, ph, S, noise, snr, frame, meta, sig)
