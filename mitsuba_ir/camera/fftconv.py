@@ -24,12 +24,12 @@ def padded_size(n: int, support: int | None = None) -> int:
     return sfft.next_fast_len(want, real=True)
 
 
-def _apply_np(x: np.ndarray, mtf: np.ndarray, pad: tuple) -> np.ndarray:
+def _apply_np(x: np.ndarray, mtf: np.ndarray, pad: tuple, crop: bool = True) -> np.ndarray:
     """x: (K, H, W); mtf: (K, Py, Px//2+1) real on the rfft2 grid of the padded size ``pad``."""
     K, H, W = x.shape
     spec = sfft.rfft2(x, s=pad, axes=(1, 2), workers=-1)
     out = sfft.irfft2(spec * mtf, s=pad, axes=(1, 2), workers=-1)
-    return out[:, :H, :W]
+    return out[:, :H, :W] if crop else out
 
 
 class _MTFOp(dr.CustomOp):
@@ -57,16 +57,17 @@ def rfft_frequencies(pad: tuple, dx_m: float):
     return np.meshgrid(fx, fy, indexing="xy")
 
 
-def apply_mtf(img, mtf_fn, dx_m: float):
+def apply_mtf(img, mtf_fn, dx_m: float, keep_padding: bool = False):
     """Blur a (K, H, W) Dr.Jit tensor (or numpy array) bin by bin with MTF_k.
 
     ``mtf_fn(k, fx, fy)`` returns the real, even MTF of bin k on frequency arrays [cycles/m].
-    Returns the same type as ``img``; differentiable through Dr.Jit AD."""
+    Returns the same type as ``img``; differentiable through Dr.Jit AD.  ``keep_padding``
+    (numpy input only) returns the whole padded result, whose sum equals the input's."""
     shape = tuple(img.shape)
     K, H, W = shape
     pad = (padded_size(H), padded_size(W))
     fx, fy = rfft_frequencies(pad, dx_m)
     mtf = np.stack([np.asarray(mtf_fn(k, fx, fy), np.float64) for k in range(K)])
     if isinstance(img, np.ndarray):
-        return _apply_np(img.astype(np.float64), mtf, pad)
+        return _apply_np(img.astype(np.float64), mtf, pad, crop=not keep_padding)
     return dr.custom(_MTFOp, img, mtf, pad)

@@ -1,0 +1,215 @@
+"""Issue 5: MTFs, FFT op gradients, QE, noise terms against hand values, FPA pipeline properties."""
+import math
+
+import numpy as np
+import pytest
+from scipy import constants as C
+
+from mitsuba_ir.camera import mtf as M
+from mitsuba_ir.camera import noise as N
+from mitsuba_ir.camera.detectors import HC_EV_M, detector, hgcdte_bandgap_ev, hgcdte_x_for_cutoff
+from mitsuba_ir.camera.fftconv import apply_mtf
+from mitsuba_ir.camera.pipeline import Optics, fpa_signal
+
+
+# --------------------------------------------------------------------------- MTF
+def test_annular_closed_form_vs_pupil_autocorrelation():
+    lam, F, eps = 4e-6, 10.0, 1 / 3
+    nu, num = M.optical_mtf_numerical(lam, F, eps, d_samples=160, q=2)
+    ref = M.optical_mtf(nu, lam, F, eps)
+    assert np.max(np.abs(num - ref)) < 1e-3
+    # without the Richardson step the pixelated pupil is visibly off (the check has teeth)
+    _, raw = M.optical_mtf_numerical(lam, F, eps, d_samples=160, q=2, richardson=False)
+    assert np.max(np.abs(raw - ref)) > 2e-3
+
+
+def test_optical_mtf_limits_and_cutoff():
+    lam, F = 3.4e-6, 10.0
+    nu_c = 1 / (lam * F)
+    assert M.optical_mtf(0.0, lam, F, 1 / 3) == pytest.approx(1.0)
+    assert M.optical_mtf(nu_c * 0.999, lam, F, 1 / 3) < 1e-3
+    assert M.optical_mtf(nu_c * 1.001, lam, F, 1 / 3) == 0.0
+    # clear aperture at nu_c / 2: (2/pi)(acos(1/2) - (1/2) sqrt(3/4))
+    assert M.optical_mtf(nu_c / 2, lam, F, 0.0) == pytest.approx(2 / math.pi * (math.acos(0.5) - 0.5 * math.sqrt(0.75)))
+    # the obscuration lowers mid frequencies and raises high ones relative to a clear pupil
+    assert M.optical_mtf(0.3 * nu_c, lam, F, 1 / 3) < M.optical_mtf(0.3 * nu_c, lam, F, 0.0)
+    assert M.optical_mtf(0.8 * nu_c, lam, F, 1 / 3) > M.optical_mtf(0.8 * nu_c, lam, F, 0.0)
+
+
+def test_detector_mtf_zero_at_inverse_width_and_sampling_equal():
+    w = 25e-6
+    assert M.detector_mtf(1 / w, 0.0, w) == pytest.approx(0.0, abs=1e-15)
+    assert M.detector_mtf(0.5 / w, 0.0, w) == pytest.approx(2 / math.pi)
+    f = np.linspace(0, 1e5, 7)
+    assert np.allclose(M.sampling_mtf(f, f[::-1], w), M.detector_mtf(f, f[::-1], w))
+
+
+def test_turbulence_mtf_fried_and_r0_scaling():
+    lam, f, r0 = 4e-6, 6.0, 0.25
+    nu = r0 / (lam * f)  # lambda f nu / r0 = 1
+    assert M.turbulence_mtf(nu, lam, f, r0) == pytest.approx(math.exp(-3.44))
+    # r0 given at 0.5 um scales as lambda^(6/5): at 4 um r0 is 8^1.2 larger
+    scaled = M.turbulence_mtf(nu, lam, f, r0, r0_wavelength_m=0.5e-6)
+    assert scaled == pytest.approx(math.exp(-3.44 * 8 ** (-1.2 * 5 / 3)))
+    assert M.turbulence_mtf(nu, lam, f, r0, short_exposure=True, aperture_m=0.6) > M.turbulence_mtf(nu, lam, f, r0)
+    assert M.jitter_mtf(1e4, 1e-5) == pytest.approx(math.exp(-2 * math.pi**2 * 1e-10 * 1e8))
+
+
+def test_psf_energy_conservation_and_no_wraparound():
+    rng = np.random.default_rng(3)
+    img = np.zeros((2, 64, 64))
+    img[:, 30:34, 20:44] = rng.random((2, 4, 24))
+    img[:, 0:2, 0:2] = 5.0  # energy at the border must not wrap to the other side
+    mtf = lambda k, fx, fy: M.optical_mtf(np.hypot(fx, fy), 4e-6 * (k + 1), 10.0, 1 / 3)  # noqa: E731
+    full = apply_mtf(img, mtf, 5e-6, keep_padding=True)
+    assert np.allclose(full.sum(axis=(1, 2)), img.sum(axis=(1, 2)), rtol=1e-9)  # MTF(0) = 1: energy kept
+    out = apply_mtf(img, mtf, 5e-6)
+    assert np.allclose(out, full[:, :64, :64])
+    # no wrap-around: the far corner stays dark, while an unpadded circular convolution lights it
+    fx, fy = np.meshgrid(np.fft.fftfreq(64, 5e-6), np.fft.fftfreq(64, 5e-6), indexing="xy")
+    circ = np.real(np.fft.ifft2(np.fft.fft2(img[0]) * mtf(0, fx, fy)))
+    assert circ[-1, -1] > 0.02 * 5.0
+    assert abs(out[0, -1, -1]) < 0.1 * circ[-1, -1]
+
+
+def test_mtf_op_gradient_matches_finite_differences(mi_spectral):
+    import drjit as dr
+    from drjit.llvm.ad import TensorXf
+
+    rng = np.random.default_rng(1)
+    x0 = rng.random((1, 24, 24)).astype(np.float32)
+    wts = rng.random((1, 24, 24)).astype(np.float32)
+    mtf = lambda k, fx, fy: M.optical_mtf(np.hypot(fx, fy), 4e-6, 10.0, 1 / 3)  # noqa: E731
+
+    def loss_np(x):
+        return float((apply_mtf(x.astype(np.float64), mtf, 10e-6) * wts).sum())
+
+    x = TensorXf(x0)
+    dr.enable_grad(x)
+    y = apply_mtf(x, mtf, 10e-6)
+    loss = dr.sum((y * TensorXf(wts)).array)
+    dr.backward(loss)
+    g = np.asarray(dr.grad(x))
+    h = 1e-2
+    for (i, j) in [(3, 4), (12, 12), (20, 1)]:
+        xp, xm = x0.copy(), x0.copy()
+        xp[0, i, j] += h
+        xm[0, i, j] -= h
+        fd = (loss_np(xp) - loss_np(xm)) / (2 * h)
+        assert g[0, i, j] == pytest.approx(fd, rel=2e-3, abs=1e-5)
+
+
+# --------------------------------------------------------------------------- QE and bandgaps
+def test_quantum_efficiency_cutoffs_and_bounds():
+    insb = detector("insb")
+    assert 5.3e-6 <= insb.cutoff_m() <= 5.5e-6
+    assert insb.cutoff_m(300.0) == pytest.approx(7.1e-6, rel=0.02)  # Table 4.1: 7 um at 300 K
+    mct = detector("hgcdte")
+    assert mct.cutoff_m() == pytest.approx(13.78e-6, rel=1e-9)
+    assert 0.20 <= mct.cd_fraction <= 0.21
+    # HSC at the nominal x = 0.20, 77 K: Eg = 0.0830 eV (hand value), cutoff 14.9 um
+    assert hgcdte_bandgap_ev(0.2, 77.0) == pytest.approx(-0.302 + 0.386 - 0.0324 + 0.006656 + 5.35e-4 * 77 * 0.6)
+    assert HC_EV_M / hgcdte_bandgap_ev(0.2, 77.0) == pytest.approx(14.94e-6, rel=2e-3)
+    assert hgcdte_x_for_cutoff(13.78e-6, 77.0) == pytest.approx(mct.cd_fraction)
+    lam = np.linspace(2e-6, 20e-6, 500)
+    for d in (insb, mct):
+        eta = d.quantum_efficiency(lam)
+        R = ((d.refractive_index - 1) / (d.refractive_index + 1)) ** 2
+        assert np.all((eta >= 0) & (eta < 1 - R + 1e-12))
+        assert np.all(np.diff(eta[lam > d.cutoff_m()]) <= 1e-12)  # falls beyond the cutoff
+    assert insb.quantum_efficiency(4e-6) > 0.6 and insb.quantum_efficiency(6.5e-6) < 0.01
+    assert mct.quantum_efficiency(10e-6) > 0.6 and mct.quantum_efficiency(20e-6) < 0.01  # Urbach tail: soft edge
+
+
+def test_insb_absorption_is_eq_336_337():
+    d = detector("insb")
+    eg = float(d.bandgap_ev())
+    E = eg + 0.04
+    lam = HC_EV_M / E
+    assert d.absorption_per_m(lam) == pytest.approx(1.9e6 * math.sqrt(0.04) + 8e4)
+    lam_b = HC_EV_M / (eg - 0.01)
+    assert d.absorption_per_m(lam_b) == pytest.approx(8e4 * math.exp(-0.01 / (C.k / C.e * 77.0)))
+
+
+def test_bad_detector_names_the_problem():
+    with pytest.raises(ValueError, match="detector must be one of"):
+        detector("germanium")
+
+
+# --------------------------------------------------------------------------- noise, hand values
+def test_noise_terms_against_hand_calculations():
+    area = (25e-6) ** 2
+    # Johnson, HgCdTe (issue text: 2077 e- at 0.125 ms, 5875 e- at 1 ms)
+    assert N.johnson_noise(77, 0.125e-3, 1.5e-3, area) == pytest.approx(2077, abs=1)
+    assert N.johnson_noise(77, 1e-3, 1.5e-3, area) == pytest.approx(5875, abs=1)
+    # InSb Johnson: sqrt(2 k 77 1e-3 / (q^2 1e3/area)) = 7.19
+    assert N.johnson_noise(77, 1e-3, 1e3, area) == pytest.approx(7.195, abs=2e-3)
+    # fat zero sqrt(k 77 1e-14)/q = 20.35; kTC with 1e-13: 64.35; preamp (1e-13/q) sqrt(4 k 77 / (3 5e-4 1e-3))
+    assert N.fat_zero_noise(77, 1e-14) == pytest.approx(20.35, abs=0.01)
+    assert N.ktc_noise(77, 1e-13) == pytest.approx(64.35, abs=0.01)
+    assert N.preamp_noise(77, 1e-3, 1e-13, 5e-4) == pytest.approx(1e-13 / C.e * math.sqrt(4 * C.k * 77 / 1.5e-6))
+    assert N.preamp_noise(77, 1e-3) == pytest.approx(0.0332, abs=1e-4)
+    # transfer: sqrt(2 1e-5 256 1e6) = 71.55
+    assert N.transfer_noise(1e6, 0.99999, 256) == pytest.approx(71.554, abs=1e-3)
+    assert N.photon_noise(1e6) == pytest.approx(1000.0)
+    assert N.noise_bandwidth_hz(1e-3) == pytest.approx(500.0)
+
+
+def test_dark_current_reproduces_the_figure_of_merit_at_ambient():
+    # at T_opr = T_amb the Janesick form returns D_FM A_d / q exactly (consistency of eqs. 3.40-3.41)
+    d = detector("insb")
+    area = (25e-6) ** 2
+    c = N.dark_current_constant(5e-7, area, 300.0, float(d.bandgap_ev(300.0)))
+    assert N.dark_current_e_per_s(c, 300.0, float(d.bandgap_ev(300.0))) == pytest.approx(5e-7 * area / C.e)
+    # and falls by many orders of magnitude on cooling to 77 K
+    assert N.dark_current_e_per_s(c, 77.0, float(d.bandgap_ev(77.0))) < 1e-6 * 5e-7 * area / C.e
+
+
+def test_total_noise_is_quadrature_sum():
+    nz = N.noise_terms(np.array([1e4, 1e6]), 1e-3, detector("hgcdte"))
+    s = np.sqrt(sum(np.asarray(nz[k], float) ** 2 for k in N.NOISE_NAMES))
+    assert np.allclose(nz["total"], s)
+
+
+# --------------------------------------------------------------------------- FPA pipeline
+def _uniform_stack(K=2, n=64, value=1e-3):
+    return np.full((K, n, n), value, np.float32)
+
+
+def test_uniform_scene_gives_the_closed_form_signal(mi_spectral):
+    """A uniform radiance field: MTFs leave it unchanged, so each FPA pixel collects
+    tau_opt tau_f (A_eff/s^2) L w^2 (lambda/hc) eta dlambda tau summed over bins."""
+    lam = np.array([3.6e-6, 4.0e-6])
+    dl = np.array([200.0, 200.0])
+    det = detector("insb")
+    L = 2e-3  # W/(m^2 sr nm)
+    opt = Optics()
+    s_img = 6.0 * 15794 / (15794 - 6.0)
+    sig, _ = fpa_signal(_uniform_stack(value=L), lam, dl, 25e-6 / 4, 4, det, 1e-3, opt, s_img)
+    S = np.asarray(sig)
+    exp = sum(0.95 * opt.a_eff_m2 / s_img**2 * L * (25e-6) ** 2 * lk / (C.h * C.c) * det.quantum_efficiency(lk) * d * 1e-3
+              for lk, d in zip(lam, dl))
+    assert S.shape == (16, 16)
+    assert np.allclose(S, exp, rtol=1e-5)
+
+
+def test_alignment_and_energy_of_a_point_source(mi_spectral):
+    """All the energy of a point source lands on the FPA (blur conserves it); det_center puts a
+    source at the image centre into one pixel's middle, edge_center on a pixel corner."""
+    lam = np.array([4e-6])
+    det = detector("insb")
+    img = np.full((1, 128, 128), 1e-6, np.float32)
+    img[0, 63:65, 63:65] = 1.0  # 2x2 render pixels at the centre (os = 4)
+    opt = Optics(turbulence="none")
+    out = {}
+    for al in ("edge_center", "det_center"):
+        sig, _ = fpa_signal(img, lam, [100.0], 25e-6 / 4, 4, det, 1e-3, opt, 6.0, alignment=al)
+        out[al] = np.asarray(sig)
+    a, b = out["edge_center"], out["det_center"]
+    # edge_center: the four pixels around the corner share the source equally
+    c = a[15:17, 15:17]
+    assert np.allclose(c, c.mean(), rtol=1e-3)
+    # det_center: one pixel gets more than any edge_center pixel
+    assert b.max() > 1.5 * a.max()
+    # energy: the sums agree (det_center loses one row and column of background pixels)
+    assert a.sum() == pytest.approx(b.sum() + (a.size - b.size) * a[0, 0], rel=1e-3)
