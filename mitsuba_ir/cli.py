@@ -42,8 +42,9 @@ def radiometry_summary(scenario=None) -> list[dict]:
 @app.command()
 def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
          spp: Optional[int] = typer.Option(None, help="samples per pixel (default: the scenes')"),
-         bins: int = typer.Option(16, help="wavelength bins per band")) -> None:
-    """Run the main job on the embedded default scenario (Table 4.1): render both bands."""
+         bins: int = typer.Option(16, help="wavelength bins per band"),
+         quick: bool = typer.Option(False, help="smoke run: oversampling 2, 4 spp, 4 bins")) -> None:
+    """Run the main job on the default scenario (Table 4.1): render both bands, then the camera."""
     from .scenario import DEFAULT as sc
 
     t = Table(title="Default scenario (thesis Table 4.1, SI units)")
@@ -76,8 +77,11 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
 
     out_dir.mkdir(parents=True, exist_ok=True)
     results = {}
+    defines = {"film_size": str(2 * sc.fpa_pixels)} if quick else {}
+    if quick:
+        spp, bins = spp or 4, 4
     for band in ("mwir", "lwir"):
-        results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", {}, None, spp,
+        results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
                                    bins, label=f"render {band.upper()}")
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
@@ -242,12 +246,10 @@ def main() -> None:
     except (CliError, RenderError, SceneError, AtmosphereError, GeometryError, SpectralExrError, ValueError) as exc:
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
         raise SystemExit(2)
-    except Exception as exc:  # click usage errors
-        import click
-
-        if isinstance(exc, click.exceptions.Abort):
+    except Exception as exc:  # click (typer's vendored copy) usage errors, by duck typing
+        if type(exc).__name__ == "Abort":
             raise SystemExit(1)
-        if isinstance(exc, click.ClickException):
+        if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
             typer.echo(f"mitsuba-ir: error: {exc.format_message()}", err=True)
             raise SystemExit(2)
         raise

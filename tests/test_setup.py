@@ -59,10 +59,15 @@ def test_wheel_ships_plugins_inside_package(tmp_path):
     assert plugin_files <= {Path(n).name for n in names if n.startswith("mitsuba_ir/plugins/")}
 
 
-def test_cli_demo_prints_band_radiances():
+def test_cli_demo_prints_band_radiances(tmp_path):
     exe = Path(sys.executable).with_name("mitsuba-ir")
-    out = subprocess.run([str(exe), "demo"], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([str(exe), "demo", "--quick", "--out-dir", str(tmp_path)], capture_output=True, text=True,
+                         timeout=600)
     assert out.returncode == 0, out.stderr
+    for f in ("detec_mwir.exr", "detec_lwir.exr", "snr_maps.png", "camera_mwir_insb_1ms.exr",
+              "camera_lwir_hgcdte_0.125ms.png"):
+        assert (tmp_path / f).is_file(), f
+    assert "hot spot" in out.stdout and "background" in out.stdout
     assert "1059.3" in out.stdout and "808.162" in out.stdout and "0.424593" in out.stdout and "33.8351" in out.stdout
 
 
@@ -89,4 +94,5 @@ for v in ("scalar_spectral", "llvm_ad_spectral", "scalar_spectral"):
 print("ok")
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+    # (Mitsuba warns that Python integrators are slow in scalar_* variants; that is expected)
+    assert out.returncode == 0 and out.stdout.strip().splitlines()[-1] == "ok", out.stderr[-2000:]
