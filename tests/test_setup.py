@@ -95,4 +95,7 @@ print("ok")
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     # (Mitsuba warns that Python integrators are slow in scalar_* variants; that is expected)
-    assert out.returncode == 0 and out.stdout.strip().splitlines()[-1] == "ok", out.stderr[-2000:]
+    import re
+
+    last = re.sub(r"\x1b\[[0-9;]*m", "", out.stdout).strip().splitlines()[-1]
+    assert out.returncode == 0 and last == "ok", out.stderr[-2000:]
