@@ -112,8 +112,11 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
             cam_out = out_dir / f"camera_{band}_{det}_{tau * 1e3:g}ms.exr"
             cres, pix = run_camera_cli(results[band].path, det, tau, cam_out)
             print_pixels(cres, pix, f"{band.upper()} / {det}, tau = {tau:g} s  (Table 4.15-style)")
-            snr_maps[f"{band.upper()} {det}, {tau * 1e3:g} ms"] = cres.snr
-    fig = preview_png(snr_maps, out_dir / "snr_maps.png", "SNR per FPA pixel (cf. thesis figures 4.6/4.7)")
+            r0, c0 = pix["hot spot"]
+            win = cres.snr[max(r0 - 32, 0):r0 + 32, max(c0 - 32, 0):c0 + 32]  # 64 x 64 FPA pixels round the target
+            snr_maps[f"{band.upper()} {det}, {tau * 1e3:g} ms"] = win
+    fig = preview_png(snr_maps, out_dir / "snr_maps.png",
+                      "SNR per FPA pixel, 64 x 64 pixels round the hot spot (cf. thesis figures 4.6/4.7)")
     console.print(f"SNR maps: {fig}")
     console.print(f"spectral EXRs in {out_dir.resolve()}")
 
