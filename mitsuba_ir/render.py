@@ -246,7 +246,7 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant
     if atmosphere is None:
         spec = info.atmosphere
         atmosphere = atm_mod.default(spec) if spec in atm_mod.AEROSOL_TAGS else \
-            atm_mod.from_csv_dir(spec, overrides.get("atmosphere_tag", read_tag(xml_path)))
+            atm_mod.from_csv_dir(spec, info.atmosphere_tag)
     B = Bins(info.lo_m, info.hi_m, int(bins))
     mi = _mi()
     mi.set_variant(variant or default_variant())
@@ -261,7 +261,7 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant
     sensor0 = scene.sensors()[0]
     base = _sensor_transform(mi, sensor0)
     size = info.film_size
-    depth = int(max_depth if max_depth is not None else float(read_default(xml_path, overrides, "max_depth", 3)))
+    depth = int(max_depth if max_depth is not None else info.max_depth)
     near, far = 0.5, 1e4
     grid_nm = B.grid_m * 1e9
     tau_grid = atmosphere.transmittance(B.grid_m)
@@ -355,19 +355,6 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant
     return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,
                                           "write": t_end - t_render, "total": t_end - t_start},
                         passes, skipped, crop)
-
-
-def read_default(xml_path, overrides, name, fallback):
-    from .scene import read_defaults
-
-    d = {**read_defaults(xml_path), **(overrides or {})}
-    return d.get(name, fallback)
-
-
-def read_tag(xml_path):
-    from .scene import read_defaults
-
-    return read_defaults(xml_path).get("atmosphere_tag", "")
 
 
 def n_steps(bins: int) -> int:

@@ -210,7 +210,8 @@ class SceneInfo:
     pixel_pitch_m: float
     spp: int
     atmosphere: str
-    separable: bool  # exposes peak/body temperature and rho_spec/rho_diff: per-source passes possible
+    atmosphere_tag: str  # file tag when ``atmosphere`` is a directory of CSV tables
+    max_depth: int
 
 
 def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
@@ -234,8 +235,7 @@ def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
     spp = num("spp", int)
     if spp < 1:
         raise SceneError(f"spp must be >= 1, got {spp}")
-    sep = all(k in d for k in ("peak_temperature", "body_temperature", "rho_spec", "rho_diff"))
     return SceneInfo(band=d.get("band", "custom"), lo_m=lo, hi_m=hi, film_size=fs, fpa_pixels=fp,
                      oversampling=fs / fp, range_m=num("range_m"), focal_length_m=num("focal_length_m"),
                      pixel_pitch_m=num("pixel_pitch_m"), spp=spp, atmosphere=d.get("atmosphere", "maritime23"),
-                     separable=sep)
+                     atmosphere_tag=d.get("atmosphere_tag", ""), max_depth=int(float(d.get("max_depth", 3))))
