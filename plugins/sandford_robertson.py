@@ -53,7 +53,7 @@ are not sampled at all.
 import drjit as dr
 import mitsuba as mi
 
-from mitsuba_ir._drutil import opaque, scalar
+from mitsuba_ir._drutil import emissivity_texture, opaque, scalar
 
 from mitsuba_ir import sandford_robertson as sr
 
@@ -82,12 +82,7 @@ def _max_value(tex):
 class SandfordRobertsonBSDF(mi.BSDF):
     def __init__(self, props):
         mi.BSDF.__init__(self, props)
-        eps_closure = sr.emissivity_from_props(props, "sandford_robertson", 0.02)
-        if eps_closure is not None:
-            self.m_eps = mi.load_dict({"type": "uniform", "value": eps_closure})
-        else:
-            self.m_eps = props.get_unbounded_texture("emissivity", 0.11) if ("emissivity" in props) \
-                else mi.load_dict({"type": "uniform", "value": 0.11})
+        self.m_eps = emissivity_texture(props, "sandford_robertson", 0.11, 0.02)
         self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if ("diffuse_reflectivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 0.02})
         self.m_b = mi.Float(float(props.get("b", 0.05)))

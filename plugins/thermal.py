@@ -43,7 +43,7 @@ T = 0 K emits exactly 0.  The radiance is differentiable in T and eps.
 import drjit as dr
 import mitsuba as mi
 
-from mitsuba_ir._drutil import opaque, scalar
+from mitsuba_ir._drutil import emissivity_texture, opaque, scalar
 from scipy import constants as _c
 
 from mitsuba_ir import sandford_robertson as sr
@@ -83,12 +83,7 @@ class ThermalEmitter(mi.Emitter):
             self.m_temperature, self.m_t_const = None, mi.Float(300.0)
         if self.m_t_const is not None and scalar(self.m_t_const) < 0:
             raise ValueError(f"thermal: temperature must be >= 0 K, got {scalar(self.m_t_const)}")
-        eps_closure = sr.emissivity_from_props(props, "thermal", 0.0)
-        if eps_closure is not None:
-            self.m_eps = mi.load_dict({"type": "uniform", "value": eps_closure})
-        else:
-            self.m_eps = props.get_unbounded_texture("emissivity", 1.0) if ("emissivity" in props) \
-                else mi.load_dict({"type": "uniform", "value": 1.0})
+        self.m_eps = emissivity_texture(props, "thermal", 1.0, 0.0)
         self.m_b = mi.Float(float(props.get("b", 0.0)))
         self.m_lmin = float(props.get("wavelength_min", 1000.0))
         self.m_lmax = float(props.get("wavelength_max", 15000.0))
