@@ -14,6 +14,7 @@ leaves a half-written EXR.
 from __future__ import annotations
 
 import re
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,6 +49,35 @@ def parse_channel(name: str):
     if not m:
         return None
     return m.group("layer"), float(f"{m.group('int')}.{m.group('frac')}") * 1e-9
+
+
+class _Layers(MutableMapping):
+    """{layer name: (K, H, W) float32 cube}, each cube stacked from its channels on first access (the camera
+    needs S0 and the emission layer of the five a render writes: a 64 MB copy saved per layer not read)."""
+
+    def __init__(self, parts: dict):
+        self._parts = dict(parts)  # name -> list of (H, W) channels in wavelength order, or a stacked cube
+
+    def __getitem__(self, name):
+        v = self._parts[name]
+        if isinstance(v, list):
+            v = self._parts[name] = np.stack(v)
+        return v
+
+    def __setitem__(self, name, cube):
+        self._parts[name] = cube
+
+    def __delitem__(self, name):
+        del self._parts[name]
+
+    def __iter__(self):
+        return iter(self._parts)
+
+    def __len__(self):
+        return len(self._parts)
+
+    def __repr__(self):
+        return f"_Layers({list(self._parts)})"
 
 
 @dataclass
@@ -159,7 +189,7 @@ def read(path) -> SpectralImage:
     for lname, d in by_layer.items():
         if sorted(d) != list(lams):
             raise SpectralExrError(f"{path}: layer {lname!r} has different wavelengths from S0")
-        layers[lname] = np.stack([d[l] for l in lams])
+        layers[lname] = [d[l] for l in lams]
     skip = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
             "screenWindowCenter", "screenWindowWidth", "type"}
     attrs, vectors = {}, {}
@@ -177,4 +207,4 @@ def read(path) -> SpectralImage:
         if sorted(d) != list(range(len(d))):
             raise SpectralExrError(f"{path}: header array {name} has elements {sorted(d)}, need 0..{len(d) - 1}")
         attrs[name] = [d[i] for i in range(len(d))]
-    return SpectralImage(lams, layers, extra, attrs)
+    return SpectralImage(lams, _Layers(layers), extra, attrs)

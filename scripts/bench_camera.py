@@ -1,34 +1,76 @@
-"""Camera stage: the NumPy fast path against the differentiable Dr.Jit path on the same render (not a test;
-see docs/benchmarks.md).
+"""Camera stage: the default crop path, the full-frame NumPy path and the differentiable Dr.Jit path on the same
+render (not a test; see docs/benchmarks.md).
 
 Run:  .venv/bin/mitsuba-ir -q render detec_mwir -o /tmp/m.exr --spp 4
       .venv/bin/python scripts/bench_camera.py /tmp/m.exr
-Prints CPU and wall seconds of run_camera for each path (alternating, twice) and the largest relative difference of
-signal, photon flux and SNR over all FPA pixels.
+Prints CPU and wall seconds and the peak memory above the loaded EXR (tracemalloc) of run_camera for each path
+(alternating, twice), and the largest relative difference of signal, photon flux and SNR over all FPA pixels
+against the Dr.Jit path and against a float64 full-frame blur with 2x and 4x zero padding.
 """
 import sys
 import time
+import tracemalloc
 
 import numpy as np
+import scipy.fft as sfft
+from scipy import constants as C
 
 import mitsuba_ir  # noqa: F401
-from mitsuba_ir.camera.pipeline import run_camera
+from mitsuba_ir.analytic import image_distance
+from mitsuba_ir.camera.detectors import detector
+from mitsuba_ir.camera.fftconv import rfft_frequencies
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera, system_mtf
+from mitsuba_ir.scenario import DEFAULT
 from mitsuba_ir.spectral_exr import read
+
+PATHS = {"crop": dict(), "full frame": dict(full_frame=True), "Dr.Jit": dict(fast=False)}
+
+
+def reference(img, det_name, tau, pad_factor):
+    """float64 full-frame blur with closed-form 2-D MTFs on a pad_factor x zero-padded frame."""
+    a = img.attrs
+    opt = DEFAULT.optics()
+    det = detector(det_name, DEFAULT.operating_temperature_k, DEFAULT.detector_thickness_m)
+    lam, dlam, dx = img.wavelength_m, np.diff(a["mitsubaIR.binEdges_nm"]), float(a["mitsubaIR.imagePlanePixel_m"])
+    geo = opt.transmission(lam) * opt.a_eff_m2 / image_distance(opt.focal_length_m, float(a["mitsubaIR.range_m"])) ** 2
+    bg = geo * background_radiance(img)
+    K, H, W = img.radiance.shape
+    pad = (pad_factor * H, pad_factor * W)
+    fx, fy = rfft_frequencies(pad, dx)
+    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+    rate = np.zeros((H, W))
+    for k in range(K):
+        e = img.radiance[k].astype(np.float64) * geo[k] - bg[k]
+        spec = sfft.rfft2(e, s=pad, workers=-1) * system_mtf(lam[k], fx, fy, opt)
+        rate += w[k] * (sfft.irfft2(spec, s=pad, workers=-1)[:H, :W] + bg[k])
+    return fpa_sum(rate, float(a["mitsubaIR.oversampling"])) * tau
 
 
 def main(path):
     img = read(path)
+    img.radiance  # noqa: B018  (stack the layer before timing)
     det = "insb" if img.attrs.get("mitsubaIR.band") == "mwir" else "hgcdte"
     res = {}
-    print("| path | CPU [s] | wall [s] |")
-    print("|---|---|---|")
-    for fast in (True, False, True, False):
-        t, w = time.process_time(), time.perf_counter()
-        res[fast] = run_camera(img, det, 1e-3, fast=fast)
-        print(f"| {'fast' if fast else 'Dr.Jit'} | {time.process_time() - t:.2f} | {time.perf_counter() - w:.2f} |",
-              flush=True)
-    for k in ("signal_e", "photon_flux", "snr"):
-        print(f"max relative difference {k}: {np.max(np.abs(getattr(res[True], k) / getattr(res[False], k) - 1)):.2e}")
+    print("| path | CPU [s] | wall [s] | peak memory above the EXR [MB] |")
+    print("|---|---|---|---|")
+    for _ in range(2):
+        for name, kw in PATHS.items():
+            tracemalloc.start()
+            t, w = time.process_time(), time.perf_counter()
+            res[name] = run_camera(img, det, 1e-3, **kw)
+            c, wall = time.process_time() - t, time.perf_counter() - w
+            peak = tracemalloc.get_traced_memory()[1] / 1e6
+            tracemalloc.stop()
+            print(f"| {name} | {c:.2f} | {wall:.2f} | {peak:.0f} |", flush=True)
+    for other in ("full frame", "Dr.Jit"):
+        for k in ("signal_e", "photon_flux", "snr"):
+            d = np.max(np.abs(getattr(res["crop"], k) / getattr(res[other], k) - 1))
+            print(f"crop vs {other}: max relative difference {k}: {d:.2e}")
+    r2, r4 = reference(img, det, 1e-3, 2), reference(img, det, 1e-3, 4)
+    for name in PATHS:
+        print(f"{name} vs float64 2x padding: {np.max(np.abs(res[name].signal_e / r2 - 1)):.2e}; "
+              f"vs 4x padding: {np.max(np.abs(res[name].signal_e / r4 - 1)):.2e}")
+    print(f"2x vs 4x padding (float64): {np.max(np.abs(r2 / r4 - 1)):.2e}")
 
 
 if __name__ == "__main__":

@@ -388,3 +388,51 @@ def test_fast_camera_path_equals_the_differentiable_one(mi_spectral, alignment, 
         np.testing.assert_allclose(getattr(b, k), getattr(a, k), rtol=1e-4, err_msg=k)
     np.testing.assert_allclose(b.irradiance_w_m2, a.irradiance_w_m2, rtol=1e-4)
     assert a.signal_dr is not None and b.signal_dr is None
+
+
+@pytest.mark.parametrize("alignment,thesis", [("edge_center", False), ("det_center", True)])
+def test_crop_camera_path_equals_a_full_frame_float64_blur_at_every_pixel(alignment, thesis):
+    """run_camera's default path (FFTs of the source's bounding box only, the optics' pass band only, the bins summed
+    in frequency space, the FPA sum as a fold of aliases) against an independent full-frame computation: every bin
+    blurred on the 2x zero-padded frame in float64 with the closed-form 2-D MTF, weighted and block-summed in real
+    space. A hard-edged off-centre source on a non-square frame, one source touching the frame edge: every FPA
+    pixel, those just outside the source's box included, within 3e-5 (the blur tails reach the frame edge at
+    ~1e-2 of the background here, so dropping them, as a crop with a uniform outside would, fails this).
+    (On a frame this small the 2x padding itself wraps tails at ~1e-2 against a 4x padded blur; at the default
+    1024^2 film 1.6e-4 MWIR, 3e-5 LWIR: docs/benchmarks.md.)"""
+    import scipy.fft as sfft
+
+    from mitsuba_ir.camera.fftconv import rfft_frequencies
+    from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera, system_mtf
+    from mitsuba_ir.spectral_exr import SpectralImage
+
+    H, W, os_ = 192, 256, 4
+    base = _uniform_image(2e-3, n=8, os_=os_)
+    L = np.full((2, H, W), 2e-3, np.float32)
+    L[:, 61:139, 97:121] += np.array([0.4, 0.25], np.float32)[:, None, None]  # the target: a bright box
+    L[:, 150:157, 200:211] += np.float32(0.05)  # a second, fainter one
+    L[:, 0:5, 250:256] += np.float32(0.02)  # one at the frame's corner
+    img = SpectralImage(base.wavelength_m, {"": L}, {"A": np.zeros((H, W), np.float32)}, base.attrs)
+    res = run_camera(img, "insb", 1e-3, alignment=alignment, thesis_pixel_mtf=thesis)
+
+    a = img.attrs
+    opt, det = Optics(), detector("insb")
+    lam, dlam, dx = img.wavelength_m, np.diff(a["mitsubaIR.binEdges_nm"]), a["mitsubaIR.imagePlanePixel_m"]
+    s_img = opt.focal_length_m * a["mitsubaIR.range_m"] / (a["mitsubaIR.range_m"] - opt.focal_length_m)
+    geo = opt.transmission(lam) * opt.a_eff_m2 / s_img**2
+    bg = background_radiance(img) * geo
+    pad = (2 * H, 2 * W)
+    fx, fy = rfft_frequencies(pad, dx)
+    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+    rate = np.zeros((H, W))
+    for k in range(2):
+        e = L[k].astype(np.float64) * geo[k] - bg[k]
+        blurred = sfft.irfft2(sfft.rfft2(e, s=pad) * system_mtf(lam[k], fx, fy, opt, 25e-6, thesis), s=pad)[:H, :W]
+        rate += w[k] * (blurred + bg[k])
+    ref = fpa_sum(rate, os_, alignment) * 1e-3
+    assert res.signal_e.shape == ref.shape
+    rel = np.abs(res.signal_e / ref - 1)
+    assert rel.max() < 3e-5, rel.max()
+    # the check has teeth: the blur moves the pixels next to the box by far more than the tolerance
+    unblurred = fpa_sum(np.tensordot(w, L.astype(np.float64) * geo[:, None, None], axes=1), os_, alignment) * 1e-3
+    assert np.abs(unblurred / ref - 1).max() > 0.1

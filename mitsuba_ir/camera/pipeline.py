@@ -254,15 +254,139 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     return fpa_sum(rate, os_, alignment) * tau_s, Eb
 
 
+def source_window(e: np.ndarray) -> tuple:
+    """(y0, y1, x0, x1): the bounding box of the nonzero (True) pixels of a (K, H, W) stack (the whole frame when
+    every pixel differs from the background; an empty box (0, 0, 0, 0) when none does)."""
+    nz = np.any(e != 0, axis=0)
+    rows, cols = np.flatnonzero(nz.any(axis=1)), np.flatnonzero(nz.any(axis=0))
+    if rows.size == 0:
+        return 0, 0, 0, 0
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: int) -> np.ndarray:
+    """Unnormalised DFT, on the (Py, Px) zero-padded frame, of a (h, w) block placed at (y0, x0), at the rfft
+    frequencies |m_y| <= my (FFT order: rows 0..my, then Py-my..Py-1) and 0 <= m_x <= mx: the full-frame rfft2
+    restricted to the band the MTF passes, from FFTs of the block's own rows and of only the kept columns."""
+    import scipy.fft as sfft
+
+    h, w = x.shape
+    row = sfft.rfft(x, n=pad[1], axis=1, workers=-1)[:, :mx + 1]
+    row *= np.exp(-2j * np.pi * np.arange(mx + 1) * x0 / pad[1]).astype(row.dtype)[None]
+    col = sfft.fft(row, n=pad[0], axis=0, workers=-1)
+    keep = np.r_[0:my + 1, pad[0] - my:pad[0]] if 2 * my + 1 < pad[0] else np.arange(pad[0])
+    col = col[keep]
+    col *= np.exp(-2j * np.pi * keep * y0 / pad[0]).astype(col.dtype)[:, None]
+    return col
+
+
+def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m: float,
+                    alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6,
+                    irradiance: bool = True):
+    """The camera's NumPy path restricted to where the image differs from its uniform background.
+
+    The same model as :func:`fpa_signal_fast` (the same zero-padded periodic convolution, so the same numbers to
+    float32 rounding), computed in frequency space where the work is: the optics pass nothing above the cutoff
+    nu_c = 1/(lambda_min F#) [cycles/m], so the padded frame's spectrum is needed only for |nu| <= nu_c, and
+    the source (image minus the per-bin background, which a blur leaves uniform) only on its bounding box.
+    Per bin: FFTs of the box's rows, then of the kept columns; the bins are weighted (QE, lambda/(h c), the bin
+    widths) and summed *in frequency space*; the FPA integration (a box of os x os render pixels, then every
+    os-th) is a product with the box's transform and a fold of the os^2 aliases onto the FPA's own grid, so the
+    signal and photon flux come out of one small inverse FFT each, at FPA resolution, for the whole frame.
+
+    Returns (signal electrons per FPA pixel, photon flux per FPA pixel [photons/s] (band), band-integrated
+    blurred image-plane irradiance on the render grid [W/m^2] (None when ``irradiance`` is False))."""
+    import scipy.fft as sfft
+
+    from .fftconv import padded_size
+
+    a = image.attrs
+    lam = np.asarray(image.wavelength_m, float)
+    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
+    dx = float(a["mitsubaIR.imagePlanePixel_m"])
+    os_, shift, nh, nw = fpa_layout(image.radiance.shape, float(a["mitsubaIR.oversampling"]), alignment)
+    K, H, W = image.radiance.shape
+    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img_m**2  # (K,)
+    bg_rad = background_radiance(image)
+    bg = geo * bg_rad  # uniform image-plane irradiance per nm, (K,)
+    # padding: 2 x the frame (as fpa_signal_fast), rounded so the FPA grid divides it
+    pad = tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
+                for n in (padded_size(H), padded_size(W)))
+    w_sig = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam  # (K,) e-/s per (W/(m^2 nm))
+    w_ph = lam / (C.h * C.c) * dx**2 * dlam  # photons/s per (W/(m^2 nm))
+    # the uniform part, exactly: os^2 render pixels per FPA pixel
+    S_bg = float(np.dot(w_sig, bg)) * os_ * os_
+    P_bg = float(np.dot(w_ph, bg)) * os_ * os_
+    I_bg = float(np.dot(dlam, bg))
+    rad = image.radiance
+    bg32 = bg_rad.astype(np.float32)
+    y0, y1, x0, x1 = source_window(rad != bg32[:, None, None])
+    e_all = rad[:, y0:y1, x0:x1] - bg32[:, None, None]  # the source: zero outside this box
+    if y1 == y0:
+        return (np.full((nh, nw), S_bg * tau_s), np.full((nh, nw), P_bg),
+                np.full((H, W), I_bg) if irradiance else None)
+    # the band the optics pass (all of it if the cutoff lies beyond the render grid's Nyquist frequency)
+    nu_c = 1.0 / (float(lam.min()) * optics.f_number)
+    my = min(pad[0] // 2, int(np.ceil(nu_c * pad[0] * dx)) + 1)
+    mx = min(pad[1] // 2, int(np.ceil(nu_c * pad[1] * dx)) + 1)
+    ky = np.r_[0:my + 1, pad[0] - my:pad[0]] if 2 * my + 1 < pad[0] else np.arange(pad[0])
+    fy = np.fft.fftfreq(pad[0], dx)[ky][:, None] * np.ones((1, mx + 1))
+    fx = np.fft.rfftfreq(pad[1], dx)[:mx + 1][None, :] * np.ones((len(ky), 1))
+    mtf = radial_mtf_stack(lam, fx, fy, optics)
+    if thesis_pixel_mtf:
+        mtf = mtf * (M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m))[None]
+    acc_s = np.zeros(fx.shape, np.complex128)
+    acc_p = np.zeros(fx.shape, np.complex128)
+    acc_i = np.zeros(fx.shape, np.complex128) if irradiance else None
+    for k in range(K):  # one bin at a time: memory ~ the kept band of one bin
+        spec = _pruned_spectrum(e_all[k] * np.float32(geo[k]), y0, x0, pad, my, mx) * mtf[k]
+        acc_s += w_sig[k] * spec
+        acc_p += w_ph[k] * spec
+        if irradiance:
+            acc_i += dlam[k] * spec
+
+    # the FPA integration: a box of os x os render pixels from (shift, shift), then every os-th pixel, i.e. a
+    # product with the box's transform and a fold of the os aliases per axis onto the FPA's own grid
+    my_s = np.where(ky <= pad[0] // 2, ky, ky - pad[0])  # signed frequency indices of the kept rows
+    mx_s = np.r_[-np.arange(mx, 0, -1), np.arange(mx + 1)]  # the x half completed to both signs
+
+    def box(m, n):
+        return np.exp(2j * np.pi * m * shift / n) * sum(np.exp(2j * np.pi * m * j / n) for j in range(os_))
+
+    by, bx = box(my_s, pad[0]), box(mx_s, pad[1])
+    nc = (pad[0] // os_, pad[1] // os_)
+    row_of = np.full(pad[0], -1)
+    row_of[ky] = np.arange(len(ky))
+    neg_rows = row_of[(-ky) % pad[0]]  # the row of -m_y for every kept m_y (the kept set is symmetric)
+
+    def fpa(acc):
+        both = np.concatenate([np.conj(acc[neg_rows][:, :0:-1]), acc], axis=1)  # F(m_y, -m_x) = F*(-m_y, m_x)
+        both *= by[:, None] * bx[None, :]
+        g = np.zeros(nc, np.complex128)
+        np.add.at(g, ((my_s % nc[0])[:, None], (mx_s % nc[1])[None, :]), both)
+        return np.fft.ifft2(g).real[:nh, :nw] / (os_ * os_)
+
+    S = (fpa(acc_s) + S_bg) * tau_s
+    ph = fpa(acc_p) + P_bg
+    irr = None
+    if irradiance:
+        out = np.zeros((pad[0], pad[1] // 2 + 1), np.complex64)
+        out[ky, :mx + 1] = acc_i
+        irr = sfft.irfft2(out, s=pad, workers=-1)[:H, :W].astype(np.float64) + I_bg
+    return S, ph, irr
+
+
 def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics: Optics | None = None,
                alignment: str = "edge_center", thesis_pixel_mtf: bool = False, seed: int = 0,
-               scenario=None, table_cutoffs: bool = False, fast: bool = True) -> CameraResult:
+               scenario=None, table_cutoffs: bool = False, fast: bool = True, full_frame: bool = False) -> CameraResult:
     """Full camera model for a :class:`mitsuba_ir.spectral_exr.SpectralImage` from the renderer.
 
     ``optics`` defaults to the scenario's (:meth:`mitsuba_ir.scenario.Scenario.optics`);
     ``table_cutoffs``: dark current from Table 4.1's cutoff wavelengths (thesis switch); ``fast``: the NumPy
-    path :func:`fpa_signal_fast` (default), else the differentiable Dr.Jit path :func:`fpa_signal`
-    (``signal_dr`` then carries the Dr.Jit tensor)."""
+    path (default): :func:`fpa_signal_crop` (the source's bounding box and the optics' pass band only), or with
+    ``full_frame`` :func:`fpa_signal_fast` (every bin's whole padded frame; the same numbers, 5-8x the time);
+    ``fast=False``: the differentiable Dr.Jit path :func:`fpa_signal` (``signal_dr`` then carries the Dr.Jit
+    tensor)."""
     from ..analytic import image_distance
     from ..scenario import DEFAULT
 
@@ -298,17 +422,20 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     pitch = float(a.get("mitsubaIR.fpaPixelPitch_m", sc.pixel_pitch_m))
     s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
     K, H, W = image.radiance.shape
-    if fast:
+    sig = None
+    if fast and not full_frame:
+        S, ph, irr = fpa_signal_crop(image, det, integration_time_s, optics, s_img, alignment, thesis_pixel_mtf, pitch)
+    elif fast:
         S, Ebn = fpa_signal_fast(image, det, integration_time_s, optics, s_img, alignment, thesis_pixel_mtf, pitch)
-        sig = None
     else:
         sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, optics,
                              s_img, alignment, thesis_pixel_mtf, pitch, background=background_radiance(image))
         S = np.asarray(sig, np.float64)
         Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
-    irr = np.tensordot(dlam, Ebn, axes=1)
-    q = (image.wavelength_m * dlam / (C.h * C.c) * dx**2)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
-    ph = fpa_sum((Ebn * q).sum(axis=0), os_, alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
+    if not (fast and not full_frame):
+        irr = np.tensordot(dlam, Ebn, axes=1)
+        q = (image.wavelength_m * dlam / (C.h * C.c) * dx**2)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
+        ph = fpa_sum((Ebn * q).sum(axis=0), os_, alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
     nz = noise_terms(S, integration_time_s, det, sc, table_cutoffs)
     noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
              if k in NOISE_NAMES or k == "total"}
