@@ -160,7 +160,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
         spp, bins = spp or 4, 4
     for band in ("mwir", "lwir"):
         results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
-                                   bins, label=f"render {band.upper()}")
+                                   bins, label=f"render {band.upper()}", allocate=True, closed_form_diffuse=True)
     render_rows = []
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
@@ -295,9 +295,9 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
            spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
            bins: int = typer.Option(16, help="wavelength bins over the band"),
            mesh: Optional[Path] = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
-           allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
+           allocate: bool = typer.Option(True, help="split the samples between the passes by a pilot estimate of "
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
-           closed_form_diffuse: bool = typer.Option(False, help="the diffuse layer in closed form where it holds (convex "
+           closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
                                                     "target, banded_sky, b = 0): no Monte Carlo noise, no pass")) -> None:
     """Render a scene to at-aperture spectral radiance, W/(m^2 sr nm), as a spectral EXR."""
     res = run_render(scene, out, _parse_defines(define), variant, spp, bins, mesh, allocate=allocate,
@@ -432,7 +432,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="output folder"),
           thesis: bool = typer.Option(False, "--thesis", help="all of the thesis' stated assumptions on "
                                       "(flat target, tau_atm 0.64/0.54, eq. 3.24 weights, pixel MTF, Table 4.1 cutoffs)"),
-          spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default: the scenes' 64)"),
+          spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default 64, every pass rendered)"),
           bins: int = typer.Option(16, help="wavelength bins per band"),
           quick: bool = typer.Option(False, help="smoke run: oversampling 2, 8 spp, 4 bins")) -> None:
     """The thesis' 264-configuration SNR study (Tables 4.3-4.15) with the factor ledger and report.html."""
@@ -648,6 +648,48 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     if n_sat:
         log.warning("%d of %d named-pixel results reach the full well (variable 'saturated' in %s)", n_sat,
                     ds["saturated"].size, out)
+
+
+@app.command()
+def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
+          quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
+          band: Optional[list[str]] = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
+    """Accuracy against time in one run: the render + camera route over spp, bins, oversampling, the render's pass
+    options and the camera path, against the thesis' method in NumPy; error vs a closed-form reference at the hot
+    spot, body and background pixels. Writes a CSV, a Pareto plot (defaults marked) and the run's machine facts."""
+    from ._io import check_writable
+    from .bench import CLASSES, grid, run_bench, table, write_outputs
+
+    for b in band or []:
+        if b not in BANDS_CLI:
+            raise CliError(f"--band must be one of {', '.join(BANDS_CLI)}, got {b!r}")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise CliError(f"--output {out_dir} exists and is not a folder")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("bench.csv", "bench.png", "bench.json"):
+        check_writable(out_dir / name)
+    n_bands = len(band) if band else (1 if quick else 2)
+    with _progress() as prog:
+        task = prog.add_task("bench", total=n_bands * (3 + len(grid(quick))))
+        state = {"first": True}
+
+        def tick(desc):
+            prog.update(task, advance=0 if state["first"] else 1, description=f"bench: {desc}")
+            state["first"] = False
+
+        rows, meta = run_bench(quick=quick, bands=band or None, progress=tick)
+    t = Table(title=f"accuracy vs CPU time ({meta['machine']})")
+    for col in ("band", "configuration", "render CPU [s]", "camera CPU [s]", "x baseline",
+                *(f"error {c}" for c in CLASSES)):
+        t.add_column(col)
+    for r in table(rows):
+        t.add_row(*r)
+    console.print(t)
+    paths = write_outputs(rows, {**meta, "command": "mitsuba-ir bench" + (" --quick" if quick else "")}, out_dir)
+    console.print("wrote " + ", ".join(str(p) for p in paths))
+
+
+BANDS_CLI = ("mwir", "lwir")
 
 
 def main() -> None:

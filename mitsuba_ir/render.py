@@ -344,6 +344,13 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant
             _INTERRUPT = None
 
 
+#: CPU cost per sample of each pass relative to the emission pass, for the allocation: measured on the default scene
+#: (1024^2 film, per bin at 64 spp: emission 0.14 s, diffuse 0.49 s, specular 0.48 s; docs/benchmarks.md). Fixed
+#: ratios instead of the pilot's own clock keep a seeded render reproducible; Neyman's split is flat near its
+#: optimum, so a 20 % error in a ratio costs ~1 % in variance.
+PASS_COST = {"emission": 1.0, "diffuse": 3.5, "specular": 3.4}
+
+
 def allocate_spp(var_per_sample: dict, cost_per_sample: dict, spp: int, lo: int = 1, hi_factor: int = 16) -> dict:
     """Samples per pixel for each pass minimising sum_i v_i / n_i at the cost of ``spp`` samples in every pass
     (sum_i c_i n_i = spp sum_i c_i): Neyman's n_i proportional to sqrt(v_i / c_i), rounded, clamped to
@@ -448,7 +455,8 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         pass_spp = {name: info.spp for name, _, run, _ in plan if run}
         if allocate and len(pass_spp) > 1:
             # pilot: two independent 4-spp renders of each pass in the middle bin; per-sample variance of the
-            # pixel value relative to the pixel's total (covered pixels), and seconds per sample
+            # pixel value relative to the pixel's total (covered pixels); the cost per sample from PASS_COST (a
+            # measured ratio, not this run's clock, so that a seeded render is reproducible)
             km, npil = B.k // 2, 4
             s = _make_sensor(mi, base, size, crop, grid_nm, W[km] * tau_grid, npil, near, far)
             pil, var, cost = {}, {}, {}
@@ -456,11 +464,9 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
                 if not run:
                     continue
                 integ = mi.load_dict({"type": "target_path", **props}, parallel=False)
-                _render(mi, scene, s, integ, 1, seed + 3)  # compile outside the timing
-                t0 = time.process_time()
                 a = _render(mi, scene, s, integ, npil, seed + 5)
                 b = _render(mi, scene, s, integ, npil, seed + 7)
-                cost[name] = (time.process_time() - t0) / (2 * npil)
+                cost[name] = PASS_COST[name]
                 pil[name] = (a, b)
             tot = sum(0.5 * (a + b) for a, b in pil.values())
             cov = alpha_c > 0.5

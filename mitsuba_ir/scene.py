@@ -57,9 +57,16 @@ class DetecConfig:
 
     band: str = "mwir"
     scenario: Scenario = DEFAULT
-    segments: int = 256
+    # facets of the missile mesh: 2048, not the 256 a 1e-4 projected-width tolerance needs. The facets lie inside the
+    # circle (mean depth 2/3 of the sagitta), which moves every hit along the inclined line of sight by depth x
+    # tan(elevation); in the spot's steep temperature gradient that changes the MWIR signal of the spot-flank FPA
+    # pixels by up to 9e-4 with 256 facets, 2.2e-4 (512), 4.4e-5 (1024), 5.6e-6 (2048) against the smooth cylinder
+    # (the "hot-spot error floor" of issue 11; docs/benchmarks.md). The render's cost does not change measurably.
+    segments: int = 2048
     oversampling: int = DEFAULT_OVERSAMPLING
-    spp: int = 64
+    # 16 spp: with the render's closed-form diffuse layer and pass allocation (the CLI's defaults) the bench front's
+    # choice (docs/benchmarks.md: equal or lower error than 64 spp of every pass at 0.2x the CPU)
+    spp: int = 16
     aerosol: str = "maritime23"
     mesh_file: str = "data/missile.ply"
     flat: bool = False  # the thesis' flat target plane (ThesisSwitches.flat_target) instead of the mesh

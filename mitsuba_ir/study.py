@@ -234,6 +234,9 @@ class Study:
 
     def __init__(self, workdir, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
                  alignment: str = "edge_center", progress=None):
+        # 64 spp unless given: the study's accuracy (docs/benchmarks.md) was measured there; the scenes' own default
+        # (16, with the CLI's closed-form diffuse and pass allocation) is tuned for single renders
+        spp = STUDY_SPP if spp is None else spp
         self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
         self.alignment, self.progress = alignment, progress
         self._renders, self._rates, self._mtf = {}, {}, {}
@@ -526,6 +529,10 @@ def table_415(res: ModeResult) -> dict:
             cells.append(f"{r['ours_e']:.3g} ({r['thesis_e']:.3g})")
         lines.append(f"| {k} | " + " | ".join(cells) + " |")
     return {"rows": rows, "markdown": "\n".join(lines) + "\n"}
+
+
+#: samples per pixel per pass of the study's renders (all passes rendered, uniform)
+STUDY_SPP = 64
 
 
 def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,

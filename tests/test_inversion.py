@@ -187,7 +187,9 @@ def test_inverse_jacobian_matches_finite_differences(problem):
         rm = I.fit_inverse(problem, grid=grid, ops=ops, start=(np.exp(xm[0]), np.exp(xm[1]), xm[2]), max_iter=0,
                            jacobian=True)["residuals"]
         fd = (rp - rm) / (2 * h)
-        np.testing.assert_allclose(J[:, j], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max() + 1e-9)
+        # rtol 5e-4: the Jacobian is the exact slope of the 1/T table's linear piece; a difference that straddles a
+        # node averages two pieces, whose slopes differ by up to 2.5e-4 in the LWIR (ln B is less linear in 1/T there)
+        np.testing.assert_allclose(J[:, j], fd, rtol=5e-4, atol=1e-6 * np.abs(fd).max() + 1e-9)
     assert r0.shape[0] == J.shape[0]
 
 

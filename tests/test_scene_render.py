@@ -35,8 +35,11 @@ def test_faceting_tolerance_and_mesh_area():
 def test_shipped_mesh_is_the_generated_one(tmp_path):
     import trimesh
 
+    from mitsuba_ir.scene import DetecConfig
+
+    n = DetecConfig().segments
     m = trimesh.load(SCENES / "data" / "missile.ply", process=False)
-    assert len(m.faces) == 4 * 256
+    assert len(m.faces) == 4 * n
     r = np.hypot(m.vertices[:, 0], m.vertices[:, 1])
     from mitsuba_ir.scenario import DEFAULT as sc
 
@@ -46,7 +49,7 @@ def test_shipped_mesh_is_the_generated_one(tmp_path):
     assert np.allclose(r[side & (r > 0.1)], 0.5, atol=1e-6)
     # one flat face looks straight at the observer (-Y): its centre is at azimuth -90 deg
     az = np.degrees(np.arctan2(m.vertices[side & (r > 0.1), 1], m.vertices[side & (r > 0.1), 0]))
-    assert np.min(np.abs(((az + 90 + 180) % 360) - 180)) == pytest.approx(180 / 256, abs=1e-4)
+    assert np.min(np.abs(((az + 90 + 180) % 360) - 180)) == pytest.approx(180 / n, abs=1e-4)
 
 
 def test_shipped_scenes_match_the_generator():
@@ -429,13 +432,17 @@ def test_neyman_allocation_minimises_the_variance_at_equal_cost():
 
 def test_render_with_pass_allocation_records_it(mi_spectral):
     """allocate=True: a pilot sets each pass's spp (header mitsubaIR.passSpp), the nominal cost is kept within
-    rounding, and the result is the same radiance within the noise (the image's sum, 2 %)."""
+    rounding, the result is the same radiance within the noise (the image's sum, 2 %), and a seeded render with the
+    allocation is reproducible bit for bit (the split uses fixed cost ratios, not the pilot's clock)."""
     r0 = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=8, bins=2)
     r1 = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=8, bins=2, allocate=True)
+    r2 = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=8, bins=2, allocate=True)
+    assert r2.image.attrs["mitsubaIR.passSpp"] == r1.image.attrs["mitsubaIR.passSpp"]
+    np.testing.assert_array_equal(r2.image.radiance, r1.image.radiance)
     ps = dict(kv.split("=") for kv in r1.image.attrs["mitsubaIR.passSpp"].split(","))
     assert set(ps) == {"emission", "diffuse", "specular"} and all(int(v) >= 1 for v in ps.values())
     assert r0.image.attrs["mitsubaIR.passSpp"] == "emission=8,diffuse=8,specular=8"
-    # the split depends on measured CPU times (not seeded), so compare within the 8-spp noise of the spot
+    # a different split draws different samples: compare within the 8-spp noise
     a, b = (np.asarray(r.image.radiance, float).sum() for r in (r0, r1))
     assert b == pytest.approx(a, rel=2e-2)
 
