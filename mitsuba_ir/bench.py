@@ -41,19 +41,21 @@ class Config:
     allocate: bool = True
     closed_form: bool = True
     camera: str = "crop"
+    sampler: str = "multijitter"
 
     @property
     def label(self) -> str:
         how = "+".join([x for x, on in (("closed-form diffuse", self.closed_form), ("allocate", self.allocate)) if on]) \
             or "uniform"
         return (f"spp {self.spp}, {self.bins} bins, film {self.film}, {how}"
-                + (", full-frame camera" if self.camera == "full" else ""))
+                + (", full-frame camera" if self.camera == "full" else "")
+                + (f", {self.sampler} sampler" if self.sampler != "multijitter" else ""))
 
 
 #: the defaults the commands use (render: closed-form diffuse where it holds, pilot allocation; camera: crop path)
 DEFAULT_CONFIG = Config(spp=16, bins=16, film=1024, allocate=True, closed_form=True)
-#: the route before issue 11 (scene default 64 spp, every pass rendered uniformly)
-BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False)
+#: the route before issue 11 (scene default 64 spp, every pass rendered uniformly, independent sampler)
+BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False, sampler="independent")
 
 
 @dataclass
@@ -76,12 +78,11 @@ def grid(quick: bool) -> list[Config]:
     if quick:
         return [Config(spp=4, bins=4, film=256, allocate=False, closed_form=False),
                 Config(spp=4, bins=4, film=256, allocate=True, closed_form=True)]
-    out = [BEFORE]
+    out = [BEFORE, Config(spp=16, allocate=False, closed_form=False, sampler="independent"),
+           Config(spp=16, sampler="independent")]
     for spp in (4, 16, 64):
         for cf, al in ((False, False), (True, False), (True, True)):
-            c = Config(spp=spp, allocate=al, closed_form=cf)
-            if c != BEFORE:
-                out.append(c)
+            out.append(Config(spp=spp, allocate=al, closed_form=cf))
     out += [Config(spp=16, bins=8), Config(spp=16, bins=32), Config(spp=64, film=512), Config(spp=16, camera="full")]
     return out
 
@@ -132,15 +133,20 @@ def run_baseline(band: str, bins: int, film: int):
 
 def run_route(band: str, cfg: Config, seed: int = 0):
     """(signal [e-], CPU render, CPU camera, render result) of the Mitsuba route for one configuration."""
+    from . import render as render_mod
     from .camera.pipeline import run_camera
-    from .render import render_scene
     from .scenes import resolve
 
     xml = resolve(f"detec_{band}")
-    t0 = _cpu()
-    res = render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
-                       allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form)
-    t1 = _cpu()
+    keep = render_mod.SAMPLER
+    render_mod.SAMPLER = cfg.sampler
+    try:
+        t0 = _cpu()
+        res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
+                                      allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form)
+        t1 = _cpu()
+    finally:
+        render_mod.SAMPLER = keep
     cam = run_camera(res.image, DETECTOR[band], TAU_S, full_frame=cfg.camera == "full")
     return cam.signal_e, t1 - t0, _cpu() - t1, res
 
@@ -201,14 +207,14 @@ def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     base = {b: next(r for r in rows if r.band == b and r.config is None) for b in {r.band for r in rows}}
-    header = ["band", "configuration", "spp", "bins", "film", "closed_form_diffuse", "allocate", "camera",
+    header = ["band", "configuration", "spp", "bins", "film", "closed_form_diffuse", "allocate", "sampler", "camera",
               "cpu_render_s", "cpu_camera_s", "cpu_total_s", "ratio_to_baseline",
               "err_hot_spot", "err_body", "err_background", "default"]
     lines = [",".join(header)]
     for r in rows:
         c = r.config
-        vals = [r.band, f'"{r.name}"'] + ([c.spp, c.bins, c.film, int(c.closed_form), int(c.allocate), c.camera]
-                                          if c else ["", "", "", "", "", "thesis"])
+        vals = [r.band, f'"{r.name}"'] + ([c.spp, c.bins, c.film, int(c.closed_form), int(c.allocate), c.sampler,
+                                           c.camera] if c else ["", "", "", "", "", "", "thesis"])
         vals += [f"{r.cpu_render_s:.3f}", f"{r.cpu_camera_s:.3f}", f"{r.cpu_s:.3f}",
                  f"{r.cpu_s / base[r.band].cpu_s:.3f}"]
         vals += [f"{r.errors[k]:.3e}" for k in CLASSES] + [int(c == DEFAULT_CONFIG) if c else 0]

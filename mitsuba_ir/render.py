@@ -158,6 +158,13 @@ def _sensor_transform(mi, sensor):
     return mi.ScalarTransform4f(_world_matrix(sensor))
 
 
+#: the sampler of every render pass: Mitsuba's correlated multi-jittered sampler (Kensler 2013; any spp), stratified
+#: per pixel in the image plane and the wavelength. Against the independent sampler at the same spp and cost
+#: (default scene, 1024^2, 16 bins, emission layer against the closed form): 13x lower FPA-pixel error at the hot
+#: spot at 16 spp (1.6e-4 vs 2.1e-3), 53x at 64 spp (2.4e-5 vs 1.3e-3), no bias (docs/benchmarks.md).
+SAMPLER = "multijitter"
+
+
 def _make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
     film = {"type": "specfilm", "width": size, "height": size, "rfilter": {"type": "box"},
             "component_format": "float32",
@@ -166,7 +173,7 @@ def _make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
     if crop is not None:
         film.update(crop_offset_x=crop[0], crop_offset_y=crop[1], crop_width=crop[2], crop_height=crop[3])
     return mi.load_dict({"type": "orthographic", "to_world": base, "near_clip": near, "far_clip": far,
-                         "sampler": {"type": "independent", "sample_count": spp}, "film": film}, parallel=False)
+                         "sampler": {"type": SAMPLER, "sample_count": spp}, "film": film}, parallel=False)
 
 
 class _Interrupt:

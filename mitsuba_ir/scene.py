@@ -199,7 +199,7 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
                   up="0,0,1")
     ET.SubElement(sensor, "float", name="near_clip", value="1")
     ET.SubElement(sensor, "float", name="far_clip", value="100")
-    smp = ET.SubElement(sensor, "sampler", type="independent")
+    smp = ET.SubElement(sensor, "sampler", type="multijitter")
     ET.SubElement(smp, "integer", name="sample_count", value="$spp")
     film = ET.SubElement(sensor, "film", type="specfilm")
     ET.SubElement(film, "integer", name="width", value="$film_size")

@@ -36,7 +36,7 @@
     </transform>
     <float name="near_clip" value="1" />
     <float name="far_clip" value="100" />
-    <sampler type="independent">
+    <sampler type="multijitter">
       <integer name="sample_count" value="$spp" />
     </sampler>
     <film type="specfilm">

@@ -46,7 +46,7 @@ def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_sp
 
     r = render_scene(resolve("detec_mwir"), None, {"film_size": 512}, spp=64, bins=4, seed=3).image
     x0, y0, w, h = (int(v) for v in r.attrs["mitsubaIR.crop"])
-    b = thesis_radiance("mwir", film_size=512, bins=4, n_sub=(2, 16), window=(x0, y0, w, h))
+    b = thesis_radiance("mwir", film_size=512, bins=4, n_sub=(8, 16), window=(x0, y0, w, h))
     assert {k: v.rc for k, v in named_pixels(r).items()} == {k: v.rc for k, v in named_pixels(b).items()}
     np.testing.assert_allclose(b.attrs["mitsubaIR.hotspotFilm_px"], r.attrs["mitsubaIR.hotspotFilm_px"], atol=1e-3)
     np.testing.assert_allclose(b.attrs["mitsubaIR.bodyFilm_px"], r.attrs["mitsubaIR.bodyFilm_px"], atol=1e-3)
@@ -66,7 +66,7 @@ def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_sp
     se_px = ratio.std(axis=1) / np.sqrt(ratio.shape[1])
     assert np.all(np.abs(rel) < 4 * se_px + 1e-4), (rel, se_px)
     # the check has teeth: a baseline with rho_d 0.25 instead of 0.3 (so eps 0.55) fails it in every bin
-    b2 = thesis_radiance("mwir", film_size=512, bins=4, n_sub=(2, 16), window=(x0, y0, w, h),
+    b2 = thesis_radiance("mwir", film_size=512, bins=4, n_sub=(8, 16), window=(x0, y0, w, h),
                          sc=dataclasses.replace(DEFAULT, rho_diff=0.25))
     mean2 = Fr.sum(axis=1) / fpa_sum(b2.radiance.astype(float), os_)[:, full].sum(axis=1)
     assert np.all(np.abs(mean2 - 1) > 4 * se + 2e-4), (mean2 - 1, se)
