@@ -52,8 +52,9 @@ class Config:
                 + (f", {self.sampler} sampler" if self.sampler != "multijitter" else ""))
 
 
-#: the defaults the commands use (render: closed-form diffuse where it holds, pilot allocation; camera: crop path)
-DEFAULT_CONFIG = Config(spp=16, bins=16, film=1024, allocate=True, closed_form=True)
+#: the defaults the commands use (render: closed-form diffuse where it holds, no pilot allocation, the multi-jittered
+#: sampler at 9 spp (3 x 3 strata); camera: crop path), chosen from this bench's front (docs/benchmarks.md)
+DEFAULT_CONFIG = Config(spp=9, bins=16, film=1024, allocate=False, closed_form=True)
 #: the route before issue 11 (scene default 64 spp, every pass rendered uniformly, independent sampler)
 BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False, sampler="independent")
 
@@ -80,10 +81,12 @@ def grid(quick: bool) -> list[Config]:
                 Config(spp=4, bins=4, film=256, allocate=True, closed_form=True)]
     out = [BEFORE, Config(spp=16, allocate=False, closed_form=False, sampler="independent"),
            Config(spp=16, sampler="independent")]
-    for spp in (4, 16, 64):
+    for spp in (4, 9, 16, 64):
         for cf, al in ((False, False), (True, False), (True, True)):
             out.append(Config(spp=spp, allocate=al, closed_form=cf))
-    out += [Config(spp=16, bins=8), Config(spp=16, bins=32), Config(spp=64, film=512), Config(spp=16, camera="full")]
+    d = DEFAULT_CONFIG
+    out += [Config(spp=d.spp, bins=8, allocate=False), Config(spp=d.spp, bins=32, allocate=False),
+            Config(spp=4 * d.spp, film=512, allocate=False), Config(spp=d.spp, allocate=False, camera="full")]
     return out
 
 
@@ -260,6 +263,11 @@ def _plot(rows, base, path):
                     label="Pareto front")
             ax.set_xscale("log")
             ax.set_yscale("log")
+            from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
             ax.set_xlabel("CPU seconds (render + camera)")
             ax.set_ylabel("RMS relative error")
             ax.set_title(f"{band.upper()}: {cls} (5 x 5 FPA px)")
@@ -273,6 +281,21 @@ def _plot(rows, base, path):
     with atomic_output(path, ".png") as tmp:
         fig.savefig(tmp, dpi=90)
     return path
+
+
+def rows_from_csv(path) -> list[Row]:
+    """The rows of a ``bench.csv`` (to re-plot a run: ``_plot(rows, base, path)``)."""
+    import csv
+
+    out = []
+    for r in csv.DictReader(open(path)):
+        cfg = None if r["camera"] == "thesis" else Config(
+            spp=int(r["spp"]), bins=int(r["bins"]), film=int(r["film"]), allocate=bool(int(r["allocate"])),
+            closed_form=bool(int(r["closed_form_diffuse"])), camera=r["camera"], sampler=r["sampler"])
+        out.append(Row(r["band"], r["configuration"], float(r["cpu_render_s"]), float(r["cpu_camera_s"]),
+                       {"hot spot": float(r["err_hot_spot"]), "body": float(r["err_body"]),
+                        "background": float(r["err_background"])}, cfg))
+    return out
 
 
 def table(rows: list[Row]) -> list[list[str]]:

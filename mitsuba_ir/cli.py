@@ -160,7 +160,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
         spp, bins = spp or 4, 4
     for band in ("mwir", "lwir"):
         results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
-                                   bins, label=f"render {band.upper()}", allocate=True, closed_form_diffuse=True)
+                                   bins, label=f"render {band.upper()}", closed_form_diffuse=True)
     render_rows = []
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
@@ -295,7 +295,7 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
            spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
            bins: int = typer.Option(16, help="wavelength bins over the band"),
            mesh: Optional[Path] = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
-           allocate: bool = typer.Option(True, help="split the samples between the passes by a pilot estimate of "
+           allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
            closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
                                                     "target, banded_sky, b = 0): no Monte Carlo noise, no pass")) -> None:

@@ -561,7 +561,7 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
     Monte Carlo: seeded, so finite differences with the same seed see the same samples."""
     import drjit as dr
 
-    from .render import Bins, _make_sensor, _mi, _sensor_transform, recorded_defines, scene_atmosphere
+    from .render import Bins, _make_sensor, _mi, _sensor_transform, recorded_defines, sampler_spp, scene_atmosphere
     from .scene import scene_info
     from .scenes import HERE
 
@@ -596,7 +596,8 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
         imgs = []
         for k in range(K):
             sen = _make_sensor(mi, base, W, crop, bins.grid_m * 1e9, bins.weights[k] * tau_grid, spp, 0.5, 1e4)
-            img = mi.render(scene, params, sensor=sen, integrator=integ, spp=spp, seed=seed + 101 * k + 7 * bi)
+            img = mi.render(scene, params, sensor=sen, integrator=integ, spp=sampler_spp(spp),
+                            seed=seed + 101 * k + 7 * bi)
             imgs.append(dr.ravel(img) / float(bins.width_m * 1e9))
         import drjit.llvm.ad as m
 

@@ -173,7 +173,7 @@ def _make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
     if crop is not None:
         film.update(crop_offset_x=crop[0], crop_offset_y=crop[1], crop_width=crop[2], crop_height=crop[3])
     return mi.load_dict({"type": "orthographic", "to_world": base, "near_clip": near, "far_clip": far,
-                         "sampler": {"type": SAMPLER, "sample_count": spp}, "film": film}, parallel=False)
+                         "sampler": {"type": SAMPLER, "sample_count": sampler_spp(spp)}, "film": film}, parallel=False)
 
 
 class _Interrupt:
@@ -213,11 +213,25 @@ class _Interrupt:
 _INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch
 
 
+def sampler_spp(spp: int) -> int:
+    """The samples per pixel the render's sampler takes for a request of ``spp``: the multi-jittered sampler's
+    strata grid is w x ceil(n / w) with w = floor(sqrt(n)) (Mitsuba rounds up: 46 -> 48, 32 -> 35; squares and
+    w (w + 1) stay); the independent sampler takes any count."""
+    n = max(1, int(spp))
+    if SAMPLER != "multijitter":
+        return n
+    w = math.isqrt(n)
+    return w * -(-n // w)
+
+
 def _render(mi, scene, sensor, integrator, spp, seed):
-    """Render, splitting spp so that no launch exceeds 2^24 samples; returns (H, W) float64."""
+    """Render, splitting spp so that no launch exceeds 2^24 samples; returns (H, W) float64.  ``spp`` must be a
+    count the sampler takes (:func:`sampler_spp`); split launches are squares (valid for every sampler)."""
     film = sensor.film()
     px = int(np.prod(film.crop_size()))
     per = max(1, min(spp, _MAX_SAMPLES_PER_LAUNCH // max(px, 1)))
+    if per < spp:
+        per = math.isqrt(per) ** 2
     acc, done, i = None, 0, 0
     while done < spp:
         n = min(per, spp - done)
@@ -435,7 +449,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
     alpha_c = None
     if crop is not None:
         cs = _make_sensor(mi, base, size, crop, grid_nm, W[0], info.spp, near, far)
-        alpha_c = np.clip(_render(mi, scene, cs, cov_int, max(4 * info.spp, 64), seed + 1) /
+        alpha_c = np.clip(_render(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), seed + 1) /
                           (np.trapezoid(W[0], grid_nm)), 0.0, 1.0)
         passes.append("coverage")
         tick("coverage")
@@ -459,7 +473,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
                 diffuse_how = "closed form (mitsuba_ir.diffuse)"
             else:
                 diffuse_how = f"rendered (closed form not applicable: {why_not})"
-        pass_spp = {name: info.spp for name, _, run, _ in plan if run}
+        pass_spp = {name: sampler_spp(info.spp) for name, _, run, _ in plan if run}
         if allocate and len(pass_spp) > 1:
             # pilot: two independent 4-spp renders of each pass in the middle bin; per-sample variance of the
             # pixel value relative to the pixel's total (covered pixels); the cost per sample from PASS_COST (a
@@ -480,7 +494,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
             for name, (a, b) in pil.items():
                 rel = ((a - b) ** 2 / 2 * npil)[cov] / np.maximum(tot[cov], 1e-30) ** 2
                 var[name] = float(np.mean(rel)) if rel.size else 0.0
-            pass_spp = allocate_spp(var, cost, info.spp)
+            pass_spp = {k: sampler_spp(v) for k, v in allocate_spp(var, cost, info.spp).items()}
         for name, props, run, why in plan:
             if not run:
                 if name in out:  # computed in closed form
@@ -508,16 +522,23 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
     lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
     lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
     tau_b = B.mean(atmosphere.transmittance)
-    alpha = np.zeros((size, size))
-    layers = {n: np.zeros((B.k, size, size)) for n in ("emission", "diffuse", "specular")}
+    # composite in float32 on the full film, arithmetic (float64, as before) only inside the crop: outside it the
+    # target layers are 0 and the radiance is the space path radiance (the same numbers, 2 CPU s less at 1024^2)
+    alpha = np.zeros((size, size), np.float32)
+    layers = {n: np.zeros((B.k, size, size), np.float32) for n in ("emission", "diffuse", "specular")}
+    total = np.empty((B.k, size, size), np.float32)
+    total[:] = lp_s.astype(np.float32)[:, None, None]
     if crop is not None:
         x0, y0, w, h = crop
-        alpha[y0:y0 + h, x0:x0 + w] = alpha_c
+        win = (slice(None), slice(y0, y0 + h), slice(x0, x0 + w))
+        alpha[win[1:]] = alpha_c
+        a64 = np.asarray(alpha_c, np.float64)[None]
+        tot = a64 * lp_t[:, None, None] + (1 - a64) * lp_s[:, None, None]
         for n, c in (("emission", emis), ("diffuse", diff), ("specular", spec)):
             if c is not None:
-                layers[n][:, y0:y0 + h, x0:x0 + w] = c
-    path_layer = alpha[None] * lp_t[:, None, None] + (1 - alpha[None]) * lp_s[:, None, None]
-    total = layers["emission"] + layers["diffuse"] + layers["specular"] + path_layer
+                layers[n][win] = c
+                tot = tot + c
+        total[win] = tot
     attrs = {
         "mitsubaIR.band": info.band, "mitsubaIR.bandLo_m": float(info.lo_m), "mitsubaIR.bandHi_m": float(info.hi_m),
         "mitsubaIR.bins": int(B.k), "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
@@ -540,9 +561,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         "mitsubaIR.passes": ",".join(passes), "mitsubaIR.crop": list(crop) if crop else [0, 0, 0, 0],
         **_named_film_positions(mi, sensor0, info, size),
     }
-    img = SpectralImage(B.centers_m, {"": total.astype(np.float32),
-                                      **{n: v.astype(np.float32) for n, v in layers.items()}},
-                        {"A": alpha.astype(np.float32)}, attrs)
+    img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, attrs)
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()
     return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,

@@ -64,9 +64,9 @@ class DetecConfig:
     # (the "hot-spot error floor" of issue 11; docs/benchmarks.md). The render's cost does not change measurably.
     segments: int = 2048
     oversampling: int = DEFAULT_OVERSAMPLING
-    # 16 spp: with the render's closed-form diffuse layer and pass allocation (the CLI's defaults) the bench front's
-    # choice (docs/benchmarks.md: equal or lower error than 64 spp of every pass at 0.2x the CPU)
-    spp: int = 16
+    # 9 spp (3 x 3 multi-jittered strata) with the closed-form diffuse layer (the CLI's default): the bench front's
+    # choice (docs/benchmarks.md: lower error than the thesis' method at every named pixel for about half its CPU)
+    spp: int = 9
     aerosol: str = "maritime23"
     mesh_file: str = "data/missile.ply"
     flat: bool = False  # the thesis' flat target plane (ThesisSwitches.flat_target) instead of the mesh

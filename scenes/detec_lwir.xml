@@ -9,7 +9,7 @@
   <default name="rho_diff" value="0.3" />
   <default name="b" value="0" />
   <default name="e" value="0.0042" />
-  <default name="spp" value="16" />
+  <default name="spp" value="9" />
   <default name="max_depth" value="3" />
   <default name="film_size" value="1024" />
   <default name="fpa_pixels" value="256" />

@@ -466,3 +466,18 @@ def test_closed_form_diffuse_layer_equals_the_rendered_one(mi_spectral):
     r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 128, "b": 0.3, "rho_spec": 0.5}, spp=2, bins=1,
                      closed_form_diffuse=True)
     assert "diffuse" in r.passes and "b > 0" in r.image.attrs["mitsubaIR.diffuseLayer"]
+
+
+def test_sampler_spp_is_the_count_the_sampler_takes(mi_spectral):
+    """render.sampler_spp against Mitsuba's own multi-jittered sampler for every request 1..80 (it rounds up to a
+    w x ceil(n/w) grid); passes get these counts, so no launch is silently rounded."""
+    import mitsuba as mi
+
+    from mitsuba_ir import render as R
+
+    assert R.SAMPLER == "multijitter"
+    for n in range(1, 81):
+        s = mi.load_dict({"type": "multijitter", "sample_count": n})
+        assert R.sampler_spp(n) == s.sample_count(), n
+    r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=10, bins=1)
+    assert r.image.attrs["mitsubaIR.passSpp"] == "emission=12,diffuse=12,specular=12"
