@@ -200,10 +200,12 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
     return SpectralImage(B.centers_m, {"": L.astype(np.float32), **layers}, {"A": alpha}, attrs)
 
 
-def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Scenario = DEFAULT) -> np.ndarray:
+def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Scenario = DEFAULT,
+                         pad_factor: int | None = None) -> np.ndarray:
     """Signal electrons per FPA pixel by the thesis' FFT route: every bin on the 2x zero-padded full frame in
     float64 with the closed-form 2-D system MTF (eq. 3.30 without the pixel MTFs, as the camera's default),
-    tau_opt tau_filter A_eff / s_img^2, QE, lambda/(h c), bin width, block sums over FPA pixels."""
+    tau_opt tau_filter A_eff / s_img^2, QE, lambda/(h c), bin width, block sums over FPA pixels.
+    ``pad_factor``: the padded frame as that multiple of the frame (default: the camera's 2x, 5-smooth)."""
     import scipy.fft as sfft
     from scipy import constants as C
 
@@ -221,7 +223,7 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
     geo = opt.transmission(lam) * opt.a_eff_m2 / image_distance(opt.focal_length_m, float(a["mitsubaIR.range_m"])) ** 2
     bg = geo * background_radiance(image)
     K, H, W = image.radiance.shape
-    pad = (padded_size(H), padded_size(W))
+    pad = (padded_size(H), padded_size(W)) if pad_factor is None else (pad_factor * H, pad_factor * W)
     fx, fy = rfft_frequencies(pad, dx)
     w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
     rate = np.zeros((H, W))

@@ -24,7 +24,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .scenario import BANDS, DEFAULT
 
 DETECTOR = {"mwir": "insb", "lwir": "hgcdte"}
 CLASSES = ("hot spot", "body", "background")
@@ -310,4 +309,4 @@ def table(rows: list[Row]) -> list[list[str]]:
 
 
 __all__ = ["Config", "DEFAULT_CONFIG", "BEFORE", "run_bench", "write_outputs", "pareto", "block_error", "table",
-           "BANDS", "DEFAULT"]
+           "rows_from_csv"]

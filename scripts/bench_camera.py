@@ -12,38 +12,19 @@ import time
 import tracemalloc
 
 import numpy as np
-import scipy.fft as sfft
-from scipy import constants as C
 
 import mitsuba_ir  # noqa: F401
-from mitsuba_ir.analytic import image_distance
-from mitsuba_ir.camera.detectors import detector
-from mitsuba_ir.camera.fftconv import rfft_frequencies
-from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera, system_mtf
-from mitsuba_ir.scenario import DEFAULT
+from mitsuba_ir.baseline import thesis_camera_signal
+from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.spectral_exr import read
 
 PATHS = {"crop": dict(), "full frame": dict(full_frame=True), "Dr.Jit": dict(fast=False)}
 
 
 def reference(img, det_name, tau, pad_factor):
-    """float64 full-frame blur with closed-form 2-D MTFs on a pad_factor x zero-padded frame."""
-    a = img.attrs
-    opt = DEFAULT.optics()
-    det = detector(det_name, DEFAULT.operating_temperature_k, DEFAULT.detector_thickness_m)
-    lam, dlam, dx = img.wavelength_m, np.diff(a["mitsubaIR.binEdges_nm"]), float(a["mitsubaIR.imagePlanePixel_m"])
-    geo = opt.transmission(lam) * opt.a_eff_m2 / image_distance(opt.focal_length_m, float(a["mitsubaIR.range_m"])) ** 2
-    bg = geo * background_radiance(img)
-    K, H, W = img.radiance.shape
-    pad = (pad_factor * H, pad_factor * W)
-    fx, fy = rfft_frequencies(pad, dx)
-    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
-    rate = np.zeros((H, W))
-    for k in range(K):
-        e = img.radiance[k].astype(np.float64) * geo[k] - bg[k]
-        spec = sfft.rfft2(e, s=pad, workers=-1) * system_mtf(lam[k], fx, fy, opt)
-        rate += w[k] * (sfft.irfft2(spec, s=pad, workers=-1)[:H, :W] + bg[k])
-    return fpa_sum(rate, float(a["mitsubaIR.oversampling"])) * tau
+    """float64 full-frame blur with closed-form 2-D MTFs on a pad_factor x zero-padded frame (the thesis' route,
+    :func:`mitsuba_ir.baseline.thesis_camera_signal`)."""
+    return thesis_camera_signal(img, det_name, tau, pad_factor=pad_factor)
 
 
 def main(path):
