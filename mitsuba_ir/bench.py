@@ -104,21 +104,36 @@ def _errors(signal, ref, named) -> dict:
     return {k: block_error(signal, ref, named[k]) for k in CLASSES}
 
 
-def reference(band: str, bins: int, film: int, window, n_sub=(8, 32)):
+def reference(band: str, bins: int, film: int, window, n_sub=(8, 32), limb_columns: int = 256):
     """(reference signal per FPA pixel [e-], the reference image): the closed-form scene through the camera, with
     Richardson's step over the rows (n_sub and 2 n_sub sub-rows, (4 L_2n - L_n) / 3: the midpoint rule's h^2 error
     in the spot's curvature cancels; measured at 1024^2: 2.6e-4 (8 sub-rows), 6.3e-5 (16), 4e-6 (both, combined)
-    against 64 sub-rows at the spot); the limbs are vertical, so the columns need many sub-columns instead."""
+    against 64 sub-rows at the spot). The limbs of the vertical missile are vertical lines, so their pixels'
+    coverage is a step in x that no extrapolation helps: the columns holding a limb (fractional coverage along the
+    body) are traced again with ``limb_columns`` sub-columns (32 sub-columns put 0.406 for the true 0.391: 3.8 %
+    of the limb sliver; 256: within 0.5 %)."""
     import dataclasses
 
     from .baseline import thesis_radiance
     from .camera.pipeline import run_camera
 
     ny, nx = n_sub
-    a = thesis_radiance(band, film_size=film, bins=bins, n_sub=(ny, nx), window=window)
-    b = thesis_radiance(band, film_size=film, bins=bins, n_sub=(2 * ny, nx), window=window)
-    layers = {k: (4 * b.layers[k].astype(np.float64) - a.layers[k]) / 3 for k in b.layers}
-    img = dataclasses.replace(b, layers={k: v.astype(np.float32) for k, v in layers.items()})
+    x0, y0, w, h = window
+
+    def richardson(win, cols):
+        a = thesis_radiance(band, film_size=film, bins=bins, n_sub=(ny, cols), window=win)
+        b = thesis_radiance(band, film_size=film, bins=bins, n_sub=(2 * ny, cols), window=win)
+        return b, {k: (4 * b.layers[k].astype(np.float64) - a.layers[k]) / 3 for k in b.layers}, b.extra["A"]
+
+    img, layers, alpha = richardson(window, nx)
+    mid = alpha[y0 + h // 4:y0 + 3 * h // 4]
+    limb = [int(c) for c in np.flatnonzero(((mid > 0) & (mid < 1)).mean(axis=0) > 0.5)]
+    for c in limb:
+        _, fine, a_fine = richardson((c, y0, 1, h), limb_columns)
+        for k in layers:
+            layers[k][:, :, c] = fine[k][:, :, c]
+        alpha[:, c] = a_fine[:, c]
+    img = dataclasses.replace(img, layers={k: v.astype(np.float32) for k, v in layers.items()}, extra={"A": alpha})
     return run_camera(img, DETECTOR[band], TAU_S).signal_e, img
 
 

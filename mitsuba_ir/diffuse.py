@@ -67,9 +67,11 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     return z, v.reshape(zz.shape)
 
 
-def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 4) -> np.ndarray:
+def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8) -> np.ndarray:
     """(K, h, w) the diffuse layer on ``crop`` (x0, y0, w, h) of a ``size``^2 film for ``bins``
-    (:class:`mitsuba_ir.render.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``."""
+    (:class:`mitsuba_ir.render.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
+    rays per pixel (8: a limb pixel's coverage is then within 1/16 of the truth, 0.375 for 0.391 in the default
+    scene; 4 rounded it to 0.5, which moved the LWIR body pixel by 1e-4 after the blur: docs/benchmarks.md)."""
     from .analytic import irradiance
     from .forward import trace_crop
 
