@@ -430,7 +430,7 @@ def test_neyman_allocation_minimises_the_variance_at_equal_cost():
     assert allocate_spp({"a": 2.0, "b": 2.0}, {"a": 1.0, "b": 1.0}, 8) == {"a": 8, "b": 8}
 
 
-def test_render_with_pass_allocation_records_it(mi_spectral):
+def test_render_with_pass_allocation_records_it(mi_spectral, monkeypatch):
     """allocate=True: a pilot sets each pass's spp (header mitsubaIR.passSpp), the nominal cost is kept within
     rounding, the result is the same radiance within the noise (the image's sum, 2 %), and a seeded render with the
     allocation is reproducible bit for bit (the split uses fixed cost ratios, not the pilot's clock)."""
@@ -439,6 +439,14 @@ def test_render_with_pass_allocation_records_it(mi_spectral):
     r2 = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=8, bins=2, allocate=True)
     assert r2.image.attrs["mitsubaIR.passSpp"] == r1.image.attrs["mitsubaIR.passSpp"]
     np.testing.assert_array_equal(r2.image.radiance, r1.image.radiance)
+    # and not by luck of similar timings: a clock that runs wildly does not move the split
+    import itertools
+    import time as _time
+
+    ticks = itertools.count()
+    monkeypatch.setattr(_time, "process_time", lambda: float(next(ticks)) ** 3)
+    r3 = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=8, bins=2, allocate=True)
+    assert r3.image.attrs["mitsubaIR.passSpp"] == r1.image.attrs["mitsubaIR.passSpp"]
     ps = dict(kv.split("=") for kv in r1.image.attrs["mitsubaIR.passSpp"].split(","))
     assert set(ps) == {"emission", "diffuse", "specular"} and all(int(v) >= 1 for v in ps.values())
     assert r0.image.attrs["mitsubaIR.passSpp"] == "emission=8,diffuse=8,specular=8"
