@@ -390,7 +390,12 @@ def interp_table(xp, table, cos_t):
     NumPy: ``table`` an ndarray [NX, C] -> [..., C]; Dr.Jit: ``table`` a flat Float of NX*C
     values and the result an Array of C (``xp.gather_row``)."""
     x = xp.sqrt(xp.minimum(xp.maximum(cos_t, 0.0), 1.0)) * (NX - 1)
-    i = xp.minimum(xp.floor(x), NX - 2.0)
+    # The row comes from a copy of x clamped to [0, NX - 2] in which a NaN (every comparison
+    # false) becomes row 0: a NaN cos_t must never become an address.  Dr.Jit's maximum/minimum
+    # propagate NaN, floor(NaN) converts to UInt32 0x80000000, and the 4-wide packet gather
+    # then read 32 GiB before the table (random SIGSEGV, issue 18; docs/crash.md).  The
+    # interpolation weight f keeps the unclamped x, so a NaN input still gives a NaN output.
+    i = xp.floor(xp.select(x >= 0.0, xp.minimum(x, NX - 2.0), 0.0))
     f = x - i
     lo, hi = xp.gather_row(table, i), xp.gather_row(table, i + 1.0)
     return lo * (1.0 - f) + hi * f if xp is not NP else lo * (1.0 - f)[..., None] + hi * f[..., None]
