@@ -14,6 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _interrupt
+
+
+def _umask() -> int:
+    """The process umask (read by setting and restoring it; os has no getter)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
 
 class OutputError(ValueError):
     """An output path that cannot be written (one line naming it)."""
@@ -32,6 +41,11 @@ def atomic_output(path, suffix: str | None = None):
     tmp = Path(tmp)
     try:
         yield tmp
+        # mkstemp creates 0600; a finished output gets what a plain open() would give it under the
+        # umask (0644 under 022), so colleagues, web servers and Dask workers can read it
+        _interrupt.check()  # a Ctrl-C that C++ code swallowed still leaves no output
+        if tmp.is_file():
+            os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         if tmp.exists():

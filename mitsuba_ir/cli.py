@@ -693,8 +693,20 @@ BANDS_CLI = ("mwir", "lwir")
 
 
 def main() -> None:
+    import signal
+    import threading
+
+    from . import _interrupt
+
+    if threading.current_thread() is threading.main_thread():
+        # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT
+        # always ends a command with 130 and no output (mitsuba_ir_launch installs one before imports)
+        signal.signal(signal.SIGINT, _interrupt.handler)
     try:
         import mitsuba_ir  # noqa: F401  (sets up libLLVM, registers plugins)
+    except KeyboardInterrupt:
+        typer.echo("mitsuba-ir: interrupted", err=True)
+        raise SystemExit(130)
     except Exception as exc:  # one clear line, exit 2
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
         raise SystemExit(2)

@@ -196,10 +196,16 @@ class _Interrupt:
         return self
 
     def _handler(self, signum, frame):
+        from . import _interrupt
+
         self.hit = True
+        _interrupt.request()
 
     def check(self):
+        from . import _interrupt
+
         if self.hit:
+            _interrupt.check()
             raise KeyboardInterrupt
 
     def __exit__(self, *exc):

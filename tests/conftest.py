@@ -16,3 +16,57 @@ def mi_spectral():
 
 def pytest_report_header(config):
     return f"DRJIT_LIBLLVM_PATH={os.environ.get('DRJIT_LIBLLVM_PATH')}"
+
+
+# --- render-heavy tests in child processes ------------------------------------------------------
+# A test marked ``@pytest.mark.isolated`` runs in its own ``python -m pytest <nodeid>`` child: a
+# crash of Dr.Jit's JIT code (a SIGSEGV kills the whole interpreter) fails that one test by name,
+# with the child's stderr, and the run goes on to its summary line (issue 18).  The child sees
+# MITSUBA_IR_TEST_CHILD=1 and runs the test normally.
+_CHILD_ENV = "MITSUBA_IR_TEST_CHILD"
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "isolated: run this test in a child process (a crash fails it alone)")
+
+
+def _child_report(item, proc, duration):
+    import signal
+
+    from _pytest.reports import TestReport
+
+    out = (proc.stdout or "") + (proc.stderr or "")
+    tail = "\n".join(out.strip().splitlines()[-60:])
+    location = item.location
+    if proc.returncode == 0 and " skipped" in out and " passed" not in out:
+        reason = next((ln for ln in out.splitlines() if ln.startswith("SKIPPED")), "skipped in the child")
+        outcome, longrepr = "skipped", (str(item.path), location[1] or 0, reason)
+    elif proc.returncode == 0:
+        outcome, longrepr = "passed", None
+    elif proc.returncode < 0:
+        name = signal.Signals(-proc.returncode).name
+        outcome, longrepr = "failed", f"the test's child process died with {name}\n--- child output ---\n{tail}"
+    else:
+        outcome, longrepr = "failed", f"child process exit {proc.returncode}\n--- child output ---\n{tail}"
+    return TestReport(item.nodeid, location, {k: 1 for k in item.keywords}, outcome, longrepr, "call",
+                      duration=duration)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_protocol(item, nextitem):
+    if os.environ.get(_CHILD_ENV) or item.get_closest_marker("isolated") is None:
+        return None
+    import subprocess
+    import sys
+    import time
+
+    item.ihook.pytest_runtest_logstart(nodeid=item.nodeid, location=item.location)
+    env = dict(os.environ, **{_CHILD_ENV: "1"})
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-s", "-rs", "-p", "no:cacheprovider", "--no-header",
+                           "-W", "ignore::pytest.PytestUnknownMarkWarning", item.nodeid],
+                          cwd=str(item.config.rootpath), env=env, capture_output=True, text=True)
+    rep = _child_report(item, proc, time.perf_counter() - t0)
+    item.ihook.pytest_runtest_logreport(report=rep)
+    item.ihook.pytest_runtest_logfinish(nodeid=item.nodeid, location=item.location)
+    return True

@@ -191,6 +191,7 @@ def _ratio_rings(mi, bsdf, env, temperature, n_seeds=4, spp=64, res=48):
     return out
 
 
+@pytest.mark.isolated  # a render: a crash fails this case alone (conftest.py)
 @pytest.mark.parametrize("b,e,cutoff", [(0.0, 0.0042, True), (0.05, 0.0042, True), (0.3, 0.1, True),
                                         (1.0, 1.0, True), (1.0, 1.0, False), (0.5, 3.0, True)])
 def test_isothermal_enclosure_render(mi_spectral, b, e, cutoff):
@@ -203,6 +204,7 @@ def test_isothermal_enclosure_render(mi_spectral, b, e, cutoff):
         assert abs(mean - 1.0) <= 3 * se + 1e-3, (mean, se)
 
 
+@pytest.mark.isolated  # a render: a crash fails this case alone (conftest.py)
 @pytest.mark.parametrize("b,e", [(0.05, 0.0042), (1.0, 1.0)])
 def test_white_furnace_render(mi_spectral, b, e):
     """eps = 0, no cutoff: the surface reflects everything, L = 1 under a uniform sky of 1."""

@@ -1,0 +1,158 @@
+"""Issue 18: a render path that cannot crash, Ctrl-C from the first second, outputs that honour the umask."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXE = Path(sys.executable).with_name("mitsuba-ir")
+SCENES = ROOT / "scenes"
+
+
+# --- the crash: a NaN direction became the lobe table's row 0x80000000 -------------------------------
+@pytest.mark.isolated
+def test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table(mi_spectral):
+    """interp_table with NaN / +-inf / out-of-range cos(theta): NaN propagates, the others clamp to the
+    table's ends (x = 0 and x = 1 rows), and no lookup leaves the table.  The old index rule
+    (floor(NaN) -> UInt32 0x80000000, a packet gather 32 GiB before the table) killed this process
+    with SIGSEGV in 3 of 5 tries per evaluation; here 12 fresh tables are read."""
+    import drjit as dr
+
+    mi = mi_spectral
+    from mitsuba_ir import sandford_robertson as S
+
+    assert dr.flag(dr.JitFlag.PacketOps)  # the packet gather is the path that crashed
+    packed = S.lobe_tables(0.05, 0.0042).packed(True)
+    cos = np.array([np.nan, np.inf, -np.inf, -3.0, 7.0, 0.0, 1.0, 0.25], np.float32)
+    # independent: the table's own rows at x = sqrt(cos) (NX - 1) for the finite, clamped inputs
+    want = {1: packed[-1], 2: packed[0], 3: packed[0], 4: packed[-1], 5: packed[0], 6: packed[-1]}
+    for k in range(12):
+        table = S.device_table(packed * (1.0 + k * 1e-3))
+        r = S.interp_table(S._dr_ns(), table, mi.Float(np.tile(cos, 512)))
+        got = np.stack([np.array(c) for c in r], axis=1)[: len(cos)]
+        assert np.all(np.isnan(got[0])), got[0]
+        for j, row in want.items():
+            np.testing.assert_allclose(got[j], row * (1.0 + k * 1e-3), rtol=1e-5)
+    # the NumPy path takes the same rule (before: int64(NaN) indexed the table with garbage)
+    got_np = S.interp_table(S.NP, packed, cos)
+    assert np.all(np.isnan(got_np[0])) and np.allclose(got_np[2], packed[0])
+
+
+@pytest.mark.isolated
+def test_sr_bsdf_with_nan_directions_returns_zero_without_crashing(mi_spectral):
+    """BSDF eval/pdf/sample with NaN directions (what a degenerate half-vector or an invalid hit hands
+    the plugin): zero value, zero pdf, zero weight; finite lanes beside them are unchanged."""
+    import drjit as dr
+
+    mi = mi_spectral
+    from mitsuba_ir import sandford_robertson as S
+
+    Gb = S.G(0.05)
+    bsdf = mi.load_dict({"type": "sandford_robertson", "emissivity": 0.3 * Gb, "diffuse_reflectivity": 0.2 * Gb,
+                         "b": 0.05, "e": 0.0042, "cutoff": True})
+    n = 4096
+    nan = np.full(n, np.nan, np.float32)
+    one = np.ones(n, np.float32)
+    si = dr.zeros(mi.SurfaceInteraction3f, n)
+    si.wavelengths = dr.full(mi.Spectrum, 10000.0, n)
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    si.n = mi.Vector3f(0, 0, 1)
+    ctx = mi.BSDFContext()
+    for k in range(6):
+        si.wi = mi.Vector3f(np.where(np.arange(n) % 2 == 0, nan, 0.0), 0.0 * one, np.where(np.arange(n) % 2 == 0, nan, 1.0))
+        wo = mi.Vector3f(nan, nan, nan)
+        v = np.array(bsdf.eval(ctx, si, wo)[0])
+        p = np.array(bsdf.pdf(ctx, si, wo))
+        _, w = bsdf.sample(ctx, si, mi.Float(np.full(n, 0.3, np.float32)), mi.Point2f(0.5 * one, 0.5 * one))
+        assert np.all(v == 0) and np.all(p == 0), (v[:4], p[:4])
+        w = np.array(w[0])
+        assert np.all(w[0::2] == 0) and np.all(np.isfinite(w)) and np.all(w[1::2] > 0)
+
+
+def test_isolated_marker_fails_a_crashing_test_alone_and_the_run_reaches_its_summary(tmp_path):
+    """The helper (conftest.py): a SIGSEGV in an isolated test is one failure naming the signal and the
+    test, and the tests after it still run."""
+    (tmp_path / "conftest.py").write_text((ROOT / "tests" / "conftest.py").read_text())
+    (tmp_path / "test_x.py").write_text(
+        "import os, signal, sys, pytest\n"
+        "@pytest.mark.isolated\n"
+        "def test_dies():\n"
+        "    sys.stderr.write('about to die\\n'); sys.stderr.flush()\n"
+        "    os.kill(os.getpid(), signal.SIGSEGV)\n"
+        "@pytest.mark.isolated\n"
+        "def test_lives():\n"
+        "    assert 1 + 1 == 2\n"
+        "def test_after():\n"
+        "    assert True\n")
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert "1 failed, 2 passed" in p.stdout, p.stdout
+    assert "test_dies" in p.stdout and "died with SIGSEGV" in p.stdout and "about to die" in p.stdout
+
+
+# --- Ctrl-C at any moment ---------------------------------------------------------------------------
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # what a background job of a script inherits
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, 5.0])
+def test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file(tmp_path, delay_s):
+    """SIGINT during the imports (0.2, 1 s), the scene load and first kernels (2.5 s) or the passes (5 s),
+    with the process started with SIGINT ignored, as a background job is: exit 130, one line, no file.
+    (Before: at 1-6 s the render ran to its end, wrote its file and exited 0.)"""
+    out = tmp_path / "x.exr"
+    proc = subprocess.Popen([str(EXE), "render", str(SCENES / "detec_mwir.xml"), "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            preexec_fn=_ignore_sigint)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay_s", [0.3, 3.0])
+def test_sigint_during_the_study_exits_130_and_leaves_no_file(tmp_path, delay_s):
+    proc = subprocess.Popen([str(EXE), "study", "--quick", "--out-dir", str(tmp_path / "s")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            preexec_fn=_ignore_sigint)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    files = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert files == [], files
+
+
+# --- outputs honour the umask --------------------------------------------------------------------------
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_outputs_get_the_permissions_the_umask_gives(tmp_path, umask):
+    """Every writer goes through _io.atomic_output (mkstemp makes 0600): the finished file must have
+    0666 & ~umask, as a plain open() gives -- checked for text, a NumPy CSV and a spectral EXR."""
+    from mitsuba_ir import _io
+    from mitsuba_ir.spectral_exr import SpectralImage
+
+    old = os.umask(umask)
+    try:
+        ref = tmp_path / "ref.txt"
+        ref.write_text("x")  # what open() gives under this umask
+        _io.write_text(tmp_path / "a.json", "{}")
+        with _io.atomic_output(tmp_path / "b.csv") as t:
+            np.savetxt(t, np.ones((2, 2)))
+        SpectralImage(np.array([4e-6, 4.1e-6]), {"": np.ones((2, 4, 4), np.float32)}).write(tmp_path / "c.exr")
+    finally:
+        os.umask(old)
+    want = 0o666 & ~umask
+    assert (ref.stat().st_mode & 0o777) == want
+    for name in ("a.json", "b.csv", "c.exr"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == want, name
