@@ -123,7 +123,7 @@ def test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file(tmp_path,
 @pytest.mark.slow
 @pytest.mark.parametrize("delay_s", [0.3, 3.0])
 def test_sigint_during_the_study_exits_130_and_leaves_no_file(tmp_path, delay_s):
-    proc = subprocess.Popen([str(EXE), "study", "--quick", "--out-dir", str(tmp_path / "s")],
+    proc = subprocess.Popen([str(EXE), "study", "--quick", "-o", str(tmp_path / "s")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
                             preexec_fn=_ignore_sigint)
     time.sleep(delay_s)
