@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-DETECTOR = {"mwir": "insb", "lwir": "hgcdte"}
+from .camera.detectors import BAND_DETECTOR as DETECTOR  # noqa: E402
 CLASSES = ("hot spot", "body", "background")
 TAU_S = 1e-3
 

@@ -306,8 +306,9 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
                   f"passes {', '.join(res.passes)}; skipped {res.skipped or 'none'}; {res.seconds['total']:.1f} s)")
 
 
-def run_camera_cli(exr: Path, detector: str, tau: float, out: Path, alignment: str = "edge_center",
-                   thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr"):
+def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
+                   thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
+                   allow_band_mismatch: bool = False):
     """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
     OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
     from ._io import atomic_output, check_writable, refuse_overlap
@@ -336,12 +337,19 @@ def run_camera_cli(exr: Path, detector: str, tau: float, out: Path, alignment: s
         raise CliError(f"--full-well must be finite and > 0 e-, got {full_well}")
     sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)
     img = read(exr)
+    if detector is None:
+        from .camera.detectors import BAND_DETECTOR
+
+        band = str(img.attrs.get("mitsubaIR.band", ""))
+        if band not in BAND_DETECTOR:
+            raise CliError(f"{exr}: header band {band!r} has no default detector; name one with --detector")
+        detector = BAND_DETECTOR[band]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SaturationWarning)
         log.info("camera: %s (%s, tau = %g s)", exr.name, detector, tau)
         with (contextlib.nullcontext() if _STATE["quiet"] else err_console.status(f"camera: {exr.name} ({detector}, {tau:g} s)")):
             res = run_camera(img, detector, tau, alignment=alignment, thesis_pixel_mtf=thesis_pixel_mtf, seed=seed,
-                             scenario=sc)
+                             scenario=sc, allow_band_mismatch=allow_band_mismatch)
     for w in caught:
         if issubclass(w.category, SaturationWarning):
             log.warning("%s", w.message)
@@ -409,7 +417,11 @@ def print_pixels(res, pix, title, save: Path | None = None):
 
 @app.command()
 def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
-           detector: str = typer.Option("insb", help="insb or hgcdte"),
+           detector: Optional[str] = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
+                                                  "LWIR hgcdte)"),
+           allow_band_mismatch: bool = typer.Option(False, "--allow-band-mismatch",
+                                                    help="accept a detector that does not respond to the render's "
+                                                         "band (else an error)"),
            integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
            out: Path = typer.Option(..., "-o", "--output", help="output EXR (also writes OUT.png)"),
            alignment: str = typer.Option("edge_center", help="FPA alignment: edge_center or det_center"),
@@ -420,9 +432,10 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            fmt: str = typer.Option("exr", "--format", help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, "
                                    "xarray Dataset with units)")) -> None:
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
-    if detector.lower() not in ("insb", "hgcdte", "mct"):
+    if detector is not None and detector.lower() not in ("insb", "hgcdte", "mct"):
         raise CliError(f"--detector must be insb or hgcdte, got {detector!r}")
-    res, pix = run_camera_cli(exr, detector, integration_time, out, alignment, thesis_pixel_mtf, seed, full_well, fmt)
+    res, pix = run_camera_cli(exr, detector, integration_time, out, alignment, thesis_pixel_mtf, seed, full_well, fmt,
+                              allow_band_mismatch)
     print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s", save=pixels_base(out))
     side = f", {out.with_name(out.stem + '_irradiance.exr')}" if fmt == "exr" else ""
     console.print(f"wrote {out}{side}, {out.with_suffix('.png')}, {pixels_base(out)}.csv/.json")
@@ -553,14 +566,19 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
 
 
 def _read_frame(path: Path, image, tau: float):
-    """The 'frame' channel [e-] of a camera EXR, checked against the render's FPA and the integration time."""
+    """The 'frame' channel [e-] of a camera EXR, checked against the render it is paired with: every header
+    value the retrieval relies on is copied while the file is open (an OpenEXR header is empty after its
+    ``with`` block, which once let a 1 ms frame be retrieved as 0.125 ms: 882 K for a true 800 K) and must be
+    present and agree -- integration time, band, the band's detector, FPA size."""
     import numpy as np
     import OpenEXR
+
+    from .camera.detectors import BAND_DETECTOR
 
     try:
         with OpenEXR.File(str(path)) as f:
             ch = f.channels()
-            hdr = f.header()
+            hdr = dict(f.header())
             if "frame" not in ch:
                 raise CliError(f"--frames {path}: no 'frame' channel (write it with `mitsuba-ir camera`)")
             fr = np.asarray(ch["frame"].pixels, float)
@@ -572,8 +590,19 @@ def _read_frame(path: Path, image, tau: float):
     if fr.shape != (n, n):
         raise CliError(f"--frames {path}: frame is {fr.shape[1]}x{fr.shape[0]} pixels, the render's FPA {n}x{n}")
     t = hdr.get("mitsubaIR.integration_time_s")
-    if t is not None and abs(float(t) - tau) > 1e-9 * max(tau, 1e-12):
+    if t is None:
+        raise CliError(f"--frames {path}: no mitsubaIR.integration_time_s in its header (write it with "
+                       "`mitsuba-ir camera`)")
+    if not abs(float(t) - tau) <= 1e-6 * tau:  # (the header holds a float32)
         raise CliError(f"--frames {path}: integration time {float(t):g} s, not --integration-time {tau:g} s")
+    band = str(image.attrs.get("mitsubaIR.band", ""))
+    fband = str(hdr.get("mitsubaIR.band", ""))
+    if fband != band:
+        raise CliError(f"--frames {path}: a frame of band {fband or '(none)'!r}, paired with a {band!r} render")
+    det = str(hdr.get("mitsubaIR.detector", ""))
+    if band in BAND_DETECTOR and det != BAND_DETECTOR[band]:
+        raise CliError(f"--frames {path}: detector {det or '(none)'!r}, but the retrieval models the {band} band "
+                       f"with {BAND_DETECTOR[band]!r}")
     if not np.all(np.isfinite(fr)):
         raise CliError(f"--frames {path}: frame holds non-finite values")
     return fr

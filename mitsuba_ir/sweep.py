@@ -42,7 +42,7 @@ import numpy as np
 from . import __version__
 
 PIXELS = ("hot spot", "body", "background")
-DETECTOR = {"mwir": "insb", "lwir": "hgcdte"}
+from .camera.detectors import BAND_DETECTOR as DETECTOR  # noqa: E402
 NOISE = ("photon", "dark", "johnson", "transfer", "fat_zero", "ktc", "preamp", "total")
 
 

@@ -287,6 +287,26 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "f" / "summary.json").read_text())
     assert abs(s["peak_temperature_k"] - 800.0) < 2.0 and s["noise"] == "given frames"
+    # header values the retrieval relies on are read while the file is open and must agree (issue 18: a 1 ms
+    # frame retrieved at the default 0.125 ms gave 882.5 K, eps 1.000 for a true 800 K, exit 0)
+    p = run("-q", "camera", d / "mwir.exr", "--integration-time", 1e-3, "-o", tmp_path / "cam_mwir_1ms.exr")
+    assert p.returncode == 0, p.stderr  # (default detector of an MWIR render: insb)
+    p = run("-q", "camera", d / "lwir.exr", "--integration-time", TAU, "-o", tmp_path / "cam_lwir_default.exr")
+    assert p.returncode == 0, p.stderr
+    with OpenEXR.File(str(tmp_path / "cam_lwir_default.exr")) as f:
+        assert f.header()["mitsubaIR.detector"] == "hgcdte"  # the LWIR render's default detector
+    p = run("camera", d / "lwir.exr", "--detector", "insb", "-o", tmp_path / "cam_lwir_insb.exr")
+    assert p.returncode == 2 and "does not respond" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / "cam_lwir_insb.exr").exists()
+    p = run("-q", "camera", d / "lwir.exr", "--detector", "insb", "--allow-band-mismatch", "--integration-time", TAU,
+            "-o", tmp_path / "cam_lwir_insb.exr")
+    assert p.returncode == 0, p.stderr
+    for frames, msg in (((tmp_path / "cam_mwir_1ms.exr", tmp_path / "cam_lwir.exr"), "integration time 0.001 s"),
+                        ((tmp_path / "cam_lwir.exr", tmp_path / "cam_mwir.exr"), "band"),
+                        ((tmp_path / "cam_mwir.exr", tmp_path / "cam_lwir_insb.exr"), "detector 'insb'")):
+        p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--frames", *frames, "-o", tmp_path / "bad")
+        assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+        assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
     for bad, msg in ((["--smoothness", "-1"], "--smoothness"), (["--method", "magic"], "--method"),
                      (["--frames", tmp_path / "cam_mwir.exr", tmp_path / "nosuch.exr"], "no such file")):
         p = run("retrieve", d / "mwir.exr", d / "lwir.exr", *bad, "-o", tmp_path / "x")

@@ -378,7 +378,8 @@ def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
 
 def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics: Optics | None = None,
                alignment: str = "edge_center", thesis_pixel_mtf: bool = False, seed: int = 0,
-               scenario=None, table_cutoffs: bool = False, fast: bool = True, full_frame: bool = False) -> CameraResult:
+               scenario=None, table_cutoffs: bool = False, fast: bool = True, full_frame: bool = False,
+               allow_band_mismatch: bool = False) -> CameraResult:
     """Full camera model for a :class:`mitsuba_ir.spectral_exr.SpectralImage` from the renderer.
 
     ``optics`` defaults to the scenario's (:meth:`mitsuba_ir.scenario.Scenario.optics`);
@@ -386,7 +387,9 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     path (default): :func:`fpa_signal_crop` (the source's bounding box and the optics' pass band only), or with
     ``full_frame`` :func:`fpa_signal_fast` (every bin's whole padded frame; the same numbers, 5-8x the time);
     ``fast=False``: the differentiable Dr.Jit path :func:`fpa_signal` (``signal_dr`` then carries the Dr.Jit
-    tensor)."""
+    tensor).  A detector whose response ends (cutoff wavelength hc/Eg) before the render's band begins sees
+    nothing of it: ValueError naming both, unless ``allow_band_mismatch`` (a deliberate choice).
+    """
     from ..analytic import image_distance
     from ..scenario import DEFAULT
 
@@ -411,6 +414,12 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
             raise ValueError(f"spectral EXR header {k} = {a[k]} must be finite and > 0")
     if not np.all(dlam > 0):
         raise ValueError("spectral EXR header mitsubaIR.binEdges_nm must increase")
+    cut_m = det.cutoff_m()
+    if cut_m <= edges[0] * 1e-9 and not allow_band_mismatch:
+        band = a.get("mitsubaIR.band", "")
+        raise ValueError(f"detector {det.name} (cutoff {cut_m * 1e6:.2f} um) does not respond to the render's "
+                         f"{band + ' ' if band else ''}band {edges[0] / 1e3:.2f}-{edges[-1] / 1e3:.2f} um; choose a "
+                         "detector that covers it (insb: MWIR, hgcdte: LWIR) or allow the mismatch deliberately")
     bad = int(np.count_nonzero(~np.isfinite(image.radiance)))
     if bad:
         raise ValueError(f"spectral EXR radiance holds {bad} non-finite value(s) (NaN or inf); refusing to blur them "
