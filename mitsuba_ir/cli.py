@@ -235,13 +235,11 @@ def _progress():
 
 
 def _check_defines(scene: Path, defines: dict) -> None:
-    """-D names must be the scene's <default> names (checked before anything starts): one line listing them."""
-    from .scene import read_defaults
+    """-D names must be defaults the scene's objects use (checked before anything starts): one line listing them
+    (:func:`mitsuba_ir.scene.check_overrides`)."""
+    from .scene import check_overrides
 
-    known = read_defaults(scene)
-    bad = sorted(set(defines) - set(known) - {"mesh"})
-    if bad:
-        raise CliError(f"-D {', '.join(bad)}: not a default of {scene.name}; valid: {', '.join(sorted(known))}")
+    check_overrides(scene, defines)
 
 
 def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bins=16, mesh=None, label=None,
@@ -526,6 +524,14 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     bands = [i.attrs.get("mitsubaIR.band") for i in imgs]
     if bands != ["mwir", "lwir"]:
         raise CliError(f"need an MWIR then an LWIR render, got bands {bands}")
+    # the two bands must see one scene through one camera: same film, FPA and geometry
+    if imgs[0].radiance.shape[1:] != imgs[1].radiance.shape[1:]:
+        raise CliError(f"the renders' films differ: {mwir} is {imgs[0].radiance.shape[2]}x{imgs[0].radiance.shape[1]}, "
+                       f"{lwir} {imgs[1].radiance.shape[2]}x{imgs[1].radiance.shape[1]} pixels")
+    for key in ("mitsubaIR.oversampling", "mitsubaIR.range_m", "mitsubaIR.imagePlanePixel_m"):
+        a0, a1 = imgs[0].attrs.get(key), imgs[1].attrs.get(key)
+        if a0 is not None and a1 is not None and not math.isclose(float(a0), float(a1), rel_tol=1e-6):
+            raise CliError(f"the renders differ in {key}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
     if method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")

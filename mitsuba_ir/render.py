@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from . import atmosphere as atm_mod
-from .scene import SceneError, SceneInfo, scene_info
+from .scene import SceneError, SceneInfo, check_overrides, scene_info
 from .spectral_exr import SpectralImage
 
 SUB_PER_BIN = 32
@@ -407,6 +407,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         overrides["spp"] = str(int(spp))
     if int(bins) < 1:
         raise RenderError(f"bins must be >= 1, got {bins}")
+    check_overrides(xml_path, overrides)  # only names the scene's objects use (one line listing them)
     info = scene_info(xml_path, overrides)
     if atmosphere is None:
         atmosphere = scene_atmosphere(info)
@@ -424,7 +425,12 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         # reproducible in 30 runs here); loading one thread costs ~1 ms, so take no chance of a race.
         scene = mi.load_file(str(xml_path), parallel=False, **overrides)
     except Exception as exc:
-        msg = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
+        # Mitsuba's messages span lines ("[parser.cpp:111] Found unused parameters:\n  - $x=1"): keep them all,
+        # on one line, without the source-location prefixes
+        import re
+
+        lines = [re.sub(r"^\[[^\]]*\]\s*", "", ln).strip() for ln in str(exc).strip().splitlines()]
+        msg = " ".join(ln for ln in lines if ln) or repr(exc)
         raise RenderError(f"{xml_path}: {msg}") from None
     import mitsuba_ir
 

@@ -301,6 +301,42 @@ def read_defaults(xml_path) -> dict[str, str]:
     return {e.get("name"): e.get("value") for e in root.iter("default")}
 
 
+#: -D names handled by mitsuba-ir itself rather than by the scene's objects
+OWN_OVERRIDES = frozenset({"mesh"})
+
+
+def used_defaults(xml_path) -> set[str]:
+    """The ``<default>`` names a scene's objects reference as ``$name`` (the ones ``-D`` can change)."""
+    import re
+
+    text = Path(xml_path).read_text(errors="replace")
+    names = set(read_defaults(xml_path))
+    return {n for n in names if re.search(r"\$" + re.escape(n) + r"(?![A-Za-z0-9_])", text)}
+
+
+def check_overrides(xml_path, overrides) -> None:
+    """Raise :class:`SceneError` (one line) unless every ``-D`` name is one the scene's objects use.
+
+    A ``<default>`` no object references (``range_m``, ``focal_length_m``, ``elevation_deg``, ``band``, ...)
+    records the geometry the file was *built* for: changing it would relabel the render without moving its
+    camera (Mitsuba then fails with "Found unused parameters"), so it is refused, saying how to get that
+    geometry: a new scene file from :func:`write_scene_files` (``mitsuba-ir sweep`` does this per task)."""
+    known = read_defaults(xml_path)
+    used = used_defaults(xml_path) | OWN_OVERRIDES
+    names = set(overrides or {})
+    name = Path(xml_path).name
+    unknown = sorted(names - set(known) - OWN_OVERRIDES)
+    if unknown:
+        raise SceneError(f"-D {', '.join(unknown)}: not a default of {name}; -D accepts: {', '.join(sorted(used))}")
+    fixed = sorted(names - used)
+    if fixed:
+        raise SceneError(
+            f"-D {', '.join(fixed)}: {name} was built for {', '.join(f'{k}={known[k]}' for k in fixed)} and no object "
+            f"in it uses {'them' if len(fixed) > 1 else 'it'}; for another geometry write a new scene file "
+            f"(mitsuba_ir.scene.write_scene_files(folder, DetecConfig(scenario=Scenario(...))), or sweep it with "
+            f"`mitsuba-ir sweep`); -D accepts: {', '.join(sorted(used))}")
+
+
 @dataclass(frozen=True)
 class SceneInfo:
     """What a render needs to know about a scene beyond Mitsuba's objects (SI)."""

@@ -2,6 +2,7 @@
 import subprocess
 import sys
 from pathlib import Path
+ROOT = Path(__file__).resolve().parents[1]
 
 EXE = Path(sys.executable).parent / "mitsuba-ir"
 
@@ -31,9 +32,24 @@ def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
     assert p.returncode == 0 and out.is_file(), p.stderr
     p = _run("render", "detec_mwir", "-o", tmp_path / "n.exr", "-D", "nosuch=3")
     lines = p.stderr.strip().splitlines()
-    assert p.returncode == 2 and len(lines) == 1 and "-D nosuch: not a default of detec_mwir.xml; valid:" in lines[0]
+    assert p.returncode == 2 and len(lines) == 1 and "-D nosuch: not a default of detec_mwir.xml; -D accepts:" in lines[0]
     assert "peak_temperature" in lines[0] and not (tmp_path / "n.exr").exists()
     assert "render" not in p.stdout  # refused before the progress bar starts
+    # a default no object uses (the geometry the file was built for) is refused, saying how to change it, and
+    # the list offers only names that work (issue 18: range_m passed the check, then Mitsuba's last line
+    # "$range_m=25000" was the whole message)
+    for name in ("range_m", "fpa_pixels", "elevation_deg", "focal_length_m"):
+        p = _run("render", "detec_mwir", "-o", tmp_path / "n.exr", "-D", f"{name}=25000")
+        lines = p.stderr.strip().splitlines()
+        assert p.returncode == 2 and len(lines) == 1 and f"-D {name}: detec_mwir.xml was built for {name}=" in lines[0]
+        assert "write_scene_files" in lines[0] and "sweep" in lines[0]
+        accepted = lines[0].split("-D accepts: ")[1].split(", ")
+        assert name not in accepted and "peak_temperature" in accepted and "range_m" not in accepted
+    from mitsuba_ir.scene import used_defaults
+
+    xml = (ROOT / "scenes" / "detec_mwir.xml").read_text()
+    for name in used_defaults(ROOT / "scenes" / "detec_mwir.xml"):  # every accepted name is referenced
+        assert f"${name}" in xml
     p = _run("render", "nosuch", "-o", tmp_path / "n.exr")
     assert p.returncode == 2 and "shipped scenes: detec_lwir, detec_mwir" in p.stderr
 
