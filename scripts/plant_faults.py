@@ -1,0 +1,99 @@
+"""Plant faults one at a time, run the tests meant to catch each, restore the file: `python scripts/plant_faults.py`.
+
+Each fault is (name, file, original text, faulty text, pytest node ids).  A fault is *caught* when its tests fail
+with it planted (and pass without it: run them once first).  Results are printed as the table of docs/mutation.md.
+The file is restored even on Ctrl-C.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+T = "tests/test_teeth.py::"
+S = "tests/test_safety.py::"
+I = "tests/test_inversion.py::"
+C = "tests/test_cli.py::"
+
+FAULTS = [
+    # issue 24's seven
+    ("camera --full-well ignored", "mitsuba_ir/cli.py",
+     "sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)", "sc = DEFAULT",
+     [T + "test_camera_full_well_option_is_used"]),
+    ("saturation flagged at 2x the well", "mitsuba_ir/camera/pipeline.py",
+     "    saturated = (S + dark_mean) >= full_well\n    frame = np.minimum(frame, full_well)",
+     "    saturated = (S + dark_mean) >= 2 * full_well\n    frame = np.minimum(frame, 2 * full_well)",
+     [T + "test_a_pixel_at_one_and_a_half_full_wells_is_flagged_and_clipped"]),
+    ("retrieval case 2 given case 3's path radiance", "mitsuba_ir/retrieval.py",
+     "p = np.zeros_like(self.c) if case < 3 else self.path", "p = np.zeros_like(self.c) if case < 2 else self.path",
+     [T + "test_case_2_has_no_path_radiance_and_case_3_has_it"]),
+    ("sweep task key without the base scenario", "mitsuba_ir/sweep.py",
+     'blob = json.dumps({"params": params, "base": spec["base"], ', 'blob = json.dumps({"params": params, ',
+     [T + "test_sweep_task_key_depends_on_the_base_scenario"]),
+    ("every sweep task rendered with one seed", "mitsuba_ir/sweep.py",
+     "spp=r[\"spp\"], bins=r[\"bins\"],\n                               seed=task_seed(key))",
+     "spp=r[\"spp\"], bins=r[\"bins\"],\n                               seed=0)",
+     [T + "test_sweep_tasks_draw_their_own_noise_and_reproduce_it"]),
+    ("output = input detection without resolving paths", "mitsuba_ir/_io.py",
+     "    ins = {Path(p).resolve() for p in inputs}\n    for o in outputs:\n        if Path(o).resolve() in ins:",
+     "    ins = {Path(p) for p in inputs}\n    for o in outputs:\n        if Path(o) in ins:",
+     [T + "test_output_equal_to_input_is_refused_through_relative_paths_and_symlinks"]),
+    ("output folder writability check removed", "mitsuba_ir/_io.py",
+     "    if not os.access(parent, os.W_OK | os.X_OK):", "    if False:",
+     [T + "test_unwritable_output_folder_is_refused_for_a_non_root_user"]),
+    # issue 18: faults in this round's code
+    ("lobe table row from the unguarded index (the SIGSEGV)", "mitsuba_ir/sandford_robertson.py",
+     "    i = xp.floor(xp.select(x >= 0.0, xp.minimum(x, NX - 2.0), 0.0))", "    i = xp.minimum(xp.floor(x), NX - 2.0)",
+     [S + "test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table"]),
+    ("outputs keep mkstemp's 0600", "mitsuba_ir/_io.py",
+     "            os.chmod(tmp, 0o666 & ~_umask())", "            pass",
+     [S + "test_outputs_get_the_permissions_the_umask_gives"]),
+    ("SIGINT ignored until the render starts (no handler before the imports)", "mitsuba_ir_launch.py",
+     "    signal.signal(signal.SIGINT, _record)\n", "",
+     [S + "test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file"]),
+    ("camera EXR header read after its file is closed", "mitsuba_ir/cli.py",
+     "            hdr = dict(f.header())\n", "            hdr = f.header()\n",
+     [I + "test_retrieve_cli_parametric_and_frames"]),
+    ("detector/band mismatch not refused", "mitsuba_ir/camera/pipeline.py",
+     "    if cut_m <= edges[0] * 1e-9 and not allow_band_mismatch:", "    if False:",
+     [I + "test_retrieve_cli_parametric_and_frames"]),
+    ("-D of a default no object uses accepted", "mitsuba_ir/scene.py",
+     "    fixed = sorted(names - used)\n", "    fixed = []\n",
+     [C + "test_render_takes_a_shipped_name_and_checks_defines_first"]),
+    ("isolated tests run in-process (a crash ends the run)", "tests/conftest.py",
+     '    if os.environ.get(_CHILD_ENV) or item.get_closest_marker("isolated") is None:',
+     "    if True:",
+     [S + "test_isolated_marker_fails_a_crashing_test_alone_and_the_run_reaches_its_summary"]),
+]
+
+
+def run(nodes) -> int:
+    return subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *nodes], cwd=ROOT,
+                          capture_output=True, text=True).returncode
+
+
+def main(argv) -> int:
+    pick = [f for f in FAULTS if not argv or any(a in f[0] for a in argv)]
+    print("| planted fault | file | catching test | caught |\n|---|---|---|---|")
+    missed = 0
+    for name, rel, old, new, nodes in pick:
+        p = ROOT / rel
+        src = p.read_text()
+        if src.count(old) != 1:
+            print(f"| {name} | {rel} | (original text not found once: update this script) | ? |")
+            missed += 1
+            continue
+        try:
+            p.write_text(src.replace(old, new))
+            caught = run(nodes) != 0
+        finally:
+            p.write_text(src)
+        missed += not caught
+        tests = ", ".join(f"`{n.split('::')[1]}`" for n in nodes)
+        print(f"| {name} | `{rel}` | {tests} | {'yes' if caught else '**no**'} |", flush=True)
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
