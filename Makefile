@@ -17,11 +17,12 @@ demo: $(STAMP)
 	$(VENV)/bin/mitsuba-ir demo
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
-# the inner loop: everything except the end-to-end subprocess runs marked slow
+# the inner loop: the unit tier (tests under ~2 s each; renders, CLI runs and fits are marked slow), in a
+# 90 s wall-time budget that tests/conftest.py enforces (exit 1 past it)
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" --budget-s 90
 
 # mutation testing of the camera noise, MTF and radiometry modules (minutes; not part of `make test`)
 mutation: $(STAMP)

@@ -429,7 +429,11 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         # on one line, without the source-location prefixes
         import re
 
-        lines = [re.sub(r"^\[[^\]]*\]\s*", "", ln).strip() for ln in str(exc).strip().splitlines()]
+        text = str(exc).strip()
+        head, tb, _ = text.partition("Traceback (most recent call last):")
+        lines = [re.sub(r"^\[[^\]]*\]\s*", "", ln).strip() for ln in head.splitlines()]
+        if tb:  # a plugin's Python exception: where it happened, then its last line (the exception), no stack
+            lines.append(text.splitlines()[-1].strip())
         msg = " ".join(ln for ln in lines if ln) or repr(exc)
         raise RenderError(f"{xml_path}: {msg}") from None
     import mitsuba_ir

@@ -30,6 +30,36 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "isolated: run this test in a child process (a crash fails it alone)")
 
 
+# --- a time budget for a test tier (make test-fast) --------------------------------------------------------------
+def pytest_addoption(parser):
+    parser.addoption("--budget-s", type=float, default=None,
+                     help="fail the run (exit 1) if it takes longer than this many seconds of wall time")
+
+
+def pytest_sessionstart(session):
+    import time
+
+    session.config._mir_t0 = time.perf_counter()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    import time
+
+    budget = session.config.getoption("--budget-s")
+    if budget is None or not hasattr(session.config, "_mir_t0"):
+        return
+    took = time.perf_counter() - session.config._mir_t0
+    rep = session.config.pluginmanager.get_plugin("terminalreporter")
+    if took > budget:
+        if rep is not None:
+            rep.write_line(f"test budget exceeded: {took:.1f} s > --budget-s {budget:g} s (mark the slowest tests "
+                           "`slow`: pytest --durations=20 lists them)", red=True)
+        session.exitstatus = 1
+    elif rep is not None:
+        rep.write_line(f"within the test budget: {took:.1f} s <= {budget:g} s")
+
+
 def _child_report(item, proc, duration):
     import signal
 
@@ -68,5 +98,8 @@ def pytest_runtest_protocol(item, nextitem):
                           cwd=str(item.config.rootpath), env=env, capture_output=True, text=True)
     rep = _child_report(item, proc, time.perf_counter() - t0)
     item.ihook.pytest_runtest_logreport(report=rep)
+    # tear down what the next item does not need, as pytest's own protocol does after an item (else the next
+    # item of another module finds this module's fixtures still set up: "previous item was not torn down")
+    item.session._setupstate.teardown_exact(nextitem)
     item.ihook.pytest_runtest_logfinish(nodeid=item.nodeid, location=item.location)
     return True

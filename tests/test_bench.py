@@ -32,6 +32,7 @@ def test_block_error_is_the_rms_relative_error_of_the_block():
     assert block_error(sig, ref, (0, 0)) == 0.0  # clipped at the corner, away from the change
 
 
+@pytest.mark.slow
 def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_spectral):
     """The NumPy baseline (analytic cylinder, closed-form emission, diffuse and mirror-specular radiance) against the
     Mitsuba render of the shipped scene (faceted mesh, Monte Carlo passes): the same named pixels and film
@@ -87,6 +88,7 @@ def test_bench_quick_runs_and_writes_its_files(tmp_path):
     assert "machine" in (out / "bench.json").read_text()
 
 
+@pytest.mark.slow
 def test_the_shipped_mesh_is_fine_enough_at_the_hot_spot_and_256_facets_are_not(mi_spectral, tmp_path):
     """The cause of issue 11's hot-spot error floor: the facets lie inside the circle, so the hits move along the
     inclined line of sight and the spot's steep gradient turns that into signal. Emission of the traced mesh (the

@@ -2,6 +2,9 @@
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 EXE = Path(sys.executable).parent / "mitsuba-ir"
@@ -11,6 +14,7 @@ def _run(*args, **kw):
     return subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_scenes_lists_and_copies_without_replacing(tmp_path):
     p = _run("scenes")
     assert p.returncode == 0 and "detec_mwir" in p.stdout and "detec_lwir" in p.stdout
@@ -26,6 +30,7 @@ def test_scenes_lists_and_copies_without_replacing(tmp_path):
     assert p.returncode == 2 and "not a folder" in p.stderr
 
 
+@pytest.mark.slow
 def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
     out = tmp_path / "r.exr"
     p = _run("render", "detec_mwir", "-o", out, "-D", "film_size=128", "--spp", "1", "--bins", "1")
@@ -54,6 +59,7 @@ def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
     assert p.returncode == 2 and "shipped scenes: detec_lwir, detec_mwir" in p.stderr
 
 
+@pytest.mark.slow
 def test_camera_writes_netcdf_with_format_nc(tmp_path):
     import xarray as xr
 
@@ -69,6 +75,7 @@ def test_camera_writes_netcdf_with_format_nc(tmp_path):
     assert p.returncode == 2 and "must end in .nc" in p.stderr
 
 
+@pytest.mark.slow
 def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path):
     out = tmp_path / "r.exr"
     p = _run("render", "detec_mwir", "-o", out, "-D", "film_size=128", "--spp", "1", "--bins", "1")
@@ -77,6 +84,7 @@ def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path):
     assert "━" not in p.stderr.strip()  # the (transient) bar leaves nothing behind in a captured stderr
 
 
+@pytest.mark.slow
 def test_quiet_verbose_threads_and_log_level(tmp_path):
     out = tmp_path / "q.exr"
     base = ["render", "detec_mwir", "-o", out, "-D", "film_size=128", "--spp", "1", "--bins", "1"]
@@ -90,6 +98,7 @@ def test_quiet_verbose_threads_and_log_level(tmp_path):
         assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
 
 
+@pytest.mark.slow
 def test_camera_writes_its_table_as_csv_and_json(tmp_path):
     import csv
     import json

@@ -37,6 +37,7 @@ def problem(renders):
         return I.TwoBandProblem.from_images(renders["mwir"], renders["lwir"], TAU, seed=0)
 
 
+@pytest.mark.slow
 def test_band_planck_table_against_quadrature():
     """The 1/T table of bin-mean Planck radiance agrees with direct quadrature to 5e-6, its derivative (the
     segment slope, exactly the derivative of the interpolated values the fits use) with a central difference of
@@ -71,6 +72,7 @@ def test_geometry_rebuilds_the_renders_own_scene(mi_spectral, tmp_path):
     assert np.median(g5.eps[0, facing]) == pytest.approx(0.5, abs=2e-3)
 
 
+@pytest.mark.slow
 def test_camera_operator_equals_the_full_frame_camera(renders):
     """The window operator (kernel of the camera's periodised PSF summed over an FPA pixel, small FFT) reproduces
     run_camera's full-frame blur + FPA sum to 2e-5 relative on every window pixel, both bands; its gathered
@@ -93,6 +95,7 @@ def test_camera_operator_equals_the_full_frame_camera(renders):
         np.testing.assert_allclose(col, op(delta).ravel(), rtol=1e-7, atol=1e-9 * np.abs(col).max())
 
 
+@pytest.mark.slow
 def test_geometry_emission_reproduces_the_rendered_emission_layer(renders, problem):
     """Per-hit Planck x directional emissivity of the traced sub-pixel rays, averaged per pixel, against the
     Monte Carlo emission layer of the render (first-hit self-emission with tau_atm inside each bin): the mean
@@ -113,6 +116,7 @@ def test_geometry_emission_reproduces_the_rendered_emission_layer(renders, probl
         assert np.all(np.abs(rel) < 2e-3)
 
 
+@pytest.mark.slow
 def test_parametric_fit_is_exact_on_its_own_model(renders, problem):
     """Ideal case: frames made by the forward model at a known, off-default spot (no noise) are fitted back to
     1e-4 K / 1e-6 m from the data-driven start."""
@@ -129,6 +133,7 @@ def test_parametric_fit_is_exact_on_its_own_model(renders, problem):
     assert np.all(err <= [1e-4, 1e-4, 1e-6, 1e-6, 1e-6, 1e-6]), (res["x"], err)
 
 
+@pytest.mark.slow
 def test_parametric_fit_meets_the_target_and_its_uncertainty_is_the_scatter(problem):
     """Noisy 0.125 ms frames: the peak within 2 K of 800 K; the Fisher 1-sigma equals the Cramer-Rao bound at the
     truth within 10 %; over 20 noise draws the scatter of the peak agrees with the Fisher 1-sigma (chi-square
@@ -149,6 +154,7 @@ def test_parametric_fit_meets_the_target_and_its_uncertainty_is_the_scatter(prob
     assert abs(np.mean(peaks) - 800.0) < 2.0
 
 
+@pytest.mark.slow
 def test_inverse_jacobian_matches_finite_differences(problem):
     """The analytic Jacobian of the texel model (texel -> geometry -> camera -> whitened misfit) against central
     differences of the misfit, for texels at the spot, on its flank and off it, the rest of the body and eps;
@@ -193,6 +199,7 @@ def test_inverse_jacobian_matches_finite_differences(problem):
     assert r0.shape[0] == J.shape[0]
 
 
+@pytest.mark.slow
 def test_inverse_meets_the_target(problem):
     """Non-parametric field from a data-driven start: peak within 10 K of 800 K, RMS along the axis (against the
     point truth) <= 15 K, eps within 0.02; the thesis' estimator on the same frames is off by > 100 K RMS."""
@@ -205,6 +212,7 @@ def test_inverse_meets_the_target(problem):
     assert 0 < s["peak_temperature_uncertainty_k"] < 30.0
 
 
+@pytest.mark.slow
 def test_deconvolution_baseline_inverts_its_psf_and_still_fails_on_the_spot(problem):
     """The Wiener step inverts its own FPA-level PSF where it can (the restoration re-blurred is the data to 5e-3 of the peak;
     a blurred single pixel does not come back whole: MTF_turb at r0 = 0.25 m leaves |H|^2 < 1e-10 at high
@@ -240,6 +248,7 @@ def test_deconvolution_baseline_inverts_its_psf_and_still_fails_on_the_spot(prob
     assert t[q] > 950.0
 
 
+@pytest.mark.slow
 def test_end_to_end_gradient_through_mitsuba_matches_finite_differences(problem):
     """temperature -> Mitsuba render (AD) -> camera operator (CustomOp, adjoint backward) -> misfit: the AD gradient
     w.r.t. the hot spot's peak, body temperature and width against central differences of the same seeded pipeline

@@ -194,6 +194,7 @@ def _ratio_rings(mi, bsdf, env, temperature, n_seeds=4, spp=64, res=48):
 @pytest.mark.isolated  # a render: a crash fails this case alone (conftest.py)
 @pytest.mark.parametrize("b,e,cutoff", [(0.0, 0.0042, True), (0.05, 0.0042, True), (0.3, 0.1, True),
                                         (1.0, 1.0, True), (1.0, 1.0, False), (0.5, 3.0, True)])
+@pytest.mark.slow
 def test_isothermal_enclosure_render(mi_spectral, b, e, cutoff):
     """A 300 K sphere (thermal + sandford_robertson, Kirchhoff pair) in a 300 K blackbody
     environment reads L = B everywhere: every ring of view angle within 3 standard errors
@@ -204,6 +205,7 @@ def test_isothermal_enclosure_render(mi_spectral, b, e, cutoff):
         assert abs(mean - 1.0) <= 3 * se + 1e-3, (mean, se)
 
 
+@pytest.mark.slow
 @pytest.mark.isolated  # a render: a crash fails this case alone (conftest.py)
 @pytest.mark.parametrize("b,e", [(0.05, 0.0042), (1.0, 1.0)])
 def test_white_furnace_render(mi_spectral, b, e):

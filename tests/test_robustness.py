@@ -222,6 +222,7 @@ def test_demo_never_replaces_an_earlier_run(tmp_path):
     assert len(runs) == 1 and (runs[0] / "snr_maps.png").is_file()
 
 
+@pytest.mark.slow
 def test_version_and_bare_command():
     from importlib.metadata import version
 

@@ -16,6 +16,7 @@ SCENES = ROOT / "scenes"
 
 
 # --- the crash: a NaN direction became the lobe table's row 0x80000000 -------------------------------
+@pytest.mark.slow
 @pytest.mark.isolated
 def test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table(mi_spectral):
     """interp_table with NaN / +-inf / out-of-range cos(theta): NaN propagates, the others clamp to the
@@ -44,6 +45,7 @@ def test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table(mi_sp
     assert np.all(np.isnan(got_np[0])) and np.allclose(got_np[2], packed[0])
 
 
+@pytest.mark.slow
 @pytest.mark.isolated
 def test_sr_bsdf_with_nan_directions_returns_zero_without_crashing(mi_spectral):
     """BSDF eval/pdf/sample with NaN directions (what a degenerate half-vector or an invalid hit hands
@@ -75,6 +77,7 @@ def test_sr_bsdf_with_nan_directions_returns_zero_without_crashing(mi_spectral):
         assert np.all(w[0::2] == 0) and np.all(np.isfinite(w)) and np.all(w[1::2] > 0)
 
 
+@pytest.mark.slow
 def test_isolated_marker_fails_a_crashing_test_alone_and_the_run_reaches_its_summary(tmp_path):
     """The helper (conftest.py): a SIGSEGV in an isolated test is one failure naming the signal and the
     test, and the tests after it still run."""

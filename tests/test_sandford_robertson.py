@@ -285,6 +285,7 @@ def test_plugin_skips_zero_lobes(mi_spectral):
     assert not mi.has_flag(mirror.flags(), mi.BSDFFlags.DiffuseReflection)
 
 
+@pytest.mark.slow
 def test_plugin_float32_stable_over_parameter_box(mi_spectral):
     mi = mi_spectral
     rng = np.random.default_rng(4)

@@ -262,6 +262,7 @@ def _side_and_cap(img):
     return (ys[side], xs[side]), (ys[cap], xs[cap])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["mwir", "lwir"])
 def test_lambertian_limit_pixels_match_analytic(which, mwir_uniform, lwir_uniform):
     r = mwir_uniform if which == "mwir" else lwir_uniform
@@ -281,6 +282,7 @@ def test_lambertian_limit_pixels_match_analytic(which, mwir_uniform, lwir_unifor
     assert np.max(np.abs(side_ref / cap_ref - 1)) > 0.02
 
 
+@pytest.mark.slow
 def test_background_pixels_are_the_space_path_radiance_exactly(mwir_uniform):
     img = mwir_uniform.image
     B = Bins(mwir_uniform.info.lo_m, mwir_uniform.info.hi_m, 4)
@@ -290,6 +292,7 @@ def test_background_pixels_are_the_space_path_radiance_exactly(mwir_uniform):
     assert np.allclose(img.radiance[:, bg], lp[:, None].astype(np.float32), rtol=1e-6, atol=0)
 
 
+@pytest.mark.slow
 def test_layers_sum_and_image_energy_equals_silhouette_flux(mwir_uniform):
     r = mwir_uniform
     img = r.image
@@ -315,6 +318,7 @@ def test_layers_sum_and_image_energy_equals_silhouette_flux(mwir_uniform):
     assert np.allclose(got, expected, rtol=3e-3)
 
 
+@pytest.mark.slow
 def test_skips_work_the_scene_does_not_need(mi_spectral):
     r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 64, "rho_spec": 0.0}, spp=4, bins=2)
     assert "specular" in r.skipped and "specular" not in r.passes
@@ -330,6 +334,7 @@ def test_b_positive_blackbody_corner_error_names_b0(mi_spectral):
                      spp=1, bins=1)
 
 
+@pytest.mark.slow
 def test_cli_render_writes_exr_and_bad_input_exits_2(tmp_path):
     exe = Path(sys.executable).parent / "mitsuba-ir"
     out = tmp_path / "m.exr"
@@ -349,6 +354,7 @@ def test_cli_render_writes_exr_and_bad_input_exits_2(tmp_path):
         assert not bad.exists() and not list(tmp_path.glob("*.part*"))
 
 
+@pytest.mark.slow
 def test_user_mesh_replaces_target(tmp_path, mi_spectral):
     import trimesh
 
@@ -369,6 +375,7 @@ def test_scene_info_reads_defaults():
     assert scene_info(SCENES / "detec_mwir.xml", {"film_size": "512"}).oversampling == 2
 
 
+@pytest.mark.slow
 def test_exr_header_follows_the_layout_and_travels_to_other_readers(tmp_path, mi_spectral):
     """Fichet et al. 2021: emissiveUnits is the layout's string; our per-nm statement is separate; numbers are
     numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header."""
@@ -455,6 +462,7 @@ def test_render_with_pass_allocation_records_it(mi_spectral, monkeypatch):
     assert b == pytest.approx(a, rel=2e-2)
 
 
+@pytest.mark.slow
 def test_closed_form_diffuse_layer_equals_the_rendered_one(mi_spectral):
     """closed_form_diffuse: (rho_d / pi)(tau E)(theta_n) per traced hit against the rendered diffuse pass of the same
     scene (64 spp): ratio of the means over covered pixels within 4 standard errors in every bin of both bands; the

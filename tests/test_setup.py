@@ -107,3 +107,28 @@ print("ok")
 
     last = re.sub(r"\x1b\[[0-9;]*m", "", out.stdout).strip().splitlines()[-1]
     assert out.returncode == 0 and last == "ok", out.stderr[-2000:]
+
+
+def test_make_test_fast_has_a_budget_that_the_readme_states_and_pytest_enforces(tmp_path):
+    """`make test-fast` runs the unit tier with --budget-s 90 (README states it); the budget option fails a run that
+    exceeds it (exit 1, one line saying so) and passes one within it."""
+    import re
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    mk = (root / "Makefile").read_text()
+    recipe = mk.split("\ntest-fast:", 1)[1].split("\n\n", 1)[0]
+    assert '-m "not slow"' in recipe
+    budget = float(re.search(r"--budget-s[ =](\d+(?:\.\d+)?)", recipe).group(1))
+    assert budget <= 90
+    readme = (root / "README.md").read_text()
+    assert f"make test-fast" in readme and re.search(rf"test-fast[^\n]*\n?[^\n]*{budget:g} s", readme)
+    (tmp_path / "conftest.py").write_text((root / "tests" / "conftest.py").read_text())
+    (tmp_path / "test_t.py").write_text("import time\ndef test_sleeps():\n    time.sleep(1.5)\n")
+    run = lambda b: subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",  # noqa: E731
+                                    f"--budget-s={b}", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    p = run(0.5)
+    assert p.returncode == 1 and "test budget exceeded" in p.stdout, p.stdout
+    p = run(60)
+    assert p.returncode == 0 and "within the test budget" in p.stdout, p.stdout

@@ -23,6 +23,7 @@ def study(tmp_path_factory):
 
 
 # --------------------------------------------------------------------------- named pixels
+@pytest.mark.slow
 def test_hot_spot_pixel_is_the_thesis_pixel_and_holds_the_emission_peak(study):
     from mitsuba_ir.pixels import named_pixels
 
@@ -37,6 +38,7 @@ def test_hot_spot_pixel_is_the_thesis_pixel_and_holds_the_emission_peak(study):
         assert (y // os_, x // os_) == (128, 128)
 
 
+@pytest.mark.slow
 def test_projected_named_points_match_the_view_geometry(study):
     # body: 7.48 m up the axis, foreshortened by cos(elevation) -> 54 FPA pixels above the spot, same column
     img = study.render("mwir", "cylinder").image
@@ -49,6 +51,7 @@ def test_projected_named_points_match_the_view_geometry(study):
     assert (hx / os_, hy / os_) == pytest.approx((128.5, 128.5), abs=1e-4)  # centre of pixel (128, 128)
 
 
+@pytest.mark.slow
 def test_flat_target_body_pixel_is_the_thesis_pixel(study):
     from mitsuba_ir.pixels import named_pixels
 
@@ -58,6 +61,7 @@ def test_flat_target_body_pixel_is_the_thesis_pixel(study):
     assert pix["background"].thesis_label == "(92,92)"
 
 
+@pytest.mark.slow
 def test_background_pixel_is_clear_sky(study):
     from mitsuba_ir.pixels import clear_radius_px, fpa_coverage, named_pixels
 
@@ -70,6 +74,7 @@ def test_background_pixel_is_clear_sky(study):
         assert np.min(np.hypot(yy - bg.row, xx - bg.col)) > clear_radius_px(img)
 
 
+@pytest.mark.slow
 def test_background_moves_off_a_target_that_covers_it(study):
     from mitsuba_ir.pixels import named_pixels
 
@@ -86,6 +91,7 @@ def test_background_moves_off_a_target_that_covers_it(study):
     assert math.hypot(85 - (moved.row + 1), 85 - (moved.col + 1)) <= clear_radius_px(img)  # and no further
 
 
+@pytest.mark.slow
 def test_spot_blur_adds_under_one_percent_at_the_body_pixel(tmp_path):
     """The body pixel is defined where the spot and its blur add < 1 %: an independent pair of full
     simulations with and without the spot (eps = 1, the worst case), both bands."""
@@ -105,6 +111,7 @@ def test_spot_blur_adds_under_one_percent_at_the_body_pixel(tmp_path):
 
 
 # --------------------------------------------------------------------------- linear reuse
+@pytest.mark.slow
 def test_study_combination_equals_independent_full_simulations(study):
     """>= 6 configurations across the grid, every FPA pixel's SNR within 0.1 % of a full render +
     run_camera (different code: Dr.Jit scatter, float32, one render per configuration)."""
@@ -121,6 +128,7 @@ def test_study_combination_equals_independent_full_simulations(study):
     assert max(r["max_rel_snr_diff"] for r in mc) < 6e-3, mc
 
 
+@pytest.mark.slow
 def test_snr_falls_with_reflectivity_and_rises_with_time(study):
     res = study.evaluate(ThesisSwitches())
     t1 = res.table("mwir", 1e-3, "hot spot")
@@ -130,6 +138,7 @@ def test_snr_falls_with_reflectivity_and_rises_with_time(study):
 
 
 # --------------------------------------------------------------------------- thesis regression
+@pytest.mark.slow
 def test_thesis_mode_insb_hot_spot_blackbody_cell_matches_table_4_3(study):
     res = study.evaluate(ThesisSwitches.all())
     snr = res.table("mwir", 1e-3, "hot spot")[0, 0]
@@ -139,6 +148,7 @@ def test_thesis_mode_insb_hot_spot_blackbody_cell_matches_table_4_3(study):
     assert 0.6 < d / 3557 < 0.85
 
 
+@pytest.mark.slow
 def test_tau_atm_switch_scales_target_signal_exactly(study):
     from mitsuba_ir import atmosphere as atm_mod
 
@@ -215,6 +225,7 @@ def study_dir(tmp_path_factory):
     return out, summary
 
 
+@pytest.mark.slow
 def test_study_writes_csv_tables_ledger(study_dir):
     import csv
 
@@ -258,6 +269,7 @@ def _chromium():
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(_chromium() is None, reason="no headless Chromium (scripts/setup.sh installs Debian's chromium as root)")
 def test_report_loads_in_headless_chromium(study_dir, tmp_path):
     out, _ = study_dir
@@ -298,6 +310,7 @@ def test_radial_mtf_table_matches_the_closed_forms_on_the_2d_grid():
     assert np.max(ref) == pytest.approx(1.0) and np.min(ref) == 0.0  # the grid spans the optical cutoff
 
 
+@pytest.mark.slow
 def test_flat_plane_closed_form_reflection_matches_its_mitsuba_render(tmp_path):
     """The study's closed-form reflection layers of the flat plane against Mitsuba's own reflection
     passes of the same scene (64 spp): mean over the fully covered pixels, every bin."""

@@ -40,6 +40,7 @@ def _same(a, b):
     assert list(a["error"].values.ravel()) == list(b["error"].values.ravel())
 
 
+@pytest.mark.slow
 def test_distributed_equals_serial_bit_for_bit_and_opens_in_plain_xarray(serial, cluster, tmp_path):
     from dask.distributed import Client
 
@@ -62,6 +63,7 @@ def test_distributed_equals_serial_bit_for_bit_and_opens_in_plain_xarray(serial,
     assert hs[0] > hs[1] > 0
 
 
+@pytest.mark.slow
 def test_external_scheduler(serial, cluster, tmp_path):
     """`--scheduler ADDRESS`: a scheduler started here (the module's LocalCluster) is used by address."""
     spec, ref = serial
@@ -70,6 +72,7 @@ def test_external_scheduler(serial, cluster, tmp_path):
     _same(xr.open_dataset(out), ref)
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_without_redoing_tasks(serial, tmp_path):
     spec, ref = serial
     out = tmp_path / "r.nc"

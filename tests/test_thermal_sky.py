@@ -215,6 +215,7 @@ def _scene(mi, lo_nm, hi_nm, sky_values=None, T=0.0, eps=0.0, rho_d=1.0, spp=102
     return mi.load_dict(d)
 
 
+@pytest.mark.slow
 @pytest.mark.isolated  # a render in its own process (conftest.py)
 def test_render_cold_lambertian_cylinder_under_banded_sky(mi_spectral):
     """T = 0, b = 0, rho_d = 1: the pixel facing the camera sees (1/pi) sum_k L_k Omega_perp,k."""
@@ -227,6 +228,7 @@ def test_render_cold_lambertian_cylinder_under_banded_sky(mi_spectral):
     assert got == pytest.approx(expected, rel=5e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.isolated  # a render in its own process (conftest.py)
 def test_render_uniform_blackbody_cylinder_matches_band_radiance(mi_spectral):
     """eps = 1, b = 0, uniform T: in-band radiance by Gauss-Legendre over narrow bins."""
@@ -319,6 +321,7 @@ def _mean_and_se(img):
     return v.mean(), v.std() / math.sqrt(v.size)
 
 
+@pytest.mark.slow
 @pytest.mark.isolated  # a render in its own process (conftest.py)
 def test_light_tracing_sky_matches_path_tracing(mi_spectral):
     """banded_sky.sample_ray: ptracer image of a diffuse cylinder agrees with the path tracer
@@ -333,6 +336,7 @@ def test_light_tracing_sky_matches_path_tracing(mi_spectral):
     assert se / ref < 0.03  # the check has teeth
 
 
+@pytest.mark.slow
 @pytest.mark.isolated  # a render in its own process (conftest.py)
 @pytest.mark.parametrize("b", [0.0, 0.9])
 def test_light_tracing_thermal_matches_path_tracing(mi_spectral, b):
