@@ -52,6 +52,47 @@ def atomic_output(path, suffix: str | None = None):
             tmp.unlink()
 
 
+def _listing(folder: Path, prefix: str | None) -> set:
+    if not folder.is_dir():
+        return set()
+    tops = [p for p in folder.iterdir() if prefix is None or p.name.startswith(prefix)]
+    out = set(tops)
+    for t in tops:
+        if t.is_dir() and not t.is_symlink():
+            out.update(t.rglob("*"))
+    return out
+
+
+@contextlib.contextmanager
+def removed_on_interrupt(folder, prefix: str | None = None, keep=None):
+    """On KeyboardInterrupt inside the block, remove what the block created under ``folder`` -- every file and
+    folder that was not there before (only names starting with ``prefix`` when given), except those ``keep(path)``
+    accepts -- and ``folder`` itself if the block made it; then re-raise.  Nothing that existed before is touched.
+    So an interrupted multi-file command (demo, study, bench, retrieve, camera) leaves no outputs behind."""
+    folder = Path(folder)
+    existed = folder.exists()
+    before = _listing(folder, prefix)
+    try:
+        yield
+    except KeyboardInterrupt:
+        for p in sorted(_listing(folder, prefix) - before, key=lambda q: len(q.parts), reverse=True):
+            if keep is not None and keep(p):
+                continue
+            try:
+                if p.is_dir() and not p.is_symlink():
+                    p.rmdir()  # emptied by the deeper entries first; a kept file keeps its folder
+                else:
+                    p.unlink()
+            except OSError:
+                pass
+        if not existed:
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        raise
+
+
 def write_text(path, text: str) -> Path:
     """Atomically write ``text`` to ``path``."""
     with atomic_output(path) as tmp:

@@ -84,6 +84,30 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
         log.info("Dr.Jit threads: %d", threads)
 
 
+def _cleans_up(target):
+    """Command decorator: if the command is interrupted (Ctrl-C), the files and folders it created are removed
+    (:func:`mitsuba_ir._io.removed_on_interrupt`); ``target(kwargs)`` gives (folder, name prefix or None, keep)."""
+    import functools
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            from ._io import removed_on_interrupt
+
+            folder, prefix, keep = target(kwargs)
+            with removed_on_interrupt(folder, prefix, keep):
+                return fn(*args, **kwargs)
+        return wrapper
+    return deco
+
+
+def _sweep_cleanup(kw):
+    out = Path(kw["out"])
+    cache = out.name + ".cache"
+    # finished tasks' cache files stay (the sweep resumes from them); an interrupted task's .work folder goes
+    return out.parent, out.name, lambda p: p.parent.name == cache and p.suffix == ".json"
+
+
 def radiometry_summary(scenario=None) -> list[dict]:
     """In-band blackbody radiances of the default scenario's peak and body
     temperatures in both bands, W/(m^2 sr) and photons/(s m^2 sr)."""
@@ -102,6 +126,7 @@ def radiometry_summary(scenario=None) -> list[dict]:
 
 
 @app.command()
+@_cleans_up(lambda kw: (kw["out_dir"], None, None))
 def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
          spp: Optional[int] = typer.Option(None, help="samples per pixel (default: the scenes')"),
          bins: int = typer.Option(16, help="wavelength bins per band"),
@@ -414,6 +439,7 @@ def print_pixels(res, pix, title, save: Path | None = None):
 
 
 @app.command()
+@_cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
 def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
            detector: Optional[str] = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
                                                   "LWIR hgcdte)"),
@@ -440,6 +466,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 
 
 @app.command()
+@_cleans_up(lambda kw: (kw["out"], None, None))
 def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="output folder"),
           thesis: bool = typer.Option(False, "--thesis", help="all of the thesis' stated assumptions on "
                                       "(flat target, tau_atm 0.64/0.54, eq. 3.24 weights, pixel MTF, Table 4.1 cutoffs)"),
@@ -482,6 +509,7 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
 
 
 @app.command()
+@_cleans_up(lambda kw: (kw["out"], None, None))
 def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mitsuba-ir render`"),
              lwir: Path = typer.Argument(..., help="LWIR spectral EXR of the same scene"),
              method: str = typer.Option("parametric", help="parametric (Gaussian spot, 6 parameters), inverse "
@@ -646,6 +674,7 @@ def scenes(copy_to: Optional[Path] = typer.Option(None, "--copy-to", help="copy 
 
 
 @app.command()
+@_cleans_up(_sweep_cleanup)
 def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
           scheduler: Optional[str] = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
@@ -686,6 +715,7 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
 
 
 @app.command()
+@_cleans_up(lambda kw: (kw["out_dir"], None, None))
 def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
           quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
           band: Optional[list[str]] = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
@@ -725,6 +755,8 @@ def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="fo
 
 
 BANDS_CLI = ("mwir", "lwir")
+
+
 
 
 def main() -> None:

@@ -97,6 +97,19 @@ def planck(wavelength_m, temperature_k, photon: bool = False):
     return out if out.ndim else float(out)
 
 
+def planck_dT(wavelength_m, temperature_k):
+    """Temperature derivative of the blackbody spectral radiance, dB/dT [W/(m^2 sr m K)].
+
+    dB/dT = B(lambda, T) x / (T (1 - e^-x)), x = h c/(lambda k T) (differentiating eq. 2.12); 0 where B is 0
+    (T = 0 K, exp overflow); NaN propagates.  ``wavelength_m`` [m], ``temperature_k`` [K]; broadcasts."""
+    lam, t, x = _x(wavelength_m, temperature_k)
+    B = np.asarray(planck(lam, t), float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(B > 0, B * x / (np.where(t > 0, t, 1.0) * -np.expm1(-np.where(B > 0, x, 1.0))),
+                     np.where(np.isnan(B), np.nan, 0.0))
+    return d if d.ndim else float(d)
+
+
 # ----------------------------------------------------------------------------
 # In-band radiance: integral of x^n/(e^x - 1) from x to infinity, n = 3 (energy)
 # or n = 2 (photon), evaluated by two convergent series.

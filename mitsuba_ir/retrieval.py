@@ -89,6 +89,15 @@ class BandModel:
         B = planck(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm)
         return (self.tau_s * (self.c * a) @ B).reshape(t.shape)
 
+    def emission_dT(self, temperature_k, case: int = 3):
+        """d(emission)/dT [electrons/K] (eps = 1): tau_int sum_k c_k a_k dB_k/dT; broadcasts over T."""
+        from .radiometry import planck_dT
+
+        a, _ = self._terms(case)
+        t = np.asarray(temperature_k, float)
+        dB = planck_dT(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm K)
+        return (self.tau_s * (self.c * a) @ dB).reshape(t.shape)
+
     def offset(self, case: int = 3) -> float:
         """tau_int sum_k c_k P_k [electrons] (the path radiance's signal)."""
         _, p = self._terms(case)
@@ -126,9 +135,13 @@ def fit_thesis(s_mwir, s_lwir, m_mwir: BandModel, m_lwir: BandModel, case: int =
         if np.isfinite(t) and 1.0 < e <= 1.0 + 1e-9:  # a blackbody, up to rounding
             e = 1.0
         if not (np.isfinite(t) and 0.0 <= e <= 1.0):
-            def res(p):
-                return [m_mwir.signal(p[0], p[1], case) / s1[idx] - 1, m_lwir.signal(p[0], p[1], case) / s2[idx] - 1]
-            sol = least_squares(res, x0=[500.0, 0.5], bounds=([T_RANGE_K[0], 0.0], [T_RANGE_K[1], 1.0]),
+            def res(p, i=idx):
+                return [m_mwir.signal(p[0], p[1], case) / s1[i] - 1, m_lwir.signal(p[0], p[1], case) / s2[i] - 1]
+
+            def jac(p, i=idx):  # analytic: S = eps E(T) + offset (3x fewer model evaluations than differencing)
+                return [[p[1] * float(m_mwir.emission_dT(p[0], case)) / s1[i], float(m_mwir.emission(p[0], case)) / s1[i]],
+                        [p[1] * float(m_lwir.emission_dT(p[0], case)) / s2[i], float(m_lwir.emission(p[0], case)) / s2[i]]]
+            sol = least_squares(res, x0=[500.0, 0.5], jac=jac, bounds=([T_RANGE_K[0], 0.0], [T_RANGE_K[1], 1.0]),
                                 x_scale=[100.0, 0.1], xtol=1e-12, ftol=1e-12)
             t, e = float(sol.x[0]), float(sol.x[1])
         T[idx], E[idx] = t, e

@@ -230,3 +230,20 @@ def test_temperature_inverses_hold_for_faint_radiance_and_reject_negative(t):
     for f in (lambda: R.brightness_temperature(-1.0, lam), lambda: R.radiation_temperature(-1.0)):
         with pytest.raises(ValueError):
             f()
+
+
+def test_planck_temperature_derivative_against_central_differences():
+    """dB/dT in closed form against a central difference of planck itself (h = 1e-5 T: truncation (x h/T)^2/6 < 1e-7 for x <= 72), from
+    the Wien to the Rayleigh-Jeans side; 0 at 0 K, NaN propagates."""
+    from mitsuba_ir.radiometry import planck, planck_dT
+
+    lam = np.array([1e-6, 3.8e-6, 10e-6, 100e-6])[:, None]
+    T = np.array([200.0, 300.0, 800.0, 2000.0])[None, :]
+    h = 1e-5 * T
+    fd = (planck(lam, T + h) - planck(lam, T - h)) / (2 * h)
+    np.testing.assert_allclose(planck_dT(lam, T), fd, rtol=1e-6)
+    # Rayleigh-Jeans limit: dB/dT -> 2 c k / lambda^4
+    import scipy.constants as C
+
+    assert planck_dT(1.0, 5000.0) == pytest.approx(2 * C.c * C.k / 1.0**4, rel=1e-4)
+    assert planck_dT(4e-6, 0.0) == 0.0 and np.isnan(planck_dT(4e-6, np.nan))

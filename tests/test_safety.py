@@ -159,3 +159,51 @@ def test_outputs_get_the_permissions_the_umask_gives(tmp_path, umask):
     assert (ref.stat().st_mode & 0o777) == want
     for name in ("a.json", "b.csv", "c.exr"):
         assert (tmp_path / name).stat().st_mode & 0o777 == want, name
+
+
+def _uniform_exr(path, band="mwir", n=32):
+    from mitsuba_ir.radiometry import planck
+    from mitsuba_ir.scenario import DEFAULT
+    from mitsuba_ir.spectral_exr import SpectralImage
+
+    b = DEFAULT.bands[band]
+    edges = np.linspace(b.lo_m, b.hi_m, 5)
+    lam = 0.5 * (edges[1:] + edges[:-1])
+    L = 0.6 * planck(lam, 400.0) * 1e-9 + 1e-6
+    attrs = {"mitsubaIR.oversampling": 2.0, "mitsubaIR.imagePlanePixel_m": 12.5e-6, "mitsubaIR.range_m": 15794.0,
+             "mitsubaIR.binEdges_nm": list(edges * 1e9), "mitsubaIR.band": band, "mitsubaIR.tauAtm": [0.6] * 4,
+             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": [1e-6] * 4,
+             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(L)}
+    cube = np.broadcast_to(L[:, None, None], (4, n, n)).astype(np.float32).copy()
+    SpectralImage(lam, {"": cube}, {"A": np.ones((n, n), np.float32)}, attrs).write(path)
+    return path
+
+
+_COMMANDS = {
+    "camera": lambda d, i: ["camera", str(_uniform_exr(i / "u.exr")), "-o", str(d / "c.exr")],
+    "retrieve": lambda d, i: ["retrieve", str(_uniform_exr(i / "m.exr")), str(_uniform_exr(i / "l.exr", "lwir")),
+                              "-o", str(d / "r")],
+    "demo": lambda d, i: ["demo", "--quick", "--out-dir", str(d)],
+    "bench": lambda d, i: ["bench", "--quick", "-o", str(d)],
+    "sweep": lambda d, i: ["sweep", str(ROOT / "examples" / "sweep_range_temperature.yaml"), "-o", str(d / "s.nc")],
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command,delay_s", [("camera", 0.3), ("retrieve", 0.3), ("demo", 0.3), ("demo", 4.0),
+                                             ("bench", 0.3), ("bench", 4.0), ("sweep", 0.3), ("sweep", 6.0)])
+def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, delay_s):
+    """Every command, during its imports (0.3 s) and, for the long ones, mid-work: exit 130, the last line
+    'mitsuba-ir: interrupted', no output file (a sweep's cache keeps only complete task files, by design)."""
+    d, i = tmp_path / "out", tmp_path / "in"
+    d.mkdir()
+    i.mkdir()
+    proc = subprocess.Popen([str(EXE), *_COMMANDS[command](d, i)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=tmp_path, preexec_fn=_ignore_sigint)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
+    left = [p for p in d.rglob("*") if p.is_file() and not (p.parent.name.endswith(".cache") and p.suffix == ".json")]
+    assert left == [], left
