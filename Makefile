@@ -16,10 +16,11 @@ $(STAMP): pyproject.toml scripts/setup.sh
 demo: $(STAMP)
 	$(VENV)/bin/mitsuba-ir demo
 
-# 2 worker processes, one test file each at a time (module fixtures are built once); a worker killed by a
+# 2 worker processes (--dist load: a module fixture may be built in both; loadfile would rerun a crashed test
+# on each replacement worker, an xdist 3.9 behaviour measured here); a worker killed by a
 # crash fails the test it ran, by name, and is replaced: the run always reaches its summary line
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15
+	$(PY) -m pytest -q -n 2 --dist load --durations=15
 
 # the inner loop: the unit tier (tests under ~2 s each; renders, CLI runs and fits are marked slow), in a
 # 90 s wall-time budget that tests/conftest.py enforces (exit 1 past it)

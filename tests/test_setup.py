@@ -132,3 +132,25 @@ def test_make_test_fast_has_a_budget_that_the_readme_states_and_pytest_enforces(
     assert p.returncode == 1 and "test budget exceeded" in p.stdout, p.stdout
     p = run(60)
     assert p.returncode == 0 and "within the test budget" in p.stdout, p.stdout
+
+
+@pytest.mark.slow
+def test_make_test_survives_a_crashing_test_and_reaches_its_summary(tmp_path):
+    """`make test` runs pytest-xdist with the Makefile's own options: a test whose process dies (SIGSEGV) fails by
+    name, once, and the other tests still run (--dist loadfile re-ran the crashed test on every replacement worker
+    until the restarts ran out, never running the rest of its file: measured with xdist 3.9)."""
+    import re
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    recipe = (root / "Makefile").read_text().split("\ntest:", 1)[1].split("\n\n", 1)[0]
+    opts = re.search(r"pytest (.*?) --durations", recipe).group(1).split()
+    assert "-n" in opts and "--dist" in opts
+    (tmp_path / "test_c.py").write_text("import os, signal\ndef test_dies():\n    os.kill(os.getpid(), signal.SIGSEGV)\n"
+                                        "def test_after_in_same_file():\n    assert True\n")
+    (tmp_path / "test_e.py").write_text("def test_other_file():\n    assert True\n")
+    p = subprocess.run([sys.executable, "-m", "pytest", *opts, "-p", "no:cacheprovider", str(tmp_path)],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert p.returncode == 1, p.stdout
+    assert "1 failed, 2 passed" in p.stdout and "crashed while running 'test_c.py::test_dies'" in p.stdout, p.stdout
