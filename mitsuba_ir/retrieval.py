@@ -89,15 +89,6 @@ class BandModel:
         B = planck(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm)
         return (self.tau_s * (self.c * a) @ B).reshape(t.shape)
 
-    def emission_dT(self, temperature_k, case: int = 3):
-        """d(emission)/dT [electrons/K] (eps = 1): tau_int sum_k c_k a_k dB_k/dT; broadcasts over T."""
-        from .radiometry import planck_dT
-
-        a, _ = self._terms(case)
-        t = np.asarray(temperature_k, float)
-        dB = planck_dT(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm K)
-        return (self.tau_s * (self.c * a) @ dB).reshape(t.shape)
-
     def offset(self, case: int = 3) -> float:
         """tau_int sum_k c_k P_k [electrons] (the path radiance's signal)."""
         _, p = self._terms(case)
@@ -117,16 +108,67 @@ def _solve_t(f, target: float) -> float:
     return float(brentq(lambda t: f(t) - target, lo, hi, xtol=1e-10, rtol=1e-14))
 
 
+def fit_bounded(s1, s2, m_mwir: BandModel, m_lwir: BandModel, case: int = 3, n_grid: int = 2048):
+    """Bounded least squares of the relative residuals S_b(T, eps)/s_b - 1 over T in T_RANGE_K [K], eps' in [0, 1],
+    vectorised over pixels (1-D arrays ``s1``, ``s2`` [electrons]).
+
+    The residuals are linear in eps', so for each T the optimal eps' is closed form (clipped to [0, 1]); T minimises
+    that profile: a search on ``n_grid`` log-spaced temperatures shared by every pixel, then 80 golden-section steps
+    between the best node's neighbours (the bracket shrinks to 1e-16 of itself).  Global to within the grid's
+    resolution, where a local solver started at (500 K, 0.5) may stop in another basin.  Returns (T, eps')."""
+    s1 = np.asarray(s1, float)
+    s2 = np.asarray(s2, float)
+    o1, o2 = m_mwir.offset(case), m_lwir.offset(case)
+
+    def profile(e1, e2, a, b):
+        u1, u2, v1, v2 = e1 / a, e2 / b, o1 / a - 1.0, o2 / b - 1.0
+        den = u1 * u1 + u2 * u2
+        e = np.clip(-(u1 * v1 + u2 * v2) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+        return (e * u1 + v1) ** 2 + (e * u2 + v2) ** 2, e
+
+    g = np.geomspace(T_RANGE_K[0], T_RANGE_K[1], n_grid)
+    E1, E2 = m_mwir.emission(g, case), m_lwir.emission(g, case)
+    k = np.empty(s1.shape, int)
+    for j in range(0, s1.size, 256):  # 256 pixels x n_grid at a time
+        c, _ = profile(E1[None, :], E2[None, :], s1[j:j + 256, None], s2[j:j + 256, None])
+        k[j:j + 256] = np.argmin(c, axis=1)
+    lo = np.log(g[np.maximum(k - 1, 0)])
+    hi = np.log(g[np.minimum(k + 1, n_grid - 1)])
+    r = (math.sqrt(5.0) - 1.0) / 2.0
+
+    def cost(x):
+        t = np.exp(x)
+        return profile(m_mwir.emission(t, case), m_lwir.emission(t, case), s1, s2)[0]
+
+    x1, x2 = hi - r * (hi - lo), lo + r * (hi - lo)
+    f1, f2 = cost(x1), cost(x2)
+    for _ in range(80):
+        left = f1 <= f2  # the minimum lies in [lo, x2], else in [x1, hi]
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        nx1 = np.where(left, hi - r * (hi - lo), x2)
+        nx2 = np.where(left, x1, lo + r * (hi - lo))
+        fe = cost(np.where(left, nx1, nx2))  # the one new point of each bracket
+        f1, f2 = np.where(left, fe, f2), np.where(left, f1, fe)
+        x1, x2 = nx1, nx2
+    t = np.exp(0.5 * (lo + hi))
+    _, e = profile(m_mwir.emission(t, case), m_lwir.emission(t, case), s1, s2)
+    return t, e
+
+
 def fit_thesis(s_mwir, s_lwir, m_mwir: BandModel, m_lwir: BandModel, case: int = 3):
     """Two-band least-squares estimate (T_eff [K], eps') per pixel (thesis section 4.3, eq. 4.4).
 
     Exact where the band ratio admits 0 <= eps' <= 1; elsewhere the bounded least-squares optimum of the
     relative residuals (T in T_RANGE_K, eps' in [0, 1]).  Returns arrays shaped like the inputs."""
-    s1, s2 = np.broadcast_arrays(np.asarray(s_mwir, float), np.asarray(s_lwir, float))
+    b1, b2 = np.broadcast_arrays(np.asarray(s_mwir, float), np.asarray(s_lwir, float))
+    shape = b1.shape
+    s1, s2 = b1.ravel(), b2.ravel()
     T = np.full(s1.shape, np.nan)
     E = np.full(s1.shape, np.nan)
     o1, o2 = m_mwir.offset(case), m_lwir.offset(case)
-    for idx in np.ndindex(s1.shape):
+    rest = []
+    for idx in range(s1.size):
         a, b = s1[idx] - o1, s2[idx] - o2
         t = float("nan")
         if a > 0 and b > 0:  # ratio A_mw(T)/A_lw(T) increases with T
@@ -134,18 +176,14 @@ def fit_thesis(s_mwir, s_lwir, m_mwir: BandModel, m_lwir: BandModel, case: int =
         e = a / float(m_mwir.emission(t, case)) if np.isfinite(t) else float("nan")
         if np.isfinite(t) and 1.0 < e <= 1.0 + 1e-9:  # a blackbody, up to rounding
             e = 1.0
-        if not (np.isfinite(t) and 0.0 <= e <= 1.0):
-            def res(p, i=idx):
-                return [m_mwir.signal(p[0], p[1], case) / s1[i] - 1, m_lwir.signal(p[0], p[1], case) / s2[i] - 1]
-
-            def jac(p, i=idx):  # analytic: S = eps E(T) + offset (3x fewer model evaluations than differencing)
-                return [[p[1] * float(m_mwir.emission_dT(p[0], case)) / s1[i], float(m_mwir.emission(p[0], case)) / s1[i]],
-                        [p[1] * float(m_lwir.emission_dT(p[0], case)) / s2[i], float(m_lwir.emission(p[0], case)) / s2[i]]]
-            sol = least_squares(res, x0=[500.0, 0.5], jac=jac, bounds=([T_RANGE_K[0], 0.0], [T_RANGE_K[1], 1.0]),
-                                x_scale=[100.0, 0.1], xtol=1e-12, ftol=1e-12)
-            t, e = float(sol.x[0]), float(sol.x[1])
-        T[idx], E[idx] = t, e
-    return T, E
+        if np.isfinite(t) and 0.0 <= e <= 1.0:
+            T[idx], E[idx] = t, e
+        else:
+            rest.append(idx)
+    if rest:  # no exact solution: the bounded least-squares optimum, all such pixels at once
+        sel = np.array(rest)
+        T[sel], E[sel] = fit_bounded(s1[sel], s2[sel], m_mwir, m_lwir, case)
+    return T.reshape(shape), E.reshape(shape)
 
 
 def apparent_temperature(signal, model: BandModel | tuple, case: int = 1):

@@ -120,3 +120,36 @@ def test_axis_profile_scales_by_the_scenes_body_separation():
         p = RT.axis_profile(img, z_range_m=(-1.0, sep + 0.5))
         i = list(p["rows"]).index(364 // 4)  # the FPA row of the body point
         assert p["z_m"][i] == pytest.approx(sep * (1 - 2.0 / 148.0), abs=sep * 4.0 / 148.0)
+
+
+def test_bounded_fit_is_the_least_squares_optimum():
+    """fit_bounded (eps' in closed form per T, T by grid + golden section, all pixels at once) against an independent
+    solver: scipy's bounded least_squares from three starts per pixel, on noisy two-band signals that mostly admit no
+    exact solution.  Its cost is never higher, and where the costs agree the temperatures agree to 1e-6."""
+    from scipy.optimize import least_squares
+
+    m1 = RT.BandModel.from_image(_uniform(567.0, 0.74, "mwir"), "insb", 1e-3)
+    m2 = RT.BandModel.from_image(_uniform(567.0, 0.74, "lwir"), "hgcdte", 1e-3)
+    rng = np.random.default_rng(7)
+    n = 30
+    T0, e0 = rng.uniform(250, 1500, n), rng.uniform(0.05, 1.0, n)
+    s1 = m1.signal(T0, e0) * rng.lognormal(0, 0.3, n)
+    s2 = m2.signal(T0, e0) * rng.lognormal(0, 0.3, n)
+    Tb, Eb = RT.fit_bounded(s1, s2, m1, m2, 3)
+    assert np.all((Eb >= 0) & (Eb <= 1) & (Tb >= RT.T_RANGE_K[0]) & (Tb <= RT.T_RANGE_K[1]))
+
+    def cost(T, E, a, b):
+        return (m1.signal(T, E, 3) / a - 1) ** 2 + (m2.signal(T, E, 3) / b - 1) ** 2
+
+    for i in range(n):
+        best = None
+        for x0 in ([300.0, 0.2], [800.0, 0.5], [2000.0, 0.9]):
+            sol = least_squares(lambda p: [m1.signal(p[0], p[1], 3) / s1[i] - 1, m2.signal(p[0], p[1], 3) / s2[i] - 1],
+                                x0=x0, bounds=([RT.T_RANGE_K[0], 0.0], [RT.T_RANGE_K[1], 1.0]), x_scale=[100.0, 0.1],
+                                xtol=1e-12, ftol=1e-12)
+            if best is None or sol.cost < best.cost:
+                best = sol
+        cb, cl = float(cost(Tb[i], Eb[i], s1[i], s2[i])), float(cost(*best.x, s1[i], s2[i]))
+        assert cb <= cl + 1e-12, (i, cb, cl)
+        if abs(cb - cl) < 1e-12:
+            assert Tb[i] == pytest.approx(best.x[0], rel=1e-6)
