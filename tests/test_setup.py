@@ -109,6 +109,7 @@ print("ok")
     assert out.returncode == 0 and last == "ok", out.stderr[-2000:]
 
 
+@pytest.mark.slow
 def test_make_test_fast_has_a_budget_that_the_readme_states_and_pytest_enforces(tmp_path):
     """`make test-fast` runs the unit tier with --budget-s 90 (README states it); the budget option fails a run that
     exceeds it (exit 1, one line saying so) and passes one within it."""
