@@ -15,6 +15,7 @@ T = "tests/test_teeth.py::"
 S = "tests/test_safety.py::"
 I = "tests/test_inversion.py::"
 C = "tests/test_cli.py::"
+R = "tests/test_retrieval.py::"
 
 FAULTS = [
     # issue 24's seven
@@ -65,6 +66,48 @@ FAULTS = [
      '    if os.environ.get(_CHILD_ENV) or item.get_closest_marker("isolated") is None:',
      "    if True:",
      [S + "test_isolated_marker_fails_a_crashing_test_alone_and_the_run_reaches_its_summary"]),
+    # this round's new functions and modules: fit_bounded, removed_on_interrupt, _interrupt, the launcher
+    ("fit_bounded: golden section keeps the wrong half", "mitsuba_ir/retrieval.py",
+     "        left = f1 <= f2  # the minimum lies in [lo, x2], else in [x1, hi]",
+     "        left = f1 >= f2  # the minimum lies in [lo, x2], else in [x1, hi]",
+     [R + "test_bounded_fit_is_the_least_squares_optimum"]),
+    ("fit_bounded: eps' not clipped to [0, 1]", "mitsuba_ir/retrieval.py",
+     "        e = np.clip(-(u1 * v1 + u2 * v2) / np.where(den > 0, den, 1.0), 0.0, 1.0)",
+     "        e = -(u1 * v1 + u2 * v2) / np.where(den > 0, den, 1.0)",
+     [R + "test_bounded_fit_is_the_least_squares_optimum"]),
+    ("fit_bounded: 5 golden-section steps instead of 80", "mitsuba_ir/retrieval.py",
+     "    for _ in range(80):\n        left = f1 <= f2", "    for _ in range(5):\n        left = f1 <= f2",
+     [R + "test_bounded_fit_is_the_least_squares_optimum"]),
+    ("fit_bounded: bracket of one grid node (the minimum can lie beside it)", "mitsuba_ir/retrieval.py",
+     "    lo = np.log(g[np.maximum(k - 1, 0)])", "    lo = np.log(g[k])",
+     [R + "test_bounded_fit_is_the_least_squares_optimum"]),
+    ("fit_bounded: the infeasible pixels' estimates written to the wrong pixels", "mitsuba_ir/retrieval.py",
+     "        T[sel], E[sel] = fit_bounded(s1[sel], s2[sel], m_mwir, m_lwir, case)",
+     "        T[sel], E[sel] = fit_bounded(s1[sel][::-1], s2[sel][::-1], m_mwir, m_lwir, case)",
+     [R + "test_thesis_fit_treats_every_pixel_on_its_own"]),
+    ("removed_on_interrupt deletes files that existed before", "mitsuba_ir/_io.py",
+     "        for p in sorted(_listing(folder, prefix) - before, key=", "        for p in sorted(_listing(folder, prefix), key=",
+     [S + "test_removed_on_interrupt_removes_only_what_the_block_created"]),
+    ("removed_on_interrupt ignores keep", "mitsuba_ir/_io.py",
+     "            if keep is not None and keep(p):\n                continue\n", "",
+     [S + "test_removed_on_interrupt_removes_only_what_the_block_created"]),
+    ("removed_on_interrupt leaves a folder it made", "mitsuba_ir/_io.py",
+     "        if not existed:\n            try:\n                folder.rmdir()", "        if False:\n            try:\n                folder.rmdir()",
+     [S + "test_removed_on_interrupt_removes_only_what_the_block_created"]),
+    ("a recorded SIGINT is never forgotten", "mitsuba_ir/_interrupt.py",
+     "    if _requested:\n        _requested = False\n", "    if _requested:\n",
+     [S + "test_a_recorded_sigint_raises_once"]),
+    ("the CLI's handler does not record", "mitsuba_ir/_interrupt.py",
+     '    """SIGINT handler of the CLI: record the signal and raise KeyboardInterrupt."""\n    request()\n',
+     '    """SIGINT handler of the CLI: record the signal and raise KeyboardInterrupt."""\n',
+     [S + "test_a_recorded_sigint_raises_once"]),
+    ("an interrupted command exits 1, not 130", "mitsuba_ir_launch.py",
+     "    os._exit(130)", "    os._exit(1)",
+     [S + "test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file"]),
+    ("a multi-file command keeps its outputs when interrupted", "mitsuba_ir/cli.py",
+     "            with removed_on_interrupt(folder, prefix, keep):\n                return fn(*args, **kwargs)",
+     "            return fn(*args, **kwargs)",
+     [S + "test_sigint_stops_every_command_with_130_and_no_output"]),
 ]
 
 

@@ -153,3 +153,21 @@ def test_bounded_fit_is_the_least_squares_optimum():
         assert cb <= cl + 1e-12, (i, cb, cl)
         if abs(cb - cl) < 1e-12:
             assert Tb[i] == pytest.approx(best.x[0], rel=1e-6)
+
+
+def test_thesis_fit_treats_every_pixel_on_its_own():
+    """fit_thesis on an image of noisy pixels (some with an exact solution, most without) equals fit_thesis on each
+    pixel alone: the bounded fallback, solved for all infeasible pixels at once, writes each estimate back to its
+    own pixel; the image's shape is kept."""
+    m1 = RT.BandModel.from_image(_uniform(567.0, 0.74, "mwir"), "insb", 1e-3)
+    m2 = RT.BandModel.from_image(_uniform(567.0, 0.74, "lwir"), "hgcdte", 1e-3)
+    rng = np.random.default_rng(11)
+    T0, e0 = rng.uniform(300, 1200, (4, 5)), rng.uniform(0.1, 1.0, (4, 5))
+    s1 = m1.signal(T0, e0) * rng.lognormal(0, 0.2, (4, 5))
+    s2 = m2.signal(T0, e0) * rng.lognormal(0, 0.2, (4, 5))
+    T, E = RT.fit_thesis(s1, s2, m1, m2)
+    assert T.shape == (4, 5) and E.shape == (4, 5)
+    for idx in np.ndindex(4, 5):
+        t, e = RT.fit_thesis(s1[idx], s2[idx], m1, m2)
+        assert float(t) == pytest.approx(T[idx], rel=1e-7) and float(e) == pytest.approx(E[idx], rel=1e-7, abs=1e-9)
+    assert 0 < np.sum(E == 1.0) + np.sum(E == 0.0) < 20  # both kinds of pixel are present

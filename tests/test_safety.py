@@ -207,3 +207,63 @@ def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, de
     assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
     left = [p for p in d.rglob("*") if p.is_file() and not (p.parent.name.endswith(".cache") and p.suffix == ".json")]
     assert left == [], left
+
+
+def test_removed_on_interrupt_removes_only_what_the_block_created(tmp_path):
+    """A pre-existing file and folder survive, new files and folders go, kept files stay (with their folder), and
+    nothing is removed when the block ends normally or with another exception."""
+    from mitsuba_ir._io import removed_on_interrupt
+
+    (tmp_path / "old.txt").write_text("mine")
+    (tmp_path / "olddir").mkdir()
+    (tmp_path / "olddir" / "a").write_text("mine")
+    with pytest.raises(KeyboardInterrupt):
+        with removed_on_interrupt(tmp_path, keep=lambda p: p.name == "keep.json"):
+            (tmp_path / "new.txt").write_text("x")
+            (tmp_path / "olddir" / "b").write_text("x")
+            (tmp_path / "newdir" / "deep").mkdir(parents=True)
+            (tmp_path / "newdir" / "deep" / "c").write_text("x")
+            (tmp_path / "cache").mkdir()
+            (tmp_path / "cache" / "keep.json").write_text("{}")
+            raise KeyboardInterrupt
+    left = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    assert left == ["cache", "cache/keep.json", "old.txt", "olddir", "olddir/a"], left
+    # prefix: only names starting with it; a folder the block created is removed with its contents
+    sub = tmp_path / "made"
+    with pytest.raises(KeyboardInterrupt):
+        with removed_on_interrupt(sub):
+            sub.mkdir()
+            (sub / "f").write_text("x")
+            raise KeyboardInterrupt
+    assert not sub.exists()
+    with pytest.raises(KeyboardInterrupt):
+        with removed_on_interrupt(tmp_path, prefix="out"):
+            (tmp_path / "out.exr").write_text("x")
+            (tmp_path / "other.exr").write_text("x")
+            raise KeyboardInterrupt
+    assert not (tmp_path / "out.exr").exists() and (tmp_path / "other.exr").exists()
+    for exc in (None, ValueError):
+        try:
+            with removed_on_interrupt(tmp_path):
+                (tmp_path / "done.txt").write_text("x")
+                if exc:
+                    raise exc("boom")
+        except ValueError:
+            pass
+        assert (tmp_path / "done.txt").exists()
+
+
+def test_a_recorded_sigint_raises_once():
+    """_interrupt: a signal recorded by the handler raises KeyboardInterrupt at the next check, once (a long-lived
+    Python session must not refuse every later write after one Ctrl-C)."""
+    from mitsuba_ir import _interrupt
+
+    _interrupt.check()  # nothing recorded: no exception
+    _interrupt.request()
+    with pytest.raises(KeyboardInterrupt):
+        _interrupt.check()
+    _interrupt.check()  # forgotten after raising
+    with pytest.raises(KeyboardInterrupt):
+        _interrupt.handler(signal.SIGINT, None)  # the CLI's handler raises ...
+    with pytest.raises(KeyboardInterrupt):
+        _interrupt.check()  # ... and records, for code that swallowed the first exception
