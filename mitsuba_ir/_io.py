@@ -18,7 +18,15 @@ from . import _interrupt
 
 
 def _umask() -> int:
-    """The process umask (read by setting and restoring it; os has no getter)."""
+    """The process umask.  Read from /proc/self/status (Linux >= 4.7) where it can be: the portable way, setting
+    and restoring it (os has no getter), briefly changes it for every thread of the process."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
     mask = os.umask(0o022)
     os.umask(mask)
     return mask

@@ -305,12 +305,13 @@ def read_defaults(xml_path) -> dict[str, str]:
 OWN_OVERRIDES = frozenset({"mesh"})
 
 
-def used_defaults(xml_path) -> set[str]:
-    """The ``<default>`` names a scene's objects reference as ``$name`` (the ones ``-D`` can change)."""
+def used_defaults(xml_path, names=None) -> set[str]:
+    """The ``<default>`` names a scene's objects reference as ``$name`` (the ones ``-D`` can change); ``names``:
+    the scene's defaults when already read."""
     import re
 
     text = Path(xml_path).read_text(errors="replace")
-    names = set(read_defaults(xml_path))
+    names = set(read_defaults(xml_path) if names is None else names)
     return {n for n in names if re.search(r"\$" + re.escape(n) + r"(?![A-Za-z0-9_])", text)}
 
 
@@ -322,7 +323,7 @@ def check_overrides(xml_path, overrides) -> None:
     camera (Mitsuba then fails with "Found unused parameters"), so it is refused, saying how to get that
     geometry: a new scene file from :func:`write_scene_files` (``mitsuba-ir sweep`` does this per task)."""
     known = read_defaults(xml_path)
-    used = used_defaults(xml_path) | OWN_OVERRIDES
+    used = used_defaults(xml_path, known) | OWN_OVERRIDES
     names = set(overrides or {})
     name = Path(xml_path).name
     unknown = sorted(names - set(known) - OWN_OVERRIDES)

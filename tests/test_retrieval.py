@@ -4,27 +4,8 @@ import numpy as np
 import pytest
 
 from mitsuba_ir import retrieval as RT
-from mitsuba_ir.radiometry import planck
 
-
-def _uniform(T, eps, band, os_=2, n=64, tau=None, path=None):
-    """A rendered-looking uniform grey body in one band's bins (radiance per nm, as the renderer writes)."""
-    from mitsuba_ir.scenario import DEFAULT
-    from mitsuba_ir.spectral_exr import SpectralImage
-
-    b = DEFAULT.bands[band]
-    edges = np.linspace(b.lo_m, b.hi_m, 5)
-    lam = 0.5 * (edges[1:] + edges[:-1])
-    tau = np.full(4, 0.6) if tau is None else np.asarray(tau)
-    path = np.full(4, 1e-6) if path is None else np.asarray(path)
-    L = tau * eps * planck(lam, T) * 1e-9 + path
-    attrs = {"mitsubaIR.oversampling": float(os_), "mitsubaIR.imagePlanePixel_m": 25e-6 / os_,
-             "mitsubaIR.range_m": 15794.0, "mitsubaIR.binEdges_nm": list(edges * 1e9), "mitsubaIR.band": band,
-             "mitsubaIR.fpaPixelPitch_m": 25e-6, "mitsubaIR.tauAtm": list(tau),
-             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(path),
-             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(L)}
-    cube = np.broadcast_to(L[:, None, None], (4, n, n)).astype(np.float32).copy()
-    return SpectralImage(lam, {"": cube}, {"A": np.ones((n, n), np.float32)}, attrs)
+from _images import uniform_image as _uniform
 
 
 def test_forward_model_is_the_cameras_signal(mi_spectral):

@@ -105,20 +105,25 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # what a background job of a script inherits
 
 
+def _sigint_after(argv, delay_s, cwd):
+    """Start ``mitsuba-ir ARGV`` with SIGINT ignored (as a background job is), send SIGINT after ``delay_s``;
+    returns (exit code, stderr)."""
+    proc = subprocess.Popen([str(EXE), *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=cwd, preexec_fn=_ignore_sigint)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    return proc.returncode, err
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, 5.0])
 def test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file(tmp_path, delay_s):
     """SIGINT during the imports (0.2, 1 s), the scene load and first kernels (2.5 s) or the passes (5 s),
     with the process started with SIGINT ignored, as a background job is: exit 130, one line, no file.
     (Before: at 1-6 s the render ran to its end, wrote its file and exited 0.)"""
-    out = tmp_path / "x.exr"
-    proc = subprocess.Popen([str(EXE), "render", str(SCENES / "detec_mwir.xml"), "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-                            preexec_fn=_ignore_sigint)
-    time.sleep(delay_s)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 130, err
+    rc, err = _sigint_after(["render", SCENES / "detec_mwir.xml", "-o", tmp_path / "x.exr"], delay_s, tmp_path)
+    assert rc == 130, err
     assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
     assert list(tmp_path.iterdir()) == []
 
@@ -126,13 +131,8 @@ def test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file(tmp_path,
 @pytest.mark.slow
 @pytest.mark.parametrize("delay_s", [0.3, 3.0])
 def test_sigint_during_the_study_exits_130_and_leaves_no_file(tmp_path, delay_s):
-    proc = subprocess.Popen([str(EXE), "study", "--quick", "-o", str(tmp_path / "s")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-                            preexec_fn=_ignore_sigint)
-    time.sleep(delay_s)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 130, err
+    rc, err = _sigint_after(["study", "--quick", "-o", tmp_path / "s"], delay_s, tmp_path)
+    assert rc == 130, err
     files = [p for p in tmp_path.rglob("*") if p.is_file()]
     assert files == [], files
 
@@ -162,20 +162,9 @@ def test_outputs_get_the_permissions_the_umask_gives(tmp_path, umask):
 
 
 def _uniform_exr(path, band="mwir", n=32):
-    from mitsuba_ir.radiometry import planck
-    from mitsuba_ir.scenario import DEFAULT
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from _images import uniform_image
 
-    b = DEFAULT.bands[band]
-    edges = np.linspace(b.lo_m, b.hi_m, 5)
-    lam = 0.5 * (edges[1:] + edges[:-1])
-    L = 0.6 * planck(lam, 400.0) * 1e-9 + 1e-6
-    attrs = {"mitsubaIR.oversampling": 2.0, "mitsubaIR.imagePlanePixel_m": 12.5e-6, "mitsubaIR.range_m": 15794.0,
-             "mitsubaIR.binEdges_nm": list(edges * 1e9), "mitsubaIR.band": band, "mitsubaIR.tauAtm": [0.6] * 4,
-             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": [1e-6] * 4,
-             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(L)}
-    cube = np.broadcast_to(L[:, None, None], (4, n, n)).astype(np.float32).copy()
-    SpectralImage(lam, {"": cube}, {"A": np.ones((n, n), np.float32)}, attrs).write(path)
+    uniform_image(400.0, 1.0, band, n=n).write(path)
     return path
 
 
@@ -198,12 +187,8 @@ def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, de
     d, i = tmp_path / "out", tmp_path / "in"
     d.mkdir()
     i.mkdir()
-    proc = subprocess.Popen([str(EXE), *_COMMANDS[command](d, i)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=tmp_path, preexec_fn=_ignore_sigint)
-    time.sleep(delay_s)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 130, err
+    rc, err = _sigint_after(_COMMANDS[command](d, i), delay_s, tmp_path)
+    assert rc == 130, err
     assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
     left = [p for p in d.rglob("*") if p.is_file() and not (p.parent.name.endswith(".cache") and p.suffix == ".json")]
     assert left == [], left

@@ -17,24 +17,11 @@ from mitsuba_ir.radiometry import planck
 EXE = Path(sys.executable).with_name("mitsuba-ir")
 
 
-def _uniform(T, eps, band, os_=2, n=32, path=1e-6):
-    """A rendered-looking uniform grey body (radiance per nm, as the renderer writes), with a known path term."""
-    from mitsuba_ir.scenario import DEFAULT
-    from mitsuba_ir.spectral_exr import SpectralImage
+def _uniform(T, eps, band, path=1e-6):
+    """A rendered-looking uniform grey body, 32 x 32 render pixels, with a known path term (tests/_images.py)."""
+    from _images import uniform_image
 
-    b = DEFAULT.bands[band]
-    edges = np.linspace(b.lo_m, b.hi_m, 5)
-    lam = 0.5 * (edges[1:] + edges[:-1])
-    tau = np.full(4, 0.6)
-    pth = np.full(4, path)
-    L = tau * eps * planck(lam, T) * 1e-9 + pth
-    attrs = {"mitsubaIR.oversampling": float(os_), "mitsubaIR.imagePlanePixel_m": 25e-6 / os_,
-             "mitsubaIR.range_m": 15794.0, "mitsubaIR.binEdges_nm": list(edges * 1e9), "mitsubaIR.band": band,
-             "mitsubaIR.fpaPixelPitch_m": 25e-6, "mitsubaIR.tauAtm": list(tau),
-             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(pth),
-             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(L)}
-    cube = np.broadcast_to(L[:, None, None], (4, n, n)).astype(np.float32).copy()
-    return SpectralImage(lam, {"": cube}, {"A": np.ones((n, n), np.float32)}, attrs)
+    return uniform_image(T, eps, band, n=32, path=path)
 
 
 # --- faults 1 and 2: the full well ------------------------------------------------------------------------
