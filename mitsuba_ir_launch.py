@@ -41,13 +41,13 @@ def _interrupted(say: bool = True) -> None:
 def main() -> None:
     signal.signal(signal.SIGINT, _record)
     try:
-        from mitsuba_ir.cli import main as cli_main
+        from mitsuba_ir.cli.main import main as cli_main
     except KeyboardInterrupt:
         _interrupted()
     if _hit:
         _interrupted()
     try:
-        cli_main()  # installs mitsuba_ir._interrupt.handler (raises KeyboardInterrupt)
+        cli_main()  # installs mitsuba_ir.io.interrupt.handler (raises KeyboardInterrupt)
     except KeyboardInterrupt:
         _interrupted()
     except SystemExit as exc:

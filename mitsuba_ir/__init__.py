@@ -1,27 +1,44 @@
 """mitsuba-ir: a spectral infrared camera simulator built as plugins on Mitsuba 3.
 
-Importing the package
+Importing the package imports no Mitsuba, Dr.Jit or SciPy: NumPy-only radiometry
+(``from mitsuba_ir.physics import radiometry``) works on a machine without libLLVM.  Mitsuba is initialised on
+first use of the kernel layer (:func:`mitsuba_ir.kernel.runtime.mi`): libLLVM >= 16 is located and the project's
+plugins are registered.  Code that loads our XML scenes through Mitsuba directly calls :func:`register` first::
 
-1. points ``DRJIT_LIBLLVM_PATH`` at a libLLVM >= 16 (Dr.Jit's LLVM backend
-   crashes with the libLLVM 15 that Debian 12 finds first), unless the user set
-   it, and raises :class:`LibLLVMNotFoundError` naming the package to install
-   when there is none;
-2. registers the project's Mitsuba plugins (``plugins/``, shipped as
-   :mod:`mitsuba_ir.plugins`) for the current Mitsuba variant and for every
-   variant set later, so XML scenes and ``mi.load_dict`` can name them.
+    import mitsuba as mi, mitsuba_ir
+    mi.set_variant("llvm_ad_spectral"); mitsuba_ir.register()
+    scene = mi.load_file("scene.xml")
 
-Units: SI at every public boundary (see :mod:`mitsuba_ir.radiometry`).
+Layers (lowest first; docs/architecture.md): physics -> config -> io -> kernel -> scene -> render -> camera ->
+analysis -> report -> cli.  Units: SI at every public boundary.
 """
 from __future__ import annotations
 
-from ._llvm import LibLLVMNotFoundError, ensure_libllvm
-
-ensure_libllvm()
-
-from . import radiometry  # noqa: E402
-from .registry import attach_scene, register, registered_plugins  # noqa: E402
-
 __version__ = "0.1.0"
-__all__ = ["radiometry", "register", "attach_scene", "registered_plugins", "LibLLVMNotFoundError", "__version__"]
+__all__ = ["register", "attach_scene", "registered_plugins", "LibLLVMNotFoundError", "__version__"]
 
-register()
+
+def register() -> list[str]:
+    """Locate libLLVM, import Mitsuba and register the project's plugins for the current and every later variant
+    (idempotent).  Returns the plugin names an XML scene can use."""
+    from mitsuba_ir.kernel.registry import registered_plugins as _names
+    from mitsuba_ir.kernel.runtime import mi
+
+    mi()
+    return _names()
+
+
+def __getattr__(name):  # lazy: nothing heavy at import
+    if name == "attach_scene":
+        from mitsuba_ir.kernel.runtime import attach_scene
+
+        return attach_scene
+    if name == "registered_plugins":
+        from mitsuba_ir.kernel.registry import registered_plugins
+
+        return registered_plugins
+    if name == "LibLLVMNotFoundError":
+        from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError
+
+        return LibLLVMNotFoundError
+    raise AttributeError(f"module 'mitsuba_ir' has no attribute {name!r}")

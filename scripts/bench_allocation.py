@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.camera.pipeline import run_camera
-from mitsuba_ir.pixels import fpa_coverage
-from mitsuba_ir.render import render_scene
+from mitsuba_ir.camera.pixels import fpa_coverage
+from mitsuba_ir.render.core import render_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

@@ -13,17 +13,19 @@ import tracemalloc
 
 import numpy as np
 
-import mitsuba_ir  # noqa: F401
-from mitsuba_ir.baseline import thesis_camera_signal
+import mitsuba_ir
+
+mitsuba_ir.register()
+from mitsuba_ir.analysis.baseline import thesis_camera_signal
 from mitsuba_ir.camera.pipeline import run_camera
-from mitsuba_ir.spectral_exr import read
+from mitsuba_ir.io.spectral_exr import read
 
 PATHS = {"crop": dict(), "full frame": dict(full_frame=True), "Dr.Jit": dict(fast=False)}
 
 
 def reference(img, det_name, tau, pad_factor):
     """float64 full-frame blur with closed-form 2-D MTFs on a pad_factor x zero-padded frame (the thesis' route,
-    :func:`mitsuba_ir.baseline.thesis_camera_signal`)."""
+    :func:`mitsuba_ir.analysis.baseline.thesis_camera_signal`)."""
     return thesis_camera_signal(img, det_name, tau, pad_factor=pad_factor)
 
 

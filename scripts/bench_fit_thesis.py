@@ -16,7 +16,7 @@ from scipy.optimize import least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _images import uniform_image  # noqa: E402
 
-from mitsuba_ir import retrieval as RT  # noqa: E402
+from mitsuba_ir.analysis import retrieval as RT
 
 
 def main(argv=None):

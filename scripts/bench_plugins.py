@@ -13,12 +13,14 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import mitsuba_ir  # noqa: E402,F401
+import mitsuba_ir  # noqa: E402
+
+mitsuba_ir.register()
 import mitsuba as mi  # noqa: E402
 
 mi.set_variant("llvm_ad_spectral")
 import test_thermal_sky as T  # noqa: E402
-from mitsuba_ir import radiometry as R  # noqa: E402
+from mitsuba_ir.physics import radiometry as R
 
 vals = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
 exp = np.sum(vals * T.vertical_projected_solid_angles(T.Z_EDGES)) / math.pi

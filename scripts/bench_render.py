@@ -4,7 +4,7 @@ Run:  .venv/bin/python scripts/bench_render.py  [--quick]
 Prints markdown tables (docs/benchmarks.md keeps the measured output).
 
 Reference: the analytic at-aperture radiance of the uniform-temperature (300 K and
-800 K) DETEC target with b = 0 (mitsuba_ir.analytic): every fully covered side
+800 K) DETEC target with b = 0 (mitsuba_ir.physics.analytic): every fully covered side
 pixel has the same expected radiance, so the pixel-to-pixel scatter is the noise
 and the mean's offset is the bias.  Errors are relative, of FPA pixels
 (oversampling^2 render pixels averaged).
@@ -16,9 +16,10 @@ import time
 import numpy as np
 
 sys.path.insert(0, ".")
-from mitsuba_ir import analytic as an, atmosphere as am  # noqa: E402
-from mitsuba_ir import render as rd  # noqa: E402
-from mitsuba_ir.render import Bins, render_scene  # noqa: E402
+from mitsuba_ir.physics import analytic as an, atmosphere as am
+from mitsuba_ir.render import core as rd
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render.core import render_scene
 
 EL = 61.6501055
 
@@ -74,7 +75,7 @@ def single_pass(band, spp, K, ov):
     """All K bins as channels of one specfilm per pass (each path carries 4 wavelengths
     drawn from the whole band)."""
     import mitsuba as mi
-    from mitsuba_ir.scene import scene_info
+    from mitsuba_ir.scene.builder import scene_info
 
     xml = f"scenes/detec_{band}.xml"
     ov = {k: str(v) for k, v in ov.items()}
@@ -114,7 +115,7 @@ def single_pass(band, spp, K, ov):
     S = np.zeros((K, size, size))
     S[:, y0:y0 + h, x0:x0 + w] = tot
     S += alpha[None] * lp_t[:, None, None] + (1 - alpha[None]) * lp_s[:, None, None]
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.spectral_exr import SpectralImage
     return SpectralImage(B.centers_m, {"": S}, {"A": alpha},
                          {"mitsubaIR.bandLo_m": f"{info.lo_m}", "mitsubaIR.bandHi_m": f"{info.hi_m}"})
 

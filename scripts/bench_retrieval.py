@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir import inversion as I
-from mitsuba_ir.render import render_scene
-from mitsuba_ir.scenario import DEFAULT
+from mitsuba_ir.analysis import inversion as I
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.config.scenario import DEFAULT
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

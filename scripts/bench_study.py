@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from mitsuba_ir.camera.pipeline import run_camera
-from mitsuba_ir.render import render_scene
-from mitsuba_ir.study import run_study
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.analysis.study import run_study
 
 
 def cpu_s() -> float:

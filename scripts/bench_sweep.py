@@ -16,7 +16,7 @@ SPEC = {"grid": {"target_distance_m": [8000.0, 15794.0, 25000.0], "peak_temperat
 
 
 def main():
-    from mitsuba_ir.sweep import run_sweep, tasks, load_spec
+    from mitsuba_ir.analysis.sweep import run_sweep, tasks, load_spec
 
     n = len(tasks(load_spec(SPEC)))
     print("| workers | wall [s] | tasks/min |")

@@ -1,4 +1,4 @@
-"""The thesis' own method in NumPy, for comparison only (issue 11's baseline; `mitsuba_ir.baseline`).
+"""The thesis' own method in NumPy, for comparison only (issue 11's baseline; `mitsuba_ir.analysis.baseline`).
 
 Run:  .venv/bin/python scripts/bench_thesis_numpy.py [mwir|lwir]
 Prints the CPU seconds of the radiance step (analytic cylinder, closed-form emission, diffuse and mirror-specular
@@ -9,10 +9,12 @@ radiance, one ray per render pixel on the 1024^2 grid, 16 bins) and of the camer
 import sys
 import time
 
-import mitsuba_ir  # noqa: F401
-from mitsuba_ir.bench import DETECTOR, TAU_S
-from mitsuba_ir.baseline import thesis_camera_signal, thesis_radiance
-from mitsuba_ir.pixels import named_pixels
+import mitsuba_ir
+
+mitsuba_ir.register()
+from mitsuba_ir.analysis.bench import DETECTOR, TAU_S
+from mitsuba_ir.analysis.baseline import thesis_camera_signal, thesis_radiance
+from mitsuba_ir.camera.pixels import named_pixels
 
 
 def main(band="mwir"):

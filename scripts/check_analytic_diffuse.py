@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.analytic import irradiance
-from mitsuba_ir.forward import TargetGeometry, crop_of
-from mitsuba_ir.render import Bins, render_scene, scene_atmosphere
-from mitsuba_ir.scene import _sky_profiles, scene_info
+from mitsuba_ir.physics.analytic import irradiance
+from mitsuba_ir.analysis.forward import TargetGeometry, crop_of
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render.core import render_scene, scene_atmosphere
+from mitsuba_ir.scene.builder import _sky_profiles, scene_info
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
@@ -74,7 +75,7 @@ def main():
 
 
 def info_rho(xml):
-    from mitsuba_ir.scene import read_defaults
+    from mitsuba_ir.scene.builder import read_defaults
 
     return float(read_defaults(xml)["rho_diff"])
 

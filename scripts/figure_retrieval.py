@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mitsuba_ir import inversion as I  # noqa: E402
-from mitsuba_ir.spectral_exr import read  # noqa: E402
+from mitsuba_ir.analysis import inversion as I
+from mitsuba_ir.io.spectral_exr import read
 
 
 def main(mwir, lwir, out):

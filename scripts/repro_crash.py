@@ -37,10 +37,12 @@ CHILD = textwrap.dedent(r"""
     if scene_kind == "builtin" and mode != "product":
         import drjit as dr, mitsuba as mi
         sys.path.insert(0, os.getcwd())
-        from mitsuba_ir._llvm import ensure_libllvm  # libLLVM >= 16 only, no plugin registration
+        from mitsuba_ir.kernel.llvm import ensure_libllvm  # libLLVM >= 16 only, no plugin registration
         ensure_libllvm()
     else:
-        import mitsuba_ir  # noqa: F401  (libLLVM, plugins; sets the product's flags)
+        import mitsuba_ir
+
+        mitsuba_ir.register()  # libLLVM, plugins
         import drjit as dr, mitsuba as mi
     if mode in ("on", "off"):
         dr.set_flag(dr.JitFlag.PacketOps, mode == "on")

@@ -5,18 +5,18 @@ VENV="${1:-.venv}"
 cd "$(dirname "$0")/.."
 
 # 1. Dr.Jit's LLVM backend needs libLLVM >= 16 (Debian 12 ships 14/15; 15 crashes the JIT).
-if [ -z "${DRJIT_LIBLLVM_PATH:-}" ] && ! python3 mitsuba_ir/_llvm.py >/dev/null; then
+if [ -z "${DRJIT_LIBLLVM_PATH:-}" ] && ! python3 mitsuba_ir/kernel/llvm.py >/dev/null; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
         echo "setup: no libLLVM >= 16 found; installing Debian package libllvm19"
         export DEBIAN_FRONTEND=noninteractive
         apt-get install -y -q libllvm19 >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q libllvm19 >/dev/null; }
-        python3 mitsuba_ir/_llvm.py >/dev/null || { echo "setup: error: libllvm19 installed but no libLLVM >= 16 found" >&2; exit 1; }
+        python3 mitsuba_ir/kernel/llvm.py >/dev/null || { echo "setup: error: libllvm19 installed but no libLLVM >= 16 found" >&2; exit 1; }
     else
         echo "setup: error: Dr.Jit needs libLLVM >= 16 and none is installed; run: sudo apt-get install -y libllvm19" >&2
         exit 1
     fi
 fi
-echo "setup: libLLVM for Dr.Jit: ${DRJIT_LIBLLVM_PATH:-$(python3 mitsuba_ir/_llvm.py)}"
+echo "setup: libLLVM for Dr.Jit: ${DRJIT_LIBLLVM_PATH:-$(python3 mitsuba_ir/kernel/llvm.py)}"
 
 # 2. Headless Chromium for the study report's browser test (Debian's chromium package).
 if ! command -v chromium >/dev/null; then

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.render import render_scene
-from mitsuba_ir.retrieval import retrieve
-from mitsuba_ir.scene import write_flat_scene
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.analysis.retrieval import retrieve
+from mitsuba_ir.scene.builder import write_flat_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 THESIS = {"case1_two-band": 405, "case2_two-band": 505, "case2_mwir": 665, "case2_lwir": 475,

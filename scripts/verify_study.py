@@ -4,7 +4,7 @@
 Run from the repository root:  .venv/bin/python scripts/verify_study.py   (about 25 s per configuration)
 Uses (and fills) the render cache of out/bench_study (scripts/bench_study.py).
 """
-from mitsuba_ir.study import Study, verify
+from mitsuba_ir.analysis.study import Study, verify
 
 CONFIGS = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (0.5, 0.5), (0.3, 0.0), (0.2, 0.3)]
 

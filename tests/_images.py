@@ -1,15 +1,15 @@
 """Synthetic inputs shared by the tests: a rendered-looking spectral image of a uniform grey body."""
 import numpy as np
 
-from mitsuba_ir.radiometry import planck
+from mitsuba_ir.physics.radiometry import planck
 
 
 def uniform_image(T, eps, band, os_=2, n=64, tau=None, path=None):
     """A uniform grey body of ``T`` [K] and emissivity ``eps`` in 4 bins of ``band``, seen through transmission
     ``tau`` (default 0.6) with path radiance ``path`` [W/(m^2 sr nm)] (default 1e-6; a number or 4 values):
     radiance per nm, ``n`` x ``n`` render pixels at oversampling ``os_``, with the header the camera needs."""
-    from mitsuba_ir.scenario import DEFAULT
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     b = DEFAULT.bands[band]
     edges = np.linspace(b.lo_m, b.hi_m, 5)

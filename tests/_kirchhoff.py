@@ -66,7 +66,7 @@ def surface(mi, bsdf_dict, temperature=300.0, emitter_extra=None):
 
 def emitted_over_planck(mi, emitter, mu, temperature=300.0):
     """L_emitted / B(T) towards cos(theta) = mu (local frame of the emitter's surface)."""
-    from mitsuba_ir.plugins.thermal import planck_nm
+    from mitsuba_ir.kernel.plugins.thermal import planck_nm
 
     st = math.sqrt(max(1 - mu * mu, 0.0))
     si = _si(mi, mi.Vector3f(st, 0.0, mu), 1)

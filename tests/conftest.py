@@ -2,7 +2,9 @@ import os
 
 import pytest
 
-import mitsuba_ir  # noqa: F401  (libLLVM + plugin registration before mitsuba is used)
+import mitsuba_ir
+
+mitsuba_ir.register()  # libLLVM + plugin registration before mitsuba is used
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ import pytest
 
 
 def test_pareto_front_is_the_set_of_non_dominated_points():
-    from mitsuba_ir.bench import pareto
+    from mitsuba_ir.analysis.bench import pareto
 
     rng = np.random.default_rng(5)
     pts = [tuple(p) for p in rng.uniform(0.1, 10.0, (40, 2))]
@@ -23,7 +23,7 @@ def test_pareto_front_is_the_set_of_non_dominated_points():
 
 
 def test_block_error_is_the_rms_relative_error_of_the_block():
-    from mitsuba_ir.bench import block_error
+    from mitsuba_ir.analysis.bench import block_error
 
     ref = np.full((10, 10), 4.0)
     sig = ref.copy()
@@ -38,12 +38,12 @@ def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_sp
     Mitsuba render of the shipped scene (faceted mesh, Monte Carlo passes): the same named pixels and film
     positions, the same coverage, and per-bin radiance summed over the fully covered FPA pixels within 4 standard
     errors of the render's noise (an independent ray tracer and radiometry; 64 spp)."""
-    from mitsuba_ir.baseline import thesis_radiance
+    from mitsuba_ir.analysis.baseline import thesis_radiance
     from mitsuba_ir.camera.pipeline import fpa_sum
-    from mitsuba_ir.pixels import named_pixels
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scenario import DEFAULT
-    from mitsuba_ir.scenes import resolve
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.scene.shipped import resolve
 
     r = render_scene(resolve("detec_mwir"), None, {"film_size": 512}, spp=64, bins=4, seed=3).image
     x0, y0, w, h = (int(v) for v in r.attrs["mitsubaIR.crop"])
@@ -76,7 +76,7 @@ def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_sp
 @pytest.mark.slow
 def test_bench_quick_runs_and_writes_its_files(tmp_path):
     out = tmp_path / "b"
-    p = subprocess.run([sys.executable, "-m", "mitsuba_ir.cli", "-q", "bench", "--quick", "-o", str(out)],
+    p = subprocess.run([sys.executable, "-m", "mitsuba_ir.cli.main", "-q", "bench", "--quick", "-o", str(out)],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     rows = list(csv.DictReader((out / "bench.csv").open()))
@@ -97,14 +97,14 @@ def test_the_shipped_mesh_is_fine_enough_at_the_hot_spot_and_256_facets_are_not(
     1024^2), a 256-facet mesh beyond 5e-4 (measured 9.1e-4)."""
     import math
 
-    from mitsuba_ir.baseline import thesis_radiance
+    from mitsuba_ir.analysis.baseline import thesis_radiance
     from mitsuba_ir.camera.pipeline import fpa_sum
-    from mitsuba_ir.forward import TargetGeometry
-    from mitsuba_ir.geometry import cylinder, write_ply
-    from mitsuba_ir.pixels import named_pixels
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scenario import DEFAULT as sc
-    from mitsuba_ir.scenes import resolve
+    from mitsuba_ir.analysis.forward import TargetGeometry
+    from mitsuba_ir.scene.geometry import cylinder, write_ply
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.config.scenario import DEFAULT as sc
+    from mitsuba_ir.scene.shipped import resolve
 
     r = render_scene(resolve("detec_mwir"), None, {"film_size": 512}, spp=1, bins=2).image
     x0, y0, w, h = (int(v) for v in r.attrs["mitsubaIR.crop"])

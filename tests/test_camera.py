@@ -223,7 +223,7 @@ def test_alignment_and_energy_of_a_point_source(mi_spectral):
 
 def _uniform_image(L=2e-3, n=64, os_=4):
     """A rendered-looking uniform spectral image (radiance L W/(m^2 sr nm) in 2 bins)."""
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     lam = np.array([3.6e-6, 4.0e-6])
     attrs = {"mitsubaIR.oversampling": float(os_), "mitsubaIR.imagePlanePixel_m": 25e-6 / os_,
@@ -279,7 +279,7 @@ def test_full_well_saturation_is_flagged_clipped_and_warned(mi_spectral, tmp_pat
 
     from mitsuba_ir.camera.output import write_exr
     from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
-    from mitsuba_ir.scenario import DEFAULT
+    from mitsuba_ir.config.scenario import DEFAULT
 
     img = _uniform_image(2e-3)
     ok = run_camera(img, "insb", 1e-3)
@@ -310,7 +310,7 @@ def test_noise_terms_follow_every_scenario_parameter():
     function defaults (the thesis' values) cannot stand in for the scenario's."""
     import dataclasses
 
-    from mitsuba_ir.scenario import DEFAULT
+    from mitsuba_ir.config.scenario import DEFAULT
 
     sc = dataclasses.replace(DEFAULT, c_input_f=3e-14, c_output_f=2e-13, transconductance_s=2e-4, cte=0.9999,
                              fpa_pixels=128, pixel_pitch_m=30e-6, ambient_temperature_k=290.0)
@@ -374,7 +374,7 @@ def test_fast_camera_path_equals_the_differentiable_one(mi_spectral, alignment, 
     (closed-form 2-D MTFs, float64 FFTs) on a bright spot over a uniform background: every FPA pixel within
     1e-4 (measured on the default 1024^2 renders: 1.1e-5 MWIR, 1.6e-6 LWIR)."""
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     n, os_ = 256, 4
     yy, xx = np.mgrid[:n, :n]
@@ -404,7 +404,7 @@ def test_crop_camera_path_equals_a_full_frame_float64_blur_at_every_pixel(alignm
 
     from mitsuba_ir.camera.fftconv import rfft_frequencies
     from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera, system_mtf
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     H, W, os_ = 192, 256, 4
     base = _uniform_image(2e-3, n=8, os_=os_)

@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,10 +51,10 @@ def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
         assert "write_scene_files" in lines[0] and "sweep" in lines[0]
         accepted = lines[0].split("-D accepts: ")[1].split(", ")
         assert name not in accepted and "peak_temperature" in accepted and "range_m" not in accepted
-    from mitsuba_ir.scene import used_defaults
+    from mitsuba_ir.scene.builder import used_defaults
 
-    xml = (ROOT / "scenes" / "detec_mwir.xml").read_text()
-    for name in used_defaults(ROOT / "scenes" / "detec_mwir.xml"):  # every accepted name is referenced
+    xml = (SHIPPED / "detec_mwir.xml").read_text()
+    for name in used_defaults(SHIPPED / "detec_mwir.xml"):  # every accepted name is referenced
         assert f"${name}" in xml
     p = _run("render", "nosuch", "-o", tmp_path / "n.exr")
     assert p.returncode == 2 and "shipped scenes: detec_lwir, detec_mwir" in p.stderr

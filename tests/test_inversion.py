@@ -11,11 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mitsuba_ir import forward as F
-from mitsuba_ir import inversion as I
-from mitsuba_ir.render import Bins, render_scene
+from mitsuba_ir.analysis import forward as F
+from mitsuba_ir.analysis import inversion as I
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
+SCENES = SHIPPED
 TAU = 1.25e-4
 
 
@@ -42,7 +44,7 @@ def test_band_planck_table_against_quadrature():
     """The 1/T table of bin-mean Planck radiance agrees with direct quadrature to 5e-6, its derivative (the
     segment slope, exactly the derivative of the interpolated values the fits use) with a central difference of
     the quadrature to 2e-3; with tau = 1 the means equal Bins.mean (an independent routine)."""
-    from mitsuba_ir.radiometry import planck
+    from mitsuba_ir.physics.radiometry import planck
 
     bp = F.BandPlanck(3.4e-6, 4.2e-6, 4)
     T = np.array([150.0, 300.0, 567.0, 800.0, 1500.0, 3000.0])

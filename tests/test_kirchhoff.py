@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from mitsuba_ir import sandford_robertson as S
+from mitsuba_ir.physics import sandford_robertson as S
 from _kirchhoff import emitted_over_planck, plugin_reflectance, sample_albedo, surface
 
 xp = S.NP

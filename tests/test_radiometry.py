@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from scipy import constants as sc
 from scipy import integrate, optimize
 
-from mitsuba_ir import radiometry as R
+from mitsuba_ir.physics import radiometry as R
 
 BANDS = {"mwir": (3.4e-6, 4.2e-6), "lwir": (8.5e-6, 12e-6)}
 
@@ -235,7 +235,7 @@ def test_temperature_inverses_hold_for_faint_radiance_and_reject_negative(t):
 def test_planck_temperature_derivative_against_central_differences():
     """dB/dT in closed form against a central difference of planck itself (h = 1e-5 T: truncation (x h/T)^2/6 < 1e-7 for x <= 72), from
     the Wien to the Rayleigh-Jeans side; 0 at 0 K, NaN propagates."""
-    from mitsuba_ir.radiometry import planck, planck_dT
+    from mitsuba_ir.physics.radiometry import planck, planck_dT
 
     lam = np.array([1e-6, 3.8e-6, 10e-6, 100e-6])[:, None]
     T = np.array([200.0, 300.0, 800.0, 2000.0])[None, :]

@@ -3,7 +3,7 @@ apparent temperatures, and the estimator on a rendered scene."""
 import numpy as np
 import pytest
 
-from mitsuba_ir import retrieval as RT
+from mitsuba_ir.analysis import retrieval as RT
 
 from _images import uniform_image as _uniform
 
@@ -76,7 +76,7 @@ def test_retrieve_cli_on_rendered_bands(tmp_path):
     rows = (out / "profile.csv").read_text().splitlines()
     assert rows[0].startswith("z_m,row,col,truth_k,t_eff_k,eps") and len(rows) > 20
     # the diagnosis: without the blur the same estimator recovers the spot (the thesis blamed the optics)
-    from mitsuba_ir.spectral_exr import read
+    from mitsuba_ir.io.spectral_exr import read
 
     im, il = read(tmp_path / "mwir.exr"), read(tmp_path / "lwir.exr")
     m1, m2 = RT.BandModel.from_image(im, "insb", 1.25e-4), RT.BandModel.from_image(il, "hgcdte", 1.25e-4)
@@ -93,7 +93,7 @@ def test_axis_profile_scales_by_the_scenes_body_separation():
     3-D missile's 7.48 m, or the thesis' 37-pixel body pixel on its flat target plane (a *_flat.xml render)."""
     from types import SimpleNamespace
 
-    from mitsuba_ir.scenario import DEFAULT
+    from mitsuba_ir.config.scenario import DEFAULT
 
     for name, sep in (("detec_mwir.xml", DEFAULT.body_separation_m), ("detec_mwir_flat.xml", DEFAULT.thesis_body_separation_m)):
         img = SimpleNamespace(attrs={"mitsubaIR.hotspotFilm_px": [512.0, 512.0], "mitsubaIR.bodyFilm_px": [512.0, 364.0],

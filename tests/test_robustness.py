@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mitsuba_ir.radiometry import band_radiance, planck
+from mitsuba_ir.physics.radiometry import band_radiance, planck
+from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
-SCENES = Path(__file__).resolve().parent.parent / "scenes"
+SCENES = SHIPPED
 EXE = Path(sys.executable).parent / "mitsuba-ir"
 
 
@@ -44,8 +45,8 @@ def test_band_radiance_keeps_its_accuracy_in_narrow_bands(width_m):
 
 
 def test_spectral_exr_writer_refuses_non_finite_values_and_leaves_nothing(tmp_path):
-    from mitsuba_ir._io import OutputError
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.files import OutputError
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     cube = np.ones((2, 4, 4), np.float32)
     cube[1, 2, 3] = np.nan
@@ -58,14 +59,14 @@ def test_spectral_exr_writer_refuses_non_finite_values_and_leaves_nothing(tmp_pa
 
 
 def _image(value):
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     return SpectralImage(np.array([4e-6, 5e-6]), {"": np.full((2, 64, 64), value, np.float32)},
                          attrs={"mitsubaIR.tag": float(value)})
 
 
 def test_concurrent_writers_leave_one_complete_file(tmp_path):
-    from mitsuba_ir.spectral_exr import read
+    from mitsuba_ir.io.spectral_exr import read
 
     target = tmp_path / "same.exr"
     errors = []
@@ -93,7 +94,7 @@ def test_camera_rejects_non_finite_and_degenerate_inputs(tmp_path):
     import dataclasses
 
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render import render_scene
+    from mitsuba_ir.render.core import render_scene
 
     img = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=1, bins=2).image
     run_camera(img, "insb", 1e-3)  # the clean image works
@@ -193,7 +194,7 @@ def test_ctrl_c_during_a_render_exits_130_and_writes_nothing(tmp_path):
 
 
 def test_obj_with_latin1_bytes_loads(tmp_path):
-    from mitsuba_ir.geometry import load_mesh
+    from mitsuba_ir.scene.geometry import load_mesh
 
     obj = tmp_path / "caf\u00e9.obj"
     obj.write_bytes("# mod\u00e8le cr\u00e9\u00e9 \u00e0 Orl\u00e9ans\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"

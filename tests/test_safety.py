@@ -9,10 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
 EXE = Path(sys.executable).with_name("mitsuba-ir")
-SCENES = ROOT / "scenes"
+SCENES = SHIPPED
 
 
 # --- the crash: a NaN direction became the lobe table's row 0x80000000 -------------------------------
@@ -26,7 +27,8 @@ def test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table(mi_sp
     import drjit as dr
 
     mi = mi_spectral
-    from mitsuba_ir import sandford_robertson as S
+    from mitsuba_ir.kernel.drutil import dr_namespace, sr_device_table
+    from mitsuba_ir.physics import sandford_robertson as S
 
     assert dr.flag(dr.JitFlag.PacketOps)  # the packet gather is the path that crashed
     packed = S.lobe_tables(0.05, 0.0042).packed(True)
@@ -34,8 +36,8 @@ def test_lobe_table_lookup_of_nan_is_nan_and_never_reads_outside_the_table(mi_sp
     # independent: the table's own rows at x = sqrt(cos) (NX - 1) for the finite, clamped inputs
     want = {1: packed[-1], 2: packed[0], 3: packed[0], 4: packed[-1], 5: packed[0], 6: packed[-1]}
     for k in range(12):
-        table = S.device_table(packed * (1.0 + k * 1e-3))
-        r = S.interp_table(S._dr_ns(), table, mi.Float(np.tile(cos, 512)))
+        table = sr_device_table(packed * (1.0 + k * 1e-3))
+        r = S.interp_table(dr_namespace(), table, mi.Float(np.tile(cos, 512)))
         got = np.stack([np.array(c) for c in r], axis=1)[: len(cos)]
         assert np.all(np.isnan(got[0])), got[0]
         for j, row in want.items():
@@ -53,7 +55,7 @@ def test_sr_bsdf_with_nan_directions_returns_zero_without_crashing(mi_spectral):
     import drjit as dr
 
     mi = mi_spectral
-    from mitsuba_ir import sandford_robertson as S
+    from mitsuba_ir.physics import sandford_robertson as S
 
     Gb = S.G(0.05)
     bsdf = mi.load_dict({"type": "sandford_robertson", "emissivity": 0.3 * Gb, "diffuse_reflectivity": 0.2 * Gb,
@@ -142,8 +144,8 @@ def test_sigint_during_the_study_exits_130_and_leaves_no_file(tmp_path, delay_s)
 def test_outputs_get_the_permissions_the_umask_gives(tmp_path, umask):
     """Every writer goes through _io.atomic_output (mkstemp makes 0600): the finished file must have
     0666 & ~umask, as a plain open() gives -- checked for text, a NumPy CSV and a spectral EXR."""
-    from mitsuba_ir import _io
-    from mitsuba_ir.spectral_exr import SpectralImage
+    from mitsuba_ir.io import files as _io
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     old = os.umask(umask)
     try:
@@ -197,7 +199,7 @@ def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, de
 def test_removed_on_interrupt_removes_only_what_the_block_created(tmp_path):
     """A pre-existing file and folder survive, new files and folders go, kept files stay (with their folder), and
     nothing is removed when the block ends normally or with another exception."""
-    from mitsuba_ir._io import removed_on_interrupt
+    from mitsuba_ir.io.files import removed_on_interrupt
 
     (tmp_path / "old.txt").write_text("mine")
     (tmp_path / "olddir").mkdir()
@@ -241,7 +243,7 @@ def test_removed_on_interrupt_removes_only_what_the_block_created(tmp_path):
 def test_a_recorded_sigint_raises_once():
     """_interrupt: a signal recorded by the handler raises KeyboardInterrupt at the next check, once (a long-lived
     Python session must not refuse every later write after one Ctrl-C)."""
-    from mitsuba_ir import _interrupt
+    from mitsuba_ir.io import interrupt as _interrupt
 
     _interrupt.check()  # nothing recorded: no exception
     _interrupt.request()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from mitsuba_ir import sandford_robertson as S
+from mitsuba_ir.physics import sandford_robertson as S
 
 xp = S.NP
 # appendix A parameter sets: (eps, rho_d, b, e)

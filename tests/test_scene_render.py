@@ -7,15 +7,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mitsuba_ir import analytic as an
-from mitsuba_ir import atmosphere as am
-from mitsuba_ir import geometry as geo
-from mitsuba_ir.render import Bins, render_scene
-from mitsuba_ir.scene import DetecConfig, build_xml, scene_info
-from mitsuba_ir.spectral_exr import SpectralImage, channel_name, parse_channel, read
+from mitsuba_ir.physics import analytic as an
+from mitsuba_ir.physics import atmosphere as am
+from mitsuba_ir.scene import geometry as geo
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.scene.builder import DetecConfig, build_xml, scene_info
+from mitsuba_ir.io.spectral_exr import SpectralImage, channel_name, parse_channel, read
+from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENES = ROOT / "scenes"
+SCENES = SHIPPED
 EL = 61.6501055
 
 
@@ -35,13 +37,13 @@ def test_faceting_tolerance_and_mesh_area():
 def test_shipped_mesh_is_the_generated_one(tmp_path):
     import trimesh
 
-    from mitsuba_ir.scene import DetecConfig
+    from mitsuba_ir.scene.builder import DetecConfig
 
     n = DetecConfig().segments
     m = trimesh.load(SCENES / "data" / "missile.ply", process=False)
     assert len(m.faces) == 4 * n
     r = np.hypot(m.vertices[:, 0], m.vertices[:, 1])
-    from mitsuba_ir.scenario import DEFAULT as sc
+    from mitsuba_ir.config.scenario import DEFAULT as sc
 
     z0, z1 = -sc.hotspot_height_m, sc.target_length_m - sc.hotspot_height_m  # spot centre at z = 0
     assert m.vertices[:, 2].min() == pytest.approx(z0, abs=1e-6) and m.vertices[:, 2].max() == pytest.approx(z1, abs=1e-6)
@@ -55,7 +57,7 @@ def test_shipped_mesh_is_the_generated_one(tmp_path):
 def test_shipped_scenes_match_the_generator():
     for band in ("mwir", "lwir"):
         assert (SCENES / f"detec_{band}.xml").read_text() == build_xml(DetecConfig(band=band)), \
-            f"scenes/detec_{band}.xml is stale: run mitsuba_ir.scene.write_scene_files()"
+            f"scenes/detec_{band}.xml is stale: run mitsuba_ir.scene.builder.write_scene_files()"
 
 
 def test_projected_area_formula_vs_the_mesh():
@@ -307,7 +309,7 @@ def test_layers_sum_and_image_energy_equals_silhouette_flux(mwir_uniform):
     # energy: sum over pixels of (target radiance) x pixel area = sum over faces of L x projected area
     px_m = 2 * 8.42346667 / r.info.film_size
     el = math.radians(EL)
-    from mitsuba_ir.scenario import DEFAULT as sc
+    from mitsuba_ir.config.scenario import DEFAULT as sc
 
     a_side = 2 * 0.5 * sc.target_length_m * math.cos(el) * (1 - geo.faceting_error(256) / 2)
     a_cap = 256 / 2 * 0.25 * math.sin(2 * math.pi / 256) * math.sin(el)
@@ -327,7 +329,7 @@ def test_skips_work_the_scene_does_not_need(mi_spectral):
 
 
 def test_b_positive_blackbody_corner_error_names_b0(mi_spectral):
-    from mitsuba_ir.render import RenderError
+    from mitsuba_ir.render.core import RenderError
 
     with pytest.raises(RenderError, match="b = 0"):
         render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 64, "rho_spec": 0.0, "rho_diff": 0.0, "b": 0.05},
@@ -380,9 +382,9 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(tmp_path, mi
     """Fichet et al. 2021: emissiveUnits is the layout's string; our per-nm statement is separate; numbers are
     numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header."""
     mi = mi_spectral
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scenes import path
-    from mitsuba_ir.spectral_exr import read
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.shipped import path
+    from mitsuba_ir.io.spectral_exr import read
 
     out = tmp_path / "h.exr"
     render_scene(path("detec_mwir.xml"), out, {"film_size": 256}, spp=1, bins=3)
@@ -422,7 +424,7 @@ def test_neyman_allocation_minimises_the_variance_at_equal_cost():
     equal-variance, equal-cost case keeps the uniform spp."""
     import itertools
 
-    from mitsuba_ir.render import allocate_spp
+    from mitsuba_ir.render.core import allocate_spp
 
     v = {"emission": 9.0, "diffuse": 1.0, "specular": 0.04}
     c = {"emission": 0.2, "diffuse": 1.0, "specular": 1.0}
@@ -489,7 +491,7 @@ def test_sampler_spp_is_the_count_the_sampler_takes(mi_spectral):
     w x ceil(n/w) grid); passes get these counts, so no launch is silently rounded."""
     import mitsuba as mi
 
-    from mitsuba_ir import render as R
+    from mitsuba_ir.kernel import sensors as R
 
     assert R.SAMPLER == "multijitter"
     for n in range(1, 81):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from mitsuba_ir import _llvm
+from mitsuba_ir.kernel import llvm as _llvm
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,7 +39,7 @@ def test_user_setting_is_respected(monkeypatch):
 
 def test_import_sets_path_and_llvm_variant_runs_without_env():
     env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"}
-    code = ("import mitsuba_ir, mitsuba as mi, os, drjit as dr; mi.set_variant('llvm_ad_spectral'); "
+    code = ("import mitsuba_ir, mitsuba as mi, os, drjit as dr; mitsuba_ir.register(); mi.set_variant('llvm_ad_spectral'); "
             "x = dr.arange(mi.Float, 5); print(os.environ['DRJIT_LIBLLVM_PATH'], dr.sum(x * x)[0])")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -54,10 +54,14 @@ def test_wheel_ships_plugins_inside_package(tmp_path):
                    check=True, capture_output=True, timeout=300)
     (whl,) = tmp_path.glob("mitsuba_ir-*.whl")
     names = zipfile.ZipFile(whl).namelist()
-    assert "mitsuba_ir/plugins/__init__.py" in names
-    assert not any(n.startswith("plugins/") for n in names)
-    plugin_files = {p.name for p in (ROOT / "plugins").glob("*.py")}
-    assert plugin_files <= {Path(n).name for n in names if n.startswith("mitsuba_ir/plugins/")}
+    assert "mitsuba_ir/kernel/plugins/__init__.py" in names
+    assert not any(n.startswith(("plugins/", "scenes/")) for n in names)
+    plugin_files = {p.name for p in (ROOT / "mitsuba_ir" / "kernel" / "plugins").glob("*.py")}
+    assert plugin_files <= {Path(n).name for n in names if n.startswith("mitsuba_ir/kernel/plugins/")}
+    shipped = {p.relative_to(ROOT).as_posix() for p in (ROOT / "mitsuba_ir" / "scene" / "shipped").rglob("*")
+               if p.is_file() and "__pycache__" not in p.parts}
+    assert {"mitsuba_ir/scene/shipped/detec_mwir.xml", "mitsuba_ir/analysis/data/thesis_tables.json"} <= set(names)
+    assert shipped <= set(names)  # every shipped scene file and its data
     # packaging metadata: SPDX licence expression (PEP 639), the licence file, classifiers
     z = zipfile.ZipFile(whl)
     meta = z.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
@@ -89,6 +93,7 @@ def test_plugins_registered_in_every_spectral_variant():
     """Registration follows mi.set_variant (variant callback), including scalar_spectral."""
     code = """
 import mitsuba_ir, mitsuba as mi
+mitsuba_ir.register()
 for v in ("scalar_spectral", "llvm_ad_spectral", "scalar_spectral"):
     mi.set_variant(v)
     for name in mitsuba_ir.registered_plugins():

@@ -9,7 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from mitsuba_ir.scenario import DEFAULT, ThesisSwitches
+from mitsuba_ir.config.scenario import DEFAULT, ThesisSwitches
 
 FILM = 512  # oversampling 2
 SPP, BINS = 8, 4
@@ -17,7 +17,7 @@ SPP, BINS = 8, 4
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
-    from mitsuba_ir.study import Study
+    from mitsuba_ir.analysis.study import Study
 
     return Study(tmp_path_factory.mktemp("study"), spp=SPP, bins=BINS, film_size=FILM)
 
@@ -25,7 +25,7 @@ def study(tmp_path_factory):
 # --------------------------------------------------------------------------- named pixels
 @pytest.mark.slow
 def test_hot_spot_pixel_is_the_thesis_pixel_and_holds_the_emission_peak(study):
-    from mitsuba_ir.pixels import named_pixels
+    from mitsuba_ir.camera.pixels import named_pixels
 
     for band in ("mwir", "lwir"):
         img = study.render(band, "cylinder").image
@@ -53,7 +53,7 @@ def test_projected_named_points_match_the_view_geometry(study):
 
 @pytest.mark.slow
 def test_flat_target_body_pixel_is_the_thesis_pixel(study):
-    from mitsuba_ir.pixels import named_pixels
+    from mitsuba_ir.camera.pixels import named_pixels
 
     pix = named_pixels(study.render("mwir", "flat").image)
     assert pix["hot spot"].thesis_label == "(129,129)"
@@ -63,7 +63,7 @@ def test_flat_target_body_pixel_is_the_thesis_pixel(study):
 
 @pytest.mark.slow
 def test_background_pixel_is_clear_sky(study):
-    from mitsuba_ir.pixels import clear_radius_px, fpa_coverage, named_pixels
+    from mitsuba_ir.camera.pixels import clear_radius_px, fpa_coverage, named_pixels
 
     for band in ("mwir", "lwir"):
         img = study.render(band, "cylinder").image
@@ -76,7 +76,7 @@ def test_background_pixel_is_clear_sky(study):
 
 @pytest.mark.slow
 def test_background_moves_off_a_target_that_covers_it(study):
-    from mitsuba_ir.pixels import named_pixels
+    from mitsuba_ir.camera.pixels import named_pixels
 
     img = study.render("mwir", "cylinder").image
     A = img.extra["A"].copy()
@@ -84,7 +84,7 @@ def test_background_moves_off_a_target_that_covers_it(study):
     import dataclasses
 
     moved = named_pixels(dataclasses.replace(img, extra={**img.extra, "A": A}))["background"]
-    from mitsuba_ir.pixels import clear_radius_px
+    from mitsuba_ir.camera.pixels import clear_radius_px
 
     assert moved.row < 91 and moved.col < 91 and "moved" in moved.meaning
     assert math.hypot(85 - moved.row, 85 - moved.col) > clear_radius_px(img)  # nearest fake-covered pixel
@@ -96,9 +96,9 @@ def test_spot_blur_adds_under_one_percent_at_the_body_pixel(tmp_path):
     """The body pixel is defined where the spot and its blur add < 1 %: an independent pair of full
     simulations with and without the spot (eps = 1, the worst case), both bands."""
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.pixels import named_pixels
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scenes import path as scene_path
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.shipped import path as scene_path
 
     for band, det in (("mwir", "insb"), ("lwir", "hgcdte")):
         S = {}
@@ -115,7 +115,7 @@ def test_spot_blur_adds_under_one_percent_at_the_body_pixel(tmp_path):
 def test_study_combination_equals_independent_full_simulations(study):
     """>= 6 configurations across the grid, every FPA pixel's SNR within 0.1 % of a full render +
     run_camera (different code: Dr.Jit scatter, float32, one render per configuration)."""
-    from mitsuba_ir.study import verify
+    from mitsuba_ir.analysis.study import verify
 
     cfg = [(0.0, 0.0), (0.0, 1.0), (0.5, 0.5), (0.1, 0.7), (0.3, 0.2), (0.2, 0.1)]
     out = verify(study, cfg[:4], bands=(("mwir", "insb"),)) + verify(study, cfg[2:], bands=(("lwir", "hgcdte"),))
@@ -150,7 +150,7 @@ def test_thesis_mode_insb_hot_spot_blackbody_cell_matches_table_4_3(study):
 
 @pytest.mark.slow
 def test_tau_atm_switch_scales_target_signal_exactly(study):
-    from mitsuba_ir import atmosphere as atm_mod
+    from mitsuba_ir.physics import atmosphere as atm_mod
 
     a = study.evaluate(ThesisSwitches(), configs=[(0.0, 0.0)])
     b = study.evaluate(ThesisSwitches(thesis_tau_atm=True), configs=[(0.0, 0.0)])
@@ -169,7 +169,7 @@ def test_tau_atm_switch_scales_target_signal_exactly(study):
 def test_table_4_15_noise_terms_with_table_4_1_cutoffs():
     from mitsuba_ir.camera.detectors import detector
     from mitsuba_ir.camera.noise import noise_terms
-    from mitsuba_ir.study import thesis_data
+    from mitsuba_ir.analysis.study import thesis_data
 
     th = thesis_data()["tables"]["4.15"]["noise_e"]
     for det in ("insb", "hgcdte"):
@@ -202,7 +202,7 @@ def test_table_4_15_noise_terms_with_table_4_1_cutoffs():
 
 
 def test_thesis_tables_are_transcribed_consistently():
-    from mitsuba_ir.study import thesis_table
+    from mitsuba_ir.analysis.study import thesis_table
 
     for band, tau in (("mwir", 1e-3), ("mwir", 0.125e-3), ("lwir", 1e-3), ("lwir", 0.125e-3)):
         for pixel in ("hot spot", "body", "background"):
@@ -218,7 +218,7 @@ def test_thesis_tables_are_transcribed_consistently():
 # --------------------------------------------------------------------------- outputs and the report
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory):
-    from mitsuba_ir.study import run_study
+    from mitsuba_ir.analysis.study import run_study
 
     out = tmp_path_factory.mktemp("study_out")
     summary = run_study(out, thesis=True, spp=4, bins=2, film_size=FILM)
@@ -314,9 +314,9 @@ def test_radial_mtf_table_matches_the_closed_forms_on_the_2d_grid():
 def test_flat_plane_closed_form_reflection_matches_its_mitsuba_render(tmp_path):
     """The study's closed-form reflection layers of the flat plane against Mitsuba's own reflection
     passes of the same scene (64 spp): mean over the fully covered pixels, every bin."""
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scene import write_flat_scene
-    from mitsuba_ir.study import flat_reflection_units
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.builder import write_flat_scene
+    from mitsuba_ir.analysis.study import flat_reflection_units
 
     for band in ("mwir", "lwir"):
         xml = write_flat_scene(tmp_path / band, band)

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mitsuba_ir import retrieval as RT
-from mitsuba_ir.radiometry import planck
+from mitsuba_ir.analysis import retrieval as RT
+from mitsuba_ir.physics.radiometry import planck
 
 EXE = Path(sys.executable).with_name("mitsuba-ir")
 
@@ -28,7 +28,7 @@ def _uniform(T, eps, band, path=1e-6):
 def test_a_pixel_at_one_and_a_half_full_wells_is_flagged_and_clipped():
     """Charge between 1x and 2x the well: flagged and clipped (a flag raised at 2x the well once passed)."""
     from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
-    from mitsuba_ir.scenario import DEFAULT
+    from mitsuba_ir.config.scenario import DEFAULT
 
     img = _uniform(400.0, 0.8, "mwir")
     ref = run_camera(img, "insb", 1e-4)
@@ -49,8 +49,8 @@ def test_camera_full_well_option_is_used(tmp_path):
     import OpenEXR
 
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render import render_scene
-    from mitsuba_ir.scenes import resolve
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.shipped import resolve
 
     r = render_scene(resolve("detec_mwir"), tmp_path / "r.exr", {"film_size": 256}, spp=1, bins=2)
     sig = run_camera(r.image, "insb", 1e-4).signal_e
@@ -90,7 +90,7 @@ def test_case_2_has_no_path_radiance_and_case_3_has_it():
 
 # --- faults 4 and 5: the sweep's cache key and seeds ---------------------------------------------------------
 def _spec(base, **kw):
-    from mitsuba_ir.sweep import load_spec
+    from mitsuba_ir.analysis.sweep import load_spec
 
     return load_spec({"grid": {"full_well_e": [2e7, 3e7]}, "base": base, "bands": ["mwir"],
                       "integration_times_s": [1e-4], "render": {"spp": 1, "bins": 1, "oversampling": 1}, **kw})
@@ -98,7 +98,7 @@ def _spec(base, **kw):
 
 def test_sweep_task_key_depends_on_the_base_scenario():
     """A sweep whose base changed must not reuse the old base's cached results: the task key changes with it."""
-    from mitsuba_ir.sweep import task_key, tasks
+    from mitsuba_ir.analysis.sweep import task_key, tasks
 
     s1, s2 = _spec({"target_distance_m": 15794.0}), _spec({"target_distance_m": 20000.0})
     p = tasks(s1)[0]
@@ -112,7 +112,7 @@ def test_sweep_tasks_draw_their_own_noise_and_reproduce_it(tmp_path):
     """Two grid points that do not change the scene (the full well) render with their own seeds: their Monte Carlo
     signals differ; the same task in a fresh cache reproduces its numbers exactly.  (Every task once rendered with
     one seed.)"""
-    from mitsuba_ir.sweep import run_task, tasks
+    from mitsuba_ir.analysis.sweep import run_task, tasks
 
     spec = _spec({})
     t0, t1 = tasks(spec)
@@ -129,7 +129,7 @@ def test_sweep_tasks_draw_their_own_noise_and_reproduce_it(tmp_path):
 
 # --- faults 6 and 7: output safety --------------------------------------------------------------------------
 def test_output_equal_to_input_is_refused_through_relative_paths_and_symlinks(tmp_path, monkeypatch):
-    from mitsuba_ir._io import OutputError, refuse_overlap
+    from mitsuba_ir.io.files import OutputError, refuse_overlap
 
     (tmp_path / "r.exr").write_bytes(b"x")
     (tmp_path / "sub").mkdir()
@@ -151,7 +151,7 @@ def test_unwritable_output_folder_is_refused_for_a_non_root_user():
     try:
         os.chmod(d, 0o755)
         code = ("import os, sys\n"
-                "from mitsuba_ir._io import OutputError, check_writable\n"
+                "from mitsuba_ir.io.files import OutputError, check_writable\n"
                 "os.setgid(65534); os.setuid(65534)\n"
                 "try:\n"
                 f"    check_writable({str(d / 'x.exr')!r})\n"

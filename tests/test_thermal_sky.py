@@ -6,8 +6,8 @@ import drjit as dr
 import numpy as np
 import pytest
 
-from mitsuba_ir import radiometry as R
-from mitsuba_ir import sandford_robertson as S
+from mitsuba_ir.physics import radiometry as R
+from mitsuba_ir.physics import sandford_robertson as S
 
 Z_EDGES = np.radians([0, 22.5, 67.5, 112.5, 157.5, 180])
 
@@ -32,7 +32,7 @@ def _si(mi, p, n, wi_local, lam_nm=4000.0, uv=(0.5, 0.5)):
 # --- thermal ----------------------------------------------------------------------------
 def test_planck_nm_matches_radiometry(mi_spectral):
     mi = mi_spectral
-    from mitsuba_ir.plugins.thermal import planck_nm
+    from mitsuba_ir.kernel.plugins.thermal import planck_nm
 
     lam = np.array([500.0, 3400.0, 4000.0, 8500.0, 12000.0, 1e5, 4000.0, 4000.0])
     t = np.array([300.0, 300.0, 800.0, 300.0, 3000.0, 1e4, 0.0, 5.0])
@@ -274,7 +274,7 @@ def test_plugins_load_from_xml(mi_spectral, tmp_path):
 def test_kirchhoff_consistency_of_thermal_surface(mi_spectral):
     """Emitter's directional emissivity = 1 - (BSDF reflectance) at each angle (no cutoff)."""
     mi = mi_spectral
-    from mitsuba_ir.materials import SRMaterial, thermal_surface
+    from mitsuba_ir.physics.materials import SRMaterial, thermal_surface
 
     mat = SRMaterial(emissivity=0.4, rho_diff=0.3, b=0.2, e=0.1, cutoff=False)
     bsdf_d, em_d = thermal_surface(mat, 700.0)

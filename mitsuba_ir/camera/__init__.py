@@ -8,11 +8,11 @@ Public pieces (SI units; see each module):
 - :func:`noise_terms` and the seven terms (:mod:`.noise`);
 - :func:`run_camera`, :func:`fpa_signal`, :class:`Optics` (:mod:`.pipeline`).
 """
-from .detectors import Detector, detector
-from .fftconv import apply_mtf
-from .mtf import detector_mtf, jitter_mtf, optical_mtf, optical_mtf_numerical, sampling_mtf, turbulence_mtf
-from .noise import noise_terms
-from .pipeline import CameraResult, Optics, fpa_signal, run_camera
+from mitsuba_ir.camera.detectors import Detector, detector
+from mitsuba_ir.camera.fftconv import apply_mtf
+from mitsuba_ir.camera.mtf import (detector_mtf, jitter_mtf, optical_mtf, optical_mtf_numerical, sampling_mtf, turbulence_mtf)
+from mitsuba_ir.camera.noise import noise_terms
+from mitsuba_ir.camera.pipeline import CameraResult, Optics, fpa_signal, run_camera
 
 
 def quantum_efficiency(name: str, wavelength_m, temperature_k: float = 77.0, thickness_m: float = 10e-6):

@@ -17,7 +17,7 @@ import math
 
 from scipy import constants as C
 
-from .detectors import K_EV
+from mitsuba_ir.camera.detectors import K_EV
 
 Q = C.e
 KB = C.k
@@ -95,8 +95,8 @@ def dark_current_bandgaps_ev(detector, scenario=None, table_cutoffs: bool = Fals
     """(Eg(T_opr), Eg(T_amb)) [eV] for eqs. 3.40-3.41: from the material model, or with
     ``table_cutoffs`` from Table 4.1's cutoff wavelengths, Eg = h c / lambda_c (the thesis' inputs:
     InSb 5.5 um at 77 K, 7 um at 300 K; MCT 13.75 um, 7.293 um)."""
-    from ..scenario import DEFAULT
-    from .detectors import HC_EV_M
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.camera.detectors import HC_EV_M
 
     sc = scenario or DEFAULT
     if table_cutoffs:
@@ -109,9 +109,9 @@ def noise_terms(signal_e, tau_s: float, detector, scenario=None, table_cutoffs: 
     """All seven terms [e-] for photo-electron signal(s) ``signal_e`` plus ``total`` (eq. 3.38).
 
     ``detector``: :class:`mitsuba_ir.camera.detectors.Detector`; ``scenario``: Table 4.1
-    values (:data:`mitsuba_ir.scenario.DEFAULT`); ``table_cutoffs``: dark-current bandgaps from
+    values (:data:`mitsuba_ir.config.scenario.DEFAULT`); ``table_cutoffs``: dark-current bandgaps from
     Table 4.1's cutoff wavelengths (:func:`dark_current_bandgaps_ev`)."""
-    from ..scenario import DEFAULT
+    from mitsuba_ir.config.scenario import DEFAULT
 
     sc = scenario or DEFAULT
     area = sc.pixel_pitch_m**2

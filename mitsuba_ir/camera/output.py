@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_output, require_finite
+from mitsuba_ir.io.files import atomic_output, require_finite
 
 
 def write_exr(res, out: Path) -> list[Path]:
@@ -75,8 +75,8 @@ def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> 
 
 
 def named_pixels(res, image, alignment: str | None = None) -> dict:
-    """FPA (row, col) of the named pixels (hot spot, body, background): :func:`mitsuba_ir.pixels.named_pixels`."""
-    from ..pixels import named_pixels as _np
+    """FPA (row, col) of the named pixels (hot spot, body, background): :func:`mitsuba_ir.camera.pixels.named_pixels`."""
+    from mitsuba_ir.camera.pixels import named_pixels as _np
 
     al = alignment or res.meta.get("alignment", "edge_center")
     return {k: v.rc for k, v in _np(image, al).items()}

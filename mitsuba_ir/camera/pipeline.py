@@ -27,27 +27,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import constants as C
 
-from . import mtf as M
-from .detectors import Detector, detector as make_detector
-from .fftconv import apply_mtf
-from .noise import NOISE_NAMES, noise_terms
+from mitsuba_ir.camera import mtf as M
+from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+from mitsuba_ir.camera.fftconv import apply_mtf
+from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
 
 ALIGNMENTS = ("edge_center", "det_center")
 
 
 def _dr():
-    import mitsuba_ir  # noqa: F401  (libLLVM)
-    import drjit as dr
+    from mitsuba_ir.kernel.runtime import jit_backend
 
-    try:
-        if dr.has_backend(dr.JitBackend.CUDA):
-            import drjit.cuda.ad as m
-            return dr, m
-    except Exception:
-        pass
-    import drjit.llvm.ad as m
-
-    return dr, m
+    return jit_backend()
 
 
 @dataclass(frozen=True)
@@ -225,7 +216,7 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     (signal electrons per FPA pixel, float64; blurred image-plane irradiance per bin (K, H, W), float32)."""
     import scipy.fft as sfft
 
-    from .fftconv import padded_size, rfft_frequencies
+    from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
 
     a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
@@ -298,7 +289,7 @@ def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     blurred image-plane irradiance on the render grid [W/m^2] (None when ``irradiance`` is False))."""
     import scipy.fft as sfft
 
-    from .fftconv import padded_size
+    from mitsuba_ir.camera.fftconv import padded_size
 
     a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
@@ -380,9 +371,9 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
                alignment: str = "edge_center", thesis_pixel_mtf: bool = False, seed: int = 0,
                scenario=None, table_cutoffs: bool = False, fast: bool = True, full_frame: bool = False,
                allow_band_mismatch: bool = False) -> CameraResult:
-    """Full camera model for a :class:`mitsuba_ir.spectral_exr.SpectralImage` from the renderer.
+    """Full camera model for a :class:`mitsuba_ir.io.spectral_exr.SpectralImage` from the renderer.
 
-    ``optics`` defaults to the scenario's (:meth:`mitsuba_ir.scenario.Scenario.optics`);
+    ``optics`` defaults to the scenario's (:meth:`mitsuba_ir.config.scenario.Scenario.optics`);
     ``table_cutoffs``: dark current from Table 4.1's cutoff wavelengths (thesis switch); ``fast``: the NumPy
     path (default): :func:`fpa_signal_crop` (the source's bounding box and the optics' pass band only), or with
     ``full_frame`` :func:`fpa_signal_fast` (every bin's whole padded frame; the same numbers, 5-8x the time);
@@ -390,8 +381,8 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     tensor).  A detector whose response ends (cutoff wavelength hc/Eg) before the render's band begins sees
     nothing of it: ValueError naming both, unless ``allow_band_mismatch`` (a deliberate choice).
     """
-    from ..analytic import image_distance
-    from ..scenario import DEFAULT
+    from mitsuba_ir.physics.analytic import image_distance
+    from mitsuba_ir.config.scenario import DEFAULT
 
     sc = scenario or DEFAULT
     optics = optics if optics is not None else sc.optics()

@@ -1,0 +1,234 @@
+"""The thesis' own method in NumPy, for comparison only (issue 11's baseline; not used by the pipeline).
+
+Orth (2007) computes the target's radiance in closed form on a grid and blurs it with FFT MTFs (sections 3.2-3.4).
+This module does that for the default DETEC scene with the same physics as the renders, so that the two routes
+differ only in *how* they compute, not in *what*:
+
+- geometry: the scene's orthographic view (``mitsuba_ir.scene.builder``: the same look-at basis, field and spot
+  framing), rays through ``n_sub`` x ``n_sub`` stratified points of every render pixel (the thesis: one, at
+  the grid point), intersected with the analytic cylinder (radius ``target_radius_m``, length
+  ``target_length_m``, bottom cap; the render's mesh has 2048 facets: 6e-6 of the spot-flank signal);
+- temperature: the ``gaussian_hotspot`` field, T = T_body + (T_peak - T_body) exp(-r^2/(2 sigma^2)) with r
+  measured in the plane normal to the spot normal, heated where n . n_spot > 0;
+- surface radiance (Sandford-Robertson, Kirchhoff): eps'(theta_v) (tau B)_k(T) + (rho_d/pi) (tau E)_k(theta_n)
+  + rho_lobe(theta_v) (tau L_sky)_k(z_mirror): the emission with the reciprocal model's directional
+  emissivity, the diffuse sky/earthshine irradiance exact for the zenith profiles (b = 0), the specular lobe as
+  a mirror (its width e = 0.0042 is 0.24 deg); tau inside each bin's response as the render's films weigh it;
+- path radiance: alpha L_path,target + (1 - alpha) L_path,space per bin, alpha the pixel's covered fraction;
+- camera (:func:`thesis_camera_signal`): every bin blurred on the 2x zero-padded full frame in float64 with the
+  closed-form 2-D MTF (the thesis' FFT route), QE-weighted, summed over FPA pixels.
+
+Units: SI (m, K) at the interface; radiance W/(m^2 sr nm) per bin as in the renders' EXRs.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+
+
+def _frame(sc: Scenario, film_size: int):
+    from mitsuba_ir.scene.builder import _lookat_basis, _observer_dir, camera_target
+
+    d_obs = _observer_dir(sc.elevation_deg)
+    left, up = _lookat_basis(d_obs)
+    half = 0.5 * sc.fpa_pixels * sc.pixel_footprint_m  # half the field [m] (the scene's orthographic scale)
+    return -d_obs, left, up, camera_target(sc), half
+
+
+def film_position(point, sc: Scenario = DEFAULT, film_size: int = 1024) -> tuple:
+    """(x, y) film coordinates [render pixels] of a world point [m] in the scene's orthographic view."""
+    fwd, left, up, tgt, half = _frame(sc, film_size)
+    off = np.asarray(point, float) - tgt
+    return (float((1 - off @ left / half) * film_size / 2), float((1 - off @ up / half) * film_size / 2))
+
+
+def _hit_cylinder(o, d, r, z0, z1):
+    """Nearest hit of rays o + t d (N, 3) with the closed cylinder x^2 + y^2 = r^2, z0 <= z <= z1:
+    (t or inf, normal (N, 3))."""
+    a = d[:, 0] ** 2 + d[:, 1] ** 2
+    b = 2 * (o[:, 0] * d[:, 0] + o[:, 1] * d[:, 1])
+    c = o[:, 0] ** 2 + o[:, 1] ** 2 - r * r
+    disc = b * b - 4 * a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_side = (-b - np.sqrt(disc)) / (2 * a)
+    z = o[:, 2] + t_side * d[:, 2]
+    side_ok = (disc >= 0) & (t_side > 0) & (z >= z0) & (z <= z1)
+    t = np.where(side_ok, t_side, np.inf)
+    n = np.zeros_like(o)
+    p = o + np.where(side_ok, t_side, 0.0)[:, None] * d
+    n[:, 0], n[:, 1] = p[:, 0] / r, p[:, 1] / r
+    for zc, nz in ((z0, -1.0), (z1, 1.0)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tc = (zc - o[:, 2]) / d[:, 2]
+        pc = o + np.nan_to_num(tc, posinf=0.0, neginf=0.0)[:, None] * d
+        ok = (tc > 0) & (pc[:, 0] ** 2 + pc[:, 1] ** 2 <= r * r) & (tc < t) & (-d[:, 2] * nz > 0)
+        t = np.where(ok, tc, t)
+        n[ok] = (0.0, 0.0, nz)
+    return t, n
+
+
+def _band_planck(fine, q, T, n_table: int = 4096):
+    """(K, n) bin means sum_i q_ki B(fine_i, T) [W/(m^2 sr nm)] for temperatures T [K]: a table linear in 1/T over
+    the range of T (ln B is nearly linear in 1/T), exact at the ends, < 1e-7 relative between nodes here."""
+    from mitsuba_ir.physics.radiometry import planck
+
+    t0, t1 = float(T.min()), float(T.max())
+    if t1 - t0 < 1e-9:
+        return np.repeat(q @ planck(fine, t0) * 1e-9, T.size).reshape(len(q), T.size)
+    u = np.linspace(1.0 / t1, 1.0 / t0, n_table)
+    lnb = np.log(q @ planck(fine[:, None], 1.0 / u[None, :]) * 1e-9)  # (K, n_table)
+    x = (1.0 / T - u[0]) / (u[1] - u[0])
+    i = np.clip(np.floor(x).astype(np.int64), 0, n_table - 2)
+    f = x - i
+    return np.exp(lnb[:, i] * (1 - f) + lnb[:, i + 1] * f)
+
+
+def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n_sub: int = 1,
+                    sc: Scenario = DEFAULT, aerosol: str = "maritime23", b: float = 0.0, e: float = 0.0042,
+                    window: tuple | None = None):
+    """At-aperture spectral radiance of the default scene, (K, N, N) W/(m^2 sr nm), as a
+    :class:`mitsuba_ir.io.spectral_exr.SpectralImage` with a render's header attributes and its layers
+    (``emission``, ``diffuse``, ``specular``: at aperture, x tau_atm, as a render's).
+
+    ``n_sub``: stratified rays per render pixel and axis, or (rows, columns) (1: the thesis' one sample per grid
+    point; the limbs of the vertical missile are vertical, so columns need many more than rows);
+    ``window``: (x0, y0, w, h) render pixels to trace (the rest is sky), default the whole film."""
+    from mitsuba_ir.physics import atmosphere as atm_mod
+    from mitsuba_ir.physics import sandford_robertson as sr
+    from mitsuba_ir.physics.analytic import irradiance
+    from mitsuba_ir.physics.bins import Bins
+    from mitsuba_ir.scene.builder import _sky_profiles
+    from mitsuba_ir.io.spectral_exr import SpectralImage
+
+    if b != 0.0:
+        raise ValueError(f"the baseline's diffuse closed form needs b = 0, got b = {b}")
+    bd = BANDS[band]
+    atm = atm_mod.default(aerosol)
+    B = Bins(bd.lo_m, bd.hi_m, bins)
+    fine, q = B.quadrature(atm.transmittance(B.grid_m))  # (K, nf): tau inside the bins, as the films
+    z_prof, lam_nm, rows = _sky_profiles(atm, bd.lo_m, bd.hi_m)
+    # the sky's zenith profiles weighted into the bins once (everything below is linear in them): (n_zenith, K)
+    sky_q = np.stack([q @ np.interp(fine * 1e9, lam_nm, r) for r in rows])
+    lp_t = B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "target")))
+    lp_s = B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "space")))
+
+    rho_s, rho_d = sc.rho_spec, sc.rho_diff
+    eps = sr.closure_emissivity(rho_s, rho_d)
+    G_b = sr.G(b)
+    table = sr.lobe_tables(b, e).packed(True)  # [NX, 4], the cutoff on (the plugins' default)
+    fwd, left, up, tgt, half = _frame(sc, film_size)
+    x0, y0, w, h = window if window is not None else (0, 0, film_size, film_size)
+    ny, nx = (n_sub, n_sub) if np.ndim(n_sub) == 0 else (int(n_sub[0]), int(n_sub[1]))
+    K = bins
+    acc = {n: np.zeros((K, h, w)) for n in ("emission", "diffuse", "specular")}
+    cnt = np.zeros((h, w))
+    c = np.array([0.0, -sc.target_radius_m, 0.0])
+    n_spot = np.array([0.0, -1.0, 0.0])
+    z0 = -sc.hotspot_height_m
+    thetas_cache: dict = {}
+    px = (x0 + np.arange(w)[:, None] + ((np.arange(nx) + 0.5) / nx)[None, :]).ravel()  # film x of every ray column
+    cx = 1 - 2 * px / film_size
+    rows_per_block = max(1, int(2e6 // max(1, w * nx * ny)))
+    for r0 in range(0, h, rows_per_block):
+        hb = min(rows_per_block, h - r0)
+        py = (y0 + r0 + np.arange(hb)[:, None] + ((np.arange(ny) + 0.5) / ny)[None, :]).ravel()
+        cy = 1 - 2 * py / film_size
+        o = (tgt[None, None, :] + half * (cy[:, None, None] * up + cx[None, :, None] * left)
+             - 50.0 * fwd).reshape(-1, 3)
+        d = np.broadcast_to(fwd, o.shape)
+        t, n = _hit_cylinder(o, d, sc.target_radius_m, z0, z0 + sc.target_length_m)
+        hit = np.isfinite(t)
+        ray_pix = ((np.arange(hb * ny) // ny)[:, None] * w + (np.arange(w * nx) // nx)[None, :]).ravel()[hit]
+        if not hit.any():
+            continue
+        p, n = o[hit] + t[hit, None] * d[hit], n[hit]
+        cos_v = np.clip(-(n @ fwd), 0.0, 1.0)
+        # gaussian_hotspot: r measured in the plane normal to the spot normal, one-sided
+        rel = p - c
+        r2 = np.sum(rel * rel, axis=1) - (rel @ n_spot) ** 2
+        T = np.where(n @ n_spot > 0,
+                     sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k)
+                     * np.exp(-r2 / (2 * sc.hotspot_sigma_m**2)), sc.body_temperature_k)
+        eps_v = sr.kirchhoff_emissivity(sr.NP, eps, rho_d, b, G_b, table, cos_v)
+        emission = eps_v[None] * _band_planck(fine, q, T)  # (K, n_hit)
+        th_n = np.round(np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0))), 9)
+        thetas, inv = np.unique(th_n, return_inverse=True)
+        for th in thetas:
+            if th not in thetas_cache:
+                thetas_cache[th] = irradiance(z_prof, sky_q, th)  # (K,)
+        diffuse = rho_d / math.pi * np.stack([thetas_cache[th] for th in thetas], axis=1)[:, inv]
+        refl = np.maximum(1.0 - rho_d * sr.g(sr.NP, b, cos_v) / G_b - eps_v, 0.0)  # the specular lobe's albedo
+        mirror = d[hit] - 2 * (np.sum(d[hit] * n, axis=1))[:, None] * n
+        z_m = np.degrees(np.arccos(np.clip(mirror[:, 2], -1.0, 1.0)))
+        specular = refl[None] * np.stack([np.interp(z_m, z_prof, sky_q[:, k]) for k in range(bins)])
+        cnt[r0:r0 + hb] = (np.bincount(ray_pix, minlength=hb * w) / (nx * ny)).reshape(hb, w)
+        for name, part in (("emission", emission), ("diffuse", diffuse), ("specular", specular)):
+            for k in range(K):
+                acc[name][k, r0:r0 + hb] = (np.bincount(ray_pix, weights=part[k], minlength=hb * w)
+                                            / (nx * ny)).reshape(hb, w)
+
+    N = film_size
+    L = np.empty((K, N, N), np.float64)
+    L[:] = lp_s[:, None, None]
+    alpha = np.zeros((N, N), np.float32)
+    alpha[y0:y0 + h, x0:x0 + w] = cnt
+    layers = {}
+    for name, a_ in acc.items():
+        full = np.zeros((K, N, N), np.float32)
+        full[:, y0:y0 + h, x0:x0 + w] = a_
+        layers[name] = full
+    L[:, y0:y0 + h, x0:x0 + w] = (sum(acc.values()) + cnt[None] * lp_t[:, None, None]
+                                  + (1 - cnt[None]) * lp_s[:, None, None])
+    os_ = film_size / sc.fpa_pixels
+    from mitsuba_ir.scene.builder import named_points
+
+    pts = named_points(sc)
+    attrs = {"mitsubaIR.band": band, "mitsubaIR.bandLo_m": bd.lo_m, "mitsubaIR.bandHi_m": bd.hi_m,
+             "mitsubaIR.bins": bins, "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
+             "mitsubaIR.range_m": sc.target_distance_m, "mitsubaIR.focalLength_m": sc.focal_length_m,
+             "mitsubaIR.fpaPixelPitch_m": sc.pixel_pitch_m, "mitsubaIR.fpaPixels": sc.fpa_pixels,
+             "mitsubaIR.oversampling": float(os_), "mitsubaIR.imagePlanePixel_m": sc.pixel_pitch_m / os_,
+             "mitsubaIR.tauAtm": list(B.mean(atm.transmittance)),
+             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(lp_t),
+             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(lp_s),
+             "mitsubaIR.hotspotFilm_px": list(film_position(pts["hotspot_center"], sc, film_size)),
+             "mitsubaIR.bodyFilm_px": list(film_position(pts["body_point"], sc, film_size)),
+             "mitsubaIR.scene": f"baseline (thesis method, NumPy), n_sub = {ny} x {nx}"}
+    return SpectralImage(B.centers_m, {"": L.astype(np.float32), **layers}, {"A": alpha}, attrs)
+
+
+def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Scenario = DEFAULT,
+                         pad_factor: int | None = None) -> np.ndarray:
+    """Signal electrons per FPA pixel by the thesis' FFT route: every bin on the 2x zero-padded full frame in
+    float64 with the closed-form 2-D system MTF (eq. 3.30 without the pixel MTFs, as the camera's default),
+    tau_opt tau_filter A_eff / s_img^2, QE, lambda/(h c), bin width, block sums over FPA pixels.
+    ``pad_factor``: the padded frame as that multiple of the frame (default: the camera's 2x, 5-smooth)."""
+    import scipy.fft as sfft
+    from scipy import constants as C
+
+    from mitsuba_ir.physics.analytic import image_distance
+    from mitsuba_ir.camera.detectors import detector as make_detector
+    from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+    from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
+
+    a = image.attrs
+    opt = sc.optics()
+    det = make_detector(detector, sc.operating_temperature_k, sc.detector_thickness_m)
+    lam = np.asarray(image.wavelength_m, float)
+    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
+    dx = float(a["mitsubaIR.imagePlanePixel_m"])
+    geo = opt.transmission(lam) * opt.a_eff_m2 / image_distance(opt.focal_length_m, float(a["mitsubaIR.range_m"])) ** 2
+    bg = geo * background_radiance(image)
+    K, H, W = image.radiance.shape
+    pad = (padded_size(H), padded_size(W)) if pad_factor is None else (pad_factor * H, pad_factor * W)
+    fx, fy = rfft_frequencies(pad, dx)
+    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+    rate = np.zeros((H, W))
+    for k in range(K):
+        e = image.radiance[k].astype(np.float64) * geo[k] - bg[k]
+        spec = sfft.rfft2(e, s=pad, workers=-1) * system_mtf(lam[k], fx, fy, opt)
+        rate += w[k] * (sfft.irfft2(spec, s=pad, workers=-1)[:H, :W] + bg[k])
+    return fpa_sum(rate, float(a["mitsubaIR.oversampling"])) * integration_time_s

@@ -1,0 +1,327 @@
+"""Accuracy against time, in one run (`mitsuba-ir bench`): the render + camera route over spp, bins, film
+oversampling, the render's pass options and the camera path, against the thesis' own method in NumPy
+(:mod:`mitsuba_ir.analysis.baseline`).
+
+Error reference: the same scene in closed form (:func:`mitsuba_ir.analysis.baseline.thesis_radiance` with 8 and 16 x 32
+stratified rays per render pixel over the target's box and Richardson's step between them, twice the bins of the
+defaults) through the camera; at the
+three named FPA pixels (hot spot, body, background; :mod:`mitsuba_ir.camera.pixels`) the error is the RMS relative error
+of the signal over the 5 x 5 FPA pixels around each. Time: CPU seconds of this process (user + system, all
+threads: ``time.process_time``) for the render and for the camera, measured one after the other in one run.
+The defaults are marked; the ratio to the baseline is CPU(route) / CPU(baseline) in the same run.
+
+Outputs in ``-o DIR``: ``bench.csv`` (one row per configuration), ``bench.png`` (the Pareto plot: error at each
+named pixel against CPU seconds, the front joined, defaults and baseline marked), ``bench.json`` (machine, command,
+reference), all written atomically.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+CLASSES = ("hot spot", "body", "background")
+TAU_S = 1e-3
+
+
+@dataclass(frozen=True)
+class Config:
+    """One route configuration. ``camera``: "crop" (default path) or "full" (full-frame NumPy path)."""
+
+    spp: int = 16
+    bins: int = 16
+    film: int = 1024
+    allocate: bool = True
+    closed_form: bool = True
+    camera: str = "crop"
+    sampler: str = "multijitter"
+
+    @property
+    def label(self) -> str:
+        how = "+".join([x for x, on in (("closed-form diffuse", self.closed_form), ("allocate", self.allocate)) if on]) \
+            or "uniform"
+        return (f"spp {self.spp}, {self.bins} bins, film {self.film}, {how}"
+                + (", full-frame camera" if self.camera == "full" else "")
+                + (f", {self.sampler} sampler" if self.sampler != "multijitter" else ""))
+
+
+#: the defaults the commands use (render: closed-form diffuse where it holds, no pilot allocation, the multi-jittered
+#: sampler at 9 spp (3 x 3 strata); camera: crop path), chosen from this bench's front (docs/benchmarks.md)
+DEFAULT_CONFIG = Config(spp=9, bins=16, film=1024, allocate=False, closed_form=True)
+#: the route before issue 11 (scene default 64 spp, every pass rendered uniformly, independent sampler)
+BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False, sampler="independent")
+
+
+@dataclass
+class Row:
+    band: str
+    name: str
+    cpu_render_s: float
+    cpu_camera_s: float
+    errors: dict
+    config: Config | None = None
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def cpu_s(self) -> float:
+        return self.cpu_render_s + self.cpu_camera_s
+
+
+def grid(quick: bool) -> list[Config]:
+    """The configurations measured (quick: 3 small ones, for the tests)."""
+    if quick:
+        return [Config(spp=4, bins=4, film=256, allocate=False, closed_form=False),
+                Config(spp=4, bins=4, film=256, allocate=True, closed_form=True)]
+    out = [BEFORE, Config(spp=16, allocate=False, closed_form=False, sampler="independent"),
+           Config(spp=16, sampler="independent")]
+    for spp in (4, 9, 16, 64):
+        for cf, al in ((False, False), (True, False), (True, True)):
+            out.append(Config(spp=spp, allocate=al, closed_form=cf))
+    d = DEFAULT_CONFIG
+    out += [Config(spp=d.spp, bins=8, allocate=False), Config(spp=d.spp, bins=32, allocate=False),
+            Config(spp=4 * d.spp, film=512, allocate=False), Config(spp=d.spp, allocate=False, camera="full")]
+    return out
+
+
+def _cpu():
+    return time.process_time()
+
+
+def block_error(signal: np.ndarray, ref: np.ndarray, rc: tuple, half: int = 2) -> float:
+    """RMS of signal/ref - 1 over the (2 half + 1)^2 FPA pixels around ``rc`` (clipped at the frame)."""
+    r, c = rc
+    sl = (slice(max(r - half, 0), r + half + 1), slice(max(c - half, 0), c + half + 1))
+    return float(np.sqrt(np.mean((signal[sl] / ref[sl] - 1.0) ** 2)))
+
+
+def _errors(signal, ref, named) -> dict:
+    return {k: block_error(signal, ref, named[k]) for k in CLASSES}
+
+
+def reference(band: str, bins: int, film: int, window, n_sub=(8, 32), limb_columns: int = 256):
+    """(reference signal per FPA pixel [e-], the reference image): the closed-form scene through the camera, with
+    Richardson's step over the rows (n_sub and 2 n_sub sub-rows, (4 L_2n - L_n) / 3: the midpoint rule's h^2 error
+    in the spot's curvature cancels; measured at 1024^2: 2.6e-4 (8 sub-rows), 6.3e-5 (16), 4e-6 (both, combined)
+    against 64 sub-rows at the spot). The limbs of the vertical missile are vertical lines, so their pixels'
+    coverage is a step in x that no extrapolation helps: the columns holding a limb (fractional coverage along the
+    body) are traced again with ``limb_columns`` sub-columns (32 sub-columns put 0.406 for the true 0.391: 3.8 %
+    of the limb sliver; 256: within 0.5 %)."""
+    import dataclasses
+
+    from mitsuba_ir.analysis.baseline import thesis_radiance
+    from mitsuba_ir.camera.pipeline import run_camera
+
+    ny, nx = n_sub
+    x0, y0, w, h = window
+
+    def richardson(win, cols):
+        a = thesis_radiance(band, film_size=film, bins=bins, n_sub=(ny, cols), window=win)
+        b = thesis_radiance(band, film_size=film, bins=bins, n_sub=(2 * ny, cols), window=win)
+        return b, {k: (4 * b.layers[k].astype(np.float64) - a.layers[k]) / 3 for k in b.layers}, b.extra["A"]
+
+    img, layers, alpha = richardson(window, nx)
+    mid = alpha[y0 + h // 4:y0 + 3 * h // 4]
+    limb = [int(c) for c in np.flatnonzero(((mid > 0) & (mid < 1)).mean(axis=0) > 0.5)]
+    for c in limb:
+        _, fine, a_fine = richardson((c, y0, 1, h), limb_columns)
+        for k in layers:
+            layers[k][:, :, c] = fine[k][:, :, c]
+        alpha[:, c] = a_fine[:, c]
+    img = dataclasses.replace(img, layers={k: v.astype(np.float32) for k, v in layers.items()}, extra={"A": alpha})
+    return run_camera(img, DETECTOR[band], TAU_S).signal_e, img
+
+
+def run_baseline(band: str, bins: int, film: int):
+    """(signal [e-], CPU seconds radiance, CPU seconds camera) of the thesis' method in NumPy."""
+    from mitsuba_ir.analysis.baseline import thesis_camera_signal, thesis_radiance
+
+    t0 = _cpu()
+    img = thesis_radiance(band, film_size=film, bins=bins, n_sub=1)
+    t1 = _cpu()
+    sig = thesis_camera_signal(img, DETECTOR[band], TAU_S)
+    return sig, t1 - t0, _cpu() - t1, img
+
+
+def run_route(band: str, cfg: Config, seed: int = 0):
+    """(signal [e-], CPU render, CPU camera, render result) of the Mitsuba route for one configuration."""
+    from mitsuba_ir.render import core as render_mod
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.scene.shipped import resolve
+
+    xml = resolve(f"detec_{band}")
+    keep = render_mod.SAMPLER
+    render_mod.SAMPLER = cfg.sampler
+    try:
+        t0 = _cpu()
+        res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
+                                      allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form)
+        t1 = _cpu()
+    finally:
+        render_mod.SAMPLER = keep
+    cam = run_camera(res.image, DETECTOR[band], TAU_S, full_frame=cfg.camera == "full")
+    return cam.signal_e, t1 - t0, _cpu() - t1, res
+
+
+def pareto(points) -> list[int]:
+    """Indices of the non-dominated (time, error) points, by increasing time."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], np.inf
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def run_bench(quick: bool = False, bands=None, progress=None) -> tuple[list[Row], dict]:
+    """Measure every configuration of :func:`grid` and the baseline for each band; returns (rows, meta)."""
+    from mitsuba_ir.camera.pixels import named_pixels
+
+    bands = list(bands or (("mwir",) if quick else ("mwir", "lwir")))
+    configs = grid(quick)
+    ref_bins = 4 if quick else 32
+    film = configs[0].film
+    rows: list[Row] = []
+    meta = {"machine": f"{platform.node()}: {os.cpu_count()} CPUs, {platform.processor() or platform.machine()}",
+            "python": platform.python_version(), "date": time.strftime("%Y-%m-%d %H:%M"),
+            "reference": f"closed-form scene (mitsuba_ir.analysis.baseline, 8 and 16 x 32 rays per render pixel, Richardson, "
+                         f"{ref_bins} bins) "
+                         f"through the camera, tau = {TAU_S} s", "quick": quick}
+    tick = progress or (lambda desc: None)
+    for band in bands:
+        tick(f"{band}: warm-up (kernel compilation, not timed)")
+        run_route(band, Config(spp=1, bins=min(4, configs[0].bins), film=film, allocate=False, closed_form=True))
+        tick(f"{band}: baseline (thesis method, NumPy)")
+        b_sig, b_rad, b_cam, b_img = run_baseline(band, configs[0].bins if quick else 16, film)
+        named = {k: v.rc for k, v in named_pixels(b_img).items()}
+        nz = np.nonzero(b_img.extra["A"] > 0)
+        margin = 8
+        window = (int(max(nz[1].min() - margin, 0)), int(max(nz[0].min() - margin, 0)),
+                  int(min(nz[1].max() + margin + 1, film) - max(nz[1].min() - margin, 0)),
+                  int(min(nz[0].max() + margin + 1, film) - max(nz[0].min() - margin, 0)))
+        tick(f"{band}: reference (closed form, 8 and 16 x 32 rays per pixel)")
+        ref, _ = reference(band, ref_bins, film, window, n_sub=(2, 8) if quick else (8, 32))
+        rows.append(Row(band, "baseline: thesis method (NumPy)", b_rad, b_cam, _errors(b_sig, ref, named)))
+        for cfg in configs:
+            tick(f"{band}: {cfg.label}")
+            sig, tr, tc, _ = run_route(band, cfg)  # film 512: the same FPA pixels on a coarser render grid
+            rows.append(Row(band, cfg.label, tr, tc, _errors(sig, ref, named), cfg))
+    return rows, meta
+
+
+def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
+    """bench.csv, bench.json and bench.png in ``out_dir`` (atomic writes); returns the paths."""
+    from pathlib import Path
+
+    from mitsuba_ir.io.files import atomic_output
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    base = {b: next(r for r in rows if r.band == b and r.config is None) for b in {r.band for r in rows}}
+    header = ["band", "configuration", "spp", "bins", "film", "closed_form_diffuse", "allocate", "sampler", "camera",
+              "cpu_render_s", "cpu_camera_s", "cpu_total_s", "ratio_to_baseline",
+              "err_hot_spot", "err_body", "err_background", "default"]
+    lines = [",".join(header)]
+    for r in rows:
+        c = r.config
+        vals = [r.band, f'"{r.name}"'] + ([c.spp, c.bins, c.film, int(c.closed_form), int(c.allocate), c.sampler,
+                                           c.camera] if c else ["", "", "", "", "", "", "thesis"])
+        vals += [f"{r.cpu_render_s:.3f}", f"{r.cpu_camera_s:.3f}", f"{r.cpu_s:.3f}",
+                 f"{r.cpu_s / base[r.band].cpu_s:.3f}"]
+        vals += [f"{r.errors[k]:.3e}" for k in CLASSES] + [int(c == DEFAULT_CONFIG) if c else 0]
+        lines.append(",".join(str(v) for v in vals))
+    paths = []
+    with atomic_output(out_dir / "bench.csv", ".csv") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    paths.append(out_dir / "bench.csv")
+    with atomic_output(out_dir / "bench.json", ".json") as tmp:
+        tmp.write_text(json.dumps(meta, indent=2) + "\n")
+    paths.append(out_dir / "bench.json")
+    paths.append(_plot(rows, base, out_dir / "bench.png"))
+    return paths
+
+
+def _plot(rows, base, path):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from mitsuba_ir.io.files import atomic_output
+
+    bands = sorted({r.band for r in rows})
+    height = 3.6 * len(bands) + 0.8
+    fig = Figure(figsize=(4.4 * len(CLASSES), height))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(bands), len(CLASSES), squeeze=False)
+    for i, band in enumerate(bands):
+        rs = [r for r in rows if r.band == band]
+        for j, cls in enumerate(CLASSES):
+            ax = axes[i][j]
+            pts = [(r.cpu_s, max(r.errors[cls], 1e-9)) for r in rs]
+            for r, (x, y) in zip(rs, pts):
+                if r.config is None:
+                    ax.plot(x, y, "*", ms=13, color="tab:red", label="thesis method (NumPy)", zorder=4)
+                elif r.config == DEFAULT_CONFIG:
+                    ax.plot(x, y, "D", ms=8, color="tab:green", label="default", zorder=4)
+                elif r.config == BEFORE:
+                    ax.plot(x, y, "s", ms=7, color="tab:gray", label="before (64 spp, all passes)", zorder=3)
+                else:
+                    ax.plot(x, y, "o", ms=5, color="tab:blue", alpha=0.7, zorder=2)
+            front = pareto(pts)
+            ax.plot([pts[k][0] for k in front], [pts[k][1] for k in front], "-", color="tab:blue", lw=1, zorder=1,
+                    label="Pareto front")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.set_xlabel("CPU seconds (render + camera)")
+            ax.set_ylabel("RMS relative error")
+            ax.set_title(f"{band.upper()}: {cls} (5 x 5 FPA px)")
+            ax.grid(True, which="both", alpha=0.3)
+            if i == 0 and j == 0:
+                h, lab = ax.get_legend_handles_labels()
+                keep = dict(zip(lab, h))
+                ax.legend(keep.values(), keep.keys(), fontsize=7, loc="best")
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.55 / height, top=1 - 0.35 / height, wspace=0.3,
+                        hspace=0.9 / 3.6)
+    with atomic_output(path, ".png") as tmp:
+        fig.savefig(tmp, dpi=90)
+    return path
+
+
+def rows_from_csv(path) -> list[Row]:
+    """The rows of a ``bench.csv`` (to re-plot a run: ``_plot(rows, base, path)``)."""
+    import csv
+
+    out = []
+    for r in csv.DictReader(open(path)):
+        cfg = None if r["camera"] == "thesis" else Config(
+            spp=int(r["spp"]), bins=int(r["bins"]), film=int(r["film"]), allocate=bool(int(r["allocate"])),
+            closed_form=bool(int(r["closed_form_diffuse"])), camera=r["camera"], sampler=r["sampler"])
+        out.append(Row(r["band"], r["configuration"], float(r["cpu_render_s"]), float(r["cpu_camera_s"]),
+                       {"hot spot": float(r["err_hot_spot"]), "body": float(r["err_body"]),
+                        "background": float(r["err_background"])}, cfg))
+    return out
+
+
+def table(rows: list[Row]) -> list[list[str]]:
+    """Rows for the console table."""
+    base = {b: next(r for r in rows if r.band == b and r.config is None) for b in {r.band for r in rows}}
+    out = []
+    for r in rows:
+        out.append([r.band, r.name + (" [default]" if r.config == DEFAULT_CONFIG else ""), f"{r.cpu_render_s:.2f}",
+                    f"{r.cpu_camera_s:.2f}", f"{r.cpu_s / base[r.band].cpu_s:.2f}"]
+                   + [f"{r.errors[k]:.1e}" for k in CLASSES])
+    return out
+
+
+__all__ = ["Config", "DEFAULT_CONFIG", "BEFORE", "run_bench", "write_outputs", "pareto", "block_error", "table",
+           "rows_from_csv"]

@@ -1,0 +1,379 @@
+"""Forward model of a rendered target for retrieval: what the camera records as a function of the target's
+temperature field and emissivity, for the fixed geometry of one render (render -> camera, made cheap to re-run).
+
+Two pieces, both exact restatements of the render and camera stages, checked against them in the tests:
+
+:class:`TargetGeometry`
+    Rays of the render's own sensor through ``n_sub x n_sub`` stratified points of every render pixel of the
+    target crop, intersected with the scene in Mitsuba: the world position and normal of each hit and the thermal
+    emitter's Kirchhoff directional emissivity eps'(theta, lambda_k) there.  The emission layer of the render is
+    then, per pixel and bin (the ``emission`` pass is first-hit self-emission)::
+
+        E_k(p) = tau_k <eps'_k B_k(T(x_s))>_s                    [W/(m^2 sr nm)]
+
+    with B_k the Planck radiance averaged over bin k's film response (:class:`mitsuba_ir.render.core.Bins`) and the
+    mean over the pixel's sub-samples (misses count zero).  The only approximation is tau_k B_k for
+    (tau B)_k inside a bin (measured in the tests: <= 1e-3 of the pixel radiance).
+
+:class:`CameraOperator`
+    The camera's signal chain (:func:`mitsuba_ir.camera.pipeline.fpa_signal_fast`: optics transmission, blur by
+    MTF_opt x MTF_turb on the frame's 2x padded FFT grid, photon conversion with the QE, FPA summation), which is
+    linear in the radiance above the uniform background, restricted to the target crop as input and a window of
+    FPA pixels as output.  Its kernel is the camera's own periodised PSF summed over an FPA pixel, so the result
+    equals the full-frame camera exactly (float rounding) while costing one small FFT per bin.
+
+Units: SI (m, K, s); radiance per nm as in the spectral EXR; signals in electrons per FPA pixel.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.fft as sfft
+
+T_TABLE_K = (20.0, 6000.0)
+
+
+# --------------------------------------------------------------------------- Planck bin means
+class BandPlanck:
+    """Bin means of the Planck radiance over a render's bin responses w_k, optionally with the atmospheric
+    transmission inside: (tau B)_k(T) = int w_k tau B dlambda / int w_k dlambda [W/(m^2 sr nm)] -- exactly what the
+    render's film channel k integrates -- and d/dT, from a table in 1/T (ln B is nearly linear in 1/T; linear
+    interpolation on 20000 nodes: < 5e-6 relative up to 3000 K, tested against direct quadrature).  ``tau``: a function of
+    wavelength [m], or None (plain bin means)."""
+
+    def __init__(self, lo_m: float, hi_m: float, k: int, tau=None, n_table: int = 20000):
+        from mitsuba_ir.physics.radiometry import planck
+        from mitsuba_ir.physics.bins import Bins
+
+        b = Bins(float(lo_m), float(hi_m), int(k))
+        fine, q = b.quadrature(tau(b.grid_m) if tau is not None else None)  # (K, n_fine), the render's film weights
+        self.u = np.linspace(1.0 / T_TABLE_K[1], 1.0 / T_TABLE_K[0], n_table)  # 1/T [1/K]
+        tb = q @ planck(fine[:, None], 1.0 / self.u[None, :]) * 1e-9  # (K, n) per nm
+        self.lnb = np.log(np.maximum(tb, 1e-300))
+        self.k = int(k)
+        self.centers_m = b.centers_m
+        self._q, self._fine = q, fine
+
+    def direct(self, temperature_k):
+        """The same bin means by direct quadrature (for the tests)."""
+        from mitsuba_ir.physics.radiometry import planck
+
+        t = np.atleast_1d(np.asarray(temperature_k, float))
+        return self._q @ planck(self._fine[:, None], t[None, :]) * 1e-9
+
+    def __call__(self, temperature_k, derivative: bool = False):
+        """(K, *T.shape) B_k(T); with ``derivative`` also dB_k/dT [per K]."""
+        t = np.asarray(temperature_k, float)
+        if np.any(~np.isfinite(t)) or np.any(t < T_TABLE_K[0]) or np.any(t > T_TABLE_K[1]):
+            raise ValueError(f"temperature outside {T_TABLE_K} K (or not finite): {t.min()} .. {t.max()}")
+        u = (1.0 / t).ravel()
+        du = self.u[1] - self.u[0]
+        x = (u - self.u[0]) / du
+        i = np.clip(np.floor(x).astype(np.int64), 0, len(self.u) - 2)
+        f = x - i
+        lb = self.lnb[:, i] * (1 - f) + self.lnb[:, i + 1] * f
+        b = np.exp(lb)
+        if not derivative:
+            return b.reshape((self.k, *t.shape))
+        dlnb_du = (self.lnb[:, i + 1] - self.lnb[:, i]) / du
+        db = b * dlnb_du * (-(u * u))  # d/dT = d/du * (-1/T^2)
+        return b.reshape((self.k, *t.shape)), db.reshape((self.k, *t.shape))
+
+
+# --------------------------------------------------------------------------- geometry of the render
+@dataclass
+class TargetGeometry:
+    """Sub-pixel hits of the render's sensor rays on the target crop.
+
+    crop: (x0, y0, w, h) render pixels; n_sub: sub-samples per pixel side; pixel: (Ns,) flat index of each hit's
+    pixel in the crop (row-major, h x w); p, n: (Ns, 3) world position [m] and unit normal of the hit;
+    eps: (K, Ns) directional emissivity at the bin centres; spot_center, spot_normal: the scene's
+    ``gaussian_hotspot`` frame (world, m), or None; axis: (3,) the target's long axis (unit);
+    planck: the bins' (tau_atm B)_k(T) (:class:`BandPlanck` with the scene's atmosphere), so that the emission
+    layer is ``pixel_mean(eps * planck(T))``."""
+
+    crop: tuple
+    n_sub: int
+    pixel: np.ndarray
+    p: np.ndarray
+    n: np.ndarray
+    eps: np.ndarray
+    spot_center: np.ndarray | None
+    spot_normal: np.ndarray | None
+    axis: np.ndarray
+    planck: BandPlanck | None = None
+    spot_truth: dict | None = None  # the scene's gaussian_hotspot {peak_temperature_k, body_temperature_k, sigma_m}
+
+    def emission(self, temperature_k, scale: float = 1.0) -> np.ndarray:
+        """(K, h, w) the emission layer [W/(m^2 sr nm), at aperture] for per-hit temperatures (Ns,) [K], the
+        directional emissivity multiplied by ``scale``."""
+        return self.pixel_mean(scale * self.eps * self.planck(temperature_k))
+
+    @property
+    def samples_per_pixel(self) -> int:
+        return self.n_sub * self.n_sub
+
+    def pixel_mean(self, values) -> np.ndarray:
+        """(..., h, w) mean over each crop pixel's sub-samples of per-hit ``values`` (..., Ns) (misses = 0)."""
+        v = np.asarray(values, float)
+        x0, y0, w, h = self.crop
+        lead = v.shape[:-1]
+        flat = v.reshape(-1, v.shape[-1])
+        out = np.zeros((flat.shape[0], h * w))
+        for i in range(flat.shape[0]):
+            out[i] = np.bincount(self.pixel, weights=flat[i], minlength=h * w)
+        return (out / self.samples_per_pixel).reshape(*lead, h, w)
+
+    def coverage(self) -> np.ndarray:
+        return self.pixel_mean(np.ones(len(self.pixel)))
+
+    @classmethod
+    def from_image(cls, image, scene_xml=None, n_sub: int = 2, defines: dict | None = None) -> "TargetGeometry":
+        """Trace the sub-pixel rays of the scene that made ``image`` (a :class:`SpectralImage` from
+        ``mitsuba-ir render``).  ``scene_xml``: its XML (default: the shipped scene the header names, with the
+        image's film size); ``defines``: the -D values of the render (default: those its header records,
+        ``mitsubaIR.defines``).  Raises ValueError when the scene does not reproduce the render's named film
+        positions."""
+        from mitsuba_ir.kernel.inspect import trace_crop
+        from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+        from mitsuba_ir.kernel.runtime import mi as _mi
+        from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
+        from mitsuba_ir.render.core import recorded_defines, scene_atmosphere
+        from mitsuba_ir.scene.builder import scene_info
+
+        a = image.attrs
+        K, H, W = image.radiance.shape
+        if scene_xml is None:
+            from mitsuba_ir.scene.shipped import HERE
+
+            name = str(a.get("mitsubaIR.scene", ""))
+            scene_xml = HERE / name
+            if not name or not scene_xml.is_file():
+                raise ValueError(f"the EXR names scene {name!r}, which is not a shipped scene: pass the renders' scene files "
+                                 "(retrieve --scenes MWIR.xml LWIR.xml; Python: scene_xml=)")
+        if defines is None:
+            defines = recorded_defines(a)
+            if "mesh" in defines and not Path(defines["mesh"]).is_file():
+                raise ValueError(f"the render's mesh {defines['mesh']} no longer exists: pass the scene and defines")
+        ov = {k: str(v) for k, v in (defines or {}).items()}
+        ov.setdefault("film_size", str(W))
+        ov["spp"] = "1"
+        crop = tuple(int(v) for v in a.get("mitsubaIR.crop", [0, 0, 0, 0]))
+        if crop[2] <= 0:
+            raise ValueError("the render saw no target (mitsubaIR.crop is empty)")
+        mi = _mi()
+        mi.set_variant(a.get("mitsubaIR.variant") if a.get("mitsubaIR.variant") in mi.variants() else default_variant())
+        import drjit as dr
+
+        scene = attach_scene(mi.load_file(str(scene_xml), parallel=False, **ov))
+        info = scene_info(scene_xml, ov)
+        sensor = scene.sensors()[0]
+        named = _named_film_positions(mi, sensor, info, W)
+        for key in ("mitsubaIR.hotspotFilm_px", "mitsubaIR.bodyFilm_px"):
+            if key in a and key in named and not np.allclose(np.asarray(a[key], float), np.asarray(named[key], float),
+                                                             atol=0.05):
+                raise ValueError(f"scene {scene_xml} does not reproduce the render ({key} {list(named[key])} vs "
+                                 f"{list(a[key])}): pass the -D values of the render")
+        pixel, p, nrm, si, hit = trace_crop(mi, scene, sensor, crop, W, n_sub)
+        emitting = [s for s in scene.shapes() if s.emitter() is not None and hasattr(s.emitter(), "directional_emissivity")]
+        if len(emitting) != 1:
+            raise ValueError(f"retrieval needs exactly one thermal-emitting shape, found {len(emitting)}")
+        em = emitting[0].emitter()
+        lam_nm = np.asarray(image.wavelength_m, float) * 1e9
+        eps = np.empty((K, int(hit.sum())))
+        for k in range(K):
+            si.wavelengths = mi.Spectrum(float(lam_nm[k]))
+            e = np.asarray(em.directional_emissivity(si, si.is_valid()))
+            eps[k] = (e[0] if e.ndim > 1 else e)[hit]
+        dr.eval()
+        center = normal = spot_truth = None
+        tex = _temperature_texture(em)
+        if tex is not None and hasattr(tex, "m_center"):
+            center = np.asarray(tex.m_center, float).ravel()[:3]
+            normal = np.asarray(tex.m_normal, float).ravel()[:3]
+            normal = normal / np.linalg.norm(normal)
+            from mitsuba_ir.kernel.drutil import scalar
+
+            spot_truth = {"peak_temperature_k": scalar(tex.m_peak), "body_temperature_k": scalar(tex.m_body),
+                          "sigma_m": scalar(tex.m_sigma)}
+        bp = BandPlanck(info.lo_m, info.hi_m, K, tau=scene_atmosphere(info).transmittance)
+        return cls(crop, int(n_sub), pixel, p, nrm, eps, center, normal, np.array([0.0, 0.0, 1.0]), bp,
+                   spot_truth)
+
+
+def _temperature_texture(em):
+    for attr in ("m_temperature", "m_temp", "m_T"):
+        if hasattr(em, attr):
+            return getattr(em, attr)
+    return None
+
+
+# --------------------------------------------------------------------------- camera restricted to a window
+class CameraOperator:
+    """The camera's linear map from radiance above the background on the target crop to FPA electrons in a
+    window (see the module docstring).  ``window``: (r0, r1, c0, c1) FPA rows/cols (half-open); default: every
+    FPA pixel the crop touches, grown by ``margin`` pixels."""
+
+    def __init__(self, image, detector, tau_s: float, scenario=None, window=None, margin: int = 8,
+                 alignment: str = "edge_center"):
+        from scipy import constants as C
+
+        from mitsuba_ir.physics.analytic import image_distance
+        from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+        from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+        from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
+        from mitsuba_ir.config.scenario import DEFAULT
+
+        sc = scenario or DEFAULT
+        self.det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
+                                                                                 sc.detector_thickness_m)
+        a = image.attrs
+        K, H, W = image.radiance.shape
+        optics = sc.optics()
+        lam = np.asarray(image.wavelength_m, float)
+        dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
+        dx = float(a["mitsubaIR.imagePlanePixel_m"])
+        os_, shift, nh, nw = fpa_layout((H, W), float(a["mitsubaIR.oversampling"]), alignment)
+        s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+        geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2
+        w = self.det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+        self.c = float(tau_s) * geo * w  # (K,) electrons per (W/(m^2 sr nm)) per render pixel
+        self.tau_s = float(tau_s)
+        self.bg = background_radiance(image)
+        self.s_bg = float(np.sum(self.c * self.bg)) * os_ * os_  # uniform background per FPA pixel
+        x0, y0, cw, ch = (int(v) for v in a["mitsubaIR.crop"])
+        self.crop = (x0, y0, cw, ch)
+        if window is None:
+            r0 = max(0, (y0 - shift) // os_ - margin)
+            r1 = min(nh, -(-(y0 + ch - shift) // os_) + margin)
+            c0 = max(0, (x0 - shift) // os_ - margin)
+            c1 = min(nw, -(-(x0 + cw - shift) // os_) + margin)
+            window = (r0, r1, c0, c1)
+        self.window = tuple(int(v) for v in window)
+        r0, r1, c0, c1 = self.window
+        self.os, self.shift, self.K = os_, shift, K
+        # the camera's periodised PSF on its 2x padded grid, summed over an FPA pixel: Hbox(d) = sum_ab psf(d + ab)
+        pad = (padded_size(H), padded_size(W))
+        fx, fy = rfft_frequencies(pad, dx)
+        mtf = radial_mtf_stack(lam, fx, fy, optics)
+        # the box sum over a = 0..os-1 is a correlation: multiply the spectrum by sum_a exp(+2 pi i f a dx)
+        ky = np.fft.fftfreq(pad[0])[:, None]
+        kx = np.fft.rfftfreq(pad[1])[None, :]
+        by = sum(np.exp(2j * np.pi * ky * a_) for a_ in range(os_))
+        bx = sum(np.exp(2j * np.pi * kx * a_) for a_ in range(os_))
+        # output rows u = r os + shift (r in r0..r1-1), input rows y0..y0+ch-1: offsets d = u - y
+        dy0, dy1 = r0 * os_ + shift - (y0 + ch - 1), (r1 - 1) * os_ + shift - y0
+        dx0, dx1 = c0 * os_ + shift - (x0 + cw - 1), (c1 - 1) * os_ + shift - x0
+        self._d0 = (dy0, dx0)
+        self._shape_full = (ch + dy1 - dy0, cw + dx1 - dx0)
+        self._fshape = (sfft.next_fast_len(self._shape_full[0], real=True),
+                        sfft.next_fast_len(self._shape_full[1], real=True))
+        oy = np.arange(dy0, dy1 + 1) % pad[0]
+        ox = np.arange(dx0, dx1 + 1) % pad[1]
+        self.hbox = np.empty((K, len(oy), len(ox)))
+        kf = np.empty((K, self._fshape[0], self._fshape[1] // 2 + 1), complex)
+        for k in range(K):
+            hb = sfft.irfft2(mtf[k] * by * bx, s=pad, workers=-1)
+            self.hbox[k] = hb[np.ix_(oy, ox)]
+            kf[k] = sfft.rfft2(self.hbox[k], s=self._fshape, workers=-1)
+        self._kf = kf
+        # indices of the window pixels in the full linear convolution
+        self._ry = (np.arange(r0, r1) * os_ + shift) - y0 - dy0
+        self._rx = (np.arange(c0, c1) * os_ + shift) - x0 - dx0
+
+    @property
+    def shape(self) -> tuple:
+        r0, r1, c0, c1 = self.window
+        return (r1 - r0, c1 - c0)
+
+    def __call__(self, delta_l, weights=None) -> np.ndarray:
+        """Electrons per window FPA pixel from ``delta_l`` (K, h, w) on the crop [W/(m^2 sr nm)] above the
+        background (the background's own signal :attr:`s_bg` not included).  ``weights`` (K,) multiply the bins."""
+        x = np.asarray(delta_l, float)
+        cw = self.c if weights is None else self.c * np.asarray(weights, float)
+        spec = sfft.rfft2(x * cw[:, None, None], s=self._fshape, workers=-1)
+        full = sfft.irfft2(np.einsum("kij,kij->ij", spec, self._kf), s=self._fshape, workers=-1)
+        return full[np.ix_(self._ry, self._rx)]
+
+    def adjoint(self, y, weights=None) -> np.ndarray:
+        """The transpose of :meth:`__call__`: (K, h, w) from a window-shaped ``y`` (for gradients)."""
+        cw = self.c if weights is None else self.c * np.asarray(weights, float)
+        full = np.zeros(self._fshape)
+        full[np.ix_(self._ry, self._rx)] = np.asarray(y, float)
+        spec = sfft.rfft2(full, workers=-1)
+        x = sfft.irfft2(spec[None] * np.conj(self._kf), s=self._fshape, workers=-1)
+        h, w = self.crop[3], self.crop[2]
+        return x[:, :h, :w] * cw[:, None, None]
+
+    def dr_apply(self, delta_l):
+        """:meth:`__call__` on a Dr.Jit tensor (K, h, w), differentiable (adjoint in the backward pass):
+        the camera stage of an end-to-end gradient (render -> camera -> misfit)."""
+        import drjit as dr
+
+        return dr.custom(_op_class(), delta_l, self)
+
+    def per_bin(self, delta_l) -> np.ndarray:
+        """(K, *shape) the contribution of each bin (no sum over bins)."""
+        x = np.asarray(delta_l, float)
+        spec = sfft.rfft2(x * self.c[:, None, None], s=self._fshape, workers=-1)
+        full = sfft.irfft2(spec * self._kf, s=self._fshape, workers=-1)
+        return full[:, self._ry][:, :, self._rx]
+
+    def point_matrix(self, k: int, rows, cols) -> np.ndarray:
+        """(n_window, len(rows)) electrons per window pixel per unit radiance in bin k at crop pixels
+        (rows, cols) (the operator's matrix columns, gathered from its kernel)."""
+        r0, r1, c0, c1 = self.window
+        ur = (np.arange(r0, r1) * self.os + self.shift)[:, None, None]
+        uc = (np.arange(c0, c1) * self.os + self.shift)[None, :, None]
+        x0, y0 = self.crop[0], self.crop[1]
+        iy = ur - (y0 + np.asarray(rows)[None, None, :]) - self._d0[0]
+        ix = uc - (x0 + np.asarray(cols)[None, None, :]) - self._d0[1]
+        return (self.hbox[k][iy, ix] * self.c[k]).reshape(-1, len(rows))
+
+
+def _make_op_class():
+    import drjit as dr
+
+    class OperatorOp(dr.CustomOp):
+        def eval(self, x, op):
+            self.op = op
+            self.tp = type(x)
+            y = op(np.asarray(x, np.float64))
+            return self.tp(y.astype(np.float32))
+
+        def forward(self):
+            self.set_grad_out(self.tp(self.op(np.asarray(self.grad_in("x"), np.float64)).astype(np.float32)))
+
+        def backward(self):
+            self.set_grad_in("x", self.tp(self.op.adjoint(np.asarray(self.grad_out(), np.float64)).astype(np.float32)))
+
+        def name(self):
+            return "CameraOperator"
+
+    return OperatorOp
+
+
+class _Lazy:
+    cls = None
+
+
+def _op_class():
+    if _Lazy.cls is None:
+        _Lazy.cls = _make_op_class()
+    return _Lazy.cls
+
+
+def window_slices(op: CameraOperator):
+    r0, r1, c0, c1 = op.window
+    return slice(r0, r1), slice(c0, c1)
+
+
+def crop_of(image, cube) -> np.ndarray:
+    """(K, h, w) the render's crop of a (K, H, W) cube."""
+    x0, y0, w, h = (int(v) for v in image.attrs["mitsubaIR.crop"])
+    return np.asarray(cube)[..., y0:y0 + h, x0:x0 + w]
+
+
+__all__ = ["BandPlanck", "TargetGeometry", "CameraOperator", "crop_of", "window_slices"]

@@ -1,0 +1,347 @@
+"""Hot-spot temperature retrieval from the two-band FPA signals: the thesis' estimators (section 4.3).
+
+The forward model of one FPA pixel filled by a uniform grey body (thesis eqs. 3.17, 3.32, 4.4)::
+
+    S_b(T, eps) = tau_int sum_k c_k [ a_k eps B(lambda_k, T) + P_k ]                          [electrons]
+    c_k = tau_opt tau_filter (A_eff / s_img^2) eta(lambda_k) (lambda_k / h c) w_det^2 dlambda_k
+
+with the bins of the render (wavelengths, widths from the spectral EXR header), B per nm, and the atmosphere
+according to the thesis' cases (section 4.3.3): **case 1** a blackbody with no atmosphere (a_k = 1, P_k = 0);
+**case 2** the atmospheric transmission known (a_k = tau_atm,k); **case 3** also the observer-to-target path
+radiance known (P_k = L_path,k).  These are exactly the camera's own weights
+(:func:`mitsuba_ir.camera.pipeline.fpa_signal_fast`), so a uniform field is recovered exactly.
+
+Estimators (per pixel):
+
+* :func:`fit_thesis` -- the two-band least-squares fit of T_eff and eps' (eq. 4.4; the thesis' "total
+  reflectivity" rho' = 1 - eps'): two bands, two unknowns, solved exactly through the band ratio (which
+  eliminates eps') when a solution with 0 <= eps' <= 1 exists, else by bounded least squares on relative
+  residuals.  The ideal radiometric case (section 4.3.1: T = 567 K, eps = 0.74) is recovered exactly.
+* :func:`apparent_temperature` -- eps = 1 in one band (a root of S_b(T, 1) = S) or in both bands (least squares),
+  for the three cases (figs. 4.14-4.16).
+
+Units: temperatures K, signals electrons per FPA pixel, wavelengths m.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import constants as C
+from scipy.optimize import brentq, least_squares
+
+CASES = (1, 2, 3)
+T_RANGE_K = (50.0, 5000.0)
+
+
+@dataclass(frozen=True)
+class BandModel:
+    """Per-bin weights of one band's forward model (see the module docstring).
+
+    c: (K,) electrons per (W/(m^2 sr nm)) per s; lam_m: (K,) bin centres; tau_atm, path: (K,) the header's
+    transmission and observer-to-target path radiance [W/(m^2 sr nm)]; tau_s: integration time [s]."""
+
+    band: str
+    lam_m: np.ndarray
+    c: np.ndarray
+    tau_atm: np.ndarray
+    path: np.ndarray
+    tau_s: float
+
+    @classmethod
+    def from_image(cls, image, detector, tau_s: float, scenario=None) -> "BandModel":
+        """The weights for a rendered spectral EXR (:class:`mitsuba_ir.io.spectral_exr.SpectralImage`) and a
+        detector name or :class:`~mitsuba_ir.camera.detectors.Detector`, as the camera would apply them."""
+        from mitsuba_ir.physics.analytic import image_distance
+        from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+        from mitsuba_ir.config.scenario import DEFAULT
+
+        sc = scenario or DEFAULT
+        det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
+                                                                            sc.detector_thickness_m)
+        a = image.attrs
+        optics = sc.optics()
+        lam = np.asarray(image.wavelength_m, float)
+        dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
+        dx = float(a["mitsubaIR.imagePlanePixel_m"])
+        os_ = round(float(a["mitsubaIR.oversampling"]))
+        s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+        geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2
+        w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam * os_**2  # per FPA pixel
+        return cls(str(a.get("mitsubaIR.band", "")), lam, geo * w,
+                   np.asarray(a["mitsubaIR.tauAtm"], float),
+                   np.asarray(a["mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1"], float), float(tau_s))
+
+    def _terms(self, case: int):
+        if case not in CASES:
+            raise ValueError(f"case must be one of {CASES} (thesis section 4.3.3), got {case!r}")
+        a = np.ones_like(self.c) if case == 1 else self.tau_atm
+        p = np.zeros_like(self.c) if case < 3 else self.path
+        return a, p
+
+    def emission(self, temperature_k, case: int = 3):
+        """tau_int sum_k c_k a_k B_k(T) [electrons] (eps = 1, no path term); broadcasts over T."""
+        from mitsuba_ir.physics.radiometry import planck
+
+        a, _ = self._terms(case)
+        t = np.asarray(temperature_k, float)
+        B = planck(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm)
+        return (self.tau_s * (self.c * a) @ B).reshape(t.shape)
+
+    def offset(self, case: int = 3) -> float:
+        """tau_int sum_k c_k P_k [electrons] (the path radiance's signal)."""
+        _, p = self._terms(case)
+        return float(self.tau_s * np.sum(self.c * p))
+
+    def signal(self, temperature_k, emissivity=1.0, case: int = 3):
+        """S_b(T, eps) [electrons per FPA pixel]."""
+        return np.asarray(emissivity, float) * self.emission(temperature_k, case) + self.offset(case)
+
+
+def _solve_t(f, target: float) -> float:
+    """T in T_RANGE_K with f(T) = target (f increasing); NaN if outside."""
+    lo, hi = T_RANGE_K
+    flo, fhi = f(lo) - target, f(hi) - target
+    if not (np.isfinite(flo) and np.isfinite(fhi)) or flo > 0 or fhi < 0:
+        return float("nan")
+    return float(brentq(lambda t: f(t) - target, lo, hi, xtol=1e-10, rtol=1e-14))
+
+
+def fit_bounded(s1, s2, m_mwir: BandModel, m_lwir: BandModel, case: int = 3, n_grid: int = 2048):
+    """Bounded least squares of the relative residuals S_b(T, eps)/s_b - 1 over T in T_RANGE_K [K], eps' in [0, 1],
+    vectorised over pixels (1-D arrays ``s1``, ``s2`` [electrons]).
+
+    The residuals are linear in eps', so for each T the optimal eps' is closed form (clipped to [0, 1]); T minimises
+    that profile: a search on ``n_grid`` log-spaced temperatures shared by every pixel, then 80 golden-section steps
+    between the best node's neighbours (the bracket shrinks to 1e-16 of itself).  Global to within the grid's
+    resolution, where a local solver started at (500 K, 0.5) may stop in another basin.  Returns (T, eps')."""
+    s1 = np.asarray(s1, float)
+    s2 = np.asarray(s2, float)
+    o1, o2 = m_mwir.offset(case), m_lwir.offset(case)
+
+    def profile(e1, e2, a, b):
+        u1, u2, v1, v2 = e1 / a, e2 / b, o1 / a - 1.0, o2 / b - 1.0
+        den = u1 * u1 + u2 * u2
+        e = np.clip(-(u1 * v1 + u2 * v2) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+        return (e * u1 + v1) ** 2 + (e * u2 + v2) ** 2, e
+
+    g = np.geomspace(T_RANGE_K[0], T_RANGE_K[1], n_grid)
+    E1, E2 = m_mwir.emission(g, case), m_lwir.emission(g, case)
+    k = np.empty(s1.shape, int)
+    for j in range(0, s1.size, 256):  # 256 pixels x n_grid at a time
+        c, _ = profile(E1[None, :], E2[None, :], s1[j:j + 256, None], s2[j:j + 256, None])
+        k[j:j + 256] = np.argmin(c, axis=1)
+    lo = np.log(g[np.maximum(k - 1, 0)])
+    hi = np.log(g[np.minimum(k + 1, n_grid - 1)])
+    r = (math.sqrt(5.0) - 1.0) / 2.0
+
+    def cost(x):
+        t = np.exp(x)
+        return profile(m_mwir.emission(t, case), m_lwir.emission(t, case), s1, s2)[0]
+
+    x1, x2 = hi - r * (hi - lo), lo + r * (hi - lo)
+    f1, f2 = cost(x1), cost(x2)
+    for _ in range(80):
+        left = f1 <= f2  # the minimum lies in [lo, x2], else in [x1, hi]
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        nx1 = np.where(left, hi - r * (hi - lo), x2)
+        nx2 = np.where(left, x1, lo + r * (hi - lo))
+        fe = cost(np.where(left, nx1, nx2))  # the one new point of each bracket
+        f1, f2 = np.where(left, fe, f2), np.where(left, f1, fe)
+        x1, x2 = nx1, nx2
+    t = np.exp(0.5 * (lo + hi))
+    _, e = profile(m_mwir.emission(t, case), m_lwir.emission(t, case), s1, s2)
+    return t, e
+
+
+def fit_thesis(s_mwir, s_lwir, m_mwir: BandModel, m_lwir: BandModel, case: int = 3):
+    """Two-band least-squares estimate (T_eff [K], eps') per pixel (thesis section 4.3, eq. 4.4).
+
+    Exact where the band ratio admits 0 <= eps' <= 1; elsewhere the bounded least-squares optimum of the
+    relative residuals (T in T_RANGE_K, eps' in [0, 1]).  Returns arrays shaped like the inputs."""
+    b1, b2 = np.broadcast_arrays(np.asarray(s_mwir, float), np.asarray(s_lwir, float))
+    shape = b1.shape
+    s1, s2 = b1.ravel(), b2.ravel()
+    T = np.full(s1.shape, np.nan)
+    E = np.full(s1.shape, np.nan)
+    o1, o2 = m_mwir.offset(case), m_lwir.offset(case)
+    rest = []
+    for idx in range(s1.size):
+        a, b = s1[idx] - o1, s2[idx] - o2
+        t = float("nan")
+        if a > 0 and b > 0:  # ratio A_mw(T)/A_lw(T) increases with T
+            t = _solve_t(lambda x: math.log(m_mwir.emission(x, case) / m_lwir.emission(x, case)), math.log(a / b))
+        e = a / float(m_mwir.emission(t, case)) if np.isfinite(t) else float("nan")
+        if np.isfinite(t) and 1.0 < e <= 1.0 + 1e-9:  # a blackbody, up to rounding
+            e = 1.0
+        if np.isfinite(t) and 0.0 <= e <= 1.0:
+            T[idx], E[idx] = t, e
+        else:
+            rest.append(idx)
+    if rest:  # no exact solution: the bounded least-squares optimum, all such pixels at once
+        sel = np.array(rest)
+        T[sel], E[sel] = fit_bounded(s1[sel], s2[sel], m_mwir, m_lwir, case)
+    return T.reshape(shape), E.reshape(shape)
+
+
+def apparent_temperature(signal, model: BandModel | tuple, case: int = 1):
+    """Apparent (eps = 1) temperature [K] per pixel: one band (a root), or two bands (``model`` and ``signal`` a
+    pair: least squares of the relative residuals over T) -- the thesis' figs. 4.14-4.16."""
+    if isinstance(model, tuple):
+        (m1, m2), (s1, s2) = model, signal
+        s1, s2 = np.broadcast_arrays(np.asarray(s1, float), np.asarray(s2, float))
+        out = np.full(s1.shape, np.nan)
+        for idx in np.ndindex(s1.shape):
+            sol = least_squares(lambda p: [m1.signal(p[0], 1.0, case) / s1[idx] - 1,
+                                           m2.signal(p[0], 1.0, case) / s2[idx] - 1],
+                                x0=[500.0], bounds=([T_RANGE_K[0]], [T_RANGE_K[1]]), x_scale=[100.0], xtol=1e-12)
+            out[idx] = sol.x[0]
+        return out
+    s = np.asarray(signal, float)
+    off = model.offset(case)
+    return np.vectorize(lambda v: _solve_t(lambda t: float(model.emission(t, case)), v - off))(s)
+
+
+# --------------------------------------------------------------------------- profiles on simulated data
+def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), scenario=None,
+                 body_separation_m: float | None = None) -> dict:
+    """FPA pixels along the missile axis line through the spot centre (z = 0) towards the body point, and the
+    true temperature there (gaussian_hotspot on the side wall facing the observer: T(z) = T_body +
+    (T_peak - T_body) exp(-z^2 / (2 sigma^2))).  Needs the named film positions in the EXR header.
+
+    ``body_separation_m``: spot centre to body point [m] (default: the scenario's; for the thesis' flat target
+    plane, a ``*_flat.xml`` render, its ``thesis_body_separation_m``).
+
+    Returns {"rows", "cols": FPA indices, "z_m": axial position of the pixel's axis point, "truth_k"}."""
+    from mitsuba_ir.camera.pixels import film_to_fpa
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    a = image.attrs
+    if "mitsubaIR.hotspotFilm_px" not in a or "mitsubaIR.bodyFilm_px" not in a:
+        raise ValueError("axis_profile needs mitsubaIR.hotspotFilm_px and bodyFilm_px (render with mitsuba-ir render)")
+    h = np.asarray(a["mitsubaIR.hotspotFilm_px"], float)
+    b = np.asarray(a["mitsubaIR.bodyFilm_px"], float)
+    os_ = float(a["mitsubaIR.oversampling"])
+    if body_separation_m is None:
+        flat = str(a.get("mitsubaIR.scene", "")).endswith("_flat.xml")
+        body_separation_m = sc.thesis_body_separation_m if flat else sc.body_separation_m
+    seen = {}
+    for z in np.linspace(z_range_m[0], z_range_m[1], 2001):
+        x, y = h + (b - h) * (z / body_separation_m)
+        rc = film_to_fpa(float(x), float(y), os_, alignment)
+        seen.setdefault(rc, []).append(z)
+    rows, cols, zs = [], [], []
+    for (r, c), zz in seen.items():
+        rows.append(r)
+        cols.append(c)
+        zs.append(float(np.mean(zz)))
+    order = np.argsort(zs)
+    z = np.asarray(zs)[order]
+    truth = sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k) * np.exp(
+        -z**2 / (2 * sc.hotspot_sigma_m**2))
+    return {"rows": np.asarray(rows)[order], "cols": np.asarray(cols)[order], "z_m": z, "truth_k": truth}
+
+
+def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: int = 3, seed: int = 0,
+             noisy: bool = True, scenario=None) -> dict:
+    """The thesis' estimators along the missile axis of two rendered bands: simulate the camera (InSb MWIR,
+    HgCdTe LWIR; the seeded noisy frame, or the noise-free signal), then per axis pixel the two-band (T_eff,
+    eps') fit of ``case`` and the apparent temperatures of cases 1-3 (MWIR, LWIR, two-band).
+
+    Returns {"z_m", "truth_k", "rows", "cols", "t_eff_k", "eps", "apparent": {(case, which): K}, "summary"}."""
+    from mitsuba_ir.camera.pipeline import run_camera
+
+    cm = run_camera(mwir_image, "insb", integration_time_s, seed=seed, scenario=scenario)
+    cl = run_camera(lwir_image, "hgcdte", integration_time_s, seed=seed + 1, scenario=scenario)
+    mm = BandModel.from_image(mwir_image, "insb", integration_time_s, scenario)
+    ml = BandModel.from_image(lwir_image, "hgcdte", integration_time_s, scenario)
+    prof = axis_profile(mwir_image, scenario=scenario)
+    if not np.array_equal(prof["rows"], axis_profile(lwir_image, scenario=scenario)["rows"]):
+        raise ValueError("the two renders' named points land on different FPA pixels: render both bands of one scene")
+    r, c = prof["rows"], prof["cols"]
+    key = "frame" if noisy else "signal_e"
+    s1 = np.maximum(getattr(cm, key)[r, c], 1.0)
+    s2 = np.maximum(getattr(cl, key)[r, c], 1.0)
+    T, E = fit_thesis(s1, s2, mm, ml, case)
+    app = {}
+    for k in CASES:
+        app[(k, "mwir")] = apparent_temperature(s1, mm, k)
+        app[(k, "lwir")] = apparent_temperature(s2, ml, k)
+        app[(k, "two-band")] = apparent_temperature((s1, s2), (mm, ml), k)
+    i0 = int(np.argmin(np.abs(prof["z_m"])))
+    summary = {"method": f"thesis two-band least squares (eq. 4.4), case {case}",
+               "integration_time_s": integration_time_s, "noise": "seeded noisy frame" if noisy else "none",
+               "seed": seed, "peak_pixel_rc": [int(r[i0]), int(c[i0])],
+               "peak_temperature_k": float(T[i0]), "true_temperature_at_peak_pixel_k": float(prof["truth_k"][i0]),
+               "emissivity_at_peak": float(E[i0]),
+               "rms_error_along_axis_k": float(np.sqrt(np.nanmean((T - prof["truth_k"]) ** 2))),
+               "apparent_peak_k": {f"case{k}_{w}": float(np.nanmax(v)) for (k, w), v in app.items()},
+               "peak_temperature_uncertainty_k": None}
+    return {**prof, "t_eff_k": T, "eps": E, "apparent": app, "summary": summary}
+
+
+def write_retrieval(res: dict, out_dir) -> list:
+    """profile.csv, summary.json and profile.png (estimates against the truth) into ``out_dir``."""
+    import csv
+    import io
+    import json
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mitsuba_ir.io.files import write_text
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = ["z_m", "row", "col", "truth_k", "t_eff_k", "eps"] + [f"apparent_case{k}_{w}_k" for (k, w) in res["apparent"]]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for i in range(len(res["z_m"])):
+        vals = [res["z_m"][i], res["rows"][i], res["cols"][i], res["truth_k"][i], res["t_eff_k"][i], res["eps"][i]]
+        vals += [v[i] for v in res["apparent"].values()]
+        w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
+    paths = [write_text(out / "profile.csv", buf.getvalue()),
+             write_text(out / "summary.json", json.dumps(res["summary"], indent=1) + "\n")]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    z = res["z_m"]
+    ax.plot(z, res["truth_k"], "k-", lw=2, label="truth (gaussian_hotspot on the axis)")
+    ax.plot(z, res["t_eff_k"], "o-", label="thesis two-band LSQ T_eff")
+    for k in CASES:
+        ax.plot(z, res["apparent"][(k, "two-band")], "--", label=f"apparent, two-band, case {k}")
+    ax.plot(z, res["apparent"][(1, "mwir")], ":", label="apparent, MWIR, case 1")
+    return paths + [save_profile_figure(fig, ax, out / "profile.png")]
+
+
+def save_profile_figure(fig, ax, path):
+    """Axis labels, legend and grid of a temperature-profile figure; written atomically as ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    from mitsuba_ir.io.files import atomic_output
+
+    ax.set_xlabel("position along the missile axis from the spot centre [m]")
+    ax.set_ylabel("temperature [K]")
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    with atomic_output(path, ".png") as tmp:
+        fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def unblurred_signal(image, model: BandModel) -> np.ndarray:
+    """Diagnostic: the FPA signal [electrons] the camera would record without any blur (optics, turbulence):
+    the render's radiance summed over each FPA pixel with the band model's weights.  The thesis' estimator
+    applied to it isolates what the point spread function does to the retrieval."""
+    from mitsuba_ir.camera.pipeline import fpa_sum
+
+    os_ = round(float(image.attrs["mitsubaIR.oversampling"]))
+    rate = np.tensordot(model.c / os_**2, np.asarray(image.radiance, np.float64), axes=1)
+    return model.tau_s * fpa_sum(rate, os_)

@@ -1,0 +1,610 @@
+"""The thesis' SNR study (chapter IV, Tables 4.3-4.15), reconciled (study stage: camera -> study).
+
+264 configurations: (rho_spec, rho_diff) on a 0.1 grid with rho_spec + rho_diff <= 1 (66 pairs,
+eps = 1 - rho_spec - rho_diff, b = 0), two bands (InSb 3.4-4.2 um, HgCdTe 8.5-12 um) and two
+integration times (0.125, 1 ms).
+
+**Linear reuse.**  At b = 0 the at-aperture radiance is affine in the reflectivities,
+
+    L = eps L_emis,1 + rho_d L_diff,1 + rho_s L_spec,1 + L_path,
+
+with L_emis,1 the emission layer per unit emissivity and so on (each already x tau_atm); MTFs and
+pixel sums are linear, and the integration time multiplies the signal.  So each band is rendered
+once (at rho_s = 0.2, rho_d = 0.3, all three layers non-zero) and each component is blurred and
+summed to FPA pixels once, per wavelength bin; a configuration is then a weighted sum of four
+(K, 256, 256) arrays and its noise terms.  :func:`verify` checks this against independent full
+simulations (render at that configuration + :func:`mitsuba_ir.camera.run_camera`).
+
+**Thesis switches** (:class:`mitsuba_ir.config.scenario.ThesisSwitches`) act where they belong:
+``flat_target`` is a second render (the thesis' flat plane, its reflection layers relit as the
+vertical side wall the thesis' lighting assumes, :meth:`Study.lighting_factors`); ``thesis_tau_atm`` scales the target
+layers by 0.64/0.618 (MWIR), 0.54/0.617 (LWIR) -- exact, since tau multiplies them; ``band_weights``
+scales the diffuse and specular layers per bin by the ratio of the thesis' eq. 3.24 / 28.4 deg
+profile to the exact irradiance / mirror-direction radiance for the named pixels' surface
+orientation (exact for a surface of one orientation: the side wall, or the flat plane);
+``pixel_mtf`` blurs with MTF_det x MTF_samp as well; ``table_cutoffs`` changes the dark current.
+
+Units: SNR dimensionless, signal and noise in electrons, times in s.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import constants as C
+
+from mitsuba_ir.camera.fftconv import support_padding as _support_padding
+from mitsuba_ir.camera.pipeline import radial_mtf_stack
+from mitsuba_ir.config.scenario import DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
+
+RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
+BASE_RHO = (0.2, 0.3)  # (rho_spec, rho_diff) of the one render per band
+STUDY_BANDS = (("mwir", "insb"), ("lwir", "hgcdte"))
+PIXELS = ("hot spot", "body", "background")
+COMPONENTS = ("path", "emission", "diffuse", "specular")
+
+
+def study_configurations():
+    """The 66 (rho_spec, rho_diff) pairs with rho_spec + rho_diff <= 1, as the thesis' tables."""
+    return [(float(rs), float(rd)) for rd in RHO_STEPS for rs in RHO_STEPS if rs + rd <= 1 + 1e-9]
+
+
+class StudyError(ValueError):
+    """Bad study input (one line)."""
+
+
+# --------------------------------------------------------------------------- thesis data
+def thesis_data() -> dict:
+    """The thesis' Tables 4.3-4.15 as stored in ``mitsuba_ir/data/thesis_tables.json``."""
+    p = Path(__file__).with_name("data") / "thesis_tables.json"
+    return json.loads(p.read_text())
+
+
+def thesis_table(band: str, tau_s: float, pixel: str) -> tuple[str, np.ndarray]:
+    """(table number, 11 x 11 array [rho_diff row, rho_spec col], NaN where rho_s + rho_d > 1)."""
+    d = thesis_data()
+    for num, t in d["tables"].items():
+        if t["band"] == band and abs(t["integration_time_s"] - tau_s) < 1e-12 and t["pixel"] == pixel:
+            a = np.full((11, 11), np.nan)
+            for i, row in enumerate(t["snr"]):
+                a[i, :len(row)] = row
+            return num, a
+    raise KeyError((band, tau_s, pixel))
+
+
+# --------------------------------------------------------------------------- renders
+@dataclass
+class BandRender:
+    """One band's rendered components (SI; radiance W/(m^2 sr nm), per unit reflectivity)."""
+
+    band: str
+    geometry: str  # "cylinder" or "flat"
+    image: object  # SpectralImage at BASE_RHO
+    units: dict  # component -> (K, H, W) float32 radiance per unit eps / rho_d / rho_s; "path" as is
+    background: np.ndarray  # (K,) uniform radiance removed before blurring
+    seconds: float = 0.0
+
+
+def unit_components(image, base_rho=BASE_RHO) -> dict:
+    """Split a render made at ``base_rho`` into per-unit components (see module docstring); a
+    reflection component whose reflectivity is 0 in the render is left out."""
+    rs, rd = base_rho
+    eps = 1.0 - rs - rd
+    a = image.attrs
+    A = np.asarray(image.extra["A"], np.float64)
+    lp_t = np.asarray(a["mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1"], np.float64)
+    lp_s = np.asarray(a["mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1"], np.float64)
+    L = image.layers
+    f32 = np.float32  # the layers' own precision (the EXR is float32); halves memory traffic
+    out = {"path": (A[None] * lp_t[:, None, None] + (1 - A[None]) * lp_s[:, None, None]).astype(f32),
+           "emission": np.asarray(L["emission"], f32) / f32(eps)}
+    if rd > 0:
+        out["diffuse"] = np.asarray(L["diffuse"], f32) / f32(rd)
+    if rs > 0:
+        out["specular"] = np.asarray(L["specular"], f32) / f32(rs)
+    return out
+
+
+def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
+    """Closed-form reflection layers of the flat target plane, per unit rho_d and rho_s [W/(m^2 sr nm)]:
+    a plane of one orientation under a sky that depends on zenith angle only reflects
+    rho_d tau E(n)/pi and rho_s tau L(mirror) (b = 0; the glossy lobe's e = 0.0042 averages L over
+    ~0.2 deg, where it is flat), times the pixel's coverage A.  E from :func:`mitsuba_ir.physics.analytic.irradiance`
+    (which the cylinder's renders match to 1e-3, tests/test_scene_render.py); the plane faces the
+    observer, normal 90 + el deg from the zenith.  Bin means over the render's own responses."""
+    from mitsuba_ir.physics import analytic
+    from mitsuba_ir.physics import atmosphere as atm_mod
+    from mitsuba_ir.physics.bins import Bins
+    from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
+
+    a = image.attrs
+    atm = atm_mod.default()
+    zi = list(atm.incident_zenith_deg)
+    B = Bins(float(a["mitsubaIR.bandLo_m"]), float(a["mitsubaIR.bandHi_m"]), len(image.wavelength_m))
+    n_zen = 90.0 + sc.elevation_deg
+    mirror = analytic.specular_zenith_deg(sc.elevation_deg, n_zen)
+    prof = lambda lam: np.stack([atm.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])  # noqa: E731
+    tau = atm.transmittance
+    e = B.mean(lambda lam: atm_mod.per_nm(analytic.irradiance(PROFILE_ZENITH_DEG, prof(lam), n_zen) * tau(lam)) / math.pi)
+    l_ = B.mean(lambda lam: atm_mod.per_nm(analytic.profile_at(mirror, PROFILE_ZENITH_DEG, prof(lam))[0] * tau(lam)))
+    A = np.asarray(image.extra["A"], np.float32)[None]
+    return {"diffuse": e.astype(np.float32)[:, None, None] * A, "specular": l_.astype(np.float32)[:, None, None] * A}
+
+
+def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT, spp=None, bins=16,
+                film_size=None, progress=None, seed: int = 0) -> BandRender:
+    """Render (or reuse from ``workdir``) one band's scene: the cylinder at BASE_RHO; the flat plane
+    at eps = 1 (emission and coverage passes only), its reflection layers in closed form
+    (:func:`flat_reflection_units`)."""
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.builder import write_flat_scene
+    from mitsuba_ir.scene.shipped import path as scene_path
+    from mitsuba_ir.io.spectral_exr import read
+
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    tag = f"{band}_{geometry}{'_eps1' if geometry == 'flat' else ''}_spp{spp or 'scene'}_bins{bins}_fs{film_size or 'scene'}_seed{seed}"
+    exr = workdir / f"render_{tag}.exr"
+    t0 = time.perf_counter()
+    if exr.is_file():
+        img = read(exr)
+        for _ in range(1 + 3 * bins):
+            if progress:
+                progress(1, f"{band} {geometry}: cached render")
+    else:
+        xml = write_flat_scene(workdir / "flat", band, sc) if geometry == "flat" else scene_path(f"detec_{band}.xml")
+        ov = {"rho_spec": 0.0, "rho_diff": 0.0} if geometry == "flat" else \
+            {"rho_spec": BASE_RHO[0], "rho_diff": BASE_RHO[1]}
+        if film_size:
+            ov["film_size"] = int(film_size)
+        res = render_scene(xml, exr, ov, spp=spp, bins=bins, seed=seed,
+                           progress=(lambda n, d: progress(n, f"{band} {geometry}: {d}")) if progress else None)
+        img = res.image
+    from mitsuba_ir.camera.pipeline import background_radiance
+
+    if geometry == "flat":
+        units = {**unit_components(img, (0.0, 0.0)), **flat_reflection_units(img, sc)}
+    else:
+        units = unit_components(img)
+    return BandRender(band, geometry, img, units, background_radiance(img), time.perf_counter() - t0)
+
+
+# --------------------------------------------------------------------------- camera on components
+def _blur_rates(br: BandRender, optics, alignment: str, s_img_m: float, mtf: np.ndarray, pix: np.ndarray,
+                pad: tuple) -> dict:
+    """{pixel_mtf: {component: (K, nh, nw) photons/s per FPA pixel per bin}} (eqs. 3.14-3.32, before QE),
+    for pixel_mtf False and True (the thesis' MTF_det x MTF_samp, ``pix``) from one forward FFT per
+    component.  ``mtf``: (K, Py, Px//2+1) from :func:`radial_mtf_stack`.  float32 FFTs: 2e-7 of the
+    image peak (measured against float64), 5x faster."""
+    import scipy.fft as sfft
+
+    from mitsuba_ir.camera.pipeline import fpa_sum
+
+    img = br.image
+    a = img.attrs
+    lam = np.asarray(img.wavelength_m, float)
+    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
+    dx = float(a["mitsubaIR.imagePlanePixel_m"])
+    os_ = float(a["mitsubaIR.oversampling"])
+    K, H, W = img.radiance.shape
+    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img_m**2
+    q = lam * dlam / (C.h * C.c) * dx**2  # photons/s per (W/(m^2 nm)) per render pixel
+    m32 = {False: mtf.astype(np.float32), True: (mtf * pix[None]).astype(np.float32)}
+    out = {False: {}, True: {}}
+    buf = None
+    for name, L in br.units.items():
+        bg = br.background if name == "path" else np.zeros(K)
+        E = (L - bg.astype(np.float32)[:, None, None]) * (geo * q).astype(np.float32)[:, None, None]
+        spec = sfft.rfft2(E, s=pad, axes=(1, 2), workers=-1)
+        buf = np.empty_like(spec) if buf is None else buf
+        for v, m in m32.items():
+            np.multiply(spec, m, out=buf)
+            Eb = sfft.irfft2(buf, s=pad, axes=(1, 2), workers=-1)[:, :H, :W]
+            # pixel sums of os^2 float32 values (1e-7), then the uniform part (os^2 render pixels each)
+            out[v][name] = fpa_sum(Eb, os_, alignment).astype(np.float64) + \
+                (geo * q * bg * round(os_) ** 2)[:, None, None]
+    return out
+
+
+@dataclass
+class ModeResult:
+    """SNR study in one mode: arrays over (band, tau, rho) at the named pixels."""
+
+    switches: ThesisSwitches
+    rows: list  # dicts: band, detector, integration_time_s, rho_spec, rho_diff, pixel, snr, signal_e, noise...
+    pixels: dict  # band -> {name: NamedPixel}
+    maps: dict = field(default_factory=dict)  # (band, tau) -> SNR map at the figure configuration
+
+    def table(self, band, tau_s, pixel) -> np.ndarray:
+        a = np.full((11, 11), np.nan)
+        for r in self.rows:
+            if r["band"] == band and abs(r["integration_time_s"] - tau_s) < 1e-12 and r["pixel"] == pixel:
+                a[int(round(r["rho_diff"] * 10)), int(round(r["rho_spec"] * 10))] = r["snr"]
+        return a
+
+
+class Study:
+    """Renders once per band and geometry, blurs once per component and MTF switch, then evaluates
+    any :class:`ThesisSwitches` mode for all 264 configurations."""
+
+    def __init__(self, workdir, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
+                 alignment: str = "edge_center", progress=None):
+        # 64 spp unless given: the study's accuracy (docs/benchmarks.md) was measured there; the scenes' own default
+        # (16, with the CLI's closed-form diffuse and pass allocation) is tuned for single renders
+        spp = STUDY_SPP if spp is None else spp
+        self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
+        self.alignment, self.progress = alignment, progress
+        self._renders, self._rates, self._mtf = {}, {}, {}
+        self.optics = sc.optics()
+
+    def render(self, band, geometry) -> BandRender:
+        key = (band, geometry)
+        if key not in self._renders:
+            self._renders[key] = render_band(band, geometry, self.workdir, self.sc, self.spp, self.bins,
+                                             self.film_size, self.progress)
+        return self._renders[key]
+
+    def rates(self, band, geometry, pixel_mtf) -> dict:
+        """Per-component, per-bin FPA photon rates (cached; both pixel-MTF variants at once)."""
+        from mitsuba_ir.physics.analytic import image_distance
+        from mitsuba_ir.camera import mtf as M
+        from mitsuba_ir.camera.fftconv import rfft_frequencies
+
+        key = (band, geometry)
+        if key not in self._rates:
+            br = self.render(band, geometry)
+            a = br.image.attrs
+            K, H, W = br.image.radiance.shape
+            pad = _support_padding(br.image)
+            mkey = (band, pad, float(a["mitsubaIR.imagePlanePixel_m"]))
+            if mkey not in self._mtf:  # one MTF stack per band serves both geometries
+                fx, fy = rfft_frequencies(pad, mkey[2])
+                pitch = float(a["mitsubaIR.fpaPixelPitch_m"])
+                self._mtf[mkey] = (radial_mtf_stack(br.image.wavelength_m, fx, fy, self.optics),
+                                   M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
+            s_img = image_distance(self.optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+            self._rates[key] = _blur_rates(br, self.optics, self.alignment, s_img, *self._mtf[mkey], pad)
+            if self.progress:
+                self.progress(1, f"{band} {geometry}: camera")
+        return self._rates[key][pixel_mtf]
+
+    # -- switch factors ---------------------------------------------------------------
+    def tau_scale(self, band) -> float:
+        """thesis band mean / ours of tau_atm (section 4.1)."""
+        from mitsuba_ir.physics import atmosphere as atm_mod
+
+        b = self.sc.bands[band]
+        return THESIS_TAU_ATM[band] / atm_mod.default().band_mean("tau", b.lo_m, b.hi_m)
+
+    def lighting_factors(self, band, geometry, thesis_weights: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Per-bin (diffuse, specular) factors on the rendered reflection layers.
+
+        The flat plane faces the observer (normal 151.65 deg from the zenith, towards the earth), but the
+        thesis lights its plane as the missile's vertical side wall (its specular term is the 28.4 deg sky
+        profile, section 3.2.6): on the flat geometry the layers are relit by E(90 deg)/E(151.65 deg) and
+        L(mirror of a vertical wall)/L(151.65 deg).  With ``thesis_weights`` the vertical wall's exact
+        irradiance is then replaced by eq. 3.24's and its mirror radiance by the 28.4 deg profile.  All
+        are tau-weighted bin means; exact for a surface of one orientation."""
+        from mitsuba_ir.physics import analytic
+        from mitsuba_ir.physics import atmosphere as atm_mod
+        from mitsuba_ir.physics.bins import Bins
+        from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
+
+        atm = atm_mod.default()
+        b = self.sc.bands[band]
+        B = Bins(b.lo_m, b.hi_m, self.bins)
+        el = self.sc.elevation_deg
+        zi = list(atm.incident_zenith_deg)
+        five = [zi.index(z) for z in (0.0, 45.0, 90.0, 135.0, 180.0)]
+        prof = lambda lam: np.stack([atm.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])  # noqa: E731
+        tau = atm.transmittance
+
+        def E(n_zen):
+            return B.mean(lambda lam: analytic.irradiance(PROFILE_ZENITH_DEG, prof(lam), n_zen) * tau(lam))
+
+        def Lm(n_zen):
+            z = analytic.specular_zenith_deg(el, n_zen)
+            return B.mean(lambda lam: analytic.profile_at(z, PROFILE_ZENITH_DEG, prof(lam))[0] * tau(lam))
+
+        fd, fs = np.ones(self.bins), np.ones(self.bins)
+        if geometry == "flat":
+            fd, fs = E(90.0) / E(90.0 + el), Lm(90.0) / Lm(90.0 + el)
+        if thesis_weights:
+            e_th = B.mean(lambda lam: analytic.thesis_background_irradiance(
+                np.stack([atm.incident_radiance(lam, k) for k in five])) * tau(lam))
+            l_th = B.mean(lambda lam: atm.incident_radiance(lam, zi.index(28.4)) * tau(lam))
+            fd, fs = fd * e_th / E(90.0), fs * l_th / Lm(90.0)
+        return fd, fs
+
+    # -- one mode ---------------------------------------------------------------------
+    def evaluate(self, sw: ThesisSwitches, configs=None, taus=None, bands=STUDY_BANDS, maps_at=(0.2, 0.5),
+                 path_scale: dict | None = None) -> ModeResult:
+        """SNRs of ``configs`` (default: all 66) at ``taus`` in the mode ``sw``.  ``path_scale``
+        ({band: factor} on the path-radiance component) is for :func:`path_radiance_diagnostic` only."""
+        from mitsuba_ir.camera.detectors import detector as make_detector
+        from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+        from mitsuba_ir.camera.pixels import named_pixels
+
+        configs = configs or study_configurations()
+        taus = taus or self.sc.integration_times_s
+        geometry = "flat" if sw.flat_target else "cylinder"
+        rows, pix_all, maps = [], {}, {}
+        for band, det_name in bands:
+            br = self.render(band, geometry)
+            R = self.rates(band, geometry, sw.pixel_mtf)
+            det = make_detector(det_name, self.sc.operating_temperature_k, self.sc.detector_thickness_m)
+            eta = det.quantum_efficiency(br.image.wavelength_m)
+            comp = {n: np.tensordot(eta, R[n], axes=1) for n in ("path", "emission")}  # e-/s per FPA pixel
+            if path_scale:
+                comp["path"] = comp["path"] * path_scale.get(band, 1.0)
+            fd, fs = self.lighting_factors(band, geometry, sw.band_weights)
+            comp["diffuse"] = np.tensordot(eta * fd, R["diffuse"], axes=1)
+            comp["specular"] = np.tensordot(eta * fs, R["specular"], axes=1)
+            ts = self.tau_scale(band) if sw.thesis_tau_atm else 1.0
+            pix = named_pixels(br.image, self.alignment, self.sc)
+            pix_all[band] = pix
+            for tau in taus:
+                for rs, rd in configs:
+                    eps = 1.0 - rs - rd
+                    S = tau * (comp["path"] + ts * (eps * comp["emission"] + rd * comp["diffuse"] + rs * comp["specular"]))
+                    is_map = maps_at is not None and abs(rs - maps_at[0]) < 1e-9 and abs(rd - maps_at[1]) < 1e-9
+                    S_eval = S if is_map else np.array([S[p.rc] for p in pix.values()])
+                    nz = noise_terms(S_eval, tau, det, self.sc, sw.table_cutoffs)
+                    snr = S_eval / nz["total"]
+                    if is_map:
+                        maps[(band, tau)] = snr
+                    for i, (name, p) in enumerate(pix.items()):
+                        j = p.rc if is_map else i
+                        row = {"band": band, "detector": det_name, "integration_time_s": tau, "rho_spec": rs,
+                               "rho_diff": rd, "pixel": name, "row": p.row, "col": p.col,
+                               "snr": float(snr[j]), "signal_e": float(S_eval[j]), "noise_e": float(np.asarray(nz["total"])[j] if np.ndim(nz["total"]) else nz["total"])}
+                        for k in NOISE_NAMES:
+                            v = nz[k]
+                            row[f"{k}_e"] = float(np.asarray(v)[j]) if np.ndim(v) else float(v)
+                        rows.append(row)
+        return ModeResult(sw, rows, pix_all, maps)
+
+
+# --------------------------------------------------------------------------- ledger
+TABLES = [(band, det, tau, pixel) for pixel in PIXELS for band, det in STUDY_BANDS for tau in (1e-3, 0.125e-3)]
+
+
+def table_ratio(ours: np.ndarray, thesis: np.ndarray) -> float:
+    """Geometric mean over the table's cells of ours / thesis."""
+    m = np.isfinite(ours) & np.isfinite(thesis) & (thesis > 0)
+    return float(np.exp(np.mean(np.log(ours[m] / thesis[m]))))
+
+
+def ledger_modes() -> list[tuple[str, ThesisSwitches]]:
+    """default, each switch added in turn (cumulative), then each switch alone."""
+    out = [("default", ThesisSwitches())]
+    on = {}
+    for n in ThesisSwitches.NAMES:
+        on[n] = True
+        out.append(("+" + n, ThesisSwitches(**on)))
+    for n in ThesisSwitches.NAMES:
+        out.append((n + " alone", ThesisSwitches(**{n: True})))
+    return out
+
+
+def ledger(results: dict) -> list[dict]:
+    """Per table: ours/thesis in every mode, the factor of each switch alone, and the check that
+    their product accounts for the measured default-to-thesis ratio."""
+    out = []
+    for band, det, tau, pixel in TABLES:
+        num, th = thesis_table(band, tau, pixel)
+        R = {m: table_ratio(res.table(band, tau, pixel), th) for m, res in results.items()}
+        row = {"table": num, "band": band, "detector": det, "integration_time_s": tau, "pixel": pixel, "ratio": R}
+        if "default" in R and "+table_cutoffs" in R:
+            f = {n: R[n + " alone"] / R["default"] for n in ThesisSwitches.NAMES if n + " alone" in R}
+            row["factor_alone"] = f
+            row["product_of_factors"] = float(np.prod(list(f.values())))
+            row["measured_factor"] = R["+table_cutoffs"] / R["default"]
+            row["closure"] = row["product_of_factors"] / row["measured_factor"] - 1
+        out.append(row)
+    return out
+
+
+def path_radiance_diagnostic(st: Study) -> dict:
+    """Attribution, not a switch: the path-radiance scale s per band that makes the ``--thesis``
+    background SNR at (0, 0), 1 ms equal the thesis' (Tables 4.11 / 4.13), and the hot-spot tables'
+    ours/thesis ranges with it (cells with eps > 0 and eps = 0).  Our LOWTRAN7 path radiances are an
+    input the thesis does not print; this measures how much of the remaining difference they carry.
+    Nothing else in the study uses s."""
+    from scipy.optimize import brentq
+
+    sw = ThesisSwitches.all()
+    out = {}
+    for band, det in STUDY_BANDS:
+        target = thesis_table(band, 1e-3, "background")[1][0, 0]
+
+        def snr_bg(s):
+            r = st.evaluate(sw, configs=[(0.0, 0.0)], taus=(1e-3,), bands=((band, det),), maps_at=None,
+                            path_scale={band: s})
+            return next(x["snr"] for x in r.rows if x["pixel"] == "background") - target
+
+        scale = float(brentq(snr_bg, 0.2, 5.0, xtol=1e-6))
+        res = st.evaluate(sw, bands=((band, det),), maps_at=None, path_scale={band: scale})
+        eps = 1 - np.add.outer(RHO_STEPS, RHO_STEPS)
+        cells = {}
+        for tau in (1e-3, 0.125e-3):
+            num, th = thesis_table(band, tau, "hot spot")
+            rat = res.table(band, tau, "hot spot") / th
+            ok = np.isfinite(rat)
+            cells[num] = {"eps_pos": [float(rat[ok & (eps > 1e-9)].min()), float(rat[ok & (eps > 1e-9)].max())],
+                          "eps_0": [float(rat[ok & (eps <= 1e-9)].min()), float(rat[ok & (eps <= 1e-9)].max())]}
+        out[band] = {"path_scale": scale, "hot_spot_ratio_ranges": cells}
+    return out
+
+
+# --------------------------------------------------------------------------- outputs
+def write_snr_csv(res: ModeResult, path: Path) -> Path:
+    from mitsuba_ir.camera.noise import NOISE_NAMES
+
+    cols = ["band", "detector", "integration_time_s", "rho_spec", "rho_diff", "pixel", "row", "col", "snr", "signal_e",
+            "noise_e"] + [f"{k}_e" for k in NOISE_NAMES]
+    return _atomic_csv(path, cols, res.rows)
+
+
+def _atomic_csv(path: Path, cols, rows) -> Path:
+    from mitsuba_ir.io.files import atomic_output, require_finite
+
+    path = Path(path)
+    for r in rows:
+        for k, v in r.items():
+            if isinstance(v, float):
+                require_finite(f"{path}: column {k}", v)
+    with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, cols, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return path
+
+
+def table_markdown(title: str, a: np.ndarray, fmt="{:.0f}") -> str:
+    head = "| rho_diff \\ rho_spec | " + " | ".join(f"{x:.1f}" for x in RHO_STEPS) + " |"
+    lines = [f"**{title}**", "", head, "|" + "---|" * 12]
+    for i in range(11):
+        cells = [fmt.format(v) if np.isfinite(v) else "" for v in a[i]]
+        lines.append(f"| {RHO_STEPS[i]:.1f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_tables(results: dict, out: Path, mode: str) -> list[Path]:
+    """Tables 4.3-4.14 (ours in ``mode``, thesis, ratio) as Markdown and CSV; Table 4.15 likewise."""
+    res = results[mode]
+    md, rows = [f"# SNR tables, mode `{mode}` (ours), the thesis' values and ours/thesis\n"], []
+    for band, det, tau, pixel in TABLES:
+        num, th = thesis_table(band, tau, pixel)
+        ours = res.table(band, tau, pixel)
+        p = res.pixels[band][pixel]
+        cap = f"Table {num}: {pixel} pixel {p.thesis_label} (1-based), {det}, {tau * 1e3:g} ms"
+        md += [table_markdown(cap + " -- ours", ours), table_markdown(cap + " -- thesis", th),
+               table_markdown(cap + " -- ours / thesis", ours / th, "{:.3f}")]
+        for i in range(11):
+            for j in range(11):
+                if np.isfinite(th[i, j]):
+                    rows.append({"table": num, "band": band, "detector": det, "integration_time_s": tau, "pixel": pixel,
+                                 "rho_spec": RHO_STEPS[j], "rho_diff": RHO_STEPS[i], "snr_ours": float(ours[i, j]),
+                                 "snr_thesis": float(th[i, j]), "ratio": float(ours[i, j] / th[i, j])})
+    t415 = table_415(res)
+    md.append(t415["markdown"])
+    from mitsuba_ir.io.files import write_text
+
+    mdp = write_text(Path(out) / f"tables_{mode}.md", "\n".join(md))
+    return [mdp, _atomic_csv(Path(out) / f"tables_{mode}.csv", list(rows[0]), rows),
+            _atomic_csv(Path(out) / f"table_4_15_{mode}.csv", list(t415["rows"][0]), t415["rows"])]
+
+
+def table_415(res: ModeResult) -> dict:
+    """Table 4.15 (noise terms at the hot spot, rho_s = 0.2, rho_d = 0.3): ours and the thesis'."""
+    from mitsuba_ir.camera.noise import NOISE_NAMES
+
+    th = thesis_data()["tables"]["4.15"]["noise_e"]
+    rows = []
+    for band, det in STUDY_BANDS:
+        for tau in (0.125e-3, 1e-3):
+            r = next(x for x in res.rows if x["band"] == band and x["pixel"] == "hot spot" and
+                     abs(x["integration_time_s"] - tau) < 1e-12 and abs(x["rho_spec"] - 0.2) < 1e-9 and
+                     abs(x["rho_diff"] - 0.3) < 1e-9)
+            key = f"{det}_{tau * 1e3:g}ms"
+            for k in list(NOISE_NAMES) + ["total"]:
+                ours = r["noise_e"] if k == "total" else r[f"{k}_e"]
+                rows.append({"column": key, "term": k, "ours_e": ours, "thesis_e": th[key][k],
+                             "ratio": ours / th[key][k]})
+    lines = ["**Table 4.15: noise terms at the hot spot, rho_spec 0.2, rho_diff 0.3 [e- rms], ours (thesis)**", "",
+             "| term | " + " | ".join(sorted({r['column'] for r in rows}, key=lambda c: [x['column'] for x in rows].index(c))) + " |",
+             "|---|---|---|---|---|"]
+    cols = list(dict.fromkeys(r["column"] for r in rows))
+    for k in list(NOISE_NAMES) + ["total"]:
+        cells = []
+        for c in cols:
+            r = next(x for x in rows if x["column"] == c and x["term"] == k)
+            cells.append(f"{r['ours_e']:.3g} ({r['thesis_e']:.3g})")
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    return {"rows": rows, "markdown": "\n".join(lines) + "\n"}
+
+
+#: samples per pixel per pass of the study's renders (all passes rendered, uniform)
+STUDY_SPP = 64
+
+
+def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
+              progress=None, figures: bool = True, report: bool = True) -> dict:
+    """Run the study and write its outputs into ``out_dir``; returns a summary dict.
+
+    Every mode of the ledger is evaluated (they share the renders and blurs); ``thesis`` picks which
+    mode's SNRs go into ``snr.csv`` and the main tables (all switches on, or none)."""
+    from mitsuba_ir.io.files import write_text
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    st = Study(out / "cache", sc, spp, bins, film_size, progress=progress)
+    results = {name: st.evaluate(sw) for name, sw in ledger_modes()}
+    main = "+table_cutoffs" if thesis else "default"
+    results_main = results[main]
+    t_eval = time.perf_counter()
+    files = [write_snr_csv(results_main, out / "snr.csv")]
+    files += write_tables(results, out, main)
+    led = ledger(results)
+    diag = path_radiance_diagnostic(st)
+    lp = write_text(out / "ledger.json", json.dumps(led, indent=1))
+    files.append(lp)
+    files.append(_atomic_csv(out / "ledger.csv", ["table", "band", "detector", "integration_time_s", "pixel", "mode", "ratio"],
+                             [{**{k: r[k] for k in ("table", "band", "detector", "integration_time_s", "pixel")},
+                               "mode": m, "ratio": v} for r in led for m, v in r["ratio"].items()]))
+    summary = {"mode": "thesis" if thesis else "default", "seconds": {"total": None, "renders": {
+        f"{b}_{g}": r.seconds for (b, g), r in st._renders.items()}}, "ledger": led,
+        "pixels": {b: {k: [v.row, v.col, v.meaning] for k, v in p.items()} for b, p in results_main.pixels.items()},
+        "files": [], "path_radiance_diagnostic": diag}
+    if figures or report:
+        from mitsuba_ir.report import html as rep
+
+        figs = rep.figures(st, results, main, out)
+        files += list(figs.values())
+        if report:
+            files.append(rep.write_html(out / "report.html", st, results, main, led, figs, diag))
+    summary["seconds"]["total"] = time.perf_counter() - t0
+    summary["seconds"]["evaluate"] = t_eval - t0
+    summary["files"] = [str(Path(f).name) for f in files]
+    write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
+    return summary
+
+
+def n_steps(bins: int) -> int:
+    """Progress steps of a full study: 4 renders (2 bands x 2 geometries) + 4 blur sets."""
+    return 4 * (1 + 3 * bins) + 4
+
+
+# --------------------------------------------------------------------------- brute force
+def verify(study: Study, configs, bands=STUDY_BANDS, taus=None) -> list[dict]:
+    """Independent full simulations (render at the configuration, then ``run_camera``) against the
+    study's linear combination, default mode: max relative SNR difference over every FPA pixel."""
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.shipped import path as scene_path
+
+    taus = taus or study.sc.integration_times_s
+    out = []
+    for band, det in bands:
+        for rs, rd in configs:
+            ov = {"rho_spec": rs, "rho_diff": rd}
+            if study.film_size:
+                ov["film_size"] = int(study.film_size)
+            img = render_scene(scene_path(f"detec_{band}.xml"), None, ov, spp=study.spp, bins=study.bins).image
+            res_lin = study.evaluate(ThesisSwitches(), configs=[(rs, rd)], taus=taus, bands=((band, det),),
+                                     maps_at=(rs, rd))
+            for tau in taus:
+                ref = run_camera(img, det, tau, optics=study.optics, alignment=study.alignment, scenario=study.sc)
+                lin = res_lin.maps[(band, tau)]
+                rel = np.abs(lin / ref.snr - 1)
+                out.append({"band": band, "rho_spec": rs, "rho_diff": rd, "integration_time_s": tau,
+                            "max_rel_snr_diff": float(np.max(rel)), "pixels": int(rel.size)})
+    return out

@@ -1,0 +1,380 @@
+"""Parameter sweeps on Dask: one task per scenario (render both bands + camera), results as one
+xarray Dataset (netCDF or zarr) with SI coordinates.
+
+Spec (YAML or a dict)::
+
+    grid:                       # Scenario fields (SI), Cartesian product; names as in mitsuba_ir.config.scenario.Scenario
+      target_distance_m: [10000, 15794, 25000]
+      peak_temperature_k: [600, 800]
+    base: {r0_m: 0.25}          # fixed Scenario overrides (optional)
+    bands: [mwir, lwir]         # detector per band: InSb (MWIR), HgCdTe (LWIR), as in the thesis
+    integration_times_s: [1.25e-4, 1.0e-3]
+    render: {spp: 8, bins: 4, oversampling: 2}   # per-pass samples, wavelength bins, render px per FPA px
+    seed: 0
+
+Each task regenerates the scene from its Scenario (:func:`mitsuba_ir.scene.builder.write_scene_files`: camera scale,
+pixel footprint, spot and named points follow the swept geometry), renders each band
+(:func:`mitsuba_ir.render.core.render_scene`), runs the camera (:func:`mitsuba_ir.camera.pipeline.run_camera`) at
+each integration time and records the named pixels (hot spot, body, background; :mod:`mitsuba_ir.camera.pixels`).
+
+* Deterministic: a task's seed is a hash of its parameters and of the spec's seed, and Mitsuba's LLVM renders
+  are bitwise reproducible, so a distributed sweep equals the serial one bit for bit.
+* Resumable: each finished task is cached as ``<out>.cache/<key>.json`` (atomic write) and never recomputed;
+  an interrupted sweep resumes where it stopped. A task that fails records its error string in the Dataset
+  (variable ``error``) and the sweep goes on.
+* Limitation: the atmosphere tables are the thesis' geometry (15.8 km at 61.6 deg); a swept range or elevation
+  changes the geometry and the pixel footprint, not the atmospheric path.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir import __version__
+
+PIXELS = ("hot spot", "body", "background")
+from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+NOISE = ("photon", "dark", "johnson", "transfer", "fat_zero", "ktc", "preamp", "total")
+
+
+class SweepError(ValueError):
+    """A bad sweep spec (one line naming the problem)."""
+
+
+def _scenario_fields() -> dict:
+    from mitsuba_ir.config.scenario import Scenario
+
+    return {f.name: f for f in dataclasses.fields(Scenario) if f.type in ("float", "int", float, int)}
+
+
+def load_spec(spec) -> dict:
+    """Validate a spec (path to YAML, or dict) and return it normalised (lists of floats, defaults filled)."""
+    if isinstance(spec, (str, Path)):
+        import yaml
+
+        p = Path(spec)
+        if not p.is_file():
+            raise SweepError(f"sweep spec {p} does not exist")
+        try:
+            spec = yaml.safe_load(p.read_text())
+        except yaml.YAMLError as exc:
+            raise SweepError(f"sweep spec {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(spec, dict):
+        raise SweepError("sweep spec must be a mapping with 'grid' (and optionally base, bands, ...)")
+    known = {"grid", "base", "bands", "integration_times_s", "render", "seed"}
+    extra = set(spec) - known
+    if extra:
+        raise SweepError(f"sweep spec: unknown key(s) {sorted(extra)}; valid: {sorted(known)}")
+    fields = _scenario_fields()
+    grid = spec.get("grid") or {}
+    if not isinstance(grid, dict) or not grid:
+        raise SweepError("sweep spec: 'grid' must map at least one Scenario field to a list of values")
+    out_grid = {}
+    for name, vals in {**grid, **(spec.get("base") or {})}.items():
+        if name not in fields:
+            raise SweepError(f"sweep spec: {name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}")
+    for name, vals in grid.items():
+        vals = vals if isinstance(vals, (list, tuple)) else [vals]
+        try:
+            vals = [float(v) for v in vals]
+        except (TypeError, ValueError):
+            raise SweepError(f"sweep spec: grid {name} must be a list of numbers, got {vals!r}") from None
+        if not vals or not all(math.isfinite(v) for v in vals):
+            raise SweepError(f"sweep spec: grid {name} must be a non-empty list of finite numbers, got {vals!r}")
+        if len(set(vals)) != len(vals):
+            raise SweepError(f"sweep spec: grid {name} repeats a value: {vals!r}")
+        out_grid[name] = vals
+    bands = list(spec.get("bands", ["mwir", "lwir"]))
+    if not bands or any(b not in DETECTOR for b in bands):
+        raise SweepError(f"sweep spec: bands must be a list of {sorted(DETECTOR)}, got {bands!r}")
+    taus = [float(t) for t in spec.get("integration_times_s", [1.25e-4, 1e-3])]
+    if not taus or not all(math.isfinite(t) and t > 0 for t in taus):
+        raise SweepError(f"sweep spec: integration_times_s must be finite and > 0 s, got {taus!r}")
+    render = {"spp": 8, "bins": 4, "oversampling": 2, **(spec.get("render") or {})}
+    if set(render) - {"spp", "bins", "oversampling"}:
+        raise SweepError(f"sweep spec: render takes spp, bins, oversampling; got {sorted(render)}")
+    for k in ("spp", "bins", "oversampling"):
+        if not (isinstance(render[k], int) and render[k] >= 1):
+            raise SweepError(f"sweep spec: render.{k} must be an integer >= 1, got {render[k]!r}")
+    base = {k: float(v) for k, v in (spec.get("base") or {}).items()}
+    return {"grid": out_grid, "base": base, "bands": bands, "integration_times_s": taus, "render": render,
+            "seed": int(spec.get("seed", 0))}
+
+
+def tasks(spec: dict) -> list[dict]:
+    """The grid points, in C order of the grid's dimensions."""
+    names = list(spec["grid"])
+    return [dict(zip(names, vals)) for vals in itertools.product(*(spec["grid"][n] for n in names))]
+
+
+def task_key(params: dict, spec: dict) -> str:
+    """Content hash of everything a task's result depends on (its cache file name)."""
+    blob = json.dumps({"params": params, "base": spec["base"], "bands": spec["bands"], "render": spec["render"],
+                       "taus": spec["integration_times_s"], "seed": spec["seed"], "version": __version__},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def task_seed(key: str) -> int:
+    return int(key[:5], 16)  # 20 bits: render_scene takes seeds < 4e6 (Mitsuba seeds are 32-bit, x 1000 per launch)
+
+
+def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = None) -> dict:
+    """Render + camera for one grid point; cached in ``cache_dir/<key>.json``.  Never raises: a failure
+    returns (and caches) ``{"error": "..."}``."""
+    import shutil
+
+    from mitsuba_ir.io.files import write_text
+
+    key = task_key(params, spec)
+    cache = Path(cache_dir) / f"{key}.json"
+    if cache.is_file():
+        return json.loads(cache.read_text())
+    t0 = time.perf_counter()
+    work = Path(cache_dir) / f"{key}.work"
+    try:
+        if threads:
+            import drjit as dr
+
+            dr.set_thread_count(int(threads))
+        from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+        from mitsuba_ir.camera.pixels import named_pixels
+        from mitsuba_ir.render.core import render_scene
+        from mitsuba_ir.config.scenario import DEFAULT
+        from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+        sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in {**spec["base"], **params}.items()})
+        r = spec["render"]
+        write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"]))
+        out = {"params": params, "key": key, "bands": {}}
+        for band in spec["bands"]:
+            res = render_scene(work / f"detec_{band}.xml", None, None, spp=r["spp"], bins=r["bins"],
+                               seed=task_seed(key))
+            img = res.image
+            per_tau = []
+            for tau in spec["integration_times_s"]:
+                with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
+                    warnings.simplefilter("ignore", SaturationWarning)
+                    cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=task_seed(key))
+                pix = named_pixels(img, cam.meta.get("alignment", "edge_center"), scenario=sc)
+                row = {}
+                for name in PIXELS:
+                    rr, cc = pix[name].rc
+                    row[name] = {"snr": float(cam.snr[rr, cc]), "signal_e": float(cam.signal_e[rr, cc]),
+                                 **{f"noise_{k}": float(cam.noise[k][rr, cc]) for k in NOISE},
+                                 "saturated": bool(cam.saturated[rr, cc])}
+                per_tau.append(row)
+            out["bands"][band] = per_tau
+        out["seconds"] = time.perf_counter() - t0
+        bad = [k for k, v in _flat_numbers(out) if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"non-finite result(s) {bad[:3]}")
+    except Exception as exc:  # recorded in the Dataset; the sweep goes on
+        out = {"params": params, "key": key, "error": f"{type(exc).__name__}: {exc}".splitlines()[0][:500]}
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    write_text(cache, json.dumps(out))
+    return out
+
+
+def _cast(name, v):
+    f = _scenario_fields()[name]
+    return int(round(v)) if f.type in ("int", int) else float(v)
+
+
+def _flat_numbers(d, prefix=""):
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _flat_numbers(v, f"{prefix}{k}.")
+    elif isinstance(d, list):
+        for i, v in enumerate(d):
+            yield from _flat_numbers(v, f"{prefix}{i}.")
+    elif isinstance(d, float):
+        yield prefix[:-1], d
+
+
+#: units and long names of the Scenario fields most often swept (others get units from their name's suffix)
+_LONG = {"target_distance_m": "slant range to the target", "peak_temperature_k": "hot-spot peak temperature",
+         "hotspot_sigma_m": "hot-spot Gaussian width", "r0_m": "Fried parameter", "aperture_m": "aperture diameter",
+         "body_temperature_k": "missile body temperature", "full_well_e": "full-well capacity"}
+
+
+def _units(name: str) -> str:
+    for suf, u in (("_m2", "m^2"), ("_m", "m"), ("_k", "K"), ("_s", "s"), ("_deg", "degree"), ("_e", "electron"),
+                   ("_f", "F"), ("_a_m2", "A m^-2")):
+        if name.endswith(suf):
+            return u
+    return "1"
+
+
+def to_dataset(spec: dict, results: list[dict]):
+    """xarray Dataset: dims (grid..., band, integration_time, pixel); SNR, signal, the noise terms, a saturation
+    flag, and per task the error string ('' when it succeeded) and run time."""
+    import xarray as xr
+
+    names = list(spec["grid"])
+    shape = tuple(len(spec["grid"][n]) for n in names)
+    nb, nt, npx = len(spec["bands"]), len(spec["integration_times_s"]), len(PIXELS)
+    by_key = {r["key"]: r for r in results}
+    fields = ["snr", "signal_e", *[f"noise_{k}" for k in NOISE]]
+    arrs = {f: np.full(shape + (nb, nt, npx), np.nan) for f in fields}
+    sat = np.zeros(shape + (nb, nt, npx), np.int8)
+    err = np.full(shape, "", dtype=object)
+    secs = np.full(shape, np.nan)
+    for idx in itertools.product(*(range(s) for s in shape)):
+        params = {n: spec["grid"][n][i] for n, i in zip(names, idx)}
+        r = by_key.get(task_key(params, spec))
+        if r is None:
+            err[idx] = "not run"
+            continue
+        if "error" in r:
+            err[idx] = r["error"]
+            continue
+        secs[idx] = r["seconds"]
+        for ib, band in enumerate(spec["bands"]):
+            for it in range(nt):
+                for ip, p in enumerate(PIXELS):
+                    v = r["bands"][band][it][p]
+                    for f in fields:
+                        arrs[f][idx + (ib, it, ip)] = v[f]
+                    sat[idx + (ib, it, ip)] = int(v["saturated"])
+    dims = (*names, "band", "integration_time", "pixel")
+    units = {"snr": "1", "signal_e": "electron", **{f"noise_{k}": "electron" for k in NOISE}}
+    long = {"snr": "signal-to-noise ratio S / N_total (eq. 3.38)", "signal_e": "photo-electrons per FPA pixel",
+            **{f"noise_{k}": f"{k.replace('_', ' ')} noise (rms)" for k in NOISE}}
+    data = {f: (dims, arrs[f], {"units": units[f], "long_name": long[f]}) for f in fields}
+    data["saturated"] = (dims, sat, {"units": "1", "long_name": "mean charge reaches the full well (1) or not (0)"})
+    data["error"] = (tuple(names), err.astype(str), {"long_name": "task error ('' = succeeded)"})
+    data["task_seconds"] = (tuple(names), secs, {"units": "s", "long_name": "task wall time"})
+    coords = {n: (n, np.asarray(spec["grid"][n]), {"units": _units(n), "long_name": _LONG.get(n, n.replace("_", " "))})
+              for n in names}
+    coords["band"] = ("band", np.asarray(spec["bands"]), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})
+    coords["integration_time"] = ("integration_time", np.asarray(spec["integration_times_s"]),
+                                  {"units": "s", "long_name": "integration time"})
+    coords["pixel"] = ("pixel", np.asarray(PIXELS), {"long_name": "named FPA pixel (mitsuba_ir.camera.pixels)"})
+    attrs = {"title": "mitsuba-ir parameter sweep", "source": f"mitsuba-ir {__version__}",
+             "spec": json.dumps(spec, sort_keys=True),
+             "conventions": "SI units; radiance per nm inside spectral EXRs, per m in the Python API"}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def write_dataset(ds, out: Path) -> Path:
+    """netCDF (``.nc``, h5netcdf engine) or zarr (``.zarr``, format 2), written atomically."""
+    from mitsuba_ir.io.files import atomic_output
+
+    out = Path(out)
+    # tasks that failed hold NaN in memory; on disk they are the netCDF fill value -1 (every quantity is >= 0),
+    # which xarray and netCDF readers decode back to NaN: no file holds a non-finite value
+    enc = {k: {"_FillValue": -1.0} for k, v in ds.data_vars.items() if v.dtype.kind == "f"}
+    for k, v in ds.data_vars.items():
+        if v.dtype.kind == "f" and np.any(np.isinf(v.values)):
+            raise SweepError(f"sweep result {k} holds inf; refusing to write it")
+    if out.suffix == ".nc":
+        with atomic_output(out, ".nc") as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf", encoding=enc)
+    elif out.suffix == ".zarr":
+        try:
+            import zarr  # noqa: F401
+        except ImportError:
+            raise SweepError("writing .zarr needs the zarr package (pip install zarr); or write .nc") from None
+        import shutil
+
+        tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
+        # zarr format 2: its string dtypes are specified (format 3 has none yet for fixed-length strings)
+        ds.to_zarr(tmp, mode="w", encoding=enc, zarr_format=2, consolidated=True)
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    else:
+        raise SweepError(f"sweep output must end in .nc or .zarr, got {out}")
+    return out
+
+
+def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None = None, progress=None,
+              client=None):
+    """Run (or resume) a sweep and write ``out``; returns the Dataset.
+
+    ``client``: an existing dask.distributed Client; else ``scheduler`` (address of a running scheduler) or a
+    LocalCluster with ``workers`` processes (default: one per two cores, >= 1). ``progress(done, total, text)``."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    spec = load_spec(spec)
+    out = Path(out)
+    cache = out.with_name(out.name + ".cache")
+    cache.mkdir(parents=True, exist_ok=True)
+    todo = tasks(spec)
+    results, pending = [], []
+    for p in todo:
+        f = cache / f"{task_key(p, spec)}.json"
+        (results.append(json.loads(f.read_text())) if f.is_file() else pending.append(p))
+    if progress:
+        progress(len(results), len(todo), f"{len(results)} cached")
+    own = None
+    if pending:
+        if client is None:
+            if scheduler:
+                client = own = Client(scheduler)
+            else:
+                n = workers or max(1, (os.cpu_count() or 2) // 2)
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+                client = own = Client(cluster)
+        nworkers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
+        threads = max(1, (os.cpu_count() or 2) // nworkers) if not scheduler else None
+        try:
+            futs = [client.submit(run_task, p, spec, str(cache), threads, key=f"mitsuba-ir-{task_key(p, spec)}",
+                                  pure=False) for p in pending]
+            for fut in as_completed(futs):
+                r = fut.result()
+                results.append(r)
+                if progress:
+                    progress(len(results), len(todo), "error" if "error" in r else "done")
+        finally:
+            if own is not None:
+                cluster = getattr(own, "cluster", None)
+                own.close()
+                if cluster is not None:
+                    cluster.close()
+    ds = to_dataset(spec, results)
+    write_dataset(ds, out)
+    return ds
+
+
+def summary_figures(ds, out_dir: Path) -> list[Path]:
+    """One PNG per swept dimension: hot-spot SNR against it (other swept dimensions at their first value), per
+    band and integration time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mitsuba_ir.io.files import atomic_output
+
+    names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
+    paths = []
+    for n in names:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        sel = ds["snr"].sel(pixel="hot spot").isel({m: 0 for m in names if m != n})
+        for b in ds["band"].values:
+            for t in ds["integration_time"].values:
+                ax.plot(ds[n].values, sel.sel(band=b, integration_time=t).values, "o-", label=f"{b}, {t * 1e3:g} ms")
+        ax.set_xlabel(f"{ds[n].attrs.get('long_name', n)} [{ds[n].attrs.get('units', '')}]")
+        ax.set_ylabel("hot-spot SNR")
+        ax.set_yscale("log")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        p = Path(out_dir) / f"sweep_{n}.png"
+        with atomic_output(p, ".png") as tmp:
+            fig.savefig(tmp, dpi=90)
+        plt.close(fig)
+        paths.append(p)
+    return paths

@@ -1,0 +1,177 @@
+"""The default DETEC engagement scenario: thesis section 4.1 and Table 4.1, in SI units.
+
+Every field is in SI units (metres, kelvin, seconds, farads, siemens, ohm m^2,
+A/m^2); the comment after each gives the thesis' symbol.  This is the
+embedded default that ``make demo`` and the scenes use.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Band:
+    """A camera waveband: ``lo_m``..``hi_m`` [m] seen by ``detector``."""
+
+    name: str
+    lo_m: float
+    hi_m: float
+    detector: str
+    cutoff_m: float  # lambda_c at operating temperature [m] (Table 4.1)
+    cutoff_ambient_m: float  # lambda_c,amb at 300 K [m] (Table 4.1)
+    # (RA, Table 4.1, lives with the material data: mitsuba_ir.camera.detectors.MATERIALS)
+
+
+MWIR = Band("mwir", 3.4e-6, 4.2e-6, "InSb", 5.5e-6, 7e-6)
+LWIR = Band("lwir", 8.5e-6, 12e-6, "HgCdTe", 13.75e-6, 7.293e-6)
+BANDS = {b.name: b for b in (MWIR, LWIR)}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Table 4.1 inputs (SI).  Thesis symbols in the comments."""
+
+    # engagement (section 4.1)
+    ground_range_m: float = 7.5e3
+    target_altitude_m: float = 13.9e3
+    observer_altitude_m: float = 0.0
+    target_distance_m: float = 15794.0  # s_trg
+    # target
+    peak_temperature_k: float = 800.0  # hot-spot peak (section 3.2.2)
+    body_temperature_k: float = 300.0
+    hotspot_sigma_m: float = 0.2
+    target_radius_m: float = 0.5  # r_trg
+    # The thesis gives no missile length (its object plane is N Delta x_trg = 5.12 m).  The default
+    # missile is 11.5 m long (a Scud-B is 11.25 m x 0.88 m) with the spot centre 2 m above its bottom
+    # end, so that the body point (below) is clean: see docs/study.md for the measurement.
+    target_length_m: float = 11.5
+    hotspot_height_m: float = 2.0  # spot centre above the bottom end, along the axis
+    # Named pixels (thesis section 4.2: hot spot (129,129), body (92,129), background (92,92), 1-based;
+    # see mitsuba_ir/pixels.py).  Body point: on the axis line of the side wall facing the observer,
+    # body_separation_m from the spot centre towards the nose.  At the thesis' 37 pixels (2.43 m in its
+    # unforeshortened object plane, 17.6 pixels in our foreshortened view) the spot's diffraction and
+    # turbulence tails are 23 % of the body's MWIR signal; they fall below 1 % beyond 48 image pixels,
+    # so the default is 7.48 m (54 pixels x 0.0658 m / cos 61.65 deg: the centre of a pixel, 0.7 %),
+    # 2 m (15 pixels) below the nose.
+    body_separation_m: float = 7.48
+    thesis_body_separation_px: float = 37.0  # the thesis' pixel offset (flat target plane, --thesis)
+    background_offset_px: tuple = (-37, -37)  # (rows, cols) from the hot-spot pixel
+    hotspot_pixel: tuple = (128, 128)  # 0-based FPA (row, col) where the spot centre lands (thesis 129,129)
+    target_sample_m: float = 5e-3  # Delta x_trg (flat target plane, --thesis)
+    target_samples: int = 1024  # N (flat target plane, --thesis)
+    rho_spec: float = 0.2  # specular reflectivity (study range 0..1)
+    rho_diff: float = 0.3  # diffuse reflectivity (study range 0..1)
+    # optics
+    aperture_m: float = 0.6  # D_opt
+    obscuration_m: float = 0.2  # D_obsc
+    focal_length_m: float = 6.0  # f
+    filter_transmission: float = 0.95  # tau_filter in band, 0 outside
+    optics_transmission: float = 1.0  # tau_opt (Table 4.1: 0-1; the thesis' runs use 1)
+    r0_m: float = 0.25  # Fried parameter r0 (section 3.3.4)
+    # detector
+    operating_temperature_k: float = 77.0  # T_opr
+    ambient_temperature_k: float = 300.0  # T_amb
+    dark_current_fom_a_m2: float = 5e-7  # D_FM
+    pixel_pitch_m: float = 25e-6  # w_det
+    detector_thickness_m: float = 10e-6  # l_x
+    integration_times_s: tuple = (0.125e-3, 1e-3)  # tau
+    fpa_pixels: int = 256  # N_det
+    cte: float = 0.99999
+    c_input_f: float = 1e-14  # C_I
+    c_output_f: float = 1e-13  # C_S
+    transconductance_s: float = 5e-4  # g_m
+    # Full-well (charge) capacity per pixel [e-]. The thesis states none. A documented default, not a measured
+    # value of its camera: the order of large-well direct-injection ROICs at 25-30 um pitch (1e7-2e7 e-); the
+    # thesis' brightest case (LWIR hot spot, 1 ms) collects ~1.5e7 e-. Override per camera.
+    full_well_e: float = 2.0e7
+    bands: dict = field(default_factory=lambda: dict(BANDS))
+
+    @property
+    def slant_range_m(self) -> float:
+        """Observer-to-target distance from the geometry [m]."""
+        return math.hypot(self.ground_range_m, self.target_altitude_m - self.observer_altitude_m)
+
+    @property
+    def elevation_deg(self) -> float:
+        """Observation elevation angle above the horizon [deg] (61.6 in the thesis)."""
+        return math.degrees(math.atan2(self.target_altitude_m - self.observer_altitude_m, self.ground_range_m))
+
+    @property
+    def f_number(self) -> float:
+        return self.focal_length_m / self.aperture_m
+
+    @property
+    def effective_aperture_m2(self) -> float:
+        """A_eff = pi/4 (D^2 - D_obsc^2) [m^2] (eq. 3.14)."""
+        return math.pi / 4 * (self.aperture_m**2 - self.obscuration_m**2)
+
+    @property
+    def ifov_rad(self) -> float:
+        """Instantaneous field of view of one pixel, w_det / f [rad]."""
+        return self.pixel_pitch_m / self.focal_length_m
+
+    @property
+    def pixel_footprint_m(self) -> float:
+        """Pixel footprint at the target, IFOV x range [m]."""
+        return self.ifov_rad * self.target_distance_m
+
+    @property
+    def thesis_body_separation_m(self) -> float:
+        """The thesis' body-to-spot distance in its object plane, 37 pixels x 0.0658 m = 2.43 m."""
+        return self.thesis_body_separation_px * self.pixel_footprint_m
+
+    def optics(self, **overrides):
+        """The camera's :class:`mitsuba_ir.camera.Optics` from this scenario (one source of truth)."""
+        from mitsuba_ir.camera.pipeline import Optics
+
+        kw = dict(aperture_m=self.aperture_m, obscuration_m=self.obscuration_m, focal_length_m=self.focal_length_m,
+                  tau_opt=self.optics_transmission, tau_filter=self.filter_transmission, r0_m=self.r0_m)
+        kw.update(overrides)
+        return Optics(**kw)
+
+
+DEFAULT = Scenario()
+
+
+# --------------------------------------------------------------------------- thesis switches
+#: Band-mean observer-to-target transmission of the thesis' MODTRAN runs (section 4.1).
+THESIS_TAU_ATM = {"mwir": 0.64, "lwir": 0.54}
+
+
+@dataclass(frozen=True)
+class ThesisSwitches:
+    """The thesis' stated assumptions, each off by default (``--thesis`` turns all on).
+
+    Reproducing what the thesis *states* it assumed; nothing here is fitted to its tables.
+
+    - ``flat_target``: the target is the plane T(x_trg, y_trg) of section 3.1.2 (N x N samples at
+      Delta x_trg = 5 mm), the missile a 1 m strip facing the camera, the Gaussian spot
+      unforeshortened ("the main simulation input is a temperature distribution ... represented as
+      a matrix of N x N elements", section 3.1.2).  Rendered in Mitsuba as a rectangle with a
+      ``temperature_map``.
+    - ``thesis_tau_atm``: tau_atm(lambda) scaled so its band mean is the thesis' 0.64 (MWIR) /
+      0.54 (LWIR) (section 4.1 quotes these MODTRAN means; ours, from LOWTRAN7, are 0.618 / 0.617).
+    - ``band_weights``: the diffuse background irradiance from eq. 3.24's five weights
+      0.23/1.11/0.46/1.11/0.23 sr instead of the exact projected solid angles, and the specular
+      term from the 28.4 deg profile (section 3.2.6), whatever the surface's orientation.
+    - ``pixel_mtf``: MTF_det x MTF_samp in eq. 3.30 as well as the pixel sums (section 3.3).
+    - ``table_cutoffs``: the dark-current bandgaps from Table 4.1's cutoff wavelengths
+      (InSb 5.5 / 7 um, MCT 13.75 / 7.293 um at 77 / 300 K) instead of the material models.
+    """
+
+    flat_target: bool = False
+    thesis_tau_atm: bool = False
+    band_weights: bool = False
+    pixel_mtf: bool = False
+    table_cutoffs: bool = False
+
+    NAMES = ("flat_target", "thesis_tau_atm", "band_weights", "pixel_mtf", "table_cutoffs")
+
+    @classmethod
+    def all(cls) -> "ThesisSwitches":
+        return cls(*(True,) * len(cls.NAMES))
+
+    @property
+    def on(self) -> tuple:
+        return tuple(n for n in self.NAMES if getattr(self, n))

@@ -1,0 +1,142 @@
+"""Writing files so that nothing half-written is ever left and concurrent writers cannot mix.
+
+:func:`atomic_output` yields a unique temporary path in the target's own folder (same file system,
+so the final ``os.replace`` is atomic); on success it is renamed over the target, on any error
+(or Ctrl-C) it is removed.  Two writers to one target each write their own temporary and the last
+rename wins: the target is always one complete file.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.io import interrupt as _interrupt
+
+
+def _umask() -> int:
+    """The process umask.  Read from /proc/self/status (Linux >= 4.7) where it can be: the portable way, setting
+    and restoring it (os has no getter), briefly changes it for every thread of the process."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+class OutputError(ValueError):
+    """An output path that cannot be written (one line naming it)."""
+
+
+@contextlib.contextmanager
+def atomic_output(path, suffix: str | None = None):
+    """Context manager: a temporary path next to ``path`` that replaces it on success.
+
+    ``suffix`` (default: the target's) keeps writers that pick the format by extension happy."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part" + (suffix if suffix is not None else path.suffix),
+                               dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        # mkstemp creates 0600; a finished output gets what a plain open() would give it under the
+        # umask (0644 under 022), so colleagues, web servers and Dask workers can read it
+        _interrupt.check()  # a Ctrl-C that C++ code swallowed still leaves no output
+        if tmp.is_file():
+            os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _listing(folder: Path, prefix: str | None) -> set:
+    if not folder.is_dir():
+        return set()
+    tops = [p for p in folder.iterdir() if prefix is None or p.name.startswith(prefix)]
+    out = set(tops)
+    for t in tops:
+        if t.is_dir() and not t.is_symlink():
+            out.update(t.rglob("*"))
+    return out
+
+
+@contextlib.contextmanager
+def removed_on_interrupt(folder, prefix: str | None = None, keep=None):
+    """On KeyboardInterrupt inside the block, remove what the block created under ``folder`` -- every file and
+    folder that was not there before (only names starting with ``prefix`` when given), except those ``keep(path)``
+    accepts -- and ``folder`` itself if the block made it; then re-raise.  Nothing that existed before is touched.
+    So an interrupted multi-file command (demo, study, bench, retrieve, camera) leaves no outputs behind."""
+    folder = Path(folder)
+    existed = folder.exists()
+    before = _listing(folder, prefix)
+    try:
+        yield
+    except KeyboardInterrupt:
+        for p in sorted(_listing(folder, prefix) - before, key=lambda q: len(q.parts), reverse=True):
+            if keep is not None and keep(p):
+                continue
+            try:
+                if p.is_dir() and not p.is_symlink():
+                    p.rmdir()  # emptied by the deeper entries first; a kept file keeps its folder
+                else:
+                    p.unlink()
+            except OSError:
+                pass
+        if not existed:
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        raise
+
+
+def write_text(path, text: str) -> Path:
+    """Atomically write ``text`` to ``path``."""
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def check_writable(path, what: str = "output") -> Path:
+    """Raise :class:`OutputError` (one line) unless ``path`` can be created or replaced: its folder
+    exists and is writable, and the path itself is not a folder.  Call before expensive work."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{what} {path} is a folder, not a file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise OutputError(f"{what} folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} folder {parent} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{what} {path} exists and is not writable")
+    return path
+
+
+def refuse_overlap(outputs, inputs) -> None:
+    """Raise :class:`OutputError` if any output path is one of the inputs (same file)."""
+    ins = {Path(p).resolve() for p in inputs}
+    for o in outputs:
+        if Path(o).resolve() in ins:
+            raise OutputError(f"output {o} is also an input; choose another output name")
+
+
+def require_finite(name: str, array) -> None:
+    """Raise :class:`OutputError` naming ``name`` if ``array`` holds NaN or inf (no output file may)."""
+    a = np.asarray(array)
+    if a.dtype.kind in "fc":
+        bad = ~np.isfinite(a)
+        n = int(bad.sum())
+        if n:
+            raise OutputError(f"refusing to write {name}: {n} non-finite value(s) (NaN or inf)")

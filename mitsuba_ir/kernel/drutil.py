@@ -1,0 +1,93 @@
+"""Small helpers shared by the plugins, valid in scalar and JIT (llvm/cuda) variants, and the Dr.Jit array
+namespace of the Sandford-Robertson formulas (:data:`SR_DR`, the counterpart of
+:data:`mitsuba_ir.physics.sandford_robertson.NP`)."""
+from types import SimpleNamespace
+
+import drjit as dr
+import numpy as np
+
+
+def scalar(v) -> float:
+    """First element of a Python number or a Dr.Jit array, as a Python float."""
+    if isinstance(v, (int, float)):
+        return float(v)
+    return float(dr.ravel(v)[0])
+
+
+def opaque(v):
+    """Make a JIT array opaque (a kernel parameter, not a literal); no-op in scalar variants."""
+    if dr.is_jit_v(v):
+        dr.make_opaque(v)
+    return v
+
+
+def emissivity_texture(props, plugin: str, default_eps: float, default_rho_d: float):
+    """The emissivity texture of a ``sandford_robertson``/``thermal`` Properties: the eq. 3.8
+    closure 1 - specular_reflectivity - diffuse_reflectivity when ``specular_reflectivity`` is
+    given, else ``emissivity`` (texture or number), else a uniform ``default_eps``."""
+    import mitsuba as mi
+
+    from mitsuba_ir.physics import sandford_robertson as sr
+
+    eps = sr.emissivity_from_props(props, plugin, default_rho_d)
+    if eps is None and "emissivity" in props:
+        return props.get_unbounded_texture("emissivity", default_eps)
+    return mi.load_dict({"type": "uniform", "value": default_eps if eps is None else eps}, parallel=False)
+
+
+def const_value(tex):
+    """The value of a texture that is constant over space and wavelength, else None."""
+    try:
+        if tex.is_spatially_varying():
+            return None
+        mean, mx = scalar(tex.mean()), scalar(tex.max())
+        return mean if abs(mx - mean) <= 1e-7 * max(abs(mx), 1e-30) else None
+    except Exception:
+        return None
+
+
+def max_value(tex):
+    """Upper bound of a texture's values (for validation), or None if unknown."""
+    try:
+        return scalar(tex.max())
+    except Exception:
+        return None
+
+
+def dr_namespace():
+    import drjit as dr
+
+    import mitsuba as mi
+
+    def gather_row(table, i):
+        # a row of the [NX, 4] table, stored flat: one packed 4-wide gather (JIT variants);
+        # scalar variants keep the NumPy table (see :func:`sr_device_table`)
+        if isinstance(table, np.ndarray):
+            return mi.Vector4f(*(float(v) for v in table[int(i)]))
+        return dr.gather(mi.Vector4f, table, mi.UInt32(i))
+
+    return SimpleNamespace(sqrt=dr.sqrt, select=dr.select, maximum=dr.maximum, minimum=dr.minimum,
+                           abs=dr.abs, pi=dr.pi, floor=dr.floor, gather_row=gather_row)
+
+
+class _LazyDR:
+    _ns = None
+
+    def __getattr__(self, name):
+        if _LazyDR._ns is None:
+            _LazyDR._ns = dr_namespace()
+        return getattr(_LazyDR._ns, name)
+
+
+SR_DR = _LazyDR()
+
+
+def sr_device_table(arr):
+    """A [NX, 4] float32 table for the plugins: a flat Dr.Jit Float in JIT variants, the NumPy
+    array itself in scalar variants (where Dr.Jit has no packed gather)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    if dr.is_jit_v(mi.Float):
+        return mi.Float(np.ascontiguousarray(arr, np.float32).ravel())
+    return np.asarray(arr, np.float32)

@@ -1,0 +1,72 @@
+"""Mitsuba and Dr.Jit, initialised on first use.
+
+:func:`mi` is how package code reaches Mitsuba: the first call points Dr.Jit at a libLLVM >= 16
+(:func:`mitsuba_ir.kernel.llvm.ensure_libllvm`, :class:`~mitsuba_ir.kernel.llvm.LibLLVMNotFoundError` naming the
+package to install when there is none), imports Mitsuba and registers the project's plugins for the current variant
+and every variant set later (:func:`mitsuba_ir.kernel.registry.register`).  Later calls return the module.
+"""
+from __future__ import annotations
+
+_READY = False
+
+
+def mi():
+    """The ``mitsuba`` module, with libLLVM located and the project's plugins registered."""
+    global _READY
+    if not _READY:
+        from mitsuba_ir.kernel.llvm import ensure_libllvm
+
+        ensure_libllvm()
+        import mitsuba
+
+        from mitsuba_ir.kernel.registry import register
+
+        register()
+        _READY = True
+    import mitsuba
+
+    return mitsuba
+
+
+def dr():
+    """The ``drjit`` module (libLLVM located first; Mitsuba initialised too, so plugins are registered)."""
+    mi()
+    import drjit
+
+    return drjit
+
+
+def jit_backend():
+    """(drjit, array module) of the best JIT backend: ``drjit.cuda.ad`` where a CUDA device is present, else
+    ``drjit.llvm.ad``."""
+    d = dr()
+    try:
+        if d.has_backend(d.JitBackend.CUDA):
+            import drjit.cuda.ad as m
+
+            return d, m
+    except Exception:
+        pass
+    import drjit.llvm.ad as m
+
+    return d, m
+
+
+def default_variant() -> str:
+    """``cuda_ad_spectral`` where Dr.Jit has a CUDA device, else ``llvm_ad_spectral``."""
+    d = dr()
+    try:
+        if d.has_backend(d.JitBackend.CUDA):
+            return "cuda_ad_spectral"
+    except Exception:
+        pass
+    return "llvm_ad_spectral"
+
+
+def attach_scene(scene):
+    """Give the project's environment emitters the scene's bounding sphere (needed by their ``sample_ray`` for light
+    tracing; Python emitters cannot hook ``set_scene``).  Returns the scene."""
+    for em in scene.emitters():
+        if hasattr(em, "attach_scene"):
+            em.attach_scene(scene)
+    return scene

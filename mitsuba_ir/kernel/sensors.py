@@ -1,0 +1,90 @@
+"""Mitsuba sensors and launches of the render passes: the orthographic sensor with a spectral film, the sampler,
+the launch split (<= 2^24 samples a launch) and film positions of world points."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+_MAX_SAMPLES_PER_LAUNCH = 1 << 24
+
+
+# --------------------------------------------------------------------------- helpers
+def _world_matrix(sensor) -> np.ndarray:
+    """The sensor's to-world matrix (4 x 4, float64)."""
+    m = np.array(sensor.world_transform().matrix)
+    return m[..., 0] if m.ndim == 3 else m
+
+
+def sensor_transform(mi, sensor):
+    return mi.ScalarTransform4f(_world_matrix(sensor))
+
+
+#: the sampler of every render pass: Mitsuba's correlated multi-jittered sampler (Kensler 2013; any spp), stratified
+#: per pixel in the image plane and the wavelength. Against the independent sampler at the same spp and cost
+#: (default scene, 1024^2, 16 bins, emission layer against the closed form): 13x lower FPA-pixel error at the hot
+#: spot at 16 spp (1.6e-4 vs 2.1e-3), 53x at 64 spp (2.4e-5 vs 1.3e-3), no bias (docs/benchmarks.md).
+SAMPLER = "multijitter"
+
+
+def make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
+    film = {"type": "specfilm", "width": size, "height": size, "rfilter": {"type": "box"},
+            "component_format": "float32",
+            "bin": {"type": "regular", "wavelength_min": float(srf_nm[0]), "wavelength_max": float(srf_nm[-1]),
+                    "values": ", ".join(f"{v:.9g}" for v in srf_vals)}}
+    if crop is not None:
+        film.update(crop_offset_x=crop[0], crop_offset_y=crop[1], crop_width=crop[2], crop_height=crop[3])
+    return mi.load_dict({"type": "orthographic", "to_world": base, "near_clip": near, "far_clip": far,
+                         "sampler": {"type": SAMPLER, "sample_count": sampler_spp(spp)}, "film": film}, parallel=False)
+
+
+def sampler_spp(spp: int) -> int:
+    """The samples per pixel the render's sampler takes for a request of ``spp``: the multi-jittered sampler's
+    strata grid is w x ceil(n / w) with w = floor(sqrt(n)) (Mitsuba rounds up: 46 -> 48, 32 -> 35; squares and
+    w (w + 1) stay); the independent sampler takes any count."""
+    n = max(1, int(spp))
+    if SAMPLER != "multijitter":
+        return n
+    w = math.isqrt(n)
+    return w * -(-n // w)
+
+
+def render_launches(mi, scene, sensor, integrator, spp, seed, check=None):
+    """Render, splitting spp so that no launch exceeds 2^24 samples; returns (H, W) float64.  ``spp`` must be a
+    count the sampler takes (:func:`sampler_spp`); split launches are squares (valid for every sampler)."""
+    film = sensor.film()
+    px = int(np.prod(film.crop_size()))
+    per = max(1, min(spp, _MAX_SAMPLES_PER_LAUNCH // max(px, 1)))
+    if per < spp:
+        per = math.isqrt(per) ** 2
+    acc, done, i = None, 0, 0
+    while done < spp:
+        n = min(per, spp - done)
+        img = np.array(mi.render(scene, sensor=sensor, integrator=integrator, spp=n, seed=seed * 1000 + i),
+                       dtype=np.float64)[..., 0]
+        if check is not None:  # e.g. raise KeyboardInterrupt after a launch cut short by Ctrl-C
+            check()
+        acc = img * n if acc is None else acc + img * n
+        done += n
+        i += 1
+    return acc / spp
+
+
+def film_position(mi, sensor, point_m, size: int) -> tuple:
+    """Continuous film coordinates (x, y) [render pixels, origin at the film's top-left corner] of a
+    world point [m] seen by an orthographic ``sensor`` with a ``size`` x ``size`` film: camera-space
+    (x, y) in [-1, 1] map to film x = size (1 - x) / 2, y = size (1 - y) / 2."""
+    q = np.linalg.solve(_world_matrix(sensor), np.append(np.asarray(point_m, float), 1.0))
+    return (float(size * (1 - q[0]) / 2), float(size * (1 - q[1]) / 2))
+
+
+def named_film_positions(mi, sensor, info, size) -> dict:
+    """Header attributes with the film positions of the scene's named points (``info.named_points``,
+    from ``<default name="hotspot_center"|"body_point">``), for :mod:`mitsuba_ir.camera.pixels`."""
+    out = {}
+    for key, attr in (("hotspot_center", "mitsubaIR.hotspotFilm_px"), ("body_point", "mitsubaIR.bodyFilm_px")):
+        if key in (info.named_points or {}):
+            out[attr] = list(film_position(mi, sensor, info.named_points[key], size))
+    if info.body_meaning:
+        out["mitsubaIR.bodyMeaning"] = info.body_meaning
+    return out

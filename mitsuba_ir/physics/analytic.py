@@ -1,0 +1,190 @@
+"""The thesis' closed-form radiometry (eqs. 3.1-3.2, 3.14-3.25) and the exact forms the renders must match.
+
+Units: wavelength in m, radiance in W/(m^2 sr m), irradiance in W/(m^2 m),
+angles in degrees where named ``_deg``, temperatures in K.
+
+Background irradiance of a surface under a zenith-banded sky
+------------------------------------------------------------
+The thesis (section 3.2.6) divides the sky into five zenith bands with borders
+22.5, 67.5, 112.5, 157.5 deg and weights them 0.23, 1.11, 0.46, 1.11, 0.23 sr
+(eq. 3.24), from eq. 3.23.  Two things differ from the exact geometry:
+
+1. **Eq. 3.23 erratum**: its printed right-hand side pi (sin^2 t2 - sin^2 t1) is
+   twice its own integral int_0^pi int_t1^t2 cos t sin t dt dphi =
+   (pi/2)(sin^2 t2 - sin^2 t1); the weights of eq. 3.24 follow the integral,
+   not the printed right-hand side (:func:`thesis_band_weights` uses the integral).
+2. **Geometry**: eq. 3.23 treats the zenith band borders as cones about the
+   surface normal (cos t_d is the cosine to the normal).  For the thesis'
+   vertical missile side the normal is horizontal, and a zenith band [z1, z2]
+   subtends the projected solid angle [z - sin z cos z]_{z1}^{z2}
+   (:func:`vertical_band_weights`): 0.0391, 0.7854, 1.4925, 0.7854, 0.0391 sr,
+   concentrating the weight on the horizon band.  Both sum to pi.
+
+:func:`irradiance` integrates any zenith profile exactly for any normal tilt;
+the renders are compared with it.  The thesis form is kept, labelled, for
+comparison (:func:`thesis_background_irradiance`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mitsuba_ir.physics.radiometry import planck
+
+THESIS_EDGES_DEG = (22.5, 67.5, 112.5, 157.5)
+THESIS_WEIGHTS_PRINTED_SR = (0.23, 1.11, 0.46, 1.11, 0.23)  # eq. 3.24 as printed
+
+
+# --------------------------------------------------------------------------- band weights
+def vertical_band_weights(edges_deg=THESIS_EDGES_DEG) -> np.ndarray:
+    """Exact projected solid angles [sr] of the zenith bands [0, e1], ..., [eN, 180] deg seen by a
+    surface with a horizontal normal: int int max(0, n.w) dw = [z - sin z cos z]_{z1}^{z2}."""
+    z = np.radians(np.concatenate([[0.0], np.asarray(edges_deg, float), [180.0]]))
+    f = z - np.sin(z) * np.cos(z)
+    return np.diff(f)
+
+
+def horizontal_band_weights(edges_deg=THESIS_EDGES_DEG, facing: str = "up") -> np.ndarray:
+    """Projected solid angles [sr] of zenith bands for a horizontal surface facing ``up`` (normal
+    = zenith) or ``down``: pi (sin^2 z2 - sin^2 z1) over the bands in the hemisphere it faces."""
+    z = np.radians(np.concatenate([[0.0], np.asarray(edges_deg, float), [180.0]]))
+    if facing not in ("up", "down"):
+        raise ValueError(f"facing must be 'up' or 'down', got {facing!r}")
+    c = np.cos(z)
+    c = np.clip(c, 0, 1) if facing == "up" else np.clip(-c, 0, 1)
+    return np.abs(np.diff(math.pi * (1 - c * c))) * 1.0
+
+
+def thesis_band_weights(edges_deg=THESIS_EDGES_DEG) -> np.ndarray:
+    """Eq. 3.23-3.24 weights [sr]: (pi/2) |sin^2 t2 - sin^2 t1| with the band borders taken as
+    angles from the surface normal over half the azimuths, a band that straddles 90 deg split
+    there.  For the default edges: 0.2300, 1.1107, 0.4600, 1.1107, 0.2300 (sum pi)."""
+    full = [0.0] + list(edges_deg) + [180.0]
+    out = []
+    for a, b in zip(full, full[1:]):
+        parts = [(a, b)] if (b <= 90 or a >= 90) else [(a, 90.0), (90.0, b)]
+        out.append(sum(0.5 * math.pi * abs(math.sin(math.radians(q)) ** 2 - math.sin(math.radians(p)) ** 2)
+                       for p, q in parts))
+    return np.array(out)
+
+
+# --------------------------------------------------------------------------- exact irradiance
+def _azimuth_kernel(z, tilt):
+    """K(z) = int_0^2pi max(0, n.w) dphi for a direction at zenith z and a normal tilted by ``tilt``
+    from the zenith (radians)."""
+    a = math.cos(tilt) * np.cos(z)
+    b = math.sin(tilt) * np.sin(z)
+    out = np.where(a >= b, 2 * np.pi * a, 0.0)
+    mid = (a < b) & (a > -b)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        phi0 = np.arccos(np.clip(-a / np.where(b > 0, b, 1.0), -1, 1))
+    return np.where(mid, 2 * (a * phi0 + b * np.sin(phi0)), out)
+
+
+def profile_at(zenith_deg, profile_zenith_deg, profiles, interpolate: bool = True, edges_deg=None):
+    """Sky radiance at zenith angle(s) [deg] from profiles (n_prof, n_lambda): linear in zenith
+    between ``profile_zenith_deg`` (clamped), as the ``banded_sky`` plugin with ``interpolate``;
+    or flat bands between ``edges_deg``.  Returns (n_z, n_lambda)."""
+    z = np.atleast_1d(np.asarray(zenith_deg, float))
+    P = np.asarray(profiles, float)
+    if interpolate:
+        pz = np.asarray(profile_zenith_deg, float)
+        idx = np.clip(np.searchsorted(pz, z, side="left") - 1, 0, len(pz) - 2)
+        w = np.clip((z - pz[idx]) / (pz[idx + 1] - pz[idx]), 0, 1)
+        return P[idx] * (1 - w)[:, None] + P[idx + 1] * w[:, None]
+    e = np.asarray(edges_deg if edges_deg is not None else THESIS_EDGES_DEG, float)
+    return P[np.searchsorted(e, z, side="right")]
+
+
+def irradiance(profile_zenith_deg, profiles, normal_zenith_deg: float = 90.0, interpolate: bool = True,
+               edges_deg=None, nodes: int = 96) -> np.ndarray:
+    """Exact irradiance [W/(m^2 m)] on a surface whose normal is ``normal_zenith_deg`` from the
+    zenith, under the azimuthally symmetric sky of :func:`profile_at` (radiance per m).
+
+    Gauss-Legendre quadrature on each piece between the profile angles / band edges and the
+    kinks of the azimuth kernel (where the surface's horizon crosses the zenith circle), so
+    steps and kinks sit on piece boundaries (relative error < 1e-9)."""
+    tilt = math.radians(normal_zenith_deg)
+    brk = {0.0, math.pi}
+    brk.update(math.radians(float(z)) for z in (profile_zenith_deg if interpolate else
+                                                  (edges_deg if edges_deg is not None else THESIS_EDGES_DEG)))
+    for k in (math.pi / 2 - tilt, math.pi / 2 + tilt, tilt - math.pi / 2, 3 * math.pi / 2 - tilt):
+        if 0 < k < math.pi:
+            brk.add(k)
+    brk = sorted(brk)
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    zs, ws = [], []
+    for a, b in zip(brk, brk[1:]):
+        if b - a > 1e-15:
+            zs.append(0.5 * (b - a) * x + 0.5 * (a + b))
+            ws.append(0.5 * (b - a) * w)
+    z, wq = np.concatenate(zs), np.concatenate(ws)
+    K = _azimuth_kernel(z, tilt) * np.sin(z)
+    L = profile_at(np.degrees(z), profile_zenith_deg, profiles, interpolate, edges_deg)
+    return np.tensordot(wq * K, L, axes=1)
+
+
+def thesis_background_irradiance(band_radiances) -> np.ndarray:
+    """Eq. 3.24 as printed: E = 0.23 L1 + 1.11 L2 + 0.46 L3 + 1.11 L4 + 0.23 L5 (radiance per m
+    -> irradiance per m).  ``band_radiances``: (5, n_lambda), profiles at 0, 45, 90, 135, 180 deg."""
+    w = np.asarray(THESIS_WEIGHTS_PRINTED_SR)
+    return np.tensordot(w, np.asarray(band_radiances, float), axes=1)
+
+
+# --------------------------------------------------------------------------- surface radiance
+def lambertian_surface_radiance(lam_m, temperature_k, rho_spec, rho_diff, e_bkg, l_spec):
+    """Radiance [W/(m^2 sr m)] leaving a Lambertian, fractional-specular surface (b = 0):
+    eps B(T) + rho_d E_bkg/pi + rho_s L_spec with eps = 1 - rho_s - rho_d (eqs. 3.8, 3.17, 3.20, 3.21)."""
+    eps = 1.0 - rho_spec - rho_diff
+    return eps * planck(lam_m, temperature_k) + rho_diff * np.asarray(e_bkg) / math.pi + rho_spec * np.asarray(l_spec)
+
+
+def at_aperture_radiance(lam_m, tau_atm, l_surface, l_path):
+    """tau_atm L_surface + L_path [W/(m^2 sr m)]: what the aperture sees of a target pixel."""
+    return np.asarray(tau_atm) * np.asarray(l_surface) + np.asarray(l_path)
+
+
+# --------------------------------------------------------------------------- optics (eqs. 3.1-3.2, 3.14-3.25)
+def image_distance(focal_length_m: float, object_distance_m: float) -> float:
+    """Gaussian lens equation (eq. 3.1): s_img = f s_trg / (s_trg - f) [m]."""
+    if object_distance_m <= focal_length_m:
+        raise ValueError("object distance must exceed the focal length")
+    return focal_length_m * object_distance_m / (object_distance_m - focal_length_m)
+
+
+def magnification(focal_length_m: float, object_distance_m: float) -> float:
+    """M_opt = s_img / s_trg (eq. 3.2, dimensionless)."""
+    return image_distance(focal_length_m, object_distance_m) / object_distance_m
+
+
+def effective_aperture(d_opt_m: float, d_obsc_m: float) -> float:
+    """A_eff = pi/4 (D_opt^2 - D_obsc^2) [m^2] (eq. 3.14)."""
+    if d_obsc_m < 0 or d_obsc_m >= d_opt_m:
+        raise ValueError("need 0 <= D_obsc < D_opt")
+    return math.pi / 4 * (d_opt_m**2 - d_obsc_m**2)
+
+
+def image_irradiance(radiance, a_eff_m2: float, s_img_m: float, tau_opt=1.0, tau_filter=1.0):
+    """E = tau_opt tau_filter (A_eff / s_img^2) L (eqs. 3.15-3.22): radiance per m -> W/(m^2 m)."""
+    return np.asarray(tau_opt) * np.asarray(tau_filter) * (a_eff_m2 / s_img_m**2) * np.asarray(radiance)
+
+
+def thesis_total_irradiance(lam_m, temperature_k, rho_spec, rho_diff, tau_atm, l_path, l_spec, e_bkg,
+                            a_eff_m2, s_img_m, tau_opt=1.0, tau_filter=1.0):
+    """Eq. 3.25 = 3.17 + 3.19 + 3.20 + 3.22 [W/(m^2 m)] for one target pixel."""
+    l_surf = lambertian_surface_radiance(lam_m, temperature_k, rho_spec, rho_diff, e_bkg, l_spec)
+    return image_irradiance(at_aperture_radiance(lam_m, tau_atm, l_surf, l_path), a_eff_m2, s_img_m,
+                            tau_opt, tau_filter)
+
+
+def specular_zenith_deg(view_elevation_deg: float, normal_zenith_deg: float = 90.0) -> float:
+    """Zenith angle [deg] of the mirror direction for an observer seen from the target at
+    ``view_elevation_deg`` below the horizon, for a surface normal in the observer's vertical
+    plane, tilted ``normal_zenith_deg`` from the zenith."""
+    el = math.radians(view_elevation_deg)
+    v = np.array([-math.cos(el), -math.sin(el)])  # towards the observer (horizontal, vertical)
+    t = math.radians(normal_zenith_deg)
+    n = np.array([-math.sin(t), math.cos(t)])
+    r = 2 * np.dot(n, v) * n - v
+    return math.degrees(math.acos(np.clip(r[1], -1, 1)))

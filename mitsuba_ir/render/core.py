@@ -1,0 +1,388 @@
+"""Render a scene to at-aperture spectral radiance in a spectral EXR (scene -> render stage).
+
+For each wavelength bin k of the band [lo, hi] (K equal bins), the render records
+
+    S0_k = tau_k * L_target,k + alpha L_path,target,k + (1 - alpha) L_path,space,k   [W/(m^2 sr nm)]
+
+per pixel, where alpha is the pixel's geometric coverage by the target and the
+target term is split by source into the layers ``emission``, ``diffuse`` and
+``specular`` (each already attenuated by the atmosphere, so the four layers sum
+to S0).  ``tau L`` is rendered exactly: the film channel of bin k has the
+spectral response w_k(lambda) tau_atm(lambda), so the product is integrated
+per wavelength, not as a product of bin means.
+
+Bin responses w_k: unit boxes of width Delta = (hi - lo)/K whose edges are
+linear ramps +-Delta/(2 M) wide (M = 32 sub-intervals per bin), a partition of
+unity over the band (sum_k w_k = 1), so that every bin's film has the same
+structure and **one kernel compile per pass serves all bins**.  Bin values are
+means over w_k: S0_k = int w_k S0 dlambda / int w_k dlambda.
+
+Passes (each a :monosp:`target_path` render of the target only; the background
+is analytic path radiance):
+- ``emission``  -- first-hit self-emission (max_depth 1, cheap);
+- ``diffuse``   -- background reflected by the diffuse lobes;
+- ``specular``  -- background reflected by the glossy/delta lobes;
+- ``coverage``  -- alpha, once for all bins.
+Work the scene does not need is skipped: no specular pass when no BSDF has a
+specular lobe (rho_spec = 0 at b = 0), no diffuse pass when rho_diff = 0, no
+reflection passes when the environment is black in the band and the target is a
+single convex mesh, and only the crop window around the target (plus a
+2-FPA-pixel margin) is rendered.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.physics import atmosphere as atm_mod
+from mitsuba_ir.scene.builder import SceneError, SceneInfo, check_overrides, scene_info
+from mitsuba_ir.io.spectral_exr import SpectralImage
+from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex
+from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+from mitsuba_ir.kernel.runtime import mi as mi_
+from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
+from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
+
+class RenderError(ValueError):
+    """Bad render input (one line naming the problem)."""
+
+
+def scene_atmosphere(info: SceneInfo) -> atm_mod.Atmosphere:
+    """The atmosphere a scene names (``<default name="atmosphere">``: an aerosol tag or a folder of CSV tables)."""
+    spec = info.atmosphere
+    return atm_mod.default(spec) if spec in atm_mod.AEROSOL_TAGS else atm_mod.from_csv_dir(spec, info.atmosphere_tag)
+
+
+def recorded_defines(attrs) -> dict:
+    """The -D values a render recorded in its header (``mitsubaIR.defines``), as a dict of strings."""
+    return dict(kv.split("=", 1) for kv in str(attrs.get("mitsubaIR.defines", "")).split(";") if "=" in kv)
+
+
+class _Interrupt:
+    """Ctrl-C during a render.  Mitsuba's own SIGINT handler cancels the running ``mi.render`` (which
+    then returns a partial image) and re-raises the signal to the previous handler; a Python
+    KeyboardInterrupt raised inside the traced Python integrator is lost.  So while rendering, the
+    previous handler is this one: it only records the signal, and :meth:`check` raises
+    KeyboardInterrupt from our own code after each launch, so a partial image is never used."""
+
+    def __init__(self):
+        self.hit = False
+        self._prev = None
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._prev = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        from mitsuba_ir.io import interrupt as _interrupt
+
+        self.hit = True
+        _interrupt.request()
+
+    def check(self):
+        from mitsuba_ir.io import interrupt as _interrupt
+
+        if self.hit:
+            _interrupt.check()
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._prev is not None:
+            signal.signal(signal.SIGINT, self._prev)
+        return False
+
+
+_INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch
+
+
+def _launch(mi, scene, sensor, integrator, spp, seed):
+    """:func:`~mitsuba_ir.kernel.sensors.render_launches` with Ctrl-C checked after every launch."""
+    return render_launches(mi, scene, sensor, integrator, spp, seed,
+                           check=_INTERRUPT.check if _INTERRUPT is not None else None)
+
+
+def _crop_window(cov, margin, size):
+    ys, xs = np.nonzero(cov > 0)
+    if len(xs) == 0:
+        return None
+    x0, x1 = max(xs.min() - margin, 0), min(xs.max() + margin + 1, size)
+    y0, y1 = max(ys.min() - margin, 0), min(ys.max() + margin + 1, size)
+    return (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
+
+
+# --------------------------------------------------------------------------- main entry
+@dataclass
+class RenderResult:
+    path: Path | None
+    image: SpectralImage
+    info: SceneInfo
+    seconds: dict = field(default_factory=dict)
+    passes: list = field(default_factory=list)
+    skipped: dict = field(default_factory=dict)
+    crop: tuple | None = None
+
+
+def _portable(text: str) -> str:
+    """``text`` with absolute local paths cut to their last folder and file (no local paths in output files)."""
+    return " ".join(f"{Path(t).parent.name}/{Path(t).name}" if t.startswith(("/", "\\")) or (len(t) > 2 and t[1] == ":")
+                    else t for t in str(text).split(" "))
+
+
+#: seeds of render_scene are < this (each Mitsuba launch gets seed x 1000 + launch index, a 32-bit value)
+MAX_SEED = 4_000_000
+
+
+def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant: str | None = None,
+                 spp: int | None = None, bins: int = DEFAULT_BINS, atmosphere: atm_mod.Atmosphere | None = None,
+                 progress=None, seed: int = 0, max_depth: int | None = None, allocate: bool = False,
+                 closed_form_diffuse: bool = False) -> RenderResult:
+    """Render ``xml_path`` to at-aperture spectral radiance; write a spectral EXR to
+    ``out_path`` (if given).  Ctrl-C raises KeyboardInterrupt and writes nothing.  ``overrides``: XML ``<default>`` values (``-D``), as strings
+    or numbers.  ``spp`` overrides the scene's; ``bins`` = K; ``atmosphere`` overrides
+    the scene's ``atmosphere`` default.  ``progress(advance, description)`` is called
+    after each pass and bin.  ``allocate``: split the passes' samples by a pilot estimate of each pass's
+    contribution to the relative pixel variance per unit cost (:func:`allocate_spp`) at the cost of ``spp`` for
+    every pass.  ``closed_form_diffuse``: the diffuse layer from :mod:`mitsuba_ir.render.diffuse` instead of a rendered
+    pass where it holds (single convex mesh, banded_sky, b = 0, constant rho_d; else the pass is rendered and the
+    header says why).  Returns a :class:`RenderResult`."""
+    global _INTERRUPT
+    if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < MAX_SEED):
+        raise RenderError(f"seed must be an integer in [0, {MAX_SEED}), got {seed!r} (Mitsuba's seeds are 32-bit; "
+                          "each launch uses seed x 1000 + its index)")
+    with _Interrupt() as intr:
+        _INTERRUPT = intr
+        try:
+            return _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere, progress, seed,
+                                 max_depth, allocate, closed_form_diffuse)
+        finally:
+            _INTERRUPT = None
+
+
+#: CPU cost per sample of each pass relative to the emission pass, for the allocation: measured on the default scene
+#: (1024^2 film, per bin at 64 spp: emission 0.14 s, diffuse 0.49 s, specular 0.48 s; docs/benchmarks.md). Fixed
+#: ratios instead of the pilot's own clock keep a seeded render reproducible; Neyman's split is flat near its
+#: optimum, so a 20 % error in a ratio costs ~1 % in variance.
+PASS_COST = {"emission": 1.0, "diffuse": 3.5, "specular": 3.4}
+
+
+def allocate_spp(var_per_sample: dict, cost_per_sample: dict, spp: int, lo: int = 1, hi_factor: int = 16) -> dict:
+    """Samples per pixel for each pass minimising sum_i v_i / n_i at the cost of ``spp`` samples in every pass
+    (sum_i c_i n_i = spp sum_i c_i): Neyman's n_i proportional to sqrt(v_i / c_i), rounded, clamped to
+    [lo, hi_factor x spp].  v_i: per-sample variance (any common unit), c_i: seconds per sample."""
+    names = list(var_per_sample)
+    v = np.array([max(float(var_per_sample[n]), 0.0) for n in names])
+    c = np.array([max(float(cost_per_sample[n]), 1e-12) for n in names])
+    if not np.all(np.isfinite(v)) or v.sum() == 0:
+        return dict.fromkeys(names, int(spp))
+    budget = spp * c.sum()
+    w = np.sqrt(v / c)
+    n = budget * w / np.sum(w * c)
+    n = np.clip(np.rint(n), lo, hi_factor * spp).astype(int)
+    return dict(zip(names, map(int, n)))
+
+
+def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere, progress, seed, max_depth,
+                  allocate=False, closed_form_diffuse=False):
+    t_start = time.perf_counter()
+    xml_path = Path(xml_path)
+    if not xml_path.is_file():
+        raise RenderError(f"scene file not found: {xml_path}")
+    overrides = {k: str(v) for k, v in (overrides or {}).items()}
+    if spp is not None:
+        if int(spp) < 1:
+            raise RenderError(f"spp must be >= 1, got {spp}")
+        overrides["spp"] = str(int(spp))
+    if int(bins) < 1:
+        raise RenderError(f"bins must be >= 1, got {bins}")
+    check_overrides(xml_path, overrides)  # only names the scene's objects use (one line listing them)
+    info = scene_info(xml_path, overrides)
+    if atmosphere is None:
+        atmosphere = scene_atmosphere(info)
+    B = Bins(info.lo_m, info.hi_m, int(bins))
+    mi = mi_()
+    want = variant or default_variant()
+    if want not in mi.variants():
+        raise RenderError(f"unknown Mitsuba variant {want!r}; available: {', '.join(mi.variants())}")
+    if "spectral" not in want:
+        raise RenderError(f"variant {want!r} is not spectral; mitsuba-ir needs a *_spectral variant")
+    mi.set_variant(want)
+    try:
+        # parallel=False: Mitsuba 3.9's parallel instantiation once failed in CI on this scene
+        # ("failed to instantiate film plugin of type specfilm: basic_string::_M_create", not
+        # reproducible in 30 runs here); loading one thread costs ~1 ms, so take no chance of a race.
+        scene = mi.load_file(str(xml_path), parallel=False, **overrides)
+    except Exception as exc:
+        # Mitsuba's messages span lines ("[parser.cpp:111] Found unused parameters:\n  - $x=1"): keep them all,
+        # on one line, without the source-location prefixes
+        import re
+
+        text = str(exc).strip()
+        head, tb, _ = text.partition("Traceback (most recent call last):")
+        lines = [re.sub(r"^\[[^\]]*\]\s*", "", ln).strip() for ln in head.splitlines()]
+        if tb:  # a plugin's Python exception: where it happened, then its last line (the exception), no stack
+            lines.append(text.splitlines()[-1].strip())
+        msg = " ".join(ln for ln in lines if ln) or repr(exc)
+        raise RenderError(f"{xml_path}: {msg}") from None
+    attach_scene(scene)
+    sensor0 = scene.sensors()[0]
+    base = sensor_transform(mi, sensor0)
+    size = info.film_size
+    depth = int(max_depth if max_depth is not None else info.max_depth)
+    near, far = 0.5, 1e4
+    grid_nm = B.grid_m * 1e9
+    tau_grid = atmosphere.transmittance(B.grid_m)
+    W = B.weights
+    delta_nm = B.width_m * 1e9
+    t_load = time.perf_counter()
+
+    def tick(desc):
+        if progress is not None:
+            progress(1, desc)
+
+    # coverage: a 1-spp probe of the full film finds the crop window, then alpha in the crop
+    cov_int = mi.load_dict({"type": "target_path", "mode": "coverage"}, parallel=False)
+    probe = make_sensor(mi, base, size, None, grid_nm, W[0], 1, near, far)
+    cov_probe = _launch(mi, scene, probe, cov_int, 1, seed)
+    margin = int(max(2, math.ceil(2 * info.oversampling)))
+    crop = _crop_window(cov_probe, margin, size)
+    passes, skipped = [], {}
+    emis = diff = spec = None
+    alpha_c = None
+    if crop is not None:
+        cs = make_sensor(mi, base, size, crop, grid_nm, W[0], info.spp, near, far)
+        alpha_c = np.clip(_launch(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), seed + 1) /
+                          (np.trapezoid(W[0], grid_nm)), 0.0, 1.0)
+        passes.append("coverage")
+        tick("coverage")
+        has_em, has_d, has_s = scene_flags(mi, scene)
+        black = env_is_black(mi, scene, grid_nm[0], grid_nm[-1])
+        refl_ok = not (black and single_convex(mi, scene))
+        plan = [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
+                ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
+                 "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
+                ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
+                 "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
+        out = {}
+        diffuse_how = "rendered"
+        if closed_form_diffuse and plan[1][2]:
+            from mitsuba_ir.render import diffuse as diffuse_mod
+
+            why_not = diffuse_mod.applicable(mi, scene)
+            if why_not is None:
+                out["diffuse"] = diffuse_mod.diffuse_layer(mi, scene, probe, crop, size, B, tau_grid)
+                plan[1] = ("diffuse", plan[1][1], False, "closed form")
+                diffuse_how = "closed form (mitsuba_ir.render.diffuse)"
+            else:
+                diffuse_how = f"rendered (closed form not applicable: {why_not})"
+        pass_spp = {name: sampler_spp(info.spp) for name, _, run, _ in plan if run}
+        if allocate and len(pass_spp) > 1:
+            # pilot: two independent 4-spp renders of each pass in the middle bin; per-sample variance of the
+            # pixel value relative to the pixel's total (covered pixels); the cost per sample from PASS_COST (a
+            # measured ratio, not this run's clock, so that a seeded render is reproducible)
+            km, npil = B.k // 2, 4
+            s = make_sensor(mi, base, size, crop, grid_nm, W[km] * tau_grid, npil, near, far)
+            pil, var, cost = {}, {}, {}
+            for name, props, run, _ in plan:
+                if not run:
+                    continue
+                integ = mi.load_dict({"type": "target_path", **props}, parallel=False)
+                a = _launch(mi, scene, s, integ, npil, seed + 5)
+                b = _launch(mi, scene, s, integ, npil, seed + 7)
+                cost[name] = PASS_COST[name]
+                pil[name] = (a, b)
+            tot = sum(0.5 * (a + b) for a, b in pil.values())
+            cov = alpha_c > 0.5
+            for name, (a, b) in pil.items():
+                rel = ((a - b) ** 2 / 2 * npil)[cov] / np.maximum(tot[cov], 1e-30) ** 2
+                var[name] = float(np.mean(rel)) if rel.size else 0.0
+            pass_spp = {k: sampler_spp(v) for k, v in allocate_spp(var, cost, info.spp).items()}
+        for name, props, run, why in plan:
+            if not run:
+                if name in out:  # computed in closed form
+                    passes.append(f"{name} (closed form)")
+                else:
+                    skipped[name] = why
+                for _ in range(B.k):
+                    tick(f"{name} ({why})" if name in out else f"{name} (skipped)")
+                continue
+            integ = mi.load_dict({"type": "target_path", **props}, parallel=False)
+            cube = np.empty((B.k, crop[3], crop[2]))
+            n_pass = pass_spp[name]
+            for k in range(B.k):
+                s = make_sensor(mi, base, size, crop, grid_nm, W[k] * tau_grid, n_pass, near, far)
+                cube[k] = _launch(mi, scene, s, integ, n_pass, seed + 17 * (k + 1) + len(passes) * 1009) / delta_nm
+                tick(f"{name} bin {k + 1}/{B.k}")
+            out[name] = cube
+            passes.append(name)
+        emis, diff, spec = out.get("emission"), out.get("diffuse"), out.get("specular")
+    else:
+        skipped["all"] = "target not in the field of view"
+    t_render = time.perf_counter()
+
+    # composite
+    lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
+    lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
+    tau_b = B.mean(atmosphere.transmittance)
+    # composite in float32 on the full film, arithmetic (float64, as before) only inside the crop: outside it the
+    # target layers are 0 and the radiance is the space path radiance (the same numbers, 2 CPU s less at 1024^2)
+    alpha = np.zeros((size, size), np.float32)
+    layers = {n: np.zeros((B.k, size, size), np.float32) for n in ("emission", "diffuse", "specular")}
+    total = np.empty((B.k, size, size), np.float32)
+    total[:] = lp_s.astype(np.float32)[:, None, None]
+    if crop is not None:
+        x0, y0, w, h = crop
+        win = (slice(None), slice(y0, y0 + h), slice(x0, x0 + w))
+        alpha[win[1:]] = alpha_c
+        a64 = np.asarray(alpha_c, np.float64)[None]
+        tot = a64 * lp_t[:, None, None] + (1 - a64) * lp_s[:, None, None]
+        for n, c in (("emission", emis), ("diffuse", diff), ("specular", spec)):
+            if c is not None:
+                layers[n][win] = c
+                tot = tot + c
+        total[win] = tot
+    attrs = {
+        "mitsubaIR.band": info.band, "mitsubaIR.bandLo_m": float(info.lo_m), "mitsubaIR.bandHi_m": float(info.hi_m),
+        "mitsubaIR.bins": int(B.k), "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
+        "mitsubaIR.binResponse": f"trapezoid boxes, ramps +-width/{2 * B.m}, partition of unity",
+        "mitsubaIR.range_m": float(info.range_m), "mitsubaIR.focalLength_m": float(info.focal_length_m),
+        "mitsubaIR.fpaPixelPitch_m": float(info.pixel_pitch_m), "mitsubaIR.fpaPixels": int(info.fpa_pixels),
+        "mitsubaIR.oversampling": float(info.oversampling),
+        "mitsubaIR.imagePlanePixel_m": float(info.pixel_pitch_m / info.oversampling),
+        "mitsubaIR.objectPlanePixel_m": float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
+        "mitsubaIR.spp": int(info.spp), "mitsubaIR.variant": mi.variant(),
+        "mitsubaIR.passSpp": ",".join(f"{n}={v}" for n, v in (pass_spp.items() if crop is not None else [])),
+        "mitsubaIR.diffuseLayer": diffuse_how if crop is not None else "none",
+        "mitsubaIR.tauAtm": list(tau_b), "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(lp_t),
+        "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(lp_s),
+        "mitsubaIR.atmosphere": _portable(atmosphere.source), "mitsubaIR.scene": str(xml_path.name),
+        # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)
+        "mitsubaIR.defines": ";".join(f"{k}={_portable(v)}" for k, v in sorted(overrides.items()) if k != "spp"),
+        "mitsubaIR.layers": "S0 = emission + diffuse + specular + alpha*pathTarget + (1-alpha)*pathSpace; "
+                            "target layers are at-aperture (x tau_atm)",
+        "mitsubaIR.passes": ",".join(passes), "mitsubaIR.crop": list(crop) if crop else [0, 0, 0, 0],
+        **named_film_positions(mi, sensor0, info, size),
+    }
+    img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, attrs)
+    path = img.write(out_path) if out_path is not None else None
+    t_end = time.perf_counter()
+    return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,
+                                          "write": t_end - t_render, "total": t_end - t_start},
+                        passes, skipped, crop)
+
+
+def n_steps(bins: int) -> int:
+    """Progress steps of one render: coverage + 3 passes x bins."""
+    return 1 + 3 * bins
+
+
+__all__ = ["render_scene", "scene_atmosphere", "recorded_defines", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]

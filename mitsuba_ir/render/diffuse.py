@@ -1,0 +1,97 @@
+"""The diffuse pass in closed form (issue 11): for a single convex target under an environment that depends only
+on the zenith angle, the diffusely reflected radiance of a surface point depends only on its normal's zenith angle.
+
+With the Sandford-Robertson diffuse lobe at b = 0 (f_d = rho_d / pi, eq. A.5 with g = G = 1) and the
+``banded_sky`` environment interpolated in zenith, the render's diffuse layer of pixel p in bin k is::
+
+    L_d,k(p) = < (rho_d / pi) (tau E)_k(theta_n(x_s)) >_s ,   E(lambda, theta_n) = int L_sky(lambda, z) cos+ dw
+
+(hits x_s of stratified sub-pixel rays, misses count zero; tau_atm inside each bin's film response as the render
+applies it).  E is exact for the piecewise-linear zenith profiles (:func:`mitsuba_ir.physics.analytic.irradiance`); the
+sky is read back from the scene's own ``banded_sky`` (``eval`` at its profile angles), so an edited XML is honoured.
+Measured against the rendered diffuse layer: within 1-3 standard errors (<= 0.5 %) while removing the pass's Monte
+Carlo noise (13-14 % per render pixel at 64 spp) and its cost (docs/benchmarks.md).
+
+Units: wavelengths in nm at the Mitsuba boundary, radiance W/(m^2 sr nm).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def applicable(mi, scene) -> str | None:
+    """None when the closed form holds for ``scene``, else why not (one phrase)."""
+    from mitsuba_ir.kernel.inspect import single_convex
+
+    env = scene.environment()
+    if env is None or type(env).__name__ != "BandedSky":
+        return "the environment is not banded_sky"
+    if not getattr(env, "m_interp", False):
+        return "banded_sky without interpolate"
+    if not np.allclose(np.asarray(env.m_to_world.matrix, float).reshape(4, 4), np.eye(4)):
+        return "banded_sky is rotated"
+    if not single_convex(mi, scene):
+        return "not a single convex mesh"
+    bsdf = scene.shapes()[0].bsdf()
+    if type(bsdf).__name__ != "SandfordRobertsonBSDF":
+        return "the BSDF is not sandford_robertson"
+    from mitsuba_ir.kernel.drutil import const_value
+
+    from mitsuba_ir.kernel.drutil import scalar
+
+    if scalar(bsdf.m_b) != 0.0:
+        return "b > 0 (the diffuse lobe is not Lambertian)"
+    if const_value(bsdf.m_rho_d) is None:
+        return "diffuse_reflectivity is not a constant"
+    return None
+
+
+def sky_profiles(mi, env, wavelengths_nm) -> tuple:
+    """(zenith angles [deg], (n_zenith, n_lambda) radiance [W/(m^2 sr nm)]) of a ``banded_sky``, read back with
+    its own ``eval`` at its profile angles (exact: the plugin is linear in zenith between them)."""
+    import drjit as dr
+
+    z = np.asarray(env.m_profile_zenith, float)
+    lam = np.asarray(wavelengths_nm, float)
+    zz, ll = np.meshgrid(z, lam, indexing="ij")
+    n = zz.size
+    zr = np.radians(zz.ravel())
+    d = np.stack([np.sin(zr), np.zeros(n), np.cos(zr)], axis=1)
+    si = dr.zeros(mi.SurfaceInteraction3f, n)
+    si.wi = mi.Vector3f(-d[:, 0], -d[:, 1], -d[:, 2])
+    si.wavelengths = mi.Spectrum(mi.Float(ll.ravel()))
+    val = np.asarray(env.eval(si))
+    v = val[0] if val.ndim > 1 else val
+    return z, v.reshape(zz.shape)
+
+
+def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8) -> np.ndarray:
+    """(K, h, w) the diffuse layer on ``crop`` (x0, y0, w, h) of a ``size``^2 film for ``bins``
+    (:class:`mitsuba_ir.render.core.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
+    rays per pixel (8: a limb pixel's coverage is then within 1/16 of the truth, 0.375 for 0.391 in the default
+    scene; 4 rounded it to 0.5, which moved the LWIR body pixel by 1e-4 after the blur: docs/benchmarks.md)."""
+    from mitsuba_ir.physics.analytic import irradiance
+    from mitsuba_ir.kernel.inspect import trace_crop
+
+    from mitsuba_ir.kernel.drutil import const_value
+
+    hit_pix, _p, nrm, _si, _hit = trace_crop(mi, scene, sensor, crop, size, n_sub)
+    x0, y0, w, h = crop
+    fine, q = bins.quadrature(tau_grid)  # (K, n_fine): the render's film weights
+    env = scene.environment()
+    z, L = sky_profiles(mi, env, fine * 1e9)
+    th = np.degrees(np.arccos(np.clip(nrm[:, 2], -1.0, 1.0)))
+    # faceted bodies have few distinct normal zeniths (the cylinder: 90 and 180 deg): exact there, else a 0.5 deg table
+    uniq = np.unique(np.round(th, 6))
+    thetas = uniq if len(uniq) <= 64 else np.linspace(0.0, 180.0, 361)
+    tauE = np.stack([irradiance(z, L, t) @ q.T for t in thetas])  # (n_theta, K)
+    if len(thetas) == 1:
+        thetas, tauE = np.array([thetas[0], thetas[0] + 1e-9]), np.vstack([tauE, tauE])
+    rho_d = float(const_value(scene.shapes()[0].bsdf().m_rho_d))
+    out = np.zeros((bins.k, h * w))
+    for k in range(bins.k):
+        vals = rho_d / math.pi * np.interp(th, thetas, tauE[:, k])
+        out[k] = np.bincount(hit_pix, weights=vals, minlength=h * w)
+    return (out / (n_sub * n_sub)).reshape(bins.k, h, w)

@@ -1,0 +1,1 @@
+"""Report layer: the study's HTML report.  Imports analysis and below."""

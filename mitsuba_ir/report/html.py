@@ -1,0 +1,264 @@
+"""Figures and the self-contained ``report.html`` of the SNR study (:mod:`mitsuba_ir.analysis.study`).
+
+Figures (PNG, also embedded in the report as data URIs): SNR maps (thesis figs. 4.6-4.7), heat
+maps of each table (ours, thesis, ratio), optical and system MTFs in cycles/mm (figs. 3.6, 3.10),
+and the at-aperture spectral radiance per source at the hot spot (figs. 4.10-4.11).
+"""
+from __future__ import annotations
+
+import base64
+import html
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    from mitsuba_ir.io.files import atomic_output
+
+    plt = _plt()
+    with atomic_output(path, ".png") as tmp:
+        fig.savefig(tmp, dpi=80)
+    plt.close(fig)
+    return path
+
+
+def figures(st, results, main: str, out: Path) -> dict:
+    from mitsuba_ir.analysis.study import STUDY_BANDS, TABLES, thesis_table
+
+    plt = _plt()
+    out = Path(out)
+    res = results[main]
+    figs = {}
+    # SNR maps (figs. 4.6/4.7: rho_spec 0.2, rho_diff 0.5)
+    keys = sorted(res.maps)
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        band, tau = key
+        hot = res.pixels[band]["hot spot"]
+        r0, c0 = hot.rc
+        win = res.maps[key][max(r0 - 48, 0):r0 + 48, max(c0 - 48, 0):c0 + 48]
+        im = ax.imshow(win, cmap="inferno", origin="upper", interpolation="nearest",
+                       extent=(max(c0 - 48, 0) + 0.5, max(c0 - 48, 0) + win.shape[1] + 0.5,
+                               max(r0 - 48, 0) + win.shape[0] + 0.5, max(r0 - 48, 0) + 0.5))
+        for name, p in res.pixels[band].items():
+            ax.plot(p.col + 1, p.row + 1, "c+" if name != "hot spot" else "g+", ms=10)
+            ax.annotate(name, (p.col + 1, p.row + 1), color="cyan", fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.set_title(f"{band.upper()} {tau * 1e3:g} ms", fontsize=9)
+        ax.set_xlabel("FPA column (1-based)")
+        ax.set_ylabel("FPA row (1-based)")
+        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="SNR")
+    fig.suptitle(f"SNR maps, rho_spec 0.2, rho_diff 0.5 (cf. thesis figs. 4.6-4.7), mode {main}", fontsize=10)
+    fig.tight_layout()
+    figs["snr_maps"] = _save(fig, out / "fig_snr_maps.png")
+    # heat maps: one figure per pixel, rows = band x tau, cols = ours / thesis / ratio
+    for pixel in ("hot spot", "body", "background"):
+        tabs = [t for t in TABLES if t[3] == pixel]
+        fig, axes = plt.subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
+        for i, (band, det, tau, _) in enumerate(tabs):
+            num, th = thesis_table(band, tau, pixel)
+            ours = res.table(band, tau, pixel)
+            vmax = np.nanmax([np.nanmax(ours), np.nanmax(th)])
+            for j, (a, title, kw) in enumerate(((ours, "ours", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                               (th, "thesis", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                               (ours / th, "ours / thesis", dict(vmin=0.5, vmax=1.5, cmap="RdBu_r")))):
+                ax = axes[i, j]
+                im = ax.imshow(a, origin="upper", extent=(-0.05, 1.05, 1.05, -0.05), **kw)
+                ax.set_title(f"Table {num} {det} {tau * 1e3:g} ms: {title}", fontsize=8)
+                ax.set_xlabel("rho_spec")
+                ax.set_ylabel("rho_diff")
+                fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+        fig.tight_layout()
+        figs[f"tables_{pixel.replace(' ', '_')}"] = _save(fig, out / f"fig_tables_{pixel.replace(' ', '_')}.png")
+    # MTFs (figs. 3.6, 3.10), cycles/mm in the image plane
+    from mitsuba_ir.camera import mtf as M
+    from mitsuba_ir.camera.pipeline import system_mtf
+
+    opt = st.optics
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (band, _) in zip(axes, STUDY_BANDS):
+        b = st.sc.bands[band]
+        nu_c = 1 / (b.lo_m * opt.f_number)
+        nu = np.linspace(0, nu_c, 400)
+        for lam in (b.lo_m, 0.5 * (b.lo_m + b.hi_m), b.hi_m):
+            ax.plot(nu * 1e-3, M.optical_mtf(nu, lam, opt.f_number, opt.obscuration_m / opt.aperture_m), "-",
+                    label=f"optics {lam * 1e6:.2f} um")
+            ax.plot(nu * 1e-3, system_mtf(lam, nu, 0 * nu, opt, st.sc.pixel_pitch_m), "--",
+                    label=f"system (x turbulence) {lam * 1e6:.2f} um")
+        ax.axvline(1e-3 / (2 * st.sc.pixel_pitch_m), color="k", lw=0.8, ls=":", label="FPA Nyquist")
+        ax.set_xlabel("spatial frequency [cycles/mm] (image plane)")
+        ax.set_ylabel("MTF")
+        ax.set_title(f"{band.upper()} (cf. thesis figs. 3.6, 3.10)", fontsize=9)
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    figs["mtf"] = _save(fig, out / "fig_mtf.png")
+    # spectral radiance contributions at the hot spot (figs. 4.10-4.11), rho_s 0.2 rho_d 0.3
+    geometry = "flat" if res.switches.flat_target else "cylinder"
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (band, _) in zip(axes, STUDY_BANDS):
+        br = st.render(band, geometry)
+        float(br.image.attrs["mitsubaIR.oversampling"])
+        x, y = (float(v) for v in br.image.attrs["mitsubaIR.hotspotFilm_px"])
+        iy, ix = int(y), int(x)
+        lam = br.image.wavelength_m * 1e6
+        u = br.units
+        # the same per-bin factors the mode's SNRs use (relighting, eq. 3.24, tau_atm scaling)
+        fd, fs = st.lighting_factors(band, geometry, res.switches.band_weights)
+        ts = st.tau_scale(band) if res.switches.thesis_tau_atm else 1.0
+        for name, w in (("emission", 0.5 * ts), ("diffuse", 0.3 * ts * fd), ("specular", 0.2 * ts * fs), ("path", 1.0)):
+            ax.semilogy(lam, w * u[name][:, iy, ix] * 1e3, "o-", ms=3, label=f"{name}" + ("" if name == "path" else " (x tau_atm)"))
+        ax.set_xlabel("wavelength [um]")
+        ax.set_ylabel("at-aperture radiance [W/(m^2 sr um)]")
+        ax.set_title(f"{band.upper()} hot spot, rho_s 0.2, rho_d 0.3 (cf. figs. 4.10-4.11)", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    figs["spectra"] = _save(fig, out / "fig_spectra.png")
+    return figs
+
+
+def _img(path: Path, alt: str) -> str:
+    b64 = base64.b64encode(Path(path).read_bytes()).decode()
+    return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{b64}"/><figcaption>{html.escape(alt)}</figcaption></figure>'
+
+
+def _table_html(title, a, fmt="{:.0f}", cls="snr"):
+    from mitsuba_ir.analysis.study import RHO_STEPS
+
+    h = [f'<table class="{cls}"><caption>{html.escape(title)}</caption><tr><th>rho_diff \\ rho_spec</th>']
+    h += [f"<th>{x:.1f}</th>" for x in RHO_STEPS] + ["</tr>"]
+    for i in range(11):
+        h.append(f"<tr><th>{RHO_STEPS[i]:.1f}</th>" + "".join(
+            f"<td>{fmt.format(v)}</td>" if np.isfinite(v) else "<td></td>" for v in a[i]) + "</tr>")
+    return "".join(h) + "</table>"
+
+
+def differences_paragraphs(st, led, diag=None) -> list[str]:
+    """One paragraph per remaining difference, each naming its cause, with numbers from the run."""
+    from mitsuba_ir.physics import atmosphere as atm_mod
+
+    atm = atm_mod.default()
+    m, l_ = st.sc.bands["mwir"], st.sc.bands["lwir"]
+    tm, tl = atm.band_mean("tau", m.lo_m, m.hi_m), atm.band_mean("tau", l_.lo_m, l_.hi_m)
+
+    def fac(tab, n):
+        r = next(x for x in led if x["table"] == tab)
+        return r.get("factor_alone", {}).get(n, float("nan"))
+
+    out = [
+        f"<b>Geometry (flat target plane).</b> The thesis images T(x_trg, y_trg) as a plane facing the camera; our "
+        f"default is the 3-D cylinder seen at {st.sc.elevation_deg:.2f} deg elevation, which foreshortens the spot by "
+        f"cos(el) = {math.cos(math.radians(st.sc.elevation_deg)):.3f} along the axis, so less of its flux falls in the "
+        f"hot-spot pixel. Switching to the flat plane alone multiplies the hot-spot SNR by {fac('4.3', 'flat_target'):.3f} "
+        f"(InSb 1 ms) and {fac('4.5', 'flat_target'):.3f} (MCT 1 ms).",
+        f"<b>Atmospheric transmission.</b> Our LOWTRAN7 band means are {tm:.3f} (3.4-4.2 um) and {tl:.3f} (8.5-12 um); "
+        f"the thesis' MODTRAN gave 0.64 and 0.54. Scaling to the thesis' values alone changes the hot-spot SNR by "
+        f"{fac('4.3', 'thesis_tau_atm'):.3f} (InSb 1 ms) and {fac('4.5', 'thesis_tau_atm'):.3f} (MCT 1 ms). The path "
+        "radiances are not scaled (the thesis quotes no band values for them): this is the main remaining cause at the "
+        "background pixel, where the signal is path radiance.",
+        f"<b>Background weights (eq. 3.24).</b> The thesis' five weights 0.23/1.11/0.46/1.11/0.23 sr (which follow "
+        "bands concentric about the surface normal, see README errata) replace the exact projected solid angles; they "
+        f"change the hot-spot SNR by {fac('4.3', 'band_weights'):.4f} (InSb) and {fac('4.5', 'band_weights'):.4f} (MCT) "
+        f"at 1 ms, more at the body ({fac('4.9', 'band_weights'):.3f}, MCT 1 ms), where reflection matters.",
+        f"<b>Pixel MTF.</b> The thesis applies MTF_det x MTF_samp in eq. 3.30 and also sums over pixels (the footprint "
+        f"three times); with it the hot-spot SNR changes by {fac('4.3', 'pixel_mtf'):.3f} (InSb 1 ms), "
+        f"{fac('4.5', 'pixel_mtf'):.3f} (MCT 1 ms).",
+        f"<b>Dark current.</b> Table 4.1's cutoffs reproduce Table 4.15's dark noise; the effect on SNR is "
+        f"{fac('4.3', 'table_cutoffs') - 1:+.1e} (InSb), {fac('4.5', 'table_cutoffs') - 1:+.1e} (MCT): negligible, as "
+        "dark noise is far below every other term.",
+        "<b>Detector quantum efficiency and noise.</b> Our QE comes from the material models (Varshni InSb, "
+        "Hansen-Schmit-Casselman HgCdTe with Kane/Urbach absorption; README), not from a table; Table 4.15's MCT "
+        "Johnson noise at 0.125 ms (2207 e-) does not follow eq. 3.43 (2077 e-), and its preamplifier noise rises "
+        "with tau where eq. 3.47 falls: we keep the equations. This is what remains in the MCT hot-spot tables.",
+        *([_diag_paragraph(diag)] if diag else []),
+        "<b>Body and background pixels.</b> The spot's diffraction tails (a 0.6 m aperture's PSF falls as r^-3) "
+        "reach far: at the thesis' body pixel (37 pixels from the spot) they add a few per cent, and at its "
+        "background pixel they make the background SNR depend on the target's reflectivity, as the thesis itself "
+        "observed (its section 4.2.1). In default mode our body pixel is 54 image pixels from the spot, where the "
+        "tails add < 1 %, so default-mode body tables are not the thesis' pixel.",
+    ]
+    return out
+
+
+def _diag_paragraph(diag) -> str:
+    m, l_ = diag["mwir"], diag["lwir"]
+    rm, rl = m["hot_spot_ratio_ranges"], l_["hot_spot_ratio_ranges"]
+    return ("<b>Path radiance (attribution, not a switch).</b> The thesis does not print its MODTRAN path radiances. "
+            f"Scaling ours by {m['path_scale']:.3f} (MWIR) and {l_['path_scale']:.3f} (LWIR) would make the "
+            "<code>--thesis</code> background SNR at (0, 0), 1 ms equal the thesis'; with that scale the hot-spot "
+            f"cells with eps = 0 (reflection and path only) would be {rm['4.3']['eps_0'][0]:.3f}-{rm['4.3']['eps_0'][1]:.3f} "
+            f"(Table 4.3) and {rl['4.5']['eps_0'][0]:.3f}-{rl['4.5']['eps_0'][1]:.3f} (Table 4.5) of the thesis', and the "
+            f"cells with eps &gt; 0 {rm['4.3']['eps_pos'][0]:.3f}-{rm['4.3']['eps_pos'][1]:.3f} and "
+            f"{rl['4.5']['eps_pos'][0]:.3f}-{rl['4.5']['eps_pos'][1]:.3f}. This scale is not used anywhere else: tuning "
+            "an input to the thesis' tables is not a reproduction of its assumptions.")
+
+
+def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None) -> Path:
+    from mitsuba_ir.analysis.study import TABLES, table_415, thesis_table
+
+    res = results[main]
+    css = ("body{font-family:sans-serif;max-width:1250px;margin:auto;padding:1em}table{border-collapse:collapse;"
+           "margin:0.6em 0;font-size:11px}td,th{border:1px solid #bbb;padding:2px 4px;text-align:right}"
+           "caption{font-weight:bold;text-align:left}figure img{max-width:100%}section{margin-bottom:2em}")
+    h = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mitsuba-ir SNR study ({html.escape(main)})</title>"
+         f"<style>{css}</style></head><body>",
+         f"<h1>The thesis' SNR study, reconciled (mode: {html.escape(main)})</h1>",
+         "<p>Orth (2007), chapter IV: 264 configurations (rho_spec, rho_diff on a 0.1 grid, sum &le; 1; InSb "
+         "3.4-4.2 um and HgCdTe 8.5-12 um; 0.125 and 1 ms). SNR is dimensionless; signals and noise in electrons.</p>",
+         "<section id='pixels'><h2>Named pixels</h2><table><tr><th>band</th><th>pixel</th><th>(row, col) 1-based</th>"
+         "<th>meaning</th></tr>"]
+    for band, pix in res.pixels.items():
+        for name, p in pix.items():
+            h.append(f"<tr><td>{band}</td><td>{html.escape(name)}</td><td>{p.thesis_label}</td><td style='text-align:left'>"
+                     f"{html.escape(p.meaning)}</td></tr>")
+    h.append("</table></section>")
+    # ledger
+    modes = list(led[0]["ratio"])
+    h.append("<section id='ledger'><h2>Ledger: ours / thesis (geometric mean over each table's cells)</h2><table><tr>"
+             "<th>table</th><th>pixel</th><th>detector</th><th>tau [ms]</th>" +
+             "".join(f"<th>{html.escape(m)}</th>" for m in modes) +
+             "<th>product of factors (each switch alone)</th><th>measured default&rarr;thesis</th><th>closure</th></tr>")
+    for r in led:
+        h.append(f"<tr><td>{r['table']}</td><td>{html.escape(r['pixel'])}</td><td>{r['detector']}</td>"
+                 f"<td>{r['integration_time_s'] * 1e3:g}</td>" + "".join(f"<td>{r['ratio'][m]:.3f}</td>" for m in modes) +
+                 f"<td>{r.get('product_of_factors', float('nan')):.3f}</td><td>{r.get('measured_factor', float('nan')):.3f}</td>"
+                 f"<td>{r.get('closure', float('nan')):+.3f}</td></tr>")
+    h.append("</table><p>Modes: <i>default</i>; <i>+name</i> adds each thesis switch in turn (the last, "
+             "<i>+table_cutoffs</i>, is <code>--thesis</code>); <i>name alone</i> is that switch on its own. The "
+             "product of the factors of the switches alone is compared with the measured default-to-thesis factor; "
+             "closure = product / measured - 1.</p></section>")
+    h.append("<section id='differences'><h2>Remaining differences and their causes</h2>" +
+             "".join(f"<p>{p}</p>" for p in differences_paragraphs(st, led, diag)) + "</section>")
+    h.append("<section id='figures'><h2>Figures</h2>")
+    for key, alt in (("snr_maps", "SNR maps (figs. 4.6-4.7)"), ("tables_hot_spot", "Hot-spot tables: ours, thesis, ratio"),
+                     ("tables_body", "Body tables: ours, thesis, ratio"),
+                     ("tables_background", "Background tables: ours, thesis, ratio"),
+                     ("mtf", "Optical and system MTFs (figs. 3.6, 3.10)"),
+                     ("spectra", "Spectral radiance per source at the hot spot (figs. 4.10-4.11)")):
+        h.append(_img(figs[key], alt))
+    h.append("</section><section id='tables'><h2>Tables 4.3-4.15</h2>")
+    for band, det, tau, pixel in TABLES:
+        num, th = thesis_table(band, tau, pixel)
+        ours = res.table(band, tau, pixel)
+        cap = f"Table {num}: {pixel}, {det}, {tau * 1e3:g} ms"
+        h.append(f"<div class='table-group' id='table-{num}'>" + _table_html(cap + " (ours)", ours) +
+                 _table_html(cap + " (thesis)", th) + _table_html(cap + " (ours / thesis)", ours / th, "{:.3f}") + "</div>")
+    t = table_415(res)
+    h.append("<div class='table-group' id='table-4.15'><table><caption>Table 4.15: noise terms at the hot spot, "
+             "rho_s 0.2, rho_d 0.3 [e- rms]</caption><tr><th>column</th><th>term</th><th>ours</th><th>thesis</th>"
+             "<th>ours/thesis</th></tr>" + "".join(
+                 f"<tr><td>{r['column']}</td><td>{r['term']}</td><td>{r['ours_e']:.4g}</td><td>{r['thesis_e']:.3g}</td>"
+                 f"<td>{r['ratio']:.3f}</td></tr>" for r in t["rows"]) + "</table></div>")
+    h.append("</section></body></html>")
+    from mitsuba_ir.io.files import write_text
+
+    return write_text(path, "\n".join(h))

@@ -1,0 +1,400 @@
+"""The DETEC engagement as Mitsuba XML scenes (thesis section 4.1, Table 4.1).
+
+World frame (metres): target centred on the origin, axis +Z = zenith; the
+observer lies towards -Y, below the target at the elevation angle el = 61.6 deg
+(:attr:`Scenario.elevation_deg`), tracking it.  The camera is an orthographic
+sensor looking along the line of sight: at 15.8 km the 1 m target subtends
+6e-5 rad, so perspective differs from parallel projection by < 1e-4 of a
+pixel's footprint while float32 keeps full precision near the origin.
+
+One render pixel covers (IFOV x range) / oversampling metres at the target;
+``film_size`` = ``fpa_pixels`` x oversampling.  Everything the renderer and the
+camera need is stored as XML ``<default>`` values, so ``-D name=value`` on the
+command line overrides it, and :func:`scene_info` reads it back.
+
+Exposed defaults (all SI except where Mitsuba's units are named):
+``peak_temperature``, ``body_temperature`` [K]; ``rho_spec``, ``rho_diff``,
+``b``, ``e`` (dimensionless, eq. 3.8 closure eps = 1 - rho_spec - rho_diff);
+``sigma`` [m]; ``spp``; ``max_depth``; ``film_size`` [render pixels];
+``fpa_pixels``; ``range_m``; ``focal_length_m``; ``pixel_pitch_m``;
+``band_lo_nm``, ``band_hi_nm`` [nm]; ``mesh`` (PLY file, relative to the scene); ``atmosphere`` (``maritime23`` or ``none``,
+or a directory of CSV tables with ``atmosphere_tag``).
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.physics import atmosphere as atm_mod
+from mitsuba_ir.scene.geometry import cylinder, segments_for_tolerance, write_ply
+from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+
+SCENE_DIR = Path(__file__).resolve().parent / "shipped"
+
+#: Sky profile layout: the five incident-radiance profiles (0, 45, 90, 135, 180 deg) plus the
+#: specular-angle profile (28.4 deg), interpolated linearly in zenith angle; sampling zones
+#: border at the midpoints between profiles.
+PROFILE_ZENITH_DEG = (0.0, 28.4, 45.0, 90.0, 135.0, 180.0)
+DEFAULT_OVERSAMPLING = 4
+MAX_FILM_SIZE = 8192  # render pixels a side (oversampling 32 of the 256-pixel FPA)
+
+
+class SceneError(ValueError):
+    """Bad scene input (one line naming the problem)."""
+
+
+def _fmt(x) -> str:
+    return f"{x:.9g}"
+
+
+@dataclass(frozen=True)
+class DetecConfig:
+    """Inputs to the generated scene.  Lengths in m, temperatures in K."""
+
+    band: str = "mwir"
+    scenario: Scenario = DEFAULT
+    # facets of the missile mesh: 2048, not the 256 a 1e-4 projected-width tolerance needs. The facets lie inside the
+    # circle (mean depth 2/3 of the sagitta), which moves every hit along the inclined line of sight by depth x
+    # tan(elevation); in the spot's steep temperature gradient that changes the MWIR signal of the spot-flank FPA
+    # pixels by up to 9e-4 with 256 facets, 2.2e-4 (512), 4.4e-5 (1024), 5.6e-6 (2048) against the smooth cylinder
+    # (the "hot-spot error floor" of issue 11; docs/benchmarks.md). The render's cost does not change measurably.
+    segments: int = 2048
+    oversampling: int = DEFAULT_OVERSAMPLING
+    # 9 spp (3 x 3 multi-jittered strata) with the closed-form diffuse layer (the CLI's default): the bench front's
+    # choice (docs/benchmarks.md: lower error than the thesis' method at every named pixel for about half its CPU)
+    spp: int = 9
+    aerosol: str = "maritime23"
+    mesh_file: str = "data/missile.ply"
+    flat: bool = False  # the thesis' flat target plane (ThesisSwitches.flat_target) instead of the mesh
+    temperature_file: str = "flat_temperature.npy"  # flat only: T(x_trg, y_trg) [K], relative to the scene
+
+
+def _observer_dir(elevation_deg: float) -> np.ndarray:
+    el = math.radians(elevation_deg)
+    return np.array([0.0, -math.cos(el), -math.sin(el)])
+
+
+def _lookat_basis(d_obs):
+    """(left, up') of Mitsuba's ``lookat`` for a camera looking along -d_obs with up = +Z."""
+    fwd = -np.asarray(d_obs, float)
+    left = np.cross([0.0, 0.0, 1.0], fwd)
+    left /= np.linalg.norm(left)
+    return left, np.cross(fwd, left)
+
+
+def named_points(sc: Scenario = DEFAULT) -> dict:
+    """World positions [m] of the named points of the default missile: the laser spot centre on the
+    side wall facing the observer, and the body point on the same axis line ``body_separation_m``
+    towards the nose (see :mod:`mitsuba_ir.camera.pixels`)."""
+    r = sc.target_radius_m
+    return {"hotspot_center": (0.0, -r, 0.0), "body_point": (0.0, -r, sc.body_separation_m)}
+
+
+def flat_frame(sc: Scenario = DEFAULT) -> dict:
+    """The flat target plane of the thesis (section 3.1.2) in world space [m]: centred on the spot
+    centre, normal towards the observer, long side along the image's up direction; a 1 m strip
+    (2 r_trg) of 2 N Delta x_trg = 10.24 m, twice the thesis' object plane, so that the strip runs
+    on past the body pixel as it does in the thesis' periodic FFT."""
+    d_obs = _observer_dir(sc.elevation_deg)
+    left, up = _lookat_basis(d_obs)
+    c = np.array(named_points(sc)["hotspot_center"])
+    return {"center": c, "right": -left, "up": up, "normal": d_obs, "width_m": 2 * sc.target_radius_m,
+            "length_m": 2 * sc.target_samples * sc.target_sample_m,
+            "body_point": c + sc.thesis_body_separation_m * up}
+
+
+def flat_temperature_map(sc: Scenario = DEFAULT) -> np.ndarray:
+    """T(x_trg, y_trg) [K] on the flat strip at Delta x_trg (rows along its length, row 0 at v = 0):
+    T_body + (T_peak - T_body) exp(-r^2 / (2 sigma^2)), unforeshortened, centred (section 3.2.2)."""
+    f = flat_frame(sc)
+    dx = sc.target_sample_m
+    nu, nv = int(round(f["width_m"] / dx)), int(round(f["length_m"] / dx))
+    u = (np.arange(nu) + 0.5) * dx - 0.5 * f["width_m"]
+    v = (np.arange(nv) + 0.5) * dx - 0.5 * f["length_m"]
+    r2 = v[:, None] ** 2 + u[None, :] ** 2
+    t = sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k) * np.exp(-r2 / (2 * sc.hotspot_sigma_m**2))
+    return t.astype(np.float32)
+
+
+def camera_target(sc: Scenario = DEFAULT) -> np.ndarray:
+    """The ``lookat`` target [m] that puts the spot centre at the centre of FPA pixel
+    ``sc.hotspot_pixel`` (0-based (row, col); the thesis' (129, 129) 1-based) with edge_center
+    alignment.  Film x runs along -left, film y along -up' (Mitsuba's orthographic sensor)."""
+    left, up = _lookat_basis(_observer_dir(sc.elevation_deg))
+    c = np.array(named_points(sc)["hotspot_center"])
+    fp = sc.pixel_footprint_m
+    row, col = sc.hotspot_pixel
+    dx = (col + 0.5 - 0.5 * sc.fpa_pixels) * fp  # towards the right of the film centre
+    dy = (row + 0.5 - 0.5 * sc.fpa_pixels) * fp  # towards the bottom
+    return c + dx * left + dy * up
+
+
+def _sky_profiles(atm: atm_mod.Atmosphere, lo_m: float, hi_m: float):
+    """(zenith angles, wavelengths [nm], per-nm radiance rows) restricted to the band plus
+    one table point on each side."""
+    lam = atm.wavelength_m
+    i0 = max(int(np.searchsorted(lam, lo_m)) - 1, 0)
+    i1 = min(int(np.searchsorted(lam, hi_m)) + 1, len(lam) - 1)
+    sel = slice(i0, i1 + 1)
+    zen = atm.incident_zenith_deg
+    missing = [z for z in PROFILE_ZENITH_DEG if not any(abs(z - a) < 1e-6 for a in zen)]
+    if missing:
+        raise SceneError(f"atmosphere {atm.source} lacks incident profiles at {missing} deg")
+    rows = [atm.incident[[abs(z - a) < 1e-6 for a in zen].index(True), sel] for z in PROFILE_ZENITH_DEG]
+    return PROFILE_ZENITH_DEG, lam[sel] * 1e9, [atm_mod.per_nm(r) for r in rows]
+
+
+def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
+    """The scene XML text for one band (``cfg.band`` = ``mwir`` or ``lwir``)."""
+    if cfg.band not in BANDS:
+        raise SceneError(f"band must be one of {sorted(BANDS)}, got {cfg.band!r}")
+    sc, band = cfg.scenario, BANDS[cfg.band]
+    atm = atm_mod.default(cfg.aerosol)
+    zen, lam_nm, rows = _sky_profiles(atm, band.lo_m, band.hi_m)
+    edges = [0.5 * (a + b) for a, b in zip(zen, zen[1:])]
+    d_obs = _observer_dir(sc.elevation_deg)
+    half_field = 0.5 * sc.fpa_pixels * sc.pixel_pitch_m / sc.focal_length_m * sc.target_distance_m
+    tgt = camera_target(sc)
+    cam = tgt + 10.0 * d_obs  # 10 m out along the line of sight (orthographic: distance irrelevant)
+    r = sc.target_radius_m
+    pts = named_points(sc)
+    hs_c = pts["hotspot_center"]
+    root = ET.Element("scene", version="3.0.0")
+    ET.SubElement(root, "comment").text = None
+    defaults = [
+        ("peak_temperature", sc.peak_temperature_k), ("body_temperature", sc.body_temperature_k),
+        ("sigma", sc.hotspot_sigma_m), ("rho_spec", sc.rho_spec), ("rho_diff", sc.rho_diff),
+        ("b", 0.0), ("e", 0.0042), ("spp", cfg.spp), ("max_depth", 3),
+        ("film_size", sc.fpa_pixels * cfg.oversampling), ("fpa_pixels", sc.fpa_pixels),
+        ("range_m", sc.target_distance_m), ("focal_length_m", sc.focal_length_m),
+        ("pixel_pitch_m", sc.pixel_pitch_m), ("elevation_deg", sc.elevation_deg),
+        ("band", cfg.band), ("band_lo_nm", band.lo_m * 1e9), ("band_hi_nm", band.hi_m * 1e9),
+        ("atmosphere", cfg.aerosol), ("mesh", cfg.mesh_file),
+        ("hotspot_center", ",".join(_fmt(x) for x in hs_c)),
+        ("body_point", ",".join(_fmt(x) for x in (flat_frame(sc)["body_point"] if cfg.flat else pts["body_point"]))),
+        ("body_meaning", f"flat target plane, {sc.thesis_body_separation_m:.2f} m ({sc.thesis_body_separation_px:g} "
+                         "pixels) from the spot centre: the thesis' body pixel" if cfg.flat else
+                         f"side wall on the missile axis, {sc.body_separation_m:g} m from the spot centre towards "
+                         "the nose"),
+    ]
+    if cfg.flat:
+        defaults = [(k, v) for k, v in defaults if k not in ("peak_temperature", "body_temperature", "sigma", "mesh")]
+        defaults.append(("temperature_map", cfg.temperature_file))
+    root.remove(root[0])
+    for k, v in defaults:
+        ET.SubElement(root, "default", name=k, value=v if isinstance(v, str) else _fmt(v))
+
+    integ = ET.SubElement(root, "integrator", type="path")
+    ET.SubElement(integ, "integer", name="max_depth", value="$max_depth")
+    ET.SubElement(integ, "boolean", name="hide_emitters", value="true")
+
+    sensor = ET.SubElement(root, "sensor", type="orthographic", id="camera")
+    tw = ET.SubElement(sensor, "transform", name="to_world")
+    ET.SubElement(tw, "scale", x=_fmt(half_field), y=_fmt(half_field))
+    ET.SubElement(tw, "lookat", origin=",".join(_fmt(x) for x in cam), target=",".join(_fmt(x) for x in tgt),
+                  up="0,0,1")
+    ET.SubElement(sensor, "float", name="near_clip", value="1")
+    ET.SubElement(sensor, "float", name="far_clip", value="100")
+    smp = ET.SubElement(sensor, "sampler", type="multijitter")
+    ET.SubElement(smp, "integer", name="sample_count", value="$spp")
+    film = ET.SubElement(sensor, "film", type="specfilm")
+    ET.SubElement(film, "integer", name="width", value="$film_size")
+    ET.SubElement(film, "integer", name="height", value="$film_size")
+    ET.SubElement(film, "rfilter", type="box")
+    ch = ET.SubElement(film, "spectrum", type="regular", name="band")
+    ET.SubElement(ch, "float", name="wavelength_min", value="$band_lo_nm")
+    ET.SubElement(ch, "float", name="wavelength_max", value="$band_hi_nm")
+    ET.SubElement(ch, "string", name="values", value="1, 1")
+
+    sky = ET.SubElement(root, "emitter", type="banded_sky", id="sky")
+    ET.SubElement(sky, "string", name="edges", value=", ".join(_fmt(e) for e in edges))
+    ET.SubElement(sky, "boolean", name="interpolate", value="true")
+    ET.SubElement(sky, "string", name="profile_zenith", value=", ".join(_fmt(z) for z in zen))
+    for k, row in enumerate(rows):
+        sp = ET.SubElement(sky, "spectrum", type="irregular", name=f"band_{k}")
+        ET.SubElement(sp, "string", name="wavelengths", value=", ".join(_fmt(x) for x in lam_nm))
+        ET.SubElement(sp, "string", name="values", value=", ".join(_fmt(x) for x in row))
+
+    if cfg.flat:
+        f = flat_frame(sc)
+        cols = [f["right"] * 0.5 * f["width_m"], f["up"] * 0.5 * f["length_m"], f["normal"], f["center"]]
+        mat = np.eye(4)
+        for j, col in enumerate(cols):
+            mat[:3, j] = col
+        shape = ET.SubElement(root, "shape", type="rectangle", id="target")
+        tws = ET.SubElement(shape, "transform", name="to_world")
+        ET.SubElement(tws, "matrix", value=" ".join(_fmt(x) for x in mat.ravel()))
+    else:
+        shape = ET.SubElement(root, "shape", type="ply", id="target")
+        ET.SubElement(shape, "string", name="filename", value="$mesh")
+        ET.SubElement(shape, "boolean", name="face_normals", value="false")
+    bsdf = ET.SubElement(shape, "bsdf", type="sandford_robertson")
+    em = ET.SubElement(shape, "emitter", type="thermal")
+    for parent in (bsdf, em):
+        ET.SubElement(parent, "float", name="specular_reflectivity", value="$rho_spec")
+        ET.SubElement(parent, "float", name="diffuse_reflectivity", value="$rho_diff")
+        ET.SubElement(parent, "float", name="b", value="$b")
+    ET.SubElement(bsdf, "float", name="e", value="$e")
+    ET.SubElement(em, "float", name="wavelength_min", value="$band_lo_nm")
+    ET.SubElement(em, "float", name="wavelength_max", value="$band_hi_nm")
+    if cfg.flat:
+        tex = ET.SubElement(em, "texture", type="temperature_map", name="temperature")
+        ET.SubElement(tex, "string", name="filename", value="$temperature_map")
+    else:
+        tex = ET.SubElement(em, "texture", type="gaussian_hotspot", name="temperature")
+        ET.SubElement(tex, "float", name="peak_temperature", value="$peak_temperature")
+        ET.SubElement(tex, "float", name="body_temperature", value="$body_temperature")
+        ET.SubElement(tex, "float", name="sigma", value="$sigma")
+        ET.SubElement(tex, "point", name="center", value="$hotspot_center")
+        ET.SubElement(tex, "vector", name="normal", value="0,-1,0")
+        ET.SubElement(tex, "boolean", name="one_sided", value="true")
+    ET.indent(root)
+    head = (f"<!-- mitsuba-ir DETEC engagement, {cfg.band.upper()} {band.lo_m * 1e6:g}-{band.hi_m * 1e6:g} um "
+            f"(Orth 2007, section 4.1 / Table 4.1). Generated by mitsuba_ir.scene.builder.write_scene_files();\n"
+            f"     sky: LOWTRAN7 '{cfg.aerosol}' incident profiles at {', '.join(_fmt(z) for z in zen)} deg, "
+            f"W/(m^2 sr nm). Target: " + (
+                f"the thesis' flat target plane (section 3.1.2), a {2 * r:g} m x "
+                f"{flat_frame(sc)['length_m']:g} m strip facing the camera, T on {sc.target_sample_m * 1e3:g} mm texels. -->\n"
+                if cfg.flat else
+                f"{sc.target_length_m:g} m x {2 * r:g} m cylinder, {cfg.segments} facets, spot\n"
+                f"     centre {sc.hotspot_height_m:g} m above its bottom end at the origin. -->\n"))
+    return head + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def write_scene_files(directory=SCENE_DIR, cfg: DetecConfig = DetecConfig()) -> list[Path]:
+    """Write ``detec_mwir.xml``, ``detec_lwir.xml`` and the mesh ``data/missile.ply``."""
+    d = Path(directory)
+    sc = cfg.scenario
+    n = max(cfg.segments, segments_for_tolerance(1e-4))
+    mesh = cylinder(sc.target_radius_m, sc.target_length_m, n, caps=True, phase_rad=-math.pi / 2 + math.pi / n)
+    mesh.apply_translation([0.0, 0.0, 0.5 * sc.target_length_m - sc.hotspot_height_m])  # spot centre at z = 0
+    out = [write_ply(mesh, d / cfg.mesh_file)]
+    for band in ("mwir", "lwir"):
+        p = d / f"detec_{band}.xml"
+        p.write_text(build_xml(DetecConfig(**{**cfg.__dict__, "band": band, "segments": n})))
+        out.append(p)
+    return out
+
+
+def write_flat_scene(directory, band: str, sc: Scenario = DEFAULT, aerosol: str = "maritime23") -> Path:
+    """Write the thesis' flat-target scene ``detec_<band>_flat.xml`` and its temperature map
+    (``flat_temperature.npy``, K) into ``directory``; returns the XML path."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    np.save(d / "flat_temperature.npy", flat_temperature_map(sc))
+    p = d / f"detec_{band}_flat.xml"
+    p.write_text(build_xml(DetecConfig(band=band, scenario=sc, aerosol=aerosol, flat=True)))
+    return p
+
+
+# --------------------------------------------------------------------------- reading back
+def read_defaults(xml_path) -> dict[str, str]:
+    """The ``<default name value>`` pairs of a scene file (strings)."""
+    try:
+        root = ET.parse(xml_path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise SceneError(f"{xml_path}: cannot read scene XML ({exc})") from None
+    return {e.get("name"): e.get("value") for e in root.iter("default")}
+
+
+#: -D names handled by mitsuba-ir itself rather than by the scene's objects
+OWN_OVERRIDES = frozenset({"mesh"})
+
+
+def used_defaults(xml_path, names=None) -> set[str]:
+    """The ``<default>`` names a scene's objects reference as ``$name`` (the ones ``-D`` can change); ``names``:
+    the scene's defaults when already read."""
+    import re
+
+    text = Path(xml_path).read_text(errors="replace")
+    names = set(read_defaults(xml_path) if names is None else names)
+    return {n for n in names if re.search(r"\$" + re.escape(n) + r"(?![A-Za-z0-9_])", text)}
+
+
+def check_overrides(xml_path, overrides) -> None:
+    """Raise :class:`SceneError` (one line) unless every ``-D`` name is one the scene's objects use.
+
+    A ``<default>`` no object references (``range_m``, ``focal_length_m``, ``elevation_deg``, ``band``, ...)
+    records the geometry the file was *built* for: changing it would relabel the render without moving its
+    camera (Mitsuba then fails with "Found unused parameters"), so it is refused, saying how to get that
+    geometry: a new scene file from :func:`write_scene_files` (``mitsuba-ir sweep`` does this per task)."""
+    known = read_defaults(xml_path)
+    used = used_defaults(xml_path, known) | OWN_OVERRIDES
+    names = set(overrides or {})
+    name = Path(xml_path).name
+    unknown = sorted(names - set(known) - OWN_OVERRIDES)
+    if unknown:
+        raise SceneError(f"-D {', '.join(unknown)}: not a default of {name}; -D accepts: {', '.join(sorted(used))}")
+    fixed = sorted(names - used)
+    if fixed:
+        raise SceneError(
+            f"-D {', '.join(fixed)}: {name} was built for {', '.join(f'{k}={known[k]}' for k in fixed)} and no object "
+            f"in it uses {'them' if len(fixed) > 1 else 'it'}; for another geometry write a new scene file "
+            f"(mitsuba_ir.scene.builder.write_scene_files(folder, DetecConfig(scenario=Scenario(...))), or sweep it with "
+            f"`mitsuba-ir sweep`); -D accepts: {', '.join(sorted(used))}")
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """What a render needs to know about a scene beyond Mitsuba's objects (SI)."""
+
+    band: str
+    lo_m: float
+    hi_m: float
+    film_size: int
+    fpa_pixels: int
+    oversampling: float  # render pixels per FPA pixel (film_size / fpa_pixels; < 1 only for quick tests)
+    range_m: float
+    focal_length_m: float
+    pixel_pitch_m: float
+    spp: int
+    atmosphere: str
+    atmosphere_tag: str  # file tag when ``atmosphere`` is a directory of CSV tables
+    max_depth: int
+    named_points: dict = None  # {"hotspot_center"|"body_point": (x, y, z) [m]} (see mitsuba_ir.camera.pixels)
+    body_meaning: str = ""
+
+
+def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
+    """Read the render metadata of a scene (defaults merged with ``-D`` overrides)."""
+    d = {**read_defaults(xml_path), **(overrides or {})}
+
+    def num(k, cast=float):
+        if k not in d:
+            raise SceneError(f"{xml_path}: scene has no <default name=\"{k}\"> (needed for rendering)")
+        try:
+            return cast(float(d[k])) if cast is int else cast(d[k])
+        except ValueError:
+            raise SceneError(f"{k}={d[k]!r} is not a number") from None
+
+    fs, fp = num("film_size", int), num("fpa_pixels", int)
+    if fs > MAX_FILM_SIZE:
+        raise SceneError(f"film_size {fs} exceeds {MAX_FILM_SIZE} render pixels a side "
+                         f"({fs}^2 x 8 B per bin would not fit in memory)")
+    if fs <= 0 or fp <= 0 or (fs % fp and fp % fs):
+        raise SceneError(f"film_size ({fs}) must be a multiple or a divisor of fpa_pixels ({fp})")
+    lo, hi = num("band_lo_nm") * 1e-9, num("band_hi_nm") * 1e-9
+    if not 0 < lo < hi:
+        raise SceneError(f"need 0 < band_lo_nm < band_hi_nm, got {lo * 1e9:g}, {hi * 1e9:g}")
+    spp = num("spp", int)
+    if spp < 1:
+        raise SceneError(f"spp must be >= 1, got {spp}")
+    points = {}
+    for key in ("hotspot_center", "body_point"):
+        if key in d:
+            try:
+                p = tuple(float(v) for v in d[key].replace(",", " ").split())
+            except ValueError:
+                p = ()
+            if len(p) != 3 or not all(math.isfinite(v) for v in p):
+                raise SceneError(f"{key}={d[key]!r} is not a point x,y,z in metres")
+            points[key] = p
+    return SceneInfo(band=d.get("band", "custom"), lo_m=lo, hi_m=hi, film_size=fs, fpa_pixels=fp,
+                     oversampling=fs / fp, range_m=num("range_m"), focal_length_m=num("focal_length_m"),
+                     pixel_pitch_m=num("pixel_pitch_m"), spp=spp, atmosphere=d.get("atmosphere", "maritime23"),
+                     atmosphere_tag=d.get("atmosphere_tag", ""), max_depth=int(float(d.get("max_depth", 3))),
+                     named_points=points, body_meaning=str(d.get("body_meaning", "")))
