@@ -65,8 +65,8 @@ def _flat(d, prefix=""):
     for k, v in d.items():
         if isinstance(v, dict):
             flat.update(_flat(v, f"{prefix}{k}."))
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            flat[f"{prefix}{k}"] = v
+        elif isinstance(v, (int, float)) and not isinstance(v, bool) and "second" not in f"{prefix}{k}":
+            flat[f"{prefix}{k}"] = v  # (wall times excluded: they differ run to run)
     return flat
 
 

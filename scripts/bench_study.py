@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.render.core import render_scene
-from mitsuba_ir.analysis.study import run_study
+from mitsuba_ir.report.study import run_study
 
 
 def cpu_s() -> float:

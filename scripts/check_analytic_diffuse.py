@@ -21,7 +21,7 @@ from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.analysis.forward import TargetGeometry, crop_of
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene, scene_atmosphere
-from mitsuba_ir.scene.builder import _sky_profiles, scene_info
+from mitsuba_ir.scene.builder import sky_profiles, scene_info
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
@@ -43,7 +43,7 @@ def main():
         atm = scene_atmosphere(info)
         t0 = time.process_time()
         g = TargetGeometry.from_image(img, n_sub=4)
-        zen, lam_nm, rows = _sky_profiles(atm, info.lo_m, info.hi_m)
+        zen, lam_nm, rows = sky_profiles(atm, info.lo_m, info.hi_m)
         thetas = np.linspace(0.0, 180.0, 361)
         E = np.stack([irradiance(zen, np.asarray(rows), t) for t in thetas])  # (n_theta, n_lambda) per nm
         B = Bins(info.lo_m, info.hi_m, a.bins)

@@ -23,7 +23,7 @@ def pytest_report_header(config):
 # --- render-heavy tests in child processes ------------------------------------------------------
 # A test marked ``@pytest.mark.isolated`` runs in its own ``python -m pytest <nodeid>`` child: a
 # crash of Dr.Jit's JIT code (a SIGSEGV kills the whole interpreter) fails that one test by name,
-# with the child's stderr, and the run goes on to its summary line (issue 18).  The child sees
+# with the child's stderr, and the run goes on to its summary line.  The child sees
 # MITSUBA_IR_TEST_CHILD=1 and runs the test normally.
 _CHILD_ENV = "MITSUBA_IR_TEST_CHILD"
 

@@ -1,4 +1,4 @@
-"""Issue 11: the thesis-method baseline against the renderer, the Pareto front, and `mitsuba-ir bench --quick`."""
+"""The thesis-method baseline against the renderer, the Pareto front, and `mitsuba-ir bench --quick`."""
 import csv
 import dataclasses
 import subprocess
@@ -41,8 +41,8 @@ def test_thesis_baseline_agrees_with_the_render_and_frames_the_same_pixels(mi_sp
     from mitsuba_ir.analysis.baseline import thesis_radiance
     from mitsuba_ir.camera.pipeline import fpa_sum
     from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.shipped import resolve
 
     r = render_scene(resolve("detec_mwir"), None, {"film_size": 512}, spp=64, bins=4, seed=3).image
@@ -90,7 +90,7 @@ def test_bench_quick_runs_and_writes_its_files(tmp_path):
 
 @pytest.mark.slow
 def test_the_shipped_mesh_is_fine_enough_at_the_hot_spot_and_256_facets_are_not(mi_spectral, tmp_path):
-    """The cause of issue 11's hot-spot error floor: the facets lie inside the circle, so the hits move along the
+    """The cause of the former hot-spot error floor: the facets lie inside the circle, so the hits move along the
     inclined line of sight and the spot's steep gradient turns that into signal. Emission of the traced mesh (the
     render's own hits, 8 x 8 rays per render pixel) against the analytic cylinder at the same ray positions, summed
     over the 5 x 5 FPA pixels round the hot spot: the shipped 2048-facet mesh within 2e-5 (measured 5.6e-6 at
@@ -98,12 +98,12 @@ def test_the_shipped_mesh_is_fine_enough_at_the_hot_spot_and_256_facets_are_not(
     import math
 
     from mitsuba_ir.analysis.baseline import thesis_radiance
-    from mitsuba_ir.camera.pipeline import fpa_sum
     from mitsuba_ir.analysis.forward import TargetGeometry
-    from mitsuba_ir.scene.geometry import cylinder, write_ply
+    from mitsuba_ir.camera.pipeline import fpa_sum
     from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.config.scenario import DEFAULT as sc
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.geometry import cylinder, write_ply
     from mitsuba_ir.scene.shipped import resolve
 
     r = render_scene(resolve("detec_mwir"), None, {"film_size": 512}, spp=1, bins=2).image

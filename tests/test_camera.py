@@ -1,4 +1,4 @@
-"""Issue 5: MTFs, FFT op gradients, QE, noise terms against hand values, FPA pipeline properties."""
+"""The camera: MTFs, FFT op gradients, QE, noise terms against hand values, FPA pipeline properties."""
 import math
 
 import numpy as np
@@ -139,7 +139,7 @@ def test_bad_detector_names_the_problem():
 # --------------------------------------------------------------------------- noise, hand values
 def test_noise_terms_against_hand_calculations():
     area = (25e-6) ** 2
-    # Johnson, HgCdTe (issue text: 2077 e- at 0.125 ms, 5875 e- at 1 ms)
+    # Johnson, HgCdTe (hand values: 2077 e- at 0.125 ms, 5875 e- at 1 ms)
     assert N.johnson_noise(77, 0.125e-3, 1.5e-3, area) == pytest.approx(2077, abs=1)
     assert N.johnson_noise(77, 1e-3, 1.5e-3, area) == pytest.approx(5875, abs=1)
     # InSb Johnson: sqrt(2 k 77 1e-3 / (q^2 1e3/area)) = 7.19

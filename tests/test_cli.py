@@ -1,9 +1,10 @@
-"""CLI conventions (issue 13): shipped scenes by name, `scenes` list/copy, -D names checked first."""
+"""CLI conventions: shipped scenes by name, `scenes` list/copy, -D names checked first."""
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,7 +43,7 @@ def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
     assert "peak_temperature" in lines[0] and not (tmp_path / "n.exr").exists()
     assert "render" not in p.stdout  # refused before the progress bar starts
     # a default no object uses (the geometry the file was built for) is refused, saying how to change it, and
-    # the list offers only names that work (issue 18: range_m passed the check, then Mitsuba's last line
+    # the list offers only names that work (range_m once passed the check, then Mitsuba's last line
     # "$range_m=25000" was the whole message)
     for name in ("range_m", "fpa_pixels", "elevation_deg", "focal_length_m"):
         p = _run("render", "detec_mwir", "-o", tmp_path / "n.exr", "-D", f"{name}=25000")

@@ -1,4 +1,4 @@
-"""Retrieval that works (issue 12): the forward model against the render and the camera, the parametric and
+"""Retrieval that works: the forward model against the render and the camera, the parametric and
 non-parametric estimators against the truth and the Cramer-Rao bound, the Jacobian against finite differences,
 and `mitsuba-ir retrieve --method parametric|inverse` end to end.  Reduced scenario: film 512^2 (oversampling 2),
 4 bins, 4 spp, the default DETEC geometry and materials, 0.125 ms frames."""
@@ -298,7 +298,7 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "f" / "summary.json").read_text())
     assert abs(s["peak_temperature_k"] - 800.0) < 2.0 and s["noise"] == "given frames"
-    # header values the retrieval relies on are read while the file is open and must agree (issue 18: a 1 ms
+    # header values the retrieval relies on are read while the file is open and must agree (a 1 ms
     # frame retrieved at the default 0.125 ms gave 882.5 K, eps 1.000 for a true 800 K, exit 0)
     p = run("-q", "camera", d / "mwir.exr", "--integration-time", 1e-3, "-o", tmp_path / "cam_mwir_1ms.exr")
     assert p.returncode == 0, p.stderr  # (default detector of an MWIR render: insb)

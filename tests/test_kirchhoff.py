@@ -9,9 +9,9 @@ import math
 
 import numpy as np
 import pytest
+from _kirchhoff import emitted_over_planck, plugin_reflectance, sample_albedo, surface
 
 from mitsuba_ir.physics import sandford_robertson as S
-from _kirchhoff import emitted_over_planck, plugin_reflectance, sample_albedo, surface
 
 xp = S.NP
 # (b, e) over the parameter box: smooth metal, the thesis' bare aluminium, broad lobes
@@ -201,7 +201,7 @@ def test_isothermal_enclosure_render(mi_spectral, b, e, cutoff):
     (+1e-3) of 1.  The non-reciprocal lobe gave rim/centre 1.27/0.90 at e = 1."""
     mi = mi_spectral
     env = {"type": "blackbody", "temperature": 300.0, "wavelength_min": 9000.0, "wavelength_max": 11000.0}
-    for mean, se, pix in _ratio_rings(mi, _sr(b, e, cutoff), env, 300.0):
+    for mean, se, _pix in _ratio_rings(mi, _sr(b, e, cutoff), env, 300.0):
         assert abs(mean - 1.0) <= 3 * se + 1e-3, (mean, se)
 
 
@@ -212,5 +212,5 @@ def test_white_furnace_render(mi_spectral, b, e):
     """eps = 0, no cutoff: the surface reflects everything, L = 1 under a uniform sky of 1."""
     mi = mi_spectral
     d = _sr(b, e, False, eps_frac=0.0, rho_frac=0.4)
-    for mean, se, pix in _ratio_rings(mi, d, {"type": "uniform", "value": 1.0}, 0.0):
+    for mean, se, _pix in _ratio_rings(mi, d, {"type": "uniform", "value": 1.0}, 0.0):
         assert abs(mean - 1.0) <= 3 * se + 1e-3, (mean, se)

@@ -2,10 +2,9 @@
 apparent temperatures, and the estimator on a rendered scene."""
 import numpy as np
 import pytest
+from _images import uniform_image as _uniform
 
 from mitsuba_ir.analysis import retrieval as RT
-
-from _images import uniform_image as _uniform
 
 
 def test_forward_model_is_the_cameras_signal(mi_spectral):

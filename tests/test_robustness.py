@@ -1,4 +1,4 @@
-"""Inputs that fail loudly and runs that lose nothing (parts of issue 10, sections 2-3): NaN/inf policy,
+"""Inputs that fail loudly and runs that lose nothing: NaN/inf policy,
 atomic outputs, outputs that are inputs, unwritable outputs, Ctrl-C."""
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_planck_and_band_radiance_propagate_nan_and_reject_infinite_temperature(
     assert math.isnan(planck(4e-6, float("nan")))
     assert math.isnan(planck(float("nan"), 300.0))
     out = band_radiance(np.array([300.0, np.nan]), 3.4e-6, 4.2e-6)
-    assert math.isnan(out[1]) and out[0] == pytest.approx(0.42459272, rel=1e-8)  # published value, issue 2
+    assert math.isnan(out[1]) and out[0] == pytest.approx(0.42459272, rel=1e-8)  # published value
     assert math.isnan(band_radiance(300.0, float("nan"), 4.2e-6))
     assert planck(float("inf"), 300.0) == 0.0  # the long-wavelength limit, not 0/0
     for f in (lambda: planck(4e-6, float("inf")), lambda: band_radiance(float("inf"), 3e-6, 4e-6)):

@@ -1,5 +1,4 @@
-"""Issue 18: a render path that cannot crash, Ctrl-C from the first second, outputs that honour the umask."""
-import math
+"""A render path that cannot crash, Ctrl-C from the first second, outputs that honour the umask."""
 import os
 import signal
 import subprocess
@@ -9,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +68,7 @@ def test_sr_bsdf_with_nan_directions_returns_zero_without_crashing(mi_spectral):
     si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
     si.n = mi.Vector3f(0, 0, 1)
     ctx = mi.BSDFContext()
-    for k in range(6):
+    for _k in range(6):
         si.wi = mi.Vector3f(np.where(np.arange(n) % 2 == 0, nan, 0.0), 0.0 * one, np.where(np.arange(n) % 2 == 0, nan, 1.0))
         wo = mi.Vector3f(nan, nan, nan)
         v = np.array(bsdf.eval(ctx, si, wo)[0])

@@ -252,7 +252,6 @@ def test_plugin_albedo_is_one_minus_directional_emissivity(mi_spectral, theta_i)
 def test_plugin_chi2(mi_spectral, e, theta_i, tmp_path, monkeypatch):
     """sample()/pdf() agreement.  For e = 0.05 the harness needs res 301 x ires 8 to resolve
     the lobe; built-in roughconductor (GGX, alpha 0.05) fails at the default 101 x 4 too."""
-    mi = mi_spectral
     monkeypatch.chdir(tmp_path)  # a failing run writes chi2_data.py into the working directory
     from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
 

@@ -1,4 +1,4 @@
-"""Issue 4: geometry, atmosphere, spectral EXR, analytic forms, and render regressions against them."""
+"""Geometry, atmosphere, spectral EXR, analytic forms, and render regressions against them."""
 import math
 import subprocess
 import sys
@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mitsuba_ir.io.spectral_exr import SpectralImage, channel_name, parse_channel, read
 from mitsuba_ir.physics import analytic as an
 from mitsuba_ir.physics import atmosphere as am
-from mitsuba_ir.scene import geometry as geo
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.scene import geometry as geo
 from mitsuba_ir.scene.builder import DetecConfig, build_xml, scene_info
-from mitsuba_ir.io.spectral_exr import SpectralImage, channel_name, parse_channel, read
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -382,9 +382,9 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(tmp_path, mi
     """Fichet et al. 2021: emissiveUnits is the layout's string; our per-nm statement is separate; numbers are
     numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header."""
     mi = mi_spectral
+    from mitsuba_ir.io.spectral_exr import read
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.shipped import path
-    from mitsuba_ir.io.spectral_exr import read
 
     out = tmp_path / "h.exr"
     render_scene(path("detec_mwir.xml"), out, {"film_size": 256}, spp=1, bins=3)

@@ -129,7 +129,7 @@ def test_make_test_fast_has_a_budget_that_the_readme_states_and_pytest_enforces(
     budget = float(re.search(r"--budget-s[ =](\d+(?:\.\d+)?)", recipe).group(1))
     assert budget <= 90
     readme = (root / "README.md").read_text()
-    assert f"make test-fast" in readme and re.search(rf"test-fast[^\n]*\n?[^\n]*{budget:g} s", readme)
+    assert "make test-fast" in readme and re.search(rf"test-fast[^\n]*\n?[^\n]*{budget:g} s", readme)
     (tmp_path / "conftest.py").write_text((root / "tests" / "conftest.py").read_text())
     (tmp_path / "test_t.py").write_text("import time\ndef test_sleeps():\n    time.sleep(1.5)\n")
     run = lambda b: subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",  # noqa: E731

@@ -1,4 +1,4 @@
-"""The SNR study (issue 9): named pixels, linear reuse vs brute force, thesis regression, Table 4.15,
+"""The SNR study: named pixels, linear reuse vs brute force, thesis regression, Table 4.15,
 the report in a browser.  Reduced resolution (film 512 = oversampling 2, few spp and bins) for CI."""
 from __future__ import annotations
 
@@ -143,7 +143,7 @@ def test_thesis_mode_insb_hot_spot_blackbody_cell_matches_table_4_3(study):
     res = study.evaluate(ThesisSwitches.all())
     snr = res.table("mwir", 1e-3, "hot spot")[0, 0]
     assert snr == pytest.approx(3557, rel=0.05)
-    # and default mode is well below: the foreshortened 3-D spot (issue 9's breakdown: ~0.75)
+    # and default mode is well below: the foreshortened 3-D spot (the study's breakdown: ~0.75)
     d = study.evaluate(ThesisSwitches()).table("mwir", 1e-3, "hot spot")[0, 0]
     assert 0.6 < d / 3557 < 0.85
 
@@ -155,8 +155,9 @@ def test_tau_atm_switch_scales_target_signal_exactly(study):
     a = study.evaluate(ThesisSwitches(), configs=[(0.0, 0.0)])
     b = study.evaluate(ThesisSwitches(thesis_tau_atm=True), configs=[(0.0, 0.0)])
     # background pixel: path radiance only, unchanged; hot spot target part scales by 0.64 / 0.618
-    get = lambda r, p, band: next(x["signal_e"] for x in r.rows if x["pixel"] == p and x["band"] == band
-                                  and x["integration_time_s"] == 1e-3)
+    def get(r, p, band):
+        return next(x["signal_e"] for x in r.rows if x["pixel"] == p and x["band"] == band
+                                      and x["integration_time_s"] == 1e-3)
     # (the background pixel also holds the target's diffraction tails, so it moves a little)
     assert get(b, "background", "mwir") == pytest.approx(get(a, "background", "mwir"), rel=5e-3)
     m = DEFAULT.bands["mwir"]
@@ -167,9 +168,9 @@ def test_tau_atm_switch_scales_target_signal_exactly(study):
 
 
 def test_table_4_15_noise_terms_with_table_4_1_cutoffs():
+    from mitsuba_ir.analysis.study import thesis_data
     from mitsuba_ir.camera.detectors import detector
     from mitsuba_ir.camera.noise import noise_terms
-    from mitsuba_ir.analysis.study import thesis_data
 
     th = thesis_data()["tables"]["4.15"]["noise_e"]
     for det in ("insb", "hgcdte"):
@@ -218,7 +219,7 @@ def test_thesis_tables_are_transcribed_consistently():
 # --------------------------------------------------------------------------- outputs and the report
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory):
-    from mitsuba_ir.analysis.study import run_study
+    from mitsuba_ir.report.study import run_study
 
     out = tmp_path_factory.mktemp("study_out")
     summary = run_study(out, thesis=True, spp=4, bins=2, film_size=FILM)
@@ -298,8 +299,7 @@ def test_report_loads_in_headless_chromium(study_dir, tmp_path):
 
 def test_radial_mtf_table_matches_the_closed_forms_on_the_2d_grid():
     from mitsuba_ir.camera.fftconv import rfft_frequencies
-    from mitsuba_ir.camera.pipeline import system_mtf
-    from mitsuba_ir.camera.pipeline import radial_mtf_stack
+    from mitsuba_ir.camera.pipeline import radial_mtf_stack, system_mtf
 
     opt = DEFAULT.optics()
     fx, fy = rfft_frequencies((512, 512), 25e-6 / 4)
@@ -314,9 +314,9 @@ def test_radial_mtf_table_matches_the_closed_forms_on_the_2d_grid():
 def test_flat_plane_closed_form_reflection_matches_its_mitsuba_render(tmp_path):
     """The study's closed-form reflection layers of the flat plane against Mitsuba's own reflection
     passes of the same scene (64 spp): mean over the fully covered pixels, every bin."""
+    from mitsuba_ir.analysis.study import flat_reflection_units
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import write_flat_scene
-    from mitsuba_ir.analysis.study import flat_reflection_units
 
     for band in ("mwir", "lwir"):
         xml = write_flat_scene(tmp_path / band, band)

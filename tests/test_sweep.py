@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-xr = pytest.importorskip("xarray")
 from mitsuba_ir.analysis import sweep as S
+
+xr = pytest.importorskip("xarray")
 
 SPEC = {"grid": {"target_distance_m": [12000.0, 20000.0], "peak_temperature_k": [800.0]},
         "bands": ["mwir"], "integration_times_s": [1e-3], "render": {"spp": 1, "bins": 1, "oversampling": 1}}

@@ -1,7 +1,6 @@
-"""Issue 24: tests with teeth for the crop camera's saturation, the retrieval's cases, the sweep's cache and seeds,
+"""Planted-fault checks for the crop camera's saturation, the retrieval's cases, the sweep's cache and seeds,
 and output safety -- each catches one fault that once passed the whole suite (docs/mutation.md)."""
 import dataclasses
-import json
 import os
 import subprocess
 import sys

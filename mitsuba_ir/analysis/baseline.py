@@ -1,4 +1,4 @@
-"""The thesis' own method in NumPy, for comparison only (issue 11's baseline; not used by the pipeline).
+"""The thesis' own method in NumPy, for comparison only (the benchmark's baseline; not used by the pipeline).
 
 Orth (2007) computes the target's radiance in closed form on a grid and blurs it with FFT MTFs (sections 3.2-3.4).
 This module does that for the default DETEC scene with the same physics as the renders, so that the two routes
@@ -30,10 +30,10 @@ from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
 
 
 def _frame(sc: Scenario, film_size: int):
-    from mitsuba_ir.scene.builder import _lookat_basis, _observer_dir, camera_target
+    from mitsuba_ir.scene.builder import camera_target, lookat_basis, observer_dir
 
-    d_obs = _observer_dir(sc.elevation_deg)
-    left, up = _lookat_basis(d_obs)
+    d_obs = observer_dir(sc.elevation_deg)
+    left, up = lookat_basis(d_obs)
     half = 0.5 * sc.fpa_pixels * sc.pixel_footprint_m  # half the field [m] (the scene's orthographic scale)
     return -d_obs, left, up, camera_target(sc), half
 
@@ -96,12 +96,12 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
     ``n_sub``: stratified rays per render pixel and axis, or (rows, columns) (1: the thesis' one sample per grid
     point; the limbs of the vertical missile are vertical, so columns need many more than rows);
     ``window``: (x0, y0, w, h) render pixels to trace (the rest is sky), default the whole film."""
+    from mitsuba_ir.io.spectral_exr import SpectralImage
     from mitsuba_ir.physics import atmosphere as atm_mod
     from mitsuba_ir.physics import sandford_robertson as sr
     from mitsuba_ir.physics.analytic import irradiance
     from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.scene.builder import _sky_profiles
-    from mitsuba_ir.io.spectral_exr import SpectralImage
+    from mitsuba_ir.scene.builder import sky_profiles
 
     if b != 0.0:
         raise ValueError(f"the baseline's diffuse closed form needs b = 0, got b = {b}")
@@ -109,7 +109,7 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
     atm = atm_mod.default(aerosol)
     B = Bins(bd.lo_m, bd.hi_m, bins)
     fine, q = B.quadrature(atm.transmittance(B.grid_m))  # (K, nf): tau inside the bins, as the films
-    z_prof, lam_nm, rows = _sky_profiles(atm, bd.lo_m, bd.hi_m)
+    z_prof, lam_nm, rows = sky_profiles(atm, bd.lo_m, bd.hi_m)
     # the sky's zenith profiles weighted into the bins once (everything below is linear in them): (n_zenith, K)
     sky_q = np.stack([q @ np.interp(fine * 1e9, lam_nm, r) for r in rows])
     lp_t = B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "target")))
@@ -209,10 +209,10 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
     import scipy.fft as sfft
     from scipy import constants as C
 
-    from mitsuba_ir.physics.analytic import image_distance
     from mitsuba_ir.camera.detectors import detector as make_detector
     from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
     from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
+    from mitsuba_ir.physics.analytic import image_distance
 
     a = image.attrs
     opt = sc.optics()

@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-
 from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+
 CLASSES = ("hot spot", "body", "background")
 TAU_S = 1e-3
 
@@ -54,7 +54,7 @@ class Config:
 #: the defaults the commands use (render: closed-form diffuse where it holds, no pilot allocation, the multi-jittered
 #: sampler at 9 spp (3 x 3 strata); camera: crop path), chosen from this bench's front (docs/benchmarks.md)
 DEFAULT_CONFIG = Config(spp=9, bins=16, film=1024, allocate=False, closed_form=True)
-#: the route before issue 11 (scene default 64 spp, every pass rendered uniformly, independent sampler)
+#: the earlier default route (scene default 64 spp, every pass rendered uniformly, independent sampler)
 BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False, sampler="independent")
 
 
@@ -150,8 +150,8 @@ def run_baseline(band: str, bins: int, film: int):
 
 def run_route(band: str, cfg: Config, seed: int = 0):
     """(signal [e-], CPU render, CPU camera, render result) of the Mitsuba route for one configuration."""
-    from mitsuba_ir.render import core as render_mod
     from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.render import core as render_mod
     from mitsuba_ir.scene.shipped import resolve
 
     xml = resolve(f"detec_{band}")

@@ -44,8 +44,8 @@ class BandPlanck:
     wavelength [m], or None (plain bin means)."""
 
     def __init__(self, lo_m: float, hi_m: float, k: int, tau=None, n_table: int = 20000):
-        from mitsuba_ir.physics.radiometry import planck
         from mitsuba_ir.physics.bins import Bins
+        from mitsuba_ir.physics.radiometry import planck
 
         b = Bins(float(lo_m), float(hi_m), int(k))
         fine, q = b.quadrature(tau(b.grid_m) if tau is not None else None)  # (K, n_fine), the render's film weights
@@ -130,7 +130,7 @@ class TargetGeometry:
         return self.pixel_mean(np.ones(len(self.pixel)))
 
     @classmethod
-    def from_image(cls, image, scene_xml=None, n_sub: int = 2, defines: dict | None = None) -> "TargetGeometry":
+    def from_image(cls, image, scene_xml=None, n_sub: int = 2, defines: dict | None = None) -> TargetGeometry:
         """Trace the sub-pixel rays of the scene that made ``image`` (a :class:`SpectralImage` from
         ``mitsuba-ir render``).  ``scene_xml``: its XML (default: the shipped scene the header names, with the
         image's film size); ``defines``: the -D values of the render (default: those its header records,
@@ -138,6 +138,7 @@ class TargetGeometry:
         positions."""
         from mitsuba_ir.kernel.inspect import trace_crop
         from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+        from mitsuba_ir.kernel.runtime import dr as _drjit
         from mitsuba_ir.kernel.runtime import mi as _mi
         from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
         from mitsuba_ir.render.core import recorded_defines, scene_atmosphere
@@ -165,8 +166,7 @@ class TargetGeometry:
             raise ValueError("the render saw no target (mitsubaIR.crop is empty)")
         mi = _mi()
         mi.set_variant(a.get("mitsubaIR.variant") if a.get("mitsubaIR.variant") in mi.variants() else default_variant())
-        import drjit as dr
-
+        dr = _drjit()
         scene = attach_scene(mi.load_file(str(scene_xml), parallel=False, **ov))
         info = scene_info(scene_xml, ov)
         sensor = scene.sensors()[0]
@@ -220,11 +220,12 @@ class CameraOperator:
                  alignment: str = "edge_center"):
         from scipy import constants as C
 
-        from mitsuba_ir.physics.analytic import image_distance
-        from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+        from mitsuba_ir.camera.detectors import Detector
+        from mitsuba_ir.camera.detectors import detector as make_detector
         from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
         from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
         from mitsuba_ir.config.scenario import DEFAULT
+        from mitsuba_ir.physics.analytic import image_distance
 
         sc = scenario or DEFAULT
         self.det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
@@ -310,9 +311,9 @@ class CameraOperator:
     def dr_apply(self, delta_l):
         """:meth:`__call__` on a Dr.Jit tensor (K, h, w), differentiable (adjoint in the backward pass):
         the camera stage of an end-to-end gradient (render -> camera -> misfit)."""
-        import drjit as dr
+        from mitsuba_ir.kernel.runtime import dr as _drjit
 
-        return dr.custom(_op_class(), delta_l, self)
+        return _drjit().custom(_op_class(), delta_l, self)
 
     def per_bin(self, delta_l) -> np.ndarray:
         """(K, *shape) the contribution of each bin (no sum over bins)."""
@@ -334,7 +335,9 @@ class CameraOperator:
 
 
 def _make_op_class():
-    import drjit as dr
+    from mitsuba_ir.kernel.runtime import dr as _drjit
+
+    dr = _drjit()
 
     class OperatorOp(dr.CustomOp):
         def eval(self, x, op):

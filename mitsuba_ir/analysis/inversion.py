@@ -1,4 +1,4 @@
-"""Hot-spot temperature retrieval with the optics in the forward model (issue 12): estimators that work where the
+"""Hot-spot temperature retrieval with the optics in the forward model: estimators that work where the
 thesis' per-pixel least squares fails (section 4.3).
 
 The data are the two camera frames (MWIR InSb, LWIR HgCdTe) of one scene; the model of FPA pixel q in band b is
@@ -79,7 +79,7 @@ class TwoBandProblem:
     def from_images(cls, mwir_image, lwir_image, integration_time_s: float = 1.25e-4, seed: int = 0,
                     noisy: bool = True, scenario=None, n_sub: int = 2, margin: int = 8, defines=None,
                     frames=None, tau_scale: float = 1.0, path_scale: float = 1.0,
-                    scene_xmls=None) -> "TwoBandProblem":
+                    scene_xmls=None) -> TwoBandProblem:
         """Simulate the two cameras on the renders (seeded noisy frames, as ``mitsuba-ir retrieve``; or the
         noise-free signal; or given ``frames`` (MWIR, LWIR) in electrons on the full FPA) and set up the model.
         ``tau_scale``, ``path_scale``: the estimator's atmosphere wrong by these factors (the observer-to-target
@@ -117,7 +117,7 @@ class TwoBandProblem:
         return cls(out, eps0, float(integration_time_s), int(seed), bool(noisy or frames is not None),
                    {"n_sub": n_sub, "margin": margin})
 
-    def redraw(self, seed: int, scenario=None) -> "TwoBandProblem":
+    def redraw(self, seed: int, scenario=None) -> TwoBandProblem:
         """The same problem with new seeded noisy frames (geometry and operators reused)."""
         import copy
 
@@ -559,17 +559,18 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
     parameters (AD_PARAMS; kelvin, metres) -- the end-to-end chain temperature -> render -> camera -> misfit.
     ``values`` override the scene's parameters; eps stays the scene's.  Returns (misfit, {name: d misfit / d name}).
     Monte Carlo: seeded, so finite differences with the same seed see the same samples."""
-    import drjit as dr
-
-    from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.kernel.sensors import (make_sensor as _make_sensor, sensor_transform as _sensor_transform, sampler_spp)
-    from mitsuba_ir.kernel.runtime import attach_scene
+    from mitsuba_ir.kernel.runtime import attach_scene, jit_backend
     from mitsuba_ir.kernel.runtime import mi as _mi
+    from mitsuba_ir.kernel.sensors import make_sensor as _make_sensor
+    from mitsuba_ir.kernel.sensors import sampler_spp
+    from mitsuba_ir.kernel.sensors import sensor_transform as _sensor_transform
+    from mitsuba_ir.physics.bins import Bins
     from mitsuba_ir.render.core import recorded_defines, scene_atmosphere
     from mitsuba_ir.scene.builder import scene_info
     from mitsuba_ir.scene.shipped import HERE
 
     mi = _mi()
+    dr, m = jit_backend()
 
     total, grads = 0.0, dict.fromkeys(AD_PARAMS, 0.0)
     for bi, b in enumerate(problem.bands):
@@ -602,8 +603,6 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
             img = mi.render(scene, params, sensor=sen, integrator=integ, spp=sampler_spp(spp),
                             seed=seed + 101 * k + 7 * bi)
             imgs.append(dr.ravel(img) / float(bins.width_m * 1e9))
-        import drjit.llvm.ad as m
-
         cube = m.TensorXf(dr.concat(imgs), shape=(K, crop[3], crop[2]))
         S = b.op.dr_apply(cube)
         eps0 = problem.eps0
@@ -810,8 +809,8 @@ def write(res: dict, out_dir) -> list:
     import matplotlib.pyplot as plt
     import OpenEXR
 
-    from mitsuba_ir.io.files import atomic_output, require_finite, write_text
     from mitsuba_ir.analysis.retrieval import save_profile_figure
+    from mitsuba_ir.io.files import atomic_output, require_finite, write_text
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -50,12 +50,13 @@ class BandModel:
     tau_s: float
 
     @classmethod
-    def from_image(cls, image, detector, tau_s: float, scenario=None) -> "BandModel":
+    def from_image(cls, image, detector, tau_s: float, scenario=None) -> BandModel:
         """The weights for a rendered spectral EXR (:class:`mitsuba_ir.io.spectral_exr.SpectralImage`) and a
         detector name or :class:`~mitsuba_ir.camera.detectors.Detector`, as the camera would apply them."""
-        from mitsuba_ir.physics.analytic import image_distance
-        from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+        from mitsuba_ir.camera.detectors import Detector
+        from mitsuba_ir.camera.detectors import detector as make_detector
         from mitsuba_ir.config.scenario import DEFAULT
+        from mitsuba_ir.physics.analytic import image_distance
 
         sc = scenario or DEFAULT
         det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,

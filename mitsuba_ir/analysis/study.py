@@ -141,10 +141,10 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
     """Render (or reuse from ``workdir``) one band's scene: the cylinder at BASE_RHO; the flat plane
     at eps = 1 (emission and coverage passes only), its reflection layers in closed form
     (:func:`flat_reflection_units`)."""
+    from mitsuba_ir.io.spectral_exr import read
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import write_flat_scene
     from mitsuba_ir.scene.shipped import path as scene_path
-    from mitsuba_ir.io.spectral_exr import read
 
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -251,9 +251,9 @@ class Study:
 
     def rates(self, band, geometry, pixel_mtf) -> dict:
         """Per-component, per-bin FPA photon rates (cached; both pixel-MTF variants at once)."""
-        from mitsuba_ir.physics.analytic import image_distance
         from mitsuba_ir.camera import mtf as M
         from mitsuba_ir.camera.fftconv import rfft_frequencies
+        from mitsuba_ir.physics.analytic import image_distance
 
         key = (band, geometry)
         if key not in self._rates:
@@ -535,9 +535,25 @@ def table_415(res: ModeResult) -> dict:
 STUDY_SPP = 64
 
 
-def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
-              progress=None, figures: bool = True, report: bool = True) -> dict:
-    """Run the study and write its outputs into ``out_dir``; returns a summary dict.
+@dataclass
+class StudyRun:
+    """What :func:`evaluate_study` computed and wrote: the study, its results per ledger mode, the main mode's name,
+    the ledger, the path-radiance diagnostic, the files written so far and the summary (JSON-ready)."""
+
+    study: Study
+    results: dict
+    main: str
+    ledger: list
+    diagnostic: dict
+    files: list
+    summary: dict
+    t0: float
+
+
+def evaluate_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
+                   progress=None) -> StudyRun:
+    """Evaluate the study and write its tables into ``out_dir`` (snr.csv, the thesis' tables, ledger.json/.csv);
+    :func:`mitsuba_ir.report.study.run_study` adds the figures, the report and summary.json.
 
     Every mode of the ledger is evaluated (they share the renders and blurs); ``thesis`` picks which
     mode's SNRs go into ``snr.csv`` and the main tables (all switches on, or none)."""
@@ -560,22 +576,11 @@ def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, b
     files.append(_atomic_csv(out / "ledger.csv", ["table", "band", "detector", "integration_time_s", "pixel", "mode", "ratio"],
                              [{**{k: r[k] for k in ("table", "band", "detector", "integration_time_s", "pixel")},
                                "mode": m, "ratio": v} for r in led for m, v in r["ratio"].items()]))
-    summary = {"mode": "thesis" if thesis else "default", "seconds": {"total": None, "renders": {
-        f"{b}_{g}": r.seconds for (b, g), r in st._renders.items()}}, "ledger": led,
-        "pixels": {b: {k: [v.row, v.col, v.meaning] for k, v in p.items()} for b, p in results_main.pixels.items()},
-        "files": [], "path_radiance_diagnostic": diag}
-    if figures or report:
-        from mitsuba_ir.report import html as rep
-
-        figs = rep.figures(st, results, main, out)
-        files += list(figs.values())
-        if report:
-            files.append(rep.write_html(out / "report.html", st, results, main, led, figs, diag))
-    summary["seconds"]["total"] = time.perf_counter() - t0
-    summary["seconds"]["evaluate"] = t_eval - t0
-    summary["files"] = [str(Path(f).name) for f in files]
-    write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
-    return summary
+    summary = {"mode": "thesis" if thesis else "default", "seconds": {"total": None, "evaluate": t_eval - t0,
+               "renders": {f"{b}_{g}": r.seconds for (b, g), r in st._renders.items()}}, "ledger": led,
+               "pixels": {b: {k: [v.row, v.col, v.meaning] for k, v in p.items()} for b, p in results_main.pixels.items()},
+               "files": [], "path_radiance_diagnostic": diag}
+    return StudyRun(st, results, main, led, diag, files, summary, t0)
 
 
 def n_steps(bins: int) -> int:

@@ -40,9 +40,10 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir import __version__
+from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
 
 PIXELS = ("hot spot", "body", "background")
-from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+
 NOISE = ("photon", "dark", "johnson", "transfer", "fat_zero", "ktc", "preamp", "total")
 
 
@@ -79,7 +80,7 @@ def load_spec(spec) -> dict:
     if not isinstance(grid, dict) or not grid:
         raise SweepError("sweep spec: 'grid' must map at least one Scenario field to a list of values")
     out_grid = {}
-    for name, vals in {**grid, **(spec.get("base") or {})}.items():
+    for name in {**grid, **(spec.get("base") or {})}:
         if name not in fields:
             raise SweepError(f"sweep spec: {name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}")
     for name, vals in grid.items():
@@ -143,13 +144,13 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
     work = Path(cache_dir) / f"{key}.work"
     try:
         if threads:
-            import drjit as dr
+            from mitsuba_ir.kernel.runtime import set_threads
 
-            dr.set_thread_count(int(threads))
+            set_threads(threads)
         from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
         from mitsuba_ir.camera.pixels import named_pixels
-        from mitsuba_ir.render.core import render_scene
         from mitsuba_ir.config.scenario import DEFAULT
+        from mitsuba_ir.render.core import render_scene
         from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
         sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in {**spec["base"], **params}.items()})

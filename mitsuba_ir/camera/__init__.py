@@ -10,7 +10,14 @@ Public pieces (SI units; see each module):
 """
 from mitsuba_ir.camera.detectors import Detector, detector
 from mitsuba_ir.camera.fftconv import apply_mtf
-from mitsuba_ir.camera.mtf import (detector_mtf, jitter_mtf, optical_mtf, optical_mtf_numerical, sampling_mtf, turbulence_mtf)
+from mitsuba_ir.camera.mtf import (
+    detector_mtf,
+    jitter_mtf,
+    optical_mtf,
+    optical_mtf_numerical,
+    sampling_mtf,
+    turbulence_mtf,
+)
 from mitsuba_ir.camera.noise import noise_terms
 from mitsuba_ir.camera.pipeline import CameraResult, Optics, fpa_signal, run_camera
 

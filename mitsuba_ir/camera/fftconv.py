@@ -15,8 +15,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sfft
 
-import drjit as dr
-
 
 def padded_size(n: int, support: int | None = None) -> int:
     """FFT length >= 2 n (or n + support), 5-smooth."""
@@ -30,24 +28,6 @@ def _apply_np(x: np.ndarray, mtf: np.ndarray, pad: tuple, crop: bool = True) -> 
     spec = sfft.rfft2(x, s=pad, axes=(1, 2), workers=-1)
     out = sfft.irfft2(spec * mtf, s=pad, axes=(1, 2), workers=-1)
     return out[:, :H, :W] if crop else out
-
-
-class _MTFOp(dr.CustomOp):
-    def eval(self, img, mtf, pad):
-        self.mtf, self.pad = mtf, pad
-        self.tensor_type = type(img)
-        return self.tensor_type(_apply_np(np.asarray(img, np.float64), mtf, pad).astype(np.float32))
-
-    def forward(self):
-        g = np.asarray(self.grad_in("img"), np.float64)
-        self.set_grad_out(self.tensor_type(_apply_np(g, self.mtf, self.pad).astype(np.float32)))
-
-    def backward(self):
-        g = np.asarray(self.grad_out(), np.float64)
-        self.set_grad_in("img", self.tensor_type(_apply_np(g, self.mtf, self.pad).astype(np.float32)))
-
-    def name(self):
-        return "ApplyMTF"
 
 
 def rfft_frequencies(pad: tuple, dx_m: float):
@@ -70,7 +50,9 @@ def apply_mtf(img, mtf_fn, dx_m: float, keep_padding: bool = False):
     mtf = np.stack([np.asarray(mtf_fn(k, fx, fy), np.float64) for k in range(K)])
     if isinstance(img, np.ndarray):
         return _apply_np(img.astype(np.float64), mtf, pad, crop=not keep_padding)
-    return dr.custom(_MTFOp, img, mtf, pad)
+    from mitsuba_ir.kernel.fft import apply_mtf_dr
+
+    return apply_mtf_dr(img, mtf, pad, _apply_np)
 
 
 #: Zero padding beyond the target's support [render pixels]: wrapped-around PSF tails come from

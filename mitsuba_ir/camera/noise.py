@@ -24,13 +24,11 @@ KB = C.k
 
 
 def _sqrt(x):
-    try:
-        import drjit as dr
+    if type(x).__module__.startswith("drjit"):  # a Dr.Jit array: the differentiable path
+        from mitsuba_ir.kernel.runtime import dr as _drjit
 
-        if dr.is_array_v(x):
-            return dr.sqrt(dr.maximum(x, 0))
-    except Exception:
-        pass
+        dr = _drjit()
+        return dr.sqrt(dr.maximum(x, 0))
     import numpy as np
 
     return np.sqrt(np.maximum(x, 0))
@@ -95,8 +93,8 @@ def dark_current_bandgaps_ev(detector, scenario=None, table_cutoffs: bool = Fals
     """(Eg(T_opr), Eg(T_amb)) [eV] for eqs. 3.40-3.41: from the material model, or with
     ``table_cutoffs`` from Table 4.1's cutoff wavelengths, Eg = h c / lambda_c (the thesis' inputs:
     InSb 5.5 um at 77 K, 7 um at 300 K; MCT 13.75 um, 7.293 um)."""
-    from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.camera.detectors import HC_EV_M
+    from mitsuba_ir.config.scenario import DEFAULT
 
     sc = scenario or DEFAULT
     if table_cutoffs:

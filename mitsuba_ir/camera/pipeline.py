@@ -28,9 +28,11 @@ import numpy as np
 from scipy import constants as C
 
 from mitsuba_ir.camera import mtf as M
-from mitsuba_ir.camera.detectors import Detector, detector as make_detector
+from mitsuba_ir.camera.detectors import Detector
+from mitsuba_ir.camera.detectors import detector as make_detector
 from mitsuba_ir.camera.fftconv import apply_mtf
 from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+from mitsuba_ir.config.optics import Optics
 
 ALIGNMENTS = ("edge_center", "det_center")
 
@@ -39,33 +41,6 @@ def _dr():
     from mitsuba_ir.kernel.runtime import jit_backend
 
     return jit_backend()
-
-
-@dataclass(frozen=True)
-class Optics:
-    """Optical system (SI).  tau_opt, tau_filter: dimensionless (scalars or callables of lambda [m])."""
-
-    aperture_m: float = 0.6
-    obscuration_m: float = 0.2
-    focal_length_m: float = 6.0
-    tau_opt: object = 1.0
-    tau_filter: object = 0.95
-    r0_m: float = 0.25
-    r0_wavelength_m: float | None = None
-    turbulence: str = "long"  # "long", "short" or "none"
-    jitter_rms_rad: float = 0.0
-
-    def transmission(self, lam_m):
-        f = lambda t: np.asarray(t(lam_m) if callable(t) else np.full_like(np.asarray(lam_m, float), t))  # noqa: E731
-        return f(self.tau_opt) * f(self.tau_filter)
-
-    @property
-    def f_number(self):
-        return self.focal_length_m / self.aperture_m
-
-    @property
-    def a_eff_m2(self):
-        return math.pi / 4 * (self.aperture_m**2 - self.obscuration_m**2)
 
 
 def system_mtf(lam_m, fx, fy, optics: Optics, pixel_m: float | None = None, thesis_pixel_mtf: bool = False):
@@ -155,8 +130,9 @@ def fpa_sum(img, oversampling: float, alignment: str = "edge_center"):
     if isinstance(img, np.ndarray):
         x = img[..., shift:shift + nh * os_, shift:shift + nw * os_]
         return x.reshape(*x.shape[:-2], nh, os_, nw, os_).sum(axis=(-3, -1))
-    import drjit as dr
+    from mitsuba_ir.kernel.runtime import dr as _drjit
 
+    dr = _drjit()
     if len(shape) != 2:
         raise ValueError(f"fpa_sum: Dr.Jit input must be 2-D (H, W), got shape {shape}")
     x = img if (shift == 0 and shape == (nh * os_, nw * os_)) else \
@@ -381,8 +357,8 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     tensor).  A detector whose response ends (cutoff wavelength hc/Eg) before the render's band begins sees
     nothing of it: ValueError naming both, unless ``allow_band_mismatch`` (a deliberate choice).
     """
-    from mitsuba_ir.physics.analytic import image_distance
     from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.physics.analytic import image_distance
 
     sc = scenario or DEFAULT
     optics = optics if optics is not None else sc.optics()

@@ -9,7 +9,6 @@ import logging
 import math
 import sys
 from pathlib import Path
-from typing import List, Optional, Tuple
 
 import typer
 from rich.console import Console
@@ -67,7 +66,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
                                      "warnings and errors still go to stderr, results to stdout"),
           verbose: bool = typer.Option(False, "--verbose", "-v", help="log each stage (= --log-level info)"),
           log_level: str = typer.Option("warning", help="debug, info, warning or error (stderr)"),
-          threads: Optional[int] = typer.Option(None, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
+          threads: int | None = typer.Option(None, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
     """mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.
 
     Results (tables, "wrote ...") go to stdout; progress, log records, warnings and errors to stderr."""
@@ -78,9 +77,9 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     if threads is not None:
         if threads < 1:
             raise CliError(f"--threads must be >= 1, got {threads}")
-        import drjit as dr
+        from mitsuba_ir.kernel.runtime import set_threads
 
-        dr.set_thread_count(int(threads))
+        set_threads(threads)
         log.info("Dr.Jit threads: %d", threads)
 
 
@@ -111,8 +110,8 @@ def _sweep_cleanup(kw):
 def radiometry_summary(scenario=None) -> list[dict]:
     """In-band blackbody radiances of the default scenario's peak and body
     temperatures in both bands, W/(m^2 sr) and photons/(s m^2 sr)."""
-    from mitsuba_ir.physics.radiometry import band_radiance
     from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.physics.radiometry import band_radiance
 
     sc = scenario or DEFAULT
     rows = []
@@ -128,7 +127,7 @@ def radiometry_summary(scenario=None) -> list[dict]:
 @app.command()
 @_cleans_up(lambda kw: (kw["out_dir"], None, None))
 def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
-         spp: Optional[int] = typer.Option(None, help="samples per pixel (default: the scenes')"),
+         spp: int | None = typer.Option(None, help="samples per pixel (default: the scenes')"),
          bins: int = typer.Option(16, help="wavelength bins per band"),
          quick: bool = typer.Option(False, help="smoke run: oversampling 2, 4 spp, 4 bins"),
          overwrite: bool = typer.Option(False, help="replace the files of an earlier demo in OUT_DIR")) -> None:
@@ -147,7 +146,9 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
 
     scen_rows = []
     t = Table(title="Default scenario (thesis Table 4.1, SI units)")
-    t.add_column("parameter"); t.add_column("value", justify="right"); t.add_column("thesis")
+    t.add_column("parameter")
+    t.add_column("value", justify="right")
+    t.add_column("thesis")
     for name, val, ref in [
         ("slant range [m]", f"{sc.slant_range_m:.1f}", "15794 (s_trg)"),
         ("elevation [deg]", f"{sc.elevation_deg:.2f}", "61.6"),
@@ -208,7 +209,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
                             "seconds": float(res.seconds["total"])})
     console.print(s)
     save_table(render_rows, out_dir / "render_summary")
-    for band, res in results.items():
+    for res in results.values():
         console.print(f"wrote {res.path}")
 
     # camera stage: SNR maps of both bands (thesis figures 4.6/4.7) and the three-pixel summary
@@ -272,12 +273,10 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
     """Render one scene with a progress bar; returns the RenderResult."""
     import tempfile
 
-    from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
-    from mitsuba_ir.render.core import n_steps, render_scene
-
-    from mitsuba_ir.scene.builder import scene_info
-
     from mitsuba_ir.io.files import check_writable, refuse_overlap
+    from mitsuba_ir.render.core import n_steps, render_scene
+    from mitsuba_ir.scene.builder import scene_info
+    from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
 
     if out.suffix.lower() != ".exr":
         raise CliError(f"output must end in .exr, got {out}")
@@ -313,11 +312,11 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
 def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a shipped scene's name (detec_mwir, "
                                          "detec_lwir; see `mitsuba-ir scenes`)"),
            out: Path = typer.Option(..., "-o", "--output", help="output spectral EXR"),
-           define: Optional[List[str]] = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
-           variant: Optional[str] = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, else llvm_ad_spectral)"),
-           spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
+           define: list[str] | None = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
+           variant: str | None = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, else llvm_ad_spectral)"),
+           spp: int | None = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
            bins: int = typer.Option(16, help="wavelength bins over the band"),
-           mesh: Optional[Path] = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
+           mesh: Path | None = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
            allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
            closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
@@ -334,9 +333,9 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
                    allow_band_mismatch: bool = False):
     """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
     OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
-    from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
     from mitsuba_ir.camera.output import irradiance_path, named_pixels, preview_png, write_exr
     from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
     from mitsuba_ir.io.spectral_exr import read
 
     if fmt not in ("exr", "nc"):
@@ -441,7 +440,7 @@ def print_pixels(res, pix, title, save: Path | None = None):
 @app.command()
 @_cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
 def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
-           detector: Optional[str] = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
+           detector: str | None = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
                                                   "LWIR hgcdte)"),
            allow_band_mismatch: bool = typer.Option(False, "--allow-band-mismatch",
                                                     help="accept a detector that does not respond to the render's "
@@ -451,7 +450,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            alignment: str = typer.Option("edge_center", help="FPA alignment: edge_center or det_center"),
            thesis_pixel_mtf: bool = typer.Option(False, help="also apply MTF_det x MTF_samp as the thesis' eq. 3.30"),
            seed: int = typer.Option(0, help="seed of the noisy frame"),
-           full_well: Optional[float] = typer.Option(None, help="full-well capacity [e-] (default 2e7, a documented "
+           full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7, a documented "
                                                      "default: the thesis states none)"),
            fmt: str = typer.Option("exr", "--format", help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, "
                                    "xarray Dataset with units)")) -> None:
@@ -470,11 +469,12 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="output folder"),
           thesis: bool = typer.Option(False, "--thesis", help="all of the thesis' stated assumptions on "
                                       "(flat target, tau_atm 0.64/0.54, eq. 3.24 weights, pixel MTF, Table 4.1 cutoffs)"),
-          spp: Optional[int] = typer.Option(None, help="samples per pixel per pass (default 64, every pass rendered)"),
+          spp: int | None = typer.Option(None, help="samples per pixel per pass (default 64, every pass rendered)"),
           bins: int = typer.Option(16, help="wavelength bins per band"),
           quick: bool = typer.Option(False, help="smoke run: oversampling 2, 8 spp, 4 bins")) -> None:
     """The thesis' 264-configuration SNR study (Tables 4.3-4.15) with the factor ledger and report.html."""
-    from mitsuba_ir.analysis.study import n_steps, run_study
+    from mitsuba_ir.analysis.study import n_steps
+    from mitsuba_ir.report.study import run_study
 
     if bins < 1:
         raise CliError(f"--bins must be >= 1, got {bins}")
@@ -519,18 +519,19 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
                                       "3 tau_atm + path (the other methods use case 3)"),
              integration_time: float = typer.Option(1.25e-4, help="integration time [s]"),
              seed: int = typer.Option(0, help="seed of the simulated noisy frames"),
-             frames: Optional[Tuple[Path, Path]] = typer.Option(None, help="MWIR and LWIR camera EXRs from `mitsuba-ir "
+             frames: tuple[Path, Path] | None = typer.Option(None, help="MWIR and LWIR camera EXRs from `mitsuba-ir "
                                                                 "camera` (their 'frame' channel) instead of simulated frames"),
              smoothness: float = typer.Option(20.0, help="inverse method: prior std of neighbouring texels' "
                                               "temperature difference [K]"),
-             texel: Optional[float] = typer.Option(None, help="inverse method: texel size [m] (default: one FPA "
+             texel: float | None = typer.Option(None, help="inverse method: texel size [m] (default: one FPA "
                                                    "pixel's footprint)"),
-             scenes: Optional[Tuple[Path, Path]] = typer.Option(None, help="the renders' MWIR and LWIR scene files "
+             scenes: tuple[Path, Path] | None = typer.Option(None, help="the renders' MWIR and LWIR scene files "
                                                                 "(default: the shipped scenes their headers name)"),
              out: Path = typer.Option(Path("out/retrieve"), "-o", "--output", help="output folder")) -> None:
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
     and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
-    from mitsuba_ir.analysis.retrieval import CASES, retrieve as run_retrieve, write_retrieval
+    from mitsuba_ir.analysis.retrieval import CASES, write_retrieval
+    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
     from mitsuba_ir.io.spectral_exr import read
 
     if method not in ("thesis", "parametric", "inverse", "deconvolve"):
@@ -643,7 +644,7 @@ def _read_frame(path: Path, image, tau: float):
 
 
 @app.command()
-def scenes(copy_to: Optional[Path] = typer.Option(None, "--copy-to", help="copy the shipped scenes and their data "
+def scenes(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the shipped scenes and their data "
                                                   "into this folder (created; existing files are not replaced)")) -> None:
     """List the shipped scenes (names for `mitsuba-ir render NAME`) and where they are; optionally copy them out."""
     import shutil
@@ -677,13 +678,13 @@ def scenes(copy_to: Optional[Path] = typer.Option(None, "--copy-to", help="copy 
 @_cleans_up(_sweep_cleanup)
 def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
-          scheduler: Optional[str] = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
-          workers: Optional[int] = typer.Option(None, help="LocalCluster worker processes (default: cores / 2)")) -> None:
+          scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
+          workers: int | None = typer.Option(None, help="LocalCluster worker processes (default: cores / 2)")) -> None:
     """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (OUT.cache/)."""
     from rich.progress import TimeRemainingColumn
 
-    from mitsuba_ir.io.files import check_writable
     from mitsuba_ir.analysis.sweep import SweepError, load_spec, run_sweep, summary_figures, tasks
+    from mitsuba_ir.io.files import check_writable
 
     if out.suffix not in (".nc", ".zarr"):
         raise CliError(f"output must end in .nc or .zarr, got {out}")
@@ -718,12 +719,12 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
 @_cleans_up(lambda kw: (kw["out_dir"], None, None))
 def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
           quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
-          band: Optional[list[str]] = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
+          band: list[str] | None = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
     """Accuracy against time in one run: the render + camera route over spp, bins, oversampling, the render's pass
     options and the camera path, against the thesis' method in NumPy; error vs a closed-form reference at the hot
     spot, body and background pixels. Writes a CSV, a Pareto plot (defaults marked) and the run's machine facts."""
-    from mitsuba_ir.io.files import check_writable
     from mitsuba_ir.analysis.bench import CLASSES, grid, run_bench, table, write_outputs
+    from mitsuba_ir.io.files import check_writable
 
     for b in band or []:
         if b not in BANDS_CLI:
@@ -769,44 +770,38 @@ def main() -> None:
         # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT
         # always ends a command with 130 and no output (mitsuba_ir_launch installs one before imports)
         signal.signal(signal.SIGINT, _interrupt.handler)
-    try:
-        import mitsuba_ir  # noqa: F401  (sets up libLLVM, registers plugins)
-    except KeyboardInterrupt:
-        typer.echo("mitsuba-ir: interrupted", err=True)
-        raise SystemExit(130)
-    except Exception as exc:  # one clear line, exit 2
-        typer.echo(f"mitsuba-ir: error: {exc}", err=True)
-        raise SystemExit(2)
+    from mitsuba_ir.io.spectral_exr import SpectralExrError
+    from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError
     from mitsuba_ir.physics.atmosphere import AtmosphereError
-    from mitsuba_ir.scene.geometry import GeometryError
     from mitsuba_ir.render.core import RenderError
     from mitsuba_ir.scene.builder import SceneError
-    from mitsuba_ir.io.spectral_exr import SpectralExrError
+    from mitsuba_ir.scene.geometry import GeometryError
 
     try:
         rv = app(standalone_mode=False)
     except KeyboardInterrupt:
         typer.echo("mitsuba-ir: interrupted", err=True)
-        raise SystemExit(130)
-    except (CliError, RenderError, SceneError, AtmosphereError, GeometryError, SpectralExrError, ValueError) as exc:
+        raise SystemExit(130) from None
+    except (CliError, RenderError, SceneError, AtmosphereError, GeometryError, SpectralExrError, ValueError,
+            LibLLVMNotFoundError) as exc:  # one clear line, exit 2
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
-        raise SystemExit(2)
+        raise SystemExit(2) from None
     except typer.Exit as exc:  # --version, --help
-        raise SystemExit(exc.exit_code)
+        raise SystemExit(exc.exit_code) from None
     except typer.Abort as exc:
         if isinstance(exc.__context__, KeyboardInterrupt) or isinstance(exc.__cause__, KeyboardInterrupt):
             typer.echo("mitsuba-ir: interrupted", err=True)
-            raise SystemExit(130)
-        raise SystemExit(1)
+            raise SystemExit(130) from None
+        raise SystemExit(1) from None
     except typer.TyperException as exc:  # usage errors (typer's public base class of its click errors)
         msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
             typer.echo(f"mitsuba-ir: error: {msg}", err=True)
-        raise SystemExit(getattr(exc, "exit_code", 2) if msg else 0)
+        raise SystemExit(getattr(exc, "exit_code", 2) if msg else 0) from None
     if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself
         if rv == 130:
             typer.echo("mitsuba-ir: interrupted", err=True)
-        raise SystemExit(rv)
+        raise SystemExit(rv) from None
 
 
 if __name__ == "__main__":

@@ -122,8 +122,8 @@ class Scenario:
         return self.thesis_body_separation_px * self.pixel_footprint_m
 
     def optics(self, **overrides):
-        """The camera's :class:`mitsuba_ir.camera.Optics` from this scenario (one source of truth)."""
-        from mitsuba_ir.camera.pipeline import Optics
+        """The camera's :class:`mitsuba_ir.config.optics.Optics` from this scenario (one source of truth)."""
+        from mitsuba_ir.config.optics import Optics
 
         kw = dict(aperture_m=self.aperture_m, obscuration_m=self.obscuration_m, focal_length_m=self.focal_length_m,
                   tau_opt=self.optics_transmission, tau_filter=self.filter_transmission, r0_m=self.r0_m)
@@ -169,7 +169,7 @@ class ThesisSwitches:
     NAMES = ("flat_target", "thesis_tau_atm", "band_weights", "pixel_mtf", "table_cutoffs")
 
     @classmethod
-    def all(cls) -> "ThesisSwitches":
+    def all(cls) -> ThesisSwitches:
         return cls(*(True,) * len(cls.NAMES))
 
     @property

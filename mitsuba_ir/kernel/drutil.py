@@ -56,7 +56,6 @@ def max_value(tex):
 
 def dr_namespace():
     import drjit as dr
-
     import mitsuba as mi
 
     def gather_row(table, i):

@@ -9,7 +9,7 @@ library folders for the newest libLLVM with major version >= 16 and points
 It uses only the standard library so that the set-up script can run it with
 the system Python before any virtual environment exists::
 
-    python3 mitsuba_ir/_llvm.py          # prints the path, exit 1 if none
+    python3 mitsuba_ir/kernel/llvm.py          # prints the path, exit 1 if none
 
 A path the user already put into ``DRJIT_LIBLLVM_PATH`` is always respected.
 """
@@ -59,12 +59,15 @@ def _major(name: str) -> int | None:
 
 
 def candidates() -> list[tuple[int, str]]:
-    """All libLLVM shared libraries found, as ``(major_version, path)``, newest first."""
+    """All libLLVM shared libraries found, as ``(major_version, path)``, newest first.  Searched: the folders of
+    ``MITSUBA_IR_LLVM_SEARCH_DIRS`` (``:``-separated) alone where it is set, else ``LD_LIBRARY_PATH`` and the usual
+    system folders."""
     dirs: list[str] = []
-    for d in os.environ.get("LD_LIBRARY_PATH", "").split(os.pathsep):
+    override = os.environ.get("MITSUBA_IR_LLVM_SEARCH_DIRS")
+    for d in (override if override is not None else os.environ.get("LD_LIBRARY_PATH", "")).split(os.pathsep):
         if d:
             dirs.append(d)
-    for pattern in _SEARCH_DIRS:
+    for pattern in (() if override is not None else _SEARCH_DIRS):
         dirs.extend(sorted(glob.glob(pattern)))
     found: dict[str, tuple[int, str]] = {}
     for d in dirs:

@@ -29,11 +29,19 @@ def mi():
 
 
 def dr():
-    """The ``drjit`` module (libLLVM located first; Mitsuba initialised too, so plugins are registered)."""
-    mi()
+    """The ``drjit`` module, libLLVM located first (Mitsuba is not imported): how code above the kernel (the camera's
+    differentiable path, the analysis' forward operators) reaches Dr.Jit."""
+    from mitsuba_ir.kernel.llvm import ensure_libllvm
+
+    ensure_libllvm()
     import drjit
 
     return drjit
+
+
+def set_threads(n: int) -> None:
+    """Dr.Jit's worker thread count (Mitsuba's renders and every JIT kernel)."""
+    dr().set_thread_count(int(n))
 
 
 def jit_backend():

@@ -373,7 +373,8 @@ def from_lowtran(target_altitude_m: float = 13.9e3, ground_range_m: float = 7.5e
     lam = 1e-2 / np.asarray(nu, float)
     order = np.argsort(lam)
     lam = lam[order]
-    conv = lambda r: _radiance_to_si(np.asarray(r)[order], "W_cm-2_sr-1_um-1", lam)
+    def conv(r):
+        return _radiance_to_si(np.asarray(r)[order], "W_cm-2_sr-1_um-1", lam)
     return Atmosphere(lam, np.asarray(t)[order], conv(rad), conv(rad_s), tuple(zeniths_deg),
                       np.array([conv(p) for p in prof]), 28.4, source="lowtran (IHAZE=0, no aerosol)",
                       notes=("no aerosol (lowtran wrapper fixes IHAZE=0)",))

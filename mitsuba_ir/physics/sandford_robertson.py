@@ -316,7 +316,7 @@ class LobeTables:
         for S, ri, target in targets:
             q = np.ones(NX)
             ok = target > 1e-12
-            for it in range(_SINKHORN_MAX):
+            for it in range(_SINKHORN_MAX):  # noqa: B007  (read after the loop: the iterations it took)
                 A = ri * q * (S @ q)
                 if np.max(np.abs(np.where(ok, A - target, 0.0))) < _SINKHORN_TOL:
                     break
@@ -354,7 +354,7 @@ def interp_table(xp, table, cos_t):
     # The row comes from a copy of x clamped to [0, NX - 2] in which a NaN (every comparison
     # false) becomes row 0: a NaN cos_t must never become an address.  Dr.Jit's maximum/minimum
     # propagate NaN, floor(NaN) converts to UInt32 0x80000000, and the 4-wide packet gather
-    # then read 32 GiB before the table (random SIGSEGV, issue 18; docs/crash.md).  The
+    # then read 32 GiB before the table (random SIGSEGV; docs/crash.md).  The
     # interpolation weight f keeps the unclamped x, so a NaN input still gives a NaN output.
     i = xp.floor(xp.select(x >= 0.0, xp.minimum(x, NX - 2.0), 0.0))
     f = x - i

@@ -38,14 +38,15 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.physics import atmosphere as atm_mod
-from mitsuba_ir.scene.builder import SceneError, SceneInfo, check_overrides, scene_info
 from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex
 from mitsuba_ir.kernel.runtime import attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
+from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
+from mitsuba_ir.scene.builder import SceneError, SceneInfo, check_overrides, scene_info
+
 
 class RenderError(ValueError):
     """Bad render input (one line naming the problem)."""

@@ -1,4 +1,4 @@
-"""The diffuse pass in closed form (issue 11): for a single convex target under an environment that depends only
+"""The diffuse pass in closed form: for a single convex target under an environment that depends only
 on the zenith angle, the diffusely reflected radiance of a surface point depends only on its normal's zenith angle.
 
 With the Sandford-Robertson diffuse lobe at b = 0 (f_d = rho_d / pi, eq. A.5 with g = G = 1) and the
@@ -37,9 +37,7 @@ def applicable(mi, scene) -> str | None:
     bsdf = scene.shapes()[0].bsdf()
     if type(bsdf).__name__ != "SandfordRobertsonBSDF":
         return "the BSDF is not sandford_robertson"
-    from mitsuba_ir.kernel.drutil import const_value
-
-    from mitsuba_ir.kernel.drutil import scalar
+    from mitsuba_ir.kernel.drutil import const_value, scalar
 
     if scalar(bsdf.m_b) != 0.0:
         return "b > 0 (the diffuse lobe is not Lambertian)"
@@ -51,8 +49,9 @@ def applicable(mi, scene) -> str | None:
 def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     """(zenith angles [deg], (n_zenith, n_lambda) radiance [W/(m^2 sr nm)]) of a ``banded_sky``, read back with
     its own ``eval`` at its profile angles (exact: the plugin is linear in zenith between them)."""
-    import drjit as dr
+    from mitsuba_ir.kernel.runtime import dr as _drjit
 
+    dr = _drjit()
     z = np.asarray(env.m_profile_zenith, float)
     lam = np.asarray(wavelengths_nm, float)
     zz, ll = np.meshgrid(z, lam, indexing="ij")
@@ -72,10 +71,9 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     (:class:`mitsuba_ir.render.core.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
     rays per pixel (8: a limb pixel's coverage is then within 1/16 of the truth, 0.375 for 0.391 in the default
     scene; 4 rounded it to 0.5, which moved the LWIR body pixel by 1e-4 after the blur: docs/benchmarks.md)."""
-    from mitsuba_ir.physics.analytic import irradiance
-    from mitsuba_ir.kernel.inspect import trace_crop
-
     from mitsuba_ir.kernel.drutil import const_value
+    from mitsuba_ir.kernel.inspect import trace_crop
+    from mitsuba_ir.physics.analytic import irradiance
 
     hit_pix, _p, nrm, _si, _hit = trace_crop(mi, scene, sensor, crop, size, n_sub)
     x0, y0, w, h = crop

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.scene.geometry import cylinder, segments_for_tolerance, write_ply
-from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
 
 SCENE_DIR = Path(__file__).resolve().parent / "shipped"
 
@@ -61,7 +61,7 @@ class DetecConfig:
     # circle (mean depth 2/3 of the sagitta), which moves every hit along the inclined line of sight by depth x
     # tan(elevation); in the spot's steep temperature gradient that changes the MWIR signal of the spot-flank FPA
     # pixels by up to 9e-4 with 256 facets, 2.2e-4 (512), 4.4e-5 (1024), 5.6e-6 (2048) against the smooth cylinder
-    # (the "hot-spot error floor" of issue 11; docs/benchmarks.md). The render's cost does not change measurably.
+    # (the former "hot-spot error floor"; docs/benchmarks.md). The render's cost does not change measurably.
     segments: int = 2048
     oversampling: int = DEFAULT_OVERSAMPLING
     # 9 spp (3 x 3 multi-jittered strata) with the closed-form diffuse layer (the CLI's default): the bench front's
@@ -73,12 +73,12 @@ class DetecConfig:
     temperature_file: str = "flat_temperature.npy"  # flat only: T(x_trg, y_trg) [K], relative to the scene
 
 
-def _observer_dir(elevation_deg: float) -> np.ndarray:
+def observer_dir(elevation_deg: float) -> np.ndarray:
     el = math.radians(elevation_deg)
     return np.array([0.0, -math.cos(el), -math.sin(el)])
 
 
-def _lookat_basis(d_obs):
+def lookat_basis(d_obs):
     """(left, up') of Mitsuba's ``lookat`` for a camera looking along -d_obs with up = +Z."""
     fwd = -np.asarray(d_obs, float)
     left = np.cross([0.0, 0.0, 1.0], fwd)
@@ -99,8 +99,8 @@ def flat_frame(sc: Scenario = DEFAULT) -> dict:
     centre, normal towards the observer, long side along the image's up direction; a 1 m strip
     (2 r_trg) of 2 N Delta x_trg = 10.24 m, twice the thesis' object plane, so that the strip runs
     on past the body pixel as it does in the thesis' periodic FFT."""
-    d_obs = _observer_dir(sc.elevation_deg)
-    left, up = _lookat_basis(d_obs)
+    d_obs = observer_dir(sc.elevation_deg)
+    left, up = lookat_basis(d_obs)
     c = np.array(named_points(sc)["hotspot_center"])
     return {"center": c, "right": -left, "up": up, "normal": d_obs, "width_m": 2 * sc.target_radius_m,
             "length_m": 2 * sc.target_samples * sc.target_sample_m,
@@ -124,7 +124,7 @@ def camera_target(sc: Scenario = DEFAULT) -> np.ndarray:
     """The ``lookat`` target [m] that puts the spot centre at the centre of FPA pixel
     ``sc.hotspot_pixel`` (0-based (row, col); the thesis' (129, 129) 1-based) with edge_center
     alignment.  Film x runs along -left, film y along -up' (Mitsuba's orthographic sensor)."""
-    left, up = _lookat_basis(_observer_dir(sc.elevation_deg))
+    left, up = lookat_basis(observer_dir(sc.elevation_deg))
     c = np.array(named_points(sc)["hotspot_center"])
     fp = sc.pixel_footprint_m
     row, col = sc.hotspot_pixel
@@ -133,7 +133,7 @@ def camera_target(sc: Scenario = DEFAULT) -> np.ndarray:
     return c + dx * left + dy * up
 
 
-def _sky_profiles(atm: atm_mod.Atmosphere, lo_m: float, hi_m: float):
+def sky_profiles(atm: atm_mod.Atmosphere, lo_m: float, hi_m: float):
     """(zenith angles, wavelengths [nm], per-nm radiance rows) restricted to the band plus
     one table point on each side."""
     lam = atm.wavelength_m
@@ -154,9 +154,9 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         raise SceneError(f"band must be one of {sorted(BANDS)}, got {cfg.band!r}")
     sc, band = cfg.scenario, BANDS[cfg.band]
     atm = atm_mod.default(cfg.aerosol)
-    zen, lam_nm, rows = _sky_profiles(atm, band.lo_m, band.hi_m)
+    zen, lam_nm, rows = sky_profiles(atm, band.lo_m, band.hi_m)
     edges = [0.5 * (a + b) for a, b in zip(zen, zen[1:])]
-    d_obs = _observer_dir(sc.elevation_deg)
+    d_obs = observer_dir(sc.elevation_deg)
     half_field = 0.5 * sc.fpa_pixels * sc.pixel_pitch_m / sc.focal_length_m * sc.target_distance_m
     tgt = camera_target(sc)
     cam = tgt + 10.0 * d_obs  # 10 m out along the line of sight (orthographic: distance irrelevant)

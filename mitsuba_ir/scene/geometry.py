@@ -74,7 +74,10 @@ def cylinder(radius_m: float = 0.5, length_m: float = 3.0, segments: int = 256, 
             uu = 0.5 + 0.5 * vv[:, :2] / radius_m
             a, bb = 1 + k, 1 + (k + 1) % n
             ff = np.stack([np.zeros(n, int), a, bb], 1) if sign > 0 else np.stack([np.zeros(n, int), bb, a], 1)
-            verts.append(vv); norms.append(nn); uvs.append(uu); faces.append(ff + off)
+            verts.append(vv)
+            norms.append(nn)
+            uvs.append(uu)
+            faces.append(ff + off)
             off += len(vv)
     V, N, UV, F = (np.concatenate(x) for x in (verts, norms, uvs, faces))
     mesh = trimesh.Trimesh(vertices=V, faces=F, vertex_normals=N, process=False,

@@ -91,7 +91,7 @@ class BandedSky(mi.Emitter):
         self.m_bands = []
         for k in range(n):
             key = f"band_{k}"
-            if not (key in props):
+            if key not in props:
                 raise ValueError(f"banded_sky: missing spectrum {key} ({n} bands for {len(edges)} edges)")
             self.m_bands.append(props.get_unbounded_texture(key))
             _check_band(self.m_bands[-1], key)
@@ -195,7 +195,7 @@ class BandedSky(mi.Emitter):
         idx = mi.UInt32(0)
         for c in self.m_cdf[1:-1]:
             idx += mi.UInt32(u >= c)
-        lo = mi.Float(0.0); p = mi.Float(1.0); c_hi = mi.Float(1.0); c_lo = mi.Float(-1.0)
+        lo, p, c_hi, c_lo = mi.Float(0.0), mi.Float(1.0), mi.Float(1.0), mi.Float(-1.0)
         for k in range(len(self.m_probs)):
             sel = idx == k
             lo = dr.select(sel, self.m_cdf[k], lo)

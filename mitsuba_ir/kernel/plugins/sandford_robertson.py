@@ -61,8 +61,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from mitsuba_ir.kernel.drutil import SR_DR, sr_device_table, const_value, emissivity_texture, max_value, opaque, scalar
-
+from mitsuba_ir.kernel.drutil import SR_DR, const_value, emissivity_texture, max_value, opaque, scalar, sr_device_table
 from mitsuba_ir.physics import sandford_robertson as sr
 
 _xp = SR_DR
@@ -93,7 +92,8 @@ class SandfordRobertsonBSDF(mi.BSDF):
         self.m_has_diffuse = not (rho_c is not None and rho_c == 0.0)
         self.m_has_specular = not (eps_c is not None and rho_c is not None and b == 0.0
                                    and eps_c + rho_c >= 1.0 - 1e-7)
-        opaque(self.m_b); opaque(self.m_e)
+        opaque(self.m_b)
+        opaque(self.m_e)
         self.m_Gb = opaque(mi.Float(self.G_b))
         # tables of the reciprocal lobe (q1, q2, albedos A1, A2), [NX, 4] stored flat
         self.m_table = sr_device_table(np.zeros((sr.NX, 4)) if self.m_delta

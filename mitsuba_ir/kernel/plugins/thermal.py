@@ -47,10 +47,9 @@ import math
 import drjit as dr
 import mitsuba as mi
 import numpy as np
-
-from mitsuba_ir.kernel.drutil import SR_DR, sr_device_table, emissivity_texture, opaque, scalar
 from scipy import constants as _c
 
+from mitsuba_ir.kernel.drutil import SR_DR, emissivity_texture, opaque, scalar, sr_device_table
 from mitsuba_ir.physics import sandford_robertson as sr
 
 _xp = SR_DR

@@ -1,0 +1,109 @@
+"""The package's architecture holds: the layer contract, the lint configuration, imports without side effects,
+no private names across modules, no work-item numbers in the code (docs/architecture.md)."""
+from __future__ import annotations
+
+import ast
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+PACKAGE = ROOT / "mitsuba_ir"
+LAYERS = ["physics", "config", "io", "kernel", "scene", "render", "camera", "analysis", "report", "cli"]
+
+
+def _sources():
+    return sorted(p for p in PACKAGE.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def test_layer_contract_is_kept():
+    """import-linter's contracts (pyproject.toml): no layer imports a higher one, the camera no scene or renderer,
+    nothing but the kernel imports Mitsuba or Dr.Jit."""
+    p = subprocess.run([str(BIN / "lint-imports"), "--no-cache"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-2000:]
+    assert p.stdout.count("KEPT") == 3 and "BROKEN" not in p.stdout
+
+
+def test_contract_catches_an_upward_import(tmp_path):
+    """The contract can fail: a copy of the package with physics importing the camera is reported broken."""
+    import shutil
+
+    dst = tmp_path / "mitsuba_ir"
+    shutil.copytree(PACKAGE, dst, ignore=shutil.ignore_patterns("__pycache__", "*.json", "*.ply", "*.csv", "*.xml"))
+    f = dst / "physics" / "radiometry.py"
+    f.write_text(f.read_text() + "\n\ndef _upward():\n    from mitsuba_ir.camera import noise  # noqa: F401\n")
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    p = subprocess.run([str(BIN / "lint-imports"), "--no-cache"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120, env=env)
+    assert p.returncode != 0
+    assert "mitsuba_ir.physics.radiometry -> mitsuba_ir.camera.noise" in p.stdout
+
+
+def test_ruff_is_clean():
+    """``ruff check`` with the committed configuration ([tool.ruff] in pyproject.toml) finds nothing."""
+    p = subprocess.run([str(BIN / "ruff"), "check", "--no-cache", "mitsuba_ir", "tests", "benchmarks",
+                        "mitsuba_ir_launch.py"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout[-4000:]
+
+
+def test_every_module_sits_in_a_layer():
+    """Every module of the package is inside one of the layer packages (or is the package's own __init__)."""
+    stray = [p.relative_to(ROOT).as_posix() for p in _sources()
+             if p.parent == PACKAGE and p.name != "__init__.py"]
+    assert stray == []
+    assert sorted(d.name for d in PACKAGE.iterdir() if (d / "__init__.py").is_file()) == sorted(LAYERS)
+
+
+def test_no_private_name_is_imported_across_modules():
+    """``from mitsuba_ir.x import _name`` (a name private to its module) appears nowhere in the package."""
+    bad = []
+    for p in _sources():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("mitsuba_ir"):
+                bad += [f"{p.relative_to(ROOT)}:{node.lineno} {a.name}" for a in node.names
+                        if a.name.startswith("_") and not a.name.startswith("__")]
+    assert bad == []
+
+
+def test_no_work_item_numbers_in_code():
+    """Code, docstrings, comments and test names say what they do, not which work item added them."""
+    pat = re.compile(r"\bissues? ?#?[0-9]+", re.IGNORECASE)
+    files = _sources() + sorted((ROOT / "tests").rglob("*.py")) + sorted((ROOT / "benchmarks").rglob("*.py"))
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in files for i, line in enumerate(p.read_text().splitlines(), 1)
+            if pat.search(line) and p.name != "test_architecture.py"]
+    assert hits == []
+
+
+def _fresh_python(code: str, **env) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                          env={**os.environ, **env})
+
+
+def test_import_has_no_heavy_side_effects():
+    """``import mitsuba_ir`` imports no Mitsuba, Dr.Jit or SciPy and registers nothing."""
+    p = _fresh_python("import sys, mitsuba_ir; print(sorted(m for m in ('mitsuba', 'drjit', 'scipy', 'matplotlib') "
+                      "if m in sys.modules))")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
+
+
+def test_radiometry_works_without_libllvm(tmp_path):
+    """NumPy-only radiometry needs no libLLVM: with the discovery pointed at an empty folder, the physics layer
+    imports and computes (a blackbody's exitance, sigma T^4), while the kernel's first use names the missing
+    package."""
+    code = ("from mitsuba_ir.physics import radiometry as R; import numpy as np, scipy.constants as C; "
+            "lam = np.linspace(0.1e-6, 400e-6, 400001); m = np.trapezoid(np.pi * R.planck(lam, 1000.0), lam); "
+            "print(m / (C.sigma * 1000.0 ** 4))")
+    env = {"MITSUBA_IR_LLVM_SEARCH_DIRS": str(tmp_path), "DRJIT_LIBLLVM_PATH": ""}
+    p = _fresh_python(code, **env)
+    assert p.returncode == 0, p.stderr
+    assert float(p.stdout) == pytest.approx(1.0, abs=2e-3)
+    p = _fresh_python("from mitsuba_ir.kernel.runtime import mi; mi()", **env)
+    assert p.returncode != 0 and "libllvm19" in p.stderr
