@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 
 def _frame(sc: Scenario, film_size: int):
@@ -150,8 +151,8 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
         rel = p - c
         r2 = np.sum(rel * rel, axis=1) - (rel @ n_spot) ** 2
         T = np.where(n @ n_spot > 0,
-                     sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k)
-                     * np.exp(-r2 / (2 * sc.hotspot_sigma_m**2)), sc.body_temperature_k)
+                     hotspot_temperature(r2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m),
+                     sc.body_temperature_k)
         eps_v = sr.kirchhoff_emissivity(sr.NP, eps, rho_d, b, G_b, table, cos_v)
         emission = eps_v[None] * _band_planck(fine, q, T)  # (K, n_hit)
         th_n = np.round(np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0))), 9)

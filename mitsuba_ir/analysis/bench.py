@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 
 CLASSES = ("hot spot", "body", "background")
 TAU_S = 1e-3

@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.physics.hotspot import hotspot_temperature, hotspot_weight
 
 PARAMS = ("peak_temperature_k", "body_temperature_k", "sigma_m", "center_axial_m", "center_lateral_m", "emissivity")
 
@@ -91,7 +93,7 @@ class TwoBandProblem:
 
         sc = scenario or DEFAULT
         out = []
-        for i, (img, det) in enumerate(((mwir_image, "insb"), (lwir_image, "hgcdte"))):
+        for i, (img, det) in enumerate(((mwir_image, BAND_DETECTOR["mwir"]), (lwir_image, BAND_DETECTOR["lwir"]))):
             cam = run_camera(img, det, integration_time_s, seed=seed + i, scenario=sc)
             g = TargetGeometry.from_image(img, scene_xml=scene_xmls[i] if scene_xmls else None, n_sub=n_sub,
                                           defines=defines)
@@ -128,7 +130,7 @@ class TwoBandProblem:
         sc = scenario or DEFAULT
         new = copy.copy(self)
         new.bands = []
-        for i, (b, det) in enumerate(zip(self.bands, ("insb", "hgcdte"))):
+        for i, (b, det) in enumerate(zip(self.bands, (BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]))):
             cam = run_camera(b.image, det, self.integration_time_s, seed=seed + i, scenario=sc)
             rs, cs = window_slices(b.op)
             d = cam.frame[rs, cs] - float(cam.meta["dark_current_e_s"]) * self.integration_time_s
@@ -156,7 +158,7 @@ class TwoBandProblem:
         d = g.p - (c + dz * ax + dl * lat)
         along = d @ n
         r2 = np.maximum(np.einsum("ij,ij->i", d, d) - along * along, 0.0)
-        w = np.exp(-r2 / (2.0 * sg * sg)) * ((g.n @ n) > 0)
+        w = hotspot_weight(r2, sg) * ((g.n @ n) > 0)
         return tb + (tp - tb) * w
 
     def residuals(self, theta) -> np.ndarray:
@@ -674,7 +676,7 @@ def profile_model(problem: TwoBandProblem, method: str, fit: dict, z_m) -> np.nd
     if method == "parametric":
         th = fit["x"]
         r2 = (z - th[3]) ** 2 + th[4] ** 2
-        return th[1] + (th[0] - th[1]) * np.exp(-r2 / (2 * th[2] ** 2))
+        return hotspot_temperature(r2, th[0], th[1], th[2])
     grid = fit["grid"]
     lut = {tuple(k): i for i, k in enumerate(grid.keys)}
     iz = np.floor((z - grid.z_range[0]) / grid.dz).astype(int)
@@ -744,7 +746,7 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
     tt = None
     if P.bands[0].geometry.spot_truth is not None:
         tt = truth_theta(P)
-        truth = tt[1] + (tt[0] - tt[1]) * np.exp(-np.asarray(prof["z_m"]) ** 2 / (2 * tt[2] ** 2))
+        truth = hotspot_temperature(np.asarray(prof["z_m"]) ** 2, tt[0], tt[1], tt[2])
     # the thesis' estimator on the same frames and pixels
     b1, b2 = P.bands
     r = prof["rows"] - b1.op.window[0]
@@ -852,7 +854,7 @@ def write(res: dict, out_dir) -> list:
     zf = np.linspace(float(np.min(z)), float(np.max(z)), 800)
     tt = res.get("truth_theta")
     if tt is not None:
-        ax.plot(zf, tt[1] + (tt[0] - tt[1]) * np.exp(-zf**2 / (2 * tt[2] ** 2)), "k-", lw=3, alpha=0.35,
+        ax.plot(zf, hotspot_temperature(zf**2, tt[0], tt[1], tt[2]), "k-", lw=3, alpha=0.35,
                 label="truth (the scene's gaussian_hotspot)")
     sig = res["summary"]["peak_temperature_uncertainty_k"]
     lab = f"{method} (peak {res['summary']['peak_temperature_k']:.1f}" + (f" +- {sig:.1f} K)" if sig else " K)")

@@ -31,6 +31,8 @@ import numpy as np
 from scipy import constants as C
 from scipy.optimize import brentq, least_squares
 
+from mitsuba_ir.physics.hotspot import hotspot_temperature
+
 CASES = (1, 2, 3)
 T_RANGE_K = (50.0, 5000.0)
 
@@ -241,8 +243,7 @@ def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), s
         zs.append(float(np.mean(zz)))
     order = np.argsort(zs)
     z = np.asarray(zs)[order]
-    truth = sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k) * np.exp(
-        -z**2 / (2 * sc.hotspot_sigma_m**2))
+    truth = hotspot_temperature(z**2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m)
     return {"rows": np.asarray(rows)[order], "cols": np.asarray(cols)[order], "z_m": z, "truth_k": truth}
 
 
@@ -254,11 +255,13 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: 
 
     Returns {"z_m", "truth_k", "rows", "cols", "t_eff_k", "eps", "apparent": {(case, which): K}, "summary"}."""
     from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.config.scenario import BAND_DETECTOR
 
-    cm = run_camera(mwir_image, "insb", integration_time_s, seed=seed, scenario=scenario)
-    cl = run_camera(lwir_image, "hgcdte", integration_time_s, seed=seed + 1, scenario=scenario)
-    mm = BandModel.from_image(mwir_image, "insb", integration_time_s, scenario)
-    ml = BandModel.from_image(lwir_image, "hgcdte", integration_time_s, scenario)
+    d_m, d_l = BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]
+    cm = run_camera(mwir_image, d_m, integration_time_s, seed=seed, scenario=scenario)
+    cl = run_camera(lwir_image, d_l, integration_time_s, seed=seed + 1, scenario=scenario)
+    mm = BandModel.from_image(mwir_image, d_m, integration_time_s, scenario)
+    ml = BandModel.from_image(lwir_image, d_l, integration_time_s, scenario)
     prof = axis_profile(mwir_image, scenario=scenario)
     if not np.array_equal(prof["rows"], axis_profile(lwir_image, scenario=scenario)["rows"]):
         raise ValueError("the two renders' named points land on different FPA pixels: render both bands of one scene")

@@ -40,11 +40,11 @@ from scipy import constants as C
 
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.pipeline import radial_mtf_stack
-from mitsuba_ir.config.scenario import DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
+from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 
 RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
 BASE_RHO = (0.2, 0.3)  # (rho_spec, rho_diff) of the one render per band
-STUDY_BANDS = (("mwir", "insb"), ("lwir", "hgcdte"))
+STUDY_BANDS = tuple(BAND_DETECTOR.items())
 PIXELS = ("hot spot", "body", "background")
 COMPONENTS = ("path", "emission", "diffuse", "specular")
 

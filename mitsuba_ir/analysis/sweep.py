@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir import __version__
-from mitsuba_ir.camera.detectors import BAND_DETECTOR as DETECTOR
+from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 
 PIXELS = ("hot spot", "body", "background")
 

@@ -164,10 +164,6 @@ class Detector:
         return (1 - R) * (1 - np.exp(-self.absorption_per_m(lam_m) * self.thickness_m))
 
 
-#: the thesis' pairing of bands and focal-plane arrays (Table 4.1): the default detector of a render's band
-BAND_DETECTOR = {"mwir": "insb", "lwir": "hgcdte"}
-
-
 def detector(name: str, temperature_k: float = 77.0, thickness_m: float = 10e-6, x: float | None = None) -> Detector:
     """Detector by name (``insb``/``hgcdte``, case-insensitive; ``mct`` = ``hgcdte``)."""
     key = {"mct": "hgcdte"}.get(name.lower(), name.lower())

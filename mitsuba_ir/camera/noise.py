@@ -98,7 +98,9 @@ def dark_current_bandgaps_ev(detector, scenario=None, table_cutoffs: bool = Fals
 
     sc = scenario or DEFAULT
     if table_cutoffs:
-        band = {"insb": sc.bands["mwir"], "hgcdte": sc.bands["lwir"]}[detector.name]
+        from mitsuba_ir.config.scenario import DETECTOR_BAND
+
+        band = sc.bands[DETECTOR_BAND[detector.name]]
         return HC_EV_M / band.cutoff_m, HC_EV_M / band.cutoff_ambient_m
     return float(detector.bandgap_ev(detector.temperature_k)), float(detector.bandgap_ev(sc.ambient_temperature_k))
 

@@ -15,6 +15,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from mitsuba_ir.config.scenario import BAND_DETECTOR
+
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
 console = Console(width=None if Console().is_terminal else 120)
@@ -216,7 +218,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
     from mitsuba_ir.camera.output import preview_png
 
     snr_maps = {}
-    for band, det in (("mwir", "insb"), ("lwir", "hgcdte")):
+    for band, det in BAND_DETECTOR.items():
         for tau in sc.integration_times_s:
             cam_out = out_dir / f"camera_{band}_{det}_{tau * 1e3:g}ms.exr"
             cres, pix = run_camera_cli(results[band].path, det, tau, cam_out)
@@ -360,7 +362,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)
     img = read(exr)
     if detector is None:
-        from mitsuba_ir.camera.detectors import BAND_DETECTOR
+        from mitsuba_ir.config.scenario import BAND_DETECTOR
 
         band = str(img.attrs.get("mitsubaIR.band", ""))
         if band not in BAND_DETECTOR:
@@ -608,7 +610,7 @@ def _read_frame(path: Path, image, tau: float):
     import numpy as np
     import OpenEXR
 
-    from mitsuba_ir.camera.detectors import BAND_DETECTOR
+    from mitsuba_ir.config.scenario import BAND_DETECTOR
 
     try:
         with OpenEXR.File(str(path)) as f:

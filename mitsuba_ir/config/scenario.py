@@ -26,6 +26,10 @@ class Band:
 MWIR = Band("mwir", 3.4e-6, 4.2e-6, "InSb", 5.5e-6, 7e-6)
 LWIR = Band("lwir", 8.5e-6, 12e-6, "HgCdTe", 13.75e-6, 7.293e-6)
 BANDS = {b.name: b for b in (MWIR, LWIR)}
+#: the thesis' pairing of bands and focal-plane arrays (Table 4.1): the default detector (its
+#: :func:`mitsuba_ir.camera.detectors.detector` name) of a render's band, and the band of a detector
+BAND_DETECTOR = {name: b.detector.lower() for name, b in BANDS.items()}
+DETECTOR_BAND = {det: name for name, det in BAND_DETECTOR.items()}
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ class SRMaterial:
 
     rho_diff: float
     b: float = 0.0
-    e: float = 0.0042
+    e: float = sr.BARE_AL_LOBE_WIDTH
     emissivity: float | None = None
     rho_spec: float | None = None
     cutoff: bool = True
@@ -42,7 +42,7 @@ class SRMaterial:
 
 
 # Appendix A measurements (Bortle 1996 via Orth 2007, appendix A), mid-wave IR.
-BARE_ALUMINIUM = SRMaterial(emissivity=0.11, rho_diff=0.02, b=0.05, e=0.0042)
+BARE_ALUMINIUM = SRMaterial(emissivity=0.11, rho_diff=0.02, b=0.05, e=sr.BARE_AL_LOBE_WIDTH)
 GLOSS_WHITE_PAINT = SRMaterial(emissivity=0.88, rho_diff=0.05, b=0.08, e=0.012)
 
 

@@ -40,6 +40,10 @@ DELTA_E = 1e-4
 E_MAX = 100.0
 
 
+#: Specular lobe width e of bare aluminium in the mid-wave IR (Bortle's measurement as the thesis quotes it:
+#: Orth 2007, appendix A, figures A.5-A.7, after [3:69]); the default e of every surface in the project
+BARE_AL_LOBE_WIDTH = 0.0042
+
 def G(b: float) -> float:
     """Normalisation G(b) of the angular distribution g (corrected eq. A.3), float64.
 

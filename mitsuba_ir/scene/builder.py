@@ -31,6 +31,8 @@ import numpy as np
 
 from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
 from mitsuba_ir.physics import atmosphere as atm_mod
+from mitsuba_ir.physics import sandford_robertson as sr
+from mitsuba_ir.physics.hotspot import hotspot_temperature
 from mitsuba_ir.scene.geometry import cylinder, segments_for_tolerance, write_ply
 
 SCENE_DIR = Path(__file__).resolve().parent / "shipped"
@@ -116,7 +118,7 @@ def flat_temperature_map(sc: Scenario = DEFAULT) -> np.ndarray:
     u = (np.arange(nu) + 0.5) * dx - 0.5 * f["width_m"]
     v = (np.arange(nv) + 0.5) * dx - 0.5 * f["length_m"]
     r2 = v[:, None] ** 2 + u[None, :] ** 2
-    t = sc.body_temperature_k + (sc.peak_temperature_k - sc.body_temperature_k) * np.exp(-r2 / (2 * sc.hotspot_sigma_m**2))
+    t = hotspot_temperature(r2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m)
     return t.astype(np.float32)
 
 
@@ -168,7 +170,7 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
     defaults = [
         ("peak_temperature", sc.peak_temperature_k), ("body_temperature", sc.body_temperature_k),
         ("sigma", sc.hotspot_sigma_m), ("rho_spec", sc.rho_spec), ("rho_diff", sc.rho_diff),
-        ("b", 0.0), ("e", 0.0042), ("spp", cfg.spp), ("max_depth", 3),
+        ("b", 0.0), ("e", sr.BARE_AL_LOBE_WIDTH), ("spp", cfg.spp), ("max_depth", 3),
         ("film_size", sc.fpa_pixels * cfg.oversampling), ("fpa_pixels", sc.fpa_pixels),
         ("range_m", sc.target_distance_m), ("focal_length_m", sc.focal_length_m),
         ("pixel_pitch_m", sc.pixel_pitch_m), ("elevation_deg", sc.elevation_deg),

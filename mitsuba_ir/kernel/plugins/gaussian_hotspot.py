@@ -41,6 +41,7 @@ import drjit as dr
 import mitsuba as mi
 
 from mitsuba_ir.kernel.drutil import opaque, scalar
+from mitsuba_ir.physics.hotspot import hotspot_weight
 
 
 class GaussianHotspot(mi.Texture):
@@ -82,8 +83,8 @@ class GaussianHotspot(mi.Texture):
         d = si.p - self.m_center
         along = dr.dot(d, self.m_normal)
         r2 = dr.maximum(dr.squared_norm(d) - along * along, 0.0)
-        w = dr.exp(-r2 / (2.0 * self.m_sigma * self.m_sigma))
-        if self.m_one_sided:
+        w = hotspot_weight(r2, self.m_sigma, dr)
+        if self.m_one_sided:  # the back side is at T_body (a select on w keeps the gradients finite there)
             w = dr.select(dr.dot(si.n, self.m_normal) > 0, w, 0.0)
         return self.m_body + (self.m_peak - self.m_body) * w
 

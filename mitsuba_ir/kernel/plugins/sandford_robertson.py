@@ -74,7 +74,7 @@ class SandfordRobertsonBSDF(mi.BSDF):
         self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.02) if ("diffuse_reflectivity" in props) \
             else mi.load_dict({"type": "uniform", "value": 0.02}, parallel=False)
         self.m_b = mi.Float(float(props.get("b", 0.05)))
-        self.m_e = mi.Float(float(props.get("e", 0.0042)))
+        self.m_e = mi.Float(float(props.get("e", sr.BARE_AL_LOBE_WIDTH)))
         self.m_cutoff = bool(props.get("cutoff", True))
         self._update()
 

@@ -93,7 +93,7 @@ class ThermalEmitter(mi.Emitter):
         self.m_rho_d = props.get_unbounded_texture("diffuse_reflectivity", 0.0) if "diffuse_reflectivity" in props \
             else mi.load_dict({"type": "uniform", "value": 0.0}, parallel=False)
         self.m_b = mi.Float(float(props.get("b", 0.0)))
-        self.m_e = float(props.get("e", 0.0042))
+        self.m_e = float(props.get("e", sr.BARE_AL_LOBE_WIDTH))
         self.m_cutoff = bool(props.get("cutoff", True))
         self.m_surface_checked = False
         self.m_lmin = float(props.get("wavelength_min", 1000.0))
