@@ -26,8 +26,12 @@ import math
 
 import numpy as np
 
+from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.physics.band_planck import BandPlanck
 from mitsuba_ir.physics.hotspot import hotspot_temperature
+from mitsuba_ir.physics.sandford_robertson import BARE_AL_LOBE_WIDTH
 
 
 def _frame(sc: Scenario, film_size: int):
@@ -72,23 +76,18 @@ def _hit_cylinder(o, d, r, z0, z1):
 
 
 def _band_planck(fine, q, T, n_table: int = 4096):
-    """(K, n) bin means sum_i q_ki B(fine_i, T) [W/(m^2 sr nm)] for temperatures T [K]: a table linear in 1/T over
-    the range of T (ln B is nearly linear in 1/T), exact at the ends, < 1e-7 relative between nodes here."""
-    from mitsuba_ir.physics.radiometry import planck
-
+    """(K, n) bin means sum_i q_ki B(fine_i, T) [W/(m^2 sr nm)] for temperatures T [K]: the band-Planck table
+    (:class:`~mitsuba_ir.physics.band_planck.BandPlanck`) over the range of T, exact at its ends."""
     t0, t1 = float(T.min()), float(T.max())
     if t1 - t0 < 1e-9:
+        from mitsuba_ir.physics.radiometry import planck
+
         return np.repeat(q @ planck(fine, t0) * 1e-9, T.size).reshape(len(q), T.size)
-    u = np.linspace(1.0 / t1, 1.0 / t0, n_table)
-    lnb = np.log(q @ planck(fine[:, None], 1.0 / u[None, :]) * 1e-9)  # (K, n_table)
-    x = (1.0 / T - u[0]) / (u[1] - u[0])
-    i = np.clip(np.floor(x).astype(np.int64), 0, n_table - 2)
-    f = x - i
-    return np.exp(lnb[:, i] * (1 - f) + lnb[:, i + 1] * f)
+    return BandPlanck.from_quadrature(fine, q, n_table, (t0, t1))(T)
 
 
 def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n_sub: int = 1,
-                    sc: Scenario = DEFAULT, aerosol: str = "maritime23", b: float = 0.0, e: float = 0.0042,
+                    sc: Scenario = DEFAULT, aerosol: str = "maritime23", b: float = 0.0, e: float = BARE_AL_LOBE_WIDTH,
                     window: tuple | None = None):
     """At-aperture spectral radiance of the default scene, (K, N, N) W/(m^2 sr nm), as a
     :class:`mitsuba_ir.io.spectral_exr.SpectralImage` with a render's header attributes and its layers
@@ -187,17 +186,14 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
     from mitsuba_ir.scene.builder import named_points
 
     pts = named_points(sc)
-    attrs = {"mitsubaIR.band": band, "mitsubaIR.bandLo_m": bd.lo_m, "mitsubaIR.bandHi_m": bd.hi_m,
-             "mitsubaIR.bins": bins, "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
-             "mitsubaIR.range_m": sc.target_distance_m, "mitsubaIR.focalLength_m": sc.focal_length_m,
-             "mitsubaIR.fpaPixelPitch_m": sc.pixel_pitch_m, "mitsubaIR.fpaPixels": sc.fpa_pixels,
-             "mitsubaIR.oversampling": float(os_), "mitsubaIR.imagePlanePixel_m": sc.pixel_pitch_m / os_,
-             "mitsubaIR.tauAtm": list(B.mean(atm.transmittance)),
-             "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(lp_t),
-             "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(lp_s),
-             "mitsubaIR.hotspotFilm_px": list(film_position(pts["hotspot_center"], sc, film_size)),
-             "mitsubaIR.bodyFilm_px": list(film_position(pts["body_point"], sc, film_size)),
-             "mitsubaIR.scene": f"baseline (thesis method, NumPy), n_sub = {ny} x {nx}"}
+    attrs = RenderHeader(
+        band=band, band_lo_m=bd.lo_m, band_hi_m=bd.hi_m, bins=bins, bin_edges_nm=tuple(B.edges_m * 1e9),
+        range_m=sc.target_distance_m, focal_length_m=sc.focal_length_m, fpa_pixel_pitch_m=sc.pixel_pitch_m,
+        fpa_pixels=sc.fpa_pixels, oversampling=float(os_), image_plane_pixel_m=sc.pixel_pitch_m / os_,
+        tau_atm=tuple(B.mean(atm.transmittance)), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
+        hotspot_film_px=tuple(film_position(pts["hotspot_center"], sc, film_size)),
+        body_film_px=tuple(film_position(pts["body_point"], sc, film_size)),
+        scene=f"baseline (thesis method, NumPy), n_sub = {ny} x {nx}").to_attrs()
     return SpectralImage(B.centers_m, {"": L.astype(np.float32), **layers}, {"A": alpha}, attrs)
 
 
@@ -208,28 +204,27 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
     tau_opt tau_filter A_eff / s_img^2, QE, lambda/(h c), bin width, block sums over FPA pixels.
     ``pad_factor``: the padded frame as that multiple of the frame (default: the camera's 2x, 5-smooth)."""
     import scipy.fft as sfft
-    from scipy import constants as C
 
     from mitsuba_ir.camera.detectors import detector as make_detector
     from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
     from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
     from mitsuba_ir.physics.analytic import image_distance
 
-    a = image.attrs
+    h = image.header
     opt = sc.optics()
     det = make_detector(detector, sc.operating_temperature_k, sc.detector_thickness_m)
     lam = np.asarray(image.wavelength_m, float)
-    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-    dx = float(a["mitsubaIR.imagePlanePixel_m"])
-    geo = opt.transmission(lam) * opt.a_eff_m2 / image_distance(opt.focal_length_m, float(a["mitsubaIR.range_m"])) ** 2
+    dlam = h.bin_widths_nm
+    dx = h.image_plane_pixel_m
+    geo = image_gain(opt, lam, image_distance(opt.focal_length_m, h.range_m))
     bg = geo * background_radiance(image)
     K, H, W = image.radiance.shape
     pad = (padded_size(H), padded_size(W)) if pad_factor is None else (pad_factor * H, pad_factor * W)
     fx, fy = rfft_frequencies(pad, dx)
-    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+    w = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))
     rate = np.zeros((H, W))
     for k in range(K):
         e = image.radiance[k].astype(np.float64) * geo[k] - bg[k]
         spec = sfft.rfft2(e, s=pad, workers=-1) * system_mtf(lam[k], fx, fy, opt)
         rate += w[k] * (sfft.irfft2(spec, s=pad, workers=-1)[:H, :W] + bg[k])
-    return fpa_sum(rate, float(a["mitsubaIR.oversampling"])) * integration_time_s
+    return fpa_sum(rate, h.oversampling) * integration_time_s

@@ -32,54 +32,9 @@ from pathlib import Path
 import numpy as np
 import scipy.fft as sfft
 
-T_TABLE_K = (20.0, 6000.0)
-
-
-# --------------------------------------------------------------------------- Planck bin means
-class BandPlanck:
-    """Bin means of the Planck radiance over a render's bin responses w_k, optionally with the atmospheric
-    transmission inside: (tau B)_k(T) = int w_k tau B dlambda / int w_k dlambda [W/(m^2 sr nm)] -- exactly what the
-    render's film channel k integrates -- and d/dT, from a table in 1/T (ln B is nearly linear in 1/T; linear
-    interpolation on 20000 nodes: < 5e-6 relative up to 3000 K, tested against direct quadrature).  ``tau``: a function of
-    wavelength [m], or None (plain bin means)."""
-
-    def __init__(self, lo_m: float, hi_m: float, k: int, tau=None, n_table: int = 20000):
-        from mitsuba_ir.physics.bins import Bins
-        from mitsuba_ir.physics.radiometry import planck
-
-        b = Bins(float(lo_m), float(hi_m), int(k))
-        fine, q = b.quadrature(tau(b.grid_m) if tau is not None else None)  # (K, n_fine), the render's film weights
-        self.u = np.linspace(1.0 / T_TABLE_K[1], 1.0 / T_TABLE_K[0], n_table)  # 1/T [1/K]
-        tb = q @ planck(fine[:, None], 1.0 / self.u[None, :]) * 1e-9  # (K, n) per nm
-        self.lnb = np.log(np.maximum(tb, 1e-300))
-        self.k = int(k)
-        self.centers_m = b.centers_m
-        self._q, self._fine = q, fine
-
-    def direct(self, temperature_k):
-        """The same bin means by direct quadrature (for the tests)."""
-        from mitsuba_ir.physics.radiometry import planck
-
-        t = np.atleast_1d(np.asarray(temperature_k, float))
-        return self._q @ planck(self._fine[:, None], t[None, :]) * 1e-9
-
-    def __call__(self, temperature_k, derivative: bool = False):
-        """(K, *T.shape) B_k(T); with ``derivative`` also dB_k/dT [per K]."""
-        t = np.asarray(temperature_k, float)
-        if np.any(~np.isfinite(t)) or np.any(t < T_TABLE_K[0]) or np.any(t > T_TABLE_K[1]):
-            raise ValueError(f"temperature outside {T_TABLE_K} K (or not finite): {t.min()} .. {t.max()}")
-        u = (1.0 / t).ravel()
-        du = self.u[1] - self.u[0]
-        x = (u - self.u[0]) / du
-        i = np.clip(np.floor(x).astype(np.int64), 0, len(self.u) - 2)
-        f = x - i
-        lb = self.lnb[:, i] * (1 - f) + self.lnb[:, i + 1] * f
-        b = np.exp(lb)
-        if not derivative:
-            return b.reshape((self.k, *t.shape))
-        dlnb_du = (self.lnb[:, i + 1] - self.lnb[:, i]) / du
-        db = b * dlnb_du * (-(u * u))  # d/dT = d/du * (-1/T^2)
-        return b.reshape((self.k, *t.shape)), db.reshape((self.k, *t.shape))
+from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.physics.band_planck import BandPlanck
 
 
 # --------------------------------------------------------------------------- geometry of the render
@@ -141,37 +96,38 @@ class TargetGeometry:
         from mitsuba_ir.kernel.runtime import dr as _drjit
         from mitsuba_ir.kernel.runtime import mi as _mi
         from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
-        from mitsuba_ir.render.core import recorded_defines, scene_atmosphere
+        from mitsuba_ir.render.core import scene_atmosphere
         from mitsuba_ir.scene.builder import scene_info
 
         a = image.attrs
+        hdr = image.header
         K, H, W = image.radiance.shape
         if scene_xml is None:
             from mitsuba_ir.scene.shipped import HERE
 
-            name = str(a.get("mitsubaIR.scene", ""))
+            name = str(hdr.scene or "")
             scene_xml = HERE / name
             if not name or not scene_xml.is_file():
                 raise ValueError(f"the EXR names scene {name!r}, which is not a shipped scene: pass the renders' scene files "
                                  "(retrieve --scenes MWIR.xml LWIR.xml; Python: scene_xml=)")
         if defines is None:
-            defines = recorded_defines(a)
+            defines = hdr.defines_dict
             if "mesh" in defines and not Path(defines["mesh"]).is_file():
                 raise ValueError(f"the render's mesh {defines['mesh']} no longer exists: pass the scene and defines")
         ov = {k: str(v) for k, v in (defines or {}).items()}
         ov.setdefault("film_size", str(W))
         ov["spp"] = "1"
-        crop = tuple(int(v) for v in a.get("mitsubaIR.crop", [0, 0, 0, 0]))
+        crop = hdr.crop or (0, 0, 0, 0)
         if crop[2] <= 0:
             raise ValueError("the render saw no target (mitsubaIR.crop is empty)")
         mi = _mi()
-        mi.set_variant(a.get("mitsubaIR.variant") if a.get("mitsubaIR.variant") in mi.variants() else default_variant())
+        mi.set_variant(hdr.variant if hdr.variant in mi.variants() else default_variant())
         dr = _drjit()
         scene = attach_scene(mi.load_file(str(scene_xml), parallel=False, **ov))
         info = scene_info(scene_xml, ov)
         sensor = scene.sensors()[0]
-        named = _named_film_positions(mi, sensor, info, W)
-        for key in ("mitsubaIR.hotspotFilm_px", "mitsubaIR.bodyFilm_px"):
+        named = {RenderHeader.attribute(k): v for k, v in _named_film_positions(mi, sensor, info, W).items()}
+        for key in (RenderHeader.attribute("hotspot_film_px"), RenderHeader.attribute("body_film_px")):
             if key in a and key in named and not np.allclose(np.asarray(a[key], float), np.asarray(named[key], float),
                                                              atol=0.05):
                 raise ValueError(f"scene {scene_xml} does not reproduce the render ({key} {list(named[key])} vs "
@@ -218,7 +174,6 @@ class CameraOperator:
 
     def __init__(self, image, detector, tau_s: float, scenario=None, window=None, margin: int = 8,
                  alignment: str = "edge_center"):
-        from scipy import constants as C
 
         from mitsuba_ir.camera.detectors import Detector
         from mitsuba_ir.camera.detectors import detector as make_detector
@@ -230,21 +185,21 @@ class CameraOperator:
         sc = scenario or DEFAULT
         self.det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
                                                                                  sc.detector_thickness_m)
-        a = image.attrs
+        hdr = image.header
         K, H, W = image.radiance.shape
         optics = sc.optics()
         lam = np.asarray(image.wavelength_m, float)
-        dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-        dx = float(a["mitsubaIR.imagePlanePixel_m"])
-        os_, shift, nh, nw = fpa_layout((H, W), float(a["mitsubaIR.oversampling"]), alignment)
-        s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
-        geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2
-        w = self.det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam
+        dlam = hdr.bin_widths_nm
+        dx = hdr.image_plane_pixel_m
+        os_, shift, nh, nw = fpa_layout((H, W), hdr.oversampling, alignment)
+        s_img = image_distance(optics.focal_length_m, hdr.range_m)
+        geo = image_gain(optics, lam, s_img)
+        w = signal_weight(lam, dlam, dx, self.det.quantum_efficiency(lam))
         self.c = float(tau_s) * geo * w  # (K,) electrons per (W/(m^2 sr nm)) per render pixel
         self.tau_s = float(tau_s)
         self.bg = background_radiance(image)
         self.s_bg = float(np.sum(self.c * self.bg)) * os_ * os_  # uniform background per FPA pixel
-        x0, y0, cw, ch = (int(v) for v in a["mitsubaIR.crop"])
+        x0, y0, cw, ch = _crop(hdr)
         self.crop = (x0, y0, cw, ch)
         if window is None:
             r0 = max(0, (y0 - shift) // os_ - margin)
@@ -373,9 +328,16 @@ def window_slices(op: CameraOperator):
     return slice(r0, r1), slice(c0, c1)
 
 
+def _crop(hdr) -> tuple:
+    if hdr.crop is None:
+        raise ValueError(f"spectral EXR lacks the header attribute {hdr.attribute('crop')}; render it with "
+                         "mitsuba-ir render")
+    return hdr.crop
+
+
 def crop_of(image, cube) -> np.ndarray:
     """(K, h, w) the render's crop of a (K, H, W) cube."""
-    x0, y0, w, h = (int(v) for v in image.attrs["mitsubaIR.crop"])
+    x0, y0, w, h = _crop(image.header)
     return np.asarray(cube)[..., y0:y0 + h, x0:x0 + w]
 
 

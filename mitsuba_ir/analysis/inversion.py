@@ -105,10 +105,10 @@ class TwoBandProblem:
             var = noise_terms(np.maximum(d, 0.0), integration_time_s, op.det, sc)["total"] ** 2
             mask = np.isfinite(d) & ~cam.saturated[rs, cs]
             cov = g.coverage()
-            lp_t = np.asarray(img.attrs["mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1"], float)
+            lp_t = np.asarray(img.header.path_radiance_target, float)
             s_const = op.s_bg + op(cov[None] * (path_scale * lp_t - op.bg)[:, None, None])
             refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
-            out.append(BandData(str(img.attrs.get("mitsubaIR.band", det)), img, g, op, d, var, mask, s_const,
+            out.append(BandData(img.header.band or det, img, g, op, d, var, mask, s_const,
                                 op(refl), cam.signal_e[rs, cs], float(tau_scale)))
         g0 = out[0].geometry
         eps0 = float(np.median(g0.eps))
@@ -342,9 +342,9 @@ def texel_grid(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-
     azimuths the camera sees."""
     b = problem.bands[0]
     g = b.geometry
-    a = b.image.attrs
+    h = b.image.header
     if texel_m is None:
-        texel_m = float(a["mitsubaIR.objectPlanePixel_m"]) * float(a["mitsubaIR.oversampling"])
+        texel_m = h.object_plane_pixel_m * h.oversampling
     if not (math.isfinite(texel_m) and texel_m > 0):
         raise ValueError(f"texel size must be finite and > 0 m, got {texel_m}")
     c, n, ax, lat = problem.spot_frame()
@@ -567,7 +567,7 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
     from mitsuba_ir.kernel.sensors import sampler_spp
     from mitsuba_ir.kernel.sensors import sensor_transform as _sensor_transform
     from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.render.core import recorded_defines, scene_atmosphere
+    from mitsuba_ir.render.core import scene_atmosphere
     from mitsuba_ir.scene.builder import scene_info
     from mitsuba_ir.scene.shipped import HERE
 
@@ -576,10 +576,9 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
 
     total, grads = 0.0, dict.fromkeys(AD_PARAMS, 0.0)
     for bi, b in enumerate(problem.bands):
-        a = b.image.attrs
         K, H, W = b.image.radiance.shape
-        xml = HERE / str(a["mitsubaIR.scene"])
-        ov = recorded_defines(a)
+        xml = HERE / str(b.image.header.scene)
+        ov = b.image.header.defines_dict
         ov.setdefault("film_size", str(W))
         scene = mi.load_file(str(xml), parallel=False, **ov)
         attach_scene(scene)

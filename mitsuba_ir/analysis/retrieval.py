@@ -28,9 +28,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import constants as C
 from scipy.optimize import brentq, least_squares
 
+from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 CASES = (1, 2, 3)
@@ -63,18 +64,19 @@ class BandModel:
         sc = scenario or DEFAULT
         det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
                                                                             sc.detector_thickness_m)
-        a = image.attrs
+        h = image.header
+        for name in ("tau_atm", "path_radiance_target"):
+            if getattr(h, name) is None:
+                raise ValueError(f"spectral EXR lacks the header attribute {h.attribute(name)}; render it with "
+                                 "mitsuba-ir render")
         optics = sc.optics()
         lam = np.asarray(image.wavelength_m, float)
-        dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-        dx = float(a["mitsubaIR.imagePlanePixel_m"])
-        os_ = round(float(a["mitsubaIR.oversampling"]))
-        s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
-        geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2
-        w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam * os_**2  # per FPA pixel
-        return cls(str(a.get("mitsubaIR.band", "")), lam, geo * w,
-                   np.asarray(a["mitsubaIR.tauAtm"], float),
-                   np.asarray(a["mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1"], float), float(tau_s))
+        os_ = round(h.oversampling)
+        s_img = image_distance(optics.focal_length_m, h.range_m)
+        geo = image_gain(optics, lam, s_img)
+        w = signal_weight(lam, h.bin_widths_nm, h.image_plane_pixel_m, det.quantum_efficiency(lam)) * os_**2  # per FPA pixel
+        return cls(h.band or "", lam, geo * w, np.asarray(h.tau_atm, float), np.asarray(h.path_radiance_target, float),
+                   float(tau_s))
 
     def _terms(self, case: int):
         if case not in CASES:
@@ -222,14 +224,14 @@ def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), s
     from mitsuba_ir.config.scenario import DEFAULT
 
     sc = scenario or DEFAULT
-    a = image.attrs
-    if "mitsubaIR.hotspotFilm_px" not in a or "mitsubaIR.bodyFilm_px" not in a:
+    hdr = RenderHeader.from_attrs(image.attrs)
+    if hdr.hotspot_film_px is None or hdr.body_film_px is None:
         raise ValueError("axis_profile needs mitsubaIR.hotspotFilm_px and bodyFilm_px (render with mitsuba-ir render)")
-    h = np.asarray(a["mitsubaIR.hotspotFilm_px"], float)
-    b = np.asarray(a["mitsubaIR.bodyFilm_px"], float)
-    os_ = float(a["mitsubaIR.oversampling"])
+    h = np.asarray(hdr.hotspot_film_px, float)
+    b = np.asarray(hdr.body_film_px, float)
+    os_ = hdr.oversampling
     if body_separation_m is None:
-        flat = str(a.get("mitsubaIR.scene", "")).endswith("_flat.xml")
+        flat = str(hdr.scene or "").endswith("_flat.xml")
         body_separation_m = sc.thesis_body_separation_m if flat else sc.body_separation_m
     seen = {}
     for z in np.linspace(z_range_m[0], z_range_m[1], 2001):
@@ -346,6 +348,6 @@ def unblurred_signal(image, model: BandModel) -> np.ndarray:
     applied to it isolates what the point spread function does to the retrieval."""
     from mitsuba_ir.camera.pipeline import fpa_sum
 
-    os_ = round(float(image.attrs["mitsubaIR.oversampling"]))
+    os_ = round(image.header.oversampling)
     rate = np.tensordot(model.c / os_**2, np.asarray(image.radiance, np.float64), axes=1)
     return model.tau_s * fpa_sum(rate, os_)

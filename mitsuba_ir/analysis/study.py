@@ -36,10 +36,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import constants as C
 
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.pipeline import radial_mtf_stack
+from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 
 RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
@@ -95,10 +95,10 @@ def unit_components(image, base_rho=BASE_RHO) -> dict:
     reflection component whose reflectivity is 0 in the render is left out."""
     rs, rd = base_rho
     eps = 1.0 - rs - rd
-    a = image.attrs
+    h = image.header
     A = np.asarray(image.extra["A"], np.float64)
-    lp_t = np.asarray(a["mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1"], np.float64)
-    lp_s = np.asarray(a["mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1"], np.float64)
+    lp_t = np.asarray(h.path_radiance_target, np.float64)
+    lp_s = np.asarray(h.path_radiance_space, np.float64)
     L = image.layers
     f32 = np.float32  # the layers' own precision (the EXR is float32); halves memory traffic
     out = {"path": (A[None] * lp_t[:, None, None] + (1 - A[None]) * lp_s[:, None, None]).astype(f32),
@@ -122,10 +122,10 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
     from mitsuba_ir.physics.bins import Bins
     from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
 
-    a = image.attrs
+    h = image.header
     atm = atm_mod.default()
     zi = list(atm.incident_zenith_deg)
-    B = Bins(float(a["mitsubaIR.bandLo_m"]), float(a["mitsubaIR.bandHi_m"]), len(image.wavelength_m))
+    B = Bins(h.band_lo_m, h.band_hi_m, len(image.wavelength_m))
     n_zen = 90.0 + sc.elevation_deg
     mirror = analytic.specular_zenith_deg(sc.elevation_deg, n_zen)
     prof = lambda lam: np.stack([atm.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])  # noqa: E731
@@ -186,14 +186,14 @@ def _blur_rates(br: BandRender, optics, alignment: str, s_img_m: float, mtf: np.
     from mitsuba_ir.camera.pipeline import fpa_sum
 
     img = br.image
-    a = img.attrs
     lam = np.asarray(img.wavelength_m, float)
-    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-    dx = float(a["mitsubaIR.imagePlanePixel_m"])
-    os_ = float(a["mitsubaIR.oversampling"])
+    h = img.header
+    dlam = h.bin_widths_nm
+    dx = h.image_plane_pixel_m
+    os_ = h.oversampling
     K, H, W = img.radiance.shape
-    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img_m**2
-    q = lam * dlam / (C.h * C.c) * dx**2  # photons/s per (W/(m^2 nm)) per render pixel
+    geo = image_gain(optics, lam, s_img_m)
+    q = signal_weight(lam, dlam, dx)  # photons/s per (W/(m^2 nm)) per render pixel
     m32 = {False: mtf.astype(np.float32), True: (mtf * pix[None]).astype(np.float32)}
     out = {False: {}, True: {}}
     buf = None
@@ -258,16 +258,16 @@ class Study:
         key = (band, geometry)
         if key not in self._rates:
             br = self.render(band, geometry)
-            a = br.image.attrs
+            h = br.image.header
             K, H, W = br.image.radiance.shape
             pad = _support_padding(br.image)
-            mkey = (band, pad, float(a["mitsubaIR.imagePlanePixel_m"]))
+            mkey = (band, pad, h.image_plane_pixel_m)
             if mkey not in self._mtf:  # one MTF stack per band serves both geometries
                 fx, fy = rfft_frequencies(pad, mkey[2])
-                pitch = float(a["mitsubaIR.fpaPixelPitch_m"])
+                pitch = h.fpa_pixel_pitch_m
                 self._mtf[mkey] = (radial_mtf_stack(br.image.wavelength_m, fx, fy, self.optics),
                                    M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
-            s_img = image_distance(self.optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+            s_img = image_distance(self.optics.focal_length_m, h.range_m)
             self._rates[key] = _blur_rates(br, self.optics, self.alignment, s_img, *self._mtf[mkey], pad)
             if self.progress:
                 self.progress(1, f"{band} {geometry}: camera")

@@ -66,7 +66,7 @@ def support_padding(image) -> tuple:
     so no wrapped copy of the source lands within ``SUPPORT_MARGIN_PX`` + crop of the frame; the
     generic rule (:func:`padded_size`) is 2 x the frame."""
     K, H, W = image.radiance.shape
-    crop = [int(v) for v in image.attrs.get("mitsubaIR.crop", [0, 0, W, H])]
+    crop = list(image.header.crop or (0, 0, W, H))
     cw, ch = (crop[2], crop[3]) if crop[2] > 0 else (W, H)
     return (min(sfft.next_fast_len(H + ch + SUPPORT_MARGIN_PX, real=True), sfft.next_fast_len(2 * H, real=True)),
             min(sfft.next_fast_len(W + cw + SUPPORT_MARGIN_PX, real=True), sfft.next_fast_len(2 * W, real=True)))

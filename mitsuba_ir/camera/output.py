@@ -72,11 +72,3 @@ def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> 
     with atomic_output(path, ".png") as tmp:
         fig.savefig(tmp, dpi=90)
     return path
-
-
-def named_pixels(res, image, alignment: str | None = None) -> dict:
-    """FPA (row, col) of the named pixels (hot spot, body, background): :func:`mitsuba_ir.camera.pixels.named_pixels`."""
-    from mitsuba_ir.camera.pixels import named_pixels as _np
-
-    al = alignment or res.meta.get("alignment", "edge_center")
-    return {k: v.rc for k, v in _np(image, al).items()}

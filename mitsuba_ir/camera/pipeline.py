@@ -25,14 +25,15 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import constants as C
 
 from mitsuba_ir.camera import mtf as M
 from mitsuba_ir.camera.detectors import Detector
 from mitsuba_ir.camera.detectors import detector as make_detector
 from mitsuba_ir.camera.fftconv import apply_mtf
 from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.optics import Optics
+from mitsuba_ir.io.header import RenderHeader
 
 ALIGNMENTS = ("edge_center", "det_center")
 
@@ -144,9 +145,9 @@ def fpa_sum(img, oversampling: float, alignment: str = "edge_center"):
 def background_radiance(image) -> np.ndarray:
     """Per-bin uniform background [W/(m^2 sr nm)] of a rendered image: the observer-to-space path
     radiance from its header, else (foreign files) its corner pixel."""
-    key = "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1"
+    key = RenderHeader.attribute("path_radiance_space")
     if key in image.attrs:
-        return np.asarray(image.attrs[key], np.float64)
+        return np.asarray(image.header.path_radiance_space, np.float64)
     return np.asarray(image.radiance[:, 0, 0], np.float64)
 
 
@@ -166,7 +167,7 @@ def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det
     K, H, W = L.shape
     lam = np.asarray(lam_m, float)
     s_img = s_img_m if s_img_m is not None else optics.focal_length_m
-    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img**2  # (K,)
+    geo = image_gain(optics, lam, s_img)  # (K,)
     E = L * m.TensorXf(np.repeat(geo, H * W).astype(np.float32), (K, H, W))
     if background is None:
         E_np_bg = np.asarray(E.array, np.float64).reshape(K, H, W)[:, 0, 0]  # a corner pixel: background
@@ -177,7 +178,7 @@ def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det
                    dx_img_m) + bgT
     # photons per render pixel per nm, weighted by eta and d lambda -> electrons per second
     eta = det.quantum_efficiency(lam)
-    w = eta * lam / (C.h * C.c) * dx_img_m**2 * np.asarray(dlam_nm, float)  # (K,) [e-/s per (W/(m^2 nm))]
+    w = signal_weight(lam, dlam_nm, dx_img_m, eta)  # (K,) [e-/s per (W/(m^2 nm))]
     rate = dr.sum(Eb * m.TensorXf(np.repeat(w, H * W).astype(np.float32), (K, H, W)), axis=0)  # (H, W) e-/s
     # FPA integration: shift for det_center, then block sums of os x os render pixels
     sig = fpa_sum(rate, os_, alignment) * tau_s
@@ -196,11 +197,12 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
 
     a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
-    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-    dx = float(a["mitsubaIR.imagePlanePixel_m"])
-    os_ = fpa_layout(image.radiance.shape, float(a["mitsubaIR.oversampling"]), alignment)[0]
+    hdr = RenderHeader.from_attrs(a)
+    dlam = hdr.bin_widths_nm
+    dx = hdr.image_plane_pixel_m
+    os_ = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)[0]
     K, H, W = image.radiance.shape
-    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img_m**2  # (K,)
+    geo = image_gain(optics, lam, s_img_m)  # (K,)
     bg = geo * background_radiance(image)  # uniform image-plane irradiance per nm, (K,)
     # 2 x the frame, as fpa_signal: the study's tighter support padding (frame + crop + 256 px) is 1.6x cheaper
     # but lets wrapped PSF tails reach the frame edge at 3e-4 of the signal; this keeps every pixel within 1e-5
@@ -209,7 +211,7 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     mtf = radial_mtf_stack(lam, fx, fy, optics)
     if thesis_pixel_mtf:
         mtf = mtf * (M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m))[None]
-    w = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam  # (K,) e-/s per (W/(m^2 nm))
+    w = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))  # (K,) e-/s per (W/(m^2 nm))
     Eb = np.empty((K, H, W), np.float32)
     rate = np.zeros((H, W), np.float64)
     for k in range(K):  # one bin at a time: memory stays ~ 2 padded planes
@@ -269,18 +271,19 @@ def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
 
     a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
-    dlam = np.diff(np.asarray(a["mitsubaIR.binEdges_nm"], float))
-    dx = float(a["mitsubaIR.imagePlanePixel_m"])
-    os_, shift, nh, nw = fpa_layout(image.radiance.shape, float(a["mitsubaIR.oversampling"]), alignment)
+    hdr = RenderHeader.from_attrs(a)
+    dlam = hdr.bin_widths_nm
+    dx = hdr.image_plane_pixel_m
+    os_, shift, nh, nw = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)
     K, H, W = image.radiance.shape
-    geo = optics.transmission(lam) * optics.a_eff_m2 / s_img_m**2  # (K,)
+    geo = image_gain(optics, lam, s_img_m)  # (K,)
     bg_rad = background_radiance(image)
     bg = geo * bg_rad  # uniform image-plane irradiance per nm, (K,)
     # padding: 2 x the frame (as fpa_signal_fast), rounded so the FPA grid divides it
     pad = tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
                 for n in (padded_size(H), padded_size(W)))
-    w_sig = det.quantum_efficiency(lam) * lam / (C.h * C.c) * dx**2 * dlam  # (K,) e-/s per (W/(m^2 nm))
-    w_ph = lam / (C.h * C.c) * dx**2 * dlam  # photons/s per (W/(m^2 nm))
+    w_sig = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))  # (K,) e-/s per (W/(m^2 nm))
+    w_ph = signal_weight(lam, dlam, dx)  # photons/s per (W/(m^2 nm))
     # the uniform part, exactly: os^2 render pixels per FPA pixel
     S_bg = float(np.dot(w_sig, bg)) * os_ * os_
     P_bg = float(np.dot(w_ph, bg)) * os_ * os_
@@ -367,23 +370,14 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
                                                                         sc.detector_thickness_m)
     a = image.attrs
-    need = ["mitsubaIR.oversampling", "mitsubaIR.imagePlanePixel_m", "mitsubaIR.range_m", "mitsubaIR.binEdges_nm"]
-    miss = [k for k in need if k not in a]
-    if miss:
-        raise ValueError(f"spectral EXR lacks the header attributes {miss}; render it with mitsuba-ir render")
-    edges = np.asarray(a["mitsubaIR.binEdges_nm"], float)
-    dlam = np.diff(edges)
-    os_ = float(a["mitsubaIR.oversampling"])
-    dx = float(a["mitsubaIR.imagePlanePixel_m"])
-    for k in need:
-        v = np.asarray(a[k], float)
-        if not np.all(np.isfinite(v)) or np.any(v <= 0):
-            raise ValueError(f"spectral EXR header {k} = {a[k]} must be finite and > 0")
-    if not np.all(dlam > 0):
-        raise ValueError("spectral EXR header mitsubaIR.binEdges_nm must increase")
+    hdr = RenderHeader.from_attrs(a)  # validated: HeaderError (a ValueError) naming the attribute
+    edges = np.asarray(hdr.bin_edges_nm, float)
+    dlam = hdr.bin_widths_nm
+    os_ = hdr.oversampling
+    dx = hdr.image_plane_pixel_m
     cut_m = det.cutoff_m()
     if cut_m <= edges[0] * 1e-9 and not allow_band_mismatch:
-        band = a.get("mitsubaIR.band", "")
+        band = hdr.band or ""
         raise ValueError(f"detector {det.name} (cutoff {cut_m * 1e6:.2f} um) does not respond to the render's "
                          f"{band + ' ' if band else ''}band {edges[0] / 1e3:.2f}-{edges[-1] / 1e3:.2f} um; choose a "
                          "detector that covers it (insb: MWIR, hgcdte: LWIR) or allow the mismatch deliberately")
@@ -395,8 +389,8 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
         raise ValueError(f"spectral EXR radiance holds {int(np.count_nonzero(image.radiance < 0))} negative value(s)")
     if not np.isfinite(integration_time_s):
         raise ValueError(f"integration time must be finite, got {integration_time_s}")
-    pitch = float(a.get("mitsubaIR.fpaPixelPitch_m", sc.pixel_pitch_m))
-    s_img = image_distance(optics.focal_length_m, float(a["mitsubaIR.range_m"]))
+    pitch = hdr.fpa_pixel_pitch_m if hdr.fpa_pixel_pitch_m is not None else sc.pixel_pitch_m
+    s_img = image_distance(optics.focal_length_m, hdr.range_m)
     K, H, W = image.radiance.shape
     sig = None
     if fast and not full_frame:
@@ -410,7 +404,7 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
         Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
     if not (fast and not full_frame):
         irr = np.tensordot(dlam, Ebn, axes=1)
-        q = (image.wavelength_m * dlam / (C.h * C.c) * dx**2)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
+        q = signal_weight(image.wavelength_m, dlam, dx)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
         ph = fpa_sum((Ebn * q).sum(axis=0), os_, alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
     nz = noise_terms(S, integration_time_s, det, sc, table_cutoffs)
     noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
@@ -432,6 +426,6 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
                       "are clipped and flagged in 'saturated'", SaturationWarning, stacklevel=2)
     meta = {"detector": det.name, "cutoff_m": det.cutoff_m(), "integration_time_s": integration_time_s,
             "alignment": alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
-            "thesis_pixel_mtf": thesis_pixel_mtf, "table_cutoffs": table_cutoffs, "band": a.get("mitsubaIR.band", ""),
+            "thesis_pixel_mtf": thesis_pixel_mtf, "table_cutoffs": table_cutoffs, "band": hdr.band or "",
             "full_well_e": full_well, "saturated_pixels": n_sat}
     return CameraResult(irr, ph, S, noise, snr, frame, meta, sig, saturated)

@@ -62,6 +62,15 @@ def film_to_fpa(x_px: float, y_px: float, oversampling: float, alignment: str = 
     return int(math.floor((y_px - shift) / os_)), int(math.floor((x_px - shift) / os_))
 
 
+def film_pixel(pixel: NamedPixel, image, alignment: str = "edge_center") -> tuple:
+    """The render (film) pixel (row, col) at the centre of a named FPA pixel: where a table of the rendered radiance
+    reads the same place the camera's table does."""
+    from mitsuba_ir.camera.pipeline import fpa_layout
+
+    os_, shift, _, _ = fpa_layout((1, 1), image.header.oversampling, alignment)
+    return shift + pixel.row * os_ + os_ // 2, shift + pixel.col * os_ + os_ // 2
+
+
 def fpa_coverage(image, alignment: str = "edge_center") -> np.ndarray | None:
     """Mean geometric coverage of the target per FPA pixel (0..1), or None without an ``A`` layer."""
     from mitsuba_ir.camera.pipeline import fpa_sum
@@ -69,25 +78,26 @@ def fpa_coverage(image, alignment: str = "edge_center") -> np.ndarray | None:
     A = image.extra.get("A")
     if A is None:
         return None
-    os_ = float(image.attrs.get("mitsubaIR.oversampling", 1))
+    os_ = image.header.oversampling
     return fpa_sum(np.asarray(A, np.float64), os_, alignment) / round(os_) ** 2
 
 
 def clear_radius_px(image, scenario=DEFAULT) -> float:
     """Three Airy radii at the band's long edge, in FPA pixels: 3 x 1.22 lambda_hi F# / pitch."""
-    hi = float(image.attrs.get("mitsubaIR.bandHi_m", image.wavelength_m[-1]))
-    pitch = float(image.attrs.get("mitsubaIR.fpaPixelPitch_m", scenario.pixel_pitch_m))
+    h = image.header
+    hi = h.band_hi_m if h.band_hi_m is not None else float(image.wavelength_m[-1])
+    pitch = h.fpa_pixel_pitch_m if h.fpa_pixel_pitch_m is not None else scenario.pixel_pitch_m
     return 3 * 1.22 * hi * scenario.f_number / pitch
 
 
 def named_pixels(image, alignment: str = "edge_center", scenario=DEFAULT) -> dict:
     """{"hot spot", "body", "background"} -> :class:`NamedPixel` for a rendered spectral image."""
-    a = image.attrs
-    os_ = float(a.get("mitsubaIR.oversampling", 1))
-    nfpa = int(a.get("mitsubaIR.fpaPixels", round(image.radiance.shape[-1] / os_)))
+    h = image.header
+    os_ = h.oversampling
+    nfpa = h.fpa_pixels if h.fpa_pixels is not None else int(round(image.radiance.shape[-1] / os_))
     out = {}
-    if "mitsubaIR.hotspotFilm_px" in a:
-        x, y = (float(v) for v in a["mitsubaIR.hotspotFilm_px"])
+    if h.hotspot_film_px is not None:
+        x, y = h.hotspot_film_px
         r, c = film_to_fpa(x, y, os_, alignment)
         out["hot spot"] = NamedPixel("hot spot", r, c, "contains the projected centre of the laser spot")
     else:  # a scene without named points: the brightest emission pixel
@@ -95,11 +105,11 @@ def named_pixels(image, alignment: str = "edge_center", scenario=DEFAULT) -> dic
         y, x = np.unravel_index(np.argmax(em), em.shape)
         r, c = film_to_fpa(x + 0.5, y + 0.5, os_, alignment)
         out["hot spot"] = NamedPixel("hot spot", r, c, "brightest self-emission (scene has no hotspot_center)")
-    if "mitsubaIR.bodyFilm_px" in a:
-        x, y = (float(v) for v in a["mitsubaIR.bodyFilm_px"])
+    if h.body_film_px is not None:
+        x, y = h.body_film_px
         r, c = film_to_fpa(x, y, os_, alignment)
-        out["body"] = NamedPixel("body", r, c, str(a.get("mitsubaIR.bodyMeaning",
-                                                          "the scene's body_point (on the missile, away from the spot)")))
+        out["body"] = NamedPixel("body", r, c, h.body_meaning or "the scene's body_point (on the missile, away from "
+                                                                 "the spot)")
     hr, hc = out["hot spot"].rc
     dr_, dc = scenario.background_offset_px
     cov = fpa_coverage(image, alignment)

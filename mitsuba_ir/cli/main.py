@@ -193,21 +193,18 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
         s.add_column(escape(col), justify="right")
+    from mitsuba_ir.camera.pixels import film_pixel, named_pixels
+
     for band, res in results.items():
         img = res.image
-        import numpy as np
-
         dl = (res.info.hi_m - res.info.lo_m) * 1e9 / len(img.wavelength_m)  # nm per bin
         tot = img.radiance.sum(0) * dl
-        emis = img.layers["emission"].sum(0)
-        hy, hx = np.unravel_index(np.argmax(emis), emis.shape)
-        A = img.extra["A"]
-        ys, xs = np.nonzero(A > 0.999)
-        by, bx = ys.min() + 2, int(np.median(xs[ys == ys.min() + 2]))
-        s.add_row(band, f"{tot[hy, hx]:.4g}", f"{tot[by, bx]:.4g}", f"{tot[0, 0]:.4g}",
+        # the camera's named pixels (one rule), read at the render pixel in the middle of each
+        at = {k: float(tot[film_pixel(p, img)]) for k, p in named_pixels(img).items()}
+        s.add_row(band, f"{at['hot spot']:.4g}", f"{at['body']:.4g}", f"{at['background']:.4g}",
                   "+".join(p[:4] for p in res.passes), f"{res.seconds['total']:.1f}")
-        render_rows.append({"band": band, "hotspot_W_m-2_sr-1": float(tot[hy, hx]), "body_W_m-2_sr-1": float(tot[by, bx]),
-                            "background_W_m-2_sr-1": float(tot[0, 0]), "passes": "+".join(res.passes),
+        render_rows.append({"band": band, "hotspot_W_m-2_sr-1": at["hot spot"], "body_W_m-2_sr-1": at["body"],
+                            "background_W_m-2_sr-1": at["background"], "passes": "+".join(res.passes),
                             "seconds": float(res.seconds["total"])})
     console.print(s)
     save_table(render_rows, out_dir / "render_summary")
@@ -335,8 +332,9 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
                    allow_band_mismatch: bool = False):
     """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
     OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
-    from mitsuba_ir.camera.output import irradiance_path, named_pixels, preview_png, write_exr
+    from mitsuba_ir.camera.output import irradiance_path, preview_png, write_exr
     from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.camera.pixels import named_pixels
     from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
     from mitsuba_ir.io.spectral_exr import read
 
@@ -364,7 +362,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     if detector is None:
         from mitsuba_ir.config.scenario import BAND_DETECTOR
 
-        band = str(img.attrs.get("mitsubaIR.band", ""))
+        band = img.header.band or ""
         if band not in BAND_DETECTOR:
             raise CliError(f"{exr}: header band {band!r} has no default detector; name one with --detector")
         detector = BAND_DETECTOR[band]
@@ -386,7 +384,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
             res.to_xarray().to_netcdf(tmp, engine="h5netcdf")
     preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
                 out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
-    return res, named_pixels(res, img)
+    return res, {k: v.rc for k, v in named_pixels(img, alignment).items()}
 
 
 def save_table(rows: list[dict], base: Path) -> list[Path]:
@@ -552,17 +550,18 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         if not f.is_file():
             raise CliError(f"{f}: no such file")
     imgs = [read(mwir), read(lwir)]
-    bands = [i.attrs.get("mitsubaIR.band") for i in imgs]
+    hdrs = [i.header for i in imgs]  # validated: one line naming a bad attribute
+    bands = [h.band for h in hdrs]
     if bands != ["mwir", "lwir"]:
         raise CliError(f"need an MWIR then an LWIR render, got bands {bands}")
     # the two bands must see one scene through one camera: same film, FPA and geometry
     if imgs[0].radiance.shape[1:] != imgs[1].radiance.shape[1:]:
         raise CliError(f"the renders' films differ: {mwir} is {imgs[0].radiance.shape[2]}x{imgs[0].radiance.shape[1]}, "
                        f"{lwir} {imgs[1].radiance.shape[2]}x{imgs[1].radiance.shape[1]} pixels")
-    for key in ("mitsubaIR.oversampling", "mitsubaIR.range_m", "mitsubaIR.imagePlanePixel_m"):
-        a0, a1 = imgs[0].attrs.get(key), imgs[1].attrs.get(key)
-        if a0 is not None and a1 is not None and not math.isclose(float(a0), float(a1), rel_tol=1e-6):
-            raise CliError(f"the renders differ in {key}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
+    for name in ("oversampling", "range_m", "image_plane_pixel_m"):
+        a0, a1 = getattr(hdrs[0], name), getattr(hdrs[1], name)
+        if not math.isclose(a0, a1, rel_tol=1e-6):
+            raise CliError(f"the renders differ in {hdrs[0].attribute(name)}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
     if method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
@@ -623,7 +622,7 @@ def _read_frame(path: Path, image, tau: float):
         raise
     except Exception as exc:
         raise CliError(f"--frames {path}: cannot read it as an EXR ({exc})") from None
-    n = int(round(image.radiance.shape[1] / float(image.attrs["mitsubaIR.oversampling"])))
+    n = int(round(image.radiance.shape[1] / image.header.oversampling))
     if fr.shape != (n, n):
         raise CliError(f"--frames {path}: frame is {fr.shape[1]}x{fr.shape[0]} pixels, the render's FPA {n}x{n}")
     t = hdr.get("mitsubaIR.integration_time_s")
@@ -632,7 +631,7 @@ def _read_frame(path: Path, image, tau: float):
                        "`mitsuba-ir camera`)")
     if not abs(float(t) - tau) <= 1e-6 * tau:  # (the header holds a float32)
         raise CliError(f"--frames {path}: integration time {float(t):g} s, not --integration-time {tau:g} s")
-    band = str(image.attrs.get("mitsubaIR.band", ""))
+    band = image.header.band or ""
     fband = str(hdr.get("mitsubaIR.band", ""))
     if fband != band:
         raise CliError(f"--frames {path}: a frame of band {fband or '(none)'!r}, paired with a {band!r} render")

@@ -94,6 +94,13 @@ class SpectralImage:
     attrs: dict = field(default_factory=dict)
 
     @property
+    def header(self):
+        """The render header (:class:`mitsuba_ir.io.header.RenderHeader`) read and validated from ``attrs``."""
+        from mitsuba_ir.io.header import RenderHeader
+
+        return RenderHeader.from_attrs(self.attrs)
+
+    @property
     def radiance(self) -> np.ndarray:
         """Main layer, (K, H, W), W/(m^2 sr nm)."""
         return self.layers[""]

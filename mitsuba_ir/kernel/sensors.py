@@ -79,12 +79,13 @@ def film_position(mi, sensor, point_m, size: int) -> tuple:
 
 
 def named_film_positions(mi, sensor, info, size) -> dict:
-    """Header attributes with the film positions of the scene's named points (``info.named_points``,
-    from ``<default name="hotspot_center"|"body_point">``), for :mod:`mitsuba_ir.camera.pixels`."""
+    """Film positions (x, y) [render pixels] of the scene's named points (``info.named_points``, from
+    ``<default name="hotspot_center"|"body_point">``) as render-header fields (``hotspot_film_px``,
+    ``body_film_px``, ``body_meaning``; :class:`mitsuba_ir.io.header.RenderHeader`)."""
     out = {}
-    for key, attr in (("hotspot_center", "mitsubaIR.hotspotFilm_px"), ("body_point", "mitsubaIR.bodyFilm_px")):
+    for key, name in (("hotspot_center", "hotspot_film_px"), ("body_point", "body_film_px")):
         if key in (info.named_points or {}):
-            out[attr] = list(film_position(mi, sensor, info.named_points[key], size))
+            out[name] = tuple(film_position(mi, sensor, info.named_points[key], size))
     if info.body_meaning:
-        out["mitsubaIR.bodyMeaning"] = info.body_meaning
+        out["body_meaning"] = info.body_meaning
     return out

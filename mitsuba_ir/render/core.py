@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex
 from mitsuba_ir.kernel.runtime import attach_scene, default_variant
@@ -56,11 +57,6 @@ def scene_atmosphere(info: SceneInfo) -> atm_mod.Atmosphere:
     """The atmosphere a scene names (``<default name="atmosphere">``: an aerosol tag or a folder of CSV tables)."""
     spec = info.atmosphere
     return atm_mod.default(spec) if spec in atm_mod.AEROSOL_TAGS else atm_mod.from_csv_dir(spec, info.atmosphere_tag)
-
-
-def recorded_defines(attrs) -> dict:
-    """The -D values a render recorded in its header (``mitsubaIR.defines``), as a dict of strings."""
-    return dict(kv.split("=", 1) for kv in str(attrs.get("mitsubaIR.defines", "")).split(";") if "=" in kv)
 
 
 class _Interrupt:
@@ -351,28 +347,28 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
                 layers[n][win] = c
                 tot = tot + c
         total[win] = tot
-    attrs = {
-        "mitsubaIR.band": info.band, "mitsubaIR.bandLo_m": float(info.lo_m), "mitsubaIR.bandHi_m": float(info.hi_m),
-        "mitsubaIR.bins": int(B.k), "mitsubaIR.binEdges_nm": list(B.edges_m * 1e9),
-        "mitsubaIR.binResponse": f"trapezoid boxes, ramps +-width/{2 * B.m}, partition of unity",
-        "mitsubaIR.range_m": float(info.range_m), "mitsubaIR.focalLength_m": float(info.focal_length_m),
-        "mitsubaIR.fpaPixelPitch_m": float(info.pixel_pitch_m), "mitsubaIR.fpaPixels": int(info.fpa_pixels),
-        "mitsubaIR.oversampling": float(info.oversampling),
-        "mitsubaIR.imagePlanePixel_m": float(info.pixel_pitch_m / info.oversampling),
-        "mitsubaIR.objectPlanePixel_m": float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
-        "mitsubaIR.spp": int(info.spp), "mitsubaIR.variant": mi.variant(),
-        "mitsubaIR.passSpp": ",".join(f"{n}={v}" for n, v in (pass_spp.items() if crop is not None else [])),
-        "mitsubaIR.diffuseLayer": diffuse_how if crop is not None else "none",
-        "mitsubaIR.tauAtm": list(tau_b), "mitsubaIR.pathRadianceTarget_W_m-2_sr-1_nm-1": list(lp_t),
-        "mitsubaIR.pathRadianceSpace_W_m-2_sr-1_nm-1": list(lp_s),
-        "mitsubaIR.atmosphere": _portable(atmosphere.source), "mitsubaIR.scene": str(xml_path.name),
+    named = named_film_positions(mi, sensor0, info, size)
+    header = RenderHeader(
+        band=info.band, band_lo_m=float(info.lo_m), band_hi_m=float(info.hi_m),
+        bins=int(B.k), bin_edges_nm=tuple(B.edges_m * 1e9),
+        bin_response=f"trapezoid boxes, ramps +-width/{2 * B.m}, partition of unity",
+        range_m=float(info.range_m), focal_length_m=float(info.focal_length_m),
+        fpa_pixel_pitch_m=float(info.pixel_pitch_m), fpa_pixels=int(info.fpa_pixels),
+        oversampling=float(info.oversampling), image_plane_pixel_m=float(info.pixel_pitch_m / info.oversampling),
+        object_plane_pixel_m=float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
+        spp=int(info.spp), variant=mi.variant(),
+        pass_spp=",".join(f"{n}={v}" for n, v in (pass_spp.items() if crop is not None else [])),
+        diffuse_layer=diffuse_how if crop is not None else "none",
+        tau_atm=tuple(tau_b), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
+        atmosphere=_portable(atmosphere.source), scene=str(xml_path.name),
         # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)
-        "mitsubaIR.defines": ";".join(f"{k}={_portable(v)}" for k, v in sorted(overrides.items()) if k != "spp"),
-        "mitsubaIR.layers": "S0 = emission + diffuse + specular + alpha*pathTarget + (1-alpha)*pathSpace; "
-                            "target layers are at-aperture (x tau_atm)",
-        "mitsubaIR.passes": ",".join(passes), "mitsubaIR.crop": list(crop) if crop else [0, 0, 0, 0],
-        **named_film_positions(mi, sensor0, info, size),
-    }
+        defines=";".join(f"{k}={_portable(v)}" for k, v in sorted(overrides.items()) if k != "spp"),
+        layers="S0 = emission + diffuse + specular + alpha*pathTarget + (1-alpha)*pathSpace; "
+               "target layers are at-aperture (x tau_atm)",
+        passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
+        hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
+        body_meaning=named.get("body_meaning"))
+    attrs = header.to_attrs()
     img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, attrs)
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()
@@ -386,4 +382,4 @@ def n_steps(bins: int) -> int:
     return 1 + 3 * bins
 
 
-__all__ = ["render_scene", "scene_atmosphere", "recorded_defines", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]
+__all__ = ["render_scene", "scene_atmosphere", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]

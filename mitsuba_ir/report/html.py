@@ -107,8 +107,7 @@ def figures(st, results, main: str, out: Path) -> dict:
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
         br = st.render(band, geometry)
-        float(br.image.attrs["mitsubaIR.oversampling"])
-        x, y = (float(v) for v in br.image.attrs["mitsubaIR.hotspotFilm_px"])
+        x, y = br.image.header.hotspot_film_px
         iy, ix = int(y), int(x)
         lam = br.image.wavelength_m * 1e6
         u = br.units

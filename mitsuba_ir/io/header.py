@@ -1,0 +1,150 @@
+"""The render header: the typed contract between the render and every later stage.
+
+A render writes it into its spectral EXR as ``mitsubaIR.*`` attributes (:meth:`RenderHeader.to_attrs`); the camera,
+the named pixels, the study, the retrievals and the command line read it back with :meth:`RenderHeader.from_attrs`,
+which validates what they rely on and names the attribute that is wrong.  Field names carry their SI unit; the
+attribute names (camelCase, unit suffix) are those of the files written so far, so old renders read unchanged.
+
+Required (the camera cannot work without them): ``oversampling``, ``image_plane_pixel_m``, ``range_m``,
+``bin_edges_nm``.  Everything else is optional: a synthetic image (tests, user code) may carry only those four.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+PREFIX = "mitsubaIR."
+#: the header schema's version (``mitsubaIR.headerVersion``): 1 = the attributes below
+VERSION = 1
+
+
+class HeaderError(ValueError):
+    """A render header that lacks an attribute a stage needs, or holds an impossible value (one line)."""
+
+
+def _f(name):  # metadata of a field: its attribute name and kind
+    return {"attr": name}
+
+
+@dataclass(frozen=True)
+class RenderHeader:
+    """What a render records about itself (units in the names; wavelengths of the bin edges in nm, Mitsuba's unit,
+    as the EXR layout writes them)."""
+
+    # --- required by the camera
+    oversampling: float = field(metadata=_f("oversampling"))  # render pixels per FPA pixel (per side)
+    image_plane_pixel_m: float = field(metadata=_f("imagePlanePixel_m"))  # render pixel on the image plane [m]
+    range_m: float = field(metadata=_f("range_m"))  # observer-target distance [m]
+    bin_edges_nm: tuple = field(metadata=_f("binEdges_nm"))  # K + 1 increasing bin edges [nm]
+    # --- optional
+    band: str | None = field(default=None, metadata=_f("band"))  # "mwir" / "lwir"
+    band_lo_m: float | None = field(default=None, metadata=_f("bandLo_m"))
+    band_hi_m: float | None = field(default=None, metadata=_f("bandHi_m"))
+    bins: int | None = field(default=None, metadata=_f("bins"))
+    bin_response: str | None = field(default=None, metadata=_f("binResponse"))
+    focal_length_m: float | None = field(default=None, metadata=_f("focalLength_m"))
+    fpa_pixel_pitch_m: float | None = field(default=None, metadata=_f("fpaPixelPitch_m"))
+    fpa_pixels: int | None = field(default=None, metadata=_f("fpaPixels"))
+    object_plane_pixel_m: float | None = field(default=None, metadata=_f("objectPlanePixel_m"))
+    spp: int | None = field(default=None, metadata=_f("spp"))
+    variant: str | None = field(default=None, metadata=_f("variant"))
+    pass_spp: str | None = field(default=None, metadata=_f("passSpp"))
+    diffuse_layer: str | None = field(default=None, metadata=_f("diffuseLayer"))
+    tau_atm: tuple | None = field(default=None, metadata=_f("tauAtm"))  # per bin, dimensionless
+    # per bin [W/(m^2 sr nm)]: along the path to the target, and to space behind it
+    path_radiance_target: tuple | None = field(default=None, metadata=_f("pathRadianceTarget_W_m-2_sr-1_nm-1"))
+    path_radiance_space: tuple | None = field(default=None, metadata=_f("pathRadianceSpace_W_m-2_sr-1_nm-1"))
+    atmosphere: str | None = field(default=None, metadata=_f("atmosphere"))
+    scene: str | None = field(default=None, metadata=_f("scene"))
+    defines: str | None = field(default=None, metadata=_f("defines"))  # "name=value;..." (the render's -D)
+    layers: str | None = field(default=None, metadata=_f("layers"))
+    passes: str | None = field(default=None, metadata=_f("passes"))
+    crop: tuple | None = field(default=None, metadata=_f("crop"))  # (x0, y0, w, h) render pixels
+    # continuous film (x, y) [render pixels from the top-left corner] of the scene's named points
+    hotspot_film_px: tuple | None = field(default=None, metadata=_f("hotspotFilm_px"))
+    body_film_px: tuple | None = field(default=None, metadata=_f("bodyFilm_px"))
+    body_meaning: str | None = field(default=None, metadata=_f("bodyMeaning"))
+    version: int = field(default=VERSION, metadata=_f("headerVersion"))
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def bin_widths_nm(self) -> np.ndarray:
+        """(K,) bin widths [nm]."""
+        return np.diff(np.asarray(self.bin_edges_nm, float))
+
+    @property
+    def defines_dict(self) -> dict:
+        """The render's -D values as {name: string}."""
+        return dict(kv.split("=", 1) for kv in str(self.defines or "").split(";") if "=" in kv)
+
+    # ------------------------------------------------------------------ attributes
+    @staticmethod
+    def attribute(name: str) -> str:
+        """The EXR attribute of a field (``"range_m"`` -> ``"mitsubaIR.range_m"``)."""
+        return PREFIX + _ATTR[name]
+
+    def to_attrs(self) -> dict:
+        """``mitsubaIR.*`` attributes of the fields that are set (lists for the per-bin values)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if v is not None:
+                out[PREFIX + f.metadata["attr"]] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    @classmethod
+    def from_attrs(cls, attrs: dict) -> RenderHeader:
+        """Read and validate a header: the four required attributes present, finite and > 0; the bin edges
+        increasing; per-bin vectors of K values, finite; K + 1 edges for ``bins`` bins.  Raises
+        :class:`HeaderError` naming the attribute."""
+        need = [PREFIX + _ATTR[n] for n in _REQUIRED]
+        miss = [k for k in need if k not in attrs]
+        if miss:
+            raise HeaderError(f"spectral EXR lacks the header attributes {miss}; render it with mitsuba-ir render")
+        kw = {}
+        for f in dataclasses.fields(cls):
+            key = PREFIX + f.metadata["attr"]
+            if key not in attrs:
+                continue
+            v = attrs[key]
+            if f.name == "crop":
+                v = tuple(int(x) for x in np.atleast_1d(np.asarray(v, float)))
+            elif f.name in _VECTORS:
+                v = tuple(float(x) for x in np.atleast_1d(np.asarray(v, float)))
+            elif f.name in _INTS:
+                v = int(v)
+            elif f.name in _FLOATS:
+                v = float(v)
+            else:
+                v = str(v)
+            kw[f.name] = v
+        for n in _REQUIRED:
+            v = np.asarray(kw[n], float)
+            if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise HeaderError(f"spectral EXR header {cls.attribute(n)} = {attrs[PREFIX + _ATTR[n]]} must be "
+                                  "finite and > 0")
+        edges = np.asarray(kw["bin_edges_nm"], float)
+        if len(edges) < 2 or not np.all(np.diff(edges) > 0):
+            raise HeaderError(f"spectral EXR header {cls.attribute('bin_edges_nm')} must increase")
+        k = len(edges) - 1
+        if kw.get("bins") is not None and kw["bins"] != k:
+            raise HeaderError(f"spectral EXR header {cls.attribute('bins')} = {kw['bins']} but "
+                              f"{cls.attribute('bin_edges_nm')} has {len(edges)} edges")
+        for n in ("tau_atm", "path_radiance_target", "path_radiance_space"):
+            if kw.get(n) is not None:
+                v = kw[n]
+                if len(v) != k or not all(math.isfinite(x) for x in v):
+                    raise HeaderError(f"spectral EXR header {cls.attribute(n)} must hold {k} finite values")
+        return cls(**kw)
+
+
+_ATTR = {f.name: f.metadata["attr"] for f in dataclasses.fields(RenderHeader)}
+_REQUIRED = ("oversampling", "image_plane_pixel_m", "range_m", "bin_edges_nm")
+_VECTORS = {"bin_edges_nm", "tau_atm", "path_radiance_target", "path_radiance_space", "crop", "hotspot_film_px",
+            "body_film_px"}
+_INTS = {"bins", "fpa_pixels", "spp", "version"}
+_FLOATS = {"oversampling", "image_plane_pixel_m", "range_m", "band_lo_m", "band_hi_m", "focal_length_m",
+           "fpa_pixel_pitch_m", "object_plane_pixel_m"}
