@@ -9,8 +9,8 @@ STAMP := $(VENV)/.mitsuba-ir-installed
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml scripts/setup.sh
-	@scripts/setup.sh "$(VENV)"
+$(STAMP): pyproject.toml tools/setup.sh
+	@tools/setup.sh "$(VENV)"
 	@touch "$@"
 
 demo: $(STAMP)
@@ -22,10 +22,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 --dist load --durations=15
 
-# the inner loop: the unit tier (tests under ~2 s each; renders, CLI runs and fits are marked slow), in a
-# 90 s wall-time budget that tests/conftest.py enforces (exit 1 past it)
+# the inner loop: the unit and plugin tiers (tests/unit, tests/plugins; their renders, CLI runs and fits marked
+# slow are left to `make test`), in a 90 s wall-time budget that tests/conftest.py enforces (exit 1 past it)
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow" --budget-s 90
+	$(PY) -m pytest -q tests/unit tests/plugins -m "not slow" --budget-s 90
 
 # mutation testing of the camera noise, MTF and radiometry modules (minutes; not part of `make test`)
 mutation: $(STAMP)

@@ -1,9 +1,16 @@
 """Golden check of a refactoring: the same numbers before and after a code move.
 
 Runs the command-line chain on the default scenario, both bands, seeded (render -> camera -> retrieve, and the
-quick SNR study) and stores what it produced; ``--compare`` reruns the chain and compares with a stored run:
-the spectral EXR pixels, the camera's per-pixel signal [e-] and SNR, the retrieval's summary and the study's
-tables. Equal bit for bit is reported as such; anything else prints the largest relative difference.
+quick SNR study) and stores what it produced; ``--compare`` reruns the chain and compares with a stored run.
+
+Seeded renders are not bit-reproducible from run to run even on one machine: Mitsuba accumulates samples into the
+film with atomic adds whose order depends on thread timing (two renders of detec_mwir with the same code: 6 of 65
+channels differ, by <= 1.5e-7 relative, float32 rounding).  So the check has two parts:
+
+- the renders: a fresh render against the stored one, every channel within ``RENDER_RTOL`` (a few float32 ulps);
+- everything after the render (camera signal and SNR per pixel, the retrieval's summary) is computed from the
+  *stored* renders, so it must agree bit for bit, or within ``CHAIN_RTOL`` where summation order changed;
+  the study renders its own small scenes and is compared within ``STUDY_RTOL``.
 
     python benchmarks/golden.py --write /tmp/golden_before      # on the old code
     python benchmarks/golden.py --compare /tmp/golden_before    # on the new code (exit 1 on any difference)
@@ -29,13 +36,20 @@ def run(*args: str) -> None:
     subprocess.run([EXE, "-q", *args], check=True, stdout=subprocess.DEVNULL)
 
 
-def produce(folder: Path) -> None:
-    """Render both shipped scenes (seed 0, defaults), run the camera (netCDF), retrieve, quick study."""
+RENDER_RTOL = 5e-7  # four float32 ulps: the run-to-run spread of a seeded render
+CHAIN_RTOL = 1e-12  # the camera and retrieval from the same render: summation order only
+STUDY_RTOL = 1e-6  # the study's own renders carry RENDER_RTOL into its SNRs
+
+
+def produce(folder: Path, renders: Path | None = None) -> None:
+    """Render both shipped scenes (seed 0, defaults) into ``folder``; run the camera (netCDF) and retrieve on the
+    renders in ``renders`` (default: these); quick study."""
     folder.mkdir(parents=True, exist_ok=True)
+    src = renders or folder
     for band in ("mwir", "lwir"):
         run("render", f"detec_{band}", "-o", str(folder / f"{band}.exr"))
-        run("camera", str(folder / f"{band}.exr"), "-o", str(folder / f"{band}_camera.nc"), "--format", "nc")
-    run("retrieve", str(folder / "mwir.exr"), str(folder / "lwir.exr"), "-o", str(folder / "retrieve"))
+        run("camera", str(src / f"{band}.exr"), "-o", str(folder / f"{band}_camera.nc"), "--format", "nc")
+    run("retrieve", str(src / "mwir.exr"), str(src / "lwir.exr"), "-o", str(folder / "retrieve"))
     run("study", "--quick", "-o", str(folder / "study"))
 
 
@@ -70,8 +84,15 @@ def _flat(d, prefix=""):
     return flat
 
 
+def _rtol(key: str) -> float:
+    if ".exr:" in key:
+        return RENDER_RTOL
+    return STUDY_RTOL if key.startswith("study:") else CHAIN_RTOL
+
+
 def compare(ref: dict, new: dict) -> int:
-    bad = 0
+    bad = same = 0
+    worst = {}
     for k in sorted(set(ref) | set(new)):
         if k not in ref or k not in new:
             print(f"MISSING {k} (in {'new' if k in new else 'reference'} only)")
@@ -82,12 +103,21 @@ def compare(ref: dict, new: dict) -> int:
             print(f"SHAPE   {k}: {a.shape} vs {b.shape}")
             bad += 1
         elif np.array_equal(a, b, equal_nan=True):
-            continue
+            same += 1
+        elif np.array_equal(np.isnan(a), np.isnan(b)):
+            ok = ~np.isnan(a)
+            rel = float(np.max(np.abs(a[ok] - b[ok]) / np.maximum(np.abs(a[ok]), 1e-300))) if ok.any() else 0.0
+            kind = k.split(":")[0].split(".")[-1] if ".exr:" in k else k.split(":")[0]
+            worst[kind] = max(worst.get(kind, 0.0), rel)
+            if rel > _rtol(k):
+                print(f"DIFF    {k}: max relative difference {rel:.3g} > {_rtol(k):g}")
+                bad += 1
         else:
-            rel = np.nanmax(np.abs(a - b) / np.maximum(np.abs(a), 1e-300))
-            print(f"DIFF    {k}: max relative difference {rel:.3g}")
+            print(f"NAN     {k}: NaN in different places")
             bad += 1
-    print(f"{len(ref)} quantities compared, {bad} differ")
+    for kind, rel in sorted(worst.items()):
+        print(f"within tolerance: {kind}: largest relative difference {rel:.3g}")
+    print(f"{len(ref)} quantities compared: {same} identical, {bad} beyond tolerance")
     return bad
 
 
@@ -102,7 +132,7 @@ def main() -> int:
         print(f"stored {len(arrays(a.write))} quantities in {a.write}")
         return 0
     with tempfile.TemporaryDirectory() as tmp:
-        produce(Path(tmp))
+        produce(Path(tmp), renders=a.compare)
         bad = compare(arrays(a.compare), arrays(Path(tmp)))
         if bad:
             shutil.copytree(tmp, a.compare.with_name(a.compare.name + "_new"), dirs_exist_ok=True)

@@ -16,6 +16,18 @@ def mi_spectral():
     return mi
 
 
+@pytest.fixture(scope="session")
+def small_mwir_render(tmp_path_factory, mi_spectral):
+    """The shipped MWIR scene rendered once per test process, small and cheap: 256^2 film, 1 spp, 2 bins, seed 0,
+    written to ``small_mwir.exr`` (``.path``).  Shared by the tests that need any real render (treat it as
+    read-only)."""
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.shipped import resolve
+
+    out = tmp_path_factory.mktemp("small_render") / "small_mwir.exr"
+    return render_scene(resolve("detec_mwir"), out, {"film_size": 256}, spp=1, bins=2)
+
+
 def pytest_report_header(config):
     return f"DRJIT_LIBLLVM_PATH={os.environ.get('DRJIT_LIBLLVM_PATH')}"
 

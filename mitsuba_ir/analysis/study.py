@@ -115,7 +115,7 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
     a plane of one orientation under a sky that depends on zenith angle only reflects
     rho_d tau E(n)/pi and rho_s tau L(mirror) (b = 0; the glossy lobe's e = 0.0042 averages L over
     ~0.2 deg, where it is flat), times the pixel's coverage A.  E from :func:`mitsuba_ir.physics.analytic.irradiance`
-    (which the cylinder's renders match to 1e-3, tests/test_scene_render.py); the plane faces the
+    (which the cylinder's renders match to 1e-3, tests/system/test_render_vs_analytic.py); the plane faces the
     observer, normal 90 + el deg from the zenith.  Bin means over the render's own responses."""
     from mitsuba_ir.physics import analytic
     from mitsuba_ir.physics import atmosphere as atm_mod

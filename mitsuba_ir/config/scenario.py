@@ -52,7 +52,7 @@ class Scenario:
     target_length_m: float = 11.5
     hotspot_height_m: float = 2.0  # spot centre above the bottom end, along the axis
     # Named pixels (thesis section 4.2: hot spot (129,129), body (92,129), background (92,92), 1-based;
-    # see mitsuba_ir/pixels.py).  Body point: on the axis line of the side wall facing the observer,
+    # see mitsuba_ir/camera/pixels.py).  Body point: on the axis line of the side wall facing the observer,
     # body_separation_m from the spot centre towards the nose.  At the thesis' 37 pixels (2.43 m in its
     # unforeshortened object plane, 17.6 pixels in our foreshortened view) the spot's diffraction and
     # turbulence tails are 23 % of the body's MWIR signal; they fall below 1 % beyond 48 image pixels,

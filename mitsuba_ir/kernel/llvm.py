@@ -121,7 +121,7 @@ def ensure_libllvm() -> str:
     return path
 
 
-if __name__ == "__main__":  # used by scripts/setup.sh with the system Python
+if __name__ == "__main__":  # used by tools/setup.sh with the system Python
     p = find_libllvm()
     if p is None:
         sys.exit(1)

@@ -1,9 +1,9 @@
 """Hot-spot retrieval: error against the truth (and the Cramer-Rao bound) for the parametric, inverse and thesis
 estimators as noise (integration time), turbulence (r0), reflectivity and a 5 % error in the assumed tau_atm or
-path radiance change (issue 12).  Reduced scenario (film 512^2, oversampling 2, 4 bins, 4 spp) so that the
+path radiance change.  Reduced scenario (film 512^2, oversampling 2, 4 bins, 4 spp) so that the
 whole table takes minutes on 2 cores; one seeded noise draw per row.
 
-    .venv/bin/python scripts/bench_retrieval.py [--out docs/retrieval_study.csv]
+    .venv/bin/python benchmarks/bench_retrieval.py [--out docs/retrieval_study.csv]
 
 Prints a Markdown table (kept in docs/retrieval.md) and writes the CSV.
 """
@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.analysis import inversion as I
-from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.config.scenario import DEFAULT
+from mitsuba_ir.render.core import render_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

@@ -1,6 +1,6 @@
 """Accuracy and time of the plugin render checks (not a test; see docs/benchmarks.md).
 
-Run:  .venv/bin/python scripts/bench_plugins.py
+Run:  .venv/bin/python benchmarks/bench_plugins.py
 Prints, for the cold Lambertian cylinder under banded_sky (llvm_ad_spectral, 3x3 pixels),
 the centre-pixel relative error against the exact projected-solid-angle sum and the render
 time per spp setting, and the error of the blackbody cylinder against band_radiance.
@@ -12,15 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import mitsuba_ir  # noqa: E402
+import mitsuba_ir
+from mitsuba_ir.physics import radiometry as R
 
-mitsuba_ir.register()
+mitsuba_ir.register()  # libLLVM and the plugins, before Mitsuba is used
 import mitsuba as mi  # noqa: E402
 
 mi.set_variant("llvm_ad_spectral")
-import test_thermal_sky as T  # noqa: E402
-from mitsuba_ir.physics import radiometry as R
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "plugins"))
+import test_thermal_and_sky as T  # noqa: E402
 
 vals = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
 exp = np.sum(vals * T.vertical_projected_solid_angles(T.Z_EDGES)) / math.pi

@@ -9,7 +9,7 @@ import pytest
 
 from mitsuba_ir.kernel import llvm as _llvm
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_finder_picks_newest_supported(tmp_path, monkeypatch):
@@ -116,16 +116,16 @@ print("ok")
 
 @pytest.mark.slow
 def test_make_test_fast_has_a_budget_that_the_readme_states_and_pytest_enforces(tmp_path):
-    """`make test-fast` runs the unit tier with --budget-s 90 (README states it); the budget option fails a run that
+    """`make test-fast` runs the unit and plugin tiers with --budget-s 90 (README states it); the budget option fails a run that
     exceeds it (exit 1, one line saying so) and passes one within it."""
     import re
     import subprocess
     import sys
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     mk = (root / "Makefile").read_text()
     recipe = mk.split("\ntest-fast:", 1)[1].split("\n\n", 1)[0]
-    assert '-m "not slow"' in recipe
+    assert '-m "not slow"' in recipe and "tests/unit tests/plugins" in recipe
     budget = float(re.search(r"--budget-s[ =](\d+(?:\.\d+)?)", recipe).group(1))
     assert budget <= 90
     readme = (root / "README.md").read_text()
@@ -149,7 +149,7 @@ def test_make_test_survives_a_crashing_test_and_reaches_its_summary(tmp_path):
     import subprocess
     import sys
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     recipe = (root / "Makefile").read_text().split("\ntest:", 1)[1].split("\n\n", 1)[0]
     opts = re.search(r"pytest (.*?) --durations", recipe).group(1).split()
     assert "-n" in opts and "--dist" in opts

@@ -4,7 +4,7 @@ blackbody target (rho_spec = rho_diff = 0) that figs. 4.14-4.16 use.  The defaul
 the thesis' flat target plane (its section 3.1.2; the other --thesis switches off), 1024^2 renders, 16 bins,
 16 spp, 0.125 ms, one seeded noise draw.
 
-    .venv/bin/python scripts/thesis_retrieval_cases.py
+    .venv/bin/python benchmarks/thesis_retrieval_cases.py
 """
 import tempfile
 import warnings
@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.analysis.retrieval import retrieve
+from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.scene.builder import write_flat_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"

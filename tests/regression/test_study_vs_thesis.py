@@ -271,7 +271,7 @@ def _chromium():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(_chromium() is None, reason="no headless Chromium (scripts/setup.sh installs Debian's chromium as root)")
+@pytest.mark.skipif(_chromium() is None, reason="no headless Chromium (tools/setup.sh installs Debian's chromium as root)")
 def test_report_loads_in_headless_chromium(study_dir, tmp_path):
     out, _ = study_dir
     page = (out / "report.html").read_text()

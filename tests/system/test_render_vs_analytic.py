@@ -16,7 +16,7 @@ from mitsuba_ir.scene import geometry as geo
 from mitsuba_ir.scene.builder import DetecConfig, build_xml, scene_info
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCENES = SHIPPED
 EL = 61.6501055
 
@@ -57,7 +57,7 @@ def test_shipped_mesh_is_the_generated_one(tmp_path):
 def test_shipped_scenes_match_the_generator():
     for band in ("mwir", "lwir"):
         assert (SCENES / f"detec_{band}.xml").read_text() == build_xml(DetecConfig(band=band)), \
-            f"scenes/detec_{band}.xml is stale: run mitsuba_ir.scene.builder.write_scene_files()"
+            f"mitsuba_ir/scene/shipped/detec_{band}.xml is stale: run mitsuba_ir.scene.builder.write_scene_files()"
 
 
 def test_projected_area_formula_vs_the_mesh():
@@ -378,16 +378,14 @@ def test_scene_info_reads_defaults():
 
 
 @pytest.mark.slow
-def test_exr_header_follows_the_layout_and_travels_to_other_readers(tmp_path, mi_spectral):
+def test_exr_header_follows_the_layout_and_travels_to_other_readers(small_mwir_render, mi_spectral):
     """Fichet et al. 2021: emissiveUnits is the layout's string; our per-nm statement is separate; numbers are
-    numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header."""
+    numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header; the
+    typed render header read back from the file equals the one the render made."""
     mi = mi_spectral
     from mitsuba_ir.io.spectral_exr import read
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.shipped import path
 
-    out = tmp_path / "h.exr"
-    render_scene(path("detec_mwir.xml"), out, {"film_size": 256}, spp=1, bins=3)
+    out = small_mwir_render.path
     import OpenEXR
 
     f = OpenEXR.File(str(out))
@@ -396,7 +394,10 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(tmp_path, mi
     assert isinstance(h["mitsubaIR.bandLo_m"], float) and h["mitsubaIR.bandLo_m"] == pytest.approx(3.4e-6)
     assert not any(isinstance(v, str) and ("/work/" in v or "/tmp/" in v or "/root/" in v) for v in h.values())
     img = read(out)
-    assert len(img.attrs["mitsubaIR.tauAtm"]) == 3 and len(img.attrs["mitsubaIR.binEdges_nm"]) == 4
+    assert len(img.attrs["mitsubaIR.tauAtm"]) == 2 and len(img.attrs["mitsubaIR.binEdges_nm"]) == 3
+    hdr = img.header
+    assert hdr == small_mwir_render.image.header and hdr.version == 1 and hdr.band == "mwir"
+    assert hdr.hotspot_film_px is not None and hdr.crop[2] > 0 and hdr.bins == 2
     meta = mi.Bitmap(str(out)).metadata()
     assert meta["mitsubaIR.tauAtm.1"] == pytest.approx(img.attrs["mitsubaIR.tauAtm"][1], rel=1e-6)
 

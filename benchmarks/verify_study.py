@@ -1,8 +1,8 @@
 """The study's linear reuse against independent full simulations at the default resolution (64 spp,
 16 bins, oversampling 4): render each configuration, run the camera, compare every FPA pixel's SNR.
 
-Run from the repository root:  .venv/bin/python scripts/verify_study.py   (about 25 s per configuration)
-Uses (and fills) the render cache of out/bench_study (scripts/bench_study.py).
+Run from the repository root:  .venv/bin/python benchmarks/verify_study.py   (about 25 s per configuration)
+Uses (and fills) the render cache of out/bench_study (benchmarks/bench_study.py).
 """
 from mitsuba_ir.analysis.study import Study, verify
 

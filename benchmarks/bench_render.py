@@ -1,6 +1,6 @@
-"""Time versus error of the spectral render (issue 4): wavelength strategy, spp, bins.
+"""Time versus error of the spectral render: wavelength strategy, spp, bins.
 
-Run:  .venv/bin/python scripts/bench_render.py  [--quick]
+Run:  .venv/bin/python benchmarks/bench_render.py  [--quick]
 Prints markdown tables (docs/benchmarks.md keeps the measured output).
 
 Reference: the analytic at-aperture radiance of the uniform-temperature (300 K and
@@ -16,9 +16,10 @@ import time
 import numpy as np
 
 sys.path.insert(0, ".")
-from mitsuba_ir.physics import analytic as an, atmosphere as am
-from mitsuba_ir.render import core as rd
+from mitsuba_ir.physics import analytic as an
+from mitsuba_ir.physics import atmosphere as am
 from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render import core as rd
 from mitsuba_ir.render.core import render_scene
 
 EL = 61.6501055
@@ -55,7 +56,7 @@ def run(band, spp, K, os_, T=300.0, strategy="per-bin"):
     ov = {"film_size": 256 * os_, "peak_temperature": T, "body_temperature": T}
     t = time.perf_counter()
     if strategy == "per-bin":
-        r = render_scene(f"scenes/detec_{band}.xml", None, ov, spp=spp, bins=K)
+        r = render_scene(f"mitsuba_ir/scene/shipped/detec_{band}.xml", None, ov, spp=spp, bins=K)
         img = r.image
     else:
         img = single_pass(band, spp, K, ov)
@@ -75,9 +76,10 @@ def single_pass(band, spp, K, ov):
     """All K bins as channels of one specfilm per pass (each path carries 4 wavelengths
     drawn from the whole band)."""
     import mitsuba as mi
+
     from mitsuba_ir.scene.builder import scene_info
 
-    xml = f"scenes/detec_{band}.xml"
+    xml = f"mitsuba_ir/scene/shipped/detec_{band}.xml"
     ov = {k: str(v) for k, v in ov.items()}
     info = scene_info(xml, ov)
     atm = am.default()

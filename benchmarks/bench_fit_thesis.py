@@ -1,7 +1,7 @@
 """The thesis fit's bounded fallback: retrieval.fit_bounded (all pixels at once) against the per-pixel scipy
 least_squares it replaced, on the same noisy two-band pixels.
 
-    python scripts/bench_fit_thesis.py [-n 400]
+    python benchmarks/bench_fit_thesis.py [-n 400]
 
 Prints CPU seconds of each, the ratio, and how the two optima compare (cost, temperature).
 """

@@ -11,7 +11,7 @@ import pytest
 
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXE = Path(sys.executable).with_name("mitsuba-ir")
 SCENES = SHIPPED
 

@@ -7,7 +7,7 @@ import pytest
 
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 EXE = Path(sys.executable).parent / "mitsuba-ir"
 

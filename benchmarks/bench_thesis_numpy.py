@@ -1,6 +1,6 @@
-"""The thesis' own method in NumPy, for comparison only (issue 11's baseline; `mitsuba_ir.analysis.baseline`).
+"""The thesis' own method in NumPy, for comparison only (the benchmark's baseline; `mitsuba_ir.analysis.baseline`).
 
-Run:  .venv/bin/python scripts/bench_thesis_numpy.py [mwir|lwir]
+Run:  .venv/bin/python benchmarks/bench_thesis_numpy.py [mwir|lwir]
 Prints the CPU seconds of the radiance step (analytic cylinder, closed-form emission, diffuse and mirror-specular
 radiance, one ray per render pixel on the 1024^2 grid, 16 bins) and of the camera step (every bin blurred on the
 2x padded full frame in float64 with the 2-D closed-form MTF, QE, FPA sums), and the signal at the named pixels.
@@ -9,12 +9,12 @@ radiance, one ray per render pixel on the 1024^2 grid, 16 bins) and of the camer
 import sys
 import time
 
-import mitsuba_ir
-
-mitsuba_ir.register()
-from mitsuba_ir.analysis.bench import DETECTOR, TAU_S
+import mitsuba_ir  # noqa: E402
 from mitsuba_ir.analysis.baseline import thesis_camera_signal, thesis_radiance
+from mitsuba_ir.analysis.bench import DETECTOR, TAU_S
 from mitsuba_ir.camera.pixels import named_pixels
+
+mitsuba_ir.register()  # the plugins, before any scene is loaded through Mitsuba
 
 
 def main(band="mwir"):

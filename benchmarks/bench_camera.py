@@ -2,7 +2,7 @@
 render (not a test; see docs/benchmarks.md).
 
 Run:  .venv/bin/mitsuba-ir -q render detec_mwir -o /tmp/m.exr --spp 4
-      .venv/bin/python scripts/bench_camera.py /tmp/m.exr
+      .venv/bin/python benchmarks/bench_camera.py /tmp/m.exr
 Prints CPU and wall seconds and the peak memory above the loaded EXR (tracemalloc) of run_camera for each path
 (alternating, twice), and the largest relative difference of signal, photon flux and SNR over all FPA pixels
 against the Dr.Jit path and against a float64 full-frame blur with 2x and 4x zero padding.
@@ -13,12 +13,12 @@ import tracemalloc
 
 import numpy as np
 
-import mitsuba_ir
-
-mitsuba_ir.register()
+import mitsuba_ir  # noqa: E402
 from mitsuba_ir.analysis.baseline import thesis_camera_signal
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.io.spectral_exr import read
+
+mitsuba_ir.register()  # the plugins, before any scene is loaded through Mitsuba
 
 PATHS = {"crop": dict(), "full frame": dict(full_frame=True), "Dr.Jit": dict(fast=False)}
 

@@ -1,4 +1,4 @@
-"""Is the diffuse pass computable in closed form?  (issue 11: a convex target under an environment that depends
+"""Is the diffuse pass computable in closed form?  (a convex target under an environment that depends
 only on the zenith angle.)  For the Sandford-Robertson diffuse lobe at b = 0 (f_d = rho_d / pi) the diffuse layer
 of pixel p in bin k is
 
@@ -8,7 +8,7 @@ with E from `analytic.irradiance` (exact for the banded_sky profiles, interpolat
 zenith angles, tau inside each bin's film response as the render does.  This compares it with the render's
 Monte Carlo diffuse layer (the traced hits of `forward.TargetGeometry`).
 
-    .venv/bin/python scripts/check_analytic_diffuse.py [--film 512] [--spp 64] [--bins 4]
+    .venv/bin/python benchmarks/check_analytic_diffuse.py [--film 512] [--spp 64] [--bins 4]
 """
 import argparse
 import time
@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.analysis.forward import TargetGeometry, crop_of
+from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene, scene_atmosphere
-from mitsuba_ir.scene.builder import sky_profiles, scene_info
+from mitsuba_ir.scene.builder import scene_info, sky_profiles
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

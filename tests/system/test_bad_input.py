@@ -90,13 +90,12 @@ def test_concurrent_writers_leave_one_complete_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["same.exr"]
 
 
-def test_camera_rejects_non_finite_and_degenerate_inputs(tmp_path):
+def test_camera_rejects_non_finite_and_degenerate_inputs(small_mwir_render):
     import dataclasses
 
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render.core import render_scene
 
-    img = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=1, bins=2).image
+    img = small_mwir_render.image
     run_camera(img, "insb", 1e-3)  # the clean image works
     bad = img.radiance.copy()
     bad[0, 5, 5] = np.nan  # one NaN used to zero every pixel's signal and SNR

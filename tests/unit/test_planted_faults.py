@@ -42,19 +42,17 @@ def test_a_pixel_at_one_and_a_half_full_wells_is_flagged_and_clipped():
 
 
 @pytest.mark.slow
-def test_camera_full_well_option_is_used(tmp_path):
+def test_camera_full_well_option_is_used(tmp_path, small_mwir_render):
     """`camera --full-well W` with W below the brightest pixel's charge: that pixel flagged and clipped in the EXR,
     the header's count equal to the channel's, one warning line (the option once fell back to the default well)."""
     import OpenEXR
 
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.shipped import resolve
 
-    r = render_scene(resolve("detec_mwir"), tmp_path / "r.exr", {"film_size": 256}, spp=1, bins=2)
+    r = small_mwir_render
     sig = run_camera(r.image, "insb", 1e-4).signal_e
     fw = float(sig.max()) / 1.5
-    p = subprocess.run([str(EXE), "-q", "camera", str(tmp_path / "r.exr"), "--integration-time", "1e-4",
+    p = subprocess.run([str(EXE), "-q", "camera", str(r.path), "--integration-time", "1e-4",
                         "--full-well", repr(fw), "-o", str(tmp_path / "c.exr")], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr

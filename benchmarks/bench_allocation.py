@@ -1,7 +1,7 @@
-"""Per-pass sample allocation (issue 11): FPA-pixel noise and render CPU time, uniform spp against the pilot's
+"""Per-pass sample allocation: FPA-pixel noise and render CPU time, uniform spp against the pilot's
 Neyman allocation at the same nominal cost, default scene, both bands.
 
-    .venv/bin/python scripts/bench_allocation.py [--spp 64] [--film 1024]
+    .venv/bin/python benchmarks/bench_allocation.py [--spp 64] [--film 1024]
 
 Noise is measured without a reference: two renders with different seeds per configuration; the relative noise of
 an FPA pixel is std((S_a - S_b) / mean) / sqrt(2) over the covered FPA pixels (noise-free camera signal, 0.125 ms),

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
 PACKAGE = ROOT / "mitsuba_ir"
 LAYERS = ["physics", "config", "io", "kernel", "scene", "render", "camera", "analysis", "report", "cli"]
@@ -48,7 +48,7 @@ def test_contract_catches_an_upward_import(tmp_path):
 
 def test_ruff_is_clean():
     """``ruff check`` with the committed configuration ([tool.ruff] in pyproject.toml) finds nothing."""
-    p = subprocess.run([str(BIN / "ruff"), "check", "--no-cache", "mitsuba_ir", "tests", "benchmarks",
+    p = subprocess.run([str(BIN / "ruff"), "check", "--no-cache", "mitsuba_ir", "tests", "benchmarks", "tools", "docs",
                         "mitsuba_ir_launch.py"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stdout[-4000:]
 
@@ -75,7 +75,7 @@ def test_no_private_name_is_imported_across_modules():
 def test_no_work_item_numbers_in_code():
     """Code, docstrings, comments and test names say what they do, not which work item added them."""
     pat = re.compile(r"\bissues? ?#?[0-9]+", re.IGNORECASE)
-    files = _sources() + sorted((ROOT / "tests").rglob("*.py")) + sorted((ROOT / "benchmarks").rglob("*.py"))
+    files = _sources() + [p for d in ("tests", "benchmarks", "tools", "docs") for p in sorted((ROOT / d).rglob("*.py"))]
     hits = [f"{p.relative_to(ROOT)}:{i}" for p in files for i, line in enumerate(p.read_text().splitlines(), 1)
             if pat.search(line) and p.name != "test_architecture.py"]
     assert hits == []

@@ -1,6 +1,6 @@
 """Loop a render that crashed at random (SIGSEGV) in child processes and count the deaths.
 
-    python scripts/repro_crash.py [-n 30] [--scene enclosure|builtin] [--packet-ops on|off|product]
+    python tools/repro_crash.py [-n 30] [--scene enclosure|builtin] [--packet-ops on|off|product]
                                            [--guard on|off]
 
 Cause (docs/crash.md): a NaN cos(theta) reached the Sandford-Robertson lobe table's row index;
@@ -14,7 +14,7 @@ it (signal), so one run of this script says how often the render dies on this CP
 ``--packet-ops off``     ``dr.JitFlag.PacketOps`` off before anything is traced;
 ``--packet-ops product`` whatever ``mitsuba_ir`` sets on import (the product's workaround).
 
-``--scene enclosure``: tests/test_kirchhoff.py's isothermal enclosure (a 300 K sphere with the
+``--scene enclosure``: tests/plugins/test_kirchhoff.py's isothermal enclosure (a 300 K sphere with the
 ``sandford_robertson`` + ``thermal`` pair under Mitsuba's ``path`` integrator, ``specfilm``,
 box filter, 48 x 48, 4 x 64 spp); ``--scene builtin``: built-in plugins only (a diffuse sphere
 under a constant environment, ``specfilm`` + box filter), no mitsuba_ir code at all.

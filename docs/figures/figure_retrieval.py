@@ -1,7 +1,7 @@
 """The README's retrieval figure: the recovered axis profile of the parametric and inverse methods against the
 truth and the thesis' estimator (eq. 4.4), the same noisy 0.125 ms frames of the default scene.
 
-    .venv/bin/python scripts/figure_retrieval.py MWIR.exr LWIR.exr docs/retrieval_profile.png
+    .venv/bin/python docs/figures/figure_retrieval.py MWIR.exr LWIR.exr docs/retrieval_profile.png
 """
 import sys
 import warnings

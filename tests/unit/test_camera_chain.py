@@ -252,7 +252,7 @@ def test_photon_flux_and_snr_of_a_uniform_field_by_hand(mi_spectral):
     terms = {"photon": S, "transfer": 2 * 1e-5 * 256 * S, "fat_zero": kT * 1e-14 / C.e**2, "ktc": kT * 1e-13 / C.e**2,
              "johnson": 2 * kT * tau / (C.e**2 * 1e3 / (25e-6) ** 2),
              "preamp": (1e-13 / C.e) ** 2 * 4 * kT / (3 * 5e-4 * tau)}
-    dark = float(res.noise["dark"].flat[0]) ** 2  # (its own test: Table 4.15 in test_study.py)
+    dark = float(res.noise["dark"].flat[0]) ** 2  # (its own test: Table 4.15 in test_study_vs_thesis.py)
     snr = S / math.sqrt(sum(terms.values()) + dark)
     assert np.allclose(res.snr, snr, rtol=1e-5)
     assert not np.allclose(res.snr, S / math.sqrt(S), rtol=1e-3)  # total noise, not photon noise alone

@@ -1,6 +1,6 @@
 """Sweep throughput with 1 and 2 Dask workers on this machine (not a test; see docs/benchmarks.md).
 
-Run:  .venv/bin/python scripts/bench_sweep.py
+Run:  .venv/bin/python benchmarks/bench_sweep.py
 A 6-task grid (3 ranges x 2 peak temperatures, MWIR + LWIR, 2 integration times, 4 spp, 4 bins, oversampling 1),
 fresh cache each time; LocalCluster workers get cores/workers Dr.Jit threads each.  Prints wall time, CPU time of
 this process tree is not meaningful across processes, so wall time and tasks/minute are reported side by side.
@@ -16,7 +16,7 @@ SPEC = {"grid": {"target_distance_m": [8000.0, 15794.0, 25000.0], "peak_temperat
 
 
 def main():
-    from mitsuba_ir.analysis.sweep import run_sweep, tasks, load_spec
+    from mitsuba_ir.analysis.sweep import load_spec, run_sweep, tasks
 
     n = len(tasks(load_spec(SPEC)))
     print("| workers | wall [s] | tasks/min |")

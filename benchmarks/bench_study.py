@@ -1,6 +1,6 @@
-"""Study vs one full simulation (issue 9's speed target), measured in one run: wall and CPU seconds.
+"""Study vs one full simulation (the study's speed target), measured in one run: wall and CPU seconds.
 
-Run from the repository root:  .venv/bin/python scripts/bench_study.py
+Run from the repository root:  .venv/bin/python benchmarks/bench_study.py
 Writes under out/ (out/bench_study is removed first, so the study renders from scratch).
 """
 import resource
@@ -23,7 +23,7 @@ def main() -> None:
     out.mkdir(exist_ok=True)
     shutil.rmtree(out / "bench_study", ignore_errors=True)
     c0, t0 = cpu_s(), time.perf_counter()
-    res = render_scene("scenes/detec_mwir.xml", out / "bench_single.exr")
+    res = render_scene("mitsuba_ir/scene/shipped/detec_mwir.xml", out / "bench_single.exr")
     run_camera(res.image, "insb", 1e-3)
     c1, t1 = cpu_s(), time.perf_counter()
     summary = run_study(out / "bench_study", thesis=True)
