@@ -89,6 +89,8 @@ def _band_planck(fine, q, T, n_table: int = 4096):
 def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n_sub: int = 1,
                     sc: Scenario = DEFAULT, aerosol: str = "maritime23", b: float = 0.0, e: float = BARE_AL_LOBE_WIDTH,
                     window: tuple | None = None):
+    # size: the thesis' method in one NumPy pass, kept whole so that it reads as the method it stands for; one
+    #       parameter per input the benchmark varies
     """At-aperture spectral radiance of the default scene, (K, N, N) W/(m^2 sr nm), as a
     :class:`mitsuba_ir.io.spectral_exr.SpectralImage` with a render's header attributes and its layers
     (``emission``, ``diffuse``, ``specular``: at aperture, x tau_atm, as a render's).

@@ -9,11 +9,13 @@ Two pieces, both exact restatements of the render and camera stages, checked aga
     emitter's Kirchhoff directional emissivity eps'(theta, lambda_k) there.  The emission layer of the render is
     then, per pixel and bin (the ``emission`` pass is first-hit self-emission)::
 
-        E_k(p) = tau_k <eps'_k B_k(T(x_s))>_s                    [W/(m^2 sr nm)]
+        E_k(p) = <eps'_k (tau B)_k(T(x_s))>_s                    [W/(m^2 sr nm)]
 
-    with B_k the Planck radiance averaged over bin k's film response (:class:`mitsuba_ir.render.core.Bins`) and the
-    mean over the pixel's sub-samples (misses count zero).  The only approximation is tau_k B_k for
-    (tau B)_k inside a bin (measured in the tests: <= 1e-3 of the pixel radiance).
+    with (tau B)_k the Planck radiance times the atmospheric transmission averaged over bin k's film response, as
+    the render's film channel integrates it (:class:`mitsuba_ir.physics.band_planck.BandPlanck` with the scene's
+    atmosphere, on :class:`mitsuba_ir.physics.bins.Bins`), and the mean over the pixel's sub-samples (misses count
+    zero).  The one approximation left is eps'_k evaluated at the bin centre (the tests compare the whole
+    layer with the render's).
 
 :class:`CameraOperator`
     The camera's signal chain (:func:`mitsuba_ir.camera.pipeline.fpa_signal_fast`: optics transmission, blur by
@@ -86,6 +88,8 @@ class TargetGeometry:
 
     @classmethod
     def from_image(cls, image, scene_xml=None, n_sub: int = 2, defines: dict | None = None) -> TargetGeometry:
+        # size: one sequence (scene from the header, check the named points, trace, emissivity per bin, truth), each
+        #       step feeding the next
         """Trace the sub-pixel rays of the scene that made ``image`` (a :class:`SpectralImage` from
         ``mitsuba-ir render``).  ``scene_xml``: its XML (default: the shipped scene the header names, with the
         image's film size); ``defines``: the -D values of the render (default: those its header records,
@@ -175,6 +179,8 @@ class CameraOperator:
     def __init__(self, image, detector, tau_s: float, scenario=None, window=None, margin: int = 8,
                  alignment: str = "edge_center"):
 
+        # size: builds the operator's kernel in one sequence (header, optics, MTF, PSF box sums, window); each step
+        #       feeds the next
         from mitsuba_ir.camera.detectors import Detector
         from mitsuba_ir.camera.detectors import detector as make_detector
         from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies

@@ -82,6 +82,8 @@ class TwoBandProblem:
                     noisy: bool = True, scenario=None, n_sub: int = 2, margin: int = 8, defines=None,
                     frames=None, tau_scale: float = 1.0, path_scale: float = 1.0,
                     scene_xmls=None) -> TwoBandProblem:
+        # size: the fields of a two-band problem, each a documented choice of the retrieval (RetrievalOptions passes
+        #       them)
         """Simulate the two cameras on the renders (seeded noisy frames, as ``mitsuba-ir retrieve``; or the
         noise-free signal; or given ``frames`` (MWIR, LWIR) in electrons on the full FPA) and set up the model.
         ``tau_scale``, ``path_scale``: the estimator's atmosphere wrong by these factors (the observer-to-target
@@ -406,6 +408,7 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
 def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
                 smoothness_k: float = 40.0, max_iter: int = 40, progress=None, grid: TexelGrid | None = None,
                 ops=None, start=None, jacobian: bool = False) -> dict:
+    # size: one Gauss-Newton loop with its prior and diagnostics; the parameters are the inverse method's own options
     """Non-parametric retrieval: texel temperatures T = exp(u), the rest of the body's temperature and eps, by
     damped Gauss-Newton on the noise-weighted misfit plus a prior (T_i - T_j) / smoothness_k ~ N(0, 1) over
     neighbouring texels (axial and azimuthal).
@@ -555,6 +558,7 @@ AD_PARAMS = ("peak_temperature", "body_temperature", "sigma")
 
 def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16, seed: int = 0,
               grad: bool = True) -> tuple:
+    # size: one differentiable graph from the scene parameters through render and camera to the misfit
     """The whitened misfit sum_q r_q^2 of both bands with the target's emission *rendered by Mitsuba* (the
     render's own emission pass per bin on its crop, differentiable) through the camera operator
     (:meth:`CameraOperator.dr_apply`), and its gradient by Dr.Jit AD w.r.t. the scene's ``gaussian_hotspot``
@@ -703,114 +707,157 @@ def hit_temperatures(problem: TwoBandProblem, method: str, fit: dict, band: int 
     return t, s
 
 
-def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = 1.25e-4, seed: int = 0,
-        noisy: bool = True, frames=None, smoothness_k: float = 20.0, texel_m: float | None = None,
-        progress=None, scenario=None, tau_scale: float = 1.0, path_scale: float = 1.0, crb: bool = True,
-        scene_xmls=None) -> dict:
-    """Retrieve the hot spot from two rendered bands with ``method`` (METHODS); the thesis' estimator on the
-    same frames and pixels alongside (with the same assumed atmosphere: ``tau_scale``, ``path_scale``, see
-    :meth:`TwoBandProblem.from_images`).  Returns {"problem", "fit", "z_m", "rows", "cols", "truth_k", "t_k",
-    "thesis_t_eff_k", "summary"}."""
-    from mitsuba_ir.analysis.retrieval import BandModel, axis_profile, fit_thesis
+@dataclass(frozen=True)
+class RetrievalOptions:
+    """How :func:`run` retrieves (besides the method and the integration time).
 
+    ``seed``: of the simulated noisy frames; ``noisy``: False for the noise-free signal; ``frames``: measured frames
+    (MWIR, LWIR) [e-] instead of simulated ones; ``smoothness_k``, ``texel_m``: the inverse method's prior [K] and
+    texel size [m] (default: one FPA pixel's footprint); ``scenario``: default :data:`mitsuba_ir.config.scenario.DEFAULT`;
+    ``tau_scale``, ``path_scale``: the atmosphere the estimators assume, relative to the render's
+    (:meth:`TwoBandProblem.from_images`); ``crb``: also the Cramer-Rao bound at the truth; ``scene_xmls``: the
+    renders' scene files where they are not the shipped ones."""
+
+    seed: int = 0
+    noisy: bool = True
+    frames: object = None
+    smoothness_k: float = 20.0
+    texel_m: float | None = None
+    scenario: object = None
+    tau_scale: float = 1.0
+    path_scale: float = 1.0
+    crb: bool = True
+    scene_xmls: object = None
+
+
+_METHOD_TEXT = {"parametric": "parametric Gaussian hot spot (6 parameters), noise-weighted least squares "
+                              "through the render's geometry and the camera's blur",
+                "inverse": "non-parametric texel temperatures + eps, Gauss-Newton with a smoothness prior, "
+                           "through the render's geometry and the camera's blur",
+                "deconvolve": "per-band Wiener deconvolution at FPA sampling, then the thesis' two-band fit "
+                              "(eq. 4.4) per pixel (a baseline)"}
+
+
+def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = 1.25e-4,
+        options: RetrievalOptions | None = None, progress=None, **option_values) -> dict:
+    """Retrieve the hot spot from two rendered bands with ``method`` (METHODS) at ``integration_time_s`` [s]; the
+    thesis' estimator on the same frames and pixels alongside (with the same assumed atmosphere).  ``options``: a
+    :class:`RetrievalOptions`, or its fields as keywords (``seed=3, noisy=False``).  Returns {"problem", "fit",
+    "z_m", "rows", "cols", "truth_k", "t_k", "thesis_t_eff_k", "summary"}."""
+    from mitsuba_ir.analysis.retrieval import axis_profile
+
+    if options is not None and option_values:
+        raise TypeError("run: give options= or option keywords, not both")
+    o = options if options is not None else RetrievalOptions(**option_values)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    import dataclasses
-
-    P = TwoBandProblem.from_images(mwir_image, lwir_image, integration_time_s, seed, noisy, scenario, frames=frames,
-                                   tau_scale=tau_scale, path_scale=path_scale, scene_xmls=scene_xmls)
+    P = TwoBandProblem.from_images(mwir_image, lwir_image, integration_time_s, o.seed, o.noisy, o.scenario,
+                                   frames=o.frames, tau_scale=o.tau_scale, path_scale=o.path_scale,
+                                   scene_xmls=o.scene_xmls)
+    prof = axis_profile(mwir_image, scenario=o.scenario)
     if method == "parametric":
         fit = fit_parametric(P, progress=progress)
         peak, peak_sig = fit["theta"]["peak_temperature_k"], fit["sigma"]["peak_temperature_k"]
         eps, eps_sig = fit["theta"]["emissivity"], fit["sigma"]["emissivity"]
     elif method == "inverse":
-        fit = fit_inverse(P, texel_m=texel_m, smoothness_k=smoothness_k, progress=progress)
+        fit = fit_inverse(P, texel_m=o.texel_m, smoothness_k=o.smoothness_k, progress=progress)
         peak, peak_sig, eps, eps_sig = fit["peak_temperature_k"], fit["peak_sigma_k"], fit["emissivity"], \
             fit["sigma_emissivity"]
-    prof = axis_profile(mwir_image, scenario=scenario)
     if method == "deconvolve":
         fit = fit_deconvolve(P)
-        rr, cc = prof["rows"] - P.bands[0].op.window[0], prof["cols"] - P.bands[0].op.window[2]
-        ok = (rr >= 0) & (rr < fit["t_eff_k"].shape[0]) & (cc >= 0) & (cc < fit["t_eff_k"].shape[1])
-        t_model = np.full(len(rr), np.nan)
-        t_model[ok] = fit["t_eff_k"][rr[ok], cc[ok]]
-        e_ax = np.full(len(rr), np.nan)
-        e_ax[ok] = fit["eps"][rr[ok], cc[ok]]
+        t_model, e_ax = _on_axis(P, prof, fit["t_eff_k"]), _on_axis(P, prof, fit["eps"])
         i0 = int(np.nanargmax(t_model))
         peak, peak_sig, eps, eps_sig = float(t_model[i0]), float("nan"), float(e_ax[i0]), float("nan")
         fit["t_axis_k"] = t_model
     else:
         t_model = profile_model(P, method, fit, prof["z_m"])
-    truth = None
-    tt = None
+    tt = truth = None
     if P.bands[0].geometry.spot_truth is not None:
         tt = truth_theta(P)
         truth = hotspot_temperature(np.asarray(prof["z_m"]) ** 2, tt[0], tt[1], tt[2])
-    # the thesis' estimator on the same frames and pixels
-    b1, b2 = P.bands
-    r = prof["rows"] - b1.op.window[0]
-    c = prof["cols"] - b1.op.window[2]
-    inside = (r >= 0) & (r < b1.data.shape[0]) & (c >= 0) & (c < b1.data.shape[1])
-    m1, m2 = (BandModel.from_image(b.image, b.op.det, integration_time_s, scenario) for b in (b1, b2))
-    m1, m2 = (dataclasses.replace(m, tau_atm=m.tau_atm * tau_scale, path=m.path * path_scale) for m in (m1, m2))
-    th = np.full(len(r), np.nan)
-    if np.any(inside):
-        th[inside] = fit_thesis(np.maximum(b1.data[r[inside], c[inside]], 1.0),
-                                np.maximum(b2.data[r[inside], c[inside]], 1.0), m1, m2, 3)[0]
-    sm = {"method": {"parametric": "parametric Gaussian hot spot (6 parameters), noise-weighted least squares "
-                                   "through the render's geometry and the camera's blur",
-                     "inverse": "non-parametric texel temperatures + eps, Gauss-Newton with a smoothness prior, "
-                                "through the render's geometry and the camera's blur",
-                     "deconvolve": "per-band Wiener deconvolution at FPA sampling, then the thesis' two-band fit "
-                                   "(eq. 4.4) per pixel (a baseline)"}[method],
-          "method_name": method, "integration_time_s": integration_time_s,
-          "noise": "given frames" if frames is not None else ("seeded noisy frames" if noisy else "none"),
-          "seed": seed, "peak_temperature_k": float(peak),
+    th = _thesis_on_axis(P, prof, integration_time_s, o)
+    sm = {"method": _METHOD_TEXT[method], "method_name": method, "integration_time_s": integration_time_s,
+          "noise": "given frames" if o.frames is not None else ("seeded noisy frames" if o.noisy else "none"),
+          "seed": o.seed, "peak_temperature_k": float(peak),
           "peak_temperature_uncertainty_k": float(peak_sig) if math.isfinite(peak_sig) else None,
           "uncertainty_meaning": "1-sigma from the Fisher information (J^T J of the noise-whitened residuals) at the "
                                  "estimate" + ("" if method == "parametric" else ", posterior with the prior"),
           "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
           "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
           "seconds": float(fit["seconds"])}
-    if method == "parametric":
-        sm["parameters"] = fit["theta"]
-        sm["parameter_uncertainties"] = fit["sigma"]
-        sm["chi2_per_dof"] = fit["chi2"] / max(fit["dof"], 1)
-    elif method == "deconvolve":
-        sm.update({"noise_to_signal": fit["nsr"], "uncertainty_meaning": "none (a baseline)"})
-    else:
-        sm.update({"texel_m": fit["grid"].dz, "texels": int(len(fit["grid"].keys)), "smoothness_k": smoothness_k,
-                   "rest_of_body_temperature_k": fit["t_rest_k"], "iterations": fit["iterations"],
-                   "chi2_data_per_pixel": fit["chi2_data"] / max(fit["n_data"], 1)})
+    sm.update(_method_summary(method, fit, o))
     if truth is not None:
-        sm["true_peak_temperature_k"] = float(tt[0])
-        sm["peak_error_k"] = float(peak - tt[0])
-        sm["rms_error_along_axis_k"] = float(np.sqrt(np.nanmean((t_model - truth) ** 2)))
-        sm["thesis_rms_error_along_axis_k"] = float(np.sqrt(np.nanmean((th - truth) ** 2)))
-    if truth is not None and crb and tau_scale == 1.0 and path_scale == 1.0:  # the bound of the true model
-        bound = cramer_rao(P, tt, scenario)
-        sm["crb_peak_temperature_k"] = bound["peak_temperature_k"]
-        sm["peak_error_over_crb"] = abs(sm["peak_error_k"]) / bound["peak_temperature_k"]
-        sm["crb_meaning"] = ("Cramer-Rao bound of the peak for the 6-parameter Gaussian model at the truth (noise of the "
-                             "noise-free signal); any unbiased estimator that knows less has a larger bound")
+        sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))
     return {"problem": P, "fit": fit, "method": method, "truth_theta": tt, "z_m": prof["z_m"], "rows": prof["rows"],
             "cols": prof["cols"], "truth_k": truth, "t_k": t_model, "thesis_t_eff_k": th, "summary": sm}
 
 
+def _on_axis(P, prof, field: np.ndarray) -> np.ndarray:
+    """A map over the first band's FPA window read at the axis profile's pixels (NaN outside the window)."""
+    rr, cc = prof["rows"] - P.bands[0].op.window[0], prof["cols"] - P.bands[0].op.window[2]
+    ok = (rr >= 0) & (rr < field.shape[0]) & (cc >= 0) & (cc < field.shape[1])
+    out = np.full(len(rr), np.nan)
+    out[ok] = field[rr[ok], cc[ok]]
+    return out
+
+
+def _thesis_on_axis(P, prof, integration_time_s: float, o: RetrievalOptions) -> np.ndarray:
+    """The thesis' two-band estimator (case 3, with the same assumed atmosphere) on the problem's frames at the
+    axis profile's pixels [K] (NaN outside the window)."""
+    import dataclasses
+
+    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
+
+    b1, b2 = P.bands
+    r = prof["rows"] - b1.op.window[0]
+    c = prof["cols"] - b1.op.window[2]
+    inside = (r >= 0) & (r < b1.data.shape[0]) & (c >= 0) & (c < b1.data.shape[1])
+    m1, m2 = (BandModel.from_image(b.image, b.op.det, integration_time_s, o.scenario) for b in (b1, b2))
+    m1, m2 = (dataclasses.replace(m, tau_atm=m.tau_atm * o.tau_scale, path=m.path * o.path_scale) for m in (m1, m2))
+    th = np.full(len(r), np.nan)
+    if np.any(inside):
+        th[inside] = fit_thesis(np.maximum(b1.data[r[inside], c[inside]], 1.0),
+                                np.maximum(b2.data[r[inside], c[inside]], 1.0), m1, m2, 3)[0]
+    return th
+
+
+def _method_summary(method: str, fit: dict, o: RetrievalOptions) -> dict:
+    if method == "parametric":
+        return {"parameters": fit["theta"], "parameter_uncertainties": fit["sigma"],
+                "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)}
+    if method == "deconvolve":
+        return {"noise_to_signal": fit["nsr"], "uncertainty_meaning": "none (a baseline)"}
+    return {"texel_m": fit["grid"].dz, "texels": int(len(fit["grid"].keys)), "smoothness_k": o.smoothness_k,
+            "rest_of_body_temperature_k": fit["t_rest_k"], "iterations": fit["iterations"],
+            "chi2_data_per_pixel": fit["chi2_data"] / max(fit["n_data"], 1)}
+
+
+def _truth_summary(P, tt, truth, peak, t_model, th, o: RetrievalOptions) -> dict:
+    """Errors against the scene's true hot spot, and the Cramer-Rao bound of the true model (atmosphere known)."""
+    sm = {"true_peak_temperature_k": float(tt[0]), "peak_error_k": float(peak - tt[0]),
+          "rms_error_along_axis_k": float(np.sqrt(np.nanmean((t_model - truth) ** 2))),
+          "thesis_rms_error_along_axis_k": float(np.sqrt(np.nanmean((th - truth) ** 2)))}
+    if o.crb and o.tau_scale == 1.0 and o.path_scale == 1.0:  # the bound of the true model
+        bound = cramer_rao(P, tt, o.scenario)
+        sm["crb_peak_temperature_k"] = bound["peak_temperature_k"]
+        sm["peak_error_over_crb"] = abs(sm["peak_error_k"]) / bound["peak_temperature_k"]
+        sm["crb_meaning"] = ("Cramer-Rao bound of the peak for the 6-parameter Gaussian model at the truth (noise of the "
+                             "noise-free signal); any unbiased estimator that knows less has a larger bound")
+    return sm
+
+
 def write(res: dict, out_dir) -> list:
+    # size: writes the retrieval's files (maps EXR, profile CSV, summary JSON, figure) in one place
     """maps.exr (T_K, sigma_T_K, emissivity, A on the MWIR render grid), profile.csv, summary.json, profile.png."""
     import csv
     import io
     import json
     from pathlib import Path
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import OpenEXR
 
     from mitsuba_ir.analysis.retrieval import save_profile_figure
+    from mitsuba_ir.io.figures import subplots
     from mitsuba_ir.io.files import atomic_output, require_finite, write_text
 
     out = Path(out_dir)
@@ -848,7 +895,7 @@ def write(res: dict, out_dir) -> list:
         wr.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])
     paths = [out / "maps.exr", write_text(out / "profile.csv", buf.getvalue()),
              write_text(out / "summary.json", json.dumps(res["summary"], indent=1) + "\n")]
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = subplots(figsize=(7, 4.2))
     z = res["z_m"]
     zf = np.linspace(float(np.min(z)), float(np.max(z)), 800)
     tt = res.get("truth_theta")

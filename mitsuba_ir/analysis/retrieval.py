@@ -296,11 +296,7 @@ def write_retrieval(res: dict, out_dir) -> list:
     import json
     from pathlib import Path
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from mitsuba_ir.io.figures import subplots
     from mitsuba_ir.io.files import write_text
 
     out = Path(out_dir)
@@ -315,7 +311,7 @@ def write_retrieval(res: dict, out_dir) -> list:
         w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
     paths = [write_text(out / "profile.csv", buf.getvalue()),
              write_text(out / "summary.json", json.dumps(res["summary"], indent=1) + "\n")]
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = subplots(figsize=(7, 4.2))
     z = res["z_m"]
     ax.plot(z, res["truth_k"], "k-", lw=2, label="truth (gaussian_hotspot on the axis)")
     ax.plot(z, res["t_eff_k"], "o-", label="thesis two-band LSQ T_eff")
@@ -327,19 +323,14 @@ def write_retrieval(res: dict, out_dir) -> list:
 
 def save_profile_figure(fig, ax, path):
     """Axis labels, legend and grid of a temperature-profile figure; written atomically as ``path`` (PNG)."""
-    import matplotlib.pyplot as plt
-
-    from mitsuba_ir.io.files import atomic_output
+    from mitsuba_ir.io.figures import save_png
 
     ax.set_xlabel("position along the missile axis from the spot centre [m]")
     ax.set_ylabel("temperature [K]")
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    with atomic_output(path, ".png") as tmp:
-        fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=90)
 
 
 def unblurred_signal(image, model: BandModel) -> np.ndarray:

@@ -138,6 +138,7 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
 
 def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT, spp=None, bins=16,
                 film_size=None, progress=None, seed: int = 0) -> BandRender:
+    # size: the study's render settings for one band and geometry, passed through to render_scene
     """Render (or reuse from ``workdir``) one band's scene: the cylinder at BASE_RHO; the flat plane
     at eps = 1 (emission and coverage passes only), its reflection layers in closed form
     (:func:`flat_reflection_units`)."""
@@ -235,7 +236,7 @@ class Study:
     def __init__(self, workdir, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
                  alignment: str = "edge_center", progress=None):
         # 64 spp unless given: the study's accuracy (docs/benchmarks.md) was measured there; the scenes' own default
-        # (16, with the CLI's closed-form diffuse and pass allocation) is tuned for single renders
+        # (9, with the CLI's closed-form diffuse layer) is tuned for single renders
         spp = STUDY_SPP if spp is None else spp
         self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
         self.alignment, self.progress = alignment, progress

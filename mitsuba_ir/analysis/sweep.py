@@ -352,17 +352,12 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
 def summary_figures(ds, out_dir: Path) -> list[Path]:
     """One PNG per swept dimension: hot-spot SNR against it (other swept dimensions at their first value), per
     band and integration time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from mitsuba_ir.io.files import atomic_output
+    from mitsuba_ir.io.figures import save_png, subplots
 
     names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
     paths = []
     for n in names:
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = subplots(figsize=(6, 4))
         sel = ds["snr"].sel(pixel="hot spot").isel({m: 0 for m in names if m != n})
         for b in ds["band"].values:
             for t in ds["integration_time"].values:
@@ -374,8 +369,5 @@ def summary_figures(ds, out_dir: Path) -> list[Path]:
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
         p = Path(out_dir) / f"sweep_{n}.png"
-        with atomic_output(p, ".png") as tmp:
-            fig.savefig(tmp, dpi=90)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(save_png(fig, p, dpi=90))
     return paths

@@ -15,8 +15,11 @@ multiplies eq. 3.30 by MTF_det and MTF_samp *and* integrates over pixels, which
 applies the footprint two more times; that is available as
 ``thesis_pixel_mtf=True`` and off by default.
 
-Everything up to the signal S is Dr.Jit (LLVM or CUDA backend) and differentiable;
-noise terms follow :mod:`mitsuba_ir.camera.noise`.
+Three paths compute S, the same numbers to float rounding: the default :func:`fpa_signal_crop` (NumPy/SciPy FFTs
+of the source's bounding box and the optics' pass band only), :func:`fpa_signal_fast` (every bin's whole padded
+frame) and :func:`fpa_signal` (Dr.Jit, differentiable through the FFT ``CustomOp``: ``run_camera(fast=False)``).
+The radiance -> electrons weights of all three are :mod:`mitsuba_ir.camera.signal`'s; noise terms follow
+:mod:`mitsuba_ir.camera.noise`.
 """
 from __future__ import annotations
 
@@ -155,6 +158,7 @@ def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det
                tau_s: float, optics: Optics = Optics(), s_img_m: float | None = None,
                alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6,
                background=None):
+    # size: the differentiable path takes each physical input explicitly, so that any of them may carry gradients
     """Differentiable core: at-aperture radiance (K, H, W) [W/(m^2 sr nm)] (Dr.Jit tensor or numpy)
     -> (signal electrons per FPA pixel (Dr.Jit TensorXf, (H/os', W/os')), blurred irradiance (K,H,W)).
 
@@ -252,6 +256,7 @@ def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: i
 def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m: float,
                     alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6,
                     irradiance: bool = True):
+    # size: one loop over bins with pruned FFTs; splitting it would pass the shared FFT geometry around
     """The camera's NumPy path restricted to where the image differs from its uniform background.
 
     The same model as :func:`fpa_signal_fast` (the same zero-padded periodic convolution, so the same numbers to
@@ -346,35 +351,37 @@ def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     return S, ph, irr
 
 
-def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics: Optics | None = None,
-               alignment: str = "edge_center", thesis_pixel_mtf: bool = False, seed: int = 0,
-               scenario=None, table_cutoffs: bool = False, fast: bool = True, full_frame: bool = False,
-               allow_band_mismatch: bool = False) -> CameraResult:
-    """Full camera model for a :class:`mitsuba_ir.io.spectral_exr.SpectralImage` from the renderer.
+@dataclass(frozen=True)
+class CameraOptions:
+    """How :func:`run_camera` models the camera (besides the detector and the integration time).
 
-    ``optics`` defaults to the scenario's (:meth:`mitsuba_ir.config.scenario.Scenario.optics`);
-    ``table_cutoffs``: dark current from Table 4.1's cutoff wavelengths (thesis switch); ``fast``: the NumPy
-    path (default): :func:`fpa_signal_crop` (the source's bounding box and the optics' pass band only), or with
+    ``optics``: default the scenario's (:meth:`mitsuba_ir.config.scenario.Scenario.optics`); ``alignment``:
+    ``edge_center`` or ``det_center``; ``thesis_pixel_mtf``: also MTF_det x MTF_samp (the thesis' eq. 3.30);
+    ``seed``: of the noisy frame; ``scenario``: default :data:`~mitsuba_ir.config.scenario.DEFAULT`;
+    ``table_cutoffs``: dark current from Table 4.1's cutoff wavelengths (thesis switch); ``fast``: the NumPy path
+    (default): :func:`fpa_signal_crop` (the source's bounding box and the optics' pass band only), or with
     ``full_frame`` :func:`fpa_signal_fast` (every bin's whole padded frame; the same numbers, 5-8x the time);
     ``fast=False``: the differentiable Dr.Jit path :func:`fpa_signal` (``signal_dr`` then carries the Dr.Jit
-    tensor).  A detector whose response ends (cutoff wavelength hc/Eg) before the render's band begins sees
-    nothing of it: ValueError naming both, unless ``allow_band_mismatch`` (a deliberate choice).
-    """
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.physics.analytic import image_distance
+    tensor); ``allow_band_mismatch``: accept a detector whose response ends before the render's band begins."""
 
-    sc = scenario or DEFAULT
-    optics = optics if optics is not None else sc.optics()
+    optics: Optics | None = None
+    alignment: str = "edge_center"
+    thesis_pixel_mtf: bool = False
+    seed: int = 0
+    scenario: object = None
+    table_cutoffs: bool = False
+    fast: bool = True
+    full_frame: bool = False
+    allow_band_mismatch: bool = False
+
+
+def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: bool) -> RenderHeader:
+    """The image's render header, validated, and the input checked: a finite integration time > 0, finite
+    non-negative radiance, a detector that responds to the band (ValueError naming what is wrong)."""
     if not integration_time_s > 0:
         raise ValueError(f"integration time must be > 0 s, got {integration_time_s}")
-    det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
-                                                                        sc.detector_thickness_m)
-    a = image.attrs
-    hdr = RenderHeader.from_attrs(a)  # validated: HeaderError (a ValueError) naming the attribute
+    hdr = RenderHeader.from_attrs(image.attrs)  # validated: HeaderError (a ValueError) naming the attribute
     edges = np.asarray(hdr.bin_edges_nm, float)
-    dlam = hdr.bin_widths_nm
-    os_ = hdr.oversampling
-    dx = hdr.image_plane_pixel_m
     cut_m = det.cutoff_m()
     if cut_m <= edges[0] * 1e-9 and not allow_band_mismatch:
         band = hdr.band or ""
@@ -389,29 +396,13 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
         raise ValueError(f"spectral EXR radiance holds {int(np.count_nonzero(image.radiance < 0))} negative value(s)")
     if not np.isfinite(integration_time_s):
         raise ValueError(f"integration time must be finite, got {integration_time_s}")
-    pitch = hdr.fpa_pixel_pitch_m if hdr.fpa_pixel_pitch_m is not None else sc.pixel_pitch_m
-    s_img = image_distance(optics.focal_length_m, hdr.range_m)
-    K, H, W = image.radiance.shape
-    sig = None
-    if fast and not full_frame:
-        S, ph, irr = fpa_signal_crop(image, det, integration_time_s, optics, s_img, alignment, thesis_pixel_mtf, pitch)
-    elif fast:
-        S, Ebn = fpa_signal_fast(image, det, integration_time_s, optics, s_img, alignment, thesis_pixel_mtf, pitch)
-    else:
-        sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, optics,
-                             s_img, alignment, thesis_pixel_mtf, pitch, background=background_radiance(image))
-        S = np.asarray(sig, np.float64)
-        Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
-    if not (fast and not full_frame):
-        irr = np.tensordot(dlam, Ebn, axes=1)
-        q = signal_weight(image.wavelength_m, dlam, dx)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
-        ph = fpa_sum((Ebn * q).sum(axis=0), os_, alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
-    nz = noise_terms(S, integration_time_s, det, sc, table_cutoffs)
-    noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
-             if k in NOISE_NAMES or k == "total"}
-    snr = S / noise["total"]
+    return hdr
+
+
+def _frame(S, noise: dict, dark_mean, integration_time_s: float, sc, seed: int):
+    """(noisy frame [e-], saturated mask): Poisson signal and dark charge, Gaussian read noise (the other noise terms
+    in quadrature), clipped at the full well (a SaturationWarning counting the pixels that reach it)."""
     rng = np.random.default_rng(seed)
-    dark_mean = nz["dark_current_e_s"] * integration_time_s
     read = np.sqrt(sum(noise[k] ** 2 for k in ("johnson", "transfer", "fat_zero", "ktc", "preamp")))
     frame = rng.poisson(S) + rng.poisson(dark_mean, S.shape) + rng.normal(0.0, 1.0, S.shape) * read
     full_well = float(sc.full_well_e)
@@ -423,9 +414,55 @@ def run_camera(image, detector="insb", integration_time_s: float = 1e-3, optics:
     if n_sat:
         warnings.warn(f"{n_sat} of {saturated.size} FPA pixels saturate: mean charge up to {float(np.max(S + dark_mean)):.3g} e- "
                       f"reaches the full well {full_well:.3g} e- at tau = {integration_time_s:g} s; their frame values "
-                      "are clipped and flagged in 'saturated'", SaturationWarning, stacklevel=2)
+                      "are clipped and flagged in 'saturated'", SaturationWarning, stacklevel=3)
+    return frame, saturated
+
+
+def run_camera(image, detector="insb", integration_time_s: float = 1e-3, options: CameraOptions | None = None,
+               **option_values) -> CameraResult:
+    """Full camera model for a :class:`mitsuba_ir.io.spectral_exr.SpectralImage` from the renderer: ``detector``
+    (a name or a :class:`~mitsuba_ir.camera.detectors.Detector`), ``integration_time_s`` [s], ``options`` a
+    :class:`CameraOptions` or its fields as keywords (``seed=3, alignment="det_center"``).  A detector whose
+    response ends (cutoff wavelength hc/Eg) before the render's band begins sees nothing of it: ValueError naming
+    both, unless ``allow_band_mismatch`` (a deliberate choice)."""
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.physics.analytic import image_distance
+
+    if options is not None and option_values:
+        raise TypeError("run_camera: give options= or option keywords, not both")
+    o = options if options is not None else CameraOptions(**option_values)
+    sc = o.scenario or DEFAULT
+    optics = o.optics if o.optics is not None else sc.optics()
+    det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
+                                                                        sc.detector_thickness_m)
+    hdr = _checked_input(image, det, integration_time_s, o.allow_band_mismatch)
+    dlam, os_, dx = hdr.bin_widths_nm, hdr.oversampling, hdr.image_plane_pixel_m
+    pitch = hdr.fpa_pixel_pitch_m if hdr.fpa_pixel_pitch_m is not None else sc.pixel_pitch_m
+    s_img = image_distance(optics.focal_length_m, hdr.range_m)
+    K, H, W = image.radiance.shape
+    sig = None
+    if o.fast and not o.full_frame:
+        S, ph, irr = fpa_signal_crop(image, det, integration_time_s, optics, s_img, o.alignment, o.thesis_pixel_mtf,
+                                     pitch)
+    elif o.fast:
+        S, Ebn = fpa_signal_fast(image, det, integration_time_s, optics, s_img, o.alignment, o.thesis_pixel_mtf, pitch)
+    else:
+        sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, optics,
+                             s_img, o.alignment, o.thesis_pixel_mtf, pitch, background=background_radiance(image))
+        S = np.asarray(sig, np.float64)
+        Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
+    if not (o.fast and not o.full_frame):
+        irr = np.tensordot(dlam, Ebn, axes=1)
+        q = signal_weight(image.wavelength_m, dlam, dx)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
+        ph = fpa_sum((Ebn * q).sum(axis=0), os_, o.alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
+    nz = noise_terms(S, integration_time_s, det, sc, o.table_cutoffs)
+    noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
+             if k in NOISE_NAMES or k == "total"}
+    snr = S / noise["total"]
+    dark_mean = nz["dark_current_e_s"] * integration_time_s
+    frame, saturated = _frame(S, noise, dark_mean, integration_time_s, sc, o.seed)
     meta = {"detector": det.name, "cutoff_m": det.cutoff_m(), "integration_time_s": integration_time_s,
-            "alignment": alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
-            "thesis_pixel_mtf": thesis_pixel_mtf, "table_cutoffs": table_cutoffs, "band": hdr.band or "",
-            "full_well_e": full_well, "saturated_pixels": n_sat}
+            "alignment": o.alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
+            "thesis_pixel_mtf": o.thesis_pixel_mtf, "table_cutoffs": o.table_cutoffs, "band": hdr.band or "",
+            "full_well_e": float(sc.full_well_e), "saturated_pixels": int(np.count_nonzero(saturated))}
     return CameraResult(irr, ph, S, noise, snr, frame, meta, sig, saturated)

@@ -1,6 +1,8 @@
-"""Command-line interface: ``mitsuba-ir demo``, ``mitsuba-ir render``.
+"""Command-line interface, ``mitsuba-ir COMMAND``: ``demo``, ``render``, ``camera``, ``study``, ``retrieve``,
+``scenes``, ``sweep``, ``bench`` (``mitsuba-ir --help`` lists them with their options).
 
-Bad input is reported in one line naming what is wrong, with exit status 2.
+Parsing and printing only: the work is done by the layers below (docs/architecture.md).  Bad input is reported in
+one line naming what is wrong, with exit status 2; Ctrl-C exits 130 and leaves nothing half-written.
 """
 from __future__ import annotations
 
@@ -133,6 +135,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
          bins: int = typer.Option(16, help="wavelength bins per band"),
          quick: bool = typer.Option(False, help="smoke run: oversampling 2, 4 spp, 4 bins"),
          overwrite: bool = typer.Option(False, help="replace the files of an earlier demo in OUT_DIR")) -> None:
+    # size: the demo is a script: scenario table, band radiances, two renders, the camera for each band and time
     """Run the main job on the default scenario (Table 4.1): render both bands, then the camera.
 
     Without --overwrite an OUT_DIR that already holds files gets a fresh run folder inside it
@@ -269,6 +272,7 @@ def _check_defines(scene: Path, defines: dict) -> None:
 
 def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bins=16, mesh=None, label=None,
                allocate: bool = False, closed_form_diffuse: bool = False):
+    # size: one parameter per `render` option
     """Render one scene with a progress bar; returns the RenderResult."""
     import tempfile
 
@@ -320,6 +324,7 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
            closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
                                                     "target, banded_sky, b = 0): no Monte Carlo noise, no pass")) -> None:
+    # size: a typer command: one parameter per command-line option
     """Render a scene to at-aperture spectral radiance, W/(m^2 sr nm), as a spectral EXR."""
     res = run_render(scene, out, _parse_defines(define), variant, spp, bins, mesh, allocate=allocate,
                      closed_form_diffuse=closed_form_diffuse)
@@ -330,6 +335,7 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
 def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
                    thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
                    allow_band_mismatch: bool = False):
+    # size: one parameter per `camera` option
     """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
     OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
     from mitsuba_ir.camera.output import irradiance_path, preview_png, write_exr
@@ -454,6 +460,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
                                                      "default: the thesis states none)"),
            fmt: str = typer.Option("exr", "--format", help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, "
                                    "xarray Dataset with units)")) -> None:
+    # size: a typer command: one parameter per command-line option
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
     if detector is not None and detector.lower() not in ("insb", "hgcdte", "mct"):
         raise CliError(f"--detector must be insb or hgcdte, got {detector!r}")
@@ -528,6 +535,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
              scenes: tuple[Path, Path] | None = typer.Option(None, help="the renders' MWIR and LWIR scene files "
                                                                 "(default: the shipped scenes their headers name)"),
              out: Path = typer.Option(Path("out/retrieve"), "-o", "--output", help="output folder")) -> None:
+    # size: a typer command: one parameter per command-line option, and its input cross-checks
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
     and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
     from mitsuba_ir.analysis.retrieval import CASES, write_retrieval

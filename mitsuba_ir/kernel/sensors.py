@@ -28,6 +28,7 @@ SAMPLER = "multijitter"
 
 
 def make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
+    # size: one parameter per property of the Mitsuba sensor it builds
     film = {"type": "specfilm", "width": size, "height": size, "rfilter": {"type": "box"},
             "component_format": "float32",
             "bin": {"type": "regular", "wavelength_min": float(srf_nm[0]), "wavelength_max": float(srf_nm[-1]),

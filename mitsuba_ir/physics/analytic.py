@@ -172,6 +172,7 @@ def image_irradiance(radiance, a_eff_m2: float, s_img_m: float, tau_opt=1.0, tau
 
 def thesis_total_irradiance(lam_m, temperature_k, rho_spec, rho_diff, tau_atm, l_path, l_spec, e_bkg,
                             a_eff_m2, s_img_m, tau_opt=1.0, tau_filter=1.0):
+    # size: one parameter per symbol of the thesis' equation
     """Eq. 3.25 = 3.17 + 3.19 + 3.20 + 3.22 [W/(m^2 m)] for one target pixel."""
     l_surf = lambertian_surface_radiance(lam_m, temperature_k, rho_spec, rho_diff, e_bkg, l_spec)
     return image_irradiance(at_aperture_radiance(lam_m, tau_atm, l_surf, l_path), a_eff_m2, s_img_m,

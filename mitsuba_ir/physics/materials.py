@@ -6,8 +6,9 @@ the emitter's directional emissivity must equal 1 minus the BSDF's reflectance f
 that direction (eps g(b, theta)/G(b) without the cutoff).  On one shape the emitter
 reads the BSDF's parameters itself; standalone it needs the same ``emissivity``,
 ``diffuse_reflectivity``, ``b``, ``e`` and ``cutoff``.  :func:`thermal_surface` writes both plugin
-dictionaries from one :class:`SRMaterial`, so they cannot diverge; scene
-builders use it rather than writing the two dictionaries by hand.
+dictionaries from one :class:`SRMaterial`, so they cannot diverge: Python code that builds scenes as
+``mi.load_dict`` dictionaries uses it (the tests do); the XML scene builder shares one set of ``$`` defaults
+between the two plugins instead.
 """
 from __future__ import annotations
 

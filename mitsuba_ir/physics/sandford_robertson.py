@@ -132,6 +132,7 @@ def diffuse_brdf(xp, rho_d, b, G_b, cos_i, cos_r):
 
 
 def specular_brdf(xp, eps, rho_d, b, e, G_b, cos_i, cos_r, cos2_m, sin2_m, cutoff=True):
+    # size: one parameter per symbol of the model's equations (the array namespace first)
     """f_s = rho_spec(theta_i) D_GGX / (4 H~(theta_i) cos theta_r) [1/sr] (corrected A.10),
     times d(b, theta_r) = g(b, theta_r) (A.14) when ``cutoff``."""
     f = rho_spec(xp, eps, rho_d, b, G_b, cos_i) * ggx_D(xp, e, cos2_m, sin2_m) / (
@@ -367,6 +368,7 @@ def interp_table(xp, table, cos_t):
 
 
 def reciprocal_specular_brdf(xp, eps, rho_d, b, e, G_b, table, cos_i, cos_o, cos2_m, sin2_m, cutoff=True):
+    # size: one parameter per symbol of the model's equations (the array namespace first)
     """Reciprocal Sandford-Robertson specular lobe f_s [1/sr] (see the block comment above):
     D(m) G1(mu_i) G1(mu_o) Q(mu_i, mu_o) / (4 mu_i mu_o), symmetric in (mu_i, mu_o).
     ``table``: :meth:`LobeTables.packed` (NumPy) or its flat Dr.Jit Float."""
@@ -384,6 +386,7 @@ def reciprocal_specular_brdf(xp, eps, rho_d, b, e, G_b, table, cos_i, cos_o, cos
 
 
 def kirchhoff_emissivity(xp, eps, rho_d, b, G_b, table, cos_t, cutoff=True, delta=False):
+    # size: one parameter per symbol of the model's equations (the array namespace first)
     """Directional emissivity 1 - (reflectance seen from theta) of the reciprocal model,
     cutoff included (dimensionless):
     1 - rho_d g/G - (1 - s/G) A1(theta) - (s/G) A2(theta); for a delta mirror

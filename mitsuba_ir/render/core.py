@@ -139,28 +139,54 @@ def _portable(text: str) -> str:
 MAX_SEED = 4_000_000
 
 
-def render_scene(xml_path, out_path=None, overrides: dict | None = None, variant: str | None = None,
-                 spp: int | None = None, bins: int = DEFAULT_BINS, atmosphere: atm_mod.Atmosphere | None = None,
-                 progress=None, seed: int = 0, max_depth: int | None = None, allocate: bool = False,
-                 closed_form_diffuse: bool = False) -> RenderResult:
-    """Render ``xml_path`` to at-aperture spectral radiance; write a spectral EXR to
-    ``out_path`` (if given).  Ctrl-C raises KeyboardInterrupt and writes nothing.  ``overrides``: XML ``<default>`` values (``-D``), as strings
-    or numbers.  ``spp`` overrides the scene's; ``bins`` = K; ``atmosphere`` overrides
-    the scene's ``atmosphere`` default.  ``progress(advance, description)`` is called
-    after each pass and bin.  ``allocate``: split the passes' samples by a pilot estimate of each pass's
-    contribution to the relative pixel variance per unit cost (:func:`allocate_spp`) at the cost of ``spp`` for
-    every pass.  ``closed_form_diffuse``: the diffuse layer from :mod:`mitsuba_ir.render.diffuse` instead of a rendered
-    pass where it holds (single convex mesh, banded_sky, b = 0, constant rho_d; else the pass is rendered and the
-    header says why).  Returns a :class:`RenderResult`."""
+@dataclass(frozen=True)
+class RenderOptions:
+    """How :func:`render_scene` renders (everything but the scene and its -D values).
+
+    ``variant``: Mitsuba variant (default: :func:`~mitsuba_ir.kernel.runtime.default_variant`); ``spp``: samples per
+    pixel per pass (default: the scene's); ``bins``: K wavelength bins; ``atmosphere``: overrides the scene's
+    ``atmosphere`` default; ``seed``: in [0, MAX_SEED); ``max_depth``: overrides the scene's; ``allocate``: split the
+    passes' samples by a pilot estimate of each pass's contribution to the relative pixel variance per unit cost
+    (:func:`allocate_spp`) at the cost of ``spp`` for every pass; ``closed_form_diffuse``: the diffuse layer from
+    :mod:`mitsuba_ir.render.diffuse` instead of a rendered pass where it holds (single convex mesh, banded_sky,
+    b = 0, constant rho_d; else the pass is rendered and the header says why)."""
+
+    variant: str | None = None
+    spp: int | None = None
+    bins: int = DEFAULT_BINS
+    atmosphere: atm_mod.Atmosphere | None = None
+    seed: int = 0
+    max_depth: int | None = None
+    allocate: bool = False
+    closed_form_diffuse: bool = False
+
+    def validate(self) -> None:
+        """RenderError naming the first bad option."""
+        if not (isinstance(self.seed, (int, np.integer)) and 0 <= int(self.seed) < MAX_SEED):
+            raise RenderError(f"seed must be an integer in [0, {MAX_SEED}), got {self.seed!r} (Mitsuba's seeds are "
+                              "32-bit; each launch uses seed x 1000 + its index)")
+        if self.spp is not None and int(self.spp) < 1:
+            raise RenderError(f"spp must be >= 1, got {self.spp}")
+        if int(self.bins) < 1:
+            raise RenderError(f"bins must be >= 1, got {self.bins}")
+
+
+def render_scene(xml_path, out_path=None, overrides: dict | None = None, options: RenderOptions | None = None,
+                 progress=None, **option_values) -> RenderResult:
+    """Render ``xml_path`` to at-aperture spectral radiance [W/(m^2 sr nm)]; write a spectral EXR to ``out_path``
+    (if given).  Ctrl-C raises KeyboardInterrupt and writes nothing.  ``overrides``: XML ``<default>`` values
+    (``-D``), as strings or numbers.  ``options``: a :class:`RenderOptions`, or its fields as keywords
+    (``spp=16, bins=4, seed=3``).  ``progress(advance, description)`` is called after each pass and bin.
+    Returns a :class:`RenderResult`."""
     global _INTERRUPT
-    if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < MAX_SEED):
-        raise RenderError(f"seed must be an integer in [0, {MAX_SEED}), got {seed!r} (Mitsuba's seeds are 32-bit; "
-                          "each launch uses seed x 1000 + its index)")
+    if options is not None and option_values:
+        raise TypeError("render_scene: give options= or option keywords, not both")
+    opts = options if options is not None else RenderOptions(**option_values)
+    opts.validate()
     with _Interrupt() as intr:
         _INTERRUPT = intr
         try:
-            return _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere, progress, seed,
-                                 max_depth, allocate, closed_form_diffuse)
+            return _render_scene(Path(xml_path), out_path, overrides, opts, progress)
         finally:
             _INTERRUPT = None
 
@@ -188,26 +214,17 @@ def allocate_spp(var_per_sample: dict, cost_per_sample: dict, spp: int, lo: int 
     return dict(zip(names, map(int, n)))
 
 
-def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere, progress, seed, max_depth,
-                  allocate=False, closed_form_diffuse=False):
-    t_start = time.perf_counter()
-    xml_path = Path(xml_path)
+def _load_scene(xml_path: Path, overrides: dict, opts: RenderOptions):
+    """(mi, scene, info, atmosphere, bins) of a render: the variant set, the -D values checked, the scene loaded
+    (a Mitsuba error as one line naming the file)."""
     if not xml_path.is_file():
         raise RenderError(f"scene file not found: {xml_path}")
-    overrides = {k: str(v) for k, v in (overrides or {}).items()}
-    if spp is not None:
-        if int(spp) < 1:
-            raise RenderError(f"spp must be >= 1, got {spp}")
-        overrides["spp"] = str(int(spp))
-    if int(bins) < 1:
-        raise RenderError(f"bins must be >= 1, got {bins}")
     check_overrides(xml_path, overrides)  # only names the scene's objects use (one line listing them)
     info = scene_info(xml_path, overrides)
-    if atmosphere is None:
-        atmosphere = scene_atmosphere(info)
-    B = Bins(info.lo_m, info.hi_m, int(bins))
+    atmosphere = opts.atmosphere if opts.atmosphere is not None else scene_atmosphere(info)
+    B = Bins(info.lo_m, info.hi_m, int(opts.bins))
     mi = mi_()
-    want = variant or default_variant()
+    want = opts.variant or default_variant()
     if want not in mi.variants():
         raise RenderError(f"unknown Mitsuba variant {want!r}; available: {', '.join(mi.variants())}")
     if "spectral" not in want:
@@ -231,107 +248,120 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         msg = " ".join(ln for ln in lines if ln) or repr(exc)
         raise RenderError(f"{xml_path}: {msg}") from None
     attach_scene(scene)
-    sensor0 = scene.sensors()[0]
-    base = sensor_transform(mi, sensor0)
-    size = info.film_size
-    depth = int(max_depth if max_depth is not None else info.max_depth)
-    near, far = 0.5, 1e4
-    grid_nm = B.grid_m * 1e9
-    tau_grid = atmosphere.transmittance(B.grid_m)
-    W = B.weights
+    return mi, scene, info, atmosphere, B
+
+
+@dataclass
+class _Frame:
+    """What every pass of one render shares: the loaded scene, its sensor frame, the bins' film responses."""
+
+    mi: object
+    scene: object
+    base: object  # the sensor's to-world transform
+    size: int  # film side [render pixels]
+    B: Bins
+    tau_grid: np.ndarray  # tau_atm on the bin grid
+    seed: int
+    near: float = 0.5
+    far: float = 1e4
+
+    @property
+    def grid_nm(self):
+        return self.B.grid_m * 1e9
+
+    def sensor(self, crop, response, spp):
+        """An orthographic sensor of the scene's frame over ``crop`` (None: the full film) whose film channel has
+        the spectral ``response`` on the bin grid."""
+        return make_sensor(self.mi, self.base, self.size, crop, self.grid_nm, response, spp, self.near, self.far)
+
+    def integrator(self, props):
+        return self.mi.load_dict({"type": "target_path", **props}, parallel=False)
+
+
+def _plan(fr: _Frame, depth: int) -> list:
+    """[(pass, target_path properties, run?, why not)] for emission, diffuse and specular: work the scene does not
+    need is skipped (no emitter, no lobe, a black environment around one convex target, max_depth < 2)."""
+    mi, scene = fr.mi, fr.scene
+    has_em, has_d, has_s = scene_flags(mi, scene)
+    black = env_is_black(mi, scene, fr.grid_nm[0], fr.grid_nm[-1])
+    refl_ok = not (black and single_convex(mi, scene))
+    return [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
+            ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
+             "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
+            ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
+             "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
+
+
+def _pilot_allocation(fr: _Frame, plan, crop, alpha_c, spp: int) -> dict:
+    """Samples per pixel of each pass from a pilot: two independent 4-spp renders of each pass in the middle bin;
+    per-sample variance of the pixel value relative to the pixel's total (covered pixels); the cost per sample from
+    PASS_COST (a measured ratio, not this run's clock, so that a seeded render is reproducible)."""
+    km, npil = fr.B.k // 2, 4
+    s = fr.sensor(crop, fr.B.weights[km] * fr.tau_grid, npil)
+    pil, var, cost = {}, {}, {}
+    for name, props, run, _ in plan:
+        if not run:
+            continue
+        integ = fr.integrator(props)
+        a = _launch(fr.mi, fr.scene, s, integ, npil, fr.seed + 5)
+        b = _launch(fr.mi, fr.scene, s, integ, npil, fr.seed + 7)
+        cost[name] = PASS_COST[name]
+        pil[name] = (a, b)
+    tot = sum(0.5 * (a + b) for a, b in pil.values())
+    cov = alpha_c > 0.5
+    for name, (a, b) in pil.items():
+        rel = ((a - b) ** 2 / 2 * npil)[cov] / np.maximum(tot[cov], 1e-30) ** 2
+        var[name] = float(np.mean(rel)) if rel.size else 0.0
+    return {k: sampler_spp(v) for k, v in allocate_spp(var, cost, spp).items()}
+
+
+def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, tick):
+    """Render (or compute in closed form) the target's layers in ``crop``: returns ({pass: (K, h, w) radiance per
+    nm}, passes done, {pass: why skipped}, {pass: spp}, how the diffuse layer was made)."""
+    B = fr.B
+    depth = int(opts.max_depth if opts.max_depth is not None else info.max_depth)
+    plan = _plan(fr, depth)
+    out, passes, skipped = {}, ["coverage"], {}
+    diffuse_how = "rendered"
+    if opts.closed_form_diffuse and plan[1][2]:
+        from mitsuba_ir.render import diffuse as diffuse_mod
+
+        why_not = diffuse_mod.applicable(fr.mi, fr.scene)
+        if why_not is None:
+            out["diffuse"] = diffuse_mod.diffuse_layer(fr.mi, fr.scene, probe, crop, fr.size, B, fr.tau_grid)
+            plan[1] = ("diffuse", plan[1][1], False, "closed form")
+            diffuse_how = "closed form (mitsuba_ir.render.diffuse)"
+        else:
+            diffuse_how = f"rendered (closed form not applicable: {why_not})"
+    pass_spp = {name: sampler_spp(info.spp) for name, _, run, _ in plan if run}
+    if opts.allocate and len(pass_spp) > 1:
+        pass_spp = _pilot_allocation(fr, plan, crop, alpha_c, info.spp)
     delta_nm = B.width_m * 1e9
-    t_load = time.perf_counter()
-
-    def tick(desc):
-        if progress is not None:
-            progress(1, desc)
-
-    # coverage: a 1-spp probe of the full film finds the crop window, then alpha in the crop
-    cov_int = mi.load_dict({"type": "target_path", "mode": "coverage"}, parallel=False)
-    probe = make_sensor(mi, base, size, None, grid_nm, W[0], 1, near, far)
-    cov_probe = _launch(mi, scene, probe, cov_int, 1, seed)
-    margin = int(max(2, math.ceil(2 * info.oversampling)))
-    crop = _crop_window(cov_probe, margin, size)
-    passes, skipped = [], {}
-    emis = diff = spec = None
-    alpha_c = None
-    if crop is not None:
-        cs = make_sensor(mi, base, size, crop, grid_nm, W[0], info.spp, near, far)
-        alpha_c = np.clip(_launch(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), seed + 1) /
-                          (np.trapezoid(W[0], grid_nm)), 0.0, 1.0)
-        passes.append("coverage")
-        tick("coverage")
-        has_em, has_d, has_s = scene_flags(mi, scene)
-        black = env_is_black(mi, scene, grid_nm[0], grid_nm[-1])
-        refl_ok = not (black and single_convex(mi, scene))
-        plan = [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
-                ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
-                 "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
-                ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
-                 "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
-        out = {}
-        diffuse_how = "rendered"
-        if closed_form_diffuse and plan[1][2]:
-            from mitsuba_ir.render import diffuse as diffuse_mod
-
-            why_not = diffuse_mod.applicable(mi, scene)
-            if why_not is None:
-                out["diffuse"] = diffuse_mod.diffuse_layer(mi, scene, probe, crop, size, B, tau_grid)
-                plan[1] = ("diffuse", plan[1][1], False, "closed form")
-                diffuse_how = "closed form (mitsuba_ir.render.diffuse)"
+    for name, props, run, why in plan:
+        if not run:
+            if name in out:  # computed in closed form
+                passes.append(f"{name} (closed form)")
             else:
-                diffuse_how = f"rendered (closed form not applicable: {why_not})"
-        pass_spp = {name: sampler_spp(info.spp) for name, _, run, _ in plan if run}
-        if allocate and len(pass_spp) > 1:
-            # pilot: two independent 4-spp renders of each pass in the middle bin; per-sample variance of the
-            # pixel value relative to the pixel's total (covered pixels); the cost per sample from PASS_COST (a
-            # measured ratio, not this run's clock, so that a seeded render is reproducible)
-            km, npil = B.k // 2, 4
-            s = make_sensor(mi, base, size, crop, grid_nm, W[km] * tau_grid, npil, near, far)
-            pil, var, cost = {}, {}, {}
-            for name, props, run, _ in plan:
-                if not run:
-                    continue
-                integ = mi.load_dict({"type": "target_path", **props}, parallel=False)
-                a = _launch(mi, scene, s, integ, npil, seed + 5)
-                b = _launch(mi, scene, s, integ, npil, seed + 7)
-                cost[name] = PASS_COST[name]
-                pil[name] = (a, b)
-            tot = sum(0.5 * (a + b) for a, b in pil.values())
-            cov = alpha_c > 0.5
-            for name, (a, b) in pil.items():
-                rel = ((a - b) ** 2 / 2 * npil)[cov] / np.maximum(tot[cov], 1e-30) ** 2
-                var[name] = float(np.mean(rel)) if rel.size else 0.0
-            pass_spp = {k: sampler_spp(v) for k, v in allocate_spp(var, cost, info.spp).items()}
-        for name, props, run, why in plan:
-            if not run:
-                if name in out:  # computed in closed form
-                    passes.append(f"{name} (closed form)")
-                else:
-                    skipped[name] = why
-                for _ in range(B.k):
-                    tick(f"{name} ({why})" if name in out else f"{name} (skipped)")
-                continue
-            integ = mi.load_dict({"type": "target_path", **props}, parallel=False)
-            cube = np.empty((B.k, crop[3], crop[2]))
-            n_pass = pass_spp[name]
-            for k in range(B.k):
-                s = make_sensor(mi, base, size, crop, grid_nm, W[k] * tau_grid, n_pass, near, far)
-                cube[k] = _launch(mi, scene, s, integ, n_pass, seed + 17 * (k + 1) + len(passes) * 1009) / delta_nm
-                tick(f"{name} bin {k + 1}/{B.k}")
-            out[name] = cube
-            passes.append(name)
-        emis, diff, spec = out.get("emission"), out.get("diffuse"), out.get("specular")
-    else:
-        skipped["all"] = "target not in the field of view"
-    t_render = time.perf_counter()
+                skipped[name] = why
+            for _ in range(B.k):
+                tick(f"{name} ({why})" if name in out else f"{name} (skipped)")
+            continue
+        integ = fr.integrator(props)
+        cube = np.empty((B.k, crop[3], crop[2]))
+        n_pass = pass_spp[name]
+        for k in range(B.k):
+            s = fr.sensor(crop, B.weights[k] * fr.tau_grid, n_pass)
+            cube[k] = _launch(fr.mi, fr.scene, s, integ, n_pass, fr.seed + 17 * (k + 1) + len(passes) * 1009) / delta_nm
+            tick(f"{name} bin {k + 1}/{B.k}")
+        out[name] = cube
+        passes.append(name)
+    return out, passes, skipped, pass_spp, diffuse_how
 
-    # composite
-    lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
-    lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
-    tau_b = B.mean(atmosphere.transmittance)
-    # composite in float32 on the full film, arithmetic (float64, as before) only inside the crop: outside it the
-    # target layers are 0 and the radiance is the space path radiance (the same numbers, 2 CPU s less at 1024^2)
+
+def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
+    """(total (K, N, N), {layer: (K, N, N)}, alpha (N, N)) float32 on the full film: S0 = the target layers +
+    alpha L_path,target + (1 - alpha) L_path,space, computed in float64 inside the crop (outside it the target
+    layers are 0 and the radiance is the space path radiance: the same numbers, 2 CPU s less at 1024^2)."""
     alpha = np.zeros((size, size), np.float32)
     layers = {n: np.zeros((B.k, size, size), np.float32) for n in ("emission", "diffuse", "specular")}
     total = np.empty((B.k, size, size), np.float32)
@@ -342,11 +372,53 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         alpha[win[1:]] = alpha_c
         a64 = np.asarray(alpha_c, np.float64)[None]
         tot = a64 * lp_t[:, None, None] + (1 - a64) * lp_s[:, None, None]
-        for n, c in (("emission", emis), ("diffuse", diff), ("specular", spec)):
+        for n in ("emission", "diffuse", "specular"):
+            c = layers_c.get(n)
             if c is not None:
                 layers[n][win] = c
                 tot = tot + c
         total[win] = tot
+    return total, layers, alpha
+
+
+def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, progress):
+    # size: the render's stages in order (load, coverage, passes, composite, header); each is its own function
+    t_start = time.perf_counter()
+    overrides = {k: str(v) for k, v in (overrides or {}).items()}
+    if opts.spp is not None:
+        overrides["spp"] = str(int(opts.spp))
+    mi, scene, info, atmosphere, B = _load_scene(xml_path, overrides, opts)
+    sensor0 = scene.sensors()[0]
+    fr = _Frame(mi, scene, sensor_transform(mi, sensor0), info.film_size, B, atmosphere.transmittance(B.grid_m),
+                opts.seed)
+    size, W = fr.size, B.weights
+    t_load = time.perf_counter()
+
+    def tick(desc):
+        if progress is not None:
+            progress(1, desc)
+
+    # coverage: a 1-spp probe of the full film finds the crop window, then alpha in the crop
+    cov_int = fr.integrator({"mode": "coverage"})
+    probe = fr.sensor(None, W[0], 1)
+    cov_probe = _launch(mi, scene, probe, cov_int, 1, fr.seed)
+    margin = int(max(2, math.ceil(2 * info.oversampling)))
+    crop = _crop_window(cov_probe, margin, size)
+    layers_c, passes, skipped, pass_spp, diffuse_how, alpha_c = {}, [], {}, {}, "none", None
+    if crop is not None:
+        cs = fr.sensor(crop, W[0], info.spp)
+        alpha_c = np.clip(_launch(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), fr.seed + 1) /
+                          (np.trapezoid(W[0], fr.grid_nm)), 0.0, 1.0)
+        tick("coverage")
+        layers_c, passes, skipped, pass_spp, diffuse_how = _render_passes(fr, info, opts, probe, crop, alpha_c, tick)
+    else:
+        skipped["all"] = "target not in the field of view"
+    t_render = time.perf_counter()
+
+    lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
+    lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
+    tau_b = B.mean(atmosphere.transmittance)
+    total, layers, alpha = _composite(B, size, crop, alpha_c, layers_c, lp_t, lp_s)
     named = named_film_positions(mi, sensor0, info, size)
     header = RenderHeader(
         band=info.band, band_lo_m=float(info.lo_m), band_hi_m=float(info.hi_m),
@@ -357,8 +429,8 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         oversampling=float(info.oversampling), image_plane_pixel_m=float(info.pixel_pitch_m / info.oversampling),
         object_plane_pixel_m=float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
         spp=int(info.spp), variant=mi.variant(),
-        pass_spp=",".join(f"{n}={v}" for n, v in (pass_spp.items() if crop is not None else [])),
-        diffuse_layer=diffuse_how if crop is not None else "none",
+        pass_spp=",".join(f"{n}={v}" for n, v in pass_spp.items()),
+        diffuse_layer=diffuse_how,
         tau_atm=tuple(tau_b), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
         atmosphere=_portable(atmosphere.source), scene=str(xml_path.name),
         # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)
@@ -368,8 +440,7 @@ def _render_scene(xml_path, out_path, overrides, variant, spp, bins, atmosphere,
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
         body_meaning=named.get("body_meaning"))
-    attrs = header.to_attrs()
-    img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, attrs)
+    img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, header.to_attrs())
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()
     return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,
@@ -382,4 +453,4 @@ def n_steps(bins: int) -> int:
     return 1 + 3 * bins
 
 
-__all__ = ["render_scene", "scene_atmosphere", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]
+__all__ = ["RenderOptions", "render_scene", "scene_atmosphere", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]

@@ -13,36 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from mitsuba_ir.io.figures import save_png, subplots
 
 
 def _save(fig, path: Path) -> Path:
-    from mitsuba_ir.io.files import atomic_output
-
-    plt = _plt()
-    with atomic_output(path, ".png") as tmp:
-        fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=80)
 
 
 def figures(st, results, main: str, out: Path) -> dict:
+    # size: one block per figure of the report, in the report's order
     from mitsuba_ir.analysis.study import STUDY_BANDS, TABLES, thesis_table
-
-    plt = _plt()
     out = Path(out)
     res = results[main]
     figs = {}
     # SNR maps (figs. 4.6/4.7: rho_spec 0.2, rho_diff 0.5)
     keys = sorted(res.maps)
-    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4), squeeze=False)
+    fig, axes = subplots(1, len(keys), figsize=(4.2 * len(keys), 4), squeeze=False)
     for ax, key in zip(axes[0], keys):
         band, tau = key
         hot = res.pixels[band]["hot spot"]
@@ -64,7 +50,7 @@ def figures(st, results, main: str, out: Path) -> dict:
     # heat maps: one figure per pixel, rows = band x tau, cols = ours / thesis / ratio
     for pixel in ("hot spot", "body", "background"):
         tabs = [t for t in TABLES if t[3] == pixel]
-        fig, axes = plt.subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
+        fig, axes = subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
         for i, (band, det, tau, _) in enumerate(tabs):
             num, th = thesis_table(band, tau, pixel)
             ours = res.table(band, tau, pixel)
@@ -85,7 +71,7 @@ def figures(st, results, main: str, out: Path) -> dict:
     from mitsuba_ir.camera.pipeline import system_mtf
 
     opt = st.optics
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
         b = st.sc.bands[band]
         nu_c = 1 / (b.lo_m * opt.f_number)
@@ -104,7 +90,7 @@ def figures(st, results, main: str, out: Path) -> dict:
     figs["mtf"] = _save(fig, out / "fig_mtf.png")
     # spectral radiance contributions at the hot spot (figs. 4.10-4.11), rho_s 0.2 rho_d 0.3
     geometry = "flat" if res.switches.flat_target else "cylinder"
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
         br = st.render(band, geometry)
         x, y = br.image.header.hotspot_film_px

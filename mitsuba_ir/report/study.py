@@ -12,6 +12,7 @@ from mitsuba_ir.config.scenario import DEFAULT, Scenario
 
 def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
               progress=None, figures: bool = True, report: bool = True) -> dict:
+    # size: the study's options, passed through from the command line
     """Run the study and write its outputs into ``out_dir``; returns the summary dict (also ``summary.json``)."""
     from mitsuba_ir.io.files import write_text
 

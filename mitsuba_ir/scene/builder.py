@@ -150,23 +150,10 @@ def sky_profiles(atm: atm_mod.Atmosphere, lo_m: float, hi_m: float):
     return PROFILE_ZENITH_DEG, lam[sel] * 1e9, [atm_mod.per_nm(r) for r in rows]
 
 
-def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
-    """The scene XML text for one band (``cfg.band`` = ``mwir`` or ``lwir``)."""
-    if cfg.band not in BANDS:
-        raise SceneError(f"band must be one of {sorted(BANDS)}, got {cfg.band!r}")
-    sc, band = cfg.scenario, BANDS[cfg.band]
-    atm = atm_mod.default(cfg.aerosol)
-    zen, lam_nm, rows = sky_profiles(atm, band.lo_m, band.hi_m)
-    edges = [0.5 * (a + b) for a, b in zip(zen, zen[1:])]
-    d_obs = observer_dir(sc.elevation_deg)
-    half_field = 0.5 * sc.fpa_pixels * sc.pixel_pitch_m / sc.focal_length_m * sc.target_distance_m
-    tgt = camera_target(sc)
-    cam = tgt + 10.0 * d_obs  # 10 m out along the line of sight (orthographic: distance irrelevant)
-    r = sc.target_radius_m
+def _defaults(cfg: DetecConfig, band) -> list:
+    """The scene's ``<default>`` values (SI unless the name says nm): what ``-D`` may override."""
+    sc = cfg.scenario
     pts = named_points(sc)
-    hs_c = pts["hotspot_center"]
-    root = ET.Element("scene", version="3.0.0")
-    ET.SubElement(root, "comment").text = None
     defaults = [
         ("peak_temperature", sc.peak_temperature_k), ("body_temperature", sc.body_temperature_k),
         ("sigma", sc.hotspot_sigma_m), ("rho_spec", sc.rho_spec), ("rho_diff", sc.rho_diff),
@@ -176,7 +163,7 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         ("pixel_pitch_m", sc.pixel_pitch_m), ("elevation_deg", sc.elevation_deg),
         ("band", cfg.band), ("band_lo_nm", band.lo_m * 1e9), ("band_hi_nm", band.hi_m * 1e9),
         ("atmosphere", cfg.aerosol), ("mesh", cfg.mesh_file),
-        ("hotspot_center", ",".join(_fmt(x) for x in hs_c)),
+        ("hotspot_center", ",".join(_fmt(x) for x in pts["hotspot_center"])),
         ("body_point", ",".join(_fmt(x) for x in (flat_frame(sc)["body_point"] if cfg.flat else pts["body_point"]))),
         ("body_meaning", f"flat target plane, {sc.thesis_body_separation_m:.2f} m ({sc.thesis_body_separation_px:g} "
                          "pixels) from the spot centre: the thesis' body pixel" if cfg.flat else
@@ -186,14 +173,14 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
     if cfg.flat:
         defaults = [(k, v) for k, v in defaults if k not in ("peak_temperature", "body_temperature", "sigma", "mesh")]
         defaults.append(("temperature_map", cfg.temperature_file))
-    root.remove(root[0])
-    for k, v in defaults:
-        ET.SubElement(root, "default", name=k, value=v if isinstance(v, str) else _fmt(v))
+    return defaults
 
-    integ = ET.SubElement(root, "integrator", type="path")
-    ET.SubElement(integ, "integer", name="max_depth", value="$max_depth")
-    ET.SubElement(integ, "boolean", name="hide_emitters", value="true")
 
+def _add_sensor(root, sc: Scenario) -> None:
+    """The orthographic camera over the FPA's field at the target, a multi-jittered sampler, a spectral film."""
+    half_field = 0.5 * sc.fpa_pixels * sc.pixel_pitch_m / sc.focal_length_m * sc.target_distance_m
+    tgt = camera_target(sc)
+    cam = tgt + 10.0 * observer_dir(sc.elevation_deg)  # 10 m out along the line of sight (orthographic)
     sensor = ET.SubElement(root, "sensor", type="orthographic", id="camera")
     tw = ET.SubElement(sensor, "transform", name="to_world")
     ET.SubElement(tw, "scale", x=_fmt(half_field), y=_fmt(half_field))
@@ -212,6 +199,10 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
     ET.SubElement(ch, "float", name="wavelength_max", value="$band_hi_nm")
     ET.SubElement(ch, "string", name="values", value="1, 1")
 
+
+def _add_sky(root, zen, lam_nm, rows) -> None:
+    """The ``banded_sky`` environment: incident-radiance profiles at the zenith angles ``zen`` [deg]."""
+    edges = [0.5 * (a + b) for a, b in zip(zen, zen[1:])]
     sky = ET.SubElement(root, "emitter", type="banded_sky", id="sky")
     ET.SubElement(sky, "string", name="edges", value=", ".join(_fmt(e) for e in edges))
     ET.SubElement(sky, "boolean", name="interpolate", value="true")
@@ -221,6 +212,11 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         ET.SubElement(sp, "string", name="wavelengths", value=", ".join(_fmt(x) for x in lam_nm))
         ET.SubElement(sp, "string", name="values", value=", ".join(_fmt(x) for x in row))
 
+
+def _add_target(root, cfg: DetecConfig) -> None:
+    """The target: the mesh (or the thesis' flat plane) with its Sandford-Robertson BSDF and thermal emitter, both
+    reading the same ``$`` defaults, and its temperature texture (Gaussian hot spot, or the flat plane's map)."""
+    sc = cfg.scenario
     if cfg.flat:
         f = flat_frame(sc)
         cols = [f["right"] * 0.5 * f["width_m"], f["up"] * 0.5 * f["length_m"], f["normal"], f["center"]]
@@ -254,8 +250,11 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
         ET.SubElement(tex, "point", name="center", value="$hotspot_center")
         ET.SubElement(tex, "vector", name="normal", value="0,-1,0")
         ET.SubElement(tex, "boolean", name="one_sided", value="true")
-    ET.indent(root)
-    head = (f"<!-- mitsuba-ir DETEC engagement, {cfg.band.upper()} {band.lo_m * 1e6:g}-{band.hi_m * 1e6:g} um "
+
+
+def _head_comment(cfg: DetecConfig, band, zen) -> str:
+    sc, r = cfg.scenario, cfg.scenario.target_radius_m
+    return (f"<!-- mitsuba-ir DETEC engagement, {cfg.band.upper()} {band.lo_m * 1e6:g}-{band.hi_m * 1e6:g} um "
             f"(Orth 2007, section 4.1 / Table 4.1). Generated by mitsuba_ir.scene.builder.write_scene_files();\n"
             f"     sky: LOWTRAN7 '{cfg.aerosol}' incident profiles at {', '.join(_fmt(z) for z in zen)} deg, "
             f"W/(m^2 sr nm). Target: " + (
@@ -264,7 +263,26 @@ def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
                 if cfg.flat else
                 f"{sc.target_length_m:g} m x {2 * r:g} m cylinder, {cfg.segments} facets, spot\n"
                 f"     centre {sc.hotspot_height_m:g} m above its bottom end at the origin. -->\n"))
-    return head + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def build_xml(cfg: DetecConfig = DetecConfig()) -> str:
+    """The scene XML text for one band (``cfg.band`` = ``mwir`` or ``lwir``), element by element: defaults,
+    integrator, sensor, sky, target."""
+    if cfg.band not in BANDS:
+        raise SceneError(f"band must be one of {sorted(BANDS)}, got {cfg.band!r}")
+    band = BANDS[cfg.band]
+    zen, lam_nm, rows = sky_profiles(atm_mod.default(cfg.aerosol), band.lo_m, band.hi_m)
+    root = ET.Element("scene", version="3.0.0")
+    for k, v in _defaults(cfg, band):
+        ET.SubElement(root, "default", name=k, value=v if isinstance(v, str) else _fmt(v))
+    integ = ET.SubElement(root, "integrator", type="path")
+    ET.SubElement(integ, "integer", name="max_depth", value="$max_depth")
+    ET.SubElement(integ, "boolean", name="hide_emitters", value="true")
+    _add_sensor(root, cfg.scenario)
+    _add_sky(root, zen, lam_nm, rows)
+    _add_target(root, cfg)
+    ET.indent(root)
+    return _head_comment(cfg, band, zen) + ET.tostring(root, encoding="unicode") + "\n"
 
 
 def write_scene_files(directory=SCENE_DIR, cfg: DetecConfig = DetecConfig()) -> list[Path]:

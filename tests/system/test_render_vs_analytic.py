@@ -382,6 +382,8 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(small_mwir_r
     """Fichet et al. 2021: emissiveUnits is the layout's string; our per-nm statement is separate; numbers are
     numbers; per-bin arrays are indexed scalars that mi.Bitmap keeps; no absolute local path in the header; the
     typed render header read back from the file equals the one the render made."""
+    import dataclasses
+
     mi = mi_spectral
     from mitsuba_ir.io.spectral_exr import read
 
@@ -395,8 +397,11 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(small_mwir_r
     assert not any(isinstance(v, str) and ("/work/" in v or "/tmp/" in v or "/root/" in v) for v in h.values())
     img = read(out)
     assert len(img.attrs["mitsubaIR.tauAtm"]) == 2 and len(img.attrs["mitsubaIR.binEdges_nm"]) == 3
-    hdr = img.header
-    assert hdr == small_mwir_render.image.header and hdr.version == 1 and hdr.band == "mwir"
+    hdr, mem = img.header, small_mwir_render.image.header  # the file's header keeps floats as float32
+    for f in dataclasses.fields(hdr):
+        got, want = getattr(hdr, f.name), getattr(mem, f.name)
+        assert (got == want) if isinstance(want, str) or want is None else got == pytest.approx(want, rel=1e-6), f.name
+    assert hdr.version == 1 and hdr.band == "mwir"
     assert hdr.hotspot_film_px is not None and hdr.crop[2] > 0 and hdr.bins == 2
     meta = mi.Bitmap(str(out)).metadata()
     assert meta["mitsubaIR.tauAtm.1"] == pytest.approx(img.attrs["mitsubaIR.tauAtm"][1], rel=1e-6)

@@ -107,3 +107,23 @@ def test_radiometry_works_without_libllvm(tmp_path):
     assert float(p.stdout) == pytest.approx(1.0, abs=2e-3)
     p = _fresh_python("from mitsuba_ir.kernel.runtime import mi; mi()", **env)
     assert p.returncode != 0 and "libllvm19" in p.stderr
+
+
+def test_long_functions_and_long_parameter_lists_say_why():
+    """A function over 60 lines or with more than 8 parameters carries a ``# size:`` comment saying why (the
+    others take an options dataclass: RenderOptions, CameraOptions, RetrievalOptions)."""
+    bad = []
+    for p in _sources():
+        src = p.read_text()
+        lines = src.splitlines()
+        for node in ast.walk(ast.parse(src)):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            a = node.args
+            n_par = len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs)
+            n_par -= 1 if a.args and a.args[0].arg in ("self", "cls") else 0
+            if node.end_lineno - node.lineno + 1 > 60 or n_par > 8:
+                head = lines[node.lineno - 1:node.body[0].lineno]
+                if not any("# size:" in ln for ln in head):
+                    bad.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name}")
+    assert bad == []
