@@ -19,7 +19,7 @@ R = "tests/unit/test_two_band_retrieval.py::"
 
 FAULTS = [
     # the first seven: saturation, retrieval cases, sweep cache and seeds, paths
-    ("camera --full-well ignored", "mitsuba_ir/cli/main.py",
+    ("camera --full-well ignored", "mitsuba_ir/cli/camera.py",
      "sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)", "sc = DEFAULT",
      [T + "test_camera_full_well_option_is_used"]),
     ("saturation flagged at 2x the well", "mitsuba_ir/camera/pipeline.py",
@@ -53,7 +53,7 @@ FAULTS = [
     ("SIGINT ignored until the render starts (no handler before the imports)", "mitsuba_ir_launch.py",
      "    signal.signal(signal.SIGINT, _record)\n", "",
      [S + "test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file"]),
-    ("camera EXR header read after its file is closed", "mitsuba_ir/cli/main.py",
+    ("camera EXR header read after its file is closed", "mitsuba_ir/cli/retrieve.py",
      "            hdr = dict(f.header())\n", "            hdr = f.header()\n",
      [I + "test_retrieve_cli_parametric_and_frames"]),
     ("detector/band mismatch not refused", "mitsuba_ir/camera/pipeline.py",
@@ -104,7 +104,7 @@ FAULTS = [
     ("an interrupted command exits 1, not 130", "mitsuba_ir_launch.py",
      "    os._exit(130)", "    os._exit(1)",
      [S + "test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file"]),
-    ("a multi-file command keeps its outputs when interrupted", "mitsuba_ir/cli/main.py",
+    ("a multi-file command keeps its outputs when interrupted", "mitsuba_ir/cli/app.py",
      "            with removed_on_interrupt(folder, prefix, keep):\n                return fn(*args, **kwargs)",
      "            return fn(*args, **kwargs)",
      [S + "test_sigint_stops_every_command_with_130_and_no_output"]),

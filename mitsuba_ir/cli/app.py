@@ -1,0 +1,154 @@
+"""The ``mitsuba-ir`` application: the typer app, the global options, logging, the consoles (results on stdout,
+progress and messages on stderr) and what every command shares (one-line errors, clean-up on Ctrl-C, -D parsing,
+progress bars, tables as CSV/JSON)."""
+from __future__ import annotations
+
+import logging
+import math
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
+
+
+console = Console(width=None if Console().is_terminal else 120)
+
+
+err_console = Console(stderr=True, width=None if Console(stderr=True).is_terminal else 120)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        typer.echo(f"mitsuba-ir {version('mitsuba-ir')}")
+        raise typer.Exit()
+
+
+#: set by the global options (see _root)
+STATE = {"quiet": False}
+
+
+log = logging.getLogger("mitsuba_ir")
+
+
+LOG_LEVELS = ("debug", "info", "warning", "error")
+
+
+class _PlainFormatter(logging.Formatter):
+    """``mitsuba-ir: warning: message`` -- one greppable line per record (stderr that is not a terminal)."""
+
+    def format(self, record):
+        return f"mitsuba-ir: {record.levelname.lower()}: {record.getMessage()}"
+
+
+def setup_logging(level: str = "warning") -> None:
+    """Log records of ``mitsuba_ir`` go to stderr: through rich's handler on a terminal, as one plain
+    ``mitsuba-ir: <level>: ...`` line otherwise."""
+    if level not in LOG_LEVELS:
+        raise CliError(f"--log-level must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
+    if err_console.is_terminal:
+        from rich.logging import RichHandler
+
+        handler = RichHandler(console=err_console, show_time=False, show_path=False, markup=False)
+    else:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(_PlainFormatter())
+    log.handlers[:] = [handler]
+    log.setLevel(level.upper())
+    log.propagate = False
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="print the version and exit"),
+          quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bars or status lines; "
+                                     "warnings and errors still go to stderr, results to stdout"),
+          verbose: bool = typer.Option(False, "--verbose", "-v", help="log each stage (= --log-level info)"),
+          log_level: str = typer.Option("warning", help="debug, info, warning or error (stderr)"),
+          threads: int | None = typer.Option(None, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
+    """mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.
+
+    Results (tables, "wrote ...") go to stdout; progress, log records, warnings and errors to stderr."""
+    if quiet and verbose:
+        raise CliError("give --quiet or --verbose, not both")
+    STATE["quiet"] = quiet
+    setup_logging("info" if verbose and log_level == "warning" else log_level.lower())
+    if threads is not None:
+        if threads < 1:
+            raise CliError(f"--threads must be >= 1, got {threads}")
+        from mitsuba_ir.kernel.runtime import set_threads
+
+        set_threads(threads)
+        log.info("Dr.Jit threads: %d", threads)
+
+
+def cleans_up(target):
+    """Command decorator: if the command is interrupted (Ctrl-C), the files and folders it created are removed
+    (:func:`mitsuba_ir.io.files.removed_on_interrupt`); ``target(kwargs)`` gives (folder, name prefix or None, keep)."""
+    import functools
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            from mitsuba_ir.io.files import removed_on_interrupt
+
+            folder, prefix, keep = target(kwargs)
+            with removed_on_interrupt(folder, prefix, keep):
+                return fn(*args, **kwargs)
+        return wrapper
+    return deco
+
+
+class CliError(Exception):
+    """Bad input: printed as one line, exit status 2."""
+
+
+def parse_defines(defines) -> dict:
+    out = {}
+    for d in defines or []:
+        if "=" not in d or not d.split("=", 1)[0].strip():
+            raise CliError(f"-D expects name=value, got {d!r}")
+        k, v = d.split("=", 1)
+        k, v = k.strip(), v.strip()
+        try:
+            x = float(v)
+        except ValueError:
+            x = None
+        if x is not None and not math.isfinite(x):
+            raise CliError(f"-D {k}={v}: must be a finite number")
+        out[k] = v
+    return out
+
+
+def progress_bar():
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    # progress on stderr, results (tables, "wrote ...") on stdout: `mitsuba-ir camera ... > table.txt` stays clean;
+    # transient, so an error after the bar started is still the only line on stderr
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=err_console, transient=True, disable=STATE["quiet"])
+
+
+def save_table(rows: list[dict], base: Path) -> list[Path]:
+    """Write a printed table also as BASE.csv and BASE.json (atomic; numbers full precision, finite)."""
+    import csv
+    import io
+    import json
+
+    from mitsuba_ir.io.files import require_finite, write_text
+
+    for row in rows:
+        for k, v in row.items():
+            if isinstance(v, float):
+                require_finite(f"{base}: {k}", v)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return [write_text(base.with_name(base.name + ".csv"), buf.getvalue()),  # (not with_suffix: "0.125ms")
+            write_text(base.with_name(base.name + ".json"), json.dumps(rows, indent=1) + "\n")]

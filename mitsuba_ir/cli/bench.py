@@ -1,0 +1,57 @@
+"""``mitsuba-ir bench``: accuracy against CPU time, the renderer against the thesis' method."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from mitsuba_ir.cli.app import (
+    CliError,
+    app,
+    cleans_up,
+    console,
+    progress_bar,
+)
+
+BANDS_CLI = ("mwir", "lwir")
+
+
+@app.command()
+@cleans_up(lambda kw: (kw["out_dir"], None, None))
+def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
+          quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
+          band: list[str] | None = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
+    """Accuracy against time in one run: the render + camera route over spp, bins, oversampling, the render's pass
+    options and the camera path, against the thesis' method in NumPy; error vs a closed-form reference at the hot
+    spot, body and background pixels. Writes a CSV, a Pareto plot (defaults marked) and the run's machine facts."""
+    from mitsuba_ir.analysis.bench import CLASSES, grid, run_bench, table, write_outputs
+    from mitsuba_ir.io.files import check_writable
+
+    for b in band or []:
+        if b not in BANDS_CLI:
+            raise CliError(f"--band must be one of {', '.join(BANDS_CLI)}, got {b!r}")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise CliError(f"--output {out_dir} exists and is not a folder")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("bench.csv", "bench.png", "bench.json"):
+        check_writable(out_dir / name)
+    n_bands = len(band) if band else (1 if quick else 2)
+    with progress_bar() as prog:
+        task = prog.add_task("bench", total=n_bands * (3 + len(grid(quick))))
+        state = {"first": True}
+
+        def tick(desc):
+            prog.update(task, advance=0 if state["first"] else 1, description=f"bench: {desc}")
+            state["first"] = False
+
+        rows, meta = run_bench(quick=quick, bands=band or None, progress=tick)
+    t = Table(title=f"accuracy vs CPU time ({meta['machine']})")
+    for col in ("band", "configuration", "render CPU [s]", "camera CPU [s]", "x baseline",
+                *(f"error {c}" for c in CLASSES)):
+        t.add_column(col)
+    for r in table(rows):
+        t.add_row(*r)
+    console.print(t)
+    paths = write_outputs(rows, {**meta, "command": "mitsuba-ir bench" + (" --quick" if quick else "")}, out_dir)
+    console.print("wrote " + ", ".join(str(p) for p in paths))

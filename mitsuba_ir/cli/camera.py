@@ -1,0 +1,140 @@
+"""``mitsuba-ir camera``: a spectral EXR through the camera model (MTFs, FPA, QE, noise, SNR, a noisy frame)."""
+from __future__ import annotations
+
+import contextlib
+import math
+from pathlib import Path
+
+import typer
+from rich.markup import escape
+from rich.table import Table
+
+from mitsuba_ir.cli.app import (
+    STATE,
+    CliError,
+    app,
+    cleans_up,
+    console,
+    err_console,
+    log,
+    save_table,
+)
+
+
+def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
+                   thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
+                   allow_band_mismatch: bool = False):
+    # size: one parameter per `camera` option
+    """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
+    OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
+    from mitsuba_ir.camera.output import irradiance_path, preview_png, write_exr
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
+    from mitsuba_ir.io.spectral_exr import read
+
+    if fmt not in ("exr", "nc"):
+        raise CliError(f"--format must be exr or nc, got {fmt!r}")
+    if out.suffix.lower() != f".{fmt}":
+        raise CliError(f"output must end in .{fmt} for --format {fmt}, got {out}")
+    outputs = [out, irradiance_path(out), out.with_suffix(".png")] if fmt == "exr" else [out, out.with_suffix(".png")]
+    outputs += [pixels_base(out).with_name(pixels_base(out).name + ext) for ext in (".csv", ".json")]
+    refuse_overlap(outputs, [exr])  # never overwrite the render (or any input) with an output
+    for o in outputs:
+        check_writable(o)
+    if not tau > 0:
+        raise CliError(f"--integration-time must be > 0 s, got {tau}")
+    import dataclasses
+    import warnings
+
+    from mitsuba_ir.camera.pipeline import SaturationWarning
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    if full_well is not None and not (math.isfinite(full_well) and full_well > 0):
+        raise CliError(f"--full-well must be finite and > 0 e-, got {full_well}")
+    sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)
+    img = read(exr)
+    if detector is None:
+        from mitsuba_ir.config.scenario import BAND_DETECTOR
+
+        band = img.header.band or ""
+        if band not in BAND_DETECTOR:
+            raise CliError(f"{exr}: header band {band!r} has no default detector; name one with --detector")
+        detector = BAND_DETECTOR[band]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SaturationWarning)
+        log.info("camera: %s (%s, tau = %g s)", exr.name, detector, tau)
+        with (contextlib.nullcontext() if STATE["quiet"] else err_console.status(f"camera: {exr.name} ({detector}, {tau:g} s)")):
+            res = run_camera(img, detector, tau, alignment=alignment, thesis_pixel_mtf=thesis_pixel_mtf, seed=seed,
+                             scenario=sc, allow_band_mismatch=allow_band_mismatch)
+    for w in caught:
+        if issubclass(w.category, SaturationWarning):
+            log.warning("%s", w.message)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    if fmt == "exr":
+        write_exr(res, out)
+    else:
+        with atomic_output(out, ".nc") as tmp:
+            res.to_xarray().to_netcdf(tmp, engine="h5netcdf")
+    preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
+                out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
+    return res, {k: v.rc for k, v in named_pixels(img, alignment).items()}
+
+
+def pixel_rows(res, pix) -> list[dict]:
+    """The named-pixel table: FPA (row, col) 0-based, signal and every noise term [e-], SNR."""
+    rows = []
+    for name, (r, c) in pix.items():
+        row = {"pixel": name, "row": int(r), "col": int(c), "signal_e": float(res.signal_e[r, c])}
+        row.update({f"noise_{k}_e": float(v[r, c]) for k, v in res.noise.items()})
+        row["snr"] = float(res.snr[r, c])
+        rows.append(row)
+    return rows
+
+
+def pixels_base(out: Path) -> Path:
+    """Where the camera writes its named-pixel table: OUT_pixels.csv / .json."""
+    return out.with_name(out.stem + "_pixels")
+
+
+def print_pixels(res, pix, title, save: Path | None = None):
+    t = Table(title=title)
+    for col in ("pixel", "(row, col)", "signal [e-]", "photon", "johnson", "transfer", "total noise [e-]", "SNR"):
+        t.add_column(escape(col), justify="right")
+    for name, (r, c) in pix.items():
+        n = res.noise
+        t.add_row(name, f"({r}, {c})", f"{res.signal_e[r, c]:.4g}", f"{n['photon'][r, c]:.4g}",
+                  f"{n['johnson'][r, c]:.4g}", f"{n['transfer'][r, c]:.4g}", f"{n['total'][r, c]:.4g}",
+                  f"{res.snr[r, c]:.4g}")
+    console.print(t)
+    if save is not None:
+        save_table(pixel_rows(res, pix), save)
+
+
+@app.command()
+@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
+           detector: str | None = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
+                                                  "LWIR hgcdte)"),
+           allow_band_mismatch: bool = typer.Option(False, "--allow-band-mismatch",
+                                                    help="accept a detector that does not respond to the render's "
+                                                         "band (else an error)"),
+           integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
+           out: Path = typer.Option(..., "-o", "--output", help="output EXR (also writes OUT.png)"),
+           alignment: str = typer.Option("edge_center", help="FPA alignment: edge_center or det_center"),
+           thesis_pixel_mtf: bool = typer.Option(False, help="also apply MTF_det x MTF_samp as the thesis' eq. 3.30"),
+           seed: int = typer.Option(0, help="seed of the noisy frame"),
+           full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7, a documented "
+                                                     "default: the thesis states none)"),
+           fmt: str = typer.Option("exr", "--format", help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, "
+                                   "xarray Dataset with units)")) -> None:
+    # size: a typer command: one parameter per command-line option
+    """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
+    if detector is not None and detector.lower() not in ("insb", "hgcdte", "mct"):
+        raise CliError(f"--detector must be insb or hgcdte, got {detector!r}")
+    res, pix = run_camera_cli(exr, detector, integration_time, out, alignment, thesis_pixel_mtf, seed, full_well, fmt,
+                              allow_band_mismatch)
+    print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s", save=pixels_base(out))
+    side = f", {out.with_name(out.stem + '_irradiance.exr')}" if fmt == "exr" else ""
+    console.print(f"wrote {out}{side}, {out.with_suffix('.png')}, {pixels_base(out)}.csv/.json")

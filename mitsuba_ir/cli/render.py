@@ -1,0 +1,85 @@
+"""``mitsuba-ir render``: a scene to at-aperture spectral radiance (a spectral EXR)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mitsuba_ir.cli.app import (
+    CliError,
+    app,
+    console,
+    log,
+    parse_defines,
+    progress_bar,
+)
+
+
+def check_defines(scene: Path, defines: dict) -> None:
+    """-D names must be defaults the scene's objects use (checked before anything starts): one line listing them
+    (:func:`mitsuba_ir.scene.builder.check_overrides`)."""
+    from mitsuba_ir.scene.builder import check_overrides
+
+    check_overrides(scene, defines)
+
+
+def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bins=16, mesh=None, label=None,
+               allocate: bool = False, closed_form_diffuse: bool = False):
+    # size: one parameter per `render` option
+    """Render one scene with a progress bar; returns the RenderResult."""
+    import tempfile
+
+    from mitsuba_ir.io.files import check_writable, refuse_overlap
+    from mitsuba_ir.render.core import n_steps, render_scene
+    from mitsuba_ir.scene.builder import scene_info
+    from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
+
+    if out.suffix.lower() != ".exr":
+        raise CliError(f"output must end in .exr, got {out}")
+    from mitsuba_ir.scene.shipped import resolve
+
+    try:
+        scene = resolve(scene)
+    except FileNotFoundError as exc:
+        raise CliError(str(exc)) from None
+    check_defines(scene, defines)
+    check_writable(out)  # before any rendering
+    refuse_overlap([out], [scene] + ([mesh] if mesh is not None else []))
+    if bins < 1:
+        raise CliError(f"--bins must be >= 1, got {bins}")
+    info = scene_info(scene, defines)  # validates the defaults before any work
+    log.info("render %s: band %s, %d bins, %s spp, film %d^2 -> %s", scene, info.band, bins, spp or info.spp,
+             info.film_size, out)
+    with tempfile.TemporaryDirectory() as tmp:
+        if mesh is not None:
+            try:
+                defines = {**defines, "mesh": str(write_ply(load_mesh(mesh), Path(tmp) / "user_mesh.ply"))}
+            except GeometryError as exc:
+                raise CliError(str(exc)) from None
+        with progress_bar() as prog:
+            task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins))
+            res = render_scene(scene, out, defines, variant=variant, spp=spp, bins=bins, allocate=allocate,
+                               closed_form_diffuse=closed_form_diffuse,
+                               progress=lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}"))
+    return res
+
+
+@app.command()
+def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a shipped scene's name (detec_mwir, "
+                                         "detec_lwir; see `mitsuba-ir scenes`)"),
+           out: Path = typer.Option(..., "-o", "--output", help="output spectral EXR"),
+           define: list[str] | None = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
+           variant: str | None = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, else llvm_ad_spectral)"),
+           spp: int | None = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
+           bins: int = typer.Option(16, help="wavelength bins over the band"),
+           mesh: Path | None = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
+           allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
+                                         "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
+           closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
+                                                    "target, banded_sky, b = 0): no Monte Carlo noise, no pass")) -> None:
+    # size: a typer command: one parameter per command-line option
+    """Render a scene to at-aperture spectral radiance, W/(m^2 sr nm), as a spectral EXR."""
+    res = run_render(scene, out, parse_defines(define), variant, spp, bins, mesh, allocate=allocate,
+                     closed_form_diffuse=closed_form_diffuse)
+    console.print(f"wrote {res.path}  ({res.info.band}, {bins} bins, {res.info.film_size}^2 px, "
+                  f"passes {', '.join(res.passes)}; skipped {res.skipped or 'none'}; {res.seconds['total']:.1f} s)")

@@ -1,0 +1,152 @@
+"""``mitsuba-ir retrieve``: the hot spot's temperature from two bands."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from mitsuba_ir.cli.app import (
+    CliError,
+    app,
+    cleans_up,
+    console,
+    progress_bar,
+)
+from mitsuba_ir.config.scenario import BAND_DETECTOR
+
+
+@app.command()
+@cleans_up(lambda kw: (kw["out"], None, None))
+def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mitsuba-ir render`"),
+             lwir: Path = typer.Argument(..., help="LWIR spectral EXR of the same scene"),
+             method: str = typer.Option("parametric", help="parametric (Gaussian spot, 6 parameters), inverse "
+                                        "(non-parametric texel field), deconvolve (Wiener per band, then eq. 4.4: a "
+                                        "baseline) or thesis (two-band least squares per pixel, eq. 4.4)"),
+             case: int = typer.Option(3, help="thesis method: atmosphere known to the estimator: 1 none, 2 tau_atm, "
+                                      "3 tau_atm + path (the other methods use case 3)"),
+             integration_time: float = typer.Option(1.25e-4, help="integration time [s]"),
+             seed: int = typer.Option(0, help="seed of the simulated noisy frames"),
+             frames: tuple[Path, Path] | None = typer.Option(None, help="MWIR and LWIR camera EXRs from `mitsuba-ir "
+                                                                "camera` (their 'frame' channel) instead of simulated frames"),
+             smoothness: float = typer.Option(20.0, help="inverse method: prior std of neighbouring texels' "
+                                              "temperature difference [K]"),
+             texel: float | None = typer.Option(None, help="inverse method: texel size [m] (default: one FPA "
+                                                   "pixel's footprint)"),
+             scenes: tuple[Path, Path] | None = typer.Option(None, help="the renders' MWIR and LWIR scene files "
+                                                                "(default: the shipped scenes their headers name)"),
+             out: Path = typer.Option(Path("out/retrieve"), "-o", "--output", help="output folder")) -> None:
+    # size: a typer command: one parameter per command-line option, and its input cross-checks
+    """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
+    and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
+    from mitsuba_ir.analysis.retrieval import CASES, write_retrieval
+    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
+    from mitsuba_ir.io.spectral_exr import read
+
+    if method not in ("thesis", "parametric", "inverse", "deconvolve"):
+        raise CliError(f"--method {method!r}: choose parametric, inverse, deconvolve or thesis")
+    if case not in CASES:
+        raise CliError(f"--case must be 1, 2 or 3, got {case}")
+    if not (math.isfinite(integration_time) and integration_time > 0):
+        raise CliError(f"--integration-time must be finite and > 0 s, got {integration_time}")
+    if not (math.isfinite(smoothness) and smoothness > 0):
+        raise CliError(f"--smoothness must be finite and > 0 K, got {smoothness}")
+    if texel is not None and not (math.isfinite(texel) and texel > 0):
+        raise CliError(f"--texel must be finite and > 0 m, got {texel}")
+    if out.exists() and not out.is_dir():
+        raise CliError(f"output {out} exists and is not a folder")
+    for f in (mwir, lwir, *(frames or ()), *(scenes or ())):
+        if not f.is_file():
+            raise CliError(f"{f}: no such file")
+    imgs = [read(mwir), read(lwir)]
+    hdrs = [i.header for i in imgs]  # validated: one line naming a bad attribute
+    bands = [h.band for h in hdrs]
+    if bands != ["mwir", "lwir"]:
+        raise CliError(f"need an MWIR then an LWIR render, got bands {bands}")
+    # the two bands must see one scene through one camera: same film, FPA and geometry
+    if imgs[0].radiance.shape[1:] != imgs[1].radiance.shape[1:]:
+        raise CliError(f"the renders' films differ: {mwir} is {imgs[0].radiance.shape[2]}x{imgs[0].radiance.shape[1]}, "
+                       f"{lwir} {imgs[1].radiance.shape[2]}x{imgs[1].radiance.shape[1]} pixels")
+    for name in ("oversampling", "range_m", "image_plane_pixel_m"):
+        a0, a1 = getattr(hdrs[0], name), getattr(hdrs[1], name)
+        if not math.isclose(a0, a1, rel_tol=1e-6):
+            raise CliError(f"the renders differ in {hdrs[0].attribute(name)}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
+    if method == "thesis":
+        if frames:
+            raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
+        res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
+        paths = write_retrieval(res, out)
+        sm = res["summary"]
+        console.print(f"peak T_eff {sm['peak_temperature_k']:.1f} K (truth {sm['true_temperature_at_peak_pixel_k']:.1f} K), "
+                      f"eps' {sm['emissivity_at_peak']:.3f}, RMS along the axis {sm['rms_error_along_axis_k']:.1f} K")
+        console.print(f"wrote {', '.join(str(p) for p in paths)}")
+        return
+    from mitsuba_ir.analysis import inversion
+
+    fr = None
+    if frames:
+        fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)]
+    with progress_bar() as prog:
+        task = prog.add_task(f"retrieve ({method})", total=None)
+        try:
+            res = inversion.run(*imgs, method=method, integration_time_s=integration_time, seed=seed, frames=fr,
+                                smoothness_k=smoothness, texel_m=texel, scene_xmls=scenes,
+                                progress=lambda n: prog.update(task, completed=n,
+                                                               description=f"retrieve ({method}): iteration {n}"))
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        except KeyError as exc:
+            raise CliError(f"spectral EXR lacks the header attribute {exc.args[0]!r}: render it with mitsuba-ir render") from None
+    paths = inversion.write(res, out)
+    sm = res["summary"]
+    pm = lambda v, f: f" +- {v:{f}}" if v is not None else ""  # noqa: E731
+    line = (f"peak {sm['peak_temperature_k']:.1f}{pm(sm['peak_temperature_uncertainty_k'], '.1f')} K, "
+            f"eps {sm['emissivity']:.3f}{pm(sm['emissivity_uncertainty'], '.3f')}")
+    if "true_peak_temperature_k" in sm:
+        line += (f" (truth {sm['true_peak_temperature_k']:.1f} K; RMS along the axis {sm['rms_error_along_axis_k']:.1f} K, "
+                 f"thesis' estimator {sm['thesis_rms_error_along_axis_k']:.1f} K"
+                 + (f"; CRB {sm['crb_peak_temperature_k']:.2f} K)" if "crb_peak_temperature_k" in sm else ")"))
+    console.print(line)
+    console.print(f"wrote {', '.join(str(p) for p in paths)}")
+
+
+def _read_frame(path: Path, image, tau: float):
+    """The 'frame' channel [e-] of a camera EXR, checked against the render it is paired with: every header
+    value the retrieval relies on is copied while the file is open (an OpenEXR header is empty after its
+    ``with`` block, which once let a 1 ms frame be retrieved as 0.125 ms: 882 K for a true 800 K) and must be
+    present and agree -- integration time, band, the band's detector, FPA size."""
+    import numpy as np
+    import OpenEXR
+
+
+    try:
+        with OpenEXR.File(str(path)) as f:
+            ch = f.channels()
+            hdr = dict(f.header())
+            if "frame" not in ch:
+                raise CliError(f"--frames {path}: no 'frame' channel (write it with `mitsuba-ir camera`)")
+            fr = np.asarray(ch["frame"].pixels, float)
+    except CliError:
+        raise
+    except Exception as exc:
+        raise CliError(f"--frames {path}: cannot read it as an EXR ({exc})") from None
+    n = int(round(image.radiance.shape[1] / image.header.oversampling))
+    if fr.shape != (n, n):
+        raise CliError(f"--frames {path}: frame is {fr.shape[1]}x{fr.shape[0]} pixels, the render's FPA {n}x{n}")
+    t = hdr.get("mitsubaIR.integration_time_s")
+    if t is None:
+        raise CliError(f"--frames {path}: no mitsubaIR.integration_time_s in its header (write it with "
+                       "`mitsuba-ir camera`)")
+    if not abs(float(t) - tau) <= 1e-6 * tau:  # (the header holds a float32)
+        raise CliError(f"--frames {path}: integration time {float(t):g} s, not --integration-time {tau:g} s")
+    band = image.header.band or ""
+    fband = str(hdr.get("mitsubaIR.band", ""))
+    if fband != band:
+        raise CliError(f"--frames {path}: a frame of band {fband or '(none)'!r}, paired with a {band!r} render")
+    det = str(hdr.get("mitsubaIR.detector", ""))
+    if band in BAND_DETECTOR and det != BAND_DETECTOR[band]:
+        raise CliError(f"--frames {path}: detector {det or '(none)'!r}, but the retrieval models the {band} band "
+                       f"with {BAND_DETECTOR[band]!r}")
+    if not np.all(np.isfinite(fr)):
+        raise CliError(f"--frames {path}: frame holds non-finite values")
+    return fr

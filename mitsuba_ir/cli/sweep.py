@@ -1,0 +1,63 @@
+"""``mitsuba-ir sweep``: a parameter sweep on Dask."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mitsuba_ir.cli.app import (
+    CliError,
+    app,
+    cleans_up,
+    console,
+    log,
+    progress_bar,
+)
+
+
+def _sweep_cleanup(kw):
+    out = Path(kw["out"])
+    cache = out.name + ".cache"
+    # finished tasks' cache files stay (the sweep resumes from them); an interrupted task's .work folder goes
+    return out.parent, out.name, lambda p: p.parent.name == cache and p.suffix == ".json"
+
+
+@app.command()
+@cleans_up(_sweep_cleanup)
+def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
+          out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
+          scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
+          workers: int | None = typer.Option(None, help="LocalCluster worker processes (default: cores / 2)")) -> None:
+    """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (OUT.cache/)."""
+    from rich.progress import TimeRemainingColumn
+
+    from mitsuba_ir.analysis.sweep import SweepError, load_spec, run_sweep, summary_figures, tasks
+    from mitsuba_ir.io.files import check_writable
+
+    if out.suffix not in (".nc", ".zarr"):
+        raise CliError(f"output must end in .nc or .zarr, got {out}")
+    if workers is not None and workers < 1:
+        raise CliError(f"--workers must be >= 1, got {workers}")
+    if scheduler and workers:
+        raise CliError("give --scheduler or --workers, not both")
+    try:
+        sp = load_spec(spec)
+    except SweepError as exc:
+        raise CliError(str(exc)) from None
+    check_writable(out)
+    with progress_bar() as prog:
+        prog.columns = (*prog.columns, TimeRemainingColumn())
+        task = prog.add_task("sweep", total=len(tasks(sp)))
+        ds = run_sweep(sp, out, scheduler=scheduler, workers=workers,
+                       progress=lambda d, n, t: prog.update(task, completed=d, description=f"sweep: {t}"))
+    figs = summary_figures(ds, out.parent)
+    n_err = int((ds["error"] != "").sum())
+    console.print(f"wrote {out} ({len(tasks(sp))} tasks, {n_err} failed; cache {out.name}.cache/) and "
+                  f"{', '.join(str(f) for f in figs)}")
+    if n_err:
+        for e in sorted(set(ds["error"].values.ravel()) - {""}):
+            log.warning("task failed: %s", e)
+    n_sat = int(ds["saturated"].sum())
+    if n_sat:
+        log.warning("%d of %d named-pixel results reach the full well (variable 'saturated' in %s)", n_sat,
+                    ds["saturated"].size, out)
