@@ -95,7 +95,7 @@ class TargetGeometry:
         image's film size); ``defines``: the -D values of the render (default: those its header records,
         ``mitsubaIR.defines``).  Raises ValueError when the scene does not reproduce the render's named film
         positions."""
-        from mitsuba_ir.kernel.inspect import trace_crop
+        from mitsuba_ir.kernel.inspect import hotspot_truth, trace_crop
         from mitsuba_ir.kernel.runtime import attach_scene, default_variant
         from mitsuba_ir.kernel.runtime import dr as _drjit
         from mitsuba_ir.kernel.runtime import mi as _mi
@@ -149,25 +149,13 @@ class TargetGeometry:
             eps[k] = (e[0] if e.ndim > 1 else e)[hit]
         dr.eval()
         center = normal = spot_truth = None
-        tex = _temperature_texture(em)
-        if tex is not None and hasattr(tex, "m_center"):
-            center = np.asarray(tex.m_center, float).ravel()[:3]
-            normal = np.asarray(tex.m_normal, float).ravel()[:3]
-            normal = normal / np.linalg.norm(normal)
-            from mitsuba_ir.kernel.drutil import scalar
-
-            spot_truth = {"peak_temperature_k": scalar(tex.m_peak), "body_temperature_k": scalar(tex.m_body),
-                          "sigma_m": scalar(tex.m_sigma)}
+        spot = hotspot_truth(mi, em)  # the scene's own hot spot, where its temperature is a gaussian_hotspot
+        if spot is not None:
+            center, normal = spot.pop("center"), spot.pop("normal")
+            spot_truth = spot
         bp = BandPlanck(info.lo_m, info.hi_m, K, tau=scene_atmosphere(info).transmittance)
         return cls(crop, int(n_sub), pixel, p, nrm, eps, center, normal, np.array([0.0, 0.0, 1.0]), bp,
                    spot_truth)
-
-
-def _temperature_texture(em):
-    for attr in ("m_temperature", "m_temp", "m_T"):
-        if hasattr(em, attr):
-            return getattr(em, attr)
-    return None
 
 
 # --------------------------------------------------------------------------- camera restricted to a window

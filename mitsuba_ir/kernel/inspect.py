@@ -64,3 +64,57 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2):
     nrm = np.asarray(si.n, float).T[hit]
     pixel = ((ii.ravel() // n_sub) * w + jj.ravel() // n_sub)[hit]
     return pixel, p, nrm, si, hit
+
+
+# --------------------------------------------------------------------------- the project's plugins, from outside
+#: XML type name -> class name of the project's plugins (their modules in mitsuba_ir.kernel.plugins)
+PLUGIN_CLASSES = {"banded_sky": "BandedSky", "sandford_robertson": "SandfordRobertsonBSDF",
+                  "gaussian_hotspot": "GaussianHotspot", "temperature_map": "TemperatureMap",
+                  "thermal": "ThermalEmitter", "target_path": "TargetPath"}
+
+
+def is_plugin(obj, name: str) -> bool:
+    """Whether ``obj`` is an instance of the project's plugin ``name`` (its XML ``type``), in the current variant
+    (the plugin modules are re-executed per variant, so the class is looked up each time)."""
+    import importlib
+
+    cls = getattr(importlib.import_module(f"mitsuba_ir.kernel.plugins.{name}"), PLUGIN_CLASSES[name])
+    return isinstance(obj, cls)
+
+
+def parameters(mi, obj) -> dict:
+    """{name: value} of what ``obj`` exposes through ``traverse`` (``mi.traverse``; nested objects' names joined with
+    dots, e.g. ``temperature.peak_temperature`` of a thermal emitter)."""
+    p = mi.traverse(obj)
+    return {k: p[k] for k in p.keys()}
+
+
+def banded_sky_layout(env) -> dict:
+    """What the closed-form diffuse layer needs of a ``banded_sky``: whether it interpolates between its profiles,
+    its to-world matrix (4 x 4) and its profiles' zenith angles [deg]."""
+    return {"interpolate": bool(getattr(env, "m_interp", False)),
+            "to_world": np.asarray(env.m_to_world.matrix, float).reshape(4, 4),
+            "profile_zenith_deg": np.asarray(env.m_profile_zenith, float)}
+
+
+def sr_diffuse(bsdf) -> tuple:
+    """(b, rho_d) of a ``sandford_robertson`` BSDF: the lobe parameter b and the diffuse reflectivity where it is a
+    constant (else None)."""
+    from mitsuba_ir.kernel.drutil import const_value, scalar
+
+    return scalar(bsdf.m_b), const_value(bsdf.m_rho_d)
+
+
+def hotspot_truth(mi, emitter) -> dict | None:
+    """The Gaussian hot spot of a thermal emitter whose temperature is a ``gaussian_hotspot`` (read through
+    ``mi.traverse``): {"center": (3,) [m], "normal": (3,) unit, "peak_temperature_k", "body_temperature_k",
+    "sigma_m"}; None for any other temperature."""
+    from mitsuba_ir.kernel.drutil import scalar
+
+    p = parameters(mi, emitter)
+    if "temperature.center" not in p or "temperature.peak_temperature" not in p:
+        return None
+    normal = np.asarray(p["temperature.normal"], float).ravel()[:3]
+    return {"center": np.asarray(p["temperature.center"], float).ravel()[:3], "normal": normal / np.linalg.norm(normal),
+            "peak_temperature_k": scalar(p["temperature.peak_temperature"]),
+            "body_temperature_k": scalar(p["temperature.body_temperature"]), "sigma_m": scalar(p["temperature.sigma"])}

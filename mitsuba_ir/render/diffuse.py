@@ -23,25 +23,25 @@ import numpy as np
 
 def applicable(mi, scene) -> str | None:
     """None when the closed form holds for ``scene``, else why not (one phrase)."""
-    from mitsuba_ir.kernel.inspect import single_convex
+    from mitsuba_ir.kernel.inspect import banded_sky_layout, is_plugin, single_convex, sr_diffuse
 
     env = scene.environment()
-    if env is None or type(env).__name__ != "BandedSky":
+    if env is None or not is_plugin(env, "banded_sky"):
         return "the environment is not banded_sky"
-    if not getattr(env, "m_interp", False):
+    sky = banded_sky_layout(env)
+    if not sky["interpolate"]:
         return "banded_sky without interpolate"
-    if not np.allclose(np.asarray(env.m_to_world.matrix, float).reshape(4, 4), np.eye(4)):
+    if not np.allclose(sky["to_world"], np.eye(4)):
         return "banded_sky is rotated"
     if not single_convex(mi, scene):
         return "not a single convex mesh"
     bsdf = scene.shapes()[0].bsdf()
-    if type(bsdf).__name__ != "SandfordRobertsonBSDF":
+    if not is_plugin(bsdf, "sandford_robertson"):
         return "the BSDF is not sandford_robertson"
-    from mitsuba_ir.kernel.drutil import const_value, scalar
-
-    if scalar(bsdf.m_b) != 0.0:
+    b, rho_d = sr_diffuse(bsdf)
+    if b != 0.0:
         return "b > 0 (the diffuse lobe is not Lambertian)"
-    if const_value(bsdf.m_rho_d) is None:
+    if rho_d is None:
         return "diffuse_reflectivity is not a constant"
     return None
 
@@ -52,7 +52,9 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     from mitsuba_ir.kernel.runtime import dr as _drjit
 
     dr = _drjit()
-    z = np.asarray(env.m_profile_zenith, float)
+    from mitsuba_ir.kernel.inspect import banded_sky_layout
+
+    z = banded_sky_layout(env)["profile_zenith_deg"]
     lam = np.asarray(wavelengths_nm, float)
     zz, ll = np.meshgrid(z, lam, indexing="ij")
     n = zz.size
@@ -68,11 +70,10 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
 
 def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8) -> np.ndarray:
     """(K, h, w) the diffuse layer on ``crop`` (x0, y0, w, h) of a ``size``^2 film for ``bins``
-    (:class:`mitsuba_ir.render.core.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
+    (:class:`mitsuba_ir.physics.bins.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
     rays per pixel (8: a limb pixel's coverage is then within 1/16 of the truth, 0.375 for 0.391 in the default
     scene; 4 rounded it to 0.5, which moved the LWIR body pixel by 1e-4 after the blur: docs/benchmarks.md)."""
-    from mitsuba_ir.kernel.drutil import const_value
-    from mitsuba_ir.kernel.inspect import trace_crop
+    from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop
     from mitsuba_ir.physics.analytic import irradiance
 
     hit_pix, _p, nrm, _si, _hit = trace_crop(mi, scene, sensor, crop, size, n_sub)
@@ -87,7 +88,7 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     tauE = np.stack([irradiance(z, L, t) @ q.T for t in thetas])  # (n_theta, K)
     if len(thetas) == 1:
         thetas, tauE = np.array([thetas[0], thetas[0] + 1e-9]), np.vstack([tauE, tauE])
-    rho_d = float(const_value(scene.shapes()[0].bsdf().m_rho_d))
+    rho_d = float(sr_diffuse(scene.shapes()[0].bsdf())[1])
     out = np.zeros((bins.k, h * w))
     for k in range(bins.k):
         vals = rho_d / math.pi * np.interp(th, thetas, tauE[:, k])

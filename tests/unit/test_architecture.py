@@ -127,3 +127,12 @@ def test_long_functions_and_long_parameter_lists_say_why():
                 if not any("# size:" in ln for ln in head):
                     bad.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name}")
     assert bad == []
+
+
+def test_code_above_the_kernel_reads_no_plugin_internals():
+    """Above the kernel, plugins are seen through kernel.inspect (``mi.traverse``, isinstance): no ``.m_*`` member
+    of a plugin is read and no class is recognised by its name as a string."""
+    pat = re.compile(r"\.m_[a-z]\w*|type\([^)]*\)\.__name__\s*[!=]=")
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in _sources() if "kernel" not in p.relative_to(PACKAGE).parts
+            for i, line in enumerate(p.read_text().splitlines(), 1) if pat.search(line)]
+    assert hits == []
