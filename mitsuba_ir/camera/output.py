@@ -1,47 +1,11 @@
-"""Writing camera results: a multi-layer EXR (Table 4.2 outputs) and PNG previews with colour bars.
-
-EXR layers (float32, FPA grid unless noted): ``signal_e`` [e-], ``photon_flux`` [photons/s],
-``noise.<term>`` [e-] for the seven terms and ``noise.total``, ``snr``, ``frame`` [e-]
-(noisy frame, clipped at the full well), ``saturated`` (1 where the mean charge reaches the full
-well, else 0); the render-grid band irradiance goes to a second file
-``<out>_irradiance.exr`` [W/m^2] because it has another size.
-"""
+"""PNG previews of camera results, with colour bars (the camera EXR itself: :mod:`mitsuba_ir.io.camera_exr`)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.files import atomic_output, require_finite
-
-
-def write_exr(res, out: Path) -> list[Path]:
-    import OpenEXR
-
-    out = Path(out)
-    ch = {"signal_e": res.signal_e, "photon_flux": res.photon_flux, "snr": res.snr, "frame": res.frame}
-    if res.saturated is not None:
-        ch["saturated"] = res.saturated.astype(np.float32)  # 1 where the mean charge reaches the full well
-    ch.update({f"noise.{k}": v for k, v in res.noise.items()})
-    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
-           **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in res.meta.items()
-              if isinstance(v, (str, int, float, bool))}}
-    hdr = {k: (str(v) if isinstance(v, bool) else v) for k, v in hdr.items()}
-    written = []
-    for path, chans in ((out, ch), (irradiance_path(out), {"irradiance_W_m-2": res.irradiance_w_m2})):
-        data = {k: np.ascontiguousarray(v, np.float32) for k, v in chans.items()}
-        for k, v in data.items():
-            require_finite(f"{path}: channel {k}", v)
-        with atomic_output(path, ".exr") as tmp:
-            OpenEXR.File(dict(hdr), data).write(str(tmp))
-        written.append(path)
-    return written
-
-
-def irradiance_path(out: Path) -> Path:
-    """The side output ``<out>_irradiance.exr`` of :func:`write_exr`."""
-    out = Path(out)
-    return out.with_name(out.stem + "_irradiance.exr")
+from mitsuba_ir.io.files import atomic_output
 
 
 def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> Path:

@@ -27,9 +27,10 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     # size: one parameter per `camera` option
     """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
     OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
-    from mitsuba_ir.camera.output import irradiance_path, preview_png, write_exr
+    from mitsuba_ir.camera.output import preview_png
     from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.io.camera_exr import irradiance_path, write_camera_exr
     from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
     from mitsuba_ir.io.spectral_exr import read
 
@@ -73,7 +74,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
         else:
             warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     if fmt == "exr":
-        write_exr(res, out)
+        write_camera_exr(res, out)
     else:
         with atomic_output(out, ".nc") as tmp:
             res.to_xarray().to_netcdf(tmp, engine="h5netcdf")

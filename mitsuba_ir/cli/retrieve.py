@@ -116,20 +116,16 @@ def _read_frame(path: Path, image, tau: float):
     ``with`` block, which once let a 1 ms frame be retrieved as 0.125 ms: 882 K for a true 800 K) and must be
     present and agree -- integration time, band, the band's detector, FPA size."""
     import numpy as np
-    import OpenEXR
 
+    from mitsuba_ir.io.camera_exr import CameraExrError, read_camera_exr
 
     try:
-        with OpenEXR.File(str(path)) as f:
-            ch = f.channels()
-            hdr = dict(f.header())
-            if "frame" not in ch:
-                raise CliError(f"--frames {path}: no 'frame' channel (write it with `mitsuba-ir camera`)")
-            fr = np.asarray(ch["frame"].pixels, float)
-    except CliError:
-        raise
-    except Exception as exc:
-        raise CliError(f"--frames {path}: cannot read it as an EXR ({exc})") from None
+        ch, hdr = read_camera_exr(path)
+    except CameraExrError as exc:
+        raise CliError(f"--frames {exc}") from None
+    if "frame" not in ch:
+        raise CliError(f"--frames {path}: no 'frame' channel (write it with `mitsuba-ir camera`)")
+    fr = ch["frame"]
     n = int(round(image.radiance.shape[1] / image.header.oversampling))
     if fr.shape != (n, n):
         raise CliError(f"--frames {path}: frame is {fr.shape[1]}x{fr.shape[0]} pixels, the render's FPA {n}x{n}")

@@ -277,9 +277,9 @@ def test_full_well_saturation_is_flagged_clipped_and_warned(mi_spectral, tmp_pat
     a SaturationWarning naming the count; at 1 ms nothing saturates."""
     import dataclasses
 
-    from mitsuba_ir.camera.output import write_exr
     from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
     from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.io.camera_exr import write_camera_exr
 
     img = _uniform_image(2e-3)
     ok = run_camera(img, "insb", 1e-3)
@@ -298,7 +298,7 @@ def test_full_well_saturation_is_flagged_clipped_and_warned(mi_spectral, tmp_pat
     # the flag travels to the EXR
     import OpenEXR
 
-    write_exr(sat, tmp_path / "c.exr")
+    write_camera_exr(sat, tmp_path / "c.exr")
     with OpenEXR.File(str(tmp_path / "c.exr")) as f:
         assert np.all(f.channels()["saturated"].pixels == 1.0)
         assert float(f.header()["mitsubaIR.full_well_e"]) == DEFAULT.full_well_e

@@ -1,0 +1,65 @@
+"""The camera EXR: the camera stage's results on the FPA grid (Table 4.2 outputs), written and read back.
+
+Layers (float32, FPA grid unless noted): ``signal_e`` [e-], ``photon_flux`` [photons/s], ``noise.<term>`` [e-] for
+the seven terms and ``noise.total``, ``snr``, ``frame`` [e-] (noisy frame, clipped at the full well), ``saturated``
+(1 where the mean charge reaches the full well, else 0); the render-grid band irradiance goes to a second file
+``<out>_irradiance.exr`` [W/m^2] because it has another size.  Header: ``mitsubaIR.<name>`` for each entry of the
+camera's ``meta`` (detector, integration_time_s, alignment, band, full_well_e, saturated_pixels, ...).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.io.files import atomic_output, require_finite
+
+
+class CameraExrError(ValueError):
+    """A camera EXR that cannot be read (one line naming the file)."""
+
+
+def write_camera_exr(res, out: Path) -> list[Path]:
+    """Write a camera result (a :class:`mitsuba_ir.camera.pipeline.CameraResult`) as ``out`` and
+    ``<out>_irradiance.exr``, atomically; every channel finite.  Returns both paths."""
+    import OpenEXR
+
+    out = Path(out)
+    ch = {"signal_e": res.signal_e, "photon_flux": res.photon_flux, "snr": res.snr, "frame": res.frame}
+    if res.saturated is not None:
+        ch["saturated"] = res.saturated.astype(np.float32)  # 1 where the mean charge reaches the full well
+    ch.update({f"noise.{k}": v for k, v in res.noise.items()})
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+           **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in res.meta.items()
+              if isinstance(v, (str, int, float, bool))}}
+    hdr = {k: (str(v) if isinstance(v, bool) else v) for k, v in hdr.items()}
+    written = []
+    for path, chans in ((out, ch), (irradiance_path(out), {"irradiance_W_m-2": res.irradiance_w_m2})):
+        data = {k: np.ascontiguousarray(v, np.float32) for k, v in chans.items()}
+        for k, v in data.items():
+            require_finite(f"{path}: channel {k}", v)
+        with atomic_output(path, ".exr") as tmp:
+            OpenEXR.File(dict(hdr), data).write(str(tmp))
+        written.append(path)
+    return written
+
+
+def irradiance_path(out: Path) -> Path:
+    """The side output ``<out>_irradiance.exr`` of :func:`write_camera_exr`."""
+    out = Path(out)
+    return out.with_name(out.stem + "_irradiance.exr")
+
+
+def read_camera_exr(path) -> tuple[dict, dict]:
+    """({channel: float64 array}, {header attribute: value}) of a camera EXR.  The header is copied while the file is
+    open: an OpenEXR header is empty after its ``with`` block (which once let a 1 ms frame be read as 0.125 ms).
+    Raises :class:`CameraExrError` naming the file."""
+    import OpenEXR
+
+    try:
+        with OpenEXR.File(str(path)) as f:
+            header = dict(f.header())
+            channels = {k: np.asarray(v.pixels, float) for k, v in f.channels().items()}
+    except Exception as exc:
+        raise CameraExrError(f"{path}: cannot read it as an EXR ({exc})") from None
+    return channels, header
