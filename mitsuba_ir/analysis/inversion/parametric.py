@@ -1,0 +1,83 @@
+"""The parametric estimator: the scene's Gaussian hot spot, six parameters by trust-region least squares, and its
+Fisher information and Cramer-Rao bound."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from mitsuba_ir.analysis.inversion.problem import PARAMS, TwoBandProblem
+
+BOUNDS = ([60.0, 60.0, 0.02, -2.0, -1.0, 0.01], [5000.0, 3000.0, 2.0, 2.0, 1.0, 1.0])
+
+
+def fit_parametric(problem: TwoBandProblem, x0=None, progress=None) -> dict:
+    """Least-squares fit of the six hot-spot parameters (PARAMS) to both bands' frames.
+
+    Returns {"theta": dict, "sigma": dict (1-sigma from the Fisher information at the optimum), "cov": (6, 6),
+    "chi2", "dof", "nfev", "seconds", "x0"}."""
+    from scipy.optimize import least_squares
+
+    t0 = time.perf_counter()
+    x0 = problem.initial_guess() if x0 is None else np.asarray(x0, float)
+    x0 = np.clip(x0, np.asarray(BOUNDS[0]) + 1e-9, np.asarray(BOUNDS[1]) - 1e-9)
+    n = [0]
+
+    def fun(x):
+        n[0] += 1
+        if progress is not None:
+            progress(n[0])
+        return problem.residuals(x)
+
+    sol = least_squares(fun, x0, bounds=BOUNDS, x_scale=[50.0, 5.0, 0.02, 0.02, 0.02, 0.01], method="trf",
+                        xtol=1e-10, ftol=1e-12, gtol=1e-10, diff_step=1e-6, max_nfev=400)
+    J = sol.jac
+    cov = np.linalg.pinv(J.T @ J)
+    chi2 = float(np.sum(sol.fun**2))
+    dof = int(len(sol.fun) - len(x0))
+    return {"theta": dict(zip(PARAMS, map(float, sol.x))), "sigma": dict(zip(PARAMS, map(float, np.sqrt(np.diag(cov))))),
+            "cov": cov, "chi2": chi2, "dof": dof, "nfev": int(n[0]), "seconds": time.perf_counter() - t0,
+            "x0": dict(zip(PARAMS, map(float, x0))), "success": bool(sol.success), "x": sol.x}
+
+
+def fisher_information(problem: TwoBandProblem, theta) -> np.ndarray:
+    """(6, 6) J^T J of the whitened residuals at ``theta`` (central differences); its inverse bounds the
+    covariance of any unbiased estimator (Cramer-Rao) when ``theta`` is the truth and the variances the truth's."""
+    x = np.asarray(theta, float)
+    steps = np.array([0.05, 0.05, 1e-4, 1e-4, 1e-4, 1e-5])
+    cols = []
+    for i, h in enumerate(steps):
+        e = np.zeros_like(x)
+        e[i] = h
+        cols.append((problem.residuals(x + e) - problem.residuals(x - e)) / (2 * h))
+    J = np.stack(cols, axis=1)
+    return J.T @ J
+
+
+def truth_theta(problem: TwoBandProblem) -> np.ndarray:
+    """The scene's own hot spot (its ``gaussian_hotspot`` values) in PARAMS order, centre offsets 0, eps0."""
+    t = problem.bands[0].geometry.spot_truth
+    if t is None:
+        raise ValueError("the scene's temperature texture is not a gaussian_hotspot: no truth to compare with")
+    return np.array([t["peak_temperature_k"], t["body_temperature_k"], t["sigma_m"], 0.0, 0.0, problem.eps0])
+
+
+def cramer_rao(problem: TwoBandProblem, theta_true, scenario=None) -> dict:
+    """1-sigma Cramer-Rao bounds of the six parameters at the truth, with the noise variances of the
+    noise-free signal (the bound for the parametric model; a lower bound for any unbiased estimator that knows
+    the spot is Gaussian)."""
+    from mitsuba_ir.camera.noise import noise_terms
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    saved = [(b.var, b.data) for b in problem.bands]
+    try:
+        for b in problem.bands:
+            b.var = noise_terms(b.signal_true, problem.integration_time_s, b.op.det, sc)["total"] ** 2
+            b.data = b.signal_true
+        F = fisher_information(problem, theta_true)
+    finally:
+        for b, (v, d) in zip(problem.bands, saved):
+            b.var, b.data = v, d
+    cov = np.linalg.inv(F)
+    return dict(zip(PARAMS, map(float, np.sqrt(np.diag(cov)))))

@@ -1,0 +1,211 @@
+"""The two-band retrieval problem: the data (camera frames), the forward model of each band and the noise
+weights (see :mod:`mitsuba_ir.analysis.inversion`)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.physics.hotspot import hotspot_weight
+
+PARAMS = ("peak_temperature_k", "body_temperature_k", "sigma_m", "center_axial_m", "center_lateral_m", "emissivity")
+
+
+def refl_factor(eps: float, eps0: float) -> float:
+    """Reflectance relative to the scene's: (1 - eps) / (1 - eps0); 0 for a black scene material (no lobe)."""
+    return (1.0 - eps) / (1.0 - eps0) if eps0 < 1.0 else 0.0
+
+
+@dataclass
+class BandData:
+    """One band's measured window and its model pieces (see the module docstring)."""
+
+    band: str
+    image: object
+    geometry: TargetGeometry
+    op: CameraOperator
+    data: np.ndarray  # measured electrons (frame - mean dark charge), window
+    var: np.ndarray  # noise variance [e-^2], window
+    mask: np.ndarray  # pixels used (not saturated)
+    s_const: np.ndarray  # background + path-radiance excess [e-], window
+    s_refl: np.ndarray  # reflected environment at the scene's reflectance [e-], window
+    signal_true: np.ndarray  # the camera's noise-free signal (for diagnostics and the CRB), window
+    tau_scale: float = 1.0  # the estimator's assumed tau_atm / the true one (sensitivity studies)
+
+    def model(self, t_hits, eps: float, eps0: float) -> np.ndarray:
+        """Electrons in the window for per-hit temperatures [K] and emissivity eps."""
+        e = self.op(self.geometry.emission(t_hits))
+        return self.s_const + self.tau_scale * ((eps / eps0) * e + refl_factor(eps, eps0) * self.s_refl)
+
+
+@dataclass
+class TwoBandProblem:
+    bands: list
+    eps0: float
+    integration_time_s: float
+    seed: int
+    noisy: bool
+    meta: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_images(cls, mwir_image, lwir_image, integration_time_s: float = 1.25e-4, seed: int = 0,
+                    noisy: bool = True, scenario=None, n_sub: int = 2, margin: int = 8, defines=None,
+                    frames=None, tau_scale: float = 1.0, path_scale: float = 1.0,
+                    scene_xmls=None) -> TwoBandProblem:
+        # size: the fields of a two-band problem, each a documented choice of the retrieval (RetrievalOptions passes
+        #       them)
+        """Simulate the two cameras on the renders (seeded noisy frames, as ``mitsuba-ir retrieve``; or the
+        noise-free signal; or given ``frames`` (MWIR, LWIR) in electrons on the full FPA) and set up the model.
+        ``tau_scale``, ``path_scale``: the estimator's atmosphere wrong by these factors (the observer-to-target
+        transmission multiplies the target's terms; the path radiance over the target), for sensitivity studies.
+        ``scene_xmls``: (MWIR, LWIR) scene files of the renders (default: the shipped scenes their headers name)."""
+        from mitsuba_ir.camera.noise import noise_terms
+        from mitsuba_ir.camera.pipeline import run_camera
+        from mitsuba_ir.config.scenario import DEFAULT
+
+        sc = scenario or DEFAULT
+        out = []
+        for i, (img, det) in enumerate(((mwir_image, BAND_DETECTOR["mwir"]), (lwir_image, BAND_DETECTOR["lwir"]))):
+            cam = run_camera(img, det, integration_time_s, seed=seed + i, scenario=sc)
+            g = TargetGeometry.from_image(img, scene_xml=scene_xmls[i] if scene_xmls else None, n_sub=n_sub,
+                                          defines=defines)
+            op = CameraOperator(img, det, integration_time_s, sc, margin=margin)
+            rs, cs = window_slices(op)
+            dark = float(cam.meta["dark_current_e_s"]) * integration_time_s
+            raw = (np.asarray(frames[i], float) if frames is not None else (cam.frame if noisy else cam.signal_e + dark))
+            d = raw[rs, cs] - dark
+            var = noise_terms(np.maximum(d, 0.0), integration_time_s, op.det, sc)["total"] ** 2
+            mask = np.isfinite(d) & ~cam.saturated[rs, cs]
+            cov = g.coverage()
+            lp_t = np.asarray(img.header.path_radiance_target, float)
+            s_const = op.s_bg + op(cov[None] * (path_scale * lp_t - op.bg)[:, None, None])
+            refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
+            out.append(BandData(img.header.band or det, img, g, op, d, var, mask, s_const,
+                                op(refl), cam.signal_e[rs, cs], float(tau_scale)))
+        g0 = out[0].geometry
+        eps0 = float(np.median(g0.eps))
+        if not 0.0 < eps0 <= 1.0:
+            raise ValueError(f"the scene's emissivity {eps0} must lie in (0, 1]")
+        if g0.spot_center is None:
+            raise ValueError("the scene's temperature texture is not a gaussian_hotspot: no spot frame to fit in")
+        return cls(out, eps0, float(integration_time_s), int(seed), bool(noisy or frames is not None),
+                   {"n_sub": n_sub, "margin": margin})
+
+    def redraw(self, seed: int, scenario=None) -> TwoBandProblem:
+        """The same problem with new seeded noisy frames (geometry and operators reused)."""
+        import copy
+
+        from mitsuba_ir.camera.noise import noise_terms
+        from mitsuba_ir.camera.pipeline import run_camera
+        from mitsuba_ir.config.scenario import DEFAULT
+
+        sc = scenario or DEFAULT
+        new = copy.copy(self)
+        new.bands = []
+        for i, (b, det) in enumerate(zip(self.bands, (BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]))):
+            cam = run_camera(b.image, det, self.integration_time_s, seed=seed + i, scenario=sc)
+            rs, cs = window_slices(b.op)
+            d = cam.frame[rs, cs] - float(cam.meta["dark_current_e_s"]) * self.integration_time_s
+            var = noise_terms(np.maximum(d, 0.0), self.integration_time_s, b.op.det, sc)["total"] ** 2
+            nb = copy.copy(b)
+            nb.data, nb.var, nb.mask = d, var, np.isfinite(d) & ~cam.saturated[rs, cs]
+            new.bands.append(nb)
+        new.seed, new.noisy = int(seed), True
+        return new
+
+    # -- spot frame
+    def spot_frame(self):
+        g = self.bands[0].geometry
+        n = g.spot_normal
+        ax = g.axis - (g.axis @ n) * n
+        ax /= np.linalg.norm(ax)
+        lat = np.cross(n, ax)
+        return g.spot_center, n, ax, lat
+
+    def hotspot_temperature(self, g: TargetGeometry, theta) -> np.ndarray:
+        """Per-hit temperature [K] of the Gaussian hot spot with parameters ``theta`` (see PARAMS); the same law
+        as the ``gaussian_hotspot`` texture (one-sided: points whose normal faces the spot normal)."""
+        tp, tb, sg, dz, dl = (float(v) for v in theta[:5])
+        c, n, ax, lat = self.spot_frame()
+        d = g.p - (c + dz * ax + dl * lat)
+        along = d @ n
+        r2 = np.maximum(np.einsum("ij,ij->i", d, d) - along * along, 0.0)
+        w = hotspot_weight(r2, sg) * ((g.n @ n) > 0)
+        return tb + (tp - tb) * w
+
+    def residuals(self, theta) -> np.ndarray:
+        """Noise-whitened residuals (model - data) / sigma over both bands' used pixels."""
+        r = []
+        for b in self.bands:
+            m = b.model(self.hotspot_temperature(b.geometry, theta), float(theta[5]), self.eps0)
+            r.append(((m - b.data) / np.sqrt(b.var))[b.mask])
+        return np.concatenate(r)
+
+    def initial_guess(self) -> np.ndarray:
+        """Data-driven start: eps and the body temperature from a uniform-body fit (this model) to the pixels far
+        from the brightest one (where the spot does not reach), the centre at the surface point the brightest MWIR pixel
+        sees, the peak from that pixel's apparent temperature, sigma = 0.3 m.  (The thesis' two-band fit there
+        is biased by the reflected sky it leaves out: eps 0.28 for 0.5 on the default scene.)"""
+        from mitsuba_ir.analysis.retrieval import BandModel
+
+        b1, b2 = self.bands
+        models = [BandModel.from_image(b.image, b.op.det, self.integration_time_s) for b in self.bands]
+        d1 = np.where(b1.mask, b1.data, -np.inf)
+        q = np.unravel_index(int(np.argmax(d1)), d1.shape)
+        # body: the covered FPA pixels farthest from the brightest, their signals averaged (uniform there, so
+        # the blur does not matter), then the thesis' two-band fit once
+        cov = _fpa_coverage(b1)
+        rr, cc = np.nonzero((cov > 0.99) & b1.mask & b2.mask)
+        far = np.argsort(-np.hypot(rr - q[0], cc - q[1]))[:max(20, len(rr) // 4)]
+        from scipy.optimize import least_squares
+
+        sel = np.zeros(b1.data.shape, bool)
+        sel[rr[far], cc[far]] = True
+
+        def res(p):  # a uniform body (T, eps) with this module's full model, on those pixels only
+            out = []
+            for b in self.bands:
+                m = b.model(np.full(len(b.geometry.pixel), p[0]), p[1], self.eps0)
+                out.append(((m - b.data) / np.sqrt(b.var))[sel])
+            return np.concatenate(out)
+
+        sol = least_squares(res, [300.0, 0.5], bounds=([60.0, 0.01], [3000.0, 1.0]), x_scale=[10.0, 0.05])
+        tb, eps = float(sol.x[0]), float(sol.x[1])
+        # centre: mean hit position under the brightest pixel
+        g = b1.geometry
+        os_, sh = b1.op.os, b1.op.shift
+        r0, _, c0, _ = b1.op.window
+        x0, y0, w, h = g.crop
+        prow, pcol = g.pixel // w + y0, g.pixel % w + x0
+        sel = ((prow - sh) // os_ == q[0] + r0) & ((pcol - sh) // os_ == q[1] + c0)
+        c, n, ax, lat = self.spot_frame()
+        p = g.p[sel].mean(axis=0) if np.any(sel) else c
+        dz, dl = float((p - c) @ ax), float((p - c) @ lat)
+        s = b1.data[q] - b1.s_const[q]
+        tp = _solve_temperature(lambda t: eps * float(models[0].emission(t, 3)) / 1.0, s)
+        tp = max(tp if np.isfinite(tp) else 2 * tb, tb + 50.0)
+        return np.array([tp, tb, 0.3, dz, dl, eps])
+
+
+def _solve_temperature(f, target):
+    from scipy.optimize import brentq
+
+    lo, hi = 50.0, 5000.0
+    if not (f(lo) < target < f(hi)):
+        return float("nan")
+    return float(brentq(lambda t: f(t) - target, lo, hi))
+
+
+def _fpa_coverage(b: BandData) -> np.ndarray:
+    """Coverage of each window FPA pixel by the target (from the traced hits), window-shaped."""
+    from mitsuba_ir.camera.pipeline import fpa_sum
+
+    g, op = b.geometry, b.op
+    x0, y0, w, h = g.crop
+    H, W = b.image.radiance.shape[1:]
+    full = np.zeros((H, W))
+    full[y0:y0 + h, x0:x0 + w] = g.coverage()
+    r0, r1, c0, c1 = op.window
+    return fpa_sum(full, op.os, "det_center" if op.shift else "edge_center")[r0:r1, c0:c1] / op.os**2

@@ -1,0 +1,255 @@
+"""A retrieval end to end: problem, estimator, the thesis' estimator on the same frames, summary and files."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mitsuba_ir.analysis.inversion.deconvolve import fit_deconvolve
+from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric, truth_theta
+from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
+from mitsuba_ir.analysis.inversion.texels import fit_inverse, texel_index
+from mitsuba_ir.physics.hotspot import hotspot_temperature
+
+METHODS = ("parametric", "inverse", "deconvolve")
+
+
+def profile_model(problem: TwoBandProblem, method: str, fit: dict, z_m) -> np.ndarray:
+    """The retrieved temperature [K] on the surface line through the spot centre along the axis at ``z_m``."""
+    z = np.asarray(z_m, float)
+    if method == "parametric":
+        th = fit["x"]
+        r2 = (z - th[3]) ** 2 + th[4] ** 2
+        return hotspot_temperature(r2, th[0], th[1], th[2])
+    grid = fit["grid"]
+    lut = {tuple(k): i for i, k in enumerate(grid.keys)}
+    iz = np.floor((z - grid.z_range[0]) / grid.dz).astype(int)
+    return np.array([fit["t_texel_k"][lut[(i, 0)]] if (i, 0) in lut else fit["t_rest_k"] for i in iz])
+
+
+def hit_temperatures(problem: TwoBandProblem, method: str, fit: dict, band: int = 0):
+    """Per-hit retrieved temperature [K] (and its 1-sigma for the inverse method, else None)."""
+    g = problem.bands[band].geometry
+    if method == "parametric":
+        return problem.hotspot_temperature(g, fit["x"]), None
+    if method == "deconvolve":  # each hit takes its FPA pixel's estimate
+        op = problem.bands[band].op
+        x0, y0, w, h = g.crop
+        r = ((g.pixel // w + y0 - op.shift) // op.os) - op.window[0]
+        c = ((g.pixel % w + x0 - op.shift) // op.os) - op.window[2]
+        t = fit["t_eff_k"]
+        ok = (r >= 0) & (r < t.shape[0]) & (c >= 0) & (c < t.shape[1])
+        out = np.zeros(len(r))
+        out[ok] = np.nan_to_num(t[r[ok], c[ok]], nan=0.0)
+        return out, None
+    idx = texel_index(problem, fit["grid"], g)
+    t = np.where(idx >= 0, fit["t_texel_k"][np.maximum(idx, 0)], fit["t_rest_k"])
+    s = np.where(idx >= 0, fit["sigma_texel_k"][np.maximum(idx, 0)], 0.0)
+    return t, s
+
+
+@dataclass(frozen=True)
+class RetrievalOptions:
+    """How :func:`run` retrieves (besides the method and the integration time).
+
+    ``seed``: of the simulated noisy frames; ``noisy``: False for the noise-free signal; ``frames``: measured frames
+    (MWIR, LWIR) [e-] instead of simulated ones; ``smoothness_k``, ``texel_m``: the inverse method's prior [K] and
+    texel size [m] (default: one FPA pixel's footprint); ``scenario``: default :data:`mitsuba_ir.config.scenario.DEFAULT`;
+    ``tau_scale``, ``path_scale``: the atmosphere the estimators assume, relative to the render's
+    (:meth:`TwoBandProblem.from_images`); ``crb``: also the Cramer-Rao bound at the truth; ``scene_xmls``: the
+    renders' scene files where they are not the shipped ones."""
+
+    seed: int = 0
+    noisy: bool = True
+    frames: object = None
+    smoothness_k: float = 20.0
+    texel_m: float | None = None
+    scenario: object = None
+    tau_scale: float = 1.0
+    path_scale: float = 1.0
+    crb: bool = True
+    scene_xmls: object = None
+
+
+_METHOD_TEXT = {"parametric": "parametric Gaussian hot spot (6 parameters), noise-weighted least squares "
+                              "through the render's geometry and the camera's blur",
+                "inverse": "non-parametric texel temperatures + eps, Gauss-Newton with a smoothness prior, "
+                           "through the render's geometry and the camera's blur",
+                "deconvolve": "per-band Wiener deconvolution at FPA sampling, then the thesis' two-band fit "
+                              "(eq. 4.4) per pixel (a baseline)"}
+
+
+def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = 1.25e-4,
+        options: RetrievalOptions | None = None, progress=None, **option_values) -> dict:
+    """Retrieve the hot spot from two rendered bands with ``method`` (METHODS) at ``integration_time_s`` [s]; the
+    thesis' estimator on the same frames and pixels alongside (with the same assumed atmosphere).  ``options``: a
+    :class:`RetrievalOptions`, or its fields as keywords (``seed=3, noisy=False``).  Returns {"problem", "fit",
+    "z_m", "rows", "cols", "truth_k", "t_k", "thesis_t_eff_k", "summary"}."""
+    from mitsuba_ir.analysis.retrieval import axis_profile
+
+    if options is not None and option_values:
+        raise TypeError("run: give options= or option keywords, not both")
+    o = options if options is not None else RetrievalOptions(**option_values)
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    P = TwoBandProblem.from_images(mwir_image, lwir_image, integration_time_s, o.seed, o.noisy, o.scenario,
+                                   frames=o.frames, tau_scale=o.tau_scale, path_scale=o.path_scale,
+                                   scene_xmls=o.scene_xmls)
+    prof = axis_profile(mwir_image, scenario=o.scenario)
+    if method == "parametric":
+        fit = fit_parametric(P, progress=progress)
+        peak, peak_sig = fit["theta"]["peak_temperature_k"], fit["sigma"]["peak_temperature_k"]
+        eps, eps_sig = fit["theta"]["emissivity"], fit["sigma"]["emissivity"]
+    elif method == "inverse":
+        fit = fit_inverse(P, texel_m=o.texel_m, smoothness_k=o.smoothness_k, progress=progress)
+        peak, peak_sig, eps, eps_sig = fit["peak_temperature_k"], fit["peak_sigma_k"], fit["emissivity"], \
+            fit["sigma_emissivity"]
+    if method == "deconvolve":
+        fit = fit_deconvolve(P)
+        t_model, e_ax = _on_axis(P, prof, fit["t_eff_k"]), _on_axis(P, prof, fit["eps"])
+        i0 = int(np.nanargmax(t_model))
+        peak, peak_sig, eps, eps_sig = float(t_model[i0]), float("nan"), float(e_ax[i0]), float("nan")
+        fit["t_axis_k"] = t_model
+    else:
+        t_model = profile_model(P, method, fit, prof["z_m"])
+    tt = truth = None
+    if P.bands[0].geometry.spot_truth is not None:
+        tt = truth_theta(P)
+        truth = hotspot_temperature(np.asarray(prof["z_m"]) ** 2, tt[0], tt[1], tt[2])
+    th = _thesis_on_axis(P, prof, integration_time_s, o)
+    sm = {"method": _METHOD_TEXT[method], "method_name": method, "integration_time_s": integration_time_s,
+          "noise": "given frames" if o.frames is not None else ("seeded noisy frames" if o.noisy else "none"),
+          "seed": o.seed, "peak_temperature_k": float(peak),
+          "peak_temperature_uncertainty_k": float(peak_sig) if math.isfinite(peak_sig) else None,
+          "uncertainty_meaning": "1-sigma from the Fisher information (J^T J of the noise-whitened residuals) at the "
+                                 "estimate" + ("" if method == "parametric" else ", posterior with the prior"),
+          "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
+          "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
+          "seconds": float(fit["seconds"])}
+    sm.update(_method_summary(method, fit, o))
+    if truth is not None:
+        sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))
+    return {"problem": P, "fit": fit, "method": method, "truth_theta": tt, "z_m": prof["z_m"], "rows": prof["rows"],
+            "cols": prof["cols"], "truth_k": truth, "t_k": t_model, "thesis_t_eff_k": th, "summary": sm}
+
+
+def _on_axis(P, prof, field: np.ndarray) -> np.ndarray:
+    """A map over the first band's FPA window read at the axis profile's pixels (NaN outside the window)."""
+    rr, cc = prof["rows"] - P.bands[0].op.window[0], prof["cols"] - P.bands[0].op.window[2]
+    ok = (rr >= 0) & (rr < field.shape[0]) & (cc >= 0) & (cc < field.shape[1])
+    out = np.full(len(rr), np.nan)
+    out[ok] = field[rr[ok], cc[ok]]
+    return out
+
+
+def _thesis_on_axis(P, prof, integration_time_s: float, o: RetrievalOptions) -> np.ndarray:
+    """The thesis' two-band estimator (case 3, with the same assumed atmosphere) on the problem's frames at the
+    axis profile's pixels [K] (NaN outside the window)."""
+    import dataclasses
+
+    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
+
+    b1, b2 = P.bands
+    r = prof["rows"] - b1.op.window[0]
+    c = prof["cols"] - b1.op.window[2]
+    inside = (r >= 0) & (r < b1.data.shape[0]) & (c >= 0) & (c < b1.data.shape[1])
+    m1, m2 = (BandModel.from_image(b.image, b.op.det, integration_time_s, o.scenario) for b in (b1, b2))
+    m1, m2 = (dataclasses.replace(m, tau_atm=m.tau_atm * o.tau_scale, path=m.path * o.path_scale) for m in (m1, m2))
+    th = np.full(len(r), np.nan)
+    if np.any(inside):
+        th[inside] = fit_thesis(np.maximum(b1.data[r[inside], c[inside]], 1.0),
+                                np.maximum(b2.data[r[inside], c[inside]], 1.0), m1, m2, 3)[0]
+    return th
+
+
+def _method_summary(method: str, fit: dict, o: RetrievalOptions) -> dict:
+    if method == "parametric":
+        return {"parameters": fit["theta"], "parameter_uncertainties": fit["sigma"],
+                "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)}
+    if method == "deconvolve":
+        return {"noise_to_signal": fit["nsr"], "uncertainty_meaning": "none (a baseline)"}
+    return {"texel_m": fit["grid"].dz, "texels": int(len(fit["grid"].keys)), "smoothness_k": o.smoothness_k,
+            "rest_of_body_temperature_k": fit["t_rest_k"], "iterations": fit["iterations"],
+            "chi2_data_per_pixel": fit["chi2_data"] / max(fit["n_data"], 1)}
+
+
+def _truth_summary(P, tt, truth, peak, t_model, th, o: RetrievalOptions) -> dict:
+    """Errors against the scene's true hot spot, and the Cramer-Rao bound of the true model (atmosphere known)."""
+    sm = {"true_peak_temperature_k": float(tt[0]), "peak_error_k": float(peak - tt[0]),
+          "rms_error_along_axis_k": float(np.sqrt(np.nanmean((t_model - truth) ** 2))),
+          "thesis_rms_error_along_axis_k": float(np.sqrt(np.nanmean((th - truth) ** 2)))}
+    if o.crb and o.tau_scale == 1.0 and o.path_scale == 1.0:  # the bound of the true model
+        bound = cramer_rao(P, tt, o.scenario)
+        sm["crb_peak_temperature_k"] = bound["peak_temperature_k"]
+        sm["peak_error_over_crb"] = abs(sm["peak_error_k"]) / bound["peak_temperature_k"]
+        sm["crb_meaning"] = ("Cramer-Rao bound of the peak for the 6-parameter Gaussian model at the truth (noise of the "
+                             "noise-free signal); any unbiased estimator that knows less has a larger bound")
+    return sm
+
+
+def write(res: dict, out_dir) -> list:
+    # size: writes the retrieval's files (maps EXR, profile CSV, summary JSON, figure) in one place
+    """maps.exr (T_K, sigma_T_K, emissivity, A on the MWIR render grid), profile.csv, summary.json, profile.png."""
+    import csv
+    import io
+    import json
+    from pathlib import Path
+
+    import OpenEXR
+
+    from mitsuba_ir.analysis.retrieval import save_profile_figure
+    from mitsuba_ir.io.figures import subplots
+    from mitsuba_ir.io.files import atomic_output, require_finite, write_text
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    P, method, fit = res["problem"], res["method"], res["fit"]
+    b = P.bands[0]
+    g = b.geometry
+    t, s = hit_temperatures(P, method, fit)
+    cov = g.coverage()
+    H, W = b.image.radiance.shape[1:]
+    x0, y0, w, h = g.crop
+    maps = {k: np.zeros((H, W), np.float32) for k in ("T_K", "sigma_T_K", "emissivity", "A")}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tm = np.where(cov > 0, g.pixel_mean(t) / np.maximum(cov, 1e-12), 0.0)
+        sg = np.where(cov > 0, g.pixel_mean(s) / np.maximum(cov, 1e-12), 0.0) if s is not None else np.zeros_like(cov)
+    maps["T_K"][y0:y0 + h, x0:x0 + w] = tm
+    maps["sigma_T_K"][y0:y0 + h, x0:x0 + w] = sg
+    eps = res["summary"]["emissivity"]
+    maps["emissivity"][y0:y0 + h, x0:x0 + w] = np.where(cov > 0, eps, 0.0)
+    maps["A"][y0:y0 + h, x0:x0 + w] = cov
+    for k, v in maps.items():
+        require_finite(f"maps.exr: channel {k}", v)
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+           "mitsubaIR.retrievalMethod": method, "mitsubaIR.units": "T_K, sigma_T_K: kelvin; emissivity, A: 1",
+           "mitsubaIR.peakTemperature_K": float(res["summary"]["peak_temperature_k"]),
+           "mitsubaIR.grid": "MWIR render grid (deconvolve: each render pixel carries its FPA pixel's estimate)"}
+    with atomic_output(out / "maps.exr", ".exr") as tmp:
+        OpenEXR.File(hdr, {k: np.ascontiguousarray(v) for k, v in maps.items()}).write(str(tmp))
+    buf = io.StringIO()
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(["z_m", "row", "col", "truth_k", f"{method}_k", "thesis_t_eff_k"])
+    for i in range(len(res["z_m"])):
+        vals = [res["z_m"][i], res["rows"][i], res["cols"][i],
+                res["truth_k"][i] if res["truth_k"] is not None else float("nan"), res["t_k"][i], res["thesis_t_eff_k"][i]]
+        wr.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])
+    paths = [out / "maps.exr", write_text(out / "profile.csv", buf.getvalue()),
+             write_text(out / "summary.json", json.dumps(res["summary"], indent=1) + "\n")]
+    fig, ax = subplots(figsize=(7, 4.2))
+    z = res["z_m"]
+    zf = np.linspace(float(np.min(z)), float(np.max(z)), 800)
+    tt = res.get("truth_theta")
+    if tt is not None:
+        ax.plot(zf, hotspot_temperature(zf**2, tt[0], tt[1], tt[2]), "k-", lw=3, alpha=0.35,
+                label="truth (the scene's gaussian_hotspot)")
+    sig = res["summary"]["peak_temperature_uncertainty_k"]
+    lab = f"{method} (peak {res['summary']['peak_temperature_k']:.1f}" + (f" +- {sig:.1f} K)" if sig else " K)")
+    if method == "deconvolve":
+        ax.plot(z, res["t_k"], "s-", ms=3, lw=1, label=lab + ", per FPA pixel")
+    else:
+        ax.plot(zf, profile_model(P, method, fit, zf), "-", lw=1.2, label=lab)
+    ax.plot(z, res["thesis_t_eff_k"], "o", ms=3, label="thesis two-band LSQ T_eff (eq. 4.4), same frames, per FPA pixel")
+    ax.set_title(f"hot-spot retrieval, {res['summary']['integration_time_s'] * 1e3:g} ms frames")
+    return paths + [save_profile_figure(fig, ax, out / "profile.png")]

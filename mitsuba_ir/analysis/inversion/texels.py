@@ -1,0 +1,248 @@
+"""The non-parametric estimator: texel temperatures around the spot plus one for the rest of the body, and eps, by
+Gauss-Newton with a smoothness prior on the exact texel -> FPA-pixel map."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mitsuba_ir.analysis.forward import TargetGeometry
+from mitsuba_ir.analysis.inversion.problem import TwoBandProblem, refl_factor
+
+
+@dataclass
+class TexelGrid:
+    """Piecewise-constant temperature texels in the spot frame: axial position z [m] (along the target's axis
+    from the spot centre) x azimuth phi [rad] about the axis (from the spot normal, via the hit normals).
+    index: (Ns,) texel of each hit of the band's geometry, -1 = rest of the body; z_c, phi_c: (n,) centres."""
+
+    dz: float
+    dphi: float
+    radius_m: float
+    z_range: tuple
+    z_c: np.ndarray
+    phi_c: np.ndarray
+    keys: np.ndarray  # (n, 2) integer (iz, iphi)
+
+
+def _hit_coords(problem: TwoBandProblem, g: TargetGeometry):
+    c, n, ax, lat = problem.spot_frame()
+    z = (g.p - c) @ ax
+    nperp = g.n - np.outer(g.n @ ax, ax)
+    phi = np.arctan2(nperp @ lat, nperp @ n)
+    return z, phi
+
+
+def texel_grid(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5)) -> TexelGrid:
+    """Texels of ``texel_m`` (default: one FPA pixel's footprint on the target) over ``z_range`` [m] and the
+    azimuths the camera sees."""
+    b = problem.bands[0]
+    g = b.geometry
+    h = b.image.header
+    if texel_m is None:
+        texel_m = h.object_plane_pixel_m * h.oversampling
+    if not (math.isfinite(texel_m) and texel_m > 0):
+        raise ValueError(f"texel size must be finite and > 0 m, got {texel_m}")
+    c, n, ax, lat = problem.spot_frame()
+    # radius of the body of revolution: p_perp - c_perp = r (n_perp - n)
+    dp = (g.p - c) - np.outer((g.p - c) @ ax, ax)
+    nperp = g.n - np.outer(g.n @ ax, ax)
+    dn = nperp - n
+    ok = np.linalg.norm(dn, axis=1) > 0.2
+    r = float(np.median(np.linalg.norm(dp[ok], axis=1) / np.linalg.norm(dn[ok], axis=1))) if np.any(ok) else 0.5
+    z, phi = _hit_coords(problem, g)
+    dphi = texel_m / r
+    inr = (z >= z_range[0]) & (z < z_range[1])
+    iz = np.floor((z - z_range[0]) / texel_m).astype(int)
+    ip = np.floor(phi / dphi + 0.5).astype(int)
+    keys = np.unique(np.stack([iz[inr], ip[inr]], axis=1), axis=0)
+    return TexelGrid(float(texel_m), float(dphi), r, tuple(z_range), z_range[0] + (keys[:, 0] + 0.5) * texel_m,
+                     keys[:, 1] * dphi, keys)
+
+
+def texel_index(problem, grid: TexelGrid, g: TargetGeometry) -> np.ndarray:
+    z, phi = _hit_coords(problem, g)
+    iz = np.floor((z - grid.z_range[0]) / grid.dz).astype(int)
+    ip = np.floor(phi / grid.dphi + 0.5).astype(int)
+    lut = {tuple(k): i for i, k in enumerate(grid.keys)}
+    inr = (z >= grid.z_range[0]) & (z < grid.z_range[1])
+    return np.array([lut.get((a_, b_), -1) if m else -1 for a_, b_, m in zip(iz, ip, inr)], int)
+
+
+def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
+    """Per band: (G (K, n_window, n_texel), rest (K, n_window)) electrons per unit (tau B)_k in each texel, resp.
+    in the rest of the body, at the scene's emissivity -- the exact linear map of the forward model for
+    piecewise-constant temperatures (gathered from the camera operator's kernel)."""
+    import scipy.sparse as sp
+
+    out = []
+    for b in problem.bands:
+        g, op = b.geometry, b.op
+        idx = texel_index(problem, grid, g)
+        x0, y0, w, h = g.crop
+        K = g.eps.shape[0]
+        S = g.samples_per_pixel
+        npx = h * w
+        rest = op.per_bin(g.pixel_mean(g.eps * (idx < 0)[None, :])).reshape(K, -1)
+        inr = idx >= 0
+        pix_used = np.unique(g.pixel[inr])
+        pos = np.full(npx, -1)
+        pos[pix_used] = np.arange(len(pix_used))
+        G = np.zeros((K, int(np.prod(op.shape)), len(grid.keys)))
+        for k in range(K):
+            A = sp.csr_matrix((g.eps[k, inr] / S, (pos[g.pixel[inr]], idx[inr])), shape=(len(pix_used), len(grid.keys)))
+            for s0 in range(0, len(pix_used), chunk):
+                px = pix_used[s0:s0 + chunk]
+                P = op.point_matrix(k, px // w, px % w)  # (n_window, chunk)
+                G[k] += (A[s0:s0 + chunk].T @ P.T).T
+        out.append((G, rest, idx))
+    return out
+
+
+def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
+                smoothness_k: float = 40.0, max_iter: int = 40, progress=None, grid: TexelGrid | None = None,
+                ops=None, start=None, jacobian: bool = False) -> dict:
+    # size: one Gauss-Newton loop with its prior and diagnostics; the parameters are the inverse method's own options
+    """Non-parametric retrieval: texel temperatures T = exp(u), the rest of the body's temperature and eps, by
+    damped Gauss-Newton on the noise-weighted misfit plus a prior (T_i - T_j) / smoothness_k ~ N(0, 1) over
+    neighbouring texels (axial and azimuthal).
+
+    Returns {"grid", "t_texel_k", "sigma_texel_k" (posterior 1-sigma), "t_rest_k", "emissivity", "chi2",
+    "iterations", "seconds", "peak_texel", "peak_temperature_k", "peak_sigma_k"}."""
+    import scipy.linalg as sla
+
+    t0 = time.perf_counter()
+    if not (math.isfinite(smoothness_k) and smoothness_k > 0):
+        raise ValueError(f"smoothness must be finite and > 0 K, got {smoothness_k}")
+    grid = grid or texel_grid(problem, texel_m, z_range)
+    ops = ops or texel_operator(problem, grid)
+    n = len(grid.keys)
+    x0 = problem.initial_guess()
+    if start is None:
+        u = np.log(texel_start(problem, grid, x0[1], x0[5]))
+        u_rest, eps = math.log(max(x0[1], 100.0)), float(x0[5])
+    else:
+        u, u_rest, eps = np.log(np.asarray(start[0], float)), math.log(float(start[1])), float(start[2])
+    # neighbour pairs
+    lut = {tuple(k): i for i, k in enumerate(grid.keys)}
+    pairs = [(i, lut[(a + da, b + db)]) for i, (a, b) in enumerate(grid.keys) for da, db in ((1, 0), (0, 1))
+             if (a + da, b + db) in lut]
+    pi, pj = (np.array(v, int) for v in zip(*pairs)) if pairs else (np.zeros(0, int), np.zeros(0, int))
+    planck = [b.geometry.planck for b in problem.bands]
+    eps0 = problem.eps0
+    ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
+
+    def evaluate(u, u_rest, eps, jac=False):
+        T, Tr = np.exp(u), math.exp(u_rest)
+        res, cols = [], []
+        for bi, (b, (G, rest, _)) in enumerate(zip(problem.bands, ops)):
+            B, dB = planck[bi](T, derivative=True)  # (K, n)
+            Br, dBr = planck[bi](np.array([Tr]), derivative=True)
+            em = np.einsum("kqn,kn->q", G, B) + rest.T @ Br[:, 0]
+            ts = b.tau_scale
+            m = b.s_const.ravel() + ts * ((eps / eps0) * em + refl_factor(eps, eps0) * b.s_refl.ravel())
+            msk = b.mask.ravel()
+            res.append((m - b.data.ravel())[msk] * ws[bi])
+            if jac:
+                Ju = ts * (eps / eps0) * np.einsum("kqn,kn->qn", G, dB * T[None, :])
+                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))
+                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))
+                cols.append(np.column_stack([Ju, Jr, Je])[msk] * ws[bi][:, None])
+        pr = (T[pi] - T[pj]) / smoothness_k
+        r = np.concatenate(res + [pr])
+        if not jac:
+            return r
+        Jp = np.zeros((len(pi), n + 2))
+        Jp[np.arange(len(pi)), pi] = T[pi] / smoothness_k
+        Jp[np.arange(len(pi)), pj] = -T[pj] / smoothness_k
+        return r, np.vstack(cols + [Jp])
+
+    lam = 1e-3
+    r, J = evaluate(u, u_rest, eps, True)
+    cost = float(r @ r)
+    it = 0
+    c_new = cost
+    for it in range(1, max_iter + 1):
+        H = J.T @ J
+        gvec = J.T @ r
+        while True:
+            Hd = H + lam * np.diag(np.diag(H) + 1e-12)
+            step = -sla.solve(Hd, gvec, assume_a="pos")
+            step[:n + 1] = np.clip(step[:n + 1], -0.5, 0.5)  # at most a factor e^0.5 per iteration in T
+            nu, nr, ne = u + step[:n], u_rest + step[n], float(np.clip(eps + step[n + 1], 0.01, 1.0))
+            r_new = evaluate(nu, nr, ne)
+            c_new = float(r_new @ r_new)
+            if c_new < cost:
+                lam = max(lam / 5, 1e-9)
+                break
+            lam *= 10
+            if lam > 1e8:
+                break
+        if progress is not None:
+            progress(it)
+        if c_new >= cost:
+            break
+        rel = (cost - c_new) / cost
+        u, u_rest, eps = nu, nr, ne
+        r, J = evaluate(u, u_rest, eps, True)
+        cost = c_new
+        if rel < 1e-7:
+            break
+    H = J.T @ J
+    cov = np.linalg.inv(H)
+    T = np.exp(u)
+    sig_T = T * np.sqrt(np.clip(np.diag(cov)[:n], 0, None))
+    ip = int(np.argmax(T))
+    nd = sum(int(b.mask.sum()) for b in problem.bands)
+    return {"grid": grid, "t_texel_k": T, "sigma_texel_k": sig_T, "t_rest_k": math.exp(u_rest), "emissivity": eps,
+            "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))),
+            "chi2": cost, "chi2_data": float(np.sum(r[:nd] ** 2)), "n_data": nd, "iterations": it,
+            "seconds": time.perf_counter() - t0, "peak_texel": ip, "peak_temperature_k": float(T[ip]),
+            "peak_sigma_k": float(sig_T[ip]), "smoothness_k": smoothness_k,
+            **({"residuals": r, "jacobian": J} if jacobian else {})}
+
+
+def apparent_field(problem: TwoBandProblem, eps: float, band: int = 0, t_grid=None) -> np.ndarray:
+    """Window-shaped apparent temperature [K]: per FPA pixel, the uniform body temperature (this model, emissivity
+    ``eps``) that reproduces the measured signal -- coverage, atmosphere and reflection accounted for, the spot's
+    blur not (a start for :func:`fit_inverse`)."""
+    b = problem.bands[band]
+    tg = np.geomspace(100.0, 3000.0, 48) if t_grid is None else np.asarray(t_grid, float)
+    M = np.stack([b.model(np.full(len(b.geometry.pixel), t), eps, problem.eps0) for t in tg])  # (nT, *window)
+    out = np.empty(b.data.shape)
+    for idx in np.ndindex(b.data.shape):
+        m = M[(slice(None),) + idx]
+        out[idx] = np.interp(b.data[idx], m, tg) if m[-1] > m[0] else np.nan
+    return out
+
+
+def texel_start(problem: TwoBandProblem, grid: TexelGrid, t_body: float, eps: float) -> np.ndarray:
+    """Start temperatures of the texels: the MWIR apparent temperature (:func:`apparent_field`) of the FPA pixel
+    each texel's hits fall in most, floored at ``t_body``."""
+    b = problem.bands[0]
+    g, op = b.geometry, b.op
+    app = apparent_field(problem, eps)
+    idx = texel_index(problem, grid, g)
+    x0, y0, w, h = g.crop
+    r = ((g.pixel // w + y0 - op.shift) // op.os) - op.window[0]
+    c = ((g.pixel % w + x0 - op.shift) // op.os) - op.window[2]
+    t = np.full(len(grid.keys), float(t_body))
+    ok = (idx >= 0) & (r >= 0) & (r < app.shape[0]) & (c >= 0) & (c < app.shape[1])
+    vals = app[r[ok], c[ok]]
+    s = np.bincount(idx[ok], weights=np.nan_to_num(vals, nan=t_body), minlength=len(t))
+    n = np.bincount(idx[ok], minlength=len(t))
+    t = np.where(n > 0, s / np.maximum(n, 1), t)
+    return np.maximum(t, t_body)
+
+
+def texel_truth(problem: TwoBandProblem, grid: TexelGrid, theta) -> np.ndarray:
+    """Mean true temperature over each texel's hits (the piecewise-constant field's target value)."""
+    g = problem.bands[0].geometry
+    idx = texel_index(problem, grid, g)
+    t = problem.hotspot_temperature(g, theta)
+    ok = idx >= 0
+    s = np.bincount(idx[ok], weights=t[ok], minlength=len(grid.keys))
+    c = np.bincount(idx[ok], minlength=len(grid.keys))
+    return s / np.maximum(c, 1)
