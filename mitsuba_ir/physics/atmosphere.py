@@ -16,7 +16,7 @@ radiance in **W/(m^2 sr m)**.  ``per_nm`` gives Mitsuba's W/(m^2 sr nm).
 
 Sources
 - :func:`default` -- the LOWTRAN7 runs of the thesis' geometry shipped in
-  ``mitsuba_ir/scene/shipped/data/`` (provenance: ``mitsuba_ir/scene/shipped/data/ATMOSPHERE_README.md``);
+  ``mitsuba_ir/physics/data/atmosphere/`` (provenance: its ``ATMOSPHERE_README.md``);
   ``aerosol="maritime23"`` (thesis' conditions, the default) or ``"none"``.
 - :func:`from_csv_dir` -- the same three-file CSV schema with a user's data;
   :func:`read_table` reads one file whose columns state their units (wavenumber
@@ -52,8 +52,8 @@ class AtmosphereError(ValueError):
 
 
 def data_dir() -> Path:
-    """Directory of the shipped scene data (``mitsuba_ir/scene/shipped/data``)."""
-    return Path(str(resources.files("mitsuba_ir.scene.shipped") / "data"))
+    """Directory of the shipped atmosphere tables (``mitsuba_ir/physics/data/atmosphere``, package data)."""
+    return Path(str(resources.files("mitsuba_ir.physics") / "data" / "atmosphere"))
 
 
 # --------------------------------------------------------------------------- units

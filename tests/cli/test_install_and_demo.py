@@ -60,7 +60,9 @@ def test_wheel_ships_plugins_inside_package(tmp_path):
     assert plugin_files <= {Path(n).name for n in names if n.startswith("mitsuba_ir/kernel/plugins/")}
     shipped = {p.relative_to(ROOT).as_posix() for p in (ROOT / "mitsuba_ir" / "scene" / "shipped").rglob("*")
                if p.is_file() and "__pycache__" not in p.parts}
-    assert {"mitsuba_ir/scene/shipped/detec_mwir.xml", "mitsuba_ir/analysis/data/thesis_tables.json"} <= set(names)
+    assert {"mitsuba_ir/scene/shipped/detec_mwir.xml", "mitsuba_ir/analysis/data/thesis_tables.json",
+            "mitsuba_ir/physics/data/atmosphere/obs_to_target_ihaze4_vis23.csv",
+            "mitsuba_ir/physics/data/atmosphere/ATMOSPHERE_README.md"} <= set(names)
     assert shipped <= set(names)  # every shipped scene file and its data
     # packaging metadata: SPDX licence expression (PEP 639), the licence file, classifiers
     z = zipfile.ZipFile(whl)
