@@ -11,14 +11,16 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+# rich_markup_mode=None: help texts are plain text, so units in brackets ("tau [s]", "[e-]") show as written
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
 
 
-console = Console(width=None if Console().is_terminal else 120)
+# markup=False: tables and messages print as written, units in brackets included ("[nm]", "[e-]", "[s]")
+console = Console(width=None if Console().is_terminal else 120, markup=False)
 
 
-err_console = Console(stderr=True, width=None if Console(stderr=True).is_terminal else 120)
+err_console = Console(stderr=True, width=None if Console(stderr=True).is_terminal else 120, markup=False)
 
 
 def _version(value: bool) -> None:

@@ -6,7 +6,6 @@ import math
 from pathlib import Path
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from mitsuba_ir.cli.app import (
@@ -101,8 +100,8 @@ def pixels_base(out: Path) -> Path:
 
 def print_pixels(res, pix, title, save: Path | None = None):
     t = Table(title=title)
-    for col in ("pixel", "(row, col)", "signal [e-]", "photon", "johnson", "transfer", "total noise [e-]", "SNR"):
-        t.add_column(escape(col), justify="right")
+    for col in ("pixel", "FPA (row, col), 0-based", "signal [e-]", "photon", "johnson", "transfer", "total noise [e-]", "SNR"):
+        t.add_column(col, justify="right")
     for name, (r, c) in pix.items():
         n = res.noise
         t.add_row(name, f"({r}, {c})", f"{res.signal_e[r, c]:.4g}", f"{n['photon'][r, c]:.4g}",

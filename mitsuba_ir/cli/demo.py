@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from mitsuba_ir.cli.app import (
@@ -76,13 +75,13 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
         ("rho_spec / rho_diff", f"{sc.rho_spec} / {sc.rho_diff}", "0-1 (study)"),
         ("integration times [s]", ", ".join(f"{x:g}" for x in sc.integration_times_s), "0.125e-3, 1e-3"),
     ]:
-        t.add_row(escape(name), val, escape(ref))
+        t.add_row(name, val, ref)
         scen_rows.append({"parameter": name, "value": val, "thesis": ref})
     console.print(t)
 
     r = Table(title="In-band blackbody radiance (eq. 2.14)")
     for col in ("band", "detector", "T [K]", "L [W/(m^2 sr)]", "L_q [photons/(s m^2 sr)]"):
-        r.add_column(escape(col), justify="right")
+        r.add_column(col, justify="right")
     for row in radiometry_summary(sc):
         r.add_row(f"{row['band']} {row['lo_m']*1e6:g}-{row['hi_m']*1e6:g} um", row["detector"],
                   f"{row['temperature_k']:g} ({row['what']})", f"{row['radiance_w']:.6g}", f"{row['radiance_q']:.6g}")
@@ -104,7 +103,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
     render_rows = []
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
-        s.add_column(escape(col), justify="right")
+        s.add_column(col, justify="right")
     from mitsuba_ir.camera.pixels import film_pixel, named_pixels
 
     for band, res in results.items():

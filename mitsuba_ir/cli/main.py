@@ -6,6 +6,8 @@ one line naming what is wrong, with exit status 2; Ctrl-C exits 130 and leaves n
 """
 from __future__ import annotations
 
+import sys
+
 import typer
 
 from mitsuba_ir.cli.app import CliError, app
@@ -23,6 +25,37 @@ from mitsuba_ir.cli import bench  # noqa: F401, E402
 # isort: on
 
 
+#: the global options: flags, and options that take a value
+GLOBAL_FLAGS = ("-q", "--quiet", "-v", "--verbose")
+GLOBAL_VALUED = ("--log-level", "--threads")
+
+
+def hoist_global_options(argv: list[str], commands) -> list[str]:
+    """``argv`` with the global options that follow the command moved before it (``mitsuba-ir camera x.exr -q`` =
+    ``mitsuba-ir -q camera x.exr``); nothing after ``--`` moves."""
+    i = 0
+    while i < len(argv) and argv[i] not in commands:  # the global options before the command stay
+        i += 2 if argv[i] in GLOBAL_VALUED else 1
+    if i >= len(argv):
+        return list(argv)
+    head, cmd, rest = list(argv[:i]), argv[i], list(argv[i + 1:])
+    moved, kept, j = [], [], 0
+    while j < len(rest):
+        a = rest[j]
+        if a == "--":
+            kept += rest[j:]
+            break
+        if a in GLOBAL_FLAGS or any(a.startswith(o + "=") for o in GLOBAL_VALUED):
+            moved.append(a)
+        elif a in GLOBAL_VALUED and j + 1 < len(rest):
+            moved += [a, rest[j + 1]]
+            j += 1
+        else:
+            kept.append(a)
+        j += 1
+    return head + moved + [cmd] + kept
+
+
 def main() -> None:
     import signal
     import threading
@@ -33,20 +66,20 @@ def main() -> None:
         # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT
         # always ends a command with 130 and no output (mitsuba_ir_launch installs one before imports)
         signal.signal(signal.SIGINT, _interrupt.handler)
-    from mitsuba_ir.io.spectral_exr import SpectralExrError
-    from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError
-    from mitsuba_ir.physics.atmosphere import AtmosphereError
-    from mitsuba_ir.render.core import RenderError
-    from mitsuba_ir.scene.builder import SceneError
-    from mitsuba_ir.scene.geometry import GeometryError
+    # every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
+    # SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them
+    from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (standard library only)
 
     try:
-        rv = app(standalone_mode=False)
+        import typer.main as typer_main
+
+        commands = {c.name or c.callback.__name__ for c in app.registered_commands}
+        rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], commands), prog_name="mitsuba-ir",
+                                         standalone_mode=False)
     except KeyboardInterrupt:
         typer.echo("mitsuba-ir: interrupted", err=True)
         raise SystemExit(130) from None
-    except (CliError, RenderError, SceneError, AtmosphereError, GeometryError, SpectralExrError, ValueError,
-            LibLLVMNotFoundError) as exc:  # one clear line, exit 2
+    except (CliError, ValueError, LibLLVMNotFoundError) as exc:  # one clear line, exit 2
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
         raise SystemExit(2) from None
     except typer.Exit as exc:  # --version, --help
@@ -57,6 +90,10 @@ def main() -> None:
             raise SystemExit(130) from None
         raise SystemExit(1) from None
     except typer.TyperException as exc:  # usage errors (typer's public base class of its click errors)
+        ctx = getattr(exc, "ctx", None)
+        if ctx is not None and exc.format_message() == ctx.get_help():  # a bare `mitsuba-ir`: its help, exit 0
+            typer.echo(exc.format_message())
+            raise SystemExit(0) from None
         msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
             typer.echo(f"mitsuba-ir: error: {msg}", err=True)

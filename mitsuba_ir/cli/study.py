@@ -4,7 +4,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from mitsuba_ir.cli.app import (
@@ -47,7 +46,7 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
         prog.update(task, completed=n_steps(bins))
     t = Table(title=f"Ledger ({summary['mode']} mode): ours / thesis, geometric mean over each table")
     for col in ("table", "pixel", "detector", "tau [ms]", "default", "--thesis", "product of factors", "measured", "closure"):
-        t.add_column(escape(col), justify="right")
+        t.add_column(col, justify="right")
     for r in summary["ledger"]:
         t.add_row(r["table"], r["pixel"], r["detector"], f"{r['integration_time_s'] * 1e3:g}", f"{r['ratio']['default']:.3f}",
                   f"{r['ratio']['+table_cutoffs']:.3f}", f"{r['product_of_factors']:.3f}", f"{r['measured_factor']:.3f}",
@@ -55,6 +54,7 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
     console.print(t)
     for band, pix in summary["pixels"].items():
         for name, (r, c, meaning) in pix.items():
-            console.print(f"{band} {name}: FPA ({r + 1},{c + 1}) 1-based -- {escape(meaning)}")
+            console.print(f"{band} {name}: FPA (row, col) ({r}, {c}), 0-based (the thesis' 1-based ({r + 1},{c + 1})) "
+                          f"-- {meaning}")
     console.print(f"wrote {out / 'snr.csv'}, tables_*.md/csv, ledger.json/csv, figures and {out / 'report.html'} "
                   f"({summary['seconds']['total']:.1f} s)")

@@ -109,16 +109,21 @@ def write_text(path, text: str) -> Path:
 
 
 def check_writable(path, what: str = "output") -> Path:
-    """Raise :class:`OutputError` (one line) unless ``path`` can be created or replaced: its folder
-    exists and is writable, and the path itself is not a folder.  Call before expensive work."""
+    """Raise :class:`OutputError` (one line) unless ``path`` can be created or replaced: the path is not a folder, and
+    its folder exists and is writable or can be created (every command creates its output folder, when it writes:
+    :func:`atomic_output` makes the missing folders, so a command that fails before writing leaves none).  Call
+    before expensive work."""
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {path} is a folder, not a file")
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise OutputError(f"{what} folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise OutputError(f"{what} folder {parent} is not writable")
+    base = parent
+    while not base.exists() and base != base.parent:  # the nearest existing folder above
+        base = base.parent
+    if not base.is_dir():
+        raise OutputError(f"{what} folder {parent} cannot be made: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} folder {base} is not writable")
     if path.exists() and not os.access(path, os.W_OK):
         raise OutputError(f"{what} {path} exists and is not writable")
     return path

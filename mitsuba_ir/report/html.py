@@ -35,14 +35,14 @@ def figures(st, results, main: str, out: Path) -> dict:
         r0, c0 = hot.rc
         win = res.maps[key][max(r0 - 48, 0):r0 + 48, max(c0 - 48, 0):c0 + 48]
         im = ax.imshow(win, cmap="inferno", origin="upper", interpolation="nearest",
-                       extent=(max(c0 - 48, 0) + 0.5, max(c0 - 48, 0) + win.shape[1] + 0.5,
-                               max(r0 - 48, 0) + win.shape[0] + 0.5, max(r0 - 48, 0) + 0.5))
+                       extent=(max(c0 - 48, 0) - 0.5, max(c0 - 48, 0) + win.shape[1] - 0.5,
+                               max(r0 - 48, 0) + win.shape[0] - 0.5, max(r0 - 48, 0) - 0.5))
         for name, p in res.pixels[band].items():
-            ax.plot(p.col + 1, p.row + 1, "c+" if name != "hot spot" else "g+", ms=10)
-            ax.annotate(name, (p.col + 1, p.row + 1), color="cyan", fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.plot(p.col, p.row, "c+" if name != "hot spot" else "g+", ms=10)
+            ax.annotate(name, (p.col, p.row), color="cyan", fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.set_title(f"{band.upper()} {tau * 1e3:g} ms", fontsize=9)
-        ax.set_xlabel("FPA column (1-based)")
-        ax.set_ylabel("FPA row (1-based)")
+        ax.set_xlabel("FPA column (0-based)")
+        ax.set_ylabel("FPA row (0-based)")
         fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="SNR")
     fig.suptitle(f"SNR maps, rho_spec 0.2, rho_diff 0.5 (cf. thesis figs. 4.6-4.7), mode {main}", fontsize=10)
     fig.tight_layout()
@@ -199,11 +199,11 @@ def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None) -
          f"<h1>The thesis' SNR study, reconciled (mode: {html.escape(main)})</h1>",
          "<p>Orth (2007), chapter IV: 264 configurations (rho_spec, rho_diff on a 0.1 grid, sum &le; 1; InSb "
          "3.4-4.2 um and HgCdTe 8.5-12 um; 0.125 and 1 ms). SNR is dimensionless; signals and noise in electrons.</p>",
-         "<section id='pixels'><h2>Named pixels</h2><table><tr><th>band</th><th>pixel</th><th>(row, col) 1-based</th>"
+         "<section id='pixels'><h2>Named pixels</h2><table><tr><th>band</th><th>pixel</th><th>(row, col) 0-based</th><th>thesis (1-based)</th>"
          "<th>meaning</th></tr>"]
     for band, pix in res.pixels.items():
         for name, p in pix.items():
-            h.append(f"<tr><td>{band}</td><td>{html.escape(name)}</td><td>{p.thesis_label}</td><td style='text-align:left'>"
+            h.append(f"<tr><td>{band}</td><td>{html.escape(name)}</td><td>({p.row}, {p.col})</td><td>{p.thesis_label}</td><td style='text-align:left'>"
                      f"{html.escape(p.meaning)}</td></tr>")
     h.append("</table></section>")
     # ledger

@@ -34,9 +34,14 @@ def test_scenes_lists_and_copies_without_replacing(tmp_path):
 
 @pytest.mark.slow
 def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
-    out = tmp_path / "r.exr"
-    p = _run("render", "detec_mwir", "-o", out, "-D", "film_size=128", "--spp", "1", "--bins", "1")
+    out = tmp_path / "new" / "r.exr"  # render and camera create their output folders, as every command does
+    p = _run("render", "detec_mwir", "-o", out, "-D", "film_size=256", "--spp", "1", "--bins", "1", "-q")
     assert p.returncode == 0 and out.is_file(), p.stderr
+    assert p.stderr == ""  # -q after the command: no progress bar or status line
+    cam = tmp_path / "new2" / "sub" / "c.exr"
+    p = _run("camera", out, "-o", cam, "--threads", "1")
+    assert p.returncode == 0 and cam.is_file() and (cam.parent / "c_pixels.csv").is_file(), p.stderr
+    assert "FPA (row, col), 0-based" in p.stdout  # the pixel convention in the table header
     p = _run("render", "detec_mwir", "-o", tmp_path / "n.exr", "-D", "nosuch=3")
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2 and len(lines) == 1 and "-D nosuch: not a default of detec_mwir.xml; -D accepts:" in lines[0]

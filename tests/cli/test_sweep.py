@@ -130,12 +130,12 @@ def test_cli_sweep(serial, tmp_path):
     spec, ref = serial
     f = tmp_path / "spec.yaml"
     f.write_text(yaml.safe_dump(SPEC, sort_keys=False))  # (the grid order is the dimension order)
-    out = tmp_path / "c.nc"
+    out = tmp_path / "new" / "folder" / "c.nc"  # the command creates its output folder
     p = subprocess.run([str(EXE), "sweep", str(f), "-o", str(out), "--workers", "1"], capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stderr
     _same(xr.open_dataset(out), ref)
-    assert (tmp_path / "sweep_target_distance_m.png").stat().st_size > 1000
+    assert (out.parent / "sweep_target_distance_m.png").stat().st_size > 1000
     bad = tmp_path / "bad.yaml"
     bad.write_text(json.dumps({"grid": {"nosuch": [1]}}))
     p = subprocess.run([str(EXE), "sweep", str(bad), "-o", str(tmp_path / "b.nc")], capture_output=True, text=True,

@@ -167,7 +167,8 @@ def test_cli_refuses_outputs_that_are_inputs_and_unwritable_outputs(tmp_path):
     assert p.returncode == 2 and "--full-well must be finite and > 0" in p.stderr
     (tmp_path / "dir.exr").mkdir()
     t0 = time.perf_counter()
-    for out, msg in ((tmp_path / "nosuch" / "x.exr", "does not exist"), (tmp_path / "dir.exr", "is a folder")):
+    (tmp_path / "afile").write_text("")
+    for out, msg in ((tmp_path / "afile" / "x.exr", "afile is a file, not a folder"), (tmp_path / "dir.exr", "is a folder")):
         p = _run("render", SCENES / "detec_mwir.xml", "-o", out, "--spp", "64")
         assert p.returncode == 2 and msg in p.stderr, p.stderr
         assert len(p.stderr.strip().splitlines()) == 1
