@@ -127,11 +127,75 @@ def parse_defines(defines) -> dict:
     return out
 
 
+class LogProgress:
+    """Progress for a log (stderr not a terminal: SLURM, CI, ``2> log``): one line per stage (a new description
+    without its counters) and a heartbeat every 10 % of the total (and at 100 %) or every ``heartbeat_s`` seconds, with the elapsed
+    time and an ETA, as ``mitsuba-ir: progress: ...``; nothing before the first step, so that an input error found
+    first is still the only line.  The subset of ``rich.progress.Progress`` the commands use."""
+
+    def __init__(self, stream=None, heartbeat_s: float = 30.0, clock=None):
+        import time
+
+        self.stream = stream if stream is not None else sys.stderr
+        self.heartbeat_s = heartbeat_s
+        self.clock = clock or time.monotonic
+        self.columns = ()
+        self._tasks = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def add_task(self, description: str, total=None, **_):
+        t = {"description": description, "total": total, "completed": 0.0, "t0": self.clock(), "last_t": self.clock(),
+             "last_frac": 0.0, "stage": None}
+        self._tasks[len(self._tasks)] = t  # (no line yet: an input error before the first step stays alone)
+        return len(self._tasks) - 1
+
+    def update(self, task, advance=None, completed=None, description=None, total=None, **_):
+        t = self._tasks[task]
+        if total is not None:
+            t["total"] = total
+        if completed is not None:
+            t["completed"] = float(completed)
+        if advance:
+            t["completed"] += float(advance)
+        if description is not None:
+            t["description"] = description
+            self._stage(t, description)
+        now, tot = self.clock(), t["total"]
+        frac = t["completed"] / tot if tot else None
+        if (frac is not None and (frac - t["last_frac"] >= 0.1 or (frac >= 1 > t["last_frac"]))) \
+                or now - t["last_t"] >= self.heartbeat_s:
+            self._line(t, now, frac)
+
+    def _stage(self, t, description):
+        import re
+
+        stage = re.sub(r"\s*\d+\s*/\s*\d+.*$|\s+bin \d+.*$|: iteration \d+$", "", description)  # no counters
+        if stage != t["stage"]:
+            t["stage"] = stage
+            self._line(t, self.clock(), t["completed"] / t["total"] if t["total"] else None)
+
+    def _line(self, t, now, frac):
+        el = now - t["t0"]
+        done = f"{100 * frac:.0f} %, " if frac is not None else ""
+        eta = f", ETA {el / frac - el:.0f} s" if frac and 0 < frac < 1 else ""
+        print(f"mitsuba-ir: progress: {t['description']} ({done}{el:.0f} s elapsed{eta})", file=self.stream,
+              flush=True)
+        t["last_t"], t["last_frac"] = now, frac if frac is not None else t["last_frac"]
+
+
 def progress_bar():
+    """A progress display on stderr: a transient rich bar on a terminal, :class:`LogProgress` lines otherwise
+    (both off with ``-q``).  Results (tables, "wrote ...") go to stdout: ``mitsuba-ir camera ... > table.txt``
+    stays clean; the bar is transient, so an error after it started is still the only line on stderr."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    # progress on stderr, results (tables, "wrote ...") on stdout: `mitsuba-ir camera ... > table.txt` stays clean;
-    # transient, so an error after the bar started is still the only line on stderr
+    if not STATE["quiet"] and not err_console.is_terminal:
+        return LogProgress()
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     console=err_console, transient=True, disable=STATE["quiet"])
 
