@@ -221,6 +221,7 @@ def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
     from pathlib import Path
 
     from mitsuba_ir.io.files import atomic_output
+    from mitsuba_ir.io.provenance import provenance
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -242,7 +243,7 @@ def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
         tmp.write_text("\n".join(lines) + "\n")
     paths.append(out_dir / "bench.csv")
     with atomic_output(out_dir / "bench.json", ".json") as tmp:
-        tmp.write_text(json.dumps(meta, indent=2) + "\n")
+        tmp.write_text(json.dumps({**meta, "provenance": provenance()}, indent=2) + "\n")
     paths.append(out_dir / "bench.json")
     paths.append(_plot(rows, base, out_dir / "bench.png"))
     return paths

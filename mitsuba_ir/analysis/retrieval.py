@@ -298,6 +298,7 @@ def write_retrieval(res: dict, out_dir) -> list:
 
     from mitsuba_ir.io.figures import subplots
     from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.provenance import provenance
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -310,7 +311,7 @@ def write_retrieval(res: dict, out_dir) -> list:
         vals += [v[i] for v in res["apparent"].values()]
         w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
     paths = [write_text(out / "profile.csv", buf.getvalue()),
-             write_text(out / "summary.json", json.dumps(res["summary"], indent=1) + "\n")]
+             write_text(out / "summary.json", json.dumps({**res["summary"], "provenance": provenance()}, indent=1) + "\n")]
     fig, ax = subplots(figsize=(7, 4.2))
     z = res["z_m"]
     ax.plot(z, res["truth_k"], "k-", lw=2, label="truth (gaussian_hotspot on the axis)")

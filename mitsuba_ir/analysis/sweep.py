@@ -262,9 +262,10 @@ def to_dataset(spec: dict, results: list[dict]):
     coords["integration_time"] = ("integration_time", np.asarray(spec["integration_times_s"]),
                                   {"units": "s", "long_name": "integration time"})
     coords["pixel"] = ("pixel", np.asarray(PIXELS), {"long_name": "named FPA pixel (mitsuba_ir.camera.pixels)"})
-    attrs = {"title": "mitsuba-ir parameter sweep", "source": f"mitsuba-ir {__version__}",
-             "spec": json.dumps(spec, sort_keys=True),
-             "conventions": "SI units; radiance per nm inside spectral EXRs, per m in the Python API"}
+    from mitsuba_ir.io.provenance import cf_attributes
+
+    attrs = {**cf_attributes("mitsuba-ir parameter sweep"), "spec": json.dumps(spec, sort_keys=True),
+             "comment": "SI units; radiance per nm inside spectral EXRs, per m in the Python API"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

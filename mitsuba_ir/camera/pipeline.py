@@ -103,7 +103,11 @@ class CameraResult:
             data[f"noise_{k}"] = (("y", "x"), np.asarray(v, float), {"units": "electron", "long_name": f"{k} noise (rms)"})
         if self.saturated is not None:
             data["saturated"] = (("y", "x"), self.saturated.astype(np.int8), {"units": "1", "long_name": "full well reached"})
-        attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in self.meta.items() if isinstance(v, (str, int, float, bool))}
+        from mitsuba_ir.io.provenance import cf_attributes
+
+        attrs = cf_attributes("mitsuba-ir camera: FPA signal, noise and SNR")
+        attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.meta.items()
+                      if isinstance(v, (str, int, float, bool))})
         return xr.Dataset(data, attrs=attrs)
 
 

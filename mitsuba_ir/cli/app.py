@@ -201,12 +201,14 @@ def progress_bar():
 
 
 def save_table(rows: list[dict], base: Path) -> list[Path]:
-    """Write a printed table also as BASE.csv and BASE.json (atomic; numbers full precision, finite)."""
+    """Write a printed table also as BASE.csv and BASE.json (atomic; numbers full precision, finite); the JSON holds
+    {"provenance": what made it (:func:`mitsuba_ir.io.provenance.provenance`), "rows": the table}."""
     import csv
     import io
     import json
 
     from mitsuba_ir.io.files import require_finite, write_text
+    from mitsuba_ir.io.provenance import provenance
 
     for row in rows:
         for k, v in row.items():
@@ -217,4 +219,5 @@ def save_table(rows: list[dict], base: Path) -> list[Path]:
     w.writeheader()
     w.writerows(rows)
     return [write_text(base.with_name(base.name + ".csv"), buf.getvalue()),  # (not with_suffix: "0.125ms")
-            write_text(base.with_name(base.name + ".json"), json.dumps(rows, indent=1) + "\n")]
+            write_text(base.with_name(base.name + ".json"),
+                       json.dumps({"provenance": provenance(), "rows": rows}, indent=1) + "\n")]

@@ -68,7 +68,10 @@ def main() -> None:
         signal.signal(signal.SIGINT, _interrupt.handler)
     # every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
     # SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them
+    from mitsuba_ir.io.provenance import set_command
     from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (standard library only)
+
+    set_command(["mitsuba-ir", *sys.argv[1:]])  # every output records it (io.provenance)
 
     try:
         import typer.main as typer_main

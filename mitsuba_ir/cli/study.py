@@ -41,7 +41,7 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("study", total=n_steps(bins))
-        summary = run_study(out, thesis=thesis, spp=spp, bins=bins, film_size=film,
+        summary = run_study(out, thesis=thesis, spp=spp, bins=bins, film_size=film, quick=quick,
                             progress=lambda n, d: prog.update(task, advance=n, description=f"study: {d}"))
         prog.update(task, completed=n_steps(bins))
     t = Table(title=f"Ledger ({summary['mode']} mode): ours / thesis, geometric mean over each table")

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.io.files import atomic_output, require_finite
+from mitsuba_ir.io.provenance import provenance
 
 
 class CameraExrError(ValueError):
@@ -33,6 +34,7 @@ def write_camera_exr(res, out: Path) -> list[Path]:
            **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in res.meta.items()
               if isinstance(v, (str, int, float, bool))}}
     hdr = {k: (str(v) if isinstance(v, bool) else v) for k, v in hdr.items()}
+    hdr.update({f"mitsubaIR.provenance.{k}": v for k, v in provenance().items()})
     written = []
     for path, chans in ((out, ch), (irradiance_path(out), {"irradiance_W_m-2": res.irradiance_w_m2})):
         data = {k: np.ascontiguousarray(v, np.float32) for k, v in chans.items()}

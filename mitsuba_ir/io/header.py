@@ -67,6 +67,12 @@ class RenderHeader:
     hotspot_film_px: tuple | None = field(default=None, metadata=_f("hotspotFilm_px"))
     body_film_px: tuple | None = field(default=None, metadata=_f("bodyFilm_px"))
     body_meaning: str | None = field(default=None, metadata=_f("bodyMeaning"))
+    sampler: str | None = field(default=None, metadata=_f("sampler"))
+    # provenance (mitsuba_ir.io.provenance): what made the file, when, where, with which command
+    software: str | None = field(default=None, metadata=_f("software"))
+    created_utc: str | None = field(default=None, metadata=_f("createdUtc"))
+    command: str | None = field(default=None, metadata=_f("command"))
+    host_cpu: str | None = field(default=None, metadata=_f("hostCpu"))
     version: int = field(default=VERSION, metadata=_f("headerVersion"))
 
     # ------------------------------------------------------------------ derived

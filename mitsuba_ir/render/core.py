@@ -381,6 +381,22 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
     return total, layers, alpha
 
 
+def _provenance_fields() -> dict:
+    """The render header's provenance fields (:func:`mitsuba_ir.io.provenance.provenance`), local paths cut."""
+    from mitsuba_ir.io.provenance import provenance
+
+    p = provenance()
+    return {"software": p["software"], "created_utc": p["created_utc"], "command": _portable(p["command"]),
+            "host_cpu": p["host_cpu"]}
+
+
+def _sampler_name() -> str:
+    """The passes' sampler, read at call time (the benchmark switches it)."""
+    from mitsuba_ir.kernel import sensors
+
+    return sensors.SAMPLER
+
+
 def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, progress):
     # size: the render's stages in order (load, coverage, passes, composite, header); each is its own function
     t_start = time.perf_counter()
@@ -439,7 +455,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
                "target layers are at-aperture (x tau_atm)",
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
-        body_meaning=named.get("body_meaning"))
+        body_meaning=named.get("body_meaning"), sampler=_sampler_name(), **_provenance_fields())
     img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, header.to_attrs())
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()

@@ -187,7 +187,17 @@ def _diag_paragraph(diag) -> str:
             "an input to the thesis' tables is not a reproduction of its assumptions.")
 
 
-def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None) -> Path:
+def _provenance_block(p: dict) -> str:
+    """A visible table of what made the report (version, command, time, host, settings); a smoke run says so."""
+    rows = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th><td style='text-align:left'>"
+                   f"{html.escape(str(v))}</td></tr>" for k, v in p.items())
+    warn = ("<p style='color:#a00'><b>A --quick smoke run</b> (reduced oversampling, spp and bins): its numbers "
+            "are not the study's.</p>" if str(p.get("quick", "")) == "True" else "")
+    return f"<section id='provenance'><h2>Provenance</h2>{warn}<table>{rows}</table></section>"
+
+
+def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, provenance: dict | None = None) -> Path:
+    # size: one block per section of the report, in its order
     from mitsuba_ir.analysis.study import TABLES, table_415, thesis_table
 
     res = results[main]
@@ -199,6 +209,7 @@ def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None) -
          f"<h1>The thesis' SNR study, reconciled (mode: {html.escape(main)})</h1>",
          "<p>Orth (2007), chapter IV: 264 configurations (rho_spec, rho_diff on a 0.1 grid, sum &le; 1; InSb "
          "3.4-4.2 um and HgCdTe 8.5-12 um; 0.125 and 1 ms). SNR is dimensionless; signals and noise in electrons.</p>",
+         _provenance_block(provenance or {}),
          "<section id='pixels'><h2>Named pixels</h2><table><tr><th>band</th><th>pixel</th><th>(row, col) 0-based</th><th>thesis (1-based)</th>"
          "<th>meaning</th></tr>"]
     for band, pix in res.pixels.items():

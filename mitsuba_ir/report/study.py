@@ -11,13 +11,17 @@ from mitsuba_ir.config.scenario import DEFAULT, Scenario
 
 
 def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
-              progress=None, figures: bool = True, report: bool = True) -> dict:
+              progress=None, figures: bool = True, report: bool = True, quick: bool = False) -> dict:
     # size: the study's options, passed through from the command line
     """Run the study and write its outputs into ``out_dir``; returns the summary dict (also ``summary.json``)."""
     from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.provenance import provenance
 
     run = evaluate_study(out_dir, thesis, sc, spp, bins, film_size, progress)
     out, files, summary = Path(out_dir), run.files, run.summary
+    summary["provenance"] = provenance(mode=summary["mode"], quick=quick, spp=run.study.spp, bins=run.study.bins,
+                                       film_size=run.study.film_size or "the scenes' (4 x the FPA)",
+                                       atmosphere="maritime23 (LOWTRAN7, shipped tables)")
     if figures or report:
         from mitsuba_ir.report import html as rep
 
@@ -25,7 +29,7 @@ def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, b
         files += list(figs.values())
         if report:
             files.append(rep.write_html(out / "report.html", run.study, run.results, run.main, run.ledger, figs,
-                                        run.diagnostic))
+                                        run.diagnostic, summary["provenance"]))
     summary["seconds"]["total"] = time.perf_counter() - run.t0
     summary["files"] = [str(Path(f).name) for f in files]
     write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))

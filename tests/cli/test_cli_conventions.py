@@ -78,6 +78,10 @@ def test_camera_writes_netcdf_with_format_nc(tmp_path):
     assert p.returncode == 0, p.stderr
     ds = xr.open_dataset(out)
     assert ds["snr"].dims == ("y", "x") and ds["signal_e"].attrs["units"] == "electron" and ds["snr"].shape == (256, 256)
+    # CF global attributes and provenance: what made it, with which command
+    assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["source"].startswith("mitsuba-ir ")
+    assert "mitsuba-ir camera " in ds.attrs["history"] and "--format nc" in ds.attrs["history"]
+    assert ds.attrs["detector"] == "insb" and ds.attrs["provenance_host_cpu"]
     p = _run("camera", src, "-o", tmp_path / "c.exr", "--format", "nc")
     assert p.returncode == 2 and "must end in .nc" in p.stderr
 
@@ -115,7 +119,10 @@ def test_camera_writes_its_table_as_csv_and_json(tmp_path):
     out = tmp_path / "c_0.125ms.exr"  # a dot in the stem must survive
     p = _run("camera", src, "-o", out, "--integration-time", "1.25e-4")
     assert p.returncode == 0, p.stderr
-    rows = json.loads((tmp_path / "c_0.125ms_pixels.json").read_text())
+    side = json.loads((tmp_path / "c_0.125ms_pixels.json").read_text())
+    rows, prov = side["rows"], side["provenance"]
+    assert prov["software"].startswith("mitsuba-ir ") and prov["command"].startswith("mitsuba-ir camera ")
+    assert "1.25e-4" in prov["command"] and prov["created_utc"].endswith("+00:00")
     with open(tmp_path / "c_0.125ms_pixels.csv") as f:
         crow = list(csv.DictReader(f))
     assert [r["pixel"] for r in rows] == ["hot spot", "body", "background"] == [r["pixel"] for r in crow]

@@ -248,7 +248,12 @@ def test_study_writes_csv_tables_ledger(study_dir):
     # reported in the report, and it moves the eps = 0 hot-spot cells towards the thesis' values
     d = summary["path_radiance_diagnostic"]
     assert d["mwir"]["path_scale"] > 1 and d["lwir"]["path_scale"] > 1
-    assert "Path radiance (attribution, not a switch)" in (out / "report.html").read_text()
+    page = (out / "report.html").read_text()
+    assert "Path radiance (attribution, not a switch)" in page
+    # provenance: in summary.json and as a visible block of the report (spp and bins of this run)
+    prov = summary["provenance"]
+    assert prov["software"].startswith("mitsuba-ir ") and prov["spp"] == "4" and prov["bins"] == "2"
+    assert "<section id='provenance'>" in page and f"<td style='text-align:left'>{prov['created_utc']}</td>" in page
     import csv as _csv
 
     th_rows = [r for r in _csv.DictReader(open(out / "tables_+table_cutoffs.csv")) if r["table"] == "4.3"

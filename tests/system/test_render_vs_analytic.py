@@ -403,6 +403,9 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(small_mwir_r
         assert (got == want) if isinstance(want, str) or want is None else got == pytest.approx(want, rel=1e-6), f.name
     assert hdr.version == 1 and hdr.band == "mwir"
     assert hdr.hotspot_film_px is not None and hdr.crop[2] > 0 and hdr.bins == 2
+    # provenance: the software, when, where and the sampler; the command line without local paths
+    assert hdr.software.startswith("mitsuba-ir ") and hdr.created_utc.endswith("+00:00") and hdr.sampler == "multijitter"
+    assert hdr.host_cpu and hdr.command and "/tmp/" not in hdr.command and "/work/" not in hdr.command
     meta = mi.Bitmap(str(out)).metadata()
     assert meta["mitsubaIR.tauAtm.1"] == pytest.approx(img.attrs["mitsubaIR.tauAtm"][1], rel=1e-6)
 
