@@ -62,7 +62,8 @@ def test_wheel_ships_plugins_inside_package(tmp_path):
                if p.is_file() and "__pycache__" not in p.parts}
     assert {"mitsuba_ir/scene/shipped/detec_mwir.xml", "mitsuba_ir/analysis/data/thesis_tables.json",
             "mitsuba_ir/physics/data/atmosphere/obs_to_target_ihaze4_vis23.csv",
-            "mitsuba_ir/physics/data/atmosphere/ATMOSPHERE_README.md"} <= set(names)
+            "mitsuba_ir/physics/data/atmosphere/ATMOSPHERE_README.md", "mitsuba_ir/examples/chain.py",
+            "mitsuba_ir/examples/user_mesh.py", "mitsuba_ir/examples/sweep_range_temperature.yaml"} <= set(names)
     assert shipped <= set(names)  # every shipped scene file and its data
     # packaging metadata: SPDX licence expression (PEP 639), the licence file, classifiers
     z = zipfile.ZipFile(whl)

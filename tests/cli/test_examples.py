@@ -1,0 +1,67 @@
+"""The shipped examples: copied out by `mitsuba-ir examples --copy-to`, each run as a user would run it."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXE = Path(sys.executable).with_name("mitsuba-ir")
+
+
+@pytest.fixture(scope="module")
+def copied(tmp_path_factory):
+    d = tmp_path_factory.mktemp("examples")
+    p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert {"chain.py", "user_mesh.py", "sweep_range_temperature.yaml"} <= {f.name for f in d.iterdir()}
+    p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
+    assert "kept 3 existing" in p.stdout  # nothing is overwritten
+    return d
+
+
+def _py(script: Path, out: str):
+    return subprocess.run([sys.executable, script.name, out], cwd=script.parent, capture_output=True, text=True,
+                          timeout=600)
+
+
+@pytest.mark.slow
+def test_chain_example_runs_and_its_hot_spot_outshines_the_sky(copied):
+    import xarray as xr
+
+    p = _py(copied / "chain.py", "out_chain")
+    assert p.returncode == 0, p.stderr
+    out = copied / "out_chain"
+    assert (out / "chain.png").stat().st_size > 10_000 and (out / "mwir.exr").is_file()
+    snr = {ln.split()[0] + ("" if ln.split()[0] != "hot" else " spot"): float(ln.rsplit("SNR ", 1)[1])
+           for ln in p.stdout.splitlines() if "SNR" in ln}
+    assert snr["hot spot"] > snr["body"] > snr["background"] > 0
+    with xr.open_dataset(out / "camera.nc") as ds:
+        assert ds.attrs["Conventions"] == "CF-1.10" and np.isfinite(ds["snr"].values).all()
+
+
+@pytest.mark.slow
+def test_user_mesh_example_renders_its_own_mesh_and_temperature_map(copied):
+    p = _py(copied / "user_mesh.py", "out_mesh")
+    assert p.returncode == 0, p.stderr
+    out = copied / "out_mesh"
+    for f in ("body.ply", "skin_k.npy", "scene.xml", "body.exr"):
+        assert (out / f).is_file(), f
+    assert "temperature_map" in (out / "scene.xml").read_text()
+    line = next(ln for ln in p.stdout.splitlines() if ln.startswith("brightest"))
+    peak, bg = float(line.split("SNR ")[1].split(";")[0]), float(line.rsplit("SNR ", 1)[1])
+    assert peak > 5 * bg  # the 700 K band stands out of the sky
+
+
+@pytest.mark.slow
+def test_sweep_example_runs_and_hotter_means_a_higher_snr(copied):
+    import xarray as xr
+
+    out = copied / "out" / "sweep.nc"  # the command makes the folder
+    p = subprocess.run([str(EXE), "sweep", "sweep_range_temperature.yaml", "-o", str(out), "--workers", "1"],
+                       cwd=copied, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    with xr.open_dataset(out) as ds:
+        snr = ds["snr"].sel(pixel="hot spot")
+        assert np.isfinite(snr.values).all()
+        assert (snr.sel(peak_temperature_k=1100.0) > snr.sel(peak_temperature_k=500.0)).all()
