@@ -19,7 +19,7 @@ each integration time and records the named pixels (hot spot, body, background; 
 
 * Deterministic: a task's seed is a hash of its parameters and of the spec's seed, and Mitsuba's LLVM renders
   are bitwise reproducible, so a distributed sweep equals the serial one bit for bit.
-* Resumable: each finished task is cached as ``<out>.cache/<key>.json`` (atomic write) and never recomputed;
+* Resumable: each finished task is cached as ``sweep_cache/<key>.json`` beside the output, shared by the sweeps there (atomic write) and never recomputed;
   an interrupted sweep resumes where it stopped. A task that fails records its error string in the Dataset
   (variable ``error``) and the sweep goes on.
 * Limitation: the atmosphere tables are the thesis' geometry (15.8 km at 61.6 deg); a swept range or elevation
@@ -301,17 +301,25 @@ def write_dataset(ds, out: Path) -> Path:
     return out
 
 
+def cache_dir(out: Path) -> Path:
+    """The task cache of a sweep writing ``out``: ``sweep_cache/`` in its folder, shared by every sweep there (a task's
+    file is named by its key, :func:`task_key`, which covers everything that changes its result)."""
+    return Path(out).parent / "sweep_cache"
+
+
 def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None = None, progress=None,
-              client=None):
+              client=None, dashboard=None):
     """Run (or resume) a sweep and write ``out``; returns the Dataset.
 
     ``client``: an existing dask.distributed Client; else ``scheduler`` (address of a running scheduler) or a
-    LocalCluster with ``workers`` processes (default: one per two cores, >= 1). ``progress(done, total, text)``."""
+    LocalCluster with ``workers`` processes (default: one per two cores, >= 1). ``progress(done, total, text)``;
+    ``dashboard(link)``: called with the Dask dashboard's address once the cluster runs.  Finished tasks are
+    taken from :func:`cache_dir` (shared across outputs: the same task under another output name is not redone)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     spec = load_spec(spec)
     out = Path(out)
-    cache = out.with_name(out.name + ".cache")
+    cache = cache_dir(out)
     cache.mkdir(parents=True, exist_ok=True)
     todo = tasks(spec)
     results, pending = [], []
@@ -329,6 +337,8 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
                 n = workers or max(1, (os.cpu_count() or 2) // 2)
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
                 client = own = Client(cluster)
+        if dashboard is not None and getattr(client, "dashboard_link", None):
+            dashboard(client.dashboard_link)
         nworkers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
         threads = max(1, (os.cpu_count() or 2) // nworkers) if not scheduler else None
         try:
@@ -350,16 +360,21 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     return ds
 
 
-def summary_figures(ds, out_dir: Path) -> list[Path]:
-    """One PNG per swept dimension: hot-spot SNR against it (other swept dimensions at their first value), per
-    band and integration time."""
+def summary_figures(ds, out: Path, spec_name: str = "sweep") -> list[Path]:
+    """One PNG per swept dimension, ``OUT_<dimension>.png`` beside the result ``out``: hot-spot SNR against it per band
+    and integration time, the other swept dimensions held at their first value (the title says which, with the
+    spec's name)."""
     from mitsuba_ir.io.figures import save_png, subplots
 
+    out = Path(out)
     names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
     paths = []
     for n in names:
         fig, ax = subplots(figsize=(6, 4))
-        sel = ds["snr"].sel(pixel="hot spot").isel({m: 0 for m in names if m != n})
+        held = {m: 0 for m in names if m != n}
+        sel = ds["snr"].sel(pixel="hot spot").isel(held)
+        held_txt = ", ".join(f"{m} = {float(ds[m].values[0]):g} {ds[m].attrs.get('units', '')}".strip() for m in held)
+        ax.set_title(f"{spec_name}" + (f" (held: {held_txt})" if held_txt else ""), fontsize=8)
         for b in ds["band"].values:
             for t in ds["integration_time"].values:
                 ax.plot(ds[n].values, sel.sel(band=b, integration_time=t).values, "o-", label=f"{b}, {t * 1e3:g} ms")
@@ -369,6 +384,6 @@ def summary_figures(ds, out_dir: Path) -> list[Path]:
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
-        p = Path(out_dir) / f"sweep_{n}.png"
+        p = out.with_name(f"{out.stem}_{n}.png")
         paths.append(save_png(fig, p, dpi=90))
     return paths

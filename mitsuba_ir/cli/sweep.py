@@ -6,10 +6,12 @@ from pathlib import Path
 import typer
 
 from mitsuba_ir.cli.app import (
+    STATE,
     CliError,
     app,
     cleans_up,
     console,
+    err_console,
     log,
     progress_bar,
 )
@@ -17,9 +19,16 @@ from mitsuba_ir.cli.app import (
 
 def _sweep_cleanup(kw):
     out = Path(kw["out"])
-    cache = out.name + ".cache"
-    # finished tasks' cache files stay (the sweep resumes from them); an interrupted task's .work folder goes
-    return out.parent, out.name, lambda p: p.parent.name == cache and p.suffix == ".json"
+    # what the sweep made goes (the output and its figures, named after the output's stem; an interrupted task's
+    # .work folder in sweep_cache/), except the finished tasks' cache files (sweeps resume from them); anything
+    # else that appeared in the folder meanwhile is not the sweep's and stays
+
+    def keep(p: Path) -> bool:
+        top = p.relative_to(out.parent).parts[0]
+        finished = top == "sweep_cache" and p.suffix == ".json"
+        return finished or not (top.startswith(out.stem) or top == "sweep_cache")
+
+    return out.parent, None, keep
 
 
 @app.command()
@@ -28,10 +37,11 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
           scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
           workers: int | None = typer.Option(None, help="LocalCluster worker processes (default: cores / 2)")) -> None:
-    """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (OUT.cache/)."""
+    """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (sweep_cache/ beside
+    OUT, shared by the sweeps in that folder)."""
     from rich.progress import TimeRemainingColumn
 
-    from mitsuba_ir.analysis.sweep import SweepError, load_spec, run_sweep, summary_figures, tasks
+    from mitsuba_ir.analysis.sweep import SweepError, cache_dir, load_spec, run_sweep, summary_figures, tasks
     from mitsuba_ir.io.files import check_writable
 
     if out.suffix not in (".nc", ".zarr"):
@@ -49,10 +59,11 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("sweep", total=len(tasks(sp)))
         ds = run_sweep(sp, out, scheduler=scheduler, workers=workers,
-                       progress=lambda d, n, t: prog.update(task, completed=d, description=f"sweep: {t}"))
-    figs = summary_figures(ds, out.parent)
+                       progress=lambda d, n, t: prog.update(task, completed=d, description=f"sweep: {t}"),
+                       dashboard=lambda link: None if STATE["quiet"] else err_console.print(f"Dask dashboard: {link}"))
+    figs = summary_figures(ds, out, spec.stem)
     n_err = int((ds["error"] != "").sum())
-    console.print(f"wrote {out} ({len(tasks(sp))} tasks, {n_err} failed; cache {out.name}.cache/) and "
+    console.print(f"wrote {out} ({len(tasks(sp))} tasks, {n_err} failed; cache {cache_dir(out)}/) and "
                   f"{', '.join(str(f) for f in figs)}")
     if n_err:
         for e in sorted(set(ds["error"].values.ravel()) - {""}):

@@ -53,7 +53,7 @@ def test_distributed_equals_serial_bit_for_bit_and_opens_in_plain_xarray(serial,
     ds = xr.open_dataset(out)  # plain xarray, default engine choice
     _same(ds, ref)
     # the same Dataset as zarr (from the cache: nothing is recomputed)
-    zs = S.write_dataset(S.to_dataset(spec, [json.loads(f.read_text()) for f in (tmp_path / "s.nc.cache").glob("*.json")]),
+    zs = S.write_dataset(S.to_dataset(spec, [json.loads(f.read_text()) for f in (tmp_path / "sweep_cache").glob("*.json")]),
                          tmp_path / "s.zarr")
     _same(xr.open_zarr(zs), ref)
     assert ds["target_distance_m"].attrs["units"] == "m" and ds["integration_time"].attrs["units"] == "s"
@@ -77,7 +77,7 @@ def test_external_scheduler(serial, cluster, tmp_path):
 def test_interrupted_sweep_resumes_without_redoing_tasks(serial, tmp_path):
     spec, ref = serial
     out = tmp_path / "r.nc"
-    cache = tmp_path / "r.nc.cache"
+    cache = S.cache_dir(tmp_path / "r.nc")
     # "interrupted" after the first task: only its cache file exists
     first = S.tasks(spec)[0]
     S.run_task(first, spec, str(cache))
@@ -135,7 +135,13 @@ def test_cli_sweep(serial, tmp_path):
                        timeout=600)
     assert p.returncode == 0, p.stderr
     _same(xr.open_dataset(out), ref)
-    assert (out.parent / "sweep_target_distance_m.png").stat().st_size > 1000
+    assert (out.parent / "c_target_distance_m.png").stat().st_size > 1000  # named after the output
+    # the same tasks under another output name come from the shared cache: nothing is recomputed
+    p2 = subprocess.run([str(EXE), "sweep", str(f), "-o", str(out.parent / "d.nc"), "--workers", "1"],
+                        capture_output=True, text=True, timeout=600)
+    assert p2.returncode == 0 and "Dask dashboard" not in p2.stderr, p2.stderr  # no cluster was needed
+    _same(xr.open_dataset(out.parent / "d.nc"), ref)
+    assert "Dask dashboard: http" in p.stderr  # the first run printed the dashboard's address
     bad = tmp_path / "bad.yaml"
     bad.write_text(json.dumps({"grid": {"nosuch": [1]}}))
     p = subprocess.run([str(EXE), "sweep", str(bad), "-o", str(tmp_path / "b.nc")], capture_output=True, text=True,

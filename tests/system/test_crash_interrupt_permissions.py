@@ -176,7 +176,8 @@ _COMMANDS = {
                               "-o", str(d / "r")],
     "demo": lambda d, i: ["demo", "--quick", "--out-dir", str(d)],
     "bench": lambda d, i: ["bench", "--quick", "-o", str(d)],
-    "sweep": lambda d, i: ["sweep", str(ROOT / "examples" / "sweep_range_temperature.yaml"), "-o", str(d / "s.nc")],
+    "sweep": lambda d, i: ["sweep", str(ROOT / "mitsuba_ir" / "examples" / "sweep_range_temperature.yaml"), "-o",
+                           str(d / "s.nc")],
 }
 
 
@@ -192,7 +193,7 @@ def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, de
     rc, err = _sigint_after(_COMMANDS[command](d, i), delay_s, tmp_path)
     assert rc == 130, err
     assert err.replace("\r", "\n").strip().splitlines()[-1] == "mitsuba-ir: interrupted"
-    left = [p for p in d.rglob("*") if p.is_file() and not (p.parent.name.endswith(".cache") and p.suffix == ".json")]
+    left = [p for p in d.rglob("*") if p.is_file() and not (p.parent.name == "sweep_cache" and p.suffix == ".json")]
     assert left == [], left
 
 
