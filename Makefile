@@ -5,7 +5,7 @@ VENV  ?= .venv
 PY    := $(VENV)/bin/python
 STAMP := $(VENV)/.mitsuba-ir-installed
 
-.PHONY: demo test test-fast mutation setup clean
+.PHONY: demo test test-fast docs mutation setup clean
 
 setup: $(STAMP)
 
@@ -27,6 +27,10 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(PY) -m pytest -q tests/unit tests/plugins -m "not slow" --budget-s 90
 
+# the documentation site into site/ (mkdocs.yml; warnings are errors); open site/index.html
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 # mutation testing of the camera noise, MTF and radiometry modules (minutes; not part of `make test`)
 mutation: $(STAMP)
 	$(PY) -m pip install -q "mutmut>=3.3,<4"
@@ -35,4 +39,4 @@ mutation: $(STAMP)
 	$(VENV)/bin/mutmut results
 
 clean:
-	rm -rf "$(VENV)" build *.egg-info .pytest_cache .hypothesis mutants
+	rm -rf "$(VENV)" build *.egg-info .pytest_cache .hypothesis mutants site

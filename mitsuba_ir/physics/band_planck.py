@@ -18,7 +18,7 @@ T_TABLE_K = (20.0, 6000.0)
 
 
 class BandPlanck:
-    """Bin means of the Planck radiance over K equal bins of [lo_m, hi_m] [m] (the render's responses w_k), with the
+    """Bin means of the Planck radiance over K equal bins of lo_m..hi_m [m] (the render's responses w_k), with the
     transmission ``tau`` (a function of wavelength [m]) inside when given: (tau B)_k(T) = int w_k tau B dlambda /
     int w_k dlambda [W/(m^2 sr nm)] -- what the render's film channel k integrates -- and d/dT.  ``t_range_k``: the
     table's temperature range [K]; ``n_table`` nodes in 1/T."""

@@ -1,4 +1,4 @@
-"""Spectral bins of a band: K equal bins over [lo, hi] [m] with trapezoid-edged responses that form a partition of
+"""Spectral bins of a band: K equal bins over lo..hi [m] with trapezoid-edged responses that form a partition of
 unity (sum_k w_k = 1), M sub-intervals per bin (see :mod:`mitsuba_ir.render.core`)."""
 from __future__ import annotations
 

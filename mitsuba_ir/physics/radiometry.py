@@ -344,7 +344,7 @@ def _solve_scalar(fun, target, lo=_T_BRACKET[0], hi=_T_BRACKET[1]):
 
 def apparent_temperature(band_radiance_value, lo_m, hi_m, photon: bool = False):
     """Apparent (band) temperature [K] (eq. 2.22): the blackbody temperature whose
-    in-band radiance over [lo_m, hi_m] [m] equals ``band_radiance_value``
+    in-band radiance over lo_m..hi_m [m] equals ``band_radiance_value``
     [W/(m^2 sr)] (photons/(s m^2 sr) with ``photon=True``).  Root-found."""
     vals = np.asarray(band_radiance_value, dtype=np.float64)
     flat = vals.ravel()
@@ -359,7 +359,7 @@ def apparent_temperature(band_radiance_value, lo_m, hi_m, photon: bool = False):
 
 def true_temperature_from_apparent(apparent_temperature_k, lo_m, hi_m, emissivity):
     """True temperature [K] of a graybody of ``emissivity`` with apparent
-    temperature ``apparent_temperature_k`` [K] over [lo_m, hi_m] [m] (eq. 2.22):
+    temperature ``apparent_temperature_k`` [K] over lo_m..hi_m [m] (eq. 2.22):
     solves eps * L_band(T) = L_band(T_A)."""
     eps = float(emissivity)
     if not 0 < eps <= 1:
