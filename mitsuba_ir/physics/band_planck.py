@@ -15,6 +15,7 @@ from mitsuba_ir.physics.radiometry import planck
 
 #: temperature range [K] of the default table
 T_TABLE_K = (20.0, 6000.0)
+_BLOCK = 256  # table nodes per block of the build
 
 
 class BandPlanck:
@@ -41,7 +42,11 @@ class BandPlanck:
     def _build(self, fine, q, n_table, t_range_k):
         self.t_range_k = (float(t_range_k[0]), float(t_range_k[1]))
         self.u = np.linspace(1.0 / self.t_range_k[1], 1.0 / self.t_range_k[0], int(n_table))  # 1/T [1/K]
-        tb = q @ planck(fine[:, None], 1.0 / self.u[None, :]) * 1e-9  # (K, n) per nm
+        # (K, n) per nm, in blocks of nodes: the full (n_fine, n) Planck grid of a 16-bin band on 20000 nodes was
+        # 0.66 GB an array and its temporaries 4.6 GB of peak memory
+        tb = np.empty((len(q), len(self.u)))
+        for j in range(0, len(self.u), _BLOCK):
+            tb[:, j:j + _BLOCK] = q @ planck(fine[:, None], 1.0 / self.u[None, j:j + _BLOCK]) * 1e-9
         self.lnb = np.log(np.maximum(tb, 1e-300))
         self.k = len(q)
         self._q, self._fine = q, fine

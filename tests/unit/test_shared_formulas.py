@@ -80,3 +80,23 @@ def test_every_band_has_a_detector_that_sees_it():
     for band, det in BAND_DETECTOR.items():
         assert detector(det).cutoff_m() > BANDS[band].hi_m
         assert DETECTOR_BAND[det] == band
+
+
+@pytest.mark.slow
+def test_band_planck_table_builds_in_bounded_memory():
+    """The default table of a 16-bin band (4097 quadrature nodes x 20000 temperature nodes) builds within 400 MB of
+    peak memory in a fresh process (built in one piece it took 4.7 GB, the retrieval's peak at any film size), and
+    blockwise it equals the direct quadrature at its nodes."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np\nfrom mitsuba_ir.physics.band_planck import BandPlanck\n"
+            "hwm = lambda: int(next(l for l in open('/proc/self/status') if l.startswith('VmHWM')).split()[1])\n"
+            "h0 = hwm(); bp = BandPlanck(3.4e-6, 4.2e-6, 16); h1 = hwm()\n"
+            "T = 1.0 / bp.u[[0, 255, 256, 19999]]\n"
+            "print((h1 - h0) / 1024, float(np.max(np.abs(bp(T) / bp.direct(T) - 1))))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    mb, rel = map(float, p.stdout.split())
+    assert mb < 400, f"the table build took {mb:.0f} MB"
+    assert rel < 1e-11  # the nodes either side of a block boundary (255 | 256) as exact as the others
