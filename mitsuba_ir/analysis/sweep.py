@@ -60,7 +60,9 @@ def _scenario_fields() -> dict:
 def load_spec(spec) -> dict:
     """Validate a spec (path to YAML, or dict) and return it normalised (lists of floats, defaults filled)."""
     if isinstance(spec, (str, Path)):
-        import yaml
+        from mitsuba_ir.io.optional import require
+
+        yaml = require("yaml", "a sweep spec in YAML")
 
         p = Path(spec)
         if not p.is_file():
@@ -220,7 +222,9 @@ def _units(name: str) -> str:
 def to_dataset(spec: dict, results: list[dict]):
     """xarray Dataset: dims (grid..., band, integration_time, pixel); SNR, signal, the noise terms, a saturation
     flag, and per task the error string ('' when it succeeded) and run time."""
-    import xarray as xr
+    from mitsuba_ir.io.optional import require
+
+    xr = require("xarray", "a sweep's Dataset")
 
     names = list(spec["grid"])
     shape = tuple(len(spec["grid"][n]) for n in names)
@@ -315,7 +319,10 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     LocalCluster with ``workers`` processes (default: one per two cores, >= 1). ``progress(done, total, text)``;
     ``dashboard(link)``: called with the Dask dashboard's address once the cluster runs.  Finished tasks are
     taken from :func:`cache_dir` (shared across outputs: the same task under another output name is not redone)."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from mitsuba_ir.io.optional import require
+
+    dd = require("dask.distributed", "mitsuba-ir sweep")
+    Client, LocalCluster, as_completed = dd.Client, dd.LocalCluster, dd.as_completed
 
     spec = load_spec(spec)
     out = Path(out)

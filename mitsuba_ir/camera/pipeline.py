@@ -93,7 +93,9 @@ class CameraResult:
     def to_xarray(self):
         """This result as an xarray Dataset on the FPA grid (y, x): signal [electron], photon flux
         [photon s-1], the noise terms [electron], SNR, the noisy frame, the saturation flag; ``meta`` as attributes."""
-        import xarray as xr
+        from mitsuba_ir.io.optional import require
+
+        xr = require("xarray", "a camera result as an xarray Dataset")
 
         data = {"signal_e": (("y", "x"), self.signal_e, {"units": "electron", "long_name": "photo-electrons"}),
                 "photon_flux": (("y", "x"), self.photon_flux, {"units": "photon s-1", "long_name": "in-band photon flux"}),

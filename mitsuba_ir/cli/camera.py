@@ -37,6 +37,11 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
         raise CliError(f"--format must be exr or nc, got {fmt!r}")
     if out.suffix.lower() != f".{fmt}":
         raise CliError(f"output must end in .{fmt} for --format {fmt}, got {out}")
+    if fmt == "nc":  # before any work: the analysis extra's netCDF writer
+        from mitsuba_ir.io.optional import require
+
+        require("xarray", "camera --format nc")
+        require("h5netcdf", "camera --format nc")
     outputs = [out, irradiance_path(out), out.with_suffix(".png")] if fmt == "exr" else [out, out.with_suffix(".png")]
     outputs += [pixels_base(out).with_name(pixels_base(out).name + ext) for ext in (".csv", ".json")]
     refuse_overlap(outputs, [exr])  # never overwrite the render (or any input) with an output

@@ -46,6 +46,10 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
 
     if out.suffix not in (".nc", ".zarr"):
         raise CliError(f"output must end in .nc or .zarr, got {out}")
+    from mitsuba_ir.io.optional import require
+
+    for mod in ("yaml", "dask.distributed", "xarray", "h5netcdf" if out.suffix == ".nc" else "zarr"):
+        require(mod, "mitsuba-ir sweep")  # before any work: the analysis extra
     if workers is not None and workers < 1:
         raise CliError(f"--workers must be >= 1, got {workers}")
     if scheduler and workers:

@@ -1,6 +1,7 @@
 """The whole chain in Python: render the shipped MWIR scene, run the camera, read the named pixels, save a figure.
 
-Run:  python chain.py [OUT_DIR]        (~15 s on 2 cores; writes OUT_DIR/mwir.exr, camera.nc, chain.png)
+Run:  python chain.py [OUT_DIR]        (~15 s on 2 cores; writes OUT_DIR/mwir.exr, chain.png and, with the
+      analysis extra, camera.nc)
 
 Units: SI everywhere in Python (m, K, s); the spectral EXR holds radiance per nm, W/(m^2 sr nm).
 """
@@ -13,6 +14,7 @@ from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR
 from mitsuba_ir.io.figures import save_png, subplots
+from mitsuba_ir.io.optional import MissingExtraError
 from mitsuba_ir.render import render_scene
 from mitsuba_ir.scene.shipped import resolve
 
@@ -26,7 +28,10 @@ def main(out: Path) -> None:
     print(f"rendered {hdr.band}: {hdr.bins} bins, {res.image.radiance.shape[-1]}^2 px, passes {hdr.passes}")
     # 2. camera: the band's detector (InSb), 1 ms; the seven noise terms and the SNR per FPA pixel
     cam = run_camera(res.image, BAND_DETECTOR[hdr.band], 1e-3, seed=1)
-    cam.to_xarray().to_netcdf(out / "camera.nc", engine="h5netcdf")  # CF attributes, units per variable
+    try:  # netCDF with CF attributes and units per variable: the analysis extra
+        cam.to_xarray().to_netcdf(out / "camera.nc", engine="h5netcdf")
+    except MissingExtraError as exc:
+        print(f"(no camera.nc: {exc})")
     # 3. the named pixels (0-based (row, col)): hot spot, body, background
     for name, p in named_pixels(res.image).items():
         print(f"{name:>10} {p.rc}: signal {cam.signal_e[p.rc]:.4g} e-, noise {cam.noise['total'][p.rc]:.4g} e-, "

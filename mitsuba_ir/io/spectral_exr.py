@@ -108,7 +108,9 @@ class SpectralImage:
     def to_xarray(self):
         """xarray Dataset: each layer as ``radiance`` / ``radiance_<layer>`` (wavelength, y, x) in W/(m^2 sr nm),
         single channels (y, x); coordinate ``wavelength`` in m; the header as attributes (numbers, strings)."""
-        import xarray as xr
+        from mitsuba_ir.io.optional import require
+
+        xr = require("xarray", "a spectral image as an xarray Dataset")
 
         K, H, W = self.radiance.shape
         data = {}
