@@ -20,6 +20,11 @@ def _first_line(p: Path) -> str:
     text = p.read_text()
     if p.suffix == ".py":
         return text.split('"""', 2)[1].strip().splitlines()[0] if text.startswith('"""') else ""
+    if p.suffix == ".ipynb":  # the first markdown cell's title
+        import json
+
+        cells = [c for c in json.loads(text)["cells"] if c["cell_type"] == "markdown"]
+        return "".join(cells[0]["source"]).splitlines()[0].lstrip("# ").strip() if cells else ""
     return next((ln.lstrip("# ").strip() for ln in text.splitlines() if ln.startswith("#")), "")
 
 
@@ -35,7 +40,8 @@ def examples(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy t
     for col in ("file", "what", "run"):
         t.add_column(col)
     for p in files:
-        run = f"python {p.name} [OUT_DIR]" if p.suffix == ".py" else f"mitsuba-ir sweep {p.name} -o out/{p.stem}.nc"
+        run = {".py": f"python {p.name} [OUT_DIR]", ".ipynb": f"jupyter lab {p.name}"}.get(
+            p.suffix, f"mitsuba-ir sweep {p.name} -o out/{p.stem}.nc")
         t.add_row(p.name, _first_line(p), run)
     console.print(t)
     if copy_to is not None:

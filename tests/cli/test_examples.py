@@ -14,9 +14,10 @@ def copied(tmp_path_factory):
     d = tmp_path_factory.mktemp("examples")
     p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert {"chain.py", "user_mesh.py", "sweep_range_temperature.yaml"} <= {f.name for f in d.iterdir()}
+    assert {"chain.py", "user_mesh.py", "sweep_range_temperature.yaml", "mitsuba_ir_chain.ipynb"} <= \
+        {f.name for f in d.iterdir()}
     p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
-    assert "kept 3 existing" in p.stdout  # nothing is overwritten
+    assert "kept 4 existing" in p.stdout  # nothing is overwritten
     return d
 
 
@@ -65,3 +66,16 @@ def test_sweep_example_runs_and_hotter_means_a_higher_snr(copied):
         snr = ds["snr"].sel(pixel="hot spot")
         assert np.isfinite(snr.values).all()
         assert (snr.sel(peak_temperature_k=1100.0) > snr.sel(peak_temperature_k=500.0)).all()
+
+
+@pytest.mark.slow
+def test_notebook_example_executes(copied):
+    """The notebook runs top to bottom in a fresh kernel (nbclient), its assertion cell included."""
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    nb = nbformat.read(copied / "mitsuba_ir_chain.ipynb", as_version=4)
+    nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(copied)}}).execute()
+    outs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outs if o.get("output_type") == "error"]
+    assert any("image/png" in o.get("data", {}) for o in outs)  # the figure
