@@ -72,7 +72,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
                                      "warnings and errors still go to stderr, results to stdout"),
           verbose: bool = typer.Option(False, "--verbose", "-v", help="log each stage (= --log-level info)"),
           log_level: str = typer.Option("warning", help="debug, info, warning or error (stderr)"),
-          threads: int | None = typer.Option(None, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
+          threads: int | None = typer.Option(None, min=1, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
     """mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.
 
     Results (tables, "wrote ...") go to stdout; progress, log records, warnings and errors to stderr."""
@@ -81,8 +81,6 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     STATE["quiet"] = quiet
     setup_logging("info" if verbose and log_level == "warning" else log_level.lower())
     if threads is not None:
-        if threads < 1:
-            raise CliError(f"--threads must be >= 1, got {threads}")
         from mitsuba_ir.kernel.runtime import set_threads
 
         set_threads(threads)

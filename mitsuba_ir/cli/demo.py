@@ -37,8 +37,8 @@ def radiometry_summary(scenario=None) -> list[dict]:
 @app.command()
 @cleans_up(lambda kw: (kw["out_dir"], None, None))
 def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
-         spp: int | None = typer.Option(None, help="samples per pixel (default: the scenes')"),
-         bins: int = typer.Option(16, help="wavelength bins per band"),
+         spp: int | None = typer.Option(None, min=1, help="samples per pixel (default: the scenes')"),
+         bins: int = typer.Option(16, min=1, help="wavelength bins per band"),
          quick: bool = typer.Option(False, help="smoke run: oversampling 2, 4 spp, 4 bins"),
          overwrite: bool = typer.Option(False, help="replace the files of an earlier demo in OUT_DIR")) -> None:
     # size: the demo is a script: scenario table, band radiances, two renders, the camera for each band and time

@@ -45,8 +45,6 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
     check_defines(scene, defines)
     check_writable(out)  # before any rendering
     refuse_overlap([out], [scene] + ([mesh] if mesh is not None else []))
-    if bins < 1:
-        raise CliError(f"--bins must be >= 1, got {bins}")
     info = scene_info(scene, defines)  # validates the defaults before any work
     log.info("render %s: band %s, %d bins, %s spp, film %d^2 -> %s", scene, info.band, bins, spp or info.spp,
              info.film_size, out)
@@ -70,8 +68,8 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
            out: Path = typer.Option(..., "-o", "--output", help="output spectral EXR"),
            define: list[str] | None = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
            variant: str | None = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, else llvm_ad_spectral)"),
-           spp: int | None = typer.Option(None, help="samples per pixel per pass (default: the scene's spp)"),
-           bins: int = typer.Option(16, help="wavelength bins over the band"),
+           spp: int | None = typer.Option(None, min=1, help="samples per pixel per pass (default: the scene's spp)"),
+           bins: int = typer.Option(16, min=1, help="wavelength bins over the band"),
            mesh: Path | None = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
            allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),

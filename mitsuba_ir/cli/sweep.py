@@ -36,7 +36,7 @@ def _sweep_cleanup(kw):
 def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
           scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
-          workers: int | None = typer.Option(None, help="LocalCluster worker processes (default: cores / 2)")) -> None:
+          workers: int | None = typer.Option(None, min=1, help="LocalCluster worker processes (default: cores / 2)")) -> None:
     """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (sweep_cache/ beside
     OUT, shared by the sweeps in that folder)."""
     from rich.progress import TimeRemainingColumn
@@ -50,8 +50,6 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
 
     for mod in ("yaml", "dask.distributed", "xarray", "h5netcdf" if out.suffix == ".nc" else "zarr"):
         require(mod, "mitsuba-ir sweep")  # before any work: the analysis extra
-    if workers is not None and workers < 1:
-        raise CliError(f"--workers must be >= 1, got {workers}")
     if scheduler and workers:
         raise CliError("give --scheduler or --workers, not both")
     try:

@@ -103,10 +103,16 @@ def test_quiet_verbose_threads_and_log_level(tmp_path):
     assert p.returncode == 0 and p.stderr == "" and p.stdout.startswith("wrote"), p.stderr
     p = _run("-v", *base[:2], "-o", tmp_path / "v.exr", *base[4:])
     assert p.returncode == 0 and "mitsuba-ir: info: render" in p.stderr and "band mwir, 1 bins" in p.stderr, p.stderr
-    for args, msg in ((["--threads", "0"], "--threads must be >= 1"), (["--log-level", "loud"], "--log-level must be"),
+    for args, msg in ((["--threads", "0"], "Invalid value for '--threads': Input should be greater than or equal to 1"), (["--log-level", "loud"], "--log-level must be"),
                       (["-q", "-v"], "not both")):
         p = _run(*args, "scenes")
         assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    # counts are click ranges (shown in --help as x>=1), refused before any work, one line
+    for cmd in (["render", "detec_mwir", "-o", tmp_path / "b.exr", "--bins", "0"], ["study", "--spp", "0"],
+                ["sweep", "s.yaml", "-o", tmp_path / "s.nc", "--workers", "0"]):
+        p = _run(*cmd)
+        assert p.returncode == 2 and "Input should be greater than or equal to 1" in p.stderr, p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "b.exr").exists()
 
 
 @pytest.mark.slow
