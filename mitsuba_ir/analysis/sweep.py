@@ -28,6 +28,7 @@ each integration time and records the named pixels (hot spot, body, background; 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -73,44 +74,95 @@ def load_spec(spec) -> dict:
             raise SweepError(f"sweep spec {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(spec, dict):
         raise SweepError("sweep spec must be a mapping with 'grid' (and optionally base, bands, ...)")
-    known = {"grid", "base", "bands", "integration_times_s", "render", "seed"}
-    extra = set(spec) - known
-    if extra:
-        raise SweepError(f"sweep spec: unknown key(s) {sorted(extra)}; valid: {sorted(known)}")
+    from pydantic import ValidationError
+
+    try:
+        m = _spec_model().model_validate(spec)
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        where = ".".join(str(x) for x in e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden":
+            top = "render" if e["loc"][0] == "render" else None
+            valid = sorted(_SpecFields.RENDER if top else _SpecFields.TOP)
+            msg = f"unknown key(s) {[e['loc'][-1]]}" + (f" in {top}" if top else "") + f"; valid: {valid}"
+        elif not msg.startswith(("grid", "bands", "integration_times_s", "render", "'")):
+            msg = f"{where}: {msg}, got {e.get('input')!r}"
+        raise SweepError(f"sweep spec: {msg}") from None
+    return {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
+            "render": m.render.model_dump(), "seed": m.seed}
+
+
+class _SpecFields:
+    TOP = ("grid", "base", "bands", "integration_times_s", "render", "seed")
+    RENDER = ("spp", "bins", "oversampling")
+
+
+@functools.lru_cache(maxsize=1)
+def _spec_model():
+    """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
+    from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator
+
     fields = _scenario_fields()
-    grid = spec.get("grid") or {}
-    if not isinstance(grid, dict) or not grid:
-        raise SweepError("sweep spec: 'grid' must map at least one Scenario field to a list of values")
-    out_grid = {}
-    for name in {**grid, **(spec.get("base") or {})}:
-        if name not in fields:
-            raise SweepError(f"sweep spec: {name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}")
-    for name, vals in grid.items():
-        vals = vals if isinstance(vals, (list, tuple)) else [vals]
-        try:
-            vals = [float(v) for v in vals]
-        except (TypeError, ValueError):
-            raise SweepError(f"sweep spec: grid {name} must be a list of numbers, got {vals!r}") from None
-        if not vals or not all(math.isfinite(v) for v in vals):
-            raise SweepError(f"sweep spec: grid {name} must be a non-empty list of finite numbers, got {vals!r}")
-        if len(set(vals)) != len(vals):
-            raise SweepError(f"sweep spec: grid {name} repeats a value: {vals!r}")
-        out_grid[name] = vals
-    bands = list(spec.get("bands", ["mwir", "lwir"]))
-    if not bands or any(b not in DETECTOR for b in bands):
-        raise SweepError(f"sweep spec: bands must be a list of {sorted(DETECTOR)}, got {bands!r}")
-    taus = [float(t) for t in spec.get("integration_times_s", [1.25e-4, 1e-3])]
-    if not taus or not all(math.isfinite(t) and t > 0 for t in taus):
-        raise SweepError(f"sweep spec: integration_times_s must be finite and > 0 s, got {taus!r}")
-    render = {"spp": 8, "bins": 4, "oversampling": 2, **(spec.get("render") or {})}
-    if set(render) - {"spp", "bins", "oversampling"}:
-        raise SweepError(f"sweep spec: render takes spp, bins, oversampling; got {sorted(render)}")
-    for k in ("spp", "bins", "oversampling"):
-        if not (isinstance(render[k], int) and render[k] >= 1):
-            raise SweepError(f"sweep spec: render.{k} must be an integer >= 1, got {render[k]!r}")
-    base = {k: float(v) for k, v in (spec.get("base") or {}).items()}
-    return {"grid": out_grid, "base": base, "bands": bands, "integration_times_s": taus, "render": render,
-            "seed": int(spec.get("seed", 0))}
+
+    def _names(d: dict) -> dict:
+        for name in d:
+            if name not in fields:
+                raise ValueError(f"{name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}")
+        return d
+
+    class RenderSpec(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        spp: StrictInt = Field(8, ge=1)
+        bins: StrictInt = Field(4, ge=1)
+        oversampling: StrictInt = Field(2, ge=1)
+
+    class SweepSpec(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        grid: dict[str, list[float]]
+        base: dict[str, float] = {}
+        bands: list[str] = ["mwir", "lwir"]
+        integration_times_s: list[float] = [1.25e-4, 1e-3]
+        render: RenderSpec = RenderSpec()
+        seed: int = 0
+
+        @field_validator("grid", mode="before")
+        @classmethod
+        def _grid_lists(cls, v):
+            if not isinstance(v, dict) or not v:
+                raise ValueError("grid must map at least one Scenario field to a list of values")
+            return {k: (x if isinstance(x, (list, tuple)) else [x]) for k, x in v.items()}
+
+        @field_validator("grid")
+        @classmethod
+        def _grid_values(cls, v):
+            for name, vals in _names(v).items():
+                if not vals or not all(math.isfinite(x) for x in vals):
+                    raise ValueError(f"grid {name} must be a non-empty list of finite numbers, got {vals!r}")
+                if len(set(vals)) != len(vals):
+                    raise ValueError(f"grid {name} repeats a value: {vals!r}")
+            return v
+
+        @field_validator("base")
+        @classmethod
+        def _base(cls, v):
+            return _names(v)
+
+        @field_validator("bands")
+        @classmethod
+        def _bands(cls, v):
+            if not v or any(b not in DETECTOR for b in v):
+                raise ValueError(f"bands must be a list of {sorted(DETECTOR)}, got {v!r}")
+            return v
+
+        @field_validator("integration_times_s")
+        @classmethod
+        def _taus(cls, v):
+            if not v or not all(math.isfinite(t) and t > 0 for t in v):
+                raise ValueError(f"integration_times_s must be finite and > 0 s, got {v!r}")
+            return v
+
+    return SweepSpec
 
 
 def tasks(spec: dict) -> list[dict]:

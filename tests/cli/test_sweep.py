@@ -1,6 +1,7 @@
 """Parameter sweeps on Dask: determinism (distributed = serial bit for bit), resumability, failures recorded,
 an external scheduler, the Dataset in plain xarray, and the CLI."""
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -116,10 +117,16 @@ def test_spec_errors_name_the_problem():
     for spec, msg in (({"grid": {"nosuch_m": [1.0]}}, "'nosuch_m' is not a numeric Scenario field; valid:"),
                       ({"grid": {}}, "at least one Scenario field"),
                       ({"grid": {"r0_m": [0.1]}, "bands": ["uv"]}, "bands must be"),
-                      ({"grid": {"r0_m": [0.1]}, "render": {"spp": 0}}, "render.spp must be an integer >= 1"),
+                      ({"grid": {"r0_m": [0.1]}, "render": {"spp": 0}},
+                       "render.spp: Input should be greater than or equal to 1, got 0"),
+                      ({"grid": {"r0_m": [0.1]}, "render": {"spp": 1.5}}, "render.spp: Input should be a valid integer"),
+                      ({"grid": {"r0_m": [0.1]}, "render": {"foo": 1}}, "unknown key(s) ['foo'] in render"),
+                      ({"grid": {"r0_m": ["a"]}}, "grid.r0_m.0: Input should be a valid number"),
+                      ({"grid": {"r0_m": [float("nan")]}}, "finite numbers"),
+                      ({"grid": {"r0_m": [0.1]}, "integration_times_s": [0.0]}, "finite and > 0 s"),
                       ({"grid": {"r0_m": [0.1, 0.1]}}, "repeats"),
                       ({"grid": {"r0_m": [0.1]}, "extra": 1}, "unknown key")):
-        with pytest.raises(S.SweepError, match=msg.replace("(", r"\(").replace(")", r"\)")):
+        with pytest.raises(S.SweepError, match=re.escape(msg)):
             S.load_spec(spec)
 
 
