@@ -100,8 +100,8 @@ class _SpecFields:
 
 @functools.lru_cache(maxsize=1)
 def _spec_model():
-    """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
     # size: the model's classes and validators in one place, built on first use (pydantic imported lazily)
+    """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
     from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator
 
     fields = _scenario_fields()
