@@ -48,7 +48,7 @@ CHILD = textwrap.dedent(r"""
         dr.set_flag(dr.JitFlag.PacketOps, mode == "on")
     if guard == "off":
         # the index rule before the fix (commit 8ec10cd): a NaN cos_t -> UInt32 0x80000000
-        from mitsuba_ir import sandford_robertson as S0
+        from mitsuba_ir.physics import sandford_robertson as S0
         def interp_table(xp, table, cos_t):
             x = xp.sqrt(xp.minimum(xp.maximum(cos_t, 0.0), 1.0)) * (S0.NX - 1)
             i = xp.minimum(xp.floor(x), S0.NX - 2.0)
@@ -64,7 +64,7 @@ CHILD = textwrap.dedent(r"""
               "film": {"type": "specfilm", "width": 48, "height": 48, "rfilter": {"type": "box"}, "band": band},
               "sampler": {"type": "independent"}}
     if scene_kind == "enclosure":
-        from mitsuba_ir import sandford_robertson as S
+        from mitsuba_ir.physics import sandford_robertson as S
         Gb = S.G(0.05)
         bsdf = {"type": "sandford_robertson", "emissivity": 0.3 * Gb, "diffuse_reflectivity": 0.2 * Gb,
                 "b": 0.05, "e": 0.0042, "cutoff": True}
