@@ -84,18 +84,14 @@ def load_spec(spec) -> dict:
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
             top = "render" if e["loc"][0] == "render" else None
-            valid = sorted(_SpecFields.RENDER if top else _SpecFields.TOP)
+            model = _spec_model()
+            valid = sorted((model.model_fields["render"].annotation if top else model).model_fields)
             msg = f"unknown key(s) {[e['loc'][-1]]}" + (f" in {top}" if top else "") + f"; valid: {valid}"
         elif not msg.startswith(("grid", "bands", "integration_times_s", "render", "'")):
             msg = f"{where}: {msg}, got {e.get('input')!r}"
         raise SweepError(f"sweep spec: {msg}") from None
     return {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
             "render": m.render.model_dump(), "seed": m.seed}
-
-
-class _SpecFields:
-    TOP = ("grid", "base", "bands", "integration_times_s", "render", "seed")
-    RENDER = ("spp", "bins", "oversampling")
 
 
 @functools.lru_cache(maxsize=1)

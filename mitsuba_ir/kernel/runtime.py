@@ -44,31 +44,28 @@ def set_threads(n: int) -> None:
     dr().set_thread_count(int(n))
 
 
+def has_cuda() -> bool:
+    """Whether Dr.Jit has a CUDA device."""
+    d = dr()
+    try:
+        return bool(d.has_backend(d.JitBackend.CUDA))
+    except Exception:
+        return False
+
+
 def jit_backend():
     """(drjit, array module) of the best JIT backend: ``drjit.cuda.ad`` where a CUDA device is present, else
     ``drjit.llvm.ad``."""
-    d = dr()
-    try:
-        if d.has_backend(d.JitBackend.CUDA):
-            import drjit.cuda.ad as m
-
-            return d, m
-    except Exception:
-        pass
-    import drjit.llvm.ad as m
-
-    return d, m
+    if has_cuda():
+        import drjit.cuda.ad as m
+    else:
+        import drjit.llvm.ad as m
+    return dr(), m
 
 
 def default_variant() -> str:
     """``cuda_ad_spectral`` where Dr.Jit has a CUDA device, else ``llvm_ad_spectral``."""
-    d = dr()
-    try:
-        if d.has_backend(d.JitBackend.CUDA):
-            return "cuda_ad_spectral"
-    except Exception:
-        pass
-    return "llvm_ad_spectral"
+    return "cuda_ad_spectral" if has_cuda() else "llvm_ad_spectral"
 
 
 def attach_scene(scene):
