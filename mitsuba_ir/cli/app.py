@@ -11,6 +11,8 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from mitsuba_ir.cli.choices import LogLevel, value
+
 # rich_markup_mode=None: help texts are plain text, so units in brackets ("tau [s]", "[e-]") show as written
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
@@ -38,7 +40,7 @@ STATE = {"quiet": False}
 log = logging.getLogger("mitsuba_ir")
 
 
-LOG_LEVELS = ("debug", "info", "warning", "error")
+LOG_LEVELS = tuple(x.value for x in LogLevel)
 
 
 class _PlainFormatter(logging.Formatter):
@@ -71,7 +73,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
           quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bars or status lines; "
                                      "warnings and errors still go to stderr, results to stdout"),
           verbose: bool = typer.Option(False, "--verbose", "-v", help="log each stage (= --log-level info)"),
-          log_level: str = typer.Option("warning", help="debug, info, warning or error (stderr)"),
+          log_level: LogLevel = typer.Option(LogLevel.warning, case_sensitive=False, help="log records at this level and above (stderr)"),
           threads: int | None = typer.Option(None, min=1, help="Dr.Jit/Mitsuba worker threads (default: all cores)")) -> None:
     """mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.
 
@@ -79,7 +81,8 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     if quiet and verbose:
         raise CliError("give --quiet or --verbose, not both")
     STATE["quiet"] = quiet
-    setup_logging("info" if verbose and log_level == "warning" else log_level.lower())
+    level = value(log_level).lower()
+    setup_logging("info" if verbose and level == "warning" else level)
     if threads is not None:
         from mitsuba_ir.kernel.runtime import set_threads
 

@@ -13,24 +13,21 @@ from mitsuba_ir.cli.app import (
     console,
     progress_bar,
 )
-
-BANDS_CLI = ("mwir", "lwir")
+from mitsuba_ir.cli.choices import Band, value
 
 
 @app.command()
 @cleans_up(lambda kw: (kw["out_dir"], None, None))
 def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
           quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
-          band: list[str] | None = typer.Option(None, "--band", help="mwir or lwir (repeatable; default both)")) -> None:
+          band: list[Band] | None = typer.Option(None, "--band", case_sensitive=False, help="a band (repeatable; default both)")) -> None:
     """Accuracy against time in one run: the render + camera route over spp, bins, oversampling, the render's pass
     options and the camera path, against the thesis' method in NumPy; error vs a closed-form reference at the hot
     spot, body and background pixels. Writes a CSV, a Pareto plot (defaults marked) and the run's machine facts."""
     from mitsuba_ir.analysis.bench import CLASSES, grid, run_bench, table, write_outputs
     from mitsuba_ir.io.files import check_writable
 
-    for b in band or []:
-        if b not in BANDS_CLI:
-            raise CliError(f"--band must be one of {', '.join(BANDS_CLI)}, got {b!r}")
+    band = [value(b) for b in band] if band else None
     if out_dir.exists() and not out_dir.is_dir():
         raise CliError(f"--output {out_dir} exists and is not a folder")
     out_dir.mkdir(parents=True, exist_ok=True)

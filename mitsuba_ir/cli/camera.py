@@ -18,6 +18,7 @@ from mitsuba_ir.cli.app import (
     log,
     save_table,
 )
+from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
 
 
 def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
@@ -120,26 +121,26 @@ def print_pixels(res, pix, title, save: Path | None = None):
 @app.command()
 @cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
 def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
-           detector: str | None = typer.Option(None, help="insb or hgcdte (default: the render's band's, MWIR insb, "
-                                                  "LWIR hgcdte)"),
+           detector: Detector | None = typer.Option(None, case_sensitive=False, help="focal-plane array; mct is "
+                                                       "hgcdte (default: the render's band's, MWIR insb, LWIR hgcdte)"),
            allow_band_mismatch: bool = typer.Option(False, "--allow-band-mismatch",
                                                     help="accept a detector that does not respond to the render's "
                                                          "band (else an error)"),
            integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
            out: Path = typer.Option(..., "-o", "--output", help="output EXR (also writes OUT.png)"),
-           alignment: str = typer.Option("edge_center", help="FPA alignment: edge_center or det_center"),
+           alignment: Alignment = typer.Option(Alignment.edge_center, help="FPA alignment"),
            thesis_pixel_mtf: bool = typer.Option(False, help="also apply MTF_det x MTF_samp as the thesis' eq. 3.30"),
            seed: int = typer.Option(0, help="seed of the noisy frame"),
            full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7, a documented "
                                                      "default: the thesis states none)"),
-           fmt: str = typer.Option("exr", "--format", help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, "
-                                   "xarray Dataset with units)")) -> None:
+           fmt: CameraFormat = typer.Option(CameraFormat.exr, "--format", case_sensitive=False,
+                                            help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, xarray "
+                                                 "Dataset with units)")) -> None:
     # size: a typer command: one parameter per command-line option
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
-    if detector is not None and detector.lower() not in ("insb", "hgcdte", "mct"):
-        raise CliError(f"--detector must be insb or hgcdte, got {detector!r}")
-    res, pix = run_camera_cli(exr, detector, integration_time, out, alignment, thesis_pixel_mtf, seed, full_well, fmt,
-                              allow_band_mismatch)
+    fmt = value(fmt)
+    res, pix = run_camera_cli(exr, value(detector), integration_time, out, value(alignment), thesis_pixel_mtf, seed,
+                              full_well, fmt, allow_band_mismatch)
     print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s", save=pixels_base(out))
     side = f", {out.with_name(out.stem + '_irradiance.exr')}" if fmt == "exr" else ""
     console.print(f"wrote {out}{side}, {out.with_suffix('.png')}, {pixels_base(out)}.csv/.json")

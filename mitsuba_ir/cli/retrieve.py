@@ -13,6 +13,7 @@ from mitsuba_ir.cli.app import (
     console,
     progress_bar,
 )
+from mitsuba_ir.cli.choices import RetrievalMethod, value
 from mitsuba_ir.config.scenario import BAND_DETECTOR
 
 
@@ -20,10 +21,10 @@ from mitsuba_ir.config.scenario import BAND_DETECTOR
 @cleans_up(lambda kw: (kw["out"], None, None))
 def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mitsuba-ir render`"),
              lwir: Path = typer.Argument(..., help="LWIR spectral EXR of the same scene"),
-             method: str = typer.Option("parametric", help="parametric (Gaussian spot, 6 parameters), inverse "
+             method: RetrievalMethod = typer.Option(RetrievalMethod.parametric, case_sensitive=False, help="parametric (Gaussian spot, 6 parameters), inverse "
                                         "(non-parametric texel field), deconvolve (Wiener per band, then eq. 4.4: a "
                                         "baseline) or thesis (two-band least squares per pixel, eq. 4.4)"),
-             case: int = typer.Option(3, help="thesis method: atmosphere known to the estimator: 1 none, 2 tau_atm, "
+             case: int = typer.Option(3, min=1, max=3, help="thesis method: atmosphere known to the estimator: 1 none, 2 tau_atm, "
                                       "3 tau_atm + path (the other methods use case 3)"),
              integration_time: float = typer.Option(1.25e-4, help="integration time [s]"),
              seed: int = typer.Option(0, help="seed of the simulated noisy frames"),
@@ -39,14 +40,11 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     # size: a typer command: one parameter per command-line option, and its input cross-checks
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
     and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
-    from mitsuba_ir.analysis.retrieval import CASES, write_retrieval
     from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
+    from mitsuba_ir.analysis.retrieval import write_retrieval
     from mitsuba_ir.io.spectral_exr import read
 
-    if method not in ("thesis", "parametric", "inverse", "deconvolve"):
-        raise CliError(f"--method {method!r}: choose parametric, inverse, deconvolve or thesis")
-    if case not in CASES:
-        raise CliError(f"--case must be 1, 2 or 3, got {case}")
+    method = value(method)
     if not (math.isfinite(integration_time) and integration_time > 0):
         raise CliError(f"--integration-time must be finite and > 0 s, got {integration_time}")
     if not (math.isfinite(smoothness) and smoothness > 0):

@@ -103,7 +103,7 @@ def test_quiet_verbose_threads_and_log_level(tmp_path):
     assert p.returncode == 0 and p.stderr == "" and p.stdout.startswith("wrote"), p.stderr
     p = _run("-v", *base[:2], "-o", tmp_path / "v.exr", *base[4:])
     assert p.returncode == 0 and "mitsuba-ir: info: render" in p.stderr and "band mwir, 1 bins" in p.stderr, p.stderr
-    for args, msg in ((["--threads", "0"], "Invalid value for '--threads': Input should be greater than or equal to 1"), (["--log-level", "loud"], "--log-level must be"),
+    for args, msg in ((["--threads", "0"], "Invalid value for '--threads': Input should be greater than or equal to 1"), (["--log-level", "loud"], "Invalid value for '--log-level': Value error, 'loud' is not one of 'debug', 'info'"),
                       (["-q", "-v"], "not both")):
         p = _run(*args, "scenes")
         assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
@@ -113,6 +113,32 @@ def test_quiet_verbose_threads_and_log_level(tmp_path):
         p = _run(*cmd)
         assert p.returncode == 2 and "Input should be greater than or equal to 1" in p.stderr, p.stderr
         assert len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "b.exr").exists()
+
+
+def test_choices_are_click_choices_listed_in_help_and_refused_in_one_line(tmp_path):
+    """Every closed set of values is a click Choice: ``--help`` lists the values, a wrong one is a one-line usage
+    error naming the option and the allowed values (exit 2) before any file is read; case does not matter."""
+    src = tmp_path / "r.exr"
+    src.write_bytes(b"not an exr")  # never opened: the choice is refused first
+    cases = ((["camera", src, "-o", tmp_path / "c.exr", "--detector", "ccd"], "--detector", "'insb', 'hgcdte', 'mct'"),
+             (["camera", src, "-o", tmp_path / "c.exr", "--alignment", "corner"], "--alignment",
+              "'edge_center', 'det_center'"),
+             (["camera", src, "-o", tmp_path / "c.zip", "--format", "zip"], "--format", "'exr', 'nc'"),
+             (["retrieve", src, src, "--method", "guess"], "--method", "'parametric', 'inverse', 'deconvolve', 'thesis'"),
+             (["bench", "-o", tmp_path / "b", "--band", "swir"], "--band", "'mwir', 'lwir'"))
+    for args, opt, allowed in cases:
+        p = _run(*args)
+        assert p.returncode == 2 and f"Invalid value for '{opt}'" in p.stderr and allowed in p.stderr, p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "b").exists()
+    p = _run("retrieve", src, src, "--case", "4")
+    assert p.returncode == 2 and "Invalid value for '--case'" in p.stderr and "less than or equal to 3" in p.stderr
+    helps = {"camera": ("<insb|hgcdte|mct>", "<edge_center|det_center>", "<exr|nc>"),
+             "retrieve": ("<parametric|inverse|deconvolve|thesis>", "1<=x<=3"), "bench": ("mwir|lwir",)}
+    for cmd, shown in helps.items():
+        h = _run(cmd, "--help").stdout
+        assert all(s in h for s in shown), (cmd, h)
+    p = _run("camera", src, "-o", tmp_path / "c.exr", "--detector", "InSb")  # accepted: fails later, on the file
+    assert p.returncode == 2 and "--detector" not in p.stderr, p.stderr
 
 
 @pytest.mark.slow

@@ -1,0 +1,51 @@
+"""The command-line choices as string enums: typer turns each into a click ``Choice``, so ``--help`` lists the
+values (``[insb|hgcdte|mct]``) and a wrong value is click's one-line usage error (exit status 2), with no
+hand-written membership checks in the commands."""
+from __future__ import annotations
+
+from enum import Enum
+
+
+class _Choice(str, Enum):
+    def __str__(self) -> str:  # the value, as typed on the command line
+        return self.value
+
+
+class LogLevel(_Choice):
+    debug = "debug"
+    info = "info"
+    warning = "warning"
+    error = "error"
+
+
+class Band(_Choice):
+    mwir = "mwir"
+    lwir = "lwir"
+
+
+class Detector(_Choice):
+    insb = "insb"
+    hgcdte = "hgcdte"
+    mct = "mct"
+
+
+class Alignment(_Choice):
+    edge_center = "edge_center"
+    det_center = "det_center"
+
+
+class CameraFormat(_Choice):
+    exr = "exr"
+    nc = "nc"
+
+
+class RetrievalMethod(_Choice):
+    parametric = "parametric"
+    inverse = "inverse"
+    deconvolve = "deconvolve"
+    thesis = "thesis"
+
+
+def value(x):
+    """The plain string of a choice (or ``None``), for the layers below the CLI."""
+    return None if x is None else (x.value if isinstance(x, Enum) else str(x))
