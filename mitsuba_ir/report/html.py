@@ -7,7 +7,6 @@ and the at-aperture spectral radiance per source at the hot spot (figs. 4.10-4.1
 from __future__ import annotations
 
 import base64
-import html
 import math
 from pathlib import Path
 
@@ -111,20 +110,9 @@ def figures(st, results, main: str, out: Path) -> dict:
     return figs
 
 
-def _img(path: Path, alt: str) -> str:
-    b64 = base64.b64encode(Path(path).read_bytes()).decode()
-    return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{b64}"/><figcaption>{html.escape(alt)}</figcaption></figure>'
-
-
-def _table_html(title, a, fmt="{:.0f}", cls="snr"):
-    from mitsuba_ir.analysis.study import RHO_STEPS
-
-    h = [f'<table class="{cls}"><caption>{html.escape(title)}</caption><tr><th>rho_diff \\ rho_spec</th>']
-    h += [f"<th>{x:.1f}</th>" for x in RHO_STEPS] + ["</tr>"]
-    for i in range(11):
-        h.append(f"<tr><th>{RHO_STEPS[i]:.1f}</th>" + "".join(
-            f"<td>{fmt.format(v)}</td>" if np.isfinite(v) else "<td></td>" for v in a[i]) + "</tr>")
-    return "".join(h) + "</table>"
+def _grid(caption: str, a, fmt: str = "{:.0f}") -> dict:
+    """A rho_diff x rho_spec table for the template: its caption and formatted cells (blank where not finite)."""
+    return {"caption": caption, "rows": [[fmt.format(v) if np.isfinite(v) else "" for v in row] for row in a]}
 
 
 def differences_paragraphs(st, led, diag=None) -> list[str]:
@@ -187,74 +175,43 @@ def _diag_paragraph(diag) -> str:
             "an input to the thesis' tables is not a reproduction of its assumptions.")
 
 
-def _provenance_block(p: dict) -> str:
-    """A visible table of what made the report (version, command, time, host, settings); a smoke run says so."""
-    rows = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th><td style='text-align:left'>"
-                   f"{html.escape(str(v))}</td></tr>" for k, v in p.items())
-    warn = ("<p style='color:#a00'><b>A --quick smoke run</b> (reduced oversampling, spp and bins): its numbers "
-            "are not the study's.</p>" if str(p.get("quick", "")) == "True" else "")
-    return f"<section id='provenance'><h2>Provenance</h2>{warn}<table>{rows}</table></section>"
-
-
 def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, provenance: dict | None = None) -> Path:
-    # size: one block per section of the report, in its order
-    from mitsuba_ir.analysis.study import TABLES, table_415, thesis_table
+    """``report.html`` from the Jinja2 template ``templates/report.html.j2`` (autoescaped; only the differences
+    paragraphs, built here with their own markup, are passed as markup): provenance (a visible block, a --quick run
+    flagged), named pixels, the ledger, the differences, the figures as data URIs and every table."""
+    import jinja2
+    from markupsafe import Markup
+
+    from mitsuba_ir.analysis.study import RHO_STEPS, TABLES, table_415, thesis_table
+    from mitsuba_ir.io.files import write_text
 
     res = results[main]
-    css = ("body{font-family:sans-serif;max-width:1250px;margin:auto;padding:1em}table{border-collapse:collapse;"
-           "margin:0.6em 0;font-size:11px}td,th{border:1px solid #bbb;padding:2px 4px;text-align:right}"
-           "caption{font-weight:bold;text-align:left}figure img{max-width:100%}section{margin-bottom:2em}")
-    h = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mitsuba-ir SNR study ({html.escape(main)})</title>"
-         f"<style>{css}</style></head><body>",
-         f"<h1>The thesis' SNR study, reconciled (mode: {html.escape(main)})</h1>",
-         "<p>Orth (2007), chapter IV: 264 configurations (rho_spec, rho_diff on a 0.1 grid, sum &le; 1; InSb "
-         "3.4-4.2 um and HgCdTe 8.5-12 um; 0.125 and 1 ms). SNR is dimensionless; signals and noise in electrons.</p>",
-         _provenance_block(provenance or {}),
-         "<section id='pixels'><h2>Named pixels</h2><table><tr><th>band</th><th>pixel</th><th>(row, col) 0-based</th><th>thesis (1-based)</th>"
-         "<th>meaning</th></tr>"]
-    for band, pix in res.pixels.items():
-        for name, p in pix.items():
-            h.append(f"<tr><td>{band}</td><td>{html.escape(name)}</td><td>({p.row}, {p.col})</td><td>{p.thesis_label}</td><td style='text-align:left'>"
-                     f"{html.escape(p.meaning)}</td></tr>")
-    h.append("</table></section>")
-    # ledger
+    prov = provenance or {}
     modes = list(led[0]["ratio"])
-    h.append("<section id='ledger'><h2>Ledger: ours / thesis (geometric mean over each table's cells)</h2><table><tr>"
-             "<th>table</th><th>pixel</th><th>detector</th><th>tau [ms]</th>" +
-             "".join(f"<th>{html.escape(m)}</th>" for m in modes) +
-             "<th>product of factors (each switch alone)</th><th>measured default&rarr;thesis</th><th>closure</th></tr>")
-    for r in led:
-        h.append(f"<tr><td>{r['table']}</td><td>{html.escape(r['pixel'])}</td><td>{r['detector']}</td>"
-                 f"<td>{r['integration_time_s'] * 1e3:g}</td>" + "".join(f"<td>{r['ratio'][m]:.3f}</td>" for m in modes) +
-                 f"<td>{r.get('product_of_factors', float('nan')):.3f}</td><td>{r.get('measured_factor', float('nan')):.3f}</td>"
-                 f"<td>{r.get('closure', float('nan')):+.3f}</td></tr>")
-    h.append("</table><p>Modes: <i>default</i>; <i>+name</i> adds each thesis switch in turn (the last, "
-             "<i>+table_cutoffs</i>, is <code>--thesis</code>); <i>name alone</i> is that switch on its own. The "
-             "product of the factors of the switches alone is compared with the measured default-to-thesis factor; "
-             "closure = product / measured - 1.</p></section>")
-    h.append("<section id='differences'><h2>Remaining differences and their causes</h2>" +
-             "".join(f"<p>{p}</p>" for p in differences_paragraphs(st, led, diag)) + "</section>")
-    h.append("<section id='figures'><h2>Figures</h2>")
-    for key, alt in (("snr_maps", "SNR maps (figs. 4.6-4.7)"), ("tables_hot_spot", "Hot-spot tables: ours, thesis, ratio"),
-                     ("tables_body", "Body tables: ours, thesis, ratio"),
-                     ("tables_background", "Background tables: ours, thesis, ratio"),
-                     ("mtf", "Optical and system MTFs (figs. 3.6, 3.10)"),
-                     ("spectra", "Spectral radiance per source at the hot spot (figs. 4.10-4.11)")):
-        h.append(_img(figs[key], alt))
-    h.append("</section><section id='tables'><h2>Tables 4.3-4.15</h2>")
+    nan = float("nan")
+    ledger = [{"table": r["table"], "pixel": r["pixel"], "detector": r["detector"],
+               "tau_ms": r["integration_time_s"] * 1e3, "ratios": [r["ratio"][m] for m in modes],
+               "product": r.get("product_of_factors", nan), "measured": r.get("measured_factor", nan),
+               "closure": r.get("closure", nan)} for r in led]
+    pixels = [{"band": band, "name": name, "row": p.row, "col": p.col, "thesis": p.thesis_label, "meaning": p.meaning}
+              for band, pix in res.pixels.items() for name, p in pix.items()]
+    captions = (("snr_maps", "SNR maps (figs. 4.6-4.7)"), ("tables_hot_spot", "Hot-spot tables: ours, thesis, ratio"),
+                ("tables_body", "Body tables: ours, thesis, ratio"),
+                ("tables_background", "Background tables: ours, thesis, ratio"),
+                ("mtf", "Optical and system MTFs (figs. 3.6, 3.10)"),
+                ("spectra", "Spectral radiance per source at the hot spot (figs. 4.10-4.11)"))
+    figures_ = [{"alt": alt, "b64": base64.b64encode(Path(figs[key]).read_bytes()).decode()} for key, alt in captions]
+    tables = []
     for band, det, tau, pixel in TABLES:
         num, th = thesis_table(band, tau, pixel)
         ours = res.table(band, tau, pixel)
         cap = f"Table {num}: {pixel}, {det}, {tau * 1e3:g} ms"
-        h.append(f"<div class='table-group' id='table-{num}'>" + _table_html(cap + " (ours)", ours) +
-                 _table_html(cap + " (thesis)", th) + _table_html(cap + " (ours / thesis)", ours / th, "{:.3f}") + "</div>")
-    t = table_415(res)
-    h.append("<div class='table-group' id='table-4.15'><table><caption>Table 4.15: noise terms at the hot spot, "
-             "rho_s 0.2, rho_d 0.3 [e- rms]</caption><tr><th>column</th><th>term</th><th>ours</th><th>thesis</th>"
-             "<th>ours/thesis</th></tr>" + "".join(
-                 f"<tr><td>{r['column']}</td><td>{r['term']}</td><td>{r['ours_e']:.4g}</td><td>{r['thesis_e']:.3g}</td>"
-                 f"<td>{r['ratio']:.3f}</td></tr>" for r in t["rows"]) + "</table></div>")
-    h.append("</section></body></html>")
-    from mitsuba_ir.io.files import write_text
-
-    return write_text(path, "\n".join(h))
+        tables.append({"num": num, "grids": [_grid(cap + " (ours)", ours), _grid(cap + " (thesis)", th),
+                                             _grid(cap + " (ours / thesis)", ours / th, "{:.3f}")]})
+    env = jinja2.Environment(loader=jinja2.PackageLoader("mitsuba_ir.report", "templates"),
+                             autoescape=True, undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    page = env.get_template("report.html.j2").render(
+        mode=main, quick=str(prov.get("quick", "")) == "True", provenance=prov, pixels=pixels, modes=modes,
+        ledger=ledger, differences=[Markup(p) for p in differences_paragraphs(st, led, diag)], figures=figures_,
+        rho=list(RHO_STEPS), tables=tables, noise=table_415(res)["rows"])
+    return write_text(path, page)

@@ -253,7 +253,20 @@ def test_study_writes_csv_tables_ledger(study_dir):
     # provenance: in summary.json and as a visible block of the report (spp and bins of this run)
     prov = summary["provenance"]
     assert prov["software"].startswith("mitsuba-ir ") and prov["spp"] == "4" and prov["bins"] == "2"
-    assert "<section id='provenance'>" in page and f"<td style='text-align:left'>{prov['created_utc']}</td>" in page
+    assert "<section id='provenance'>" in page and f"<td class='text'>{prov['created_utc']}</td>" in page
+    # the template puts each cell where the CSV says: Table 4.3 (ours) row rho_diff, column rho_spec
+    import re
+
+    grid = page[page.index("<caption>Table 4.3: hot spot, insb, 1 ms (ours)</caption>"):]
+    grid = grid[:grid.index("</table>")]
+    cells = [re.findall(r"<td>([^<]*)</td>", tr) for tr in grid.split("<tr>")[2:]]
+    assert len(cells) == 11 and all(len(c) == 11 for c in cells)
+    hot = [r for r in rows if r["band"] == "mwir" and r["pixel"] == "hot spot" and float(r["integration_time_s"]) == 1e-3]
+    assert len(hot) == 66
+    for r in hot:
+        i, j = round(float(r["rho_diff"]) * 10), round(float(r["rho_spec"]) * 10)
+        assert abs(float(cells[i][j]) - float(r["snr"])) <= 0.5 + 1e-3, (i, j, cells[i][j], r["snr"])
+    assert sum(c == "" for row in cells for c in row) == 121 - 66  # cells with rho_s + rho_d > 1 stay blank
     import csv as _csv
 
     th_rows = [r for r in _csv.DictReader(open(out / "tables_+table_cutoffs.csv")) if r["table"] == "4.3"
