@@ -42,6 +42,7 @@ import numpy as np
 
 from mitsuba_ir import __version__
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
+from mitsuba_ir.config.scenario import FIELD_UNITS
 
 PIXELS = ("hot spot", "body", "background")
 
@@ -254,20 +255,6 @@ def _flat_numbers(d, prefix=""):
         yield prefix[:-1], d
 
 
-#: units and long names of the Scenario fields most often swept (others get units from their name's suffix)
-_LONG = {"target_distance_m": "slant range to the target", "peak_temperature_k": "hot-spot peak temperature",
-         "hotspot_sigma_m": "hot-spot Gaussian width", "r0_m": "Fried parameter", "aperture_m": "aperture diameter",
-         "body_temperature_k": "missile body temperature", "full_well_e": "full-well capacity"}
-
-
-def _units(name: str) -> str:
-    for suf, u in (("_m2", "m^2"), ("_m", "m"), ("_k", "K"), ("_s", "s"), ("_deg", "degree"), ("_e", "electron"),
-                   ("_f", "F"), ("_a_m2", "A m^-2")):
-        if name.endswith(suf):
-            return u
-    return "1"
-
-
 def to_dataset(spec: dict, results: list[dict]):
     """xarray Dataset: dims (grid..., band, integration_time, pixel); SNR, signal, the noise terms, a saturation
     flag, and per task the error string ('' when it succeeded) and run time."""
@@ -302,14 +289,14 @@ def to_dataset(spec: dict, results: list[dict]):
                         arrs[f][idx + (ib, it, ip)] = v[f]
                     sat[idx + (ib, it, ip)] = int(v["saturated"])
     dims = (*names, "band", "integration_time", "pixel")
-    units = {"snr": "1", "signal_e": "electron", **{f"noise_{k}": "electron" for k in NOISE}}
+    units = {"snr": "1", "signal_e": "count", **{f"noise_{k}": "count" for k in NOISE}}
     long = {"snr": "signal-to-noise ratio S / N_total (eq. 3.38)", "signal_e": "photo-electrons per FPA pixel",
             **{f"noise_{k}": f"{k.replace('_', ' ')} noise (rms)" for k in NOISE}}
     data = {f: (dims, arrs[f], {"units": units[f], "long_name": long[f]}) for f in fields}
     data["saturated"] = (dims, sat, {"units": "1", "long_name": "mean charge reaches the full well (1) or not (0)"})
     data["error"] = (tuple(names), err.astype(str), {"long_name": "task error ('' = succeeded)"})
     data["task_seconds"] = (tuple(names), secs, {"units": "s", "long_name": "task wall time"})
-    coords = {n: (n, np.asarray(spec["grid"][n]), {"units": _units(n), "long_name": _LONG.get(n, n.replace("_", " "))})
+    coords = {n: (n, np.asarray(spec["grid"][n]), {"units": FIELD_UNITS[n][0], "long_name": FIELD_UNITS[n][1]})
               for n in names}
     coords["band"] = ("band", np.asarray(spec["bands"]), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})
     coords["integration_time"] = ("integration_time", np.asarray(spec["integration_times_s"]),

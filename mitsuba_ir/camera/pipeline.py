@@ -91,18 +91,19 @@ class CameraResult:
     saturated: np.ndarray | None = None
 
     def to_xarray(self):
-        """This result as an xarray Dataset on the FPA grid (y, x): signal [electron], photon flux
-        [photon s-1], the noise terms [electron], SNR, the noisy frame, the saturation flag; ``meta`` as attributes."""
+        """This result as a CF-1.10 xarray Dataset on the FPA grid (y, x; 0-based row and column coordinates): signal
+        and noise terms in electrons (UDUNITS ``count``), photon flux [``count s-1``], SNR, the noisy frame, the
+        saturation flag; ``meta`` as attributes."""
         from mitsuba_ir.io.optional import require
 
         xr = require("xarray", "a camera result as an xarray Dataset")
 
-        data = {"signal_e": (("y", "x"), self.signal_e, {"units": "electron", "long_name": "photo-electrons"}),
-                "photon_flux": (("y", "x"), self.photon_flux, {"units": "photon s-1", "long_name": "in-band photon flux"}),
+        data = {"signal_e": (("y", "x"), self.signal_e, {"units": "count", "long_name": "signal (photo-electrons)"}),
+                "photon_flux": (("y", "x"), self.photon_flux, {"units": "count s-1", "long_name": "in-band photon flux (photons per second)"}),
                 "snr": (("y", "x"), self.snr, {"units": "1", "long_name": "signal-to-noise ratio (eq. 3.38)"}),
-                "frame": (("y", "x"), self.frame, {"units": "electron", "long_name": "noisy frame, clipped at the full well"})}
+                "frame": (("y", "x"), self.frame, {"units": "count", "long_name": "noisy frame, clipped at the full well (electrons)"})}
         for k, v in self.noise.items():
-            data[f"noise_{k}"] = (("y", "x"), np.asarray(v, float), {"units": "electron", "long_name": f"{k} noise (rms)"})
+            data[f"noise_{k}"] = (("y", "x"), np.asarray(v, float), {"units": "count", "long_name": f"{k} noise (rms electrons)"})
         if self.saturated is not None:
             data["saturated"] = (("y", "x"), self.saturated.astype(np.int8), {"units": "1", "long_name": "full well reached"})
         from mitsuba_ir.io.provenance import cf_attributes
@@ -110,7 +111,10 @@ class CameraResult:
         attrs = cf_attributes("mitsuba-ir camera: FPA signal, noise and SNR")
         attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.meta.items()
                       if isinstance(v, (str, int, float, bool))})
-        return xr.Dataset(data, attrs=attrs)
+        ny, nx = self.snr.shape
+        coords = {"y": ("y", np.arange(ny), {"units": "1", "long_name": "FPA row (0-based)", "axis": "Y"}),
+                  "x": ("x", np.arange(nx), {"units": "1", "long_name": "FPA column (0-based)", "axis": "X"})}
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 class SaturationWarning(UserWarning):

@@ -137,6 +137,44 @@ class Scenario:
 
 DEFAULT = Scenario()
 
+#: Each numeric :class:`Scenario` field: (UDUNITS/CF unit string, long name) -- what a sweep's coordinate or an
+#: override says about it.  Every numeric field is listed (a test checks it, and that each unit parses).
+FIELD_UNITS: dict[str, tuple[str, str]] = {
+    "ground_range_m": ("m", "ground range from observer to target"),
+    "target_altitude_m": ("m", "target altitude"),
+    "observer_altitude_m": ("m", "observer altitude"),
+    "target_distance_m": ("m", "slant range to the target"),
+    "peak_temperature_k": ("K", "hot-spot peak temperature"),
+    "body_temperature_k": ("K", "missile body temperature"),
+    "hotspot_sigma_m": ("m", "hot-spot Gaussian width"),
+    "target_radius_m": ("m", "missile radius"),
+    "target_length_m": ("m", "missile length"),
+    "hotspot_height_m": ("m", "hot-spot centre above the missile's bottom end"),
+    "body_separation_m": ("m", "body point's distance from the spot centre"),
+    "thesis_body_separation_px": ("1", "the thesis' body-to-spot offset in FPA pixels"),
+    "target_sample_m": ("m", "flat target plane sample spacing"),
+    "target_samples": ("1", "flat target plane samples per side"),
+    "rho_spec": ("1", "specular reflectivity"),
+    "rho_diff": ("1", "diffuse reflectivity"),
+    "aperture_m": ("m", "aperture diameter"),
+    "obscuration_m": ("m", "central obscuration diameter"),
+    "focal_length_m": ("m", "focal length"),
+    "filter_transmission": ("1", "in-band filter transmission"),
+    "optics_transmission": ("1", "optics transmission"),
+    "r0_m": ("m", "Fried parameter"),
+    "operating_temperature_k": ("K", "detector operating temperature"),
+    "ambient_temperature_k": ("K", "ambient temperature"),
+    "dark_current_fom_a_m2": ("A m-2", "dark-current figure of merit"),
+    "pixel_pitch_m": ("m", "detector pixel pitch"),
+    "detector_thickness_m": ("m", "detector thickness"),
+    "fpa_pixels": ("1", "FPA pixels per side"),
+    "cte": ("1", "charge transfer efficiency"),
+    "c_input_f": ("F", "input capacitance"),
+    "c_output_f": ("F", "output (sense node) capacitance"),
+    "transconductance_s": ("S", "preamplifier transconductance"),
+    "full_well_e": ("count", "full-well capacity (electrons)"),
+}
+
 
 # --------------------------------------------------------------------------- thesis switches
 #: Band-mean observer-to-target transmission of the thesis' MODTRAN runs (section 4.1).

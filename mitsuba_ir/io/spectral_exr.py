@@ -119,13 +119,14 @@ class SpectralImage:
                 ("wavelength", "y", "x"), np.asarray(cube, np.float32),
                 {"units": "W m-2 sr-1 nm-1", "long_name": f"spectral radiance{' (' + name + ')' if name else ''}"})
         for name, img in self.extra.items():
-            data[name] = (("y", "x"), np.asarray(img, np.float32), {"long_name": name})
-        attrs = {k: (v if isinstance(v, (str, int, float)) else np.asarray(v)) for k, v in self.attrs.items()
-                 if isinstance(v, (str, int, float, list, tuple, np.ndarray))}
+            data[name] = (("y", "x"), np.asarray(img, np.float32), {"units": "1", "long_name": name})
+        attrs = {"Conventions": "CF-1.10", "title": f"mitsuba-ir spectral render ({self.header.band or 'band unknown'})"}
+        attrs.update({k: (v if isinstance(v, (str, int, float)) else np.asarray(v)) for k, v in self.attrs.items()
+                      if isinstance(v, (str, int, float, list, tuple, np.ndarray))})
         coords = {"wavelength": ("wavelength", np.asarray(self.wavelength_m, float),
                                  {"units": "m", "long_name": "bin centre wavelength"}),
-                  "y": ("y", np.arange(H), {"long_name": "render pixel row"}),
-                  "x": ("x", np.arange(W), {"long_name": "render pixel column"})}
+                  "y": ("y", np.arange(H), {"units": "1", "long_name": "render pixel row (0-based)", "axis": "Y"}),
+                  "x": ("x", np.arange(W), {"units": "1", "long_name": "render pixel column (0-based)", "axis": "X"})}
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def write(self, path) -> Path:

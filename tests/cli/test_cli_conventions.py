@@ -77,9 +77,12 @@ def test_camera_writes_netcdf_with_format_nc(tmp_path):
     p = _run("camera", src, "-o", out, "--format", "nc")
     assert p.returncode == 0, p.stderr
     ds = xr.open_dataset(out)
-    assert ds["snr"].dims == ("y", "x") and ds["signal_e"].attrs["units"] == "electron" and ds["snr"].shape == (256, 256)
+    assert ds["snr"].dims == ("y", "x") and ds["signal_e"].attrs["units"] == "count" and ds["snr"].shape == (256, 256)
     # CF global attributes and provenance: what made it, with which command
     assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["source"].startswith("mitsuba-ir ")
+    from tests._cf import cf_problems
+
+    assert cf_problems(ds) == []
     assert "mitsuba-ir camera " in ds.attrs["history"] and "--format nc" in ds.attrs["history"]
     assert ds.attrs["detector"] == "insb" and ds.attrs["provenance_host_cpu"]
     p = _run("camera", src, "-o", tmp_path / "c.exr", "--format", "nc")

@@ -39,6 +39,9 @@ def test_chain_example_runs_and_its_hot_spot_outshines_the_sky(copied):
     assert snr["hot spot"] > snr["body"] > snr["background"] > 0
     with xr.open_dataset(out / "camera.nc") as ds:
         assert ds.attrs["Conventions"] == "CF-1.10" and np.isfinite(ds["snr"].values).all()
+        from tests._cf import cf_problems
+
+        assert cf_problems(ds) == []
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from mitsuba_ir.analysis import sweep as S
+from tests._cf import cf_problems
 
 xr = pytest.importorskip("xarray")
 
@@ -142,6 +143,8 @@ def test_cli_sweep(serial, tmp_path):
                        timeout=600)
     assert p.returncode == 0, p.stderr
     _same(xr.open_dataset(out), ref)
+    assert cf_problems(xr.open_dataset(out)) == []  # CF-1.10 as cf_xarray and UDUNITS read it
+    assert xr.open_dataset(out)["peak_temperature_k"].attrs["units"] == "K"
     assert (out.parent / "c_target_distance_m.png").stat().st_size > 1000  # named after the output
     # the same tasks under another output name come from the shared cache: nothing is recomputed
     p2 = subprocess.run([str(EXE), "sweep", str(f), "-o", str(out.parent / "d.nc"), "--workers", "1"],

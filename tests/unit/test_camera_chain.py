@@ -362,7 +362,7 @@ def test_results_as_xarray_with_units(mi_spectral, tmp_path):
     assert ds["wavelength"].attrs["units"] == "m" and np.array_equal(ds["radiance"].values, img.radiance)
     res = run_camera(img, "insb", 1e-3)
     cs = res.to_xarray()
-    assert np.array_equal(cs["snr"].values, res.snr) and cs["noise_total"].attrs["units"] == "electron"
+    assert np.array_equal(cs["snr"].values, res.snr) and cs["noise_total"].attrs["units"] == "count"
     cs.to_netcdf(tmp_path / "c.nc", engine="h5netcdf")
     back = xr.open_dataset(tmp_path / "c.nc")
     assert np.array_equal(back["signal_e"].values, res.signal_e) and back.attrs["detector"] == "insb"
