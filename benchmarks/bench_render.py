@@ -77,7 +77,7 @@ def single_pass(band, spp, K, ov):
     drawn from the whole band)."""
     import mitsuba as mi
 
-    from mitsuba_ir.scene.builder import scene_info
+    from mitsuba_ir.scene.info import scene_info
 
     xml = f"mitsuba_ir/scene/shipped/detec_{band}.xml"
     ov = {k: str(v) for k, v in ov.items()}

@@ -21,7 +21,8 @@ from mitsuba_ir.analysis.forward import TargetGeometry, crop_of
 from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene, scene_atmosphere
-from mitsuba_ir.scene.builder import scene_info, sky_profiles
+from mitsuba_ir.scene.builder import sky_profiles
+from mitsuba_ir.scene.info import scene_info
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
@@ -75,7 +76,7 @@ def main():
 
 
 def info_rho(xml):
-    from mitsuba_ir.scene.builder import read_defaults
+    from mitsuba_ir.scene.info import read_defaults
 
     return float(read_defaults(xml)["rho_diff"])
 

@@ -101,7 +101,7 @@ class TargetGeometry:
         from mitsuba_ir.kernel.runtime import mi as _mi
         from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
         from mitsuba_ir.render.core import scene_atmosphere
-        from mitsuba_ir.scene.builder import scene_info
+        from mitsuba_ir.scene.info import scene_info
 
         a = image.attrs
         hdr = image.header

@@ -17,8 +17,8 @@ from mitsuba_ir.cli.app import (
 
 def check_defines(scene: Path, defines: dict) -> None:
     """-D names must be defaults the scene's objects use (checked before anything starts): one line listing them
-    (:func:`mitsuba_ir.scene.builder.check_overrides`)."""
-    from mitsuba_ir.scene.builder import check_overrides
+    (:func:`mitsuba_ir.scene.info.check_overrides`)."""
+    from mitsuba_ir.scene.info import check_overrides
 
     check_overrides(scene, defines)
 
@@ -31,8 +31,8 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
 
     from mitsuba_ir.io.files import check_writable, refuse_overlap
     from mitsuba_ir.render.core import n_steps, render_scene
-    from mitsuba_ir.scene.builder import scene_info
     from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
+    from mitsuba_ir.scene.info import scene_info
 
     if out.suffix.lower() != ".exr":
         raise CliError(f"output must end in .exr, got {out}")

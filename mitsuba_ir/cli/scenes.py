@@ -19,7 +19,7 @@ def scenes(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the
     """List the shipped scenes (names for `mitsuba-ir render NAME`) and where they are; optionally copy them out."""
     import shutil
 
-    from mitsuba_ir.scene.builder import read_defaults
+    from mitsuba_ir.scene.info import read_defaults
     from mitsuba_ir.scene.shipped import HERE, names
 
     t = Table(title=f"shipped scenes ({HERE})")

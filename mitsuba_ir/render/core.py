@@ -46,7 +46,7 @@ from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
-from mitsuba_ir.scene.builder import SceneError, SceneInfo, check_overrides, scene_info
+from mitsuba_ir.scene.info import SceneError, SceneInfo, check_overrides, scene_info
 
 
 class RenderError(ValueError):

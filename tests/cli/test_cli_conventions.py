@@ -57,7 +57,7 @@ def test_render_takes_a_shipped_name_and_checks_defines_first(tmp_path):
         assert "write_scene_files" in lines[0] and "sweep" in lines[0]
         accepted = lines[0].split("-D accepts: ")[1].split(", ")
         assert name not in accepted and "peak_temperature" in accepted and "range_m" not in accepted
-    from mitsuba_ir.scene.builder import used_defaults
+    from mitsuba_ir.scene.info import used_defaults
 
     xml = (SHIPPED / "detec_mwir.xml").read_text()
     for name in used_defaults(SHIPPED / "detec_mwir.xml"):  # every accepted name is referenced

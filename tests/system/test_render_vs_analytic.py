@@ -13,7 +13,8 @@ from mitsuba_ir.physics import atmosphere as am
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.scene import geometry as geo
-from mitsuba_ir.scene.builder import DetecConfig, build_xml, scene_info
+from mitsuba_ir.scene.builder import DetecConfig, build_xml
+from mitsuba_ir.scene.info import scene_info
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[2]

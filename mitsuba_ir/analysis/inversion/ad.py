@@ -25,7 +25,7 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
     from mitsuba_ir.kernel.sensors import sensor_transform as _sensor_transform
     from mitsuba_ir.physics.bins import Bins
     from mitsuba_ir.render.core import scene_atmosphere
-    from mitsuba_ir.scene.builder import scene_info
+    from mitsuba_ir.scene.info import scene_info
     from mitsuba_ir.scene.shipped import HERE
 
     mi = _mi()
