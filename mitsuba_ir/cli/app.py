@@ -111,6 +111,12 @@ class CliError(Exception):
     """Bad input: printed as one line, exit status 2."""
 
 
+def notice(message: str) -> None:
+    """A status line on stderr, ``mitsuba-ir: message`` (silenced by ``-q``, like the progress bars)."""
+    if not STATE["quiet"]:
+        err_console.print(f"mitsuba-ir: {message}", highlight=False)
+
+
 def parse_defines(defines) -> dict:
     out = {}
     for d in defines or []:

@@ -21,21 +21,16 @@ from mitsuba_ir.cli.app import (
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
 
 
-def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
-                   thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
-                   allow_band_mismatch: bool = False):
-    # size: one parameter per `camera` option
-    """Camera stage for one spectral EXR: writes OUT.exr, OUT_irradiance.exr, OUT.png (``fmt`` = ``exr``) or
-    OUT.nc (netCDF of :meth:`CameraResult.to_xarray`) and OUT.png (``nc``); returns (result, pixels)."""
-    from mitsuba_ir.camera.output import preview_png
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.io.camera_exr import irradiance_path, write_camera_exr
-    from mitsuba_ir.io.files import atomic_output, check_writable, refuse_overlap
-    from mitsuba_ir.io.spectral_exr import read
+def check_camera_options(inputs: list[Path], tau: float, out: Path, full_well: float | None, fmt: str,
+                         png: bool = True):
+    """The camera's option checks, before any work (one line each, exit 2): the output's suffix and folder, no
+    output overwriting an input, tau > 0 [s], the full well > 0 [e-]; returns the Scenario with the full well."""
+    import dataclasses
 
-    if fmt not in ("exr", "nc"):
-        raise CliError(f"--format must be exr or nc, got {fmt!r}")
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.io.camera_exr import irradiance_path
+    from mitsuba_ir.io.files import check_writable, refuse_overlap
+
     if out.suffix.lower() != f".{fmt}":
         raise CliError(f"output must end in .{fmt} for --format {fmt}, got {out}")
     if fmt == "nc":  # before any work: the analysis extra's netCDF writer
@@ -43,23 +38,40 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
 
         require("xarray", "camera --format nc")
         require("h5netcdf", "camera --format nc")
-    outputs = [out, irradiance_path(out), out.with_suffix(".png")] if fmt == "exr" else [out, out.with_suffix(".png")]
+    outputs = [out, irradiance_path(out)] if fmt == "exr" else [out]
+    outputs += [out.with_suffix(".png")] if png else []
     outputs += [pixels_base(out).with_name(pixels_base(out).name + ext) for ext in (".csv", ".json")]
-    refuse_overlap(outputs, [exr])  # never overwrite the render (or any input) with an output
+    refuse_overlap(outputs, inputs)  # never overwrite the render (or any input) with an output
     for o in outputs:
         check_writable(o)
-    if not tau > 0:
-        raise CliError(f"--integration-time must be > 0 s, got {tau}")
-    import dataclasses
-    import warnings
-
-    from mitsuba_ir.camera.pipeline import SaturationWarning
-    from mitsuba_ir.config.scenario import DEFAULT
-
+    if not (math.isfinite(tau) and tau > 0):
+        raise CliError(f"--integration-time must be finite and > 0 s, got {tau}")
     if full_well is not None and not (math.isfinite(full_well) and full_well > 0):
         raise CliError(f"--full-well must be finite and > 0 e-, got {full_well}")
-    sc = DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)
-    img = read(exr)
+    return DEFAULT if full_well is None else dataclasses.replace(DEFAULT, full_well_e=full_well)
+
+
+def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
+                   thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
+                   allow_band_mismatch: bool = False, image=None, png: bool = True):
+    # size: one parameter per `camera` option
+    """Camera stage for one spectral EXR (or ``image``, a SpectralImage already in memory, named ``exr``): writes
+    OUT.exr and OUT_irradiance.exr (``fmt`` = ``exr``) or OUT.nc (netCDF of :meth:`CameraResult.to_xarray`), and
+    OUT.png unless ``png`` is false; returns (result, pixels)."""
+    import warnings
+
+    from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.io.camera_exr import write_camera_exr
+    from mitsuba_ir.io.files import atomic_output
+
+    sc = check_camera_options([exr], tau, out, full_well, fmt, png)
+    if image is None:
+        from mitsuba_ir.io.spectral_exr import read
+
+        img = read(exr)
+    else:
+        img = image
     if detector is None:
         from mitsuba_ir.config.scenario import BAND_DETECTOR
 
@@ -83,8 +95,11 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     else:
         with atomic_output(out, ".nc") as tmp:
             res.to_xarray().to_netcdf(tmp, engine="h5netcdf")
-    preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
-                out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
+    if png:
+        from mitsuba_ir.camera.output import preview_png
+
+        preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
+                    out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
     return res, {k: v.rc for k, v in named_pixels(img, alignment).items()}
 
 
@@ -135,12 +150,18 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
                                                      "default: the thesis states none)"),
            fmt: CameraFormat = typer.Option(CameraFormat.exr, "--format", case_sensitive=False,
                                             help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, xarray "
-                                                 "Dataset with units)")) -> None:
+                                                 "Dataset with units)"),
+           png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; ~1 CPU s)")) -> None:
     # size: a typer command: one parameter per command-line option
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
     fmt = value(fmt)
     res, pix = run_camera_cli(exr, value(detector), integration_time, out, value(alignment), thesis_pixel_mtf, seed,
-                              full_well, fmt, allow_band_mismatch)
+                              full_well, fmt, allow_band_mismatch, png=png)
     print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s", save=pixels_base(out))
-    side = f", {out.with_name(out.stem + '_irradiance.exr')}" if fmt == "exr" else ""
-    console.print(f"wrote {out}{side}, {out.with_suffix('.png')}, {pixels_base(out)}.csv/.json")
+    console.print(f"wrote {', '.join(str(p) for p in written(out, fmt, png))}")
+
+
+def written(out: Path, fmt: str, png: bool) -> list:
+    """The camera's outputs, as the 'wrote' line names them."""
+    side = [out.with_name(out.stem + "_irradiance.exr")] if fmt == "exr" else []
+    return [out, *side, *([out.with_suffix(".png")] if png else []), f"{pixels_base(out)}.csv/.json"]

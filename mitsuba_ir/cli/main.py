@@ -1,4 +1,4 @@
-"""Command-line interface, ``mitsuba-ir COMMAND``: ``demo``, ``render``, ``camera``, ``study``, ``retrieve``,
+"""Command-line interface, ``mitsuba-ir COMMAND``: ``demo``, ``render``, ``camera``, ``simulate``, ``study``, ``retrieve``,
 ``scenes``, ``sweep``, ``bench`` (``mitsuba-ir --help`` lists them with their options).
 
 Parsing and printing only: the work is done by the layers below (docs/architecture.md).  Bad input is reported in
@@ -17,6 +17,7 @@ from mitsuba_ir.cli.app import CliError, app
 from mitsuba_ir.cli import demo  # noqa: F401, E402
 from mitsuba_ir.cli import render  # noqa: F401, E402
 from mitsuba_ir.cli import camera  # noqa: F401, E402
+from mitsuba_ir.cli import simulate  # noqa: F401, E402
 from mitsuba_ir.cli import study  # noqa: F401, E402
 from mitsuba_ir.cli import retrieve  # noqa: F401, E402
 from mitsuba_ir.cli import scenes  # noqa: F401, E402

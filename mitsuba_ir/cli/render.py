@@ -10,6 +10,7 @@ from mitsuba_ir.cli.app import (
     app,
     console,
     log,
+    notice,
     parse_defines,
     progress_bar,
 )
@@ -34,7 +35,7 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
     from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
     from mitsuba_ir.scene.info import scene_info
 
-    if out.suffix.lower() != ".exr":
+    if out is not None and out.suffix.lower() != ".exr":
         raise CliError(f"output must end in .exr, got {out}")
     from mitsuba_ir.scene.shipped import resolve
 
@@ -43,8 +44,9 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
     except FileNotFoundError as exc:
         raise CliError(str(exc)) from None
     check_defines(scene, defines)
-    check_writable(out)  # before any rendering
-    refuse_overlap([out], [scene] + ([mesh] if mesh is not None else []))
+    if out is not None:  # (None: the image stays in memory, for `simulate`)
+        check_writable(out)  # before any rendering
+        refuse_overlap([out], [scene] + ([mesh] if mesh is not None else []))
     info = scene_info(scene, defines)  # validates the defaults before any work
     log.info("render %s: band %s, %d bins, %s spp, film %d^2 -> %s", scene, info.band, bins, spp or info.spp,
              info.film_size, out)
@@ -54,11 +56,19 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
                 defines = {**defines, "mesh": str(write_ply(load_mesh(mesh), Path(tmp) / "user_mesh.ply"))}
             except GeometryError as exc:
                 raise CliError(str(exc)) from None
+        from mitsuba_ir.kernel.runtime import kernel_cache_dir, kernel_cache_is_cold
+
+        if kernel_cache_is_cold():
+            notice(f"first run on this machine: Dr.Jit compiles the render's kernels (a few seconds per band; kept "
+                   f"in {kernel_cache_dir()} for later runs)")
         with progress_bar() as prog:
             task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins))
             res = render_scene(scene, out, defines, variant=variant, spp=spp, bins=bins, allocate=allocate,
                                closed_form_diffuse=closed_form_diffuse,
                                progress=lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}"))
+    if res.kernels.get("compiled"):
+        notice(f"compiled {res.kernels['compiled']} Dr.Jit kernel(s) in {res.kernels['compile_s']:.1f} s (kept in "
+               f"{kernel_cache_dir()}: later runs load them)")
     return res
 
 

@@ -22,18 +22,63 @@ def env_is_black(mi, scene, lo_nm, hi_nm) -> bool:
     return float(np.max(np.array(env.eval(si)))) == 0.0
 
 
+def is_closed_convex(vertices, faces, rel_tol: float = 1e-6) -> bool:
+    """Whether a triangle mesh (``vertices`` (V, 3) [m], ``faces`` (F, 3) indices) bounds one convex body: after
+    merging coincident vertices (UV seams) it is closed and consistently oriented (every edge shared by exactly two
+    faces, traversed once each way), one genus-0 surface (V - E + F = 2), and locally convex (across every edge the
+    neighbouring face's third vertex lies on the inner side of the face's plane, within ``rel_tol`` of the mesh's
+    size), with outward normals (positive enclosed volume).  A closed, connected, locally convex surface bounds a
+    convex body.  NumPy only (O(F log F))."""
+    v = np.asarray(vertices, float).reshape(-1, 3)
+    f = np.asarray(faces, np.int64).reshape(-1, 3)
+    if len(v) < 4 or len(f) < 4:
+        return False
+    scale = float(np.linalg.norm(v.max(0) - v.min(0)))
+    if not np.isfinite(scale) or scale <= 0:
+        return False
+    _, inv = np.unique(np.round(v / (scale * 1e-9)).astype(np.int64), axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    f = inv[f]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])]
+    nv = int(inv.max()) + 1
+    pos = np.zeros((nv, 3))
+    pos[inv] = v
+    a, b, c = pos[f[:, 0]], pos[f[:, 1]], pos[f[:, 2]]
+    n = np.cross(b - a, c - a)
+    if np.any(np.linalg.norm(n, axis=1) <= (scale * 1e-12) ** 2):
+        return False  # a zero-area face
+    # directed edges (i -> j) of each face, with the face's third vertex
+    src = f[:, [0, 1, 2]].reshape(-1)
+    dst = f[:, [1, 2, 0]].reshape(-1)
+    face = np.repeat(np.arange(len(f)), 3)
+    key = src * nv + dst
+    order = np.argsort(key)
+    if np.any(np.diff(key[order]) == 0):
+        return False  # an edge traversed twice the same way: not consistently oriented (or not manifold)
+    rev = dst * nv + src
+    j = np.searchsorted(key[order], rev)
+    j = np.minimum(j, len(key) - 1)
+    if not np.array_equal(key[order][j], rev):
+        return False  # an edge with no opposite: open
+    twin_face = face[order][j]
+    n_edges = len(key) // 2
+    if nv - n_edges + len(f) != 2:
+        return False  # several bodies, or handles
+    if float(np.einsum("ij,ij->", a, np.cross(b, c))) <= 0:
+        return False  # inward-facing normals (negative enclosed volume): the one-sided BSDFs would see its back
+    g = f[twin_face]
+    third = pos[g.sum(1) - src - dst]  # the twin face's vertex off the shared edge
+    height = np.einsum("ij,ij->i", n[face], third - pos[src]) / np.linalg.norm(n[face], axis=1)
+    return bool(np.all(height <= rel_tol * scale))
+
+
 def single_convex(mi, scene) -> bool:
+    """The scene holds one mesh and it bounds a convex body (:func:`is_closed_convex`)."""
     shapes = list(scene.shapes())
     if len(shapes) != 1 or not shapes[0].is_mesh():
         return False
-    import trimesh
-
     s = shapes[0]
-    v = np.array(s.vertex_positions_buffer()).reshape(-1, 3)
-    f = np.array(s.faces_buffer()).reshape(-1, 3)
-    m = trimesh.Trimesh(v, f, process=True)
-    m.merge_vertices()
-    return bool(m.is_convex)
+    return is_closed_convex(np.array(s.vertex_positions_buffer()), np.array(s.faces_buffer()))
 
 
 def scene_flags(mi, scene):

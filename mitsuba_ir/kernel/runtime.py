@@ -75,3 +75,44 @@ def attach_scene(scene):
         if hasattr(em, "attach_scene"):
             em.attach_scene(scene)
     return scene
+
+
+class KernelCompiles:
+    """Context manager counting the Dr.Jit kernels compiled (not found in the in-memory or on-disk kernel cache)
+    while it is open, and their compile time [s], from Dr.Jit's kernel history: ``n`` and ``seconds`` after exit.
+    The history is restored to its previous on/off state."""
+
+    def __init__(self):
+        self.n, self.seconds, self.launches = 0, 0.0, 0
+
+    def __enter__(self):
+        d = dr()
+        self._was = bool(d.flag(d.JitFlag.KernelHistory))
+        if self._was:
+            d.kernel_history()  # (someone else's records: not ours to count)
+        d.set_flag(d.JitFlag.KernelHistory, True)
+        return self
+
+    def __exit__(self, *exc):
+        d = dr()
+        hist = d.kernel_history()
+        d.set_flag(d.JitFlag.KernelHistory, self._was)
+        jit = [k for k in hist if str(k.get("type")).endswith("JIT")]
+        miss = [k for k in jit if not k.get("cache_hit") and not k.get("cache_disk")]
+        self.launches = len(jit)
+        self.n = len(miss)
+        self.seconds = sum(float(k.get("codegen_time", 0.0)) + float(k.get("backend_time", 0.0)) for k in miss) * 1e-3
+        return False
+
+
+def kernel_cache_dir():
+    """Dr.Jit's on-disk kernel cache (``~/.drjit``; Path)."""
+    from pathlib import Path
+
+    return Path.home() / ".drjit"
+
+
+def kernel_cache_is_cold() -> bool:
+    """True when the on-disk kernel cache holds no kernel yet (a first run on this machine compiles them)."""
+    d = kernel_cache_dir()
+    return not d.is_dir() or not any(d.glob("*.bin"))

@@ -41,7 +41,7 @@ import numpy as np
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex
-from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
 from mitsuba_ir.physics import atmosphere as atm_mod
@@ -127,6 +127,9 @@ class RenderResult:
     passes: list = field(default_factory=list)
     skipped: dict = field(default_factory=dict)
     crop: tuple | None = None
+    #: Dr.Jit kernels of this render: {"compiled": not in the kernel cache, "compile_s": their compile time [s],
+    #: "launched": JIT kernels run}
+    kernels: dict = field(default_factory=dict)
 
 
 def _portable(text: str) -> str:
@@ -186,7 +189,10 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, options
     with _Interrupt() as intr:
         _INTERRUPT = intr
         try:
-            return _render_scene(Path(xml_path), out_path, overrides, opts, progress)
+            with KernelCompiles() as jit:
+                res = _render_scene(Path(xml_path), out_path, overrides, opts, progress)
+            res.kernels = {"compiled": jit.n, "compile_s": jit.seconds, "launched": jit.launches}
+            return res
         finally:
             _INTERRUPT = None
 
@@ -284,7 +290,10 @@ def _plan(fr: _Frame, depth: int) -> list:
     mi, scene = fr.mi, fr.scene
     has_em, has_d, has_s = scene_flags(mi, scene)
     black = env_is_black(mi, scene, fr.grid_nm[0], fr.grid_nm[-1])
-    refl_ok = not (black and single_convex(mi, scene))
+    convex = single_convex(mi, scene)
+    refl_ok = not (black and convex)
+    if convex:  # a ray leaving one convex body never meets it again: the second bounce adds exactly nothing
+        depth = min(depth, 2)
     return [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
             ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
              "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),

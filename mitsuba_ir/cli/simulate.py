@@ -1,0 +1,62 @@
+"""``mitsuba-ir simulate``: render + camera in one process (one start-up, no spectral EXR written and read back)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mitsuba_ir.cli.app import (
+    CliError,
+    app,
+    cleans_up,
+    console,
+    parse_defines,
+)
+from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
+
+
+@app.command()
+@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a shipped scene's name (detec_mwir, "
+                                           "detec_lwir)"),
+             out: Path = typer.Option(..., "-o", "--output", help="the camera's output (.exr, or .nc with --format nc)"),
+             define: list[str] | None = typer.Option(None, "-D", help="scene default name=value (Mitsuba's -D)"),
+             spp: int | None = typer.Option(None, min=1, help="samples per pixel per pass (default: the scene's spp)"),
+             bins: int = typer.Option(16, min=1, help="wavelength bins over the band"),
+             mesh: Path | None = typer.Option(None, help="replace the target by this mesh (OBJ/PLY/STL, metres)"),
+             variant: str | None = typer.Option(None, help="Mitsuba variant (default: cuda_ad_spectral if a GPU, "
+                                                "else llvm_ad_spectral)"),
+             save_render: Path | None = typer.Option(None, help="also write the spectral render to this EXR "
+                                                     "(what `mitsuba-ir render` writes)"),
+             detector: Detector | None = typer.Option(None, case_sensitive=False, help="focal-plane array (default: "
+                                                      "the band's, MWIR insb, LWIR hgcdte)"),
+             integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
+             alignment: Alignment = typer.Option(Alignment.edge_center, help="FPA alignment"),
+             seed: int = typer.Option(0, help="seed of the noisy frame"),
+             full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7)"),
+             fmt: CameraFormat = typer.Option(CameraFormat.exr, "--format", case_sensitive=False,
+                                              help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF)"),
+             png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; ~1 CPU s)")) -> None:
+    # size: a typer command: the options of `render` and `camera` together
+    """Render a scene and put it through the camera in one process: the same numbers as `render` then `camera`
+    with the same options (tested), without a second start-up and the spectral EXR's write and read."""
+    from mitsuba_ir.cli.camera import check_camera_options, pixels_base, print_pixels, run_camera_cli, written
+    from mitsuba_ir.cli.render import run_render
+    from mitsuba_ir.scene.shipped import resolve
+
+    fmt = value(fmt)
+    defines = parse_defines(define)
+    try:
+        scene_path = resolve(scene)
+    except FileNotFoundError as exc:
+        raise CliError(str(exc)) from None
+    inputs = [scene_path] + ([mesh] if mesh is not None else [])
+    check_camera_options(inputs, integration_time, out, full_well, fmt, png)  # before the render
+    if save_render is not None and save_render.resolve() == out.resolve():
+        raise CliError(f"--save-render {save_render} is the camera's output")
+    res = run_render(scene, save_render, defines, variant, spp, bins, mesh, closed_form_diffuse=True)
+    cam, pix = run_camera_cli(scene_path, value(detector), integration_time, out, value(alignment),
+                              seed=seed, full_well=full_well, fmt=fmt, image=res.image, png=png)
+    print_pixels(cam, pix, f"{scene_path.name}: {cam.meta['detector']}, tau = {integration_time:g} s",
+                 save=pixels_base(out))
+    console.print("wrote " + ", ".join(str(p) for p in ([save_render] if save_render else []) + written(out, fmt, png)))
