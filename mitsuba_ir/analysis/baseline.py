@@ -230,3 +230,26 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
         spec = sfft.rfft2(e, s=pad, workers=-1) * system_mtf(lam[k], fx, fy, opt)
         rate += w[k] * (sfft.irfft2(spec, s=pad, workers=-1)[:H, :W] + bg[k])
     return fpa_sum(rate, h.oversampling) * integration_time_s
+
+
+def main(argv=None) -> None:
+    """``python -m mitsuba_ir.analysis.baseline [BAND [FILM [BINS]]]``: the thesis' method as a process of its own
+    (NumPy and SciPy only: no Mitsuba, Dr.Jit or matplotlib), as ``mitsuba-ir bench`` times it beside the commands;
+    prints the signal [e-] at the named pixels (tau 1 ms)."""
+    import sys
+
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.config.scenario import BAND_DETECTOR
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    band = args[0] if args else "mwir"
+    film = int(args[1]) if len(args) > 1 else 1024
+    bins = int(args[2]) if len(args) > 2 else 16
+    img = thesis_radiance(band, film_size=film, bins=bins)
+    sig = thesis_camera_signal(img, BAND_DETECTOR[band], 1e-3)
+    for name, px in named_pixels(img).items():
+        print(f"{name}: {sig[px.rc]:.6g} e-")
+
+
+if __name__ == "__main__":
+    main()

@@ -180,8 +180,51 @@ def pareto(points) -> list[int]:
     return front
 
 
-def run_bench(quick: bool = False, bands=None, progress=None) -> tuple[list[Row], dict]:
-    """Measure every configuration of :func:`grid` and the baseline for each band; returns (rows, meta)."""
+#: the commands a user runs, timed as whole processes by :func:`processes` (CPU s of the child: user + system)
+PROCESS_ROUTES = ("render + camera", "simulate", "simulate --no-png", "thesis method (python -m)")
+
+
+def _child_cpu(cmd: list, cwd) -> float:
+    """CPU seconds (user + system, all threads) of one child process; raises if it fails."""
+    import resource
+    import subprocess
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"bench: {' '.join(map(str, cmd))} failed ({p.returncode}): {p.stderr.strip()[-300:]}")
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def processes(band: str, film: int, bins: int, repeat: int = 2) -> dict:
+    """{route: best-of-``repeat`` CPU seconds as whole processes}: ``mitsuba-ir render`` then ``camera`` (the
+    defaults, tau 1 ms), ``simulate`` with and without its PNG, and the thesis' method in NumPy as its own process
+    (``python -m mitsuba_ir.analysis.baseline``), one after the other on this machine, warm kernel cache (a first,
+    untimed render fills it)."""
+    import sys
+    import tempfile
+
+    exe = [sys.executable, "-c", "import mitsuba_ir_launch as m; m.main()", "-q"]
+    scene = f"detec_{band}"
+    film_d = ["-D", f"film_size={film}", "--bins", str(bins)]
+    with tempfile.TemporaryDirectory() as tmp:
+        _child_cpu(exe + ["render", scene, "-o", "w.exr", *film_d], tmp)  # warm-up: the kernel cache
+        best: dict = {}
+        for _ in range(repeat):
+            t = {"render + camera": _child_cpu(exe + ["render", scene, "-o", "m.exr", *film_d], tmp)
+                 + _child_cpu(exe + ["camera", "m.exr", "--integration-time", str(TAU_S), "-o", "c.exr"], tmp),
+                 "simulate": _child_cpu(exe + ["simulate", scene, "-o", "s.exr", *film_d], tmp),
+                 "simulate --no-png": _child_cpu(exe + ["simulate", scene, "-o", "n.exr", "--no-png", *film_d], tmp),
+                 "thesis method (python -m)": _child_cpu([sys.executable, "-m", "mitsuba_ir.analysis.baseline",
+                                                          band, str(film), str(bins)], tmp)}
+            best = {k: min(v, best.get(k, v)) for k, v in t.items()}
+    return best
+
+
+def run_bench(quick: bool = False, bands=None, progress=None, whole_process: bool = True) -> tuple[list[Row], dict]:
+    """Measure every configuration of :func:`grid` and the baseline for each band, and (``whole_process``) the
+    commands as processes (:func:`processes`, in ``meta["processes"]``); returns (rows, meta)."""
     from mitsuba_ir.camera.pixels import named_pixels
 
     bands = list(bands or (("mwir",) if quick else ("mwir", "lwir")))
@@ -213,6 +256,10 @@ def run_bench(quick: bool = False, bands=None, progress=None) -> tuple[list[Row]
             tick(f"{band}: {cfg.label}")
             sig, tr, tc, _ = run_route(band, cfg)  # film 512: the same FPA pixels on a coarser render grid
             rows.append(Row(band, cfg.label, tr, tc, _errors(sig, ref, named), cfg))
+        if whole_process:
+            tick(f"{band}: whole processes (render + camera, simulate, the thesis method)")
+            meta.setdefault("processes", {})[band] = processes(band, film, configs[0].bins if quick else 16,
+                                                               repeat=1 if quick else 2)
     return rows, meta
 
 
@@ -246,7 +293,19 @@ def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
         tmp.write_text(json.dumps({**meta, "provenance": provenance()}, indent=2) + "\n")
     paths.append(out_dir / "bench.json")
     paths.append(_plot(rows, base, out_dir / "bench.png"))
+    if meta.get("processes"):
+        with atomic_output(out_dir / "bench_processes.csv", ".csv") as tmp:
+            tmp.write_text("\n".join(["band,route,cpu_s,ratio_to_thesis_method_process"] + [
+                f"{b},{k},{v:.3f},{v / t[PROCESS_ROUTES[-1]]:.3f}" for b, t in meta["processes"].items()
+                for k, v in t.items()]) + "\n")
+        paths.append(out_dir / "bench_processes.csv")
     return paths
+
+
+def process_table(meta: dict) -> list[list[str]]:
+    """Rows for the console table of the whole-process timings: band, route, CPU s, ratio to the thesis' method."""
+    return [[b, k, f"{v:.2f}", f"{v / t[PROCESS_ROUTES[-1]]:.2f}"] for b, t in meta.get("processes", {}).items()
+            for k, v in t.items()]
 
 
 def _plot(rows, base, path):
@@ -326,4 +385,4 @@ def table(rows: list[Row]) -> list[list[str]]:
 
 
 __all__ = ["Config", "DEFAULT_CONFIG", "BEFORE", "run_bench", "write_outputs", "pareto", "block_error", "table",
-           "rows_from_csv"]
+           "rows_from_csv", "processes", "process_table", "PROCESS_ROUTES"]

@@ -6,6 +6,8 @@ from types import SimpleNamespace
 import drjit as dr
 import numpy as np
 
+from mitsuba_ir.kernel.hostmem import host_array
+
 
 def scalar(v) -> float:
     """First element of a Python number or a Dr.Jit array, as a Python float."""
@@ -88,5 +90,5 @@ def sr_device_table(arr):
     import mitsuba as mi
 
     if dr.is_jit_v(mi.Float):
-        return mi.Float(np.ascontiguousarray(arr, np.float32).ravel())
+        return mi.Float(host_array(np.ravel(arr)))
     return np.asarray(arr, np.float32)

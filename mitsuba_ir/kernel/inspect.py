@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mitsuba_ir.kernel.hostmem import host_array
+
 
 def env_is_black(mi, scene, lo_nm, hi_nm) -> bool:
     import drjit as dr
@@ -16,9 +18,9 @@ def env_is_black(mi, scene, lo_nm, hi_nm) -> bool:
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     si = dr.zeros(mi.SurfaceInteraction3f, n)
-    si.wi = mi.Vector3f(-d[:, 0], -d[:, 1], -d[:, 2])
+    si.wi = mi.Vector3f(*(mi.Float(host_array(-d[:, j])) for j in range(3)))
     lam = rng.uniform(lo_nm, hi_nm, size=(n, 4))
-    si.wavelengths = mi.Spectrum(*[mi.Float(lam[:, j]) for j in range(4)])
+    si.wavelengths = mi.Spectrum(*[mi.Float(host_array(lam[:, j])) for j in range(4)])
     return float(np.max(np.array(env.eval(si)))) == 0.0
 
 
@@ -101,7 +103,7 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2):
     jj, ii = np.meshgrid(np.arange(w * n_sub), np.arange(h * n_sub))
     fx = (x0 + (jj + 0.5) / n_sub) / size
     fy = (y0 + (ii + 0.5) / n_sub) / size
-    ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(fx.ravel().astype(np.float32), fy.ravel().astype(np.float32)),
+    ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(fx.ravel())), mi.Float(host_array(fy.ravel()))),
                                mi.Point2f(0.5, 0.5))
     si = scene.ray_intersect(ray)
     hit = np.asarray(si.is_valid(), bool)

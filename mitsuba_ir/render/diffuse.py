@@ -20,6 +20,8 @@ import math
 
 import numpy as np
 
+from mitsuba_ir.kernel.hostmem import host_array
+
 
 def applicable(mi, scene) -> str | None:
     """None when the closed form holds for ``scene``, else why not (one phrase)."""
@@ -61,8 +63,8 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     zr = np.radians(zz.ravel())
     d = np.stack([np.sin(zr), np.zeros(n), np.cos(zr)], axis=1)
     si = dr.zeros(mi.SurfaceInteraction3f, n)
-    si.wi = mi.Vector3f(-d[:, 0], -d[:, 1], -d[:, 2])
-    si.wavelengths = mi.Spectrum(mi.Float(ll.ravel()))
+    si.wi = mi.Vector3f(*(mi.Float(host_array(-d[:, j])) for j in range(3)))
+    si.wavelengths = mi.Spectrum(mi.Float(host_array(ll.ravel())))
     val = np.asarray(env.eval(si))
     v = val[0] if val.ndim > 1 else val
     return z, v.reshape(zz.shape)

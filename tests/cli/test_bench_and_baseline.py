@@ -86,6 +86,15 @@ def test_bench_quick_runs_and_writes_its_files(tmp_path):
         assert np.all(np.isfinite(vals)) and float(r["cpu_total_s"]) > 0
     assert (out / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "machine" in (out / "bench.json").read_text()
+    # the commands as whole processes beside the thesis' method as a process: every route timed, and one process
+    # (simulate) costs less than two (render, then camera reading the EXR back)
+    proc = {r["route"]: r for r in csv.DictReader((out / "bench_processes.csv").open())}
+    assert set(proc) == {"render + camera", "simulate", "simulate --no-png", "thesis method (python -m)"}
+    cpu = {k: float(r["cpu_s"]) for k, r in proc.items()}
+    assert all(v > 0.1 for v in cpu.values()) and float(proc["thesis method (python -m)"]["ratio_to_thesis_method_process"]) == 1.0
+    assert cpu["simulate"] < cpu["render + camera"]
+    assert float(proc["simulate"]["ratio_to_thesis_method_process"]) == pytest.approx(
+        cpu["simulate"] / cpu["thesis method (python -m)"], rel=2e-3)
 
 
 @pytest.mark.slow

@@ -45,3 +45,18 @@ def test_degenerate_inputs_are_not_convex():
     box = trimesh.creation.box()
     assert not is_closed_convex(box.vertices, box.faces[:-1])  # a face removed: open
     assert not is_closed_convex(np.full((8, 3), np.nan), box.faces)
+
+
+def test_host_arrays_for_dr_jit_are_aligned_copies():
+    """kernel.hostmem.host_array: the values and shape of its input, float32, on a 64-byte boundary whatever
+    NumPy's own placement (an unaligned view of a buffer in, an aligned copy out)."""
+    from mitsuba_ir.kernel.hostmem import ALIGN_BYTES, host_array
+
+    buf = np.arange(4100, dtype=np.float32)
+    for off in range(4):
+        x = buf[off:off + 4096]
+        a = host_array(x)
+        assert a.ctypes.data % ALIGN_BYTES == 0 and a.dtype == np.float32 and a.flags.c_contiguous
+        assert np.array_equal(a, x) and not np.shares_memory(a, x)
+    m = host_array(np.ones((3, 5), float)[:, ::2])
+    assert m.shape == (3, 3) and m.ctypes.data % ALIGN_BYTES == 0

@@ -19,6 +19,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from mitsuba_ir.kernel.hostmem import host_array
+
 
 def _load(filename):
     if filename.endswith(".npy"):
@@ -56,7 +58,7 @@ class TemperatureMap(mi.Texture):
                              f"got shape {arr.shape}")
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):
             raise ValueError("temperature_map: temperatures must be finite and >= 0 K")
-        self.m_tex = mi.Texture2f(mi.TensorXf(arr[:, :, None]), use_accel=False,
+        self.m_tex = mi.Texture2f(mi.TensorXf(host_array(arr[:, :, None])), use_accel=False,
                                   filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
         self.m_max = float(arr.max())
 
