@@ -353,3 +353,38 @@ def test_light_tracing_thermal_matches_path_tracing(mi_spectral, b):
                                     integrator=mi.load_dict({"type": "ptracer"})))
     assert abs(lt - ref) < 4 * se
     assert se / ref < 0.03
+
+
+@pytest.mark.parametrize("interpolate", [True, False])
+def test_packed_sky_equals_its_band_spectra(mi_spectral, interpolate):
+    """banded_sky with ``irregular`` bands on common wavelength nodes evaluates them from one packed table (one
+    interval search for all bands): equal to Mitsuba's own ``irregular`` evaluation of each band (the unpacked
+    path), within float32 rounding, at random directions and wavelengths, at the profile zeniths, at the nodes and
+    outside them (zero); bands on different nodes are not packed."""
+    mi = mi_spectral
+    rng = np.random.default_rng(11)
+    nodes = np.sort(rng.uniform(3300.0, 4300.0, 31))
+    bands = {f"band_{k}": {"type": "irregular", "wavelengths": ", ".join(f"{x:.6f}" for x in nodes),
+                           "values": ", ".join(f"{v:.6e}" for v in rng.uniform(1e-8, 1e-5, 31))} for k in range(6)}
+    kw = {"interpolate": True, "profile_zenith": "0, 28.4, 45, 90, 135, 180"} if interpolate else {}
+    sky = mi.load_dict({"type": "banded_sky", "edges": "14.2, 36.7, 67.5, 112.5, 157.5", **bands, **kw})
+    assert sky.m_packed is not None
+    n = 100_000
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    z_special = np.radians([0.0, 14.2, 28.4, 36.7, 45.0, 67.5, 90.0, 112.5, 135.0, 157.5, 180.0])
+    d[:len(z_special)] = np.stack([np.sin(z_special), 0 * z_special, np.cos(z_special)], axis=1)
+    lam = rng.uniform(3200.0, 4400.0, size=(n, 4))
+    lam[:8] = np.resize(nodes[[0, 1, 15, 30]], (8, 4))  # exactly on nodes, the last one included
+    si = dr.zeros(mi.SurfaceInteraction3f, n)
+    si.wi = mi.Vector3f(*(mi.Float(np.ascontiguousarray(-d[:, j], np.float32)) for j in range(3)))
+    si.wavelengths = mi.Spectrum(*[mi.Float(np.ascontiguousarray(lam[:, j], np.float32)) for j in range(4)])
+    packed = np.array(sky.eval(si))
+    table, sky.m_packed = sky.m_packed, None
+    reference = np.array(sky.eval(si))  # each band through Mitsuba's irregular spectrum
+    sky.m_packed = table
+    outside = (lam.T < nodes[0]) | (lam.T > nodes[-1])
+    assert outside.sum() > 1000 and np.all(packed[outside] == 0) and np.all(reference[outside] == 0)
+    np.testing.assert_allclose(packed, reference, rtol=3e-6, atol=0)
+    other = dict(bands, band_5={**bands["band_5"], "wavelengths": ", ".join(f"{x + 1:.6f}" for x in nodes)})
+    assert mi.load_dict({"type": "banded_sky", "edges": "14.2, 36.7, 67.5, 112.5, 157.5", **other}).m_packed is None

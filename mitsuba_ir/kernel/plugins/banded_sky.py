@@ -139,6 +139,33 @@ class BandedSky(mi.Emitter):
         cdf[-1] = 1.0
         self.m_cdf = cdf
         self.m_pdf_dir = [p / o for p, o in zip(probs, omegas)]
+        self.m_packed = self._pack()
+
+    def _pack(self):
+        """(wavelengths [nm], table [node * bands + band]) when every band is an ``irregular`` spectrum on the same
+        wavelength nodes and none carries gradients: one search for the wavelength interval then serves all bands
+        (the six texture evaluations -- six searches per lane, at every sky lookup -- were half of a specular
+        pass).  Same piecewise-linear values, zero outside the nodes, as Mitsuba's ``irregular`` spectrum.
+        ``None`` otherwise (the bands are then evaluated one by one)."""
+        import numpy as np
+
+        from mitsuba_ir.kernel.hostmem import host_array
+
+        wl, vals = None, []
+        for t in self.m_bands:
+            p = mi.traverse(t)
+            if "wavelengths" not in p or "values" not in p or dr.grad_enabled(p["values"]):
+                return None
+            w = np.array(p["wavelengths"], np.float64)
+            if wl is None:
+                wl = w
+            elif w.shape != wl.shape or not np.array_equal(w, wl):
+                return None
+            vals.append(np.array(p["values"], np.float64))
+        if wl is None or wl.size < 2 or np.any(np.diff(wl) <= 0):
+            return None
+        table = np.stack(vals, axis=1)  # (nodes, bands)
+        return mi.Float(host_array(wl)), mi.Float(host_array(table.ravel())), int(wl.size)
 
     def traverse(self, cb):
         for k, t in enumerate(self.m_bands):
@@ -163,7 +190,48 @@ class BandedSky(mi.Emitter):
             idx += mi.UInt32(cos_z < ce)
         return idx
 
+    def _radiance_packed(self, v, wavelengths, active):
+        """:meth:`_radiance_local` from the packed table (:meth:`_pack`): per wavelength lane one interval search,
+        then the bracketing bands' values -- two (flat bands) or four (interpolated) gathers."""
+        wl, table, n = self.m_packed
+        nb = len(self.m_bands)
+        cos_z = dr.clip(v.z, -1.0, 1.0)
+        if self.m_interp:
+            z = dr.acos(cos_z) * (180.0 / math.pi)
+            pz = self.m_profile_zenith
+            j = mi.UInt32(0)
+            for zk in pz[1:-1]:
+                j += mi.UInt32(z > zk)
+            z0 = mi.Float(pz[0])
+            z1 = mi.Float(pz[1])
+            for k in range(1, nb - 1):
+                z0 = dr.select(j == k, pz[k], z0)
+                z1 = dr.select(j == k, pz[k + 1], z1)
+            wz = dr.clip((z - z0) / (z1 - z0), 0.0, 1.0)
+        else:
+            j, wz = self._band_index(cos_z), mi.Float(0.0)
+        j1 = dr.minimum(j + 1, nb - 1)
+        out = []
+        for c in range(len(wavelengths)):
+            x = wavelengths[c]
+            ok = active & (x >= dr.gather(mi.Float, wl, 0)) & (x <= dr.gather(mi.Float, wl, n - 1))
+            first = dr.binary_search(0, n - 1, lambda i: dr.gather(mi.Float, wl, i) <= x)
+            i0 = mi.UInt32(dr.minimum(dr.maximum(mi.Int32(first) - 1, 0), n - 2))
+            w0, w1 = dr.gather(mi.Float, wl, i0, ok), dr.gather(mi.Float, wl, i0 + 1, ok)
+            t = dr.clip((x - w0) / dr.select(w1 > w0, w1 - w0, 1.0), 0.0, 1.0)
+            a0 = dr.gather(mi.Float, table, i0 * nb + j, ok)
+            b0 = dr.gather(mi.Float, table, (i0 + 1) * nb + j, ok)
+            lo = a0 + (b0 - a0) * t
+            if self.m_interp:
+                a1 = dr.gather(mi.Float, table, i0 * nb + j1, ok)
+                b1 = dr.gather(mi.Float, table, (i0 + 1) * nb + j1, ok)
+                lo = lo + (a1 + (b1 - a1) * t - lo) * wz
+            out.append(dr.select(ok, lo, 0.0))
+        return mi.UnpolarizedSpectrum(*out)
+
     def _radiance_local(self, v, wavelengths, active):
+        if self.m_packed is not None:
+            return self._radiance_packed(v, wavelengths, active)
         si = dr.zeros(mi.SurfaceInteraction3f)
         si.wavelengths = wavelengths
         cos_z = dr.clip(v.z, -1.0, 1.0)
