@@ -23,7 +23,9 @@ class CameraExrError(ValueError):
 def write_camera_exr(res, out: Path) -> list[Path]:
     """Write a camera result (a :class:`mitsuba_ir.camera.pipeline.CameraResult`) as ``out`` and
     ``<out>_irradiance.exr``, atomically; every channel finite.  Returns both paths."""
-    import OpenEXR
+    from mitsuba_ir.io.files import openexr
+
+    OpenEXR = openexr()
 
     out = Path(out)
     ch = {"signal_e": res.signal_e, "photon_flux": res.photon_flux, "snr": res.snr, "frame": res.frame}
@@ -56,7 +58,9 @@ def read_camera_exr(path) -> tuple[dict, dict]:
     """({channel: float64 array}, {header attribute: value}) of a camera EXR.  The header is copied while the file is
     open: an OpenEXR header is empty after its ``with`` block (which once let a 1 ms frame be read as 0.125 ms).
     Raises :class:`CameraExrError` naming the file."""
-    import OpenEXR
+    from mitsuba_ir.io.files import openexr
+
+    OpenEXR = openexr()
 
     try:
         with OpenEXR.File(str(path)) as f:

@@ -130,7 +130,9 @@ class SpectralImage:
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def write(self, path) -> Path:
-        import OpenEXR
+        from mitsuba_ir.io.files import openexr
+
+        OpenEXR = openexr()
 
         path = Path(path)
         K = len(self.wavelength_m)
@@ -171,7 +173,9 @@ class SpectralImage:
 
 def read(path) -> SpectralImage:
     """Read a spectral EXR written in this layout (any layers)."""
-    import OpenEXR
+    from mitsuba_ir.io.files import openexr
+
+    OpenEXR = openexr()
 
     path = Path(path)
     if not path.is_file():

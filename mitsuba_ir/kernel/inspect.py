@@ -105,8 +105,12 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2):
     fy = (y0 + (ii + 0.5) / n_sub) / size
     ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(fx.ravel())), mi.Float(host_array(fy.ravel()))),
                                mi.Point2f(0.5, 0.5))
+    import drjit as dr
+
     si = scene.ray_intersect(ray)
-    hit = np.asarray(si.is_valid(), bool)
+    valid = si.is_valid()
+    dr.eval(valid, si.p, si.n)  # one kernel for the three: each read back alone re-traced every ray (0.3 s each)
+    hit = np.asarray(valid, bool)
     p = np.asarray(si.p, float).T[hit]
     nrm = np.asarray(si.n, float).T[hit]
     pixel = ((ii.ravel() // n_sub) * w + jj.ravel() // n_sub)[hit]

@@ -97,7 +97,8 @@ class KernelCompiles:
         d = dr()
         hist = d.kernel_history()
         d.set_flag(d.JitFlag.KernelHistory, self._was)
-        jit = [k for k in hist if str(k.get("type")).endswith("JIT")]
+        jit_type = d.KernelType.JIT
+        jit = [k for k in hist if k["type"] == jit_type]  # (not str(): 20 000 memcpy records in a render)
         miss = [k for k in jit if not k.get("cache_hit") and not k.get("cache_disk")]
         self.launches = len(jit)
         self.n = len(miss)
