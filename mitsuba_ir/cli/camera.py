@@ -151,7 +151,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            fmt: CameraFormat = typer.Option(CameraFormat.exr, "--format", case_sensitive=False,
                                             help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF, xarray "
                                                  "Dataset with units)"),
-           png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; ~1 CPU s)")) -> None:
+           png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; 0.1 CPU s)")) -> None:
     # size: a typer command: one parameter per command-line option
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame."""
     fmt = value(fmt)

@@ -36,7 +36,7 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
              full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7)"),
              fmt: CameraFormat = typer.Option(CameraFormat.exr, "--format", case_sensitive=False,
                                               help="exr (multi-layer EXR + _irradiance.exr) or nc (netCDF)"),
-             png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; ~1 CPU s)")) -> None:
+             png: bool = typer.Option(True, help="write the OUT.png preview (signal, SNR, frame; 0.1 CPU s)")) -> None:
     # size: a typer command: the options of `render` and `camera` together
     """Render a scene and put it through the camera in one process: the same numbers as `render` then `camera`
     with the same options (tested), without a second start-up and the spectral EXR's write and read."""
