@@ -108,20 +108,41 @@ def _ignore_sigint():
 
 
 def _sigint_after(argv, delay_s, cwd):
-    """Start ``mitsuba-ir ARGV`` with SIGINT ignored (as a background job is), send SIGINT after ``delay_s``;
-    returns (exit code, stderr)."""
+    """Start ``mitsuba-ir ARGV`` with SIGINT ignored (as a background job is) and send SIGINT: after ``delay_s``
+    seconds (a number: the imports, the scene load), or as soon as a stderr line contains ``delay_s`` (a string: a
+    progress line of the work itself, so that the command is mid-work however fast it has become). Returns (exit
+    code, stderr)."""
+    import threading
+
     proc = subprocess.Popen([str(EXE), *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=cwd, preexec_fn=_ignore_sigint)
-    time.sleep(delay_s)
+    lines, seen = [], threading.Event()
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line)
+            if isinstance(delay_s, str) and delay_s in line:
+                seen.set()
+        seen.set()  # stderr closed: the command ended before the text came (the test then fails on its code)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    if isinstance(delay_s, str):
+        seen.wait(timeout=300)
+    else:
+        time.sleep(delay_s)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
-    return proc.returncode, err
+    proc.stdout.read()
+    proc.wait(timeout=300)
+    reader.join(timeout=30)
+    return proc.returncode, "".join(lines)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, 5.0])
+@pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, "diffuse (closed form)"])
 def test_sigint_at_any_moment_of_a_render_exits_130_and_leaves_no_file(tmp_path, delay_s):
-    """SIGINT during the imports (0.2, 1 s), the scene load and first kernels (2.5 s) or the passes (5 s),
+    """SIGINT during the imports (0.2, 1 s), the scene load and first kernels (2.5 s) or the passes (when the
+    progress reaches the diffuse layer, before the specular pass),
     with the process started with SIGINT ignored, as a background job is: exit 130, one line, no file.
     (Before: at 1-6 s the render ran to its end, wrote its file and exited 0.)"""
     rc, err = _sigint_after(["render", SCENES / "detec_mwir.xml", "-o", tmp_path / "x.exr"], delay_s, tmp_path)
@@ -182,10 +203,13 @@ _COMMANDS = {
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command,delay_s", [("camera", 0.3), ("retrieve", 0.3), ("demo", 0.3), ("demo", 4.0),
-                                             ("bench", 0.3), ("bench", 4.0), ("sweep", 0.3), ("sweep", 6.0)])
+@pytest.mark.parametrize("command,delay_s", [("camera", 0.3), ("retrieve", 0.3), ("demo", 0.3),
+                                             ("demo", "render LWIR: coverage"), ("bench", 0.3),
+                                             ("bench", "bench: mwir: reference"), ("sweep", 0.3),
+                                             ("sweep", "sweep: done (25 %")])
 def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, delay_s):
-    """Every command, during its imports (0.3 s) and, for the long ones, mid-work: exit 130, the last line
+    """Every command, during its imports (0.3 s) and, for the long ones, mid-work (at a progress line): exit 130,
+    the last line
     'mitsuba-ir: interrupted', no output file (a sweep's cache keeps only complete task files, by design)."""
     d, i = tmp_path / "out", tmp_path / "in"
     d.mkdir()
