@@ -58,6 +58,18 @@ def hoist_global_options(argv: list[str], commands) -> list[str]:
     return head + moved + [cmd] + kept
 
 
+def interrupted_by(exc: BaseException) -> bool:
+    """Whether ``exc`` is, or was raised while handling or because of, a KeyboardInterrupt: Ctrl-C during a lazy
+    import of an extension module surfaces as ``ImportError: initialization failed`` caused by it."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def main() -> None:
     import signal
     import threading
@@ -85,6 +97,9 @@ def main() -> None:
         typer.echo("mitsuba-ir: interrupted", err=True)
         raise SystemExit(130) from None
     except (CliError, ValueError, LibLLVMNotFoundError) as exc:  # one clear line, exit 2
+        if interrupted_by(exc):
+            typer.echo("mitsuba-ir: interrupted", err=True)
+            raise SystemExit(130) from None
         typer.echo(f"mitsuba-ir: error: {exc}", err=True)
         raise SystemExit(2) from None
     except typer.Exit as exc:  # --version, --help
@@ -103,6 +118,11 @@ def main() -> None:
         if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
             typer.echo(f"mitsuba-ir: error: {msg}", err=True)
         raise SystemExit(getattr(exc, "exit_code", 2) if msg else 0) from None
+    except Exception as exc:  # Ctrl-C inside a lazy import (or any C extension) arrives wrapped
+        if interrupted_by(exc):
+            typer.echo("mitsuba-ir: interrupted", err=True)
+            raise SystemExit(130) from None
+        raise
     if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself
         if rv == 130:
             typer.echo("mitsuba-ir: interrupted", err=True)

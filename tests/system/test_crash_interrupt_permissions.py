@@ -279,3 +279,33 @@ def test_a_recorded_sigint_raises_once():
         _interrupt.handler(signal.SIGINT, None)  # the CLI's handler raises ...
     with pytest.raises(KeyboardInterrupt):
         _interrupt.check()  # ... and records, for code that swallowed the first exception
+
+
+def test_ctrl_c_inside_a_lazy_import_is_an_interrupt(monkeypatch, capsys):
+    """Ctrl-C while a command imports an extension module lazily (seen: SciPy's HiGHS mid-study) raises
+    ``ImportError: initialization failed`` *caused by* the KeyboardInterrupt: the CLI still exits 130 with one line,
+    and an ImportError of its own stays an error (a traceback, not 130)."""
+    import typer.main as typer_main
+
+    from mitsuba_ir.cli import main as M
+
+    def interrupted_import(*a, **k):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise ImportError("initialization failed") from ki
+
+    monkeypatch.setattr(typer_main, "get_command", lambda app: interrupted_import)
+    monkeypatch.setattr("sys.argv", ["mitsuba-ir", "scenes"])
+    monkeypatch.setattr("signal.signal", lambda *a: None)  # (main() would install its handler in pytest)
+    with pytest.raises(SystemExit) as e:
+        M.main()
+    assert e.value.code == 130 and capsys.readouterr().err.strip() == "mitsuba-ir: interrupted"
+
+    def plain_import_error(*a, **k):
+        raise ImportError("no module named foo")
+
+    monkeypatch.setattr(typer_main, "get_command", lambda app: plain_import_error)
+    with pytest.raises(ImportError, match="foo"):
+        M.main()
+    assert M.interrupted_by(ValueError("x")) is False

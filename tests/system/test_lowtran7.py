@@ -1,0 +1,97 @@
+"""LOWTRAN7 run by the project (mitsuba_ir.physics.lowtran7): the shipped tables reproduced from the inputs their
+README states, physical limits of the transmittance and path radiance, and the card deck's fixed columns."""
+import csv
+from importlib.resources import files
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.physics import lowtran7 as L
+from mitsuba_ir.physics.radiometry import planck
+
+OK, WHY = L.available()
+needs_lowtran = pytest.mark.skipif(not OK, reason=f"LOWTRAN7: {WHY}")
+TABLES = files("mitsuba_ir.physics") / "data" / "atmosphere"
+#: the thesis' engagement as the shipped tables' README states it: observer at sea level, target at 13.9 km,
+#: 28.2 deg from zenith, mid-latitude summer, 760-3340 cm^-1 in 20 cm^-1 steps, thermal radiance mode
+ZENITHS = (0.0, 28.4, 45.0, 90.0, 135.0, 180.0)
+
+
+def _table(name):
+    rows = list(csv.DictReader((TABLES / name).open()))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def _si(per_cm2_um):
+    return per_cm2_um * 1e10  # W/(cm^2 sr um) -> W/(m^2 sr m)
+
+
+def test_card_deck_columns_follow_lowtrans_formats():
+    d = L.Deck(h1_km=0.0, h2_km=13.9, angle_deg=28.2, ihaze=4, vis_km=23.0)
+    c = d.cards().splitlines()
+    assert len(c) == 5 and len(c[0]) == 13 * 5 + 8 + 7 and len(c[1]) == 6 * 5 + 5 * 10
+    assert len(c[2]) == 6 * 10 + 5 and len(c[3]) == 30 and c[4] == "    0"
+    assert int(c[0][0:5]) == 2 and int(c[0][5:10]) == 2 and int(c[0][10:15]) == 1  # MODEL, ITYPE, IEMSCT
+    assert int(c[1][0:5]) == 4 and float(c[1][30:40]) == 23.0  # IHAZE, VIS
+    assert [float(c[2][i:i + 10]) for i in (0, 10, 20)] == [0.0, 13.9, 28.2]  # H1, H2, ANGLE
+    assert [float(c[3][i:i + 10]) for i in (0, 10, 20)] == [760.0, 3340.0, 20.0]
+    for bad, msg in ((dict(ihaze=7), "aerosol"), (dict(iemsct=2), "solar"), (dict(angle_deg=181.0), "angle"),
+                     (dict(dv_cm=1.0), "dv_cm")):
+        with pytest.raises(ValueError, match=msg):
+            L.Deck(**bad).cards()
+
+
+@needs_lowtran
+@pytest.mark.parametrize("tag,ihaze,vis", [("ihaze4_vis23", 4, 23.0), ("ihaze0_noaerosol", 0, 0.0)])
+def test_the_shipped_tables_are_reproduced(tag, ihaze, vis):
+    """Every shipped path (observer -> target, observer -> space, the six incident directions at the target) from
+    its stated inputs: transmittance and path radiance at every wavenumber within 1e-3 (measured: 5e-7)."""
+    kw = dict(ihaze=ihaze, vis_km=vis)
+    for name, deck in ((f"obs_to_target_{tag}.csv", L.Deck(h1_km=0.0, h2_km=13.9, angle_deg=28.2, itype=2, **kw)),
+                       (f"obs_to_space_{tag}.csv", L.Deck(h1_km=0.0, angle_deg=28.2, itype=3, **kw))):
+        ref, got = _table(name), L.run(deck)
+        assert np.array_equal(got["wavenumber_cm"][::-1], ref["wavenumber_cm-1"])  # ours: increasing wavelength
+        np.testing.assert_allclose(got["transmittance"][::-1], ref["transmittance"], rtol=1e-3, atol=1e-6)
+        np.testing.assert_allclose(got["path_radiance"][::-1], _si(ref["path_radiance_W_cm-2_sr-1_um-1"]),
+                                   rtol=1e-3)
+    inc = _table(f"target_incident_{tag}.csv")
+    for z in ZENITHS:
+        got = L.run(L.Deck(h1_km=13.9, angle_deg=z, itype=3, **kw))
+        np.testing.assert_allclose(got["path_radiance"][::-1], _si(inc[f"L_zen{z:05.1f}deg_W_cm-2_sr-1_um-1"]),
+                                   rtol=1e-3, err_msg=f"zenith {z}")
+        np.testing.assert_allclose(got["transmittance"][::-1], inc[f"T_zen{z:05.1f}deg"], rtol=1e-3, atol=1e-6)
+
+
+@needs_lowtran
+def test_horizontal_paths_obey_the_physical_limits():
+    """Horizontal sea-level paths (mid-latitude summer: one isothermal layer at 294.2 K): the transmittance tends to
+    1 as the range tends to 0 (by the band model's curve of growth) and falls with range at every wavenumber; the path radiance of an isothermal path is
+    (1 - tau) B(T_air) (Kirchhoff), at every range, and B(T_air) where the path is opaque."""
+    ranges = (0.001, 0.01, 0.5, 2.0, 8.0, 32.0, 100.0)
+    runs = [L.run(L.Deck(itype=1, h1_km=0.0, range_km=r, ihaze=0, vis_km=0.0)) for r in ranges]
+    taus = [r["transmittance"] for r in runs]
+    assert all(np.all(b <= a + 1e-6) for a, b in zip(taus, taus[1:]))
+    # towards 0 km the absorptance vanishes between the weak-line (linear in range) and the strong-line (square
+    # root) laws of a band model: from 10 m to 1 m it falls by 10x to sqrt(10)x (measured: median ratio 0.31)
+    a1, a10 = 1 - taus[0], 1 - taus[1]
+    ratio = a1[a10 > 1e-3] / a10[a10 > 1e-3]
+    assert np.median(taus[0]) > 0.98 and 0.1 <= np.median(ratio) <= 1.1 / np.sqrt(10) and np.all(a1 <= a10 + 1e-6)
+    lam = runs[0]["wavelength_m"]
+    B = planck(lam, 294.2)
+    for r, run in zip(ranges, runs):
+        emitting = (1 - run["transmittance"]) > 0.05
+        np.testing.assert_allclose(run["path_radiance"][emitting], ((1 - run["transmittance"]) * B)[emitting],
+                                   rtol=0.03, err_msg=f"range {r} km")
+    opaque = taus[-1] < 1e-4
+    assert opaque.sum() >= 10
+    np.testing.assert_allclose(runs[-1]["path_radiance"][opaque], B[opaque], rtol=0.01)
+    aerosol = L.run(L.Deck(itype=1, h1_km=0.0, range_km=8.0, ihaze=4, vis_km=23.0))["transmittance"]
+    assert np.all(aerosol <= taus[4] + 1e-6) and np.mean(taus[4] - aerosol) > 0.05  # maritime haze: less light
+
+
+def test_without_a_build_the_error_says_what_to_run(tmp_path, monkeypatch):
+    monkeypatch.setenv("MITSUBA_IR_CACHE", str(tmp_path))
+    ok, why = L.available()
+    assert not ok and "--build" in why
+    with pytest.raises(L.Lowtran7Error, match="--build"):
+        L.run(L.Deck())
