@@ -66,7 +66,7 @@ def _ticks(vmin: float, vmax: float, is_log: bool, n: int = 5) -> list[tuple[flo
 
 
 def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> Path:
-    """Side-by-side maps (FPA row down, column across, 0-based) with a colour bar each (ticks in the maps' units,
+    """Side-by-side maps (row down, column across, one square per pixel of the map) with a colour bar each (ticks in the maps' units,
     log scale where ``log`` and the map has positive values), a name above each and ``title`` on top."""
     from PIL import Image, ImageDraw, ImageFont
 
@@ -92,8 +92,8 @@ def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> 
         draw.text((x, top - 20), name + (" (log scale)" if is_log else ""), fill=(0, 0, 0), font=font)
         canvas.paste(Image.fromarray(big, "RGB"), (x, top))
         draw.rectangle((x - 1, top - 1, x + pw, top + ph), outline=(0, 0, 0))
-        draw.text((x, top + ph + 4), f"FPA column 0-{w - 1} across, row 0-{h - 1} down", fill=(60, 60, 60),
-                  font=small)
+        draw.text((x, top + ph + 4), f"{w} x {h} pixels: column across, row down (0-based, of this map)",
+                  fill=(60, 60, 60), font=small)
         bx = x + pw + pad
         bar = np.repeat(lut[np.linspace(0, 255, ph).astype(np.intp)][:, None, :], bar_w, axis=1)
         canvas.paste(Image.fromarray(np.ascontiguousarray(bar), "RGB"), (bx, top))
