@@ -46,6 +46,25 @@ class RetrievalMethod(_Choice):
     thesis = "thesis"
 
 
+class Aerosol(_Choice):  # the keys of mitsuba_ir.physics.atmosphere.AEROSOLS (a test checks they agree)
+    none = "none"
+    rural = "rural"
+    navy_maritime = "navy-maritime"
+    maritime = "maritime"
+    urban = "urban"
+    tropospheric = "tropospheric"
+    desert = "desert"
+
+
+class Model(_Choice):  # the keys of mitsuba_ir.physics.atmosphere.MODELS
+    tropical = "tropical"
+    midlatitude_summer = "midlatitude-summer"
+    midlatitude_winter = "midlatitude-winter"
+    subarctic_summer = "subarctic-summer"
+    subarctic_winter = "subarctic-winter"
+    us_standard_1976 = "us-standard-1976"
+
+
 def value(x):
     """The plain string of a choice (or ``None``), for the layers below the CLI."""
     return None if x is None else (x.value if isinstance(x, Enum) else str(x))

@@ -95,3 +95,77 @@ def test_without_a_build_the_error_says_what_to_run(tmp_path, monkeypatch):
     assert not ok and "--build" in why
     with pytest.raises(L.Lowtran7Error, match="--build"):
         L.run(L.Deck())
+
+
+@needs_lowtran
+@pytest.mark.parametrize("aerosol,shipped", [("maritime", "maritime23"), ("none", "none")])
+def test_for_engagement_at_the_thesis_geometry_is_the_shipped_atmosphere(tmp_path, monkeypatch, aerosol, shipped):
+    """Atmosphere.for_engagement with the thesis' stated engagement equals the shipped tables the renders use (all
+    four quantities, 5e-6); its runs are cached by their decks: a second call runs no LOWTRAN, another visibility
+    is another run (another key in ``source``)."""
+    from mitsuba_ir.physics import atmosphere as am
+
+    a = am.Atmosphere.for_engagement(aerosol=aerosol, cache=tmp_path)
+    ref = am.default(shipped)
+    np.testing.assert_allclose(a.wavelength_m, ref.wavelength_m, rtol=1e-6)
+    for name in ("tau", "path_target", "path_space", "incident"):
+        np.testing.assert_allclose(getattr(a, name), getattr(ref, name), rtol=5e-6, atol=1e-12, err_msg=name)
+    assert a.incident_zenith_deg == ref.incident_zenith_deg and "lowtran7" in a.source
+    assert len(list(tmp_path.glob("*.npz"))) == 8  # two paths + six incident directions
+
+    def no_run(deck):
+        raise AssertionError("LOWTRAN ran although its result is cached")
+
+    monkeypatch.setattr(L, "run", no_run)
+    again = am.Atmosphere.for_engagement(aerosol=aerosol, cache=tmp_path)
+    assert again.source == a.source and np.array_equal(again.tau, a.tau)
+    if aerosol == "maritime":
+        monkeypatch.undo()
+        hazy = am.Atmosphere.for_engagement(aerosol=aerosol, visibility_km=5.0, cache=tmp_path)
+        assert hazy.source != a.source and hazy.band_mean("tau", 3.4e-6, 4.2e-6) < a.band_mean("tau", 3.4e-6, 4.2e-6)
+    with pytest.raises(am.AtmosphereError, match="aerosol must be one of"):
+        am.for_engagement(aerosol="volcanic")
+    with pytest.raises(am.AtmosphereError, match="target_altitude_m"):
+        am.for_engagement(observer_altitude_m=5e3, target_altitude_m=1e3)
+
+
+def test_cli_choices_are_the_physics_names():
+    from mitsuba_ir.cli.choices import Aerosol, Model
+    from mitsuba_ir.physics import atmosphere as am
+
+    assert [a.value for a in Aerosol] == list(am.AEROSOLS) and [m.value for m in Model] == list(am.MODELS)
+
+
+@needs_lowtran
+@pytest.mark.slow
+def test_atmosphere_command_writes_the_engagement_as_cf_netcdf(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+
+    from mitsuba_ir.physics import atmosphere as am
+    from tests._cf import cf_problems
+
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    out = tmp_path / "new" / "a.nc"
+    p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "band-mean transmittance: 0.618 (3.4-4.2 um), 0.617 (8.5-12 um)" in p.stdout  # the shipped README's
+    ds = xr.open_dataset(out)
+    assert cf_problems(ds) == []
+    ref = am.default("maritime23")
+    np.testing.assert_allclose(ds["transmittance"].values, ref.tau, rtol=5e-6, atol=1e-12)
+    np.testing.assert_allclose(ds["sky_radiance"].values, ref.incident, rtol=5e-6, atol=1e-12)
+    assert ds["wavelength"].attrs["units"] == "m" and ds.attrs["input_aerosol"] == "maritime"
+    assert (out.with_suffix(".png")).stat().st_size > 10_000
+    p = subprocess.run([str(exe), "atmosphere", "-o", str(tmp_path / "b.nc"), "--aerosol", "volcanic"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "Invalid value for '--aerosol'" in p.stderr
+    env = {**os.environ, "MITSUBA_IR_CACHE": str(tmp_path / "empty")}
+    p = subprocess.run([str(exe), "atmosphere", "-o", str(tmp_path / "c.nc")], capture_output=True, text=True,
+                       timeout=60, env=env)
+    assert p.returncode == 2 and "--build" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "c.nc").exists()

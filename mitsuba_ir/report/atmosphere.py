@@ -1,0 +1,33 @@
+"""The figure of ``mitsuba-ir atmosphere``: transmittance, path radiances and the radiance arriving at the target."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def figure(atm, path: Path, title: str = "") -> Path:
+    """Three panels against wavelength [um]: observer -> target transmittance; path radiance to the target and to
+    space; the radiance arriving at the target from each zenith angle [W/(m^2 sr um)]."""
+    from mitsuba_ir.io.figures import save_png, subplots
+
+    lam_um = np.asarray(atm.wavelength_m) * 1e6
+    fig, ax = subplots(1, 3, figsize=(15, 4.2))
+    ax[0].plot(lam_um, atm.tau, "k-")
+    ax[0].set_ylabel("transmittance")
+    ax[0].set_title("observer -> target")
+    ax[1].semilogy(lam_um, np.maximum(atm.path_target * 1e-6, 1e-12), label="observer -> target")
+    ax[1].semilogy(lam_um, np.maximum(atm.path_space * 1e-6, 1e-12), label="observer -> space")
+    ax[1].set_ylabel("path radiance [W/(m^2 sr um)]")
+    ax[1].legend(fontsize=8)
+    for z, prof in zip(atm.incident_zenith_deg, atm.incident):
+        ax[2].semilogy(lam_um, np.maximum(prof * 1e-6, 1e-12), label=f"from zenith {z:g} deg")
+    ax[2].set_ylabel("radiance arriving at the target [W/(m^2 sr um)]")
+    ax[2].legend(fontsize=7)
+    for a in ax:
+        a.set_xlabel("wavelength [um]")
+        a.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return save_png(fig, Path(path))
