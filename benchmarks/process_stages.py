@@ -75,11 +75,9 @@ def main(argv):
     _wrap(core, "env_is_black", "pass planning (black-sky check)")
     _wrap(spectral_exr.SpectralImage, "write", "spectral EXR write")
     _wrap(spectral_exr, "read", "spectral EXR read")
-    import mitsuba_ir.cli.camera as cam_cli
     _wrap(pipeline, "run_camera", "camera model (MTF, FPA, QE, noise)")
     _wrap(camera_exr, "write_camera_exr", "camera EXR write")
     _wrap(output, "preview_png", "PNG preview (matplotlib)")
-    del cam_cli
     sys.argv = ["mitsuba-ir", "-q", cmd, *argv[1:2], "-o", argv[2], *argv[3:]]
     try:
         cli_main.main()

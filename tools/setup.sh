@@ -18,29 +18,20 @@ if [ -z "${DRJIT_LIBLLVM_PATH:-}" ] && ! python3 mitsuba_ir/kernel/llvm.py >/dev
 fi
 echo "setup: libLLVM for Dr.Jit: ${DRJIT_LIBLLVM_PATH:-$(python3 mitsuba_ir/kernel/llvm.py)}"
 
-# 2. Headless Chromium for the study report's browser test (Debian's chromium package).
-if ! command -v chromium >/dev/null; then
+# 2. Optional Debian packages: without them their tests skip, saying why.
+optional_package() {  # NAME COMMAND WHAT-NEEDS-IT
+    command -v "$2" >/dev/null && return 0
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "setup: installing Debian package chromium (headless browser for the report test)"
+        echo "setup: installing Debian package $1 ($3)"
         export DEBIAN_FRONTEND=noninteractive
-        apt-get install -y -q chromium >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null; } \
-            || echo "setup: warning: could not install chromium; the report browser test will be skipped" >&2
+        apt-get install -y -q "$1" >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q "$1" >/dev/null; } \
+            || echo "setup: warning: could not install $1; the tests of $3 will be skipped" >&2
     else
-        echo "setup: note: no chromium; the report browser test will be skipped (sudo apt-get install -y chromium)" >&2
+        echo "setup: note: no $1; the tests of $3 will be skipped (sudo apt-get install -y $1)" >&2
     fi
-fi
-
-# 2b. gfortran, to compile LOWTRAN7 (mitsuba_ir.physics.lowtran7; the shipped atmosphere tables work without it).
-if ! command -v gfortran >/dev/null; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "setup: installing Debian package gfortran (to compile LOWTRAN7)"
-        export DEBIAN_FRONTEND=noninteractive
-        apt-get install -y -q gfortran >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q gfortran >/dev/null; } \
-            || echo "setup: warning: could not install gfortran; the LOWTRAN7 tests will be skipped" >&2
-    else
-        echo "setup: note: no gfortran; the LOWTRAN7 tests will be skipped (sudo apt-get install -y gfortran)" >&2
-    fi
-fi
+}
+optional_package chromium chromium "the study report in a headless browser"
+optional_package gfortran gfortran "LOWTRAN7 (mitsuba_ir.physics.lowtran7; the shipped atmosphere works without it)"
 
 # 3. The virtual environment with the package and its test extras.
 if [ ! -x "$VENV/bin/python" ]; then

@@ -53,11 +53,12 @@ def check_camera_options(inputs: list[Path], tau: float, out: Path, full_well: f
 
 def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
                    thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
-                   allow_band_mismatch: bool = False, image=None, png: bool = True):
+                   allow_band_mismatch: bool = False, image=None, png: bool = True, scenario=None):
     # size: one parameter per `camera` option
     """Camera stage for one spectral EXR (or ``image``, a SpectralImage already in memory, named ``exr``): writes
     OUT.exr and OUT_irradiance.exr (``fmt`` = ``exr``) or OUT.nc (netCDF of :meth:`CameraResult.to_xarray`), and
-    OUT.png unless ``png`` is false; returns (result, pixels)."""
+    OUT.png unless ``png`` is false; ``scenario``: what :func:`check_camera_options` returned when the caller ran
+    the checks already (``simulate``, before its render); returns (result, pixels)."""
     import warnings
 
     from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
@@ -65,7 +66,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     from mitsuba_ir.io.camera_exr import write_camera_exr
     from mitsuba_ir.io.files import atomic_output
 
-    sc = check_camera_options([exr], tau, out, full_well, fmt, png)
+    sc = scenario if scenario is not None else check_camera_options([exr], tau, out, full_well, fmt, png)
     if image is None:
         from mitsuba_ir.io.spectral_exr import read
 
@@ -163,5 +164,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 
 def written(out: Path, fmt: str, png: bool) -> list:
     """The camera's outputs, as the 'wrote' line names them."""
-    side = [out.with_name(out.stem + "_irradiance.exr")] if fmt == "exr" else []
+    from mitsuba_ir.io.camera_exr import irradiance_path
+
+    side = [irradiance_path(out)] if fmt == "exr" else []
     return [out, *side, *([out.with_suffix(".png")] if png else []), f"{pixels_base(out)}.csv/.json"]

@@ -51,12 +51,12 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     except FileNotFoundError as exc:
         raise CliError(str(exc)) from None
     inputs = [scene_path] + ([mesh] if mesh is not None else [])
-    check_camera_options(inputs, integration_time, out, full_well, fmt, png)  # before the render
+    sc = check_camera_options(inputs, integration_time, out, full_well, fmt, png)  # before the render
     if save_render is not None and save_render.resolve() == out.resolve():
         raise CliError(f"--save-render {save_render} is the camera's output")
     res = run_render(scene, save_render, defines, variant, spp, bins, mesh, closed_form_diffuse=True)
     cam, pix = run_camera_cli(scene_path, value(detector), integration_time, out, value(alignment),
-                              seed=seed, full_well=full_well, fmt=fmt, image=res.image, png=png)
+                              seed=seed, full_well=full_well, fmt=fmt, image=res.image, png=png, scenario=sc)
     print_pixels(cam, pix, f"{scene_path.name}: {cam.meta['detector']}, tau = {integration_time:g} s",
                  save=pixels_base(out))
     console.print("wrote " + ", ".join(str(p) for p in ([save_render] if save_render else []) + written(out, fmt, png)))
