@@ -35,6 +35,8 @@ def test_card_deck_columns_follow_lowtrans_formats():
     assert int(c[1][0:5]) == 4 and float(c[1][30:40]) == 23.0  # IHAZE, VIS
     assert [float(c[2][i:i + 10]) for i in (0, 10, 20)] == [0.0, 13.9, 28.2]  # H1, H2, ANGLE
     assert [float(c[3][i:i + 10]) for i in (0, 10, 20)] == [760.0, 3340.0, 20.0]
+    fine = L.Deck(h1_km=0.125, h2_km=13.875, angle_deg=28.125, range_km=15.768).cards().splitlines()[2]
+    assert [float(fine[i:i + 10]) for i in (0, 10, 20, 30)] == [0.125, 13.875, 28.125, 15.768]  # F10.3: 3 decimals
     for bad, msg in ((dict(ihaze=7), "aerosol"), (dict(iemsct=2), "solar"), (dict(angle_deg=181.0), "angle"),
                      (dict(dv_cm=1.0), "dv_cm")):
         with pytest.raises(ValueError, match=msg):

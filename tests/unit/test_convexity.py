@@ -30,7 +30,20 @@ def _cases():
             "two boxes": (trimesh.util.concatenate([box, box.copy().apply_translation([3, 0, 0])]), False),
             "inward normals": (trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False), False),
             "dented sphere": (trimesh.Trimesh(dented, sphere.faces, process=False), False),
-            "bumped sphere": (trimesh.Trimesh(bumped, sphere.faces, process=False), False)}
+            "bumped sphere": (trimesh.Trimesh(bumped, sphere.faces, process=False), False),
+            "box with a shallow dent": (_dented_box(1e-3), False)}
+
+
+def _dented_box(depth: float):
+    """A unit box whose top face has a centre vertex pushed in by ``depth`` (of its 1 m size): concave."""
+    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    c = len(v)
+    v = np.vstack([v, [0.5, 0.5, 1.0 - depth]])
+    top = [2 * 2 * 0 + 1, 2 * 2 * 1 + 1, 2 * 2 * 1 + 2 + 1, 2 * 2 * 0 + 2 + 1]  # (0,0,1) (1,0,1) (1,1,1) (0,1,1)
+    faces = [[top[i], top[(i + 1) % 4], c] for i in range(4)]
+    faces += [[0, 2, 6], [0, 6, 4], [0, 4, 5], [0, 5, 1], [0, 1, 3], [0, 3, 2],
+              [4, 6, 7], [4, 7, 5], [2, 3, 7], [2, 7, 6]]
+    return trimesh.Trimesh(v, np.array(faces), process=False)
 
 
 @pytest.mark.parametrize("name", list(_cases()))
