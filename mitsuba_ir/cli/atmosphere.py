@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from mitsuba_ir.cli.app import (
@@ -15,20 +16,82 @@ from mitsuba_ir.cli.app import (
 from mitsuba_ir.cli.choices import Aerosol, Model, value
 
 
+def sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year=0):
+    """The :class:`~mitsuba_ir.physics.sun.SunPosition` the options name: ``--datetime`` + ``--lat`` + ``--lon``
+    (NREL SPA), or ``--sun-zenith-deg`` + ``--sun-azimuth-deg``, or none with ``--no-sun``; none of them: the thesis'
+    stated noon (July 14, 2007, 12:00 PDT, Vandenberg AFB). A mixture is one usage error."""
+    from mitsuba_ir.physics import sun
+
+    by_time = [x is not None for x in (datetime_iso, lat, lon)]
+    by_angle = [x is not None for x in (sun_zenith_deg, sun_azimuth_deg)]
+    if sum([any(by_time), any(by_angle), bool(no_sun)]) > 1:
+        raise CliError("give one of --datetime/--lat/--lon, --sun-zenith-deg/--sun-azimuth-deg or --no-sun")
+    if no_sun:
+        return None
+    try:
+        if any(by_time):
+            if not all(by_time):
+                raise CliError("--datetime needs --lat and --lon (and they need it)")
+            return sun.position(datetime_iso, lat, lon)
+        if any(by_angle):
+            if not all(by_angle):
+                raise CliError("--sun-zenith-deg needs --sun-azimuth-deg (and it needs it)")
+            return sun.SunPosition(sun_zenith_deg, sun_azimuth_deg % 360.0, day_of_year,
+                                   source=f"given: zenith {sun_zenith_deg:g}, azimuth {sun_azimuth_deg:g} deg")
+        return sun.thesis_noon()
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+
+
+def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m) -> float:
+    """The line of sight's zenith angle at the observer [deg]: ``--zenith-deg``, or from ``--range-m`` (spherical
+    Earth, no refraction), or 90 - ``--elevation-deg``; default the thesis' 28.2 deg."""
+    from mitsuba_ir.physics import atmosphere as am
+
+    given = [x is not None for x in (zenith_deg, range_m, elevation_deg)]
+    if sum(given) > 1:
+        raise CliError("give one of --zenith-deg, --range-m and --elevation-deg")
+    if range_m is not None:
+        try:
+            return am.line_of_sight_zenith_deg(observer_altitude_m, target_altitude_m, range_m)
+        except am.AtmosphereError as exc:
+            raise CliError(str(exc)) from None
+    if elevation_deg is not None:
+        return 90.0 - elevation_deg
+    return 28.2 if zenith_deg is None else zenith_deg
+
+
 @app.command()
 @cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
 def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (also writes OUT.png)"),
-               observer_altitude_m: float = typer.Option(0.0, help="observer altitude [m]"),
-               target_altitude_m: float = typer.Option(13.9e3, help="target altitude [m]"),
-               zenith_deg: float = typer.Option(28.2, help="line of sight at the observer, from its zenith [deg]"),
+               observer_altitude_m: float = typer.Option(0.0, min=0.0, help="observer altitude [m]"),
+               target_altitude_m: float = typer.Option(13.9e3, min=0.0, max=100e3, help="target altitude [m]"),
+               zenith_deg: float = typer.Option(None, min=0.0, max=89.99, help="line of sight at the observer, "
+                                                "from its zenith [deg] (default 28.2, the thesis')"),
+               range_m: float = typer.Option(None, min=1.0, help="slant range to the target [m] (sets the zenith "
+                                             "angle: spherical Earth)"),
+               elevation_deg: float = typer.Option(None, min=0.01, max=90.0, help="line of sight above the "
+                                                   "horizon [deg]"),
+               los_azimuth_deg: float = typer.Option(40.0, help="line of sight's azimuth, east of north [deg]"),
+               datetime_iso: str = typer.Option(None, "--datetime", help="ISO 8601 time with its UTC offset "
+                                                "(e.g. 2007-07-14T12:00:00-07:00); with --lat and --lon"),
+               lat: float = typer.Option(None, min=-90.0, max=90.0, help="site latitude, north [deg]"),
+               lon: float = typer.Option(None, min=-180.0, max=360.0, help="site longitude, east [deg]"),
+               sun_zenith_deg: float = typer.Option(None, min=0.0, max=180.0, help="sun's zenith angle [deg]"),
+               sun_azimuth_deg: float = typer.Option(None, help="sun's azimuth, east of north [deg]"),
+               day_of_year: int = typer.Option(0, min=0, max=366, help="with the sun's angles: the day (Sun-Earth "
+                                               "distance; 0: mean distance)"),
+               no_sun: bool = typer.Option(False, "--no-sun", help="thermal radiance only (the shipped tables' "
+                                           "mode): no solar scattering, no direct sun"),
                model: Model = typer.Option(Model.midlatitude_summer, help="LOWTRAN model atmosphere"),
                aerosol: Aerosol = typer.Option(Aerosol.maritime, help="LOWTRAN aerosol model"),
                visibility_km: float = typer.Option(23.0, min=0.0, help="meteorological range [km] (0: the "
                                                    "aerosol model's own)")) -> None:
     # size: a typer command: one parameter per command-line option
-    """Transmittance and path radiances of the observer -> target and observer -> space paths and the radiance
-    arriving at the target from six zenith angles, from LOWTRAN7 run by the project (thermal radiance; no solar
-    term yet). The defaults are the thesis' stated engagement: they reproduce the shipped tables."""
+    """Transmittance and path radiances of the observer -> target and observer -> space paths, the radiance
+    arriving at the target from six zenith angles and the direct sun there, from LOWTRAN7 run by the project.
+    The defaults are the thesis' stated engagement and conditions (section 4.1: July 14, 2007, noon PDT,
+    Vandenberg AFB, maritime 23 km): with --no-sun they reproduce the shipped tables."""
     from mitsuba_ir.io import atmosphere_nc
     from mitsuba_ir.io.files import check_writable
     from mitsuba_ir.physics import atmosphere as am
@@ -37,17 +100,31 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
 
     if out.suffix.lower() != ".nc":
         raise CliError(f"output must end in .nc, got {out}")
+    if not observer_altitude_m < target_altitude_m:
+        raise CliError(f"--observer-altitude-m ({observer_altitude_m:g}) must be below --target-altitude-m "
+                       f"({target_altitude_m:g})")
+    zen = zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m)
+    sun = sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year)
     for o in (out, out.with_suffix(".png")):
         check_writable(o)
     ok, why = lowtran7.available()
     if not ok:
         raise CliError(why)
     inputs = dict(observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
-                  zenith_deg=zenith_deg, model=value(model), aerosol=value(aerosol), visibility_km=visibility_km)
-    with err_console.status("LOWTRAN7: 8 paths"):
-        atm = am.for_engagement(**inputs)
-    atmosphere_nc.write(atm, out, **inputs)
+                  zenith_deg=zen, model=value(model), aerosol=value(aerosol), visibility_km=visibility_km,
+                  los_azimuth_deg=los_azimuth_deg)
+    with err_console.status("LOWTRAN7: the engagement's paths"):
+        atm = am.for_engagement(**inputs, sun=sun)
+    atmosphere_nc.write(atm, out, **inputs, sun=sun.source if sun is not None else "none")
     figure(atm, out.with_suffix(".png"), atm.source.split(" [runs")[0])
     m = atm.band_mean("tau", 3.4e-6, 4.2e-6), atm.band_mean("tau", 8.5e-6, 12e-6)
     console.print(f"band-mean transmittance: {m[0]:.3f} (3.4-4.2 um), {m[1]:.3f} (8.5-12 um)")
+    if sun is not None:
+        bands = [np.linspace(3.4e-6, 4.2e-6, 801), np.linspace(8.5e-6, 12e-6, 801)]
+        e = [float(np.trapezoid(atm.solar_irradiance_at(lam), lam)) for lam in bands]
+        sp = [float(np.trapezoid(np.interp(lam, atm.wavelength_m, atm.solar_path_target), lam)
+                    / np.trapezoid(atm.path_radiance(lam), lam)) for lam in bands]
+        console.print(f"sun: zenith {sun.zenith_deg:.2f} deg, azimuth {sun.azimuth_deg:.2f} deg ({sun.source}); "
+                      f"direct at the target {e[0]:.3g} W/m^2 (3.4-4.2 um), {e[1]:.3g} W/m^2 (8.5-12 um); "
+                      f"solar share of the target path radiance {sp[0]:.1%} / {sp[1]:.1%}")
     console.print(f"wrote {out}, {out.with_suffix('.png')}")

@@ -100,7 +100,11 @@ class Deck:
 
     ``itype``: 1 horizontal path (``h1_km``, ``range_km``), 2 slant path ``h1_km`` -> ``h2_km`` (``angle_deg`` at
     H1, or ``range_km``), 3 slant path from ``h1_km`` to space (or to the ground when it looks down).
-    ``iemsct``: 0 transmittance only, 1 thermal radiance (solar modes need the cards 3A1/3A2: not yet).
+    ``iemsct``: 0 transmittance only, 1 thermal radiance, 2 thermal radiance + solar single scattering (cards 3A1/3A2
+    with IPARM 2: ``sun_zenith_deg`` at H1 and ``relative_azimuth_deg``, the sun's azimuth minus the line of sight's,
+    east of north; ``iph`` 2: LOWTRAN's Mie phase functions), 3 directly transmitted solar irradiance from H1 along
+    ``angle_deg`` (= the sun's zenith angle at H1; the alternate card 3). ``iday``: day of the year (the Sun-Earth
+    distance; 0 = LOWTRAN's mean distance).
     ``ihaze``: 0 none, 1 rural (23 km), 2 rural (5 km), 3 navy maritime, 4 maritime (LOWTRAN 5), 5 urban,
     6 tropospheric, 8 advective fog, 9 radiative fog, 10 desert; ``vis_km`` 0 takes the model's default.
     ``model``: 1 tropical, 2 mid-latitude summer, 3 mid-latitude winter, 4 sub-arctic summer, 5 sub-arctic winter,
@@ -122,10 +126,19 @@ class Deck:
     v1_cm: float = 760.0
     v2_cm: float = 3340.0
     dv_cm: float = 20.0
+    sun_zenith_deg: float = 0.0
+    relative_azimuth_deg: float = 0.0
+    iday: int = 0
+    iph: int = 2
 
     def validate(self) -> None:
         checks = [(self.itype in (1, 2, 3), f"itype must be 1, 2 or 3, got {self.itype}"),
-                  (self.iemsct in (0, 1), f"iemsct must be 0 or 1 (solar modes not yet), got {self.iemsct}"),
+                  (self.iemsct in (0, 1, 2, 3), f"iemsct must be 0, 1, 2 or 3, got {self.iemsct}"),
+                  (0 <= self.iday <= 366, f"iday must be within 0..366, got {self.iday}"),
+                  (self.iph in (0, 2), f"iph must be 0 (Henyey-Greenstein) or 2 (Mie database), got {self.iph}"),
+                  (0 <= self.sun_zenith_deg <= 180, f"sun_zenith_deg must be within 0..180, got {self.sun_zenith_deg}"),
+                  (-180 <= self.relative_azimuth_deg <= 180,
+                   f"relative_azimuth_deg must be within -180..180, got {self.relative_azimuth_deg}"),
                   (1 <= self.model <= 6, f"model must be 1..6, got {self.model}"),
                   (self.ihaze in (0, 1, 2, 3, 4, 5, 6, 8, 9, 10), f"ihaze {self.ihaze} is not a LOWTRAN aerosol"),
                   (self.vis_km >= 0, f"vis_km must be >= 0, got {self.vis_km}"),
@@ -144,9 +157,16 @@ class Deck:
         c1 = _ints(self.model, self.itype, self.iemsct, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0) + \
             f"{self.tbound_k:8.3f}{self.salb:7.2f}"
         c2 = _ints(self.ihaze, self.iseasn, 0, 0, 0, 0) + _reals(self.vis_km, 0.0, 0.0, 0.0, 0.0)
-        c3 = _reals(self.h1_km, self.h2_km, self.angle_deg, self.range_km, 0.0, 0.0) + _ints(0)
         c4 = _reals(self.v1_cm, self.v2_cm, self.dv_cm)
-        return "\n".join([c1, c2, c3, c4, _ints(0)]) + "\n"
+        if self.iemsct == 3:  # the alternate card 3: FORMAT(3F10.3,I5,5X,F10.3,I5,F10.3); ISOURC 0 = the sun
+            c3 = _reals(self.h1_km, self.h2_km, self.angle_deg) + _ints(self.iday) + " " * 5 + _reals(0.0) + \
+                _ints(0) + _reals(0.0)
+            return "\n".join([c1, c2, c3, c4, _ints(0)]) + "\n"
+        c3 = [_reals(self.h1_km, self.h2_km, self.angle_deg, self.range_km, 0.0, 0.0) + _ints(0)]
+        if self.iemsct == 2:  # card 3A1 IPARM IPH IDAY ISOURC (4I5), card 3A2 PARM1..4 TIME PSIPO ANGLEM G (8F10.3)
+            c3 += [_ints(2, self.iph, self.iday, 0),
+                   _reals(self.relative_azimuth_deg, self.sun_zenith_deg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+        return "\n".join([c1, c2, *c3, c4, _ints(0)]) + "\n"
 
 
 def _ints(*v) -> str:
@@ -161,8 +181,13 @@ def _reals(*v) -> str:
 
 def run(deck: Deck) -> dict:
     """Run one deck. Returns SI arrays in increasing wavelength: ``wavelength_m``, ``wavenumber_cm`` (LOWTRAN's
-    grid), ``transmittance``, ``path_radiance`` [W m^-2 sr^-1 m^-1] (thermal; zero when ``iemsct`` = 0), and the
-    ``listing`` (TAPE6 text, for the record). Raises :class:`Lowtran7Error` when LOWTRAN7 is not built or fails."""
+    grid), ``transmittance``, ``path_radiance`` [W m^-2 sr^-1 m^-1] (thermal: SUMVV; zero when ``iemsct`` = 0),
+    ``solar_path_radiance`` [W m^-2 sr^-1 m^-1] (solar single scattering SUMSSR; ``iemsct`` 2, else zero),
+    ``solar_irradiance`` [W m^-2 m^-1] (``iemsct`` 3: the direct solar irradiance at H1 on a surface facing the sun,
+    TSOLIL; zero when the path to the sun meets the Earth: the sun is below H1's horizon),
+    ``solar_irradiance_toa`` [W m^-2 m^-1] (``iemsct`` 3: outside the atmosphere, SOLIL), ``sun_visible``
+    (``iemsct`` 3) and the ``listing`` (TAPE6 text, for the record). Raises :class:`Lowtran7Error` when LOWTRAN7 is
+    not built or fails."""
     ok, why = available()
     if not ok:
         raise Lowtran7Error(why)
@@ -183,10 +208,19 @@ def run(deck: Deck) -> dict:
     order = np.argsort(a[:, 1])
     a = a[order]
     lam_m = a[:, 1] * 1e-6
+    zero = np.zeros(len(lam_m))
+    solar = deck.iemsct == 3
+    # LOWTRAN traces a path to the sun below H1's horizon into the ground and reports a transmitted irradiance
+    # anyway: its own listing says so ("... INTERSECTS THE EARTH"), and then no sunlight reaches H1
+    visible = solar and "INTERSECTS THE EARTH" not in listing
     out = {"wavenumber_cm": a[:, 0], "wavelength_m": lam_m, "transmittance": a[:, 2],
-           "path_radiance": a[:, 3] * _PER_CM2_UM, "listing": listing}
+           "path_radiance": a[:, 3] * _PER_CM2_UM if deck.iemsct in (1, 2) else zero,
+           "solar_path_radiance": a[:, 6] * _PER_CM2_UM if deck.iemsct == 2 else zero,
+           "solar_irradiance": a[:, 4] * _PER_CM2_UM if visible else zero,
+           "solar_irradiance_toa": a[:, 5] * _PER_CM2_UM if solar else zero,
+           "sun_visible": bool(visible), "listing": listing}
     for k, v in out.items():
-        if k != "listing" and not np.all(np.isfinite(v)):
+        if k not in ("listing", "sun_visible") and not np.all(np.isfinite(v)):
             raise Lowtran7Error(f"LOWTRAN7 returned non-finite {k} for the deck {text.splitlines()}")
     return out
 

@@ -7,23 +7,33 @@ import numpy as np
 
 
 def figure(atm, path: Path, title: str = "") -> Path:
-    """Three panels against wavelength [um]: observer -> target transmittance; path radiance to the target and to
-    space; the radiance arriving at the target from each zenith angle [W/(m^2 sr um)]."""
+    """Four panels against wavelength [um]: observer -> target transmittance; path radiance to the target and to
+    space (dashed: their solar-scattering parts); the radiance arriving at the target from each zenith angle
+    [W/(m^2 sr um)]; the direct solar irradiance at the target [W/(m^2 um)] (empty without a sun)."""
     from mitsuba_ir.io.figures import save_png, subplots
 
     lam_um = np.asarray(atm.wavelength_m) * 1e6
-    fig, ax = subplots(1, 3, figsize=(15, 4.2))
+    fig, ax = subplots(1, 4, figsize=(19, 4.2))
     ax[0].plot(lam_um, atm.tau, "k-")
     ax[0].set_ylabel("transmittance")
     ax[0].set_title("observer -> target")
     ax[1].semilogy(lam_um, np.maximum(atm.path_target * 1e-6, 1e-12), label="observer -> target")
     ax[1].semilogy(lam_um, np.maximum(atm.path_space * 1e-6, 1e-12), label="observer -> space")
+    if atm.solar_path_target is not None:
+        ax[1].semilogy(lam_um, np.maximum(atm.solar_path_target * 1e-6, 1e-12), "C0--", label="solar part, target")
+        ax[1].semilogy(lam_um, np.maximum(atm.solar_path_space * 1e-6, 1e-12), "C1--", label="solar part, space")
     ax[1].set_ylabel("path radiance [W/(m^2 sr um)]")
     ax[1].legend(fontsize=8)
     for z, prof in zip(atm.incident_zenith_deg, atm.incident):
         ax[2].semilogy(lam_um, np.maximum(prof * 1e-6, 1e-12), label=f"from zenith {z:g} deg")
     ax[2].set_ylabel("radiance arriving at the target [W/(m^2 sr um)]")
     ax[2].legend(fontsize=7)
+    e = atm.solar_irradiance_at(atm.wavelength_m) * 1e-6
+    ax[3].plot(lam_um, e, "C3-")
+    sun = atm.sun
+    ax[3].set_title("direct sun at the target" + (f" (zenith {sun.zenith_deg:.1f} deg)" if sun is not None
+                                                   else ": no sun modelled"), fontsize=9)
+    ax[3].set_ylabel("solar irradiance [W/(m^2 um)]")
     for a in ax:
         a.set_xlabel("wavelength [um]")
         a.grid(True, alpha=0.3)
