@@ -104,7 +104,9 @@ class Deck:
     with IPARM 2: ``sun_zenith_deg`` at H1 and ``relative_azimuth_deg``, the sun's azimuth minus the line of sight's,
     east of north; ``iph`` 2: LOWTRAN's Mie phase functions), 3 directly transmitted solar irradiance from H1 along
     ``angle_deg`` (= the sun's zenith angle at H1; the alternate card 3). ``iday``: day of the year (the Sun-Earth
-    distance; 0 = LOWTRAN's mean distance).
+    distance; 0 = LOWTRAN's mean distance). ``iparm`` 1 instead lets LOWTRAN place the sun itself (its SUBSOL) from
+    ``latitude_deg``, ``longitude_west_deg`` (LOWTRAN's: west positive), ``time_utc_h`` and the path's azimuth
+    ``path_azimuth_deg`` (east of north) on day ``iday``: an independent check of the sun's position.
     ``ihaze``: 0 none, 1 rural (23 km), 2 rural (5 km), 3 navy maritime, 4 maritime (LOWTRAN 5), 5 urban,
     6 tropospheric, 8 advective fog, 9 radiative fog, 10 desert; ``vis_km`` 0 takes the model's default.
     ``model``: 1 tropical, 2 mid-latitude summer, 3 mid-latitude winter, 4 sub-arctic summer, 5 sub-arctic winter,
@@ -130,11 +132,18 @@ class Deck:
     relative_azimuth_deg: float = 0.0
     iday: int = 0
     iph: int = 2
+    iparm: int = 2
+    latitude_deg: float = 0.0
+    longitude_west_deg: float = 0.0
+    time_utc_h: float = 0.0
+    path_azimuth_deg: float = 0.0
 
     def validate(self) -> None:
         checks = [(self.itype in (1, 2, 3), f"itype must be 1, 2 or 3, got {self.itype}"),
                   (self.iemsct in (0, 1, 2, 3), f"iemsct must be 0, 1, 2 or 3, got {self.iemsct}"),
                   (0 <= self.iday <= 366, f"iday must be within 0..366, got {self.iday}"),
+                  (self.iparm in (1, 2), f"iparm must be 1 (place and time) or 2 (sun angles), got {self.iparm}"),
+                  (self.iparm == 2 or self.iday >= 1, "iparm 1 needs iday (1..366)"),
                   (self.iph in (0, 2), f"iph must be 0 (Henyey-Greenstein) or 2 (Mie database), got {self.iph}"),
                   (0 <= self.sun_zenith_deg <= 180, f"sun_zenith_deg must be within 0..180, got {self.sun_zenith_deg}"),
                   (-180 <= self.relative_azimuth_deg <= 180,
@@ -164,8 +173,11 @@ class Deck:
             return "\n".join([c1, c2, c3, c4, _ints(0)]) + "\n"
         c3 = [_reals(self.h1_km, self.h2_km, self.angle_deg, self.range_km, 0.0, 0.0) + _ints(0)]
         if self.iemsct == 2:  # card 3A1 IPARM IPH IDAY ISOURC (4I5), card 3A2 PARM1..4 TIME PSIPO ANGLEM G (8F10.3)
-            c3 += [_ints(2, self.iph, self.iday, 0),
-                   _reals(self.relative_azimuth_deg, self.sun_zenith_deg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+            if self.iparm == 2:
+                parms = (self.relative_azimuth_deg, self.sun_zenith_deg, 0.0, 0.0, 0.0, 0.0)
+            else:
+                parms = (self.latitude_deg, self.longitude_west_deg, 0.0, 0.0, self.time_utc_h, self.path_azimuth_deg)
+            c3 += [_ints(self.iparm, self.iph, self.iday, 0), _reals(*parms, 0.0, 0.0)]
         return "\n".join([c1, c2, *c3, c4, _ints(0)]) + "\n"
 
 

@@ -37,8 +37,15 @@ def test_card_deck_columns_follow_lowtrans_formats():
     assert [float(c[3][i:i + 10]) for i in (0, 10, 20)] == [760.0, 3340.0, 20.0]
     fine = L.Deck(h1_km=0.125, h2_km=13.875, angle_deg=28.125, range_km=15.768).cards().splitlines()[2]
     assert [float(fine[i:i + 10]) for i in (0, 10, 20, 30)] == [0.125, 13.875, 28.125, 15.768]  # F10.3: 3 decimals
-    for bad, msg in ((dict(ihaze=7), "aerosol"), (dict(iemsct=2), "solar"), (dict(angle_deg=181.0), "angle"),
-                     (dict(dv_cm=1.0), "dv_cm")):
+    # solar scattering: cards 3A1 (IPARM IPH IDAY ISOURC) and 3A2 (PARM1 = relative azimuth, PARM2 = sun zenith)
+    c = L.Deck(iemsct=2, sun_zenith_deg=19.854, relative_azimuth_deg=-86.728, iday=195).cards().splitlines()
+    assert len(c) == 7 and [int(c[3][i:i + 5]) for i in (0, 5, 10, 15)] == [2, 2, 195, 0]
+    assert [float(c[4][i:i + 10]) for i in (0, 10)] == [-86.728, 19.854] and len(c[4]) == 80
+    # direct sun: the alternate card 3, FORMAT(3F10.3,I5,5X,F10.3,I5,F10.3): H1, H2, ANGLE, IDAY
+    c = L.Deck(iemsct=3, h1_km=13.9, angle_deg=19.854, iday=195).cards().splitlines()
+    assert len(c) == 5 and float(c[2][0:10]) == 13.9 and float(c[2][20:30]) == 19.854 and int(c[2][30:35]) == 195
+    for bad, msg in ((dict(ihaze=7), "aerosol"), (dict(iemsct=4), "iemsct"), (dict(angle_deg=181.0), "angle"),
+                     (dict(dv_cm=1.0), "dv_cm"), (dict(iemsct=2, iparm=1), "iday")):
         with pytest.raises(ValueError, match=msg):
             L.Deck(**bad).cards()
 
@@ -153,7 +160,8 @@ def test_atmosphere_command_writes_the_engagement_as_cf_netcdf(tmp_path):
 
     exe = Path(sys.executable).parent / "mitsuba-ir"
     out = tmp_path / "new" / "a.nc"
-    p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(out)], capture_output=True, text=True, timeout=300)
+    p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(out), "--no-sun"], capture_output=True, text=True,
+                       timeout=300)
     assert p.returncode == 0, p.stderr
     assert "band-mean transmittance: 0.618 (3.4-4.2 um), 0.617 (8.5-12 um)" in p.stdout  # the shipped README's
     ds = xr.open_dataset(out)
@@ -162,7 +170,27 @@ def test_atmosphere_command_writes_the_engagement_as_cf_netcdf(tmp_path):
     np.testing.assert_allclose(ds["transmittance"].values, ref.tau, rtol=5e-6, atol=1e-12)
     np.testing.assert_allclose(ds["sky_radiance"].values, ref.incident, rtol=5e-6, atol=1e-12)
     assert ds["wavelength"].attrs["units"] == "m" and ds.attrs["input_aerosol"] == "maritime"
+    assert not np.any(ds["solar_irradiance"].values) and ds["solar_irradiance"].attrs["units"] == "W m-2 m-1"
     assert (out.with_suffix(".png")).stat().st_size > 10_000
+    # the default: the thesis' stated noon; the sun adds to the sky, not to the transmittance (LOWTRAN's IEMSCT 2
+    # paths differ only where the line of sight is opaque: two wavenumbers with tau < 1e-5)
+    noon = tmp_path / "noon.nc"
+    p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(noon)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "sun: zenith 19.85 deg, azimuth 126.73 deg" in p.stdout.replace("\n", " ")
+    dn = xr.open_dataset(noon)
+    assert cf_problems(dn) == []
+    np.testing.assert_allclose(dn["transmittance"].values, ref.tau, atol=1e-5)
+    assert np.all(dn["sky_radiance"].values >= ref.incident * (1 - 1e-6)) and np.all(dn["solar_irradiance"] >= 0)
+    lam = dn["wavelength"].values
+    band = (lam > 3.4e-6) & (lam < 4.2e-6)
+    assert np.all(dn["solar_irradiance"].values[band] > 0) and dn.attrs["sun_day_of_year"] == 195
+    for bad in (["--no-sun", "--sun-zenith-deg", "30"], ["--datetime", "2007-07-14T12:00"],
+                ["--range-m", "5000"], ["--zenith-deg", "20", "--elevation-deg", "50"]):
+        p = subprocess.run([str(exe), "atmosphere", "-o", str(tmp_path / "x.nc"), *bad], capture_output=True,
+                           text=True, timeout=60)
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (bad, p.stderr)
+    assert not (tmp_path / "x.nc").exists()
     p = subprocess.run([str(exe), "atmosphere", "-o", str(tmp_path / "b.nc"), "--aerosol", "volcanic"],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "Invalid value for '--aerosol'" in p.stderr
@@ -171,3 +199,97 @@ def test_atmosphere_command_writes_the_engagement_as_cf_netcdf(tmp_path):
                        timeout=60, env=env)
     assert p.returncode == 2 and "--build" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "c.nc").exists()
+
+
+@needs_lowtran
+def test_the_sun_outside_the_atmosphere_is_lowtrans_solar_constant():
+    """Direct solar irradiance just below LOWTRAN's top (99 km) equals the extraterrestrial one (1e-4) and, over
+    all wavelengths LOWTRAN knows (0.2-2000 um), the solar constant: 1361 W/m^2 (Kopp and Lean 2011) within 2 %
+    at the mean Sun-Earth distance; January's perihelion and July's aphelion differ by ((1 + e)/(1 - e))^2 with the
+    orbit's eccentricity e = 0.0167 (1.069)."""
+    runs = {d: L.run(L.Deck(iemsct=3, h1_km=99.0, angle_deg=30.0, iday=d, v1_cm=5.0, v2_cm=50000.0, dv_cm=5.0))
+            for d in (0, 3, 185)}
+    total = {d: np.trapezoid(r["solar_irradiance"], r["wavelength_m"]) for d, r in runs.items()}
+    for r in runs.values():
+        assert r["sun_visible"]
+        np.testing.assert_allclose(r["solar_irradiance"], r["solar_irradiance_toa"], rtol=1e-4, atol=1e-3)
+    assert abs(total[0] / 1361.0 - 1) < 0.02, total
+    e = 0.0167
+    assert abs(total[3] / total[185] / ((1 + e) / (1 - e)) ** 2 - 1) < 3e-3
+
+
+@needs_lowtran
+def test_no_sun_below_the_horizon_and_solar_scattering_adds_to_the_thermal_path():
+    """At 13.9 km the geometric horizon is 93.8 deg from the zenith: the sun at 93 deg still reaches the target
+    (through a long grazing path, less than at 60 deg), at 95 and 120 deg it does not, although LOWTRAN traces
+    those paths into the ground and prints a transmitted irradiance. Single scattering of a sun below the horizon
+    is 0; of the sun above it, > 0 where the path transmits, while the thermal part stays IEMSCT 1's (2e-5)."""
+    from mitsuba_ir.physics import atmosphere as am
+
+    assert abs(am.horizon_zenith_deg(13.9e3) - 93.78) < 0.01
+    e = {z: L.run(L.Deck(iemsct=3, h1_km=13.9, angle_deg=z, iday=195)) for z in (60.0, 93.0, 95.0, 120.0)}
+    assert e[60.0]["sun_visible"] and e[93.0]["sun_visible"]
+    assert 0 < np.trapezoid(e[93.0]["solar_irradiance"]) < np.trapezoid(e[60.0]["solar_irradiance"])
+    for z in (95.0, 120.0):
+        assert not e[z]["sun_visible"] and not np.any(e[z]["solar_irradiance"])
+    path = dict(itype=2, h1_km=0.0, h2_km=13.9, angle_deg=28.2)
+    thermal = L.run(L.Deck(iemsct=1, **path))
+    day = L.run(L.Deck(iemsct=2, sun_zenith_deg=19.85, relative_azimuth_deg=86.7, iday=195, **path))
+    night = L.run(L.Deck(iemsct=2, sun_zenith_deg=120.0, relative_azimuth_deg=86.7, iday=195, **path))
+    np.testing.assert_allclose(day["path_radiance"], thermal["path_radiance"], rtol=2e-5)  # single precision
+    assert not np.any(night["solar_path_radiance"])
+    clear = thermal["transmittance"] > 0.3
+    assert np.all(day["solar_path_radiance"][clear] > 0)
+
+
+@needs_lowtran
+def test_the_suns_position_agrees_with_lowtrans_own_ephemeris():
+    """NREL SPA (pvlib) against LOWTRAN7's SUBSOL, which places the sun itself from place and time (IPARM 1): the
+    thesis' noon at Vandenberg AFB (19:00 UTC) seen along three lines of sight. Solar zenith and the sun's
+    azimuth relative to each path agree within 0.2 deg (measured: 0.09 and 0.07 deg; SUBSOL is the cruder), and the
+    single-scattered radiance of the two decks within 1 % wherever the path transmits > 10 %."""
+    import re
+
+    from mitsuba_ir.physics import sun as S
+
+    s = S.thesis_noon()
+    assert s.day_of_year == 195 and 19.0 < s.zenith_deg < 21.0 and 120 < s.azimuth_deg < 135
+    for los in (40.0, 200.0, 300.0):
+        path = dict(itype=2, h1_km=0.0, h2_km=13.9, angle_deg=28.2, iemsct=2, iday=195)
+        own = L.run(L.Deck(iparm=1, latitude_deg=34.733, longitude_west_deg=120.567, time_utc_h=19.0,
+                           path_azimuth_deg=los, **path))
+        row = re.search(r"POINT  ALT .*?\n\s*\n\s+1\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)", own["listing"], re.S)
+        zen, rel = float(row.group(3)), float(row.group(5))
+        assert abs(zen - s.zenith_deg) < 0.2 and abs(((los + rel - s.azimuth_deg + 180) % 360) - 180) < 0.2, (zen, rel)
+        ours = L.run(L.Deck(sun_zenith_deg=s.zenith_deg, relative_azimuth_deg=(s.azimuth_deg - los + 180) % 360 - 180,
+                            **path))
+        m = ours["transmittance"] > 0.1  # (where opaque, 0.09 deg of zenith angle is a larger fraction)
+        assert m.sum() > 50
+        np.testing.assert_allclose(own["solar_path_radiance"][m], ours["solar_path_radiance"][m], rtol=0.01)
+
+
+@needs_lowtran
+def test_for_engagement_with_the_sun_keeps_its_solar_parts_apart(tmp_path):
+    """The thesis' noon: the path radiances and the sky are the thermal ones (the no-sun engagement, 1e-6) plus
+    their solar parts, which are >= 0 (5e-4: an IEMSCT 2 run's thermal part is IEMSCT 1's within 2e-4, measured); the direct sun is the IEMSCT 3 run's; at night (02:00 PDT) every solar term
+    is 0 and the atmosphere equals the no-sun one; removing the solar scattering gives the thermal atmosphere."""
+    from mitsuba_ir.physics import atmosphere as am
+    from mitsuba_ir.physics import sun as S
+
+    noon = am.for_engagement(sun=S.thesis_noon(), cache=tmp_path)
+    none = am.for_engagement(cache=tmp_path)
+    for tot, part, ref in (("path_target", "solar_path_target", "path_target"),
+                           ("path_space", "solar_path_space", "path_space"), ("incident", "solar_incident", "incident")):
+        assert np.all(getattr(noon, part) >= 0) and np.any(getattr(noon, part) > 0)
+        np.testing.assert_allclose(getattr(noon, tot) - getattr(noon, part), getattr(none, ref), rtol=5e-4,
+                                   atol=1e-9, err_msg=tot)
+    np.testing.assert_allclose(noon.tau, none.tau, atol=1e-5)  # (IEMSCT 2 differs only where opaque)
+    thermal = noon.without_solar_scattering()
+    np.testing.assert_allclose(thermal.path_space, none.path_space, rtol=2e-5, atol=1e-9)
+    s = S.thesis_noon()
+    direct = L.run(L.Deck(iemsct=3, h1_km=13.9, angle_deg=s.zenith_deg, iday=195))
+    np.testing.assert_allclose(noon.solar_irradiance, direct["solar_irradiance"], rtol=1e-6)
+    assert noon.sunlit and not none.sunlit
+    night = am.for_engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE), cache=tmp_path)
+    assert not night.sunlit and not np.any(night.solar_path_target) and not np.any(night.solar_incident)
+    np.testing.assert_allclose(night.path_target, none.path_target, rtol=2e-5)
