@@ -62,7 +62,13 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
             notice(f"first run on this machine: Dr.Jit compiles the render's kernels (a few seconds per band; kept "
                    f"in {kernel_cache_dir()} for later runs)")
         with progress_bar() as prog:
-            task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins))
+            from mitsuba_ir.scene.info import scene_info
+
+            try:
+                sun = scene_info(scene, defines).has_sun
+            except ValueError:
+                sun = False  # render_scene says what is wrong
+            task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins, sun))
             res = render_scene(scene, out, defines, variant=variant, spp=spp, bins=bins, allocate=allocate,
                                closed_form_diffuse=closed_form_diffuse,
                                progress=lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}"))

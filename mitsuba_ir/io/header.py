@@ -58,6 +58,10 @@ class RenderHeader:
     path_radiance_target: tuple | None = field(default=None, metadata=_f("pathRadianceTarget_W_m-2_sr-1_nm-1"))
     path_radiance_space: tuple | None = field(default=None, metadata=_f("pathRadianceSpace_W_m-2_sr-1_nm-1"))
     atmosphere: str | None = field(default=None, metadata=_f("atmosphere"))
+    # the sun of the scene (its directional emitter): per bin, the direct irradiance at the target on a surface
+    # facing it [W/(m^2 nm)], and its direction in the scene's frame (zenith from +Z, azimuth from +Y towards +X)
+    solar_irradiance: tuple | None = field(default=None, metadata=_f("solarIrradiance_W_m-2_nm-1"))
+    sun: str | None = field(default=None, metadata=_f("sun"))
     scene: str | None = field(default=None, metadata=_f("scene"))
     defines: str | None = field(default=None, metadata=_f("defines"))  # "name=value;..." (the render's -D)
     layers: str | None = field(default=None, metadata=_f("layers"))
@@ -139,7 +143,7 @@ class RenderHeader:
         if kw.get("bins") is not None and kw["bins"] != k:
             raise HeaderError(f"spectral EXR header {cls.attribute('bins')} = {kw['bins']} but "
                               f"{cls.attribute('bin_edges_nm')} has {len(edges)} edges")
-        for n in ("tau_atm", "path_radiance_target", "path_radiance_space"):
+        for n in ("tau_atm", "path_radiance_target", "path_radiance_space", "solar_irradiance"):
             if kw.get(n) is not None:
                 v = kw[n]
                 if len(v) != k or not all(math.isfinite(x) for x in v):
@@ -150,7 +154,7 @@ class RenderHeader:
 _ATTR = {f.name: f.metadata["attr"] for f in dataclasses.fields(RenderHeader)}
 _REQUIRED = ("oversampling", "image_plane_pixel_m", "range_m", "bin_edges_nm")
 _VECTORS = {"bin_edges_nm", "tau_atm", "path_radiance_target", "path_radiance_space", "crop", "hotspot_film_px",
-            "body_film_px"}
+            "body_film_px", "solar_irradiance"}
 _INTS = {"bins", "fpa_pixels", "spp", "version"}
 _FLOATS = {"oversampling", "image_plane_pixel_m", "range_m", "band_lo_m", "band_hi_m", "focal_length_m",
            "fpa_pixel_pitch_m", "object_plane_pixel_m"}

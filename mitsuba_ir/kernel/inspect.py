@@ -95,6 +95,34 @@ def scene_flags(mi, scene):
     return has_em, has_d, has_s
 
 
+def suns(mi, scene) -> list:
+    """The scene's directional emitters (its sun) as [(unit vector towards the light (3,), wavelengths [nm],
+    irradiance [W/(m^2 nm)] at them)] (an ``irregular`` irradiance spectrum; other spectra are read at 1 nm
+    steps over 200 nm - 20 um)."""
+    import drjit as dr
+
+    out = []
+    for em in scene.emitters():
+        if not mi.has_flag(em.flags(), mi.EmitterFlags.DeltaDirection):
+            continue
+        it = dr.zeros(mi.Interaction3f)
+        ds, _ = em.sample_direction(it, mi.Point2f(0.5, 0.5))
+        d = np.array([float(dr.slice(ds.d.x)), float(dr.slice(ds.d.y)), float(dr.slice(ds.d.z))])
+        params = mi.traverse(em)
+        keys = [k for k in params.keys() if k.endswith("irradiance.values")]
+        wkeys = [k for k in params.keys() if k.endswith("irradiance.wavelengths")]
+        if keys and wkeys:
+            lam, val = np.array(params[wkeys[0]], float).ravel(), np.array(params[keys[0]], float).ravel()
+        else:
+            lam = np.arange(200.0, 20000.0, 1.0)
+            si = dr.zeros(mi.SurfaceInteraction3f, len(lam) // 4)
+            si.wavelengths = mi.Spectrum(*[mi.Float(host_array(lam.reshape(-1, 4)[:, j])) for j in range(4)])
+            _, w = em.sample_direction(si, mi.Point2f(0.5, 0.5))
+            val = np.array(w).reshape(4, -1).T.ravel()
+        out.append((d / np.linalg.norm(d), lam, val))
+    return out
+
+
 def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2):
     """Rays of ``sensor`` (a ``size``^2 film) through n_sub x n_sub stratified points of every pixel of ``crop``
     (x0, y0, w, h), intersected with ``scene``.  Returns (pixel: (Ns,) flat crop index of each hit, p: (Ns, 3)

@@ -239,7 +239,7 @@ class Atmosphere:
         """True when direct sunlight reaches the target (a sun is modelled, above the target's horizon)."""
         return self.solar_irradiance is not None and bool(np.any(self.solar_irradiance > 0))
 
-    def without_solar_scattering(self) -> "Atmosphere":
+    def without_solar_scattering(self) -> Atmosphere:
         """This atmosphere with the solar single-scattering parts taken out of the path radiances and the incident
         profiles (the direct sun kept): the thermal-only atmosphere of the same engagement."""
         import dataclasses
@@ -252,7 +252,7 @@ class Atmosphere:
             solar_path_target=None, solar_path_space=None, solar_incident=None,
             notes=(*self.notes, "solar scattering removed"))
 
-    def without_sun(self) -> "Atmosphere":
+    def without_sun(self) -> Atmosphere:
         """This atmosphere without the direct sun (solar scattering kept, if any)."""
         import dataclasses
 
@@ -290,10 +290,39 @@ def from_csv_dir(directory, tag: str, specular_zenith_deg: float | None = 28.4) 
     if not zen:
         raise AtmosphereError(f"{d / f'target_incident_{tag}.csv'}: no L_zen<angle>deg_<unit> columns")
     incident = np.array([np.interp(lam, lam_i, inc[k]) for _, k in zen])
+    src = d / f"source_{tag}.txt"  # written by write_csv_dir: where the tables came from (LOWTRAN's run keys)
+    source = src.read_text().strip() if src.is_file() else f"{d}/*_{tag}.csv"
     return Atmosphere(wavelength_m=lam, tau=tgt["transmittance"], path_target=tgt["path_radiance"],
                       path_space=np.interp(lam, lam_s, spc["path_radiance"]),
                       incident_zenith_deg=tuple(z for z, _ in zen), incident=incident,
-                      specular_zenith_deg=specular_zenith_deg, source=f"{d}/*_{tag}.csv")
+                      specular_zenith_deg=specular_zenith_deg, source=source)
+
+
+def write_csv_dir(atm: Atmosphere, directory, tag: str) -> list[Path]:
+    """Write ``atm`` in the schema :func:`from_csv_dir` reads (SI columns: ``wavelength_m``, radiance in
+    W/(m^2 sr m), 10 significant digits), plus ``source_<tag>.txt`` holding ``atm.source``; returns the paths.
+    The solar parts are inside the totals; the direct sun is not a table (a scene holds it as its emitter)."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    lam = atm.wavelength_m
+    unit = "W_m-2_sr-1_m-1"
+
+    def write(name, cols):
+        path = d / f"{name}_{tag}.csv"
+        keys = ["wavelength_m", *cols]
+        rows = np.column_stack([lam, *cols.values()])
+        if not np.all(np.isfinite(rows)):
+            raise AtmosphereError(f"atmosphere {atm.source}: non-finite values for {path.name}")
+        path.write_text(",".join(keys) + "\n" + "\n".join(",".join(f"{v:.9e}" for v in r) for r in rows) + "\n")
+        return path
+
+    out = [write("obs_to_target", {"transmittance": atm.tau, f"path_radiance_{unit}": atm.path_target}),
+           write("obs_to_space", {"transmittance": atm.tau, f"path_radiance_{unit}": atm.path_space}),
+           write("target_incident", {f"L_zen{z:05.1f}deg_{unit}": atm.incident[k]
+                                     for k, z in enumerate(atm.incident_zenith_deg)})]
+    src = d / f"source_{tag}.txt"
+    src.write_text(atm.source + "\n")
+    return [*out, src]
 
 
 def default(aerosol: str = "maritime23") -> Atmosphere:

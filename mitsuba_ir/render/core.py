@@ -22,6 +22,8 @@ is analytic path radiance):
 - ``emission``  -- first-hit self-emission (max_depth 1, cheap);
 - ``diffuse``   -- background reflected by the diffuse lobes;
 - ``specular``  -- background reflected by the glossy/delta lobes;
+- ``solar``     -- the scene's sun (a ``directional`` emitter) reflected by every lobe, shadowed
+  (only in scenes with a sun: an engagement with a date and time, in daylight);
 - ``coverage``  -- alpha, once for all bins.
 Work the scene does not need is skipped: no specular pass when no BSDF has a
 specular lobe (rho_spec = 0 at b = 0), no diffuse pass when rho_diff = 0, no
@@ -40,7 +42,7 @@ import numpy as np
 
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.spectral_exr import SpectralImage
-from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex
+from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex, suns
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
@@ -201,7 +203,7 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, options
 #: (1024^2 film, per bin at 64 spp: emission 0.14 s, diffuse 0.49 s, specular 0.48 s; docs/benchmarks.md). Fixed
 #: ratios instead of the pilot's own clock keep a seeded render reproducible; Neyman's split is flat near its
 #: optimum, so a 20 % error in a ratio costs ~1 % in variance.
-PASS_COST = {"emission": 1.0, "diffuse": 3.5, "specular": 3.4}
+PASS_COST = {"emission": 1.0, "diffuse": 3.5, "specular": 3.4, "solar": 1.6}
 
 
 def allocate_spp(var_per_sample: dict, cost_per_sample: dict, spp: int, lo: int = 1, hi_factor: int = 16) -> dict:
@@ -285,8 +287,9 @@ class _Frame:
 
 
 def _plan(fr: _Frame, depth: int) -> list:
-    """[(pass, target_path properties, run?, why not)] for emission, diffuse and specular: work the scene does not
-    need is skipped (no emitter, no lobe, a black environment around one convex target, max_depth < 2)."""
+    """[(pass, target_path properties, run?, why not)] for emission, diffuse, specular and (in a scene with a sun)
+    solar: work the scene does not need is skipped (no emitter, no lobe, a black environment around one convex
+    target, max_depth < 2)."""
     mi, scene = fr.mi, fr.scene
     has_em, has_d, has_s = scene_flags(mi, scene)
     black = env_is_black(mi, scene, fr.grid_nm[0], fr.grid_nm[-1])
@@ -294,11 +297,15 @@ def _plan(fr: _Frame, depth: int) -> list:
     refl_ok = not (black and convex)
     if convex:  # a ray leaving one convex body never meets it again: the second bounce adds exactly nothing
         depth = min(depth, 2)
-    return [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
+    plan = [("emission", {"mode": "emission", "max_depth": 1}, has_em, "no shape emits"),
             ("diffuse", {"mode": "reflection", "lobes": "diffuse", "max_depth": depth}, has_d and refl_ok and depth >= 2,
              "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
             ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
              "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
+    if suns(mi, scene):
+        plan.append(("solar", {"mode": "solar"}, (has_d or has_s) and depth >= 2,
+                     "no reflecting lobe" if not (has_d or has_s) else "max_depth < 2"))
+    return plan
 
 
 def _pilot_allocation(fr: _Frame, plan, crop, alpha_c, spp: int) -> dict:
@@ -372,7 +379,8 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
     alpha L_path,target + (1 - alpha) L_path,space, computed in float64 inside the crop (outside it the target
     layers are 0 and the radiance is the space path radiance: the same numbers, 2 CPU s less at 1024^2)."""
     alpha = np.zeros((size, size), np.float32)
-    layers = {n: np.zeros((B.k, size, size), np.float32) for n in ("emission", "diffuse", "specular")}
+    names = ("emission", "diffuse", "specular", *(("solar",) if "solar" in layers_c else ()))
+    layers = {n: np.zeros((B.k, size, size), np.float32) for n in names}
     total = np.empty((B.k, size, size), np.float32)
     total[:] = lp_s.astype(np.float32)[:, None, None]
     if crop is not None:
@@ -381,7 +389,7 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
         alpha[win[1:]] = alpha_c
         a64 = np.asarray(alpha_c, np.float64)[None]
         tot = a64 * lp_t[:, None, None] + (1 - a64) * lp_s[:, None, None]
-        for n in ("emission", "diffuse", "specular"):
+        for n in names:
             c = layers_c.get(n)
             if c is not None:
                 layers[n][win] = c
@@ -443,7 +451,19 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     lp_t = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "target")))
     lp_s = B.mean(lambda l: atm_mod.per_nm(atmosphere.path_radiance(l, "space")))
     tau_b = B.mean(atmosphere.transmittance)
+    if info.has_sun and "solar" not in layers_c and "solar" not in skipped:  # (no target in view)
+        skipped["solar"] = "target not in the field of view"
     total, layers, alpha = _composite(B, size, crop, alpha_c, layers_c, lp_t, lp_s)
+    sun_list = suns(mi, scene)
+    e_sun = None
+    sun_text = None
+    if sun_list:
+        d, lam_nm, e_nm = sun_list[0]
+        e_sun = tuple(B.mean(lambda l: np.interp(l * 1e9, lam_nm, e_nm, left=0.0, right=0.0)))
+        zen = math.degrees(math.acos(max(-1.0, min(1.0, d[2]))))
+        az = math.degrees(math.atan2(d[0], d[1])) % 360.0
+        sun_text = (f"directional emitter towards zenith {zen:.3f} deg, azimuth {az:.3f} deg from the scene's +Y "
+                    f"towards +X; solar pass {'rendered' if 'solar' in passes else 'skipped: ' + skipped.get('solar', '')}")
     named = named_film_positions(mi, sensor0, info, size)
     header = RenderHeader(
         band=info.band, band_lo_m=float(info.lo_m), band_hi_m=float(info.hi_m),
@@ -457,10 +477,10 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
         pass_spp=",".join(f"{n}={v}" for n, v in pass_spp.items()),
         diffuse_layer=diffuse_how,
         tau_atm=tuple(tau_b), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
-        atmosphere=_portable(atmosphere.source), scene=str(xml_path.name),
+        atmosphere=_portable(atmosphere.source), scene=str(xml_path.name), solar_irradiance=e_sun, sun=sun_text,
         # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)
         defines=";".join(f"{k}={_portable(v)}" for k, v in sorted(overrides.items()) if k != "spp"),
-        layers="S0 = emission + diffuse + specular + alpha*pathTarget + (1-alpha)*pathSpace; "
+        layers="S0 = emission + diffuse + specular [+ solar] + alpha*pathTarget + (1-alpha)*pathSpace; "
                "target layers are at-aperture (x tau_atm)",
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
@@ -473,9 +493,9 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
                         passes, skipped, crop)
 
 
-def n_steps(bins: int) -> int:
-    """Progress steps of one render: coverage + 3 passes x bins."""
-    return 1 + 3 * bins
+def n_steps(bins: int, sun: bool = False) -> int:
+    """Progress steps of one render: coverage + 3 passes x bins (4 with a sun: :attr:`SceneInfo.has_sun`)."""
+    return 1 + (4 if sun else 3) * bins
 
 
 __all__ = ["RenderOptions", "render_scene", "scene_atmosphere", "allocate_spp", "RenderResult", "RenderError", "SceneError", "n_steps"]

@@ -80,6 +80,24 @@ class SceneInfo:
     max_depth: int
     named_points: dict = None  # {"hotspot_center"|"body_point": (x, y, z) [m]} (see mitsuba_ir.camera.pixels)
     body_meaning: str = ""
+    has_sun: bool = False  # the scene holds a directional emitter (its sun: the render's solar pass)
+
+
+def _has_sun(xml_path) -> bool:
+    """Whether the scene file holds a ``directional`` emitter."""
+    try:
+        root = ET.parse(xml_path).getroot()
+    except (OSError, ET.ParseError):
+        return False
+    return any(e.get("type") == "directional" for e in root.iter("emitter"))
+
+
+def _atmosphere(xml_path, d: dict) -> str:
+    """The scene's ``atmosphere``: a shipped table's name, or a folder of tables (relative to the scene file)."""
+    spec = d.get("atmosphere", "maritime23")
+    if spec in ("maritime23", "none") or Path(spec).is_absolute():
+        return spec
+    return str(Path(xml_path).resolve().parent / spec)
 
 
 def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
@@ -118,6 +136,6 @@ def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
             points[key] = p
     return SceneInfo(band=d.get("band", "custom"), lo_m=lo, hi_m=hi, film_size=fs, fpa_pixels=fp,
                      oversampling=fs / fp, range_m=num("range_m"), focal_length_m=num("focal_length_m"),
-                     pixel_pitch_m=num("pixel_pitch_m"), spp=spp, atmosphere=d.get("atmosphere", "maritime23"),
+                     pixel_pitch_m=num("pixel_pitch_m"), spp=spp, atmosphere=_atmosphere(xml_path, d),
                      atmosphere_tag=d.get("atmosphere_tag", ""), max_depth=int(float(d.get("max_depth", 3))),
-                     named_points=points, body_meaning=str(d.get("body_meaning", "")))
+                     named_points=points, body_meaning=str(d.get("body_meaning", "")), has_sun=_has_sun(xml_path))

@@ -9,7 +9,13 @@
      ``"reflection"``: reflected radiance only (everything a path brings back after
      at least one bounce, with MIS between BSDF and emitter sampling);
      ``"coverage"``: 1 where the camera ray hits a shape, else 0 (the pixel's
-     geometric coverage, alpha, once averaged over the pixel). (Default: "all")
+     geometric coverage, alpha, once averaged over the pixel);
+     ``"solar"``: the light of the scene's directional emitters (the sun) reflected
+     once by every lobe at the first hit, shadowed where the scene blocks the ray
+     towards it (one shadow ray per sample, no Monte Carlo in direction: a delta
+     light). The other reflection modes leave such emitters out when their
+     ``sampling_weight`` is 0 (how mitsuba-ir scenes declare their sun), so the
+     sun is counted once, in this mode. (Default: "all")
  * - lobes
    - |string|
    - Which BSDF components the *first* bounce may use: ``"all"``, ``"diffuse"``
@@ -35,7 +41,7 @@ Radiance units are the scene's: W/(m^2 sr nm) per wavelength in mitsuba-ir scene
 import drjit as dr
 import mitsuba as mi
 
-_MODES = ("all", "emission", "reflection", "coverage")
+_MODES = ("all", "emission", "reflection", "coverage", "solar")
 _LOBES = ("all", "diffuse", "specular")
 
 
@@ -73,6 +79,8 @@ class TargetPath(mi.SamplingIntegrator):
         L = dr.zeros(mi.Spectrum)
         if self.m_mode == "coverage":
             return dr.select(hit, mi.Spectrum(1.0), 0.0), hit, []
+        if self.m_mode == "solar":
+            return self._solar(scene, sampler, si, ray, hit), hit, []
         if self.m_mode in ("all", "emission"):
             L += dr.select(hit, si.emitter(scene, hit).eval(si, hit), 0.0)
         if self.m_mode == "emission" or self.m_max_depth < 2:
@@ -109,6 +117,21 @@ class TargetPath(mi.SamplingIntegrator):
             si = si_next
             act &= si.is_valid()
         return L, hit, []
+
+    def _solar(self, scene, sampler, si, ray, hit):
+        """Directional emitters reflected at the first hit: f(wi, wo_sun) cos(theta_sun) E_sun where unshadowed."""
+        L = dr.zeros(mi.Spectrum)
+        bsdf = si.bsdf(ray)
+        ctx = mi.BSDFContext()
+        for em in scene.emitters():
+            if not mi.has_flag(em.flags(), mi.EmitterFlags.DeltaDirection):
+                continue
+            ds, e_w = em.sample_direction(si, sampler.next_2d(hit), hit)
+            act = hit & (ds.pdf != 0) & (dr.dot(ds.d, si.n) > 0)
+            act &= ~scene.ray_test(si.spawn_ray(ds.d), act)
+            f_val = bsdf.eval(ctx, si, si.to_local(ds.d), act)
+            L += dr.select(act, f_val * e_w, 0.0)
+        return L
 
     def aov_names(self):
         return []
