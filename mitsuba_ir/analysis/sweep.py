@@ -22,8 +22,13 @@ each integration time and records the named pixels (hot spot, body, background; 
 * Resumable: each finished task is cached as ``sweep_cache/<key>.json`` beside the output, shared by the sweeps there (atomic write) and never recomputed;
   an interrupted sweep resumes where it stopped. A task that fails records its error string in the Dataset
   (variable ``error``) and the sweep goes on.
-* Limitation: the atmosphere tables are the thesis' geometry (15.8 km at 61.6 deg); a swept range or elevation
-  changes the geometry and the pixel footprint, not the atmospheric path.
+* The atmosphere follows the engagement (``atmosphere: engagement``, the default): each task's scene gets the
+  atmosphere of its own geometry and conditions from LOWTRAN7 (:func:`mitsuba_ir.scene.builder.engagement_atmosphere`:
+  its range, altitudes, elevation, aerosol, visibility, sun), each LOWTRAN run cached on disk by its card deck, so
+  tasks of the same geometry (and Dask workers on one machine) share it. A swept ``target_distance_m`` moves the
+  target at its altitude (the ground range follows; :meth:`Scenario.with_consistent_geometry`).
+  ``atmosphere: fixed`` keeps the shipped tables of the thesis' geometry for every task (the former behaviour:
+  the path is 15.8 km at every range), for comparison. The Dataset's ``atmosphere`` variable says which, per task.
 """
 from __future__ import annotations
 
@@ -92,13 +97,15 @@ def load_spec(spec) -> dict:
             msg = f"{where}: {msg}, got {e.get('input')!r}"
         raise SweepError(f"sweep spec: {msg}") from None
     return {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
-            "render": m.render.model_dump(), "seed": m.seed}
+            "render": m.render.model_dump(), "seed": m.seed, "atmosphere": m.atmosphere}
 
 
 @functools.lru_cache(maxsize=1)
 def _spec_model():
     # size: the model's classes and validators in one place, built on first use (pydantic imported lazily)
     """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
+    from typing import Literal
+
     from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator
 
     fields = _scenario_fields()
@@ -123,6 +130,7 @@ def _spec_model():
         integration_times_s: list[float] = [1.25e-4, 1e-3]
         render: RenderSpec = RenderSpec()
         seed: int = 0
+        atmosphere: Literal["engagement", "fixed"] = "engagement"
 
         @field_validator("grid", mode="before")
         @classmethod
@@ -172,8 +180,8 @@ def tasks(spec: dict) -> list[dict]:
 def task_key(params: dict, spec: dict) -> str:
     """Content hash of everything a task's result depends on (its cache file name)."""
     blob = json.dumps({"params": params, "base": spec["base"], "bands": spec["bands"], "render": spec["render"],
-                       "taus": spec["integration_times_s"], "seed": spec["seed"], "version": __version__},
-                      sort_keys=True)
+                       "taus": spec["integration_times_s"], "seed": spec["seed"], "version": __version__,
+                       "atmosphere": spec.get("atmosphere", "engagement")}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
@@ -203,12 +211,16 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
         from mitsuba_ir.camera.pixels import named_pixels
         from mitsuba_ir.config.scenario import DEFAULT
         from mitsuba_ir.render.core import render_scene
-        from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+        from mitsuba_ir.scene.builder import DetecConfig, engagement_atmosphere, write_scene_files
 
-        sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in {**spec["base"], **params}.items()})
+        values = {**spec["base"], **params}
+        sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
         r = spec["render"]
-        write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"]))
-        out = {"params": params, "key": key, "bands": {}}
+        atm = engagement_atmosphere(sc) if spec.get("atmosphere", "engagement") == "engagement" else None
+        write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"], atmosphere=atm,
+                                            los_azimuth_deg=sc.los_azimuth_deg))
+        out = {"params": params, "key": key, "bands": {},
+               "atmosphere": atm.source.split(" [runs")[0] if atm is not None else "shipped tables (thesis geometry)"}
         for band in spec["bands"]:
             res = render_scene(work / f"detec_{band}.xml", None, None, spp=r["spp"], bins=r["bins"],
                                seed=task_seed(key))
@@ -270,6 +282,7 @@ def to_dataset(spec: dict, results: list[dict]):
     arrs = {f: np.full(shape + (nb, nt, npx), np.nan) for f in fields}
     sat = np.zeros(shape + (nb, nt, npx), np.int8)
     err = np.full(shape, "", dtype=object)
+    atm = np.full(shape, "", dtype=object)
     secs = np.full(shape, np.nan)
     for idx in itertools.product(*(range(s) for s in shape)):
         params = {n: spec["grid"][n][i] for n, i in zip(names, idx)}
@@ -281,6 +294,7 @@ def to_dataset(spec: dict, results: list[dict]):
             err[idx] = r["error"]
             continue
         secs[idx] = r["seconds"]
+        atm[idx] = r.get("atmosphere", "")
         for ib, band in enumerate(spec["bands"]):
             for it in range(nt):
                 for ip, p in enumerate(PIXELS):
@@ -296,6 +310,7 @@ def to_dataset(spec: dict, results: list[dict]):
     data["saturated"] = (dims, sat, {"units": "1", "long_name": "mean charge reaches the full well (1) or not (0)"})
     data["error"] = (tuple(names), err.astype(str), {"long_name": "task error ('' = succeeded)"})
     data["task_seconds"] = (tuple(names), secs, {"units": "s", "long_name": "task wall time"})
+    data["atmosphere"] = (tuple(names), atm.astype(str), {"long_name": "the task's atmosphere (LOWTRAN7 inputs)"})
     coords = {n: (n, np.asarray(spec["grid"][n]), {"units": FIELD_UNITS[n][0], "long_name": FIELD_UNITS[n][1]})
               for n in names}
     coords["band"] = ("band", np.asarray(spec["bands"]), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})

@@ -41,6 +41,18 @@ class Scenario:
     target_altitude_m: float = 13.9e3
     observer_altitude_m: float = 0.0
     target_distance_m: float = 15794.0  # s_trg
+    # the engagement's conditions (section 4.1), for an atmosphere computed per engagement
+    # (mitsuba_ir.scene.builder.engagement_atmosphere; the default renders use the shipped tables)
+    los_azimuth_deg: float = 40.0  # line of sight's azimuth, east of north ("azimuth 40 deg from north")
+    visibility_m: float = 23e3  # meteorological range of the aerosol (maritime, 23 km)
+    aerosol: str = "maritime"  # a key of mitsuba_ir.physics.atmosphere.AEROSOLS
+    model_atmosphere: str = "midlatitude-summer"  # a key of mitsuba_ir.physics.atmosphere.MODELS
+    # The sun: its apparent zenith angle and azimuth (east of north) at the site, and the day of the year (the
+    # Sun-Earth distance). 180 deg = the sun at the nadir: no sun, the thesis' model (its tables are thermal only);
+    # the thesis' stated noon is mitsuba_ir.physics.sun.thesis_noon() (zenith 19.85, azimuth 126.73 deg, day 195).
+    sun_zenith_deg: float = 180.0
+    sun_azimuth_deg: float = 0.0
+    day_of_year: int = 195
     # target
     peak_temperature_k: float = 800.0  # hot-spot peak (section 3.2.2)
     body_temperature_k: float = 300.0
@@ -125,6 +137,25 @@ class Scenario:
         """The thesis' body-to-spot distance in its object plane, 37 pixels x 0.0658 m = 2.43 m."""
         return self.thesis_body_separation_px * self.pixel_footprint_m
 
+    def with_consistent_geometry(self, given) -> Scenario:
+        """This scenario with the engagement's lengths agreeing: when ``target_distance_m`` is among the
+        ``given`` field names (a sweep's or an override's) and the ground range is not, the ground range follows
+        from the slant range at the same altitudes; when an altitude or the ground range is given and the slant
+        range is not, the slant range follows from them. Raises ValueError when the range cannot reach the
+        target's height."""
+        import dataclasses
+
+        given = set(given)
+        dh = self.target_altitude_m - self.observer_altitude_m
+        if "target_distance_m" in given and "ground_range_m" not in given:
+            if not self.target_distance_m > abs(dh):
+                raise ValueError(f"target_distance_m {self.target_distance_m:g} m cannot reach a target "
+                                 f"{dh:g} m above the observer")
+            return dataclasses.replace(self, ground_range_m=math.sqrt(self.target_distance_m ** 2 - dh * dh))
+        if given & {"ground_range_m", "target_altitude_m", "observer_altitude_m"} and "target_distance_m" not in given:
+            return dataclasses.replace(self, target_distance_m=self.slant_range_m)
+        return self
+
     def optics(self, **overrides):
         """The camera's :class:`mitsuba_ir.config.optics.Optics` from this scenario (one source of truth)."""
         from mitsuba_ir.config.optics import Optics
@@ -144,6 +175,11 @@ FIELD_UNITS: dict[str, tuple[str, str]] = {
     "target_altitude_m": ("m", "target altitude"),
     "observer_altitude_m": ("m", "observer altitude"),
     "target_distance_m": ("m", "slant range to the target"),
+    "los_azimuth_deg": ("degree", "line of sight's azimuth, east of north"),
+    "visibility_m": ("m", "meteorological range (aerosol visibility)"),
+    "sun_zenith_deg": ("degree", "sun's apparent zenith angle (180: no sun)"),
+    "sun_azimuth_deg": ("degree", "sun's azimuth, east of north"),
+    "day_of_year": ("1", "day of the year (Sun-Earth distance)"),
     "peak_temperature_k": ("K", "hot-spot peak temperature"),
     "body_temperature_k": ("K", "missile body temperature"),
     "hotspot_sigma_m": ("m", "hot-spot Gaussian width"),

@@ -220,6 +220,25 @@ def _add_sky(root, zen, lam_nm, rows) -> None:
         ET.SubElement(sp, "string", name="values", value=", ".join(_fmt(x) for x in row))
 
 
+def engagement_atmosphere(sc: Scenario, cache=None) -> atm_mod.Atmosphere:
+    """The atmosphere of the scenario's own engagement, from LOWTRAN7 (:func:`~mitsuba_ir.physics.atmosphere.
+    for_engagement`): the observer -> target path at the scene's line of sight (zenith 90 deg - the scenario's
+    elevation, flat Earth as the scene's camera; 28.35 deg at the default geometry, where the thesis states 28.2),
+    the target's altitude, the scenario's aerosol, visibility and model atmosphere, and its sun
+    (``sun_zenith_deg`` < 180) with solar scattering and the direct sun. Raises
+    :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` (saying what to run) where LOWTRAN7 is not built."""
+    sun = None
+    if sc.sun_zenith_deg < 180.0:
+        from mitsuba_ir.physics.sun import SunPosition
+
+        sun = SunPosition(float(sc.sun_zenith_deg), float(sc.sun_azimuth_deg) % 360.0, int(sc.day_of_year),
+                          source=f"scenario: zenith {sc.sun_zenith_deg:g}, azimuth {sc.sun_azimuth_deg:g} deg")
+    return atm_mod.for_engagement(observer_altitude_m=sc.observer_altitude_m, target_altitude_m=sc.target_altitude_m,
+                                  zenith_deg=90.0 - sc.elevation_deg, model=sc.model_atmosphere, aerosol=sc.aerosol,
+                                  visibility_km=sc.visibility_m / 1e3, sun=sun, los_azimuth_deg=sc.los_azimuth_deg,
+                                  cache=cache)
+
+
 def sun_direction(sun, los_azimuth_deg: float) -> np.ndarray:
     """Unit vector towards the sun in the scene's frame (+Z zenith, +Y the line of sight's horizontal direction
     at azimuth ``los_azimuth_deg``, +X 90 deg clockwise from it seen from above), from a

@@ -14,7 +14,7 @@ from tests._cf import cf_problems
 
 xr = pytest.importorskip("xarray")
 
-SPEC = {"grid": {"target_distance_m": [12000.0, 20000.0], "peak_temperature_k": [800.0]},
+SPEC = {"grid": {"target_distance_m": [15000.0, 20000.0], "peak_temperature_k": [800.0]},
         "bands": ["mwir"], "integration_times_s": [1e-3], "render": {"spp": 1, "bins": 1, "oversampling": 1}}
 EXE = Path(sys.executable).parent / "mitsuba-ir"
 
@@ -167,3 +167,25 @@ def test_saturation_is_recorded_not_warned_per_task(tmp_path, recwarn):
     ds = S.to_dataset(spec, [r])
     assert ds["saturated"].values.all()  # 10 e- of well: every named pixel is full
     assert not [w for w in recwarn if issubclass(w.category, SaturationWarning)]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not __import__("mitsuba_ir.physics.lowtran7", fromlist=["available"]).available()[0],
+                    reason="LOWTRAN7 is not built here")
+def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(serial, tmp_path):
+    """The target at 13.9 km seen from 15 and 20 km: the longer, lower line of sight runs through more air, so
+    the clear-sky background pixel (path radiance to space alone) collects more than 5 % more; each task names its
+    own LOWTRAN geometry. With ``atmosphere: fixed`` the background is the shipped tables' at every range, what the
+    sweep used to report: equal within 1 % (measured 0.4 %: the target's light in the background pixel changes
+    with the scale, the diffraction and turbulence wings issue 22 names)."""
+    spec, ds = serial
+    bg = ds["signal_e"].sel(pixel="background", band="mwir").isel(integration_time=0, peak_temperature_k=0).values
+    atm = ds["atmosphere"].values[:, 0]
+    assert "lowtran7" in atm[0] and atm[0] != atm[1] and "zenith" in atm[1]
+    assert bg[1] > 1.05 * bg[0], bg
+    fixed = S.load_spec({**SPEC, "atmosphere": "fixed"})
+    res = [S.run_task(p, fixed, str(tmp_path)) for p in S.tasks(fixed)]
+    dsf = S.to_dataset(fixed, res)
+    bgf = dsf["signal_e"].sel(pixel="background", band="mwir").isel(integration_time=0, peak_temperature_k=0).values
+    np.testing.assert_allclose(bgf[1], bgf[0], rtol=0.01)
+    assert set(dsf["atmosphere"].values.ravel()) == {"shipped tables (thesis geometry)"}

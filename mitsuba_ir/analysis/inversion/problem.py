@@ -82,6 +82,8 @@ class TwoBandProblem:
             lp_t = np.asarray(img.header.path_radiance_target, float)
             s_const = op.s_bg + op(cov[None] * (path_scale * lp_t - op.bg)[:, None, None])
             refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
+            if "solar" in img.layers:  # the sun reflected: as fixed as the sky's reflection
+                refl = refl + crop_of(img, img.layers["solar"])
             out.append(BandData(img.header.band or det, img, g, op, d, var, mask, s_const,
                                 op(refl), cam.signal_e[rs, cs], float(tau_scale)))
         g0 = out[0].geometry
