@@ -177,7 +177,7 @@ def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(seri
     the clear-sky background pixel (path radiance to space alone) collects more than 5 % more; each task names its
     own LOWTRAN geometry. With ``atmosphere: fixed`` the background is the shipped tables' at every range, what the
     sweep used to report: equal within 1 % (measured 0.4 %: the target's light in the background pixel changes
-    with the scale, the diffraction and turbulence wings issue 22 names)."""
+    with the scale: the diffraction and turbulence wings of the spot)."""
     spec, ds = serial
     bg = ds["signal_e"].sel(pixel="background", band="mwir").isel(integration_time=0, peak_temperature_k=0).values
     atm = ds["atmosphere"].values[:, 0]
