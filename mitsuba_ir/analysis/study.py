@@ -322,6 +322,50 @@ class Study:
             fd, fs = fd * e_th / E(90.0), fs * l_th / Lm(90.0)
         return fd, fs
 
+    def solar_factors(self, band, geometry) -> dict:
+        """Per-bin factors that add LOWTRAN7's solar single scattering at the thesis' stated noon
+        (:func:`mitsuba_ir.physics.sun.thesis_noon`) to the thermal-only atmosphere: ``path`` = 1 + the solar part
+        of the path radiance to space over its thermal part (applied to the path component: the path to the
+        target differs from it by < 0.2 %, so the error of one factor for both is below 1e-3 of the solar part),
+        ``diffuse`` and ``specular`` = the sky's irradiance on the lit surface (its mirror radiance) with the
+        scattered sunlight over without (azimuthal-mean sky; the direct sun is not included). Raises
+        :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` where LOWTRAN7 is not built."""
+        from mitsuba_ir.physics import analytic
+        from mitsuba_ir.physics import atmosphere as atm_mod
+        from mitsuba_ir.physics.bins import Bins
+        from mitsuba_ir.physics.sun import thesis_noon
+        from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
+
+        key = ("solar", band, geometry)
+        if key in self._rates:
+            return self._rates[key]
+        noon = atm_mod.for_engagement(sun=thesis_noon())
+        dry = noon.without_solar_scattering()
+        b = self.sc.bands[band]
+        B = Bins(b.lo_m, b.hi_m, self.bins)
+        el = self.sc.elevation_deg
+        n_zen = 90.0  # the lit surface: the side wall (the thesis lights its plane as that wall, section 3.2.6)
+        mirror = analytic.specular_zenith_deg(el, n_zen)
+        zi = list(noon.incident_zenith_deg)
+
+        def prof(a, lam):
+            return np.stack([a.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])
+
+        def e(a):
+            return B.mean(lambda lam: analytic.irradiance(PROFILE_ZENITH_DEG, prof(a, lam), n_zen) * a.transmittance(lam))
+
+        def lm(a):
+            return B.mean(lambda lam: analytic.profile_at(mirror, PROFILE_ZENITH_DEG, prof(a, lam))[0] *
+                          a.transmittance(lam))
+
+        path = B.mean(lambda lam: noon.path_radiance(lam, "space")) / B.mean(lambda lam: dry.path_radiance(lam, "space"))
+        self._rates[key] = {"path": path, "diffuse": e(noon) / e(dry), "specular": lm(noon) / lm(dry),
+                            "path_target": B.mean(lambda lam: noon.path_radiance(lam, "target")) /
+                            B.mean(lambda lam: dry.path_radiance(lam, "target")),
+                            "path_band": noon.band_mean("path_space", b.lo_m, b.hi_m) /
+                            dry.band_mean("path_space", b.lo_m, b.hi_m)}
+        return self._rates[key]
+
     # -- one mode ---------------------------------------------------------------------
     def evaluate(self, sw: ThesisSwitches, configs=None, taus=None, bands=STUDY_BANDS, maps_at=(0.2, 0.5),
                  path_scale: dict | None = None) -> ModeResult:
@@ -340,10 +384,14 @@ class Study:
             R = self.rates(band, geometry, sw.pixel_mtf)
             det = make_detector(det_name, self.sc.operating_temperature_k, self.sc.detector_thickness_m)
             eta = det.quantum_efficiency(br.image.wavelength_m)
-            comp = {n: np.tensordot(eta, R[n], axes=1) for n in ("path", "emission")}  # e-/s per FPA pixel
+            sol = self.solar_factors(band, geometry) if sw.solar_path_radiance else \
+                {"path": 1.0, "diffuse": 1.0, "specular": 1.0}
+            comp = {"path": np.tensordot(eta * sol["path"], R["path"], axes=1),  # e-/s per FPA pixel
+                    "emission": np.tensordot(eta, R["emission"], axes=1)}
             if path_scale:
                 comp["path"] = comp["path"] * path_scale.get(band, 1.0)
             fd, fs = self.lighting_factors(band, geometry, sw.band_weights)
+            fd, fs = fd * sol["diffuse"], fs * sol["specular"]
             comp["diffuse"] = np.tensordot(eta * fd, R["diffuse"], axes=1)
             comp["specular"] = np.tensordot(eta * fs, R["specular"], axes=1)
             ts = self.tau_scale(band) if sw.thesis_tau_atm else 1.0
@@ -381,8 +429,10 @@ def table_ratio(ours: np.ndarray, thesis: np.ndarray) -> float:
     return float(np.exp(np.mean(np.log(ours[m] / thesis[m]))))
 
 
-def ledger_modes() -> list[tuple[str, ThesisSwitches]]:
-    """default, each switch added in turn (cumulative), then each switch alone."""
+def ledger_modes(solar: bool | None = None) -> list[tuple[str, ThesisSwitches]]:
+    """default, each switch added in turn (cumulative), then each switch alone; and, where LOWTRAN7 is built
+    (``solar`` None: whether it is), the solar path radiance of the thesis' stated noon on top of all of them
+    (``+solar_path_radiance``) and alone."""
     out = [("default", ThesisSwitches())]
     on = {}
     for n in ThesisSwitches.NAMES:
@@ -390,6 +440,13 @@ def ledger_modes() -> list[tuple[str, ThesisSwitches]]:
         out.append(("+" + n, ThesisSwitches(**on)))
     for n in ThesisSwitches.NAMES:
         out.append((n + " alone", ThesisSwitches(**{n: True})))
+    if solar is None:
+        from mitsuba_ir.physics import lowtran7
+
+        solar = lowtran7.available()[0]
+    if solar:
+        out.append(("+solar_path_radiance", ThesisSwitches(**on, solar_path_radiance=True)))
+        out.append(("solar_path_radiance alone", ThesisSwitches(solar_path_radiance=True)))
     return out
 
 
@@ -407,6 +464,9 @@ def ledger(results: dict) -> list[dict]:
             row["product_of_factors"] = float(np.prod(list(f.values())))
             row["measured_factor"] = R["+table_cutoffs"] / R["default"]
             row["closure"] = row["product_of_factors"] / row["measured_factor"] - 1
+        if "+solar_path_radiance" in R:  # not a --thesis switch: its factors apart, outside the closure
+            row["solar_factor_alone"] = R["solar_path_radiance alone"] / R["default"]
+            row["solar_factor_on_thesis"] = R["+solar_path_radiance"] / R["+table_cutoffs"]
         out.append(row)
     return out
 
@@ -430,6 +490,24 @@ def path_radiance_diagnostic(st: Study) -> dict:
             return next(x["snr"] for x in r.rows if x["pixel"] == "background") - target
 
         scale = float(brentq(snr_bg, 0.2, 5.0, xtol=1e-6))
+        from mitsuba_ir.physics.lowtran7 import Lowtran7Error
+        # the mirror cell (rho_s = 1): the target neither emits nor reflects diffusely, so the only target light
+        # in the background pixel is the specular sky's wings; the scale fitted there is the path radiance's
+        mirror_target = thesis_table(band, 1e-3, "background")[1][0, -1]
+
+        def snr_mirror(s):
+            r = st.evaluate(sw, configs=[(1.0, 0.0)], taus=(1e-3,), bands=((band, det),), maps_at=None,
+                            path_scale={band: s})
+            return next(x["snr"] for x in r.rows if x["pixel"] == "background") - mirror_target
+
+        scale_mirror = float(brentq(snr_mirror, 0.2, 5.0, xtol=1e-6))
+        solar = None
+        try:
+            f = st.solar_factors(band, "flat" if sw.flat_target else "cylinder")
+            solar = {"path_factor_band": float(f["path_band"]), "path_factor_bins": [float(x) for x in f["path"]],
+                     "sky_diffuse_factor_band": float(np.mean(f["diffuse"]))}
+        except Lowtran7Error as exc:  # LOWTRAN7 not built: the diagnostic says so
+            solar = {"unavailable": str(exc)}
         res = st.evaluate(sw, bands=((band, det),), maps_at=None, path_scale={band: scale})
         eps = 1 - np.add.outer(RHO_STEPS, RHO_STEPS)
         cells = {}
@@ -439,7 +517,8 @@ def path_radiance_diagnostic(st: Study) -> dict:
             ok = np.isfinite(rat)
             cells[num] = {"eps_pos": [float(rat[ok & (eps > 1e-9)].min()), float(rat[ok & (eps > 1e-9)].max())],
                           "eps_0": [float(rat[ok & (eps <= 1e-9)].min()), float(rat[ok & (eps <= 1e-9)].max())]}
-        out[band] = {"path_scale": scale, "hot_spot_ratio_ranges": cells}
+        out[band] = {"path_scale": scale, "path_scale_mirror_cell": scale_mirror, "solar_noon": solar,
+                     "hot_spot_ratio_ranges": cells}
     return out
 
 

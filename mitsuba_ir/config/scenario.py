@@ -243,8 +243,14 @@ class ThesisSwitches:
     band_weights: bool = False
     pixel_mtf: bool = False
     table_cutoffs: bool = False
+    #: Not one of ``--thesis``' switches: the thesis' stated noon (July 14, 2007, 12:00 PDT, Vandenberg AFB) adds
+    #: LOWTRAN7's solar single scattering to the path radiances and to the sky lighting the target (IEMSCT 2; the
+    #: shipped tables are thermal only). A ledger column measured on its own and on top of ``--thesis``, to test
+    #: the attribution of the remaining background gap to path radiance; the direct sun on the target is not in it.
+    solar_path_radiance: bool = False
 
     NAMES = ("flat_target", "thesis_tau_atm", "band_weights", "pixel_mtf", "table_cutoffs")
+    EXTRA = ("solar_path_radiance",)
 
     @classmethod
     def all(cls) -> ThesisSwitches:
@@ -252,4 +258,4 @@ class ThesisSwitches:
 
     @property
     def on(self) -> tuple:
-        return tuple(n for n in self.NAMES if getattr(self, n))
+        return tuple(n for n in self.NAMES + self.EXTRA if getattr(self, n))

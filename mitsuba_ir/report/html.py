@@ -172,7 +172,24 @@ def _diag_paragraph(diag) -> str:
             f"(Table 4.3) and {rl['4.5']['eps_0'][0]:.3f}-{rl['4.5']['eps_0'][1]:.3f} (Table 4.5) of the thesis', and the "
             f"cells with eps &gt; 0 {rm['4.3']['eps_pos'][0]:.3f}-{rm['4.3']['eps_pos'][1]:.3f} and "
             f"{rl['4.5']['eps_pos'][0]:.3f}-{rl['4.5']['eps_pos'][1]:.3f}. This scale is not used anywhere else: tuning "
-            "an input to the thesis' tables is not a reproduction of its assumptions.")
+            "an input to the thesis' tables is not a reproduction of its assumptions. At the mirror cell "
+            "(rho_s = 1: the target neither emits nor reflects diffusely, so less of its light reaches the "
+            f"background pixel) the scale is {m['path_scale_mirror_cell']:.3f} (MWIR) and "
+            f"{l_['path_scale_mirror_cell']:.3f} (LWIR): the path radiance's own gap. " + _solar_sentence(m, l_))
+
+
+def _solar_sentence(m, l_) -> str:
+    sm, sl = m.get("solar_noon") or {}, l_.get("solar_noon") or {}
+    if "path_factor_band" not in sm:
+        return ("The solar scattering of the thesis' stated noon was not computed here "
+                f"({sm.get('unavailable', 'LOWTRAN7 unavailable')}).")
+    return ("<b>The thesis' stated noon</b> (July 14, 2007, 12:00 PDT, Vandenberg AFB; sun 19.9 deg from the zenith) "
+            "adds LOWTRAN7's solar single scattering (IEMSCT 2) to the path radiance: x"
+            f"{sm['path_factor_band']:.2f} in the MWIR band and x{sl['path_factor_band']:.4f} in the LWIR "
+            "(ledger column <code>+solar_path_radiance</code>). It does not close the gap: it overshoots the MWIR "
+            f"one ({m['path_scale_mirror_cell']:.2f}) and leaves the LWIR one ({l_['path_scale_mirror_cell']:.2f}) "
+            "untouched, so the thesis' MODTRAN backgrounds held less solar scattering than LOWTRAN7's at its stated "
+            "noon in the MWIR, and a larger thermal path radiance in the LWIR.")
 
 
 def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, provenance: dict | None = None) -> Path:

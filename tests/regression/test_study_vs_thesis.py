@@ -244,6 +244,7 @@ def test_study_writes_csv_tables_ledger(study_dir):
         assert f"Table 4.{n}" in md
     led = summary["ledger"]
     assert len(led) == 12
+    _solar_noon_checks(summary)
     # the path-radiance attribution: a scale > 1 (our LOWTRAN7 backgrounds are darker than the thesis'),
     # reported in the report, and it moves the eps = 0 hot-spot cells towards the thesis' values
     d = summary["path_radiance_diagnostic"]
@@ -346,3 +347,33 @@ def test_flat_plane_closed_form_reflection_matches_its_mitsuba_render(tmp_path):
             got = img.layers[name][:, inside].mean(axis=1)
             want = rho * cf[name][:, inside].mean(axis=1)
             assert np.max(np.abs(got / want - 1)) < 3e-3, (band, name, got / want)
+
+
+def _solar_noon_checks(summary):
+    """The solar path radiance of the thesis' stated noon (LOWTRAN7 IEMSCT 2), measured against the gap it was
+    thought to close: the thesis' background at the mirror cell (rho_s = 1, no emission or diffuse light from the
+    target) needs our path radiance x1.41 (MWIR) and x1.30 (LWIR); solar scattering multiplies the MWIR path
+    radiance to space by the band-mean ratio of LOWTRAN's two atmospheres (an independent computation) -- far more
+    than 1.41 -- and the LWIR one by < 1.001. So it does not close the gap: it overshoots in the MWIR and is
+    absent in the LWIR."""
+    from mitsuba_ir.physics import atmosphere as am
+    from mitsuba_ir.physics import lowtran7
+    from mitsuba_ir.physics.sun import thesis_noon
+
+    d = summary["path_radiance_diagnostic"]
+    assert 1.3 < d["mwir"]["path_scale_mirror_cell"] < 1.5 and 1.2 < d["lwir"]["path_scale_mirror_cell"] < 1.4
+    if not lowtran7.available()[0]:
+        assert "unavailable" in d["mwir"]["solar_noon"]
+        return
+    noon = am.for_engagement(sun=thesis_noon())
+    dry = am.for_engagement()
+    for band, lo, hi in (("mwir", 3.4e-6, 4.2e-6), ("lwir", 8.5e-6, 12e-6)):
+        ratio = noon.band_mean("path_space", lo, hi) / dry.band_mean("path_space", lo, hi)
+        assert d[band]["solar_noon"]["path_factor_band"] == pytest.approx(ratio, rel=1e-6)
+    assert d["mwir"]["solar_noon"]["path_factor_band"] > 1.5 * d["mwir"]["path_scale_mirror_cell"]
+    assert d["lwir"]["solar_noon"]["path_factor_band"] < 1.001
+    for r in summary["ledger"]:
+        if r["band"] == "lwir":
+            assert abs(r["solar_factor_on_thesis"] - 1) < 2e-3, r
+        elif r["pixel"] == "background":  # MWIR clear sky: path radiance only, x the solar factor (~2.3-2.9)
+            assert r["solar_factor_on_thesis"] > 1.5, r
