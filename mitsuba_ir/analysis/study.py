@@ -396,6 +396,8 @@ class Study:
             comp["specular"] = np.tensordot(eta * fs, R["specular"], axes=1)
             ts = self.tau_scale(band) if sw.thesis_tau_atm else 1.0
             pix = named_pixels(br.image, self.alignment, self.sc)
+            if not sw.flat_target:  # our geometry: the background pixel is chosen by the system PSF
+                pix["background"] = psf_background(pix, comp, self.sc)
             pix_all[band] = pix
             for tau in taus:
                 for rs, rd in configs:
@@ -411,12 +413,46 @@ class Study:
                         j = p.rc if is_map else i
                         row = {"band": band, "detector": det_name, "integration_time_s": tau, "rho_spec": rs,
                                "rho_diff": rd, "pixel": name, "row": p.row, "col": p.col,
-                               "snr": float(snr[j]), "signal_e": float(S_eval[j]), "noise_e": float(np.asarray(nz["total"])[j] if np.ndim(nz["total"]) else nz["total"])}
+                               "snr": float(snr[j]), "signal_e": float(S_eval[j]), "noise_e": float(np.asarray(nz["total"])[j] if np.ndim(nz["total"]) else nz["total"]),
+                               # the target's light (emitted and reflected, through the PSF) over the path's
+                               "target_light_fraction": float(1.0 - tau * comp["path"][p.rc] / S[p.rc])
+                               if S[p.rc] > 0 else 0.0}
                         for k in NOISE_NAMES:
                             v = nz[k]
                             row[f"{k}_e"] = float(np.asarray(v)[j]) if np.ndim(v) else float(v)
                         rows.append(row)
         return ModeResult(sw, rows, pix_all, maps)
+
+
+#: the most target light (any reflectivity, through the PSF) a clear-sky background pixel may hold, relative to
+#: its path-radiance signal
+CLEAR_SKY_FRACTION = 0.01
+
+
+def psf_background(pix: dict, comp: dict, sc: Scenario = DEFAULT):
+    """The clear-sky background pixel by the system PSF: on the diagonal of ``Scenario.background_offset_px`` from
+    the hot spot, the first pixel (from the thesis' offset outwards) where the target's light through the optics,
+    turbulence and detector -- the largest of its unit components (eps = 1 emission, rho_d = 1, rho_s = 1) -- is
+    below :data:`CLEAR_SKY_FRACTION` of the path radiance's signal there. ``comp``: per-component FPA rates
+    [e-/s] (:meth:`Study.evaluate`). The geometric rule (three Airy radii of coverage) ignores turbulence and the
+    PSF's r^-3 wings: at the thesis' offset, 52 pixels from the spot, the wings add ~4 % at eps = 1."""
+    from mitsuba_ir.camera.pixels import NamedPixel
+
+    bg, (hr, hc) = pix["background"], pix["hot spot"].rc
+    dr_, dc = int(np.sign(bg.row - hr)) or -1, int(np.sign(bg.col - hc)) or -1
+    path = comp["path"]
+    n = path.shape[0]
+    r, c, step = bg.row, bg.col, 0
+    while 0 <= r < n and 0 <= c < n:
+        light = max(float(comp[k][r, c]) for k in ("emission", "diffuse", "specular") if k in comp)
+        if light < CLEAR_SKY_FRACTION * float(path[r, c]):
+            note = (f"clear sky by the system PSF: the target's light (any reflectivity) < "
+                    f"{CLEAR_SKY_FRACTION:.0%} of the path radiance's signal ({light / float(path[r, c]):.2%})")
+            if step:
+                note += f"; {step} px beyond the thesis' offset"
+            return NamedPixel("background", r, c, note)
+        r, c, step = r + dr_, c + dc, step + 1
+    return bg  # no clear pixel on the diagonal: keep the geometric one (its target_light_fraction says how much)
 
 
 # --------------------------------------------------------------------------- ledger
@@ -527,7 +563,7 @@ def write_snr_csv(res: ModeResult, path: Path) -> Path:
     from mitsuba_ir.camera.noise import NOISE_NAMES
 
     cols = ["band", "detector", "integration_time_s", "rho_spec", "rho_diff", "pixel", "row", "col", "snr", "signal_e",
-            "noise_e"] + [f"{k}_e" for k in NOISE_NAMES]
+            "noise_e"] + [f"{k}_e" for k in NOISE_NAMES] + ["target_light_fraction"]
     return _atomic_csv(path, cols, res.rows)
 
 

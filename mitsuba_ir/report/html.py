@@ -115,7 +115,7 @@ def _grid(caption: str, a, fmt: str = "{:.0f}") -> dict:
     return {"caption": caption, "rows": [[fmt.format(v) if np.isfinite(v) else "" for v in row] for row in a]}
 
 
-def differences_paragraphs(st, led, diag=None) -> list[str]:
+def differences_paragraphs(st, led, diag=None, results=None, main: str = "") -> list[str]:
     """One paragraph per remaining difference, each naming its cause, with numbers from the run."""
     from mitsuba_ir.physics import atmosphere as atm_mod
 
@@ -158,8 +158,28 @@ def differences_paragraphs(st, led, diag=None) -> list[str]:
         "background pixel they make the background SNR depend on the target's reflectivity, as the thesis itself "
         "observed (its section 4.2.1). In default mode our body pixel is 54 image pixels from the spot, where the "
         "tails add < 1 %, so default-mode body tables are not the thesis' pixel.",
+        *([_background_sentence(results, main)] if results else []),
     ]
     return out
+
+
+def _background_sentence(results, main) -> str:
+    """The named background pixels of the main mode and the target's light in them (eps = 1, 1 ms)."""
+    parts = []
+    for band in ("mwir", "lwir"):
+        rows = [r for r in results[main].rows if r["band"] == band and r["pixel"] == "background"
+                and abs(r["integration_time_s"] - 1e-3) < 1e-12]
+        if not rows:
+            continue
+        bb = next((r for r in rows if r["rho_spec"] == 0 and r["rho_diff"] == 0), rows[0])
+        worst = max(r["target_light_fraction"] for r in rows)
+        parts.append(f"{band.upper()} ({bb['row'] + 1},{bb['col'] + 1}): {bb['target_light_fraction']:.2%} at "
+                     f"eps = 1, at most {worst:.2%} over the 66 cells")
+    chosen = ("chosen by the system PSF: the first pixel on the thesis' diagonal where the target's light is below 1 "
+              "% of the path radiance's signal" if not results[main].switches.flat_target else
+              "the thesis' own pixel, (92, 92)")
+    return (f"<b>Background pixel ({chosen}).</b> The target's light (emitted and reflected, through optics, "
+            "turbulence and detector) in it, in this mode's tables (1 ms; 1-based pixels): " + "; ".join(parts) + ".")
 
 
 def _diag_paragraph(diag) -> str:
@@ -229,6 +249,6 @@ def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, p
                              autoescape=True, undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     page = env.get_template("report.html.j2").render(
         mode=main, quick=str(prov.get("quick", "")) == "True", provenance=prov, pixels=pixels, modes=modes,
-        ledger=ledger, differences=[Markup(p) for p in differences_paragraphs(st, led, diag)], figures=figures_,
+        ledger=ledger, differences=[Markup(p) for p in differences_paragraphs(st, led, diag, results, main)], figures=figures_,
         rho=list(RHO_STEPS), tables=tables, noise=table_415(res)["rows"])
     return write_text(path, page)

@@ -377,3 +377,25 @@ def _solar_noon_checks(summary):
             assert abs(r["solar_factor_on_thesis"] - 1) < 2e-3, r
         elif r["pixel"] == "background":  # MWIR clear sky: path radiance only, x the solar factor (~2.3-2.9)
             assert r["solar_factor_on_thesis"] > 1.5, r
+
+
+@pytest.mark.slow
+def test_background_pixel_is_chosen_by_the_system_psf(study):
+    """Default mode: the background pixel holds < 1 % target light (emitted or reflected, through the PSF) at every
+    cell of every band and time, and it is not closer to the spot than the geometric three-Airy-radii pixel (which
+    ignores turbulence and the PSF's wings). --thesis keeps the thesis' (92, 92), where the MWIR spot's wings add several per cent at eps = 1 (measured 7.8 %)."""
+    from mitsuba_ir.camera.pixels import named_pixels
+    from mitsuba_ir.config.scenario import ThesisSwitches
+
+    res = study.evaluate(ThesisSwitches())
+    for band in ("mwir", "lwir"):
+        rows = [r for r in res.rows if r["band"] == band and r["pixel"] == "background"]
+        assert len(rows) == 66 * 2 and max(r["target_light_fraction"] for r in rows) < 0.01
+        geo = named_pixels(study.render(band, "cylinder").image, study.alignment, study.sc)
+        hr, hc = geo["hot spot"].rc
+        bg = res.pixels[band]["background"]
+        assert math.hypot(bg.row - hr, bg.col - hc) >= math.hypot(geo["background"].row - hr, geo["background"].col - hc)
+        assert "system PSF" in bg.meaning
+    th = study.evaluate(ThesisSwitches.all(), configs=[(0.0, 0.0)], taus=(1e-3,))
+    mw = next(r for r in th.rows if r["band"] == "mwir" and r["pixel"] == "background")
+    assert (mw["row"], mw["col"]) == (91, 91) and 0.03 < mw["target_light_fraction"] < 0.15
