@@ -44,6 +44,7 @@ nav:
   - Command line: cli.md
   - The thesis in the code: thesis.md
   - Physics: physics.md
+  - The atmosphere and the sun: atmosphere.md
   - Plugins, errata, limits: plugins.md
   - Retrieval study: retrieval.md
   - Architecture: architecture.md

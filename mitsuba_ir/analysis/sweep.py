@@ -445,3 +445,34 @@ def summary_figures(ds, out: Path, spec_name: str = "sweep") -> list[Path]:
         p = out.with_name(f"{out.stem}_{n}.png")
         paths.append(save_png(fig, p, dpi=90))
     return paths
+
+
+def atmosphere_comparison_figures(ds, fixed, out: Path, spec_name: str = "sweep") -> list[Path]:
+    """One PNG per swept dimension, ``OUT_atmosphere_<dimension>.png``: hot-spot and background SNR against it
+    (first band, longest integration time, the other dimensions at their first value), with the engagement's own
+    atmosphere (``ds``, solid) and the shipped tables of the thesis' geometry (``fixed``, dashed), so the
+    difference the atmosphere makes is visible."""
+    from mitsuba_ir.io.figures import save_png, subplots
+
+    out = Path(out)
+    names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
+    band = str(ds["band"].values[0])
+    t = float(ds["integration_time"].values.max())
+    paths = []
+    for n in names:
+        held = {m: 0 for m in names if m != n}
+        fig, ax = subplots(1, 2, figsize=(11, 4))
+        for a, pixel in zip(ax, ("hot spot", "background")):
+            for d, style, label in ((ds, "o-", "atmosphere of each engagement (LOWTRAN7)"),
+                                    (fixed, "s--", "fixed: the thesis' geometry (shipped tables)")):
+                y = d["snr"].sel(pixel=pixel, band=band, integration_time=t).isel(held).values
+                a.plot(d[n].values, y, style, label=label)
+            a.set_title(f"{pixel}, {band.upper()}, {t * 1e3:g} ms", fontsize=9)
+            a.set_xlabel(f"{ds[n].attrs.get('long_name', n)} [{ds[n].attrs.get('units', '')}]")
+            a.set_ylabel("SNR")
+            a.grid(True, alpha=0.3)
+        ax[0].legend(fontsize=8)
+        fig.suptitle(f"{spec_name}: what the atmosphere does", fontsize=9)
+        fig.tight_layout()
+        paths.append(save_png(fig, out.with_name(f"{out.stem}_atmosphere_{n}.png"), dpi=90))
+    return paths

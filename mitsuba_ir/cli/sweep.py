@@ -36,7 +36,10 @@ def _sweep_cleanup(kw):
 def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
           scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),
-          workers: int | None = typer.Option(None, min=1, help="LocalCluster worker processes (default: cores / 2)")) -> None:
+          workers: int | None = typer.Option(None, min=1, help="LocalCluster worker processes (default: cores / 2)"),
+          compare_fixed: bool = typer.Option(False, "--compare-fixed", help="also run the spec with the fixed "
+                                             "atmosphere (the shipped tables) into OUT_fixed.nc and plot both: "
+                                             "OUT_atmosphere_<dimension>.png")) -> None:
     """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (sweep_cache/ beside
     OUT, shared by the sweeps in that folder)."""
     from rich.progress import TimeRemainingColumn
@@ -57,6 +60,9 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     except SweepError as exc:
         raise CliError(str(exc)) from None
     check_writable(out)
+    if compare_fixed and sp["atmosphere"] == "fixed":
+        raise CliError("--compare-fixed compares with the engagement's atmosphere: the spec already says "
+                       "atmosphere: fixed")
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("sweep", total=len(tasks(sp)))
@@ -64,6 +70,16 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
                        progress=lambda d, n, t: prog.update(task, completed=d, description=f"sweep: {t}"),
                        dashboard=lambda link: None if STATE["quiet"] else err_console.print(f"Dask dashboard: {link}"))
     figs = summary_figures(ds, out, spec.stem)
+    if compare_fixed:
+        from mitsuba_ir.analysis.sweep import atmosphere_comparison_figures
+
+        fixed_out = out.with_name(f"{out.stem}_fixed{out.suffix}")
+        check_writable(fixed_out)
+        with progress_bar() as prog:
+            task = prog.add_task("sweep (fixed atmosphere)", total=len(tasks(sp)))
+            dsf = run_sweep({**sp, "atmosphere": "fixed"}, fixed_out, scheduler=scheduler, workers=workers,
+                            progress=lambda d, n, t: prog.update(task, completed=d, description=f"fixed: {t}"))
+        figs += atmosphere_comparison_figures(ds, dsf, out, spec.stem)
     n_err = int((ds["error"] != "").sum())
     console.print(f"wrote {out} ({len(tasks(sp))} tasks, {n_err} failed; cache {cache_dir(out)}/) and "
                   f"{', '.join(str(f) for f in figs)}")

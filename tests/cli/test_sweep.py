@@ -189,3 +189,10 @@ def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(seri
     bgf = dsf["signal_e"].sel(pixel="background", band="mwir").isel(integration_time=0, peak_temperature_k=0).values
     np.testing.assert_allclose(bgf[1], bgf[0], rtol=0.01)
     assert set(dsf["atmosphere"].values.ravel()) == {"shipped tables (thesis geometry)"}
+    figs = S.atmosphere_comparison_figures(ds, dsf, tmp_path / "r.nc", "range")
+    assert [f.name for f in figs][0] == "r_atmosphere_target_distance_m.png" and figs[0].stat().st_size > 10_000
+    spec_file = tmp_path / "fixed.yaml"
+    spec_file.write_text(json.dumps({**SPEC, "atmosphere": "fixed"}))
+    p = subprocess.run([str(EXE), "sweep", str(spec_file), "-o", str(tmp_path / "x.nc"), "--compare-fixed"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "--compare-fixed" in p.stderr and not (tmp_path / "x.nc").exists()
