@@ -86,7 +86,10 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
                model: Model = typer.Option(Model.midlatitude_summer, help="LOWTRAN model atmosphere"),
                aerosol: Aerosol = typer.Option(Aerosol.maritime, help="LOWTRAN aerosol model"),
                visibility_km: float = typer.Option(23.0, min=0.0, help="meteorological range [km] (0: the "
-                                                   "aerosol model's own)")) -> None:
+                                                   "aerosol model's own)"),
+               scene_dir: Path = typer.Option(None, help="also write the DETEC scenes of this engagement here "
+                                              "(detec_mwir.xml, detec_lwir.xml with this atmosphere and, in "
+                                              "daylight, its sun) for render/simulate")) -> None:
     # size: a typer command: one parameter per command-line option
     """Transmittance and path radiances of the observer -> target and observer -> space paths, the radiance
     arriving at the target from six zenith angles and the direct sun there, from LOWTRAN7 run by the project.
@@ -107,6 +110,7 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     sun = sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year)
     for o in (out, out.with_suffix(".png")):
         check_writable(o)
+    _check_scene_dir(scene_dir)
     ok, why = lowtran7.available()
     if not ok:
         raise CliError(why)
@@ -128,3 +132,31 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
                       f"direct at the target {e[0]:.3g} W/m^2 (3.4-4.2 um), {e[1]:.3g} W/m^2 (8.5-12 um); "
                       f"solar share of the target path radiance {sp[0]:.1%} / {sp[1]:.1%}")
     console.print(f"wrote {out}, {out.with_suffix('.png')}")
+    if scene_dir is not None:
+        paths = write_engagement_scenes(scene_dir, atm, observer_altitude_m, target_altitude_m, zen, los_azimuth_deg)
+        console.print(f"wrote {', '.join(str(q) for q in paths if q.suffix == '.xml')} (sun: "
+                      f"{'yes' if atm.sunlit else 'no, ' + ('night' if sun is not None else '--no-sun')})")
+
+
+def _check_scene_dir(directory) -> None:
+    if directory is not None and any((Path(directory) / f"detec_{b}.xml").exists() for b in ("mwir", "lwir")):
+        raise CliError(f"{directory} already holds DETEC scenes: not replacing them (choose another --scene-dir)")
+
+
+def write_engagement_scenes(directory: Path, atm, observer_altitude_m: float, target_altitude_m: float,
+                            zenith_deg: float, los_azimuth_deg: float) -> list:
+    """The DETEC scenes (Table 4.1's target and camera) seen along this line of sight: the ground range follows
+    from the altitudes and the zenith angle, the slant range from both; the scene keeps ``atm``'s tables and sun."""
+    import dataclasses
+    import math
+
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+    dh = target_altitude_m - observer_altitude_m
+    ground = dh * math.tan(math.radians(zenith_deg))
+    sc = dataclasses.replace(DEFAULT, observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
+                             ground_range_m=ground, target_distance_m=math.hypot(ground, dh),
+                             los_azimuth_deg=los_azimuth_deg)
+    _check_scene_dir(directory)
+    return write_scene_files(directory, DetecConfig(scenario=sc, atmosphere=atm, los_azimuth_deg=los_azimuth_deg))

@@ -293,3 +293,39 @@ def test_for_engagement_with_the_sun_keeps_its_solar_parts_apart(tmp_path):
     night = am.for_engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE), cache=tmp_path)
     assert not night.sunlit and not np.any(night.solar_path_target) and not np.any(night.solar_incident)
     np.testing.assert_allclose(night.path_target, none.path_target, rtol=2e-5)
+
+
+@needs_lowtran
+@pytest.mark.slow
+def test_atmosphere_command_writes_the_engagements_scenes(tmp_path):
+    """``--scene-dir``: the DETEC scenes seen along this engagement's line of sight, with its tables (the scene's
+    atmosphere reads back as the command's netCDF, 1e-6) and, in daylight, its sun; an existing scene folder is not
+    overwritten (exit 2, the scenes unchanged); with --no-sun the scenes hold no sun."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+
+    from mitsuba_ir.render.core import scene_atmosphere
+    from mitsuba_ir.scene.info import scene_info
+
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    args = ["-q", "atmosphere", "-o", str(tmp_path / "a.nc"), "--sun-zenith-deg", "30", "--sun-azimuth-deg", "100",
+            "--scene-dir", str(tmp_path / "s")]
+    p = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    xml = tmp_path / "s" / "detec_mwir.xml"
+    assert 'type="directional"' in xml.read_text() and "(sun: yes)" in p.stdout
+    info = scene_info(xml)
+    atm = scene_atmosphere(info)
+    ds = xr.open_dataset(tmp_path / "a.nc")
+    np.testing.assert_allclose(atm.path_space, ds["path_radiance_space"].values, rtol=1e-6)
+    assert info.has_sun and "zenith 30.000" in atm.source and abs(info.range_m - 15.77e3) < 20
+    before, nc = xml.read_text(), (tmp_path / "a.nc").stat().st_mtime_ns
+    p = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and "not replacing" in p.stderr and xml.read_text() == before
+    assert (tmp_path / "a.nc").stat().st_mtime_ns == nc  # refused before any work
+    p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(tmp_path / "b.nc"), "--no-sun", "--scene-dir",
+                        str(tmp_path / "n")], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and 'type="directional"' not in (tmp_path / "n" / "detec_lwir.xml").read_text()
