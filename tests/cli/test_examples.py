@@ -14,10 +14,11 @@ def copied(tmp_path_factory):
     d = tmp_path_factory.mktemp("examples")
     p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert {"chain.py", "user_mesh.py", "sweep_range_temperature.yaml", "mitsuba_ir_chain.ipynb"} <= \
-        {f.name for f in d.iterdir()}
+    names = {f.name for f in d.iterdir()}
+    assert {"chain.py", "user_mesh.py", "sweep_range_temperature.yaml", "sweep_range_atmosphere.yaml",
+            "mitsuba_ir_chain.ipynb"} <= names
     p = subprocess.run([str(EXE), "examples", "--copy-to", str(d)], capture_output=True, text=True, timeout=120)
-    assert "kept 4 existing" in p.stdout  # nothing is overwritten
+    assert f"kept {len(names)} existing" in p.stdout and "copied 0 file(s)" in p.stdout  # nothing is overwritten
     return d
 
 
