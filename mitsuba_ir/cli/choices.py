@@ -65,6 +65,13 @@ class Model(_Choice):  # the keys of mitsuba_ir.physics.atmosphere.MODELS
     us_standard_1976 = "us-standard-1976"
 
 
+class SkinMaterialName(_Choice):  # the keys of mitsuba_ir.physics.heating.MATERIALS
+    al2024_t3 = "al2024-t3"
+    al7075_t6 = "al7075-t6"
+    steel_4130 = "steel-4130"
+    ti_6al_4v = "ti-6al-4v"
+
+
 def value(x):
     """The plain string of a choice (or ``None``), for the layers below the CLI."""
     return None if x is None else (x.value if isinstance(x, Enum) else str(x))

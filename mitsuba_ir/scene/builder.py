@@ -79,6 +79,9 @@ class DetecConfig:
     mesh_file: str = "data/missile.ply"
     flat: bool = False  # the thesis' flat target plane (ThesisSwitches.flat_target) instead of the mesh
     temperature_file: str = "flat_temperature.npy"  # flat only: T(x_trg, y_trg) [K], relative to the scene
+    #: the missile's skin temperature as a texture over its mesh's UVs [K] (a ``.npy`` relative to the scene, e.g.
+    #: mitsuba_ir.physics.heating.texture of a heating run) instead of the Gaussian hot spot; None: the spot
+    skin_temperature_file: str | None = None
 
 
 def observer_dir(elevation_deg: float) -> np.ndarray:
@@ -180,6 +183,9 @@ def _defaults(cfg: DetecConfig, band) -> list:
     if cfg.flat:
         defaults = [(k, v) for k, v in defaults if k not in ("peak_temperature", "body_temperature", "sigma", "mesh")]
         defaults.append(("temperature_map", cfg.temperature_file))
+    elif cfg.skin_temperature_file is not None:
+        defaults = [(k, v) for k, v in defaults if k not in ("peak_temperature", "body_temperature", "sigma")]
+        defaults.append(("temperature_map", cfg.skin_temperature_file))
     return defaults
 
 
@@ -291,7 +297,7 @@ def _add_target(root, cfg: DetecConfig) -> None:
     ET.SubElement(bsdf, "float", name="e", value="$e")
     ET.SubElement(em, "float", name="wavelength_min", value="$band_lo_nm")
     ET.SubElement(em, "float", name="wavelength_max", value="$band_hi_nm")
-    if cfg.flat:
+    if cfg.flat or cfg.skin_temperature_file is not None:
         tex = ET.SubElement(em, "texture", type="temperature_map", name="temperature")
         ET.SubElement(tex, "string", name="filename", value="$temperature_map")
     else:

@@ -1,0 +1,201 @@
+"""The laser-heating model (mitsuba_ir.physics.heating) against closed forms: the thin plate under a Gaussian source
+without losses (the Green's function integrated over time), the steady state with linear losses (the Hankel
+transform), energy conservation at every step, the orders of convergence in space and time, stability at any
+step, and Kirchhoff's absorptivity."""
+import math
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.physics import heating as H
+
+AL = H.MATERIALS["al2024-t3"]
+D, W, P, ALPHA = 2e-3, 0.05, 2000.0, 0.5  # skin [m], beam 1/e^2 radius [m], power [W], absorptivity
+NO_LOSS = H.Skin(material=AL, thickness_m=D, emissivity=0.0, radiating_faces=0)
+
+
+def _at(res, grid, k, r):
+    """Temperature rise at the cell nearest (x = r, y = 0) and that cell's distance from the spot centre."""
+    i, j = int(np.argmin(np.abs(grid.y_m))), int(np.argmin(np.abs(grid.x_m - r)))
+    return res.T[k, i, j] - 300.0, math.hypot(grid.x_m[j], grid.y_m[i])
+
+
+def test_thin_plate_without_losses_is_the_integrated_greens_function():
+    """Crank-Nicolson on a 0.5 m plate at 4 mm (w/12.5), dt 50 ms: at t = 0.5, 1, 2 s and r = 0, w/2, w the rise
+    equals alpha P/(4 pi k d) [E1(r^2/(2(s^2 + 2 kappa t))) - E1(r^2/(2 s^2))] within 1e-3 (measured <= 6.8e-4),
+    and within 1e-3 of the peak rise out to 2 w (the far tail, 0.1 % of the peak, is where h^2 shows)."""
+    g = H.ShellGrid.plate(0.5, 4e-3)
+    res = H.solve(g, NO_LOSS, H.Beam(P, W), 2.0, 0.05, alpha=ALPHA, theta=0.5, save_every=10)
+    assert list(np.round(res.times_s, 9)) == [0.0, 0.5, 1.0, 1.5, 2.0]
+    for k in (1, 2, 4):
+        t = res.times_s[k]
+        peak = float(H.plate_temperature_rise(0.0, t, ALPHA * P, W, AL, D))
+        for r in (0.0, W / 2, W, 1.5 * W, 2 * W):
+            got, rr = _at(res, g, k, r)
+            ref = float(H.plate_temperature_rise(rr, t, ALPHA * P, W, AL, D))
+            assert abs(got - ref) <= 1e-3 * peak, (t, rr, got, ref)
+            if r <= W:
+                assert abs(got / ref - 1) <= 1e-3, (t, rr, got, ref)
+    # the closed form's own limits: r -> 0 is the logarithm; t -> 0 is no rise
+    assert float(H.plate_temperature_rise(1e-9, 1.0, 1.0, W, AL, D)) == pytest.approx(
+        float(H.plate_temperature_rise(0.0, 1.0, 1.0, W, AL, D)), rel=1e-6)
+    assert float(H.plate_temperature_rise(0.02, 0.0, 1.0, W, AL, D)) == 0.0
+
+
+def test_steady_state_with_linear_losses_is_the_hankel_transform():
+    """Convection from both faces (h = 25 W m^-2 K^-1: m^-1 = sqrt(k d / 2h) = 7 cm), backward Euler at 200 s steps to
+    2000 s: the plate's steady rise equals the Hankel-transform solution within 3e-3 at r = 0 ... 4 w (measured
+    1.0e-3 at the centre cell, 2.1e-3 at 4 w), and the closed form at r = 0 is its quadrature's limit."""
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.0, radiating_faces=0, h_w_m2_k=25.0, convecting_faces=2)
+    g = H.ShellGrid.plate(0.8, 4e-3)
+    res = H.solve(g, skin, H.Beam(P, W), 2000.0, 200.0, alpha=ALPHA, theta=1.0)
+    kd = AL.conductivity_w_m_k * D
+    for r in (0.0, W, 2 * W, 4 * W):
+        got, rr = _at(res, g, -1, r)
+        ref = float(H.plate_steady_rise(rr, ALPHA * P, W, kd, 50.0)[0])
+        assert abs(got / ref - 1) < 3e-3, (rr, got, ref)
+    assert float(H.plate_steady_rise(1e-7, 1.0, W, kd, 50.0)[0]) == pytest.approx(
+        float(H.plate_steady_rise(0.0, 1.0, W, kd, 50.0)[0]), rel=1e-5)
+
+
+def test_energy_is_conserved_at_every_step_with_radiation_convection_and_jitter():
+    """On the cylinder (periodic around, insulated ends) with T^4 radiation, convection and a jittering beam at an
+    oblique incidence: absorbed = stored + radiated + convected + conducted out (0 here) at every step, within 1e-6
+    of the step's absorbed energy (measured ~1e-13); the jitter changes the field, not the balance."""
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.8, h_w_m2_k=10.0, environment_k=250.0, air_k=280.0)
+    g = H.ShellGrid.cylinder(0.5, 0.3, 1e-2)
+    beam = H.Beam(20e3, W, direction=(0.0, math.cos(1.076), math.sin(1.076)), jitter_m=0.01)
+    res = H.solve(g, skin, beam, 1.0, 0.05, sr_b=0.05, theta=0.5, t0_k=300.0, seed=3)
+    assert np.max(np.abs(res.energy_residual())) < 1e-6
+    assert np.all(res.ledger["absorbed_j"] > 0) and np.max(np.abs(res.ledger["conducted_out_j"])) < 1e-9 * \
+        res.ledger["absorbed_j"].max()
+    still = H.solve(g, skin, H.Beam(20e3, W, direction=beam.direction), 1.0, 0.05, sr_b=0.05, theta=0.5, t0_k=300.0)
+    assert not np.allclose(still.T[-1], res.T[-1]) and res.peak_temperature_k[-1] < still.peak_temperature_k[-1]
+
+
+def test_orders_of_convergence_in_space_and_time():
+    """Halving the cell (16, 8, 4 mm) divides the error at the spot centre against the closed form by ~4 (second
+    order); halving the step divides the change in T by ~2 with backward Euler and ~4 with Crank-Nicolson."""
+    errs = []
+    for h in (16e-3, 8e-3, 4e-3):
+        g = H.ShellGrid.plate(0.48, h)
+        res = H.solve(g, NO_LOSS, H.Beam(P, W), 1.0, 0.025, alpha=ALPHA, theta=0.5)
+        # the four cells around the centre (even counts): their mean against the closed form at their distance
+        got, rr = _at(res, g, -1, 0.0)
+        errs.append(abs(got - float(H.plate_temperature_rise(rr, 1.0, ALPHA * P, W, AL, D))))
+    assert 3.0 < errs[0] / errs[1] < 5.0 and 3.0 < errs[1] / errs[2] < 5.0, errs
+    g = H.ShellGrid.plate(0.4, 8e-3)
+    for theta, order in ((1.0, 2.0), (0.5, 4.0)):
+        peaks = [H.solve(g, NO_LOSS, H.Beam(P, W), 1.0, dt, alpha=ALPHA, theta=theta).peak_temperature_k[-1]
+                 for dt in (0.2, 0.1, 0.05)]
+        ratio = (peaks[1] - peaks[0]) / (peaks[2] - peaks[1])
+        assert abs(ratio / order - 1) < 0.2, (theta, ratio)
+
+
+def test_any_step_is_stable_and_the_absorptivity_is_kirchhoffs():
+    """Backward Euler with one 100 s step of a radiating shell stays finite, above the surroundings and below the
+    radiative equilibrium of the absorbed peak irradiance (alpha I0 = eps sigma (T^4 - T_env^4)); Kirchhoff's
+    absorptivity is eps g(b, theta)/G(b): eps/G(b) at normal incidence, 0 at grazing for b > 0, within [0, 1]."""
+    from mitsuba_ir.physics import sandford_robertson as sr
+
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.5, environment_k=300.0, air_k=300.0)
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    res = H.solve(g, skin, H.Beam(P, W), 100.0, 100.0, alpha=ALPHA, theta=1.0)
+    i0 = ALPHA * 2 * P / (math.pi * W ** 2)
+    t_eq = (i0 / (skin.emissivity * H.SIGMA) + 300.0 ** 4) ** 0.25
+    assert np.all(np.isfinite(res.T)) and 300.0 < res.peak_temperature_k[-1] < t_eq
+    a = H.absorptivity(0.11, 0.05, np.array([1.0, 0.5, 0.0]))
+    assert a[0] == pytest.approx(0.11 / sr.G(0.05), rel=1e-12) and a[2] == 0.0 and np.all((a >= 0) & (a <= 1))
+    with pytest.raises(ValueError, match="thickness_m"):
+        H.solve(g, H.Skin(thickness_m=-1.0), H.Beam(P, W), 1.0, 0.1)
+    with pytest.raises(ValueError, match="dt_s"):
+        H.solve(g, skin, H.Beam(P, W), 1.0, float("nan"))
+    with pytest.raises(ValueError, match="absorptivity"):
+        H.solve(g, skin, H.Beam(P, W), 1.0, 0.5, alpha=1.5)
+
+
+@pytest.mark.slow
+def test_a_heating_run_becomes_the_missiles_texture_where_the_beam_hit(tmp_path, mi_spectral):
+    """The last frame of a cylinder run as a temperature_map over the mesh's own UVs: its hottest texel is on the
+    mesh within 2.5 cells of where the beam's axis meets the wall, for a beam aimed off the axis (the mesh's
+    vertices and UVs, read back with trimesh);
+    outside the computed stretch it holds the stretch's end temperatures; and a scene with the texture renders:
+    its emission peaks at the hot-spot pixel the header names, within one FPA pixel."""
+    import trimesh
+
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+    sc = DEFAULT
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.5)
+    el = math.radians(sc.elevation_deg)
+    g = H.ShellGrid.cylinder(sc.target_radius_m, 0.8, 1e-2)
+    res = H.solve(g, skin, H.Beam(35e3, 0.1, direction=(0, math.cos(el), math.sin(el))), 2.0, 0.1, theta=0.5)
+    cfg = DetecConfig(scenario=sc, oversampling=1, spp=4, skin_temperature_file="skin.npy")
+    write_scene_files(tmp_path, cfg)
+    tex = H.texture(res, -1, sc.target_length_m, sc.hotspot_height_m, 2048)
+    np.save(tmp_path / "skin.npy", tex)
+    mesh = trimesh.load(tmp_path / cfg.mesh_file, process=False)
+    # aimed 0.15 m towards +X (a mirrored texture would put the spot at -X): the beam axis meets the wall at
+    # x = 0.15 m, y = -sqrt(R^2 - x^2), z = (y + R) tan(el)
+    b = (0, math.cos(el), math.sin(el))
+    off = H.solve(g, skin, H.Beam(35e3, 0.1, direction=b, offset_m=(0.15, 0.0, 0.0)), 2.0, 0.1, theta=0.5)
+    tex_off = H.texture(off, -1, sc.target_length_m, sc.hotspot_height_m, 2048)
+    y_hit = -math.sqrt(sc.target_radius_m ** 2 - 0.15 ** 2)
+    want = np.array([0.15, y_hit, (y_hit + sc.target_radius_m) * math.tan(el)])
+    r, c = np.unravel_index(np.argmax(tex_off), tex_off.shape)
+    uv = np.array([(c + 0.5) / tex.shape[1], (r + 0.5) / tex.shape[0]])
+    # the side's UVs are linear in azimuth and height between its bottom (v = 0) and top (v = 1) rings
+    side = np.abs(mesh.vertex_normals[:, 2]) < 0.5
+    V, UV = mesh.vertices[side], mesh.visual.uv[side]
+    bottom, top = V[UV[:, 1] == 0], V[UV[:, 1] == 1]
+    ring = bottom[np.argmin(np.abs(UV[UV[:, 1] == 0][:, 0] - uv[0]))]
+    z = bottom[0, 2] + uv[1] * (top[0, 2] - bottom[0, 2])
+    near = np.array([ring[0], ring[1], z])
+    assert np.linalg.norm(near - want) < 2.5 * g.dx, (near, want)
+    assert tex.max() == pytest.approx(res.peak_temperature_k[-1], abs=2.0) and tex[0].max() < 301.0
+    rr = render_scene(tmp_path / "detec_mwir.xml", None, {"film_size": 256}, spp=4, bins=1)
+    em = rr.image.layers["emission"][0]
+    y, x = np.unravel_index(np.argmax(em), em.shape)
+    fx, fy = rr.image.header.hotspot_film_px
+    assert math.hypot(x + 0.5 - fx, y + 0.5 - fy) <= 1.5
+
+
+@pytest.mark.slow
+def test_heat_command_writes_cf_netcdf_a_figure_and_a_texture(tmp_path):
+    """``mitsuba-ir heat``: a CF-1.10 netCDF with a time coordinate in s, temperature (time, y, x) in K,
+    peak_temperature_k(time) rising from the start temperature, the per-step energy ledger balancing (1e-6); the
+    explicit properties override the material's (a 4x conductivity lowers the peak); bad input is one line, exit 2,
+    and no file."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+
+    from tests._cf import cf_problems
+
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    base = ["-q", "heat", "--dwell-s", "1", "--dt-s", "0.1", "--spacing-m", "0.02", "--length-m", "0.6"]
+    p = subprocess.run([str(exe), *base, "-o", str(tmp_path / "h.nc"), "--texture", str(tmp_path / "t.npy")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    ds = xr.open_dataset(tmp_path / "h.nc")
+    assert cf_problems(ds) == [] and ds["time"].attrs["units"] == "s" and ds["temperature"].attrs["units"] == "K"
+    pk = ds["peak_temperature_k"].values
+    assert pk[0] == pytest.approx(300.0) and np.all(np.diff(pk) > 0) and ds.attrs["max_energy_residual"] < 1e-6
+    led = ds["absorbed_energy"] - ds["stored_energy"] - ds["lost_energy"] - ds["conducted_out_energy"]
+    assert float(abs(led).max()) < 1e-6 * float(ds["absorbed_energy"].max())
+    assert "ASM" in ds.attrs["input_material_citation"] and (tmp_path / "h.png").stat().st_size > 10_000
+    assert np.load(tmp_path / "t.npy").max() == pytest.approx(pk[-1], abs=5.0)
+    p = subprocess.run([str(exe), *base, "-o", str(tmp_path / "k.nc"), "--conductivity-w-m-k", "484"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert xr.open_dataset(tmp_path / "k.nc")["peak_temperature_k"].values[-1] < pk[-1]
+    for bad in (["--texture", str(tmp_path / "t.png")], ["--power-w", "-5"], ["--material", "wood"],
+                ["--spacing-m", "0.0002"]):
+        p = subprocess.run([str(exe), *base, "-o", str(tmp_path / "bad.nc"), *bad], capture_output=True, text=True,
+                           timeout=120)
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (bad, p.stderr)
+    assert not (tmp_path / "bad.nc").exists()
