@@ -26,6 +26,7 @@ from mitsuba_ir.cli import sweep  # noqa: F401, E402
 from mitsuba_ir.cli import atmosphere  # noqa: F401, E402
 from mitsuba_ir.cli import bench  # noqa: F401, E402
 from mitsuba_ir.cli import heat  # noqa: F401, E402
+from mitsuba_ir.cli import sequence  # noqa: F401, E402
 # isort: on
 
 

@@ -1,0 +1,278 @@
+"""Frame sequences of a laser-heated target: the heating model's T(x, t) through the renderer's fixed geometry and the
+camera, frame by frame, with independent seeded noise.
+
+While only the temperature changes, the geometry does not: each band is rendered once (the skin at the start
+temperature, :func:`mitsuba_ir.scene.builder.write_scene_files` with a ``temperature_map`` skin), and every frame
+is the retrieval's fixed-geometry forward map (:mod:`mitsuba_ir.analysis.forward`: the render's sub-pixel hits,
+their Kirchhoff emissivity and the tau-weighted band Planck table; the camera's chain on a window of FPA pixels)::
+
+    S(t) = S_const + O[E(T(x_hits, t))] + S_refl                          [e-, FPA window]
+
+(background and path radiance, the target's emission at the frame's temperatures, the reflected environment and
+sun). A subset of frames (``check_frames``) is also rendered in full with that frame's texture and put through the
+camera; :func:`run_sequence` records both and their difference against the renders' own Monte Carlo error
+(:data:`CHECK_SEEDS` renders of the frame with different seeds: the standard error of their mean, with the one
+render's own error, which the fast path inherits, added in quadrature).
+
+Units: SI (m, s, K); signals in photo-electrons per FPA pixel.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT
+
+#: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
+CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
+
+
+@dataclasses.dataclass(frozen=True)
+class SequenceSpec:
+    """A sequence: the laser and skin (``mitsuba_ir.physics.heating``), the frame times [s], the bands, the
+    integration time [s], the render settings of the one render per band, the frames also rendered in full."""
+
+    power_w: float = 35e3
+    beam_radius_m: float = 0.1
+    absorptivity: float | None = None
+    material: str = "al2024-t3"
+    thickness_m: float = 2e-3
+    emissivity: float = 0.5
+    h_w_m2_k: float = 0.0
+    jitter_m: float = 0.0
+    dwell_s: float = 5.0
+    dt_s: float = 0.05
+    spacing_m: float = 0.01
+    length_m: float = 1.0
+    frames: int = 100  # frame times: uniform over (0, dwell]
+    bands: tuple = ("mwir", "lwir")
+    integration_time_s: float = 1e-3
+    spp: int = 4
+    bins: int = 4
+    oversampling: int = 2
+    n_sub: int = 4  # sub-samples per render pixel side of the fixed geometry (a steep spot needs more than 2)
+    check_frames: tuple = (-1,)  # indices of the frames also rendered in full (0-based; negative from the end)
+    seed: int = 0
+
+    def validate(self) -> None:
+        for name in ("power_w", "beam_radius_m", "thickness_m", "dwell_s", "dt_s", "spacing_m", "length_m",
+                     "integration_time_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"sequence {name} must be finite and > 0, got {v!r}")
+        if not 1 <= int(self.frames) <= 10000:
+            raise ValueError(f"sequence frames must be within 1..10000, got {self.frames}")
+        if any(b not in BAND_DETECTOR for b in self.bands) or not self.bands:
+            raise ValueError(f"sequence bands must be among {sorted(BAND_DETECTOR)}, got {list(self.bands)}")
+        if any(not -int(self.frames) <= int(i) < int(self.frames) for i in self.check_frames):
+            raise ValueError(f"sequence check_frames must index the {self.frames} frames, got {list(self.check_frames)}")
+
+    def frame_times(self) -> np.ndarray:
+        return self.dwell_s * np.arange(1, int(self.frames) + 1) / int(self.frames)
+
+
+def load_spec(spec) -> SequenceSpec:
+    """A :class:`SequenceSpec` from a YAML file or a dict (unknown keys refused, one line naming them)."""
+    if isinstance(spec, (str, Path)):
+        from mitsuba_ir.io.optional import require
+
+        yaml = require("yaml", "a sequence spec in YAML")
+        p = Path(spec)
+        if not p.is_file():
+            raise ValueError(f"sequence spec {p} does not exist")
+        try:
+            spec = yaml.safe_load(p.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ValueError(f"sequence spec {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(spec, dict):
+        raise ValueError("sequence spec must be a mapping of SequenceSpec fields")
+    names = {f.name for f in dataclasses.fields(SequenceSpec)}
+    bad = sorted(set(spec) - names)
+    if bad:
+        raise ValueError(f"sequence spec: unknown key(s) {bad}; valid: {sorted(names)}")
+    kw = dict(spec)
+    for k in ("bands", "check_frames"):
+        if k in kw:
+            kw[k] = tuple(kw[k])
+    s = SequenceSpec(**kw)
+    s.validate()
+    return s
+
+
+def sample_temperature(heat, k: int, points, outside_k: float) -> np.ndarray:
+    """Frame ``k`` of a cylinder heating run at world points (N, 3) [m] on the missile's side wall (the grid's
+    frame: axis +Z through the origin, the spot centre at z = 0 facing -Y): bilinear, periodic around;
+    ``outside_k`` [K] beyond the computed stretch and on the end caps."""
+    g = heat.grid
+    p = np.asarray(points, float)
+    phi = np.arctan2(p[:, 0], -p[:, 1])
+    x = g.radius_m * phi
+    y = p[:, 2]
+    xs, ys = g.x_m, g.y_m
+    T = heat.T[k]
+    fx = (x - xs[0]) / g.dx
+    fy = (y - ys[0]) / g.dy
+    i0 = np.floor(fy).astype(int)
+    j0 = np.floor(fx).astype(int)
+    ty, tx = fy - i0, fx - j0
+    inside = (i0 >= 0) & (i0 < g.ny - 1) & (np.hypot(p[:, 0], p[:, 1]) > 0.999 * g.radius_m)
+    i0c = np.clip(i0, 0, g.ny - 2)
+    j0m, j1m = j0 % g.nx, (j0 + 1) % g.nx
+    val = ((1 - ty) * ((1 - tx) * T[i0c, j0m] + tx * T[i0c, j1m]) +
+           ty * ((1 - tx) * T[i0c + 1, j0m] + tx * T[i0c + 1, j1m]))
+    return np.where(inside, val, outside_k)
+
+
+def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
+    """Continuous texel coordinates (row, col) of world points (N, 3) [m] on the missile's side wall in a
+    ``temperature_map`` of ``shape`` over the mesh's UVs (:func:`mitsuba_ir.physics.heating.texture`'s layout:
+    u = (azimuth - phase)/2 pi, phase = -pi/2 + pi/segments, v = (z + spot height)/length; texel centres at
+    (i + 0.5)/n), as Dr.Jit's bilinear texture lookup reads them."""
+    p = np.asarray(points, float)
+    phase = -math.pi / 2 + math.pi / segments
+    u = ((np.arctan2(p[:, 1], p[:, 0]) - phase) / (2 * math.pi)) % 1.0
+    v = (p[:, 2] + spot_height_m) / length_m
+    return v * shape[0] - 0.5, u * shape[1] - 0.5
+
+
+def sample_texture(tex, rows, cols) -> np.ndarray:
+    """Bilinear lookup of ``tex`` (h, w) at continuous texel coordinates, edges clamped (the ``temperature_map``
+    plugin's Dr.Jit ``Texture2f``, linear filter, clamp wrap)."""
+    h, w = tex.shape
+    r = np.clip(rows, 0.0, h - 1.0)
+    c = np.clip(cols, 0.0, w - 1.0)
+    r0 = np.minimum(np.floor(r).astype(int), h - 2) if h > 1 else np.zeros(len(r), int)
+    c0 = np.minimum(np.floor(c).astype(int), w - 2) if w > 1 else np.zeros(len(c), int)
+    fr, fc = r - r0, c - c0
+    r1, c1 = np.minimum(r0 + 1, h - 1), np.minimum(c0 + 1, w - 1)
+    return ((1 - fr) * ((1 - fc) * tex[r0, c0] + fc * tex[r0, c1]) + fr * ((1 - fc) * tex[r1, c0] + fc * tex[r1, c1]))
+
+
+def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
+    # size: the pipeline's stages in order (heat, render once per band, frames, full-render checks, outputs)
+    """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
+    against full renders, and write ``out_dir``: ``sequence.nc`` (time, band, row, col: signal, noisy frame, SNR;
+    peak_temperature_k(time)), ``summary.csv``, ``checks.csv``, ``frames_<band>.gif`` and ``T_peak.png``.
+    ``progress(advance, description)``. Returns a dict of the numbers and the CPU seconds of each stage."""
+    from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+    from mitsuba_ir.camera.detectors import detector as make_detector
+    from mitsuba_ir.camera.noise import noise_terms
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.physics import heating as H
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+    spec.validate()
+    sc = scenario or DEFAULT
+    out = Path(out_dir)
+    work = out / "work"
+    work.mkdir(parents=True, exist_ok=True)
+    tick = progress or (lambda n, d: None)
+    cpu = {}
+
+    # 1. the heating model at the frame times
+    t0 = time.process_time()
+    mat = H.MATERIALS[spec.material] if spec.material in H.MATERIALS else None
+    if mat is None:
+        raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
+    el = math.radians(sc.elevation_deg)
+    skin = H.Skin(material=mat, thickness_m=spec.thickness_m, emissivity=spec.emissivity, h_w_m2_k=spec.h_w_m2_k,
+                  environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
+    beam = H.Beam(spec.power_w, spec.beam_radius_m, direction=(0.0, math.cos(el), math.sin(el)), jitter_m=spec.jitter_m)
+    grid = H.ShellGrid.cylinder(sc.target_radius_m, spec.length_m, spec.spacing_m)
+    times = spec.frame_times()
+    steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))
+    heat = H.solve(grid, skin, beam, spec.dwell_s, spec.dwell_s / (spec.frames * steps_per_frame),
+                   alpha=spec.absorptivity, t0_k=sc.body_temperature_k, theta=0.5, save_every=steps_per_frame,
+                   seed=spec.seed, progress=lambda i, n: None)
+    frame_k = [int(np.argmin(np.abs(heat.times_s - t))) for t in times]
+    tick(1, "heating")
+    cpu["heat"] = time.process_time() - t0
+
+    # 2. one render per band: the skin at the start temperature
+    t0 = time.process_time()
+    cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy")
+    write_scene_files(work, cfg)
+    np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments))
+    bands = {}
+    for band in spec.bands:
+        xml = work / f"detec_{band}.xml"
+        img = render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image
+        det = BAND_DETECTOR[band]
+        g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
+        op = CameraOperator(img, det, spec.integration_time_s, sc)
+        cov = g.coverage()
+        lp_t = np.asarray(img.header.path_radiance_target, float)
+        s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
+        refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
+        if "solar" in img.layers:
+            refl = refl + crop_of(img, img.layers["solar"])
+        bands[band] = dict(img=img, g=g, op=op, s0=s_const + op(refl), xml=xml,
+                           det=make_detector(det, sc.operating_temperature_k, sc.detector_thickness_m))
+        tick(1, f"render {band}")
+    cpu["render"] = time.process_time() - t0
+
+    # 3. the frames (each frame's texture, as a full render would read it)
+    t0 = time.process_time()
+    textures = {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, cfg.segments) for k in set(frame_k)}
+    frames = {}
+    for ib, (band, b) in enumerate(bands.items()):
+        S = []
+        tex_shape = textures[frame_k[0]].shape
+        rc = texture_coordinates(b["g"].p, sc.target_length_m, sc.hotspot_height_m, cfg.segments, tex_shape)
+        side = np.abs(b["g"].n[:, 2]) < 0.5  # the caps keep the body temperature (the texture maps the side)
+        for k in frame_k:  # the temperatures the full render would read: the frame's texture at the hits
+            t_hits = np.where(side, sample_texture(textures[k], *rc), sc.body_temperature_k)
+            S.append(b["s0"] + b["op"](b["g"].emission(t_hits)))
+        S = np.array(S)
+        nz = noise_terms(np.maximum(S, 0.0), spec.integration_time_s, b["det"], sc)["total"]
+        rng = np.random.default_rng([spec.seed, ib])
+        frames[band] = dict(signal=S, noise=np.broadcast_to(nz, S.shape), frame=S + rng.normal(size=S.shape) * nz)
+        tick(1, f"frames {band}")
+    cpu["frames"] = time.process_time() - t0
+
+    # 4. checks: full renders of some frames through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:
+    # their mean and its standard error (the Monte Carlo error) per pixel
+    t0 = time.process_time()
+    checks = []
+    for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
+        k = frame_k[i]
+        np.save(work / f"skin_{i}.npy", textures[k])
+        for band, b in bands.items():
+            rs, cs = window_slices(b["op"])
+            full = []
+            for s in range(CHECK_SEEDS):
+                img = render_scene(b["xml"], None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
+                                   bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
+                cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s)
+                full.append(cam.signal_e[rs, cs])
+            full = np.array(full)
+            fast = frames[band]["signal"][i]
+            # the fast path inherits the one render's Monte Carlo error (its reflection layers; bounded here by a
+            # whole render's at that spp: the check renders' scatter x sqrt(CHECK_SPP_FACTOR)), the checks their mean's
+            mean = full.mean(0)
+            single = full.std(0, ddof=1) * math.sqrt(CHECK_SPP_FACTOR)
+            se = np.sqrt(full.var(0, ddof=1) / len(full) + single ** 2)
+            bg = float(np.median(mean))
+            bright = (mean - bg) > 0.1 * (mean.max() - bg)
+            z = (fast - mean) / np.maximum(se, 1e-12 * mean.max())
+            hot = np.unravel_index(np.argmax(fast), fast.shape)
+            checks.append({"frame": i, "time_s": float(times[i]), "band": band, "hot_fast_e": float(fast[hot]),
+                           "hot_full_e": float(mean[hot]), "hot_full_se_e": float(se[hot]),
+                           "hot_rel_diff": float(fast[hot] / mean[hot] - 1), "hot_z": float(z[hot]),
+                           "bright_pixels": int(bright.sum()),
+                           "bright_rms_rel_diff": float(np.sqrt(np.mean(((fast - mean) / mean)[bright] ** 2))),
+                           "bright_rms_rel_se": float(np.sqrt(np.mean((se / mean)[bright] ** 2)))})
+        tick(1, f"check frame {i}")
+    cpu["checks"] = time.process_time() - t0
+
+    # 5. outputs
+    from mitsuba_ir.analysis import sequence_out
+
+    files = sequence_out.write_all(out, spec, times, heat.peak_temperature_k[frame_k], frames, bands, checks)
+    return {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
+            "checks": checks, "cpu_s": cpu, "files": files, "heat": heat, "bands": bands}

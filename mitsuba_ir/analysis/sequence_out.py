@@ -1,0 +1,143 @@
+"""What ``mitsuba-ir sequence`` writes: the cube as CF netCDF, the summary and check tables as CSV, an animated
+GIF per band (Pillow; the noisy frames on one fixed log colour scale, with a colour bar and the time stamp) and the
+peak temperature and hot-spot SNR against time."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list) -> list[Path]:
+    out = Path(out)
+    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands),
+             write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
+             write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
+    for band, f in frames.items():
+        files.append(write_gif(out / f"frames_{band}.gif", f["frame"], times, f"{band.upper()} camera frames [e-]"))
+    files.append(figure(out / "T_peak.png", times, peak_k, frames))
+    return files
+
+
+def _hot(f):
+    """(row, col) of the brightest window pixel in the last frame's signal."""
+    return np.unravel_index(np.argmax(f["signal"][-1]), f["signal"][-1].shape)
+
+
+def _summary(times, peak_k, frames):
+    cols = ["time_s", "peak_temperature_k"]
+    for band in frames:
+        cols += [f"{band}_hot_signal_e", f"{band}_hot_snr"]
+    rows = []
+    for i, t in enumerate(times):
+        row = [float(t), float(peak_k[i])]
+        for f in frames.values():
+            h = _hot(f)
+            row += [float(f["signal"][i][h]), float(f["signal"][i][h] / f["noise"][i][h])]
+        rows.append(row)
+    return cols, rows
+
+
+def write_csv(path: Path, cols, rows) -> Path:
+    from mitsuba_ir.io.files import write_text
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in r])
+    return write_text(path, buf.getvalue())
+
+
+def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> Path:
+    import dataclasses
+
+    from mitsuba_ir.io.files import atomic_output, require_finite
+    from mitsuba_ir.io.optional import require
+    from mitsuba_ir.io.provenance import cf_attributes
+
+    xr = require("xarray", "a sequence as netCDF")
+    require("h5netcdf", "a sequence as netCDF")
+    data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
+    coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
+                                                          "axis": "T", "standard_name": "time"})}
+    for band, f in frames.items():
+        r0, r1, c0, c1 = bands[band]["op"].window
+        rows, cols = f"row_{band}", f"col_{band}"
+        coords[rows] = (rows, np.arange(r0, r1), {"long_name": f"FPA row of the {band} window (0-based)", "units": "1"})
+        coords[cols] = (cols, np.arange(c0, c1), {"long_name": f"FPA column of the {band} window (0-based)",
+                                                  "units": "1"})
+        dims = ("time", rows, cols)
+        data[f"signal_{band}"] = (dims, f["signal"], {"units": "count", "long_name": f"{band} mean photo-electrons"})
+        data[f"frame_{band}"] = (dims, f["frame"], {"units": "count", "long_name": f"{band} noisy frame, electrons "
+                                                    "(independent seeded noise per frame)"})
+        data[f"snr_{band}"] = (dims, f["signal"] / f["noise"], {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
+    ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
+    ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) else str(v))
+                     for k, v in dataclasses.asdict(spec).items() if v is not None})
+    for name, var in ds.data_vars.items():
+        require_finite(name, var.values)
+    with atomic_output(Path(path), ".nc") as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    return Path(path)
+
+
+def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80) -> Path:
+    """An animated GIF of ``cube`` (n, h, w) on one log colour scale (the sequence's own range), ``scale`` x
+    nearest-neighbour, a colour bar with ticks and ``t = ... s`` on every frame."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    from mitsuba_ir.camera.output import CUBEHELIX, cubehelix
+    from mitsuba_ir.io.files import atomic_output
+
+    a = np.asarray(cube, float)
+    pos = a[a > 0]
+    vmax = float(pos.max()) if pos.size else 1.0
+    vmin = max(float(pos.min()) if pos.size else 1.0, vmax * 1e-4)
+    lut = np.round(cubehelix(np.linspace(0.0, 1.0, 256), **CUBEHELIX) * 255).astype(np.uint8)
+    font = ImageFont.load_default(size=12)
+    h, w = a.shape[1] * scale, a.shape[2] * scale
+    bar_w, label_w, pad, top = 14, 70, 10, 26
+    imgs = []
+    for i, fr in enumerate(a):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = (np.log(np.maximum(fr, vmin)) - math.log(vmin)) / max(math.log(vmax / vmin), 1e-12)
+        rgb = lut[np.round(np.clip(f, 0, 1) * 255).astype(np.intp)]
+        big = np.repeat(np.repeat(rgb, scale, 0), scale, 1)
+        canvas = Image.new("RGB", (pad * 3 + w + bar_w + label_w, top + h + pad), (255, 255, 255))
+        d = ImageDraw.Draw(canvas)
+        d.text((pad, 6), f"{title}   t = {times[i]:.2f} s", fill=(0, 0, 0), font=font)
+        canvas.paste(Image.fromarray(np.ascontiguousarray(big), "RGB"), (pad, top))
+        bx = pad * 2 + w
+        bar = np.repeat(lut[np.linspace(255, 0, h).astype(np.intp)][:, None, :], bar_w, axis=1)
+        canvas.paste(Image.fromarray(np.ascontiguousarray(bar), "RGB"), (bx, top))
+        for t in np.linspace(0, 1, 5):
+            y = top + round((1 - t) * (h - 1))
+            d.line((bx + bar_w, y, bx + bar_w + 4, y), fill=(0, 0, 0))
+            d.text((bx + bar_w + 6, y - 6), f"{vmin * (vmax / vmin) ** t:.3g}", fill=(0, 0, 0), font=font)
+        imgs.append(canvas.convert("P", palette=Image.ADAPTIVE, colors=255))
+    with atomic_output(Path(path), ".gif") as tmp:
+        imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=ms, loop=0)
+    return Path(path)
+
+
+def figure(path: Path, times, peak_k, frames: dict) -> Path:
+    from mitsuba_ir.io.figures import save_png, subplots
+
+    fig, ax = subplots(1, 2, figsize=(11, 4))
+    ax[0].plot(times, peak_k, "C3-")
+    ax[0].set_xlabel("time [s]")
+    ax[0].set_ylabel("peak skin temperature [K]")
+    for band, f in frames.items():
+        h = _hot(f)
+        ax[1].plot(times, f["signal"][:, h[0], h[1]] / f["noise"][:, h[0], h[1]], label=band.upper())
+    ax[1].set_xlabel("time [s]")
+    ax[1].set_ylabel("hot-spot pixel SNR")
+    ax[1].legend()
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return save_png(fig, Path(path))

@@ -1,0 +1,48 @@
+"""``mitsuba-ir sequence``: frames of a laser-heated target over time, through the camera."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mitsuba_ir.cli.app import CliError, app, cleans_up, console, progress_bar
+
+
+@app.command()
+@cleans_up(lambda kw: (kw["out"], None, None))
+def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields of mitsuba_ir.analysis.sequence."
+                                         "SequenceSpec; default: its defaults, 100 frames over 5 s)"),
+             out: Path = typer.Option(Path("out/sequence"), "-o", "--output", help="output folder")) -> None:
+    """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
+    render per band through the camera, with independent seeded noise; some frames are also rendered in full and
+    compared. Writes sequence.nc (time x band window: signal, noisy frame, SNR; peak temperature), summary.csv,
+    checks.csv, frames_<band>.gif and T_peak.png."""
+    from rich.progress import TimeRemainingColumn
+
+    from mitsuba_ir.analysis import sequence as Q
+    from mitsuba_ir.io.files import check_writable
+
+    try:
+        sp = Q.load_spec(spec) if spec is not None else Q.SequenceSpec()
+    except (ValueError, TypeError) as exc:
+        raise CliError(str(exc).splitlines()[0]) from None
+    check_writable(out / "sequence.nc")
+    n = 1 + 2 * len(sp.bands) + len({int(i) % sp.frames for i in sp.check_frames})
+    with progress_bar() as prog:
+        prog.columns = (*prog.columns, TimeRemainingColumn())
+        task = prog.add_task("sequence", total=n)
+        try:
+            res = Q.run_sequence(sp, out, progress=lambda a, d: prog.update(task, advance=a, description=d))
+        except ValueError as exc:
+            raise CliError(str(exc).splitlines()[0]) from None
+    import shutil
+
+    shutil.rmtree(out / "work", ignore_errors=True)
+    cpu = res["cpu_s"]
+    console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res['peak_temperature_k'][0]:.0f} -> "
+                  f"{res['peak_temperature_k'][-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, one render per band "
+                  f"{cpu['render']:.1f}, all frames {cpu['frames']:.2f}, full-render checks {cpu['checks']:.1f}")
+    for c in res["checks"]:
+        console.print(f"check frame {c['frame']} ({c['time_s']:g} s) {c['band']}: hot pixel fast {c['hot_fast_e']:.4g} "
+                      f"e- vs full {c['hot_full_e']:.4g} +- {c['hot_full_se_e']:.2g} e- ({c['hot_rel_diff']:+.2%})")
+    console.print("wrote " + ", ".join(str(f) for f in res["files"]))

@@ -1,0 +1,66 @@
+"""Frame sequences of the laser-heated target (mitsuba_ir.analysis.sequence): the fast fixed-geometry frames
+against full renders of the same frame, independent seeded noise per frame, the outputs (CF netCDF, CSV, GIF)."""
+import numpy as np
+import pytest
+
+from mitsuba_ir.analysis import sequence as Q
+
+SMALL = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp=2, bins=2, oversampling=1,
+             check_frames=(-1,))
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sequence")
+    return out, Q.run_sequence(Q.load_spec(SMALL), out)
+
+
+@pytest.mark.slow
+def test_fast_frames_agree_with_full_renders_within_their_monte_carlo_error(run):
+    """The last frame (3 s, peak ~580 K) made by the fixed-geometry forward map against 3 full renders at 4x the
+    samples through the camera: the hot-spot pixel within 4 combined standard errors (the checks' mean and the one
+    render the fast path reuses) + 0.2 % and within 5 %; the bright pixels' rms difference within 4 rms standard errors;
+    and the frames cost far less than the renders (<= 10 % of the one render per band)."""
+    _, res = run
+    assert len(res["checks"]) == 2
+    for c in res["checks"]:
+        # 4 combined standard errors, plus 0.2 % for the forward map's own approximations (eps at the bin centre,
+        # 16 fixed sub-samples per pixel; measured 0.11 % in the LWIR, where the Monte Carlo error is 0.03 %)
+        assert abs(c["hot_fast_e"] - c["hot_full_e"]) <= 4 * c["hot_full_se_e"] + 2e-3 * c["hot_full_e"], c
+        assert abs(c["hot_rel_diff"]) < 0.05 and c["bright_rms_rel_diff"] <= 4 * c["bright_rms_rel_se"] + 2e-3, c
+    assert res["cpu_s"]["frames"] <= 0.1 * res["cpu_s"]["render"], res["cpu_s"]
+    pk = res["peak_temperature_k"]
+    assert np.all(np.diff(pk) > 0) and 450 < pk[-1] < 800
+
+
+@pytest.mark.slow
+def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
+    """Noisy frame - signal, divided by the noise model's sigma: mean ~0, variance ~1 over the window, and
+    uncorrelated between consecutive frames (|r| < 0.1); the netCDF follows CF with time in s; the GIF has one
+    image per frame; summary.csv one row per frame with the hot-spot SNR rising as the spot heats."""
+    import csv
+
+    import xarray as xr
+    from PIL import Image, ImageSequence
+
+    from tests._cf import cf_problems
+
+    out, res = run
+    f = res["frames"]["mwir"]
+    z = (f["frame"] - f["signal"]) / f["noise"]
+    assert abs(z.mean()) < 0.05 and abs(z.var() - 1) < 0.1
+    r = [np.corrcoef(z[i].ravel(), z[i + 1].ravel())[0, 1] for i in range(len(z) - 1)]
+    assert max(abs(x) for x in r) < 0.1, r
+    ds = xr.open_dataset(out / "sequence.nc")
+    assert cf_problems(ds) == [] and ds["time"].attrs["units"] == "s" and ds.sizes["time"] == 10
+    np.testing.assert_allclose(ds["signal_mwir"].values, f["signal"], rtol=1e-12)
+    assert sum(1 for _ in ImageSequence.Iterator(Image.open(out / "frames_mwir.gif"))) == 10
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    assert len(rows) == 10 and float(rows[-1]["mwir_hot_snr"]) > float(rows[0]["mwir_hot_snr"])
+
+
+def test_bad_sequence_specs_name_the_problem(tmp_path):
+    for spec, msg in (({"frames": 0}, "frames"), ({"nosuch": 1}, "unknown key"), ({"bands": ["uv"]}, "bands"),
+                      ({"dwell_s": -1.0}, "dwell_s"), ({"check_frames": [20], "frames": 5}, "check_frames")):
+        with pytest.raises(ValueError, match=msg):
+            Q.load_spec(spec)
