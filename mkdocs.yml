@@ -45,6 +45,7 @@ nav:
   - The thesis in the code: thesis.md
   - Physics: physics.md
   - The atmosphere and the sun: atmosphere.md
+  - Laser heating and sequences: heating.md
   - Plugins, errata, limits: plugins.md
   - Retrieval study: retrieval.md
   - Architecture: architecture.md

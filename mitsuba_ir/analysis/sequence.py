@@ -197,7 +197,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     t0 = time.process_time()
     cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy")
     write_scene_files(work, cfg)
-    np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments))
+    np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
+                                         outside_k=sc.body_temperature_k))
     bands = {}
     for band in spec.bands:
         xml = work / f"detec_{band}.xml"
@@ -218,16 +219,27 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
     # 3. the frames (each frame's texture, as a full render would read it)
     t0 = time.process_time()
-    textures = {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, cfg.segments) for k in set(frame_k)}
+    textures = {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
+                             outside_k=sc.body_temperature_k) for k in set(frame_k)}
     frames = {}
     for ib, (band, b) in enumerate(bands.items()):
         S = []
+        g = b["g"]
         tex_shape = textures[frame_k[0]].shape
-        rc = texture_coordinates(b["g"].p, sc.target_length_m, sc.hotspot_height_m, cfg.segments, tex_shape)
-        side = np.abs(b["g"].n[:, 2]) < 0.5  # the caps keep the body temperature (the texture maps the side)
+        # only the hits on the computed stretch of the side change temperature (the textures hold the body
+        # temperature elsewhere, and the caps read it): the emission of the rest is the start's, once
+        side = np.abs(g.n[:, 2]) < 0.5
+        act = side & (np.abs(g.p[:, 2]) <= 0.5 * spec.length_m + 2 * spec.spacing_m)
+        rows, cols = texture_coordinates(g.p[act], sc.target_length_m, sc.hotspot_height_m, cfg.segments, tex_shape)
+        t_body = np.full(len(g.p), float(sc.body_temperature_k))
+        e0 = g.emission(t_body)
+        eps_a, pix_a = g.eps[:, act], g.pixel[act]
+        b0 = g.planck(t_body[act])
+        x0, y0, w, h = g.crop
         for k in frame_k:  # the temperatures the full render would read: the frame's texture at the hits
-            t_hits = np.where(side, sample_texture(textures[k], *rc), sc.body_temperature_k)
-            S.append(b["s0"] + b["op"](b["g"].emission(t_hits)))
+            d = eps_a * (g.planck(sample_texture(textures[k], rows, cols)) - b0)
+            de = np.stack([np.bincount(pix_a, weights=d[i], minlength=h * w) for i in range(len(d))])
+            S.append(b["s0"] + b["op"](e0 + de.reshape(-1, h, w) / g.samples_per_pixel))
         S = np.array(S)
         nz = noise_terms(np.maximum(S, 0.0), spec.integration_time_s, b["det"], sc)["total"]
         rng = np.random.default_rng([spec.seed, ib])

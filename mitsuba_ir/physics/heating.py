@@ -9,8 +9,9 @@ circumference (periodic, arc length x = R phi [m], phi = 0 facing the observer, 
 (W m^-2): conduction in the shell's plane, the absorbed laser irradiance, grey radiation from ``n_rad`` faces (1:
 the outer skin; the interior is not cold space) and convection from ``n_conv`` faces. Finite volumes (conservative:
 with the insulated edges no heat leaves but through the faces), theta time stepping (1: backward Euler; 0.5:
-Crank-Nicolson) with Newton iterations for the T^4 term: stable for any step (the Jacobian is symmetric positive
-definite: capacity/dt + conduction + the losses' derivatives).
+Crank-Nicolson), the T^4 term implicit: chord iterations with the factorised constant part of the Jacobian, then,
+if they have not converged in 8 (very long steps), Newton with conjugate gradients preconditioned by it. Stable
+for any step (the Jacobian is symmetric positive definite: capacity/dt + conduction + the losses' derivatives).
 
 The beam: power P [W], 1/e^2 radius w [m] (``I = 2P/(pi w^2) exp(-2 rho^2/w^2)`` on a plane normal to it, rho the
 distance from its axis), along the unit vector ``direction`` (default: from the observer, the laser riding with the
@@ -286,11 +287,17 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
         rhs_old = (1 - theta) * (L @ T + s_old - loss(T))
         Tn = T.copy()
         Tk = T.copy()
-        for _ in range(50):  # Newton on R(T) = C (T - Tn)/dt - theta F(T) - (1 - theta) F(Tn)
+        for it in range(50):  # Newton on R(T) = C (T - Tn)/dt - theta F(T) - (1 - theta) F(Tn)
             R = C * (Tk - Tn) / dt - theta * (L @ Tk + s_new - loss(Tk)) - rhs_old
             if rad == 0:
                 Tk = Tk + lu.solve(-R)
                 break  # linear: exact in one solve
+            if it < 8:  # the chord method first: the factorised constant part (radiation's T^3 term is small
+                dT = lu.solve(-R)  # against the capacity at ordinary steps, so it contracts fast)
+                Tk = Tk + dT
+                if np.max(np.abs(dT)) < newton_tol_k:
+                    break
+                continue
             J = J0 + sparse.diags(theta * 4 * rad * Tk ** 3)
             dT, info = splinalg.cg(J, -R, rtol=1e-13, atol=0.0, maxiter=500,
                                    M=splinalg.LinearOperator(J.shape, lu.solve))
