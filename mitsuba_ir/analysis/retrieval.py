@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
@@ -245,8 +246,42 @@ def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), s
         zs.append(float(np.mean(zz)))
     order = np.argsort(zs)
     z = np.asarray(zs)[order]
-    truth = hotspot_temperature(z**2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m)
+    spot = render_spot(hdr, sc)
+    truth = hotspot_temperature(z**2, spot["peak_temperature_k"], spot["body_temperature_k"], spot["sigma_m"])
     return {"rows": np.asarray(rows)[order], "cols": np.asarray(cols)[order], "z_m": z, "truth_k": truth}
+
+
+def render_spot(hdr, scenario=None) -> dict:
+    """The hot spot a render was made with: its scene's ``<default>`` values (the shipped scene its header names,
+    where it is one) under the render's recorded ``-D`` values; the scenario's where neither says. {peak_temperature_k,
+    body_temperature_k, sigma_m, source}."""
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.scene import shipped
+    from mitsuba_ir.scene.info import SceneError, read_defaults
+
+    sc = scenario or DEFAULT
+    vals, src = {}, "scenario"
+    name = Path(str(hdr.scene or "")).stem
+    if name in shipped.names():
+        try:
+            vals.update(read_defaults(shipped.path(f"{name}.xml")))
+            src = f"scene {name}.xml"
+        except SceneError:
+            pass
+    d = hdr.defines_dict
+    if any(k in d for k in ("peak_temperature", "body_temperature", "sigma")):
+        src += " + the render's -D"
+    vals.update(d)
+
+    def num(key, default):
+        try:
+            return float(vals[key]) if key in vals else float(default)
+        except ValueError:
+            return float(default)
+
+    return {"peak_temperature_k": num("peak_temperature", sc.peak_temperature_k),
+            "body_temperature_k": num("body_temperature", sc.body_temperature_k),
+            "sigma_m": num("sigma", sc.hotspot_sigma_m), "source": src}
 
 
 def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: int = 3, seed: int = 0,

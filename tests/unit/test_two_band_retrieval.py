@@ -152,3 +152,20 @@ def test_thesis_fit_treats_every_pixel_on_its_own():
         t, e = RT.fit_thesis(s1[idx], s2[idx], m1, m2)
         assert float(t) == pytest.approx(T[idx], rel=1e-7) and float(e) == pytest.approx(E[idx], rel=1e-7, abs=1e-9)
     assert 0 < np.sum(E == 1.0) + np.sum(E == 0.0) < 20  # both kinds of pixel are present
+
+
+def test_the_thesis_methods_truth_is_the_renders_own_spot():
+    """The truth of ``retrieve --method thesis`` comes from the render: its shipped scene's defaults under its
+    recorded -D values (a 650 K render's truth is 650 K, not the default scenario's 800 K); a scene that is not
+    shipped falls back to the scenario, and says so."""
+    from mitsuba_ir.analysis.retrieval import render_spot
+    from mitsuba_ir.io.header import RenderHeader
+
+    base = dict(oversampling=1.0, image_plane_pixel_m=25e-6, range_m=15794.0, bin_edges_nm=(3400.0, 4200.0))
+    hot = render_spot(RenderHeader(**base, scene="detec_mwir.xml", defines="peak_temperature=650;sigma=0.3"))
+    assert (hot["peak_temperature_k"], hot["sigma_m"], hot["body_temperature_k"]) == (650.0, 0.3, 300.0)
+    assert "-D" in hot["source"]
+    plain = render_spot(RenderHeader(**base, scene="detec_lwir.xml"))
+    assert plain["peak_temperature_k"] == 800.0 and plain["source"] == "scene detec_lwir.xml"
+    other = render_spot(RenderHeader(**base, scene="my_target.xml", defines="peak_temperature=1100"))
+    assert other["peak_temperature_k"] == 1100.0 and other["source"].startswith("scenario")
