@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -152,6 +153,28 @@ def sample_texture(tex, rows, cols) -> np.ndarray:
     return ((1 - fr) * ((1 - fc) * tex[r0, c0] + fc * tex[r0, c1]) + fr * ((1 - fc) * tex[r1, c0] + fc * tex[r1, c1]))
 
 
+def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
+    """The thesis' two-band estimator (eq. 4.4, case 3) on every noisy frame at the MWIR hot-spot pixel (the same
+    FPA pixel in both bands): ``frames["thesis"]`` = {row, col, t_eff_k (n,), eps (n,)}; nothing without both bands."""
+    if set(frames) != {"mwir", "lwir"}:
+        return
+    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
+
+    fm, fl = frames["mwir"], frames["lwir"]
+    r0m, _, c0m, _ = bands["mwir"]["op"].window
+    r0l, r1l, c0l, c1l = bands["lwir"]["op"].window
+    hr, hc = np.unravel_index(np.argmax(fm["signal"][-1]), fm["signal"][-1].shape)
+    R, C = r0m + hr, c0m + hc  # FPA pixel
+    if not (r0l <= R < r1l and c0l <= C < c1l):
+        return
+    mm = BandModel.from_image(bands["mwir"]["img"], BAND_DETECTOR["mwir"], spec.integration_time_s, sc)
+    ml = BandModel.from_image(bands["lwir"]["img"], BAND_DETECTOR["lwir"], spec.integration_time_s, sc)
+    s1 = np.maximum(fm["frame"][:, hr, hc], 1.0)
+    s2 = np.maximum(fl["frame"][:, R - r0l, C - c0l], 1.0)
+    T, E = fit_thesis(s1, s2, mm, ml, 3)
+    frames["thesis"] = {"row": int(R), "col": int(C), "t_eff_k": np.asarray(T, float), "eps": np.asarray(E, float)}
+
+
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
     # size: the pipeline's stages in order (heat, render once per band, frames, full-render checks, outputs)
     """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
@@ -160,8 +183,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     ``progress(advance, description)``. Returns a dict of the numbers and the CPU seconds of each stage."""
     from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
     from mitsuba_ir.camera.detectors import detector as make_detector
-    from mitsuba_ir.camera.noise import noise_terms
-    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+    from mitsuba_ir.camera.pipeline import SaturationWarning, noisy_frame, run_camera
     from mitsuba_ir.physics import heating as H
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
@@ -240,11 +263,23 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
             d = eps_a * (g.planck(sample_texture(textures[k], rows, cols)) - b0)
             de = np.stack([np.bincount(pix_a, weights=d[i], minlength=h * w) for i in range(len(d))])
             S.append(b["s0"] + b["op"](e0 + de.reshape(-1, h, w) / g.samples_per_pixel))
-        S = np.array(S)
-        nz = noise_terms(np.maximum(S, 0.0), spec.integration_time_s, b["det"], sc)["total"]
-        rng = np.random.default_rng([spec.seed, ib])
-        frames[band] = dict(signal=S, noise=np.broadcast_to(nz, S.shape), frame=S + rng.normal(size=S.shape) * nz)
+        S = np.maximum(np.array(S), 0.0)
+        nz = noise_terms(S, spec.integration_time_s, b["det"], sc)
+        terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
+                 if k in NOISE_NAMES or k == "total"}
+        dark = float(nz["dark_current_e_s"]) * spec.integration_time_s
+        fr, sat = [], []
+        with warnings.catch_warnings():  # saturation is recorded per pixel instead
+            warnings.simplefilter("ignore", SaturationWarning)
+            for i in range(len(S)):  # the camera's own noise (Poisson signal and dark charge, read noise, full
+                f_i, s_i = noisy_frame(S[i], {k: v[i] for k, v in terms.items()}, dark, spec.integration_time_s, sc,
+                                       seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)  # well), per frame
+                fr.append(f_i)
+                sat.append(s_i)
+        frames[band] = dict(signal=S, noise=terms["total"], frame=np.array(fr, float), dark_e=dark,
+                            saturated=np.array(sat))
         tick(1, f"frames {band}")
+    _thesis_per_frame(frames, bands, spec, sc)
     cpu["frames"] = time.process_time() - t0
 
     # 4. checks: full renders of some frames through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:

@@ -16,10 +16,15 @@ def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks:
     files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands),
              write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
              write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
-    for band, f in frames.items():
+    for band, f in _bands(frames).items():
         files.append(write_gif(out / f"frames_{band}.gif", f["frame"], times, f"{band.upper()} camera frames [e-]"))
     files.append(figure(out / "T_peak.png", times, peak_k, frames))
     return files
+
+
+def _bands(frames: dict) -> dict:
+    """The per-band entries of ``frames`` (not the thesis estimator's)."""
+    return {k: v for k, v in frames.items() if k != "thesis"}
 
 
 def _hot(f):
@@ -29,14 +34,19 @@ def _hot(f):
 
 def _summary(times, peak_k, frames):
     cols = ["time_s", "peak_temperature_k"]
-    for band in frames:
+    for band in _bands(frames):
         cols += [f"{band}_hot_signal_e", f"{band}_hot_snr"]
+    th = frames.get("thesis")
+    if th is not None:
+        cols += ["thesis_t_eff_k", "thesis_eps"]
     rows = []
     for i, t in enumerate(times):
         row = [float(t), float(peak_k[i])]
-        for f in frames.values():
+        for f in _bands(frames).values():
             h = _hot(f)
             row += [float(f["signal"][i][h]), float(f["signal"][i][h] / f["noise"][i][h])]
+        if th is not None:
+            row += [float(th["t_eff_k"][i]), float(th["eps"][i])]
         rows.append(row)
     return cols, rows
 
@@ -64,7 +74,11 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> 
     data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
     coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
                                                           "axis": "T", "standard_name": "time"})}
-    for band, f in frames.items():
+    th = frames.get("thesis")
+    if th is not None:
+        data["thesis_t_eff_k"] = ("time", th["t_eff_k"], {"units": "K", "long_name": "the thesis' two-band estimate "
+                                  f"(eq. 4.4, case 3) at FPA pixel ({th['row']}, {th['col']}), 0-based"})
+    for band, f in _bands(frames).items():
         r0, r1, c0, c1 = bands[band]["op"].window
         rows, cols = f"row_{band}", f"col_{band}"
         coords[rows] = (rows, np.arange(r0, r1), {"long_name": f"FPA row of the {band} window (0-based)", "units": "1"})
@@ -75,6 +89,8 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> 
         data[f"frame_{band}"] = (dims, f["frame"], {"units": "count", "long_name": f"{band} noisy frame, electrons "
                                                     "(independent seeded noise per frame)"})
         data[f"snr_{band}"] = (dims, f["signal"] / f["noise"], {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
+        data[f"saturated_{band}"] = (dims, f["saturated"].astype(np.int8),
+                                     {"units": "1", "long_name": f"{band}: the mean charge reaches the full well"})
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
     ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})
@@ -128,10 +144,14 @@ def figure(path: Path, times, peak_k, frames: dict) -> Path:
     from mitsuba_ir.io.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
-    ax[0].plot(times, peak_k, "C3-")
+    ax[0].plot(times, peak_k, "C3-", label="heating model: peak")
+    th = frames.get("thesis")
+    if th is not None:
+        ax[0].plot(times, th["t_eff_k"], "k.", ms=3, label=f"thesis' estimator at pixel ({th['row']},{th['col']})")
+        ax[0].legend(fontsize=8)
     ax[0].set_xlabel("time [s]")
-    ax[0].set_ylabel("peak skin temperature [K]")
-    for band, f in frames.items():
+    ax[0].set_ylabel("skin temperature [K]")
+    for band, f in _bands(frames).items():
         h = _hot(f)
         ax[1].plot(times, f["signal"][:, h[0], h[1]] / f["noise"][:, h[0], h[1]], label=band.upper())
     ax[1].set_xlabel("time [s]")

@@ -409,6 +409,11 @@ def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: b
     return hdr
 
 
+def noisy_frame(S, noise: dict, dark_mean, integration_time_s: float, sc, seed: int):
+    """The camera's noisy frame of mean signals ``S`` [e-] (:func:`_frame`; public for the sequences)."""
+    return _frame(S, noise, dark_mean, integration_time_s, sc, seed)
+
+
 def _frame(S, noise: dict, dark_mean, integration_time_s: float, sc, seed: int):
     """(noisy frame [e-], saturated mask): Poisson signal and dark charge, Gaussian read noise (the other noise terms
     in quadrature), clipped at the full well (a SaturationWarning counting the pixels that reach it)."""

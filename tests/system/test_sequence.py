@@ -35,7 +35,7 @@ def test_fast_frames_agree_with_full_renders_within_their_monte_carlo_error(run)
 
 @pytest.mark.slow
 def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
-    """Noisy frame - signal, divided by the noise model's sigma: mean ~0, variance ~1 over the window, and
+    """Noisy frame - signal - dark charge, divided by the noise model's sigma: mean ~0, variance ~1 over the window, and
     uncorrelated between consecutive frames (|r| < 0.1); the netCDF follows CF with time in s; the GIF has one
     image per frame; summary.csv one row per frame with the hot-spot SNR rising as the spot heats."""
     import csv
@@ -47,7 +47,7 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
 
     out, res = run
     f = res["frames"]["mwir"]
-    z = (f["frame"] - f["signal"]) / f["noise"]
+    z = (f["frame"] - f["signal"] - f["dark_e"]) / f["noise"]  # the camera's frames hold the dark charge
     assert abs(z.mean()) < 0.05 and abs(z.var() - 1) < 0.1
     r = [np.corrcoef(z[i].ravel(), z[i + 1].ravel())[0, 1] for i in range(len(z) - 1)]
     assert max(abs(x) for x in r) < 0.1, r
@@ -57,6 +57,9 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
     assert sum(1 for _ in ImageSequence.Iterator(Image.open(out / "frames_mwir.gif"))) == 10
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert len(rows) == 10 and float(rows[-1]["mwir_hot_snr"]) > float(rows[0]["mwir_hot_snr"])
+    # the thesis' estimator on the same frames: it sees the spot heat up (its bias is the thesis' own)
+    th = res["frames"]["thesis"]["t_eff_k"]
+    assert np.all(np.isfinite(th)) and th[-1] > th[0] + 100 and "thesis_t_eff_k" in rows[0]
 
 
 def test_bad_sequence_specs_name_the_problem(tmp_path):
