@@ -96,16 +96,25 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         except KeyError as exc:
             raise CliError(f"spectral EXR lacks the header attribute {exc.args[0]!r}: render it with mitsuba-ir render") from None
     paths = inversion.write(res, out)
-    sm = res["summary"]
+    console.print(result_line(res["summary"], method))
+    console.print(f"wrote {', '.join(str(p) for p in paths)}")
+
+
+def result_line(sm: dict, method: str) -> str:
+    """The retrieval's one line: the estimate with its 1-sigma, what that 1-sigma is where it is not the data's
+    (the inverse method's is the posterior with the smoothness prior), the truth and errors where the scene knows
+    them; the Cramer-Rao bound only for the parametric method, whose model it bounds."""
     pm = lambda v, f: f" +- {v:{f}}" if v is not None else ""  # noqa: E731
     line = (f"peak {sm['peak_temperature_k']:.1f}{pm(sm['peak_temperature_uncertainty_k'], '.1f')} K, "
             f"eps {sm['emissivity']:.3f}{pm(sm['emissivity_uncertainty'], '.3f')}")
+    if method == "inverse" and sm.get("peak_temperature_uncertainty_k") is not None:
+        line += " (1-sigma: the posterior with the smoothness prior, not the data alone)"
     if "true_peak_temperature_k" in sm:
+        crb = (f"; CRB of the parametric model {sm['crb_peak_temperature_k']:.2f} K"
+               if method == "parametric" and "crb_peak_temperature_k" in sm else "")
         line += (f" (truth {sm['true_peak_temperature_k']:.1f} K; RMS along the axis {sm['rms_error_along_axis_k']:.1f} K, "
-                 f"thesis' estimator {sm['thesis_rms_error_along_axis_k']:.1f} K"
-                 + (f"; CRB {sm['crb_peak_temperature_k']:.2f} K)" if "crb_peak_temperature_k" in sm else ")"))
-    console.print(line)
-    console.print(f"wrote {', '.join(str(p) for p in paths)}")
+                 f"thesis' estimator {sm['thesis_rms_error_along_axis_k']:.1f} K{crb})")
+    return line
 
 
 def _read_frame(path: Path, image, tau: float):

@@ -169,3 +169,16 @@ def test_the_thesis_methods_truth_is_the_renders_own_spot():
     assert plain["peak_temperature_k"] == 800.0 and plain["source"] == "scene detec_lwir.xml"
     other = render_spot(RenderHeader(**base, scene="my_target.xml", defines="peak_temperature=1100"))
     assert other["peak_temperature_k"] == 1100.0 and other["source"].startswith("scenario")
+
+
+def test_the_cli_line_names_what_each_uncertainty_is():
+    """The inverse method's 1-sigma is said to be the posterior with the prior, and the parametric model's
+    Cramer-Rao bound is printed for the parametric method only (it says nothing about the inverse estimate)."""
+    from mitsuba_ir.cli.retrieve import result_line
+
+    sm = {"peak_temperature_k": 801.2, "peak_temperature_uncertainty_k": 8.39, "emissivity": 0.5,
+          "emissivity_uncertainty": 0.01, "true_peak_temperature_k": 800.0, "rms_error_along_axis_k": 3.0,
+          "thesis_rms_error_along_axis_k": 90.0, "crb_peak_temperature_k": 0.18}
+    inv, par = result_line(sm, "inverse"), result_line(sm, "parametric")
+    assert "CRB" not in inv and "posterior with the smoothness prior" in inv and "+- 8.4 K" in inv
+    assert "CRB of the parametric model 0.18 K" in par and "posterior" not in par
