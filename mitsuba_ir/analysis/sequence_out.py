@@ -65,12 +65,11 @@ def write_csv(path: Path, cols, rows) -> Path:
 def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> Path:
     import dataclasses
 
-    from mitsuba_ir.io.files import atomic_output, require_finite
+    from mitsuba_ir.io.files import write_netcdf
     from mitsuba_ir.io.optional import require
     from mitsuba_ir.io.provenance import cf_attributes
 
     xr = require("xarray", "a sequence as netCDF")
-    require("h5netcdf", "a sequence as netCDF")
     data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
     coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
                                                           "axis": "T", "standard_name": "time"})}
@@ -94,11 +93,7 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> 
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
     ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})
-    for name, var in ds.data_vars.items():
-        require_finite(name, var.values)
-    with atomic_output(Path(path), ".nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    return Path(path)
+    return write_netcdf(ds, path, "a sequence as netCDF")
 
 
 def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80) -> Path:

@@ -59,14 +59,6 @@ def to_dataset(atm, **inputs):
 
 def write(atm, path: Path, **inputs) -> Path:
     """Write :func:`to_dataset` atomically as netCDF (h5netcdf); every value finite (checked)."""
-    from mitsuba_ir.io.files import atomic_output, require_finite
-    from mitsuba_ir.io.optional import require
+    from mitsuba_ir.io.files import write_netcdf
 
-    require("h5netcdf", "the atmosphere as netCDF")
-    ds = to_dataset(atm, **inputs)
-    for name, var in ds.data_vars.items():
-        require_finite(name, var.values)
-    path = Path(path)
-    with atomic_output(path, ".nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    return path
+    return write_netcdf(to_dataset(atm, **inputs), path, "the atmosphere as netCDF")

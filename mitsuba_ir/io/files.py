@@ -157,3 +157,17 @@ def openexr():
     if OpenEXR.global_thread_count() == 0:
         OpenEXR.set_global_thread_count(min(os.cpu_count() or 1, 8))
     return OpenEXR
+
+
+def write_netcdf(ds, path, what: str):
+    """Write the xarray Dataset ``ds`` to ``path`` as netCDF (h5netcdf) atomically, after checking that every data
+    variable is finite (:func:`require_finite`); ``what`` names the result in the missing-package message."""
+    from mitsuba_ir.io.optional import require
+
+    require("h5netcdf", what)
+    for name, var in ds.data_vars.items():
+        require_finite(name, var.values)
+    path = Path(path)
+    with atomic_output(path, ".nc") as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    return path

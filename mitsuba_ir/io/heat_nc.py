@@ -44,15 +44,7 @@ def to_dataset(res, **inputs):
 
 
 def write(res, path: Path, **inputs) -> Path:
-    """Write :func:`to_dataset` atomically (h5netcdf); every value finite (checked)."""
-    from mitsuba_ir.io.files import atomic_output, require_finite
-    from mitsuba_ir.io.optional import require
+    """Write :func:`to_dataset` atomically as netCDF (h5netcdf); every value finite (checked)."""
+    from mitsuba_ir.io.files import write_netcdf
 
-    require("h5netcdf", "a heating run as netCDF")
-    ds = to_dataset(res, **inputs)
-    for name, var in ds.data_vars.items():
-        require_finite(name, var.values)
-    path = Path(path)
-    with atomic_output(path, ".nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    return path
+    return write_netcdf(to_dataset(res, **inputs), path, "a heating run as netCDF")
