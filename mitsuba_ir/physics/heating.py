@@ -242,8 +242,7 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     C = m.density_kg_m3 * m.heat_capacity_j_kg_k * skin.thickness_m * A  # J/K per cell
     L = grid.laplacian(m.conductivity_w_m_k * skin.thickness_m)
     pts, nrm = grid.positions()
-    centre = pts[grid.ny // 2, grid.nx // 2] if (grid.nx % 2 and grid.ny % 2) else \
-        (np.array([0.0, -(grid.radius_m or 0.0), 0.0]))
+    centre = np.array([0.0, -(grid.radius_m or 0.0), 0.0])  # the spot centre: on the line facing the observer
     cos_t = beam.cos_incidence(nrm)
     a = np.full(cos_t.shape, float(alpha)) if alpha is not None else absorptivity(skin.emissivity, sr_b, cos_t)
     if np.any((a < 0) | (a > 1)) or not np.all(np.isfinite(a)):
