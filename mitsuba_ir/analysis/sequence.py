@@ -175,6 +175,96 @@ def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
     frames["thesis"] = {"row": int(R), "col": int(C), "t_eff_k": np.asarray(T, float), "eps": np.asarray(E, float)}
 
 
+def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
+    """(the heating run, index of each frame time in its saved times) for ``spec`` (``power_w`` [W] instead of the
+    spec's, for the power fit)."""
+    from mitsuba_ir.physics import heating as H
+
+    if spec.material not in H.MATERIALS:
+        raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
+    el = math.radians(sc.elevation_deg)
+    skin = H.Skin(material=H.MATERIALS[spec.material], thickness_m=spec.thickness_m, emissivity=spec.emissivity,
+                  h_w_m2_k=spec.h_w_m2_k, environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
+    beam = H.Beam(spec.power_w if power_w is None else power_w, spec.beam_radius_m,
+                  direction=(0.0, math.cos(el), math.sin(el)), jitter_m=spec.jitter_m)
+    grid = H.ShellGrid.cylinder(sc.target_radius_m, spec.length_m, spec.spacing_m)
+    steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))
+    heat = H.solve(grid, skin, beam, spec.dwell_s, spec.dwell_s / (spec.frames * steps_per_frame),
+                   alpha=spec.absorptivity, t0_k=sc.body_temperature_k, theta=0.5, save_every=steps_per_frame,
+                   seed=spec.seed)
+    return heat, [int(np.argmin(np.abs(heat.times_s - t))) for t in spec.frame_times()]
+
+
+def frame_textures(heat, frame_k, sc, segments: int) -> dict:
+    """{saved index: the frame's temperature_map texture [K]}, the body temperature beyond the computed stretch."""
+    from mitsuba_ir.physics import heating as H
+
+    return {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, segments, outside_k=sc.body_temperature_k)
+            for k in set(frame_k)}
+
+
+def _fast_map(b: dict, spec: SequenceSpec, sc, segments: int, tex_shape) -> dict:
+    """What every frame of one band reuses: only the hits on the computed stretch of the side change temperature
+    (the textures hold the body temperature elsewhere, and the caps read it), so the emission of the rest is the
+    start's, once; their texel coordinates, emissivities, pixels and start radiance."""
+    g = b["g"]
+    side = np.abs(g.n[:, 2]) < 0.5
+    act = side & (np.abs(g.p[:, 2]) <= 0.5 * spec.length_m + 2 * spec.spacing_m)
+    t_body = np.full(len(g.p), float(sc.body_temperature_k))
+    return {"rc": texture_coordinates(g.p[act], sc.target_length_m, sc.hotspot_height_m, segments, tex_shape),
+            "e0": g.emission(t_body), "eps": g.eps[:, act], "pix": g.pixel[act], "b0": g.planck(t_body[act])}
+
+
+def frame_signals(b: dict, textures: dict, frame_k) -> np.ndarray:
+    """(n_frames, h, w) mean photo-electrons of one band's window: S_0 + O[E(T)], the temperatures the full render
+    would read (each frame's texture at the render's hits)."""
+    g, fm = b["g"], b["fast"]
+    x0, y0, w, h = g.crop
+    out = []
+    for k in frame_k:
+        d = fm["eps"] * (g.planck(sample_texture(textures[k], *fm["rc"])) - fm["b0"])
+        de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
+        out.append(b["s0"] + b["op"](fm["e0"] + de.reshape(-1, h, w) / g.samples_per_pixel))
+    return np.maximum(np.array(out), 0.0)
+
+
+def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3, 3.0)) -> dict:
+    """The laser power [W] (with the skin's absorptivity as modelled: the absorbed power alpha P scales with it)
+    that best explains every noisy frame of every band jointly, the heating model as the link between frames:
+    least squares over the windows' pixels, whitened by the noise model's sigma, on ``bounds`` x the spec's power
+    (bounded Brent). 1-sigma from the Fisher information (d S / d P by central differences). The frames and the
+    fit share the fixed-geometry map (its own error against full renders: ``res["checks"]``)."""
+    from scipy.optimize import minimize_scalar
+
+    sc = scenario or DEFAULT
+    segments = res["segments"]
+    bands = res["bands"]
+    frames = res["frames"]
+    n_eval = [0]
+
+    def signals(power):
+        n_eval[0] += 1
+        heat, fk = heat_frames(spec, sc, power)
+        tex = frame_textures(heat, fk, sc, segments)
+        return {band: frame_signals(b, tex, fk) for band, b in bands.items()}
+
+    def chi2(power):
+        S = signals(power)
+        return float(sum(np.sum(((frames[bd]["frame"] - frames[bd]["dark_e"] - S[bd]) / frames[bd]["noise"]) ** 2)
+                         for bd in bands))
+
+    p0 = spec.power_w
+    t0 = time.process_time()
+    sol = minimize_scalar(chi2, bounds=(bounds[0] * p0, bounds[1] * p0), method="bounded",
+                          options={"xatol": 1e-5 * p0})
+    h = 1e-3 * sol.x
+    sp, sm = signals(sol.x + h), signals(sol.x - h)
+    fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd]["noise"]) ** 2) for bd in bands)
+    n_px = sum(frames[bd]["frame"].size for bd in bands)
+    return {"power_w": float(sol.x), "power_sigma_w": float(1 / math.sqrt(fisher)), "chi2_per_pixel": float(sol.fun) / n_px,
+            "evaluations": n_eval[0], "cpu_s": time.process_time() - t0, "true_power_w": float(p0)}
+
+
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
     # size: the pipeline's stages in order (heat, render once per band, frames, full-render checks, outputs)
     """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
@@ -199,20 +289,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
     # 1. the heating model at the frame times
     t0 = time.process_time()
-    mat = H.MATERIALS[spec.material] if spec.material in H.MATERIALS else None
-    if mat is None:
-        raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
-    el = math.radians(sc.elevation_deg)
-    skin = H.Skin(material=mat, thickness_m=spec.thickness_m, emissivity=spec.emissivity, h_w_m2_k=spec.h_w_m2_k,
-                  environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
-    beam = H.Beam(spec.power_w, spec.beam_radius_m, direction=(0.0, math.cos(el), math.sin(el)), jitter_m=spec.jitter_m)
-    grid = H.ShellGrid.cylinder(sc.target_radius_m, spec.length_m, spec.spacing_m)
+    heat, frame_k = heat_frames(spec, sc)
     times = spec.frame_times()
-    steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))
-    heat = H.solve(grid, skin, beam, spec.dwell_s, spec.dwell_s / (spec.frames * steps_per_frame),
-                   alpha=spec.absorptivity, t0_k=sc.body_temperature_k, theta=0.5, save_every=steps_per_frame,
-                   seed=spec.seed, progress=lambda i, n: None)
-    frame_k = [int(np.argmin(np.abs(heat.times_s - t))) for t in times]
     tick(1, "heating")
     cpu["heat"] = time.process_time() - t0
 
@@ -242,28 +320,11 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
     # 3. the frames (each frame's texture, as a full render would read it)
     t0 = time.process_time()
-    textures = {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
-                             outside_k=sc.body_temperature_k) for k in set(frame_k)}
+    textures = frame_textures(heat, frame_k, sc, cfg.segments)
     frames = {}
     for ib, (band, b) in enumerate(bands.items()):
-        S = []
-        g = b["g"]
-        tex_shape = textures[frame_k[0]].shape
-        # only the hits on the computed stretch of the side change temperature (the textures hold the body
-        # temperature elsewhere, and the caps read it): the emission of the rest is the start's, once
-        side = np.abs(g.n[:, 2]) < 0.5
-        act = side & (np.abs(g.p[:, 2]) <= 0.5 * spec.length_m + 2 * spec.spacing_m)
-        rows, cols = texture_coordinates(g.p[act], sc.target_length_m, sc.hotspot_height_m, cfg.segments, tex_shape)
-        t_body = np.full(len(g.p), float(sc.body_temperature_k))
-        e0 = g.emission(t_body)
-        eps_a, pix_a = g.eps[:, act], g.pixel[act]
-        b0 = g.planck(t_body[act])
-        x0, y0, w, h = g.crop
-        for k in frame_k:  # the temperatures the full render would read: the frame's texture at the hits
-            d = eps_a * (g.planck(sample_texture(textures[k], rows, cols)) - b0)
-            de = np.stack([np.bincount(pix_a, weights=d[i], minlength=h * w) for i in range(len(d))])
-            S.append(b["s0"] + b["op"](e0 + de.reshape(-1, h, w) / g.samples_per_pixel))
-        S = np.maximum(np.array(S), 0.0)
+        b["fast"] = _fast_map(b, spec, sc, cfg.segments, textures[frame_k[0]].shape)
+        S = frame_signals(b, textures, frame_k)
         nz = noise_terms(S, spec.integration_time_s, b["det"], sc)
         terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
                  if k in NOISE_NAMES or k == "total"}
@@ -322,4 +383,4 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
     files = sequence_out.write_all(out, spec, times, heat.peak_temperature_k[frame_k], frames, bands, checks)
     return {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
-            "checks": checks, "cpu_s": cpu, "files": files, "heat": heat, "bands": bands}
+            "checks": checks, "cpu_s": cpu, "files": files, "heat": heat, "bands": bands, "segments": cfg.segments}

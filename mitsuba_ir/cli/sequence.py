@@ -5,14 +5,16 @@ from pathlib import Path
 
 import typer
 
-from mitsuba_ir.cli.app import CliError, app, cleans_up, console, progress_bar
+from mitsuba_ir.cli.app import CliError, app, cleans_up, console, err_console, progress_bar
 
 
 @app.command()
 @cleans_up(lambda kw: (kw["out"], None, None))
 def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields of mitsuba_ir.analysis.sequence."
                                          "SequenceSpec; default: its defaults, 100 frames over 5 s)"),
-             out: Path = typer.Option(Path("out/sequence"), "-o", "--output", help="output folder")) -> None:
+             out: Path = typer.Option(Path("out/sequence"), "-o", "--output", help="output folder"),
+             fit_power: bool = typer.Option(False, "--fit-power", help="also fit the laser power to all frames "
+                                            "jointly through the heating model (power_fit.json)")) -> None:
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
     compared. Writes sequence.nc (time x band window: signal, noisy frame, SNR; peak temperature), summary.csv,
@@ -35,8 +37,18 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             res = Q.run_sequence(sp, out, progress=lambda a, d: prog.update(task, advance=a, description=d))
         except ValueError as exc:
             raise CliError(str(exc).splitlines()[0]) from None
+    import json
     import shutil
 
+    from mitsuba_ir.io.files import write_text
+
+    if fit_power:
+        with err_console.status("fitting the laser power to every frame"):
+            fit = Q.fit_absorbed_power(res, sp)
+        res["files"].append(write_text(out / "power_fit.json", json.dumps(fit, indent=1)))
+        console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
+                      f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
+                      f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
     shutil.rmtree(out / "work", ignore_errors=True)
     cpu = res["cpu_s"]
     console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res['peak_temperature_k'][0]:.0f} -> "

@@ -67,3 +67,14 @@ def test_bad_sequence_specs_name_the_problem(tmp_path):
                       ({"dwell_s": -1.0}, "dwell_s"), ({"check_frames": [20], "frames": 5}, "check_frames")):
         with pytest.raises(ValueError, match=msg):
             Q.load_spec(spec)
+
+
+@pytest.mark.slow
+def test_the_absorbed_power_is_recovered_from_all_frames_jointly(run):
+    """The heating model as the link between frames: one parameter (the laser power, the absorbed power alpha P
+    scaling with it) fitted to every noisy frame of both bands (the issue's target: within 5 %; measured 0.04 %),
+    with a reduced chi^2 near 1 (the noise model describes the frames) and a 1-sigma far below the 5 %."""
+    _, res = run
+    fit = Q.fit_absorbed_power(res, Q.load_spec(SMALL))
+    assert abs(fit["power_w"] / fit["true_power_w"] - 1) < 0.05, fit
+    assert abs(fit["chi2_per_pixel"] - 1) < 0.1 and fit["power_sigma_w"] < 0.01 * fit["true_power_w"], fit
