@@ -78,3 +78,18 @@ def test_the_absorbed_power_is_recovered_from_all_frames_jointly(run):
     fit = Q.fit_absorbed_power(res, Q.load_spec(SMALL))
     assert abs(fit["power_w"] / fit["true_power_w"] - 1) < 0.05, fit
     assert abs(fit["chi2_per_pixel"] - 1) < 0.1 and fit["power_sigma_w"] < 0.01 * fit["true_power_w"], fit
+
+
+def test_sequence_command_refuses_a_bad_spec_in_one_line(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    for text in ("frames: 0\n", "nosuch: 1\n", "frames: [1\n"):
+        spec = tmp_path / "s.yaml"
+        spec.write_text(text)
+        p = subprocess.run([str(exe), "sequence", str(spec), "-o", str(tmp_path / "o")], capture_output=True,
+                           text=True, timeout=120)
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (text, p.stderr)
+        assert not (tmp_path / "o" / "sequence.nc").exists()
