@@ -206,7 +206,7 @@ _COMMANDS = {
 @pytest.mark.parametrize("command,delay_s", [("camera", 0.3), ("retrieve", 0.3), ("demo", 0.3),
                                              ("demo", "render LWIR: coverage"), ("bench", 0.3),
                                              ("bench", "bench: mwir: reference"), ("sweep", 0.3),
-                                             ("sweep", "sweep: done (25 %")])
+                                             ("sweep", "(25 %")])  # a task done or failed (no LOWTRAN7)
 def test_sigint_stops_every_command_with_130_and_no_output(tmp_path, command, delay_s):
     """Every command, during its imports (0.3 s) and, for the long ones, mid-work (at a progress line): exit 130,
     the last line
