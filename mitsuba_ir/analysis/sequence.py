@@ -261,8 +261,15 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
     sp, sm = signals(sol.x + h), signals(sol.x - h)
     fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd]["noise"]) ** 2) for bd in bands)
     n_px = sum(frames[bd]["frame"].size for bd in bands)
-    return {"power_w": float(sol.x), "power_sigma_w": float(1 / math.sqrt(fisher)), "chi2_per_pixel": float(sol.fun) / n_px,
-            "evaluations": n_eval[0], "cpu_s": time.process_time() - t0, "true_power_w": float(p0)}
+    sigma = float(1 / math.sqrt(fisher))
+    # the joint estimate over time: the heating model's peak at the fitted power, its 1-sigma from the power's
+    hat, fk = heat_frames(spec, sc, sol.x)
+    hi, _ = heat_frames(spec, sc, sol.x + h)
+    pk = hat.peak_temperature_k[fk]
+    pk_sigma = np.abs(hi.peak_temperature_k[fk] - pk) / h * sigma
+    return {"power_w": float(sol.x), "power_sigma_w": sigma, "chi2_per_pixel": float(sol.fun) / n_px,
+            "evaluations": n_eval[0], "cpu_s": time.process_time() - t0, "true_power_w": float(p0),
+            "peak_temperature_k": [float(x) for x in pk], "peak_temperature_sigma_k": [float(x) for x in pk_sigma]}
 
 
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:

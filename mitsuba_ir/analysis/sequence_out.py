@@ -135,11 +135,17 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     return Path(path)
 
 
-def figure(path: Path, times, peak_k, frames: dict) -> Path:
+def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None) -> Path:
+    """The skin's peak temperature against time (truth; with ``fit``: the joint estimate +- 1-sigma; the thesis'
+    estimator on every frame) and the hot-spot pixel's SNR per band."""
     from mitsuba_ir.io.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
-    ax[0].plot(times, peak_k, "C3-", label="heating model: peak")
+    ax[0].plot(times, peak_k, "C3-", label="truth: the heating model's peak")
+    if fit is not None:
+        est, sig = np.asarray(fit["peak_temperature_k"]), np.asarray(fit["peak_temperature_sigma_k"])
+        ax[0].fill_between(times, est - sig, est + sig, color="C0", alpha=0.3)
+        ax[0].plot(times, est, "C0--", label=f"joint estimate (power {fit['power_w']:.0f} +- {fit['power_sigma_w']:.1g} W)")
     th = frames.get("thesis")
     if th is not None:
         ax[0].plot(times, th["t_eff_k"], "k.", ms=3, label=f"thesis' estimator at pixel ({th['row']},{th['col']})")

@@ -78,6 +78,7 @@ def test_the_absorbed_power_is_recovered_from_all_frames_jointly(run):
     fit = Q.fit_absorbed_power(res, Q.load_spec(SMALL))
     assert abs(fit["power_w"] / fit["true_power_w"] - 1) < 0.05, fit
     assert abs(fit["chi2_per_pixel"] - 1) < 0.1 and fit["power_sigma_w"] < 0.01 * fit["true_power_w"], fit
+    assert abs(fit["power_w"] - fit["true_power_w"]) < 4 * fit["power_sigma_w"], fit  # measured 3.1 sigma
 
 
 def test_sequence_command_refuses_a_bad_spec_in_one_line(tmp_path):
@@ -93,3 +94,16 @@ def test_sequence_command_refuses_a_bad_spec_in_one_line(tmp_path):
                            text=True, timeout=120)
         assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (text, p.stderr)
         assert not (tmp_path / "o" / "sequence.nc").exists()
+
+
+@pytest.mark.slow
+def test_the_joint_estimate_follows_the_peak_over_time(run):
+    """The joint fit's T_peak(t) (the heating model at the fitted power) against the truth in every frame: within 4
+    of its 1-sigma (one noise realisation, so the frames' errors are one draw: measured 3.1 sigma here, 0.2 sigma in
+    the default sequence, |z| < 1.4 over four other seeds) and within 0.2 K, with a 1-sigma that grows with the rise."""
+    _, res = run
+    fit = Q.fit_absorbed_power(res, Q.load_spec(SMALL))
+    est, sig = np.array(fit["peak_temperature_k"]), np.array(fit["peak_temperature_sigma_k"])
+    truth = res["peak_temperature_k"]
+    assert np.all(np.abs(est - truth) <= 4 * sig) and np.all(np.abs(est - truth) < 0.2), (est - truth, sig)
+    assert np.all(np.diff(sig) > 0) and sig[-1] < 5.0
