@@ -104,30 +104,6 @@ def load_spec(spec) -> SequenceSpec:
     return s
 
 
-def sample_temperature(heat, k: int, points, outside_k: float) -> np.ndarray:
-    """Frame ``k`` of a cylinder heating run at world points (N, 3) [m] on the missile's side wall (the grid's
-    frame: axis +Z through the origin, the spot centre at z = 0 facing -Y): bilinear, periodic around;
-    ``outside_k`` [K] beyond the computed stretch and on the end caps."""
-    g = heat.grid
-    p = np.asarray(points, float)
-    phi = np.arctan2(p[:, 0], -p[:, 1])
-    x = g.radius_m * phi
-    y = p[:, 2]
-    xs, ys = g.x_m, g.y_m
-    T = heat.T[k]
-    fx = (x - xs[0]) / g.dx
-    fy = (y - ys[0]) / g.dy
-    i0 = np.floor(fy).astype(int)
-    j0 = np.floor(fx).astype(int)
-    ty, tx = fy - i0, fx - j0
-    inside = (i0 >= 0) & (i0 < g.ny - 1) & (np.hypot(p[:, 0], p[:, 1]) > 0.999 * g.radius_m)
-    i0c = np.clip(i0, 0, g.ny - 2)
-    j0m, j1m = j0 % g.nx, (j0 + 1) % g.nx
-    val = ((1 - ty) * ((1 - tx) * T[i0c, j0m] + tx * T[i0c, j1m]) +
-           ty * ((1 - tx) * T[i0c + 1, j0m] + tx * T[i0c + 1, j1m]))
-    return np.where(inside, val, outside_k)
-
-
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
     """Continuous texel coordinates (row, col) of world points (N, 3) [m] on the missile's side wall in a
     ``temperature_map`` of ``shape`` over the mesh's UVs (:func:`mitsuba_ir.physics.heating.texture`'s layout:
@@ -182,11 +158,12 @@ def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
 
     if spec.material not in H.MATERIALS:
         raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
-    el = math.radians(sc.elevation_deg)
+    from mitsuba_ir.scene.builder import observer_dir
+
     skin = H.Skin(material=H.MATERIALS[spec.material], thickness_m=spec.thickness_m, emissivity=spec.emissivity,
                   h_w_m2_k=spec.h_w_m2_k, environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
     beam = H.Beam(spec.power_w if power_w is None else power_w, spec.beam_radius_m,
-                  direction=(0.0, math.cos(el), math.sin(el)), jitter_m=spec.jitter_m)
+                  direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=spec.jitter_m)  # from the camera
     grid = H.ShellGrid.cylinder(sc.target_radius_m, spec.length_m, spec.spacing_m)
     steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))
     heat = H.solve(grid, skin, beam, spec.dwell_s, spec.dwell_s / (spec.frames * steps_per_frame),

@@ -229,6 +229,24 @@ class ModeResult:
         return a
 
 
+def sky_lighting(atm, B, elevation_deg: float, n_zen: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-bin tau-weighted (irradiance, mirror radiance) of the banded sky of ``atm`` on a surface whose normal is
+    ``n_zen`` [deg] from the zenith, seen from ``elevation_deg`` below: bin means over ``B`` of
+    E(n) tau and L(mirror direction) tau (:mod:`mitsuba_ir.physics.analytic`)."""
+    from mitsuba_ir.physics import analytic
+    from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
+
+    zi = list(atm.incident_zenith_deg)
+    mirror = analytic.specular_zenith_deg(elevation_deg, n_zen)
+
+    def prof(lam):
+        return np.stack([atm.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])
+
+    e = B.mean(lambda lam: analytic.irradiance(PROFILE_ZENITH_DEG, prof(lam), n_zen) * atm.transmittance(lam))
+    lm = B.mean(lambda lam: analytic.profile_at(mirror, PROFILE_ZENITH_DEG, prof(lam))[0] * atm.transmittance(lam))
+    return e, lm
+
+
 class Study:
     """Renders once per band and geometry, blurs once per component and MTF switch, then evaluates
     any :class:`ThesisSwitches` mode for all 264 configurations."""
@@ -240,7 +258,7 @@ class Study:
         spp = STUDY_SPP if spp is None else spp
         self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
         self.alignment, self.progress = alignment, progress
-        self._renders, self._rates, self._mtf = {}, {}, {}
+        self._renders, self._rates, self._mtf, self._solar = {}, {}, {}, {}
         self.optics = sc.optics()
 
     def render(self, band, geometry) -> BandRender:
@@ -294,7 +312,6 @@ class Study:
         from mitsuba_ir.physics import analytic
         from mitsuba_ir.physics import atmosphere as atm_mod
         from mitsuba_ir.physics.bins import Bins
-        from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
 
         atm = atm_mod.default()
         b = self.sc.bands[band]
@@ -302,27 +319,20 @@ class Study:
         el = self.sc.elevation_deg
         zi = list(atm.incident_zenith_deg)
         five = [zi.index(z) for z in (0.0, 45.0, 90.0, 135.0, 180.0)]
-        prof = lambda lam: np.stack([atm.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])  # noqa: E731
         tau = atm.transmittance
-
-        def E(n_zen):
-            return B.mean(lambda lam: analytic.irradiance(PROFILE_ZENITH_DEG, prof(lam), n_zen) * tau(lam))
-
-        def Lm(n_zen):
-            z = analytic.specular_zenith_deg(el, n_zen)
-            return B.mean(lambda lam: analytic.profile_at(z, PROFILE_ZENITH_DEG, prof(lam))[0] * tau(lam))
-
+        e_wall, l_wall = sky_lighting(atm, B, el, 90.0)
         fd, fs = np.ones(self.bins), np.ones(self.bins)
         if geometry == "flat":
-            fd, fs = E(90.0) / E(90.0 + el), Lm(90.0) / Lm(90.0 + el)
+            e_face, l_face = sky_lighting(atm, B, el, 90.0 + el)
+            fd, fs = e_wall / e_face, l_wall / l_face
         if thesis_weights:
             e_th = B.mean(lambda lam: analytic.thesis_background_irradiance(
                 np.stack([atm.incident_radiance(lam, k) for k in five])) * tau(lam))
             l_th = B.mean(lambda lam: atm.incident_radiance(lam, zi.index(28.4)) * tau(lam))
-            fd, fs = fd * e_th / E(90.0), fs * l_th / Lm(90.0)
+            fd, fs = fd * e_th / e_wall, fs * l_th / l_wall
         return fd, fs
 
-    def solar_factors(self, band, geometry) -> dict:
+    def solar_factors(self, band) -> dict:
         """Per-bin factors that add LOWTRAN7's solar single scattering at the thesis' stated noon
         (:func:`mitsuba_ir.physics.sun.thesis_noon`) to the thermal-only atmosphere: ``path`` = 1 + the solar part
         of the path radiance to space over its thermal part (applied to the path component: the path to the
@@ -330,41 +340,27 @@ class Study:
         ``diffuse`` and ``specular`` = the sky's irradiance on the lit surface (its mirror radiance) with the
         scattered sunlight over without (azimuthal-mean sky; the direct sun is not included). Raises
         :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` where LOWTRAN7 is not built."""
-        from mitsuba_ir.physics import analytic
         from mitsuba_ir.physics import atmosphere as atm_mod
         from mitsuba_ir.physics.bins import Bins
         from mitsuba_ir.physics.sun import thesis_noon
-        from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
 
-        key = ("solar", band, geometry)
-        if key in self._rates:
-            return self._rates[key]
+        if band in self._solar:
+            return self._solar[band]
         noon = atm_mod.for_engagement(sun=thesis_noon())
         dry = noon.without_solar_scattering()
         b = self.sc.bands[band]
         B = Bins(b.lo_m, b.hi_m, self.bins)
-        el = self.sc.elevation_deg
-        n_zen = 90.0  # the lit surface: the side wall (the thesis lights its plane as that wall, section 3.2.6)
-        mirror = analytic.specular_zenith_deg(el, n_zen)
-        zi = list(noon.incident_zenith_deg)
+        # the lit surface: the side wall (the thesis lights its plane as that wall, section 3.2.6)
+        (e_n, l_n), (e_d, l_d) = (sky_lighting(a, B, self.sc.elevation_deg, 90.0) for a in (noon, dry))
 
-        def prof(a, lam):
-            return np.stack([a.incident_radiance(lam, zi.index(z)) for z in PROFILE_ZENITH_DEG])
+        def ratio(to):
+            return B.mean(lambda lam: noon.path_radiance(lam, to)) / B.mean(lambda lam: dry.path_radiance(lam, to))
 
-        def e(a):
-            return B.mean(lambda lam: analytic.irradiance(PROFILE_ZENITH_DEG, prof(a, lam), n_zen) * a.transmittance(lam))
-
-        def lm(a):
-            return B.mean(lambda lam: analytic.profile_at(mirror, PROFILE_ZENITH_DEG, prof(a, lam))[0] *
-                          a.transmittance(lam))
-
-        path = B.mean(lambda lam: noon.path_radiance(lam, "space")) / B.mean(lambda lam: dry.path_radiance(lam, "space"))
-        self._rates[key] = {"path": path, "diffuse": e(noon) / e(dry), "specular": lm(noon) / lm(dry),
-                            "path_target": B.mean(lambda lam: noon.path_radiance(lam, "target")) /
-                            B.mean(lambda lam: dry.path_radiance(lam, "target")),
-                            "path_band": noon.band_mean("path_space", b.lo_m, b.hi_m) /
-                            dry.band_mean("path_space", b.lo_m, b.hi_m)}
-        return self._rates[key]
+        self._solar[band] = {"path": ratio("space"), "diffuse": e_n / e_d, "specular": l_n / l_d,
+                             "path_target": ratio("target"),
+                             "path_band": noon.band_mean("path_space", b.lo_m, b.hi_m) /
+                             dry.band_mean("path_space", b.lo_m, b.hi_m)}
+        return self._solar[band]
 
     # -- one mode ---------------------------------------------------------------------
     def evaluate(self, sw: ThesisSwitches, configs=None, taus=None, bands=STUDY_BANDS, maps_at=(0.2, 0.5),
@@ -384,7 +380,7 @@ class Study:
             R = self.rates(band, geometry, sw.pixel_mtf)
             det = make_detector(det_name, self.sc.operating_temperature_k, self.sc.detector_thickness_m)
             eta = det.quantum_efficiency(br.image.wavelength_m)
-            sol = self.solar_factors(band, geometry) if sw.solar_path_radiance else \
+            sol = self.solar_factors(band) if sw.solar_path_radiance else \
                 {"path": 1.0, "diffuse": 1.0, "specular": 1.0}
             comp = {"path": np.tensordot(eta * sol["path"], R["path"], axes=1),  # e-/s per FPA pixel
                     "emission": np.tensordot(eta, R["emission"], axes=1)}
@@ -539,7 +535,7 @@ def path_radiance_diagnostic(st: Study) -> dict:
         scale_mirror = float(brentq(snr_mirror, 0.2, 5.0, xtol=1e-6))
         solar = None
         try:
-            f = st.solar_factors(band, "flat" if sw.flat_target else "cylinder")
+            f = st.solar_factors(band)
             solar = {"path_factor_band": float(f["path_band"]), "path_factor_bins": [float(x) for x in f["path"]],
                      "sky_diffuse_factor_band": float(np.mean(f["diffuse"]))}
         except Lowtran7Error as exc:  # LOWTRAN7 not built: the diagnostic says so

@@ -153,10 +153,9 @@ def write_engagement_scenes(directory: Path, atm, observer_altitude_m: float, ta
     from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
-    dh = target_altitude_m - observer_altitude_m
-    ground = dh * math.tan(math.radians(zenith_deg))
+    ground = (target_altitude_m - observer_altitude_m) * math.tan(math.radians(zenith_deg))
     sc = dataclasses.replace(DEFAULT, observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
-                             ground_range_m=ground, target_distance_m=math.hypot(ground, dh),
-                             los_azimuth_deg=los_azimuth_deg)
+                             ground_range_m=ground, los_azimuth_deg=los_azimuth_deg
+                             ).with_consistent_geometry({"ground_range_m"})  # the slant range follows
     _check_scene_dir(directory)
     return write_scene_files(directory, DetecConfig(scenario=sc, atmosphere=atm, los_azimuth_deg=los_azimuth_deg))

@@ -1,7 +1,6 @@
 """``mitsuba-ir heat``: the laser heating the skin, T(x, t), as netCDF, a figure and (optionally) a texture."""
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import typer
@@ -50,7 +49,7 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     from mitsuba_ir.io import heat_nc
     from mitsuba_ir.io.files import atomic_output, check_writable
     from mitsuba_ir.physics import heating as H
-    from mitsuba_ir.scene.builder import DetecConfig
+    from mitsuba_ir.scene.builder import DetecConfig, observer_dir
 
     if out.suffix.lower() != ".nc":
         raise CliError(f"output must end in .nc, got {out}")
@@ -68,8 +67,7 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     skin = H.Skin(material=mat, thickness_m=thickness_m, emissivity=0.0 if no_losses else eps,
                   radiating_faces=0 if no_losses else 1, h_w_m2_k=0.0 if no_losses else h_w_m2_k,
                   environment_k=environment_k, air_k=air_k)
-    el = math.radians(sc.elevation_deg)
-    beam = H.Beam(power_w, beam_radius_m, direction=(0.0, math.cos(el), math.sin(el)), jitter_m=jitter_m)
+    beam = H.Beam(power_w, beam_radius_m, direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=jitter_m)
     grid = H.ShellGrid.cylinder(sc.target_radius_m, length_m, spacing_m)
     if grid.nx * grid.ny > 400_000:
         raise CliError(f"{grid.nx} x {grid.ny} cells: more than 400000; use a larger --spacing-m or --length-m")

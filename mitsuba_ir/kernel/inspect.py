@@ -95,6 +95,11 @@ def scene_flags(mi, scene):
     return has_em, has_d, has_s
 
 
+def has_sun(mi, scene) -> bool:
+    """The scene holds a directional emitter (its sun): the flag alone, nothing traced or read."""
+    return any(mi.has_flag(em.flags(), mi.EmitterFlags.DeltaDirection) for em in scene.emitters())
+
+
 def suns(mi, scene) -> list:
     """The scene's directional emitters (its sun) as [(unit vector towards the light (3,), wavelengths [nm],
     irradiance [W/(m^2 nm)] at them)] (an ``irregular`` irradiance spectrum; other spectra are read at 1 nm

@@ -156,8 +156,8 @@ class Beam:
         d = points - (np.asarray(centre, float) + np.asarray(self.offset_m, float) + np.asarray(shift, float))
         along = d @ b
         rho2 = np.maximum(np.einsum("...i,...i->...", d, d) - along * along, 0.0)
-        cos_t = np.maximum(-(normals @ b), 0.0)
-        return 2 * self.power_w / (math.pi * self.radius_m ** 2) * np.exp(-2 * rho2 / self.radius_m ** 2) * cos_t
+        return (2 * self.power_w / (math.pi * self.radius_m ** 2) * np.exp(-2 * rho2 / self.radius_m ** 2) *
+                self.cos_incidence(normals))
 
     def cos_incidence(self, normals) -> np.ndarray:
         b = np.asarray(self.direction, float)
@@ -254,9 +254,16 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(b_dir, e1)
 
+    steady = {}  # without jitter the beam's absorbed power per cell is one array while it is on
+
     def source(t, shift):
-        on = beam.on_s <= t < beam.off_s
-        return (a_flat * beam.irradiance(pts, nrm, centre, shift).ravel() * A) if on else np.zeros(n_cells)
+        if not beam.on_s <= t < beam.off_s:
+            return np.zeros(n_cells)
+        if beam.jitter_m > 0:
+            return a_flat * beam.irradiance(pts, nrm, centre, shift).ravel() * A
+        if "on" not in steady:
+            steady["on"] = a_flat * beam.irradiance(pts, nrm, centre, shift).ravel() * A
+        return steady["on"]
 
     rad = skin.radiating_faces * skin.emissivity * SIGMA * A
     conv = skin.convecting_faces * skin.h_w_m2_k * A

@@ -42,7 +42,7 @@ import numpy as np
 
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.spectral_exr import SpectralImage
-from mitsuba_ir.kernel.inspect import env_is_black, scene_flags, single_convex, suns
+from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
@@ -302,7 +302,7 @@ def _plan(fr: _Frame, depth: int) -> list:
              "no diffuse lobe" if not has_d else ("black environment, convex target" if not refl_ok else "max_depth < 2")),
             ("specular", {"mode": "reflection", "lobes": "specular", "max_depth": depth}, has_s and refl_ok and depth >= 2,
              "no specular lobe (rho_spec = 0)" if not has_s else ("black environment, convex target" if not refl_ok else "max_depth < 2"))]
-    if suns(mi, scene):
+    if has_sun(mi, scene):
         plan.append(("solar", {"mode": "solar"}, (has_d or has_s) and depth >= 2,
                      "no reflecting lobe" if not (has_d or has_s) else "max_depth < 2"))
     return plan

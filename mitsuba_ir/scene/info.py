@@ -15,13 +15,20 @@ class SceneError(ValueError):
     """Bad scene input (one line naming the problem)."""
 
 
-def read_defaults(xml_path) -> dict[str, str]:
-    """The ``<default name value>`` pairs of a scene file (strings)."""
+def _root(xml_path):
     try:
-        root = ET.parse(xml_path).getroot()
+        return ET.parse(xml_path).getroot()
     except (OSError, ET.ParseError) as exc:
         raise SceneError(f"{xml_path}: cannot read scene XML ({exc})") from None
+
+
+def _defaults_of(root) -> dict[str, str]:
     return {e.get("name"): e.get("value") for e in root.iter("default")}
+
+
+def read_defaults(xml_path) -> dict[str, str]:
+    """The ``<default name value>`` pairs of a scene file (strings)."""
+    return _defaults_of(_root(xml_path))
 
 
 #: -D names handled by mitsuba-ir itself rather than by the scene's objects
@@ -83,12 +90,8 @@ class SceneInfo:
     has_sun: bool = False  # the scene holds a directional emitter (its sun: the render's solar pass)
 
 
-def _has_sun(xml_path) -> bool:
-    """Whether the scene file holds a ``directional`` emitter."""
-    try:
-        root = ET.parse(xml_path).getroot()
-    except (OSError, ET.ParseError):
-        return False
+def _has_sun(root) -> bool:
+    """Whether the scene holds a ``directional`` emitter."""
     return any(e.get("type") == "directional" for e in root.iter("emitter"))
 
 
@@ -102,7 +105,8 @@ def _atmosphere(xml_path, d: dict) -> str:
 
 def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
     """Read the render metadata of a scene (defaults merged with ``-D`` overrides)."""
-    d = {**read_defaults(xml_path), **(overrides or {})}
+    root = _root(xml_path)  # read once: the defaults and the emitters
+    d = {**_defaults_of(root), **(overrides or {})}
 
     def num(k, cast=float):
         if k not in d:
@@ -138,4 +142,4 @@ def scene_info(xml_path, overrides: dict | None = None) -> SceneInfo:
                      oversampling=fs / fp, range_m=num("range_m"), focal_length_m=num("focal_length_m"),
                      pixel_pitch_m=num("pixel_pitch_m"), spp=spp, atmosphere=_atmosphere(xml_path, d),
                      atmosphere_tag=d.get("atmosphere_tag", ""), max_depth=int(float(d.get("max_depth", 3))),
-                     named_points=points, body_meaning=str(d.get("body_meaning", "")), has_sun=_has_sun(xml_path))
+                     named_points=points, body_meaning=str(d.get("body_meaning", "")), has_sun=_has_sun(root))
