@@ -107,3 +107,24 @@ def test_the_joint_estimate_follows_the_peak_over_time(run):
     truth = res["peak_temperature_k"]
     assert np.all(np.abs(est - truth) <= 4 * sig) and np.all(np.abs(est - truth) < 0.2), (est - truth, sig)
     assert np.all(np.diff(sig) > 0) and sig[-1] < 5.0
+
+
+def test_texel_coordinates_of_the_hits_are_the_meshs_own_uvs(tmp_path):
+    """texture_coordinates (how the fast frames read a frame's texture at the render's hits) against the missile
+    mesh's own UVs, read back with trimesh: every side vertex lands on its (u, v) texel position (the spot's
+    symmetry would hide a mirrored axis from the frame checks)."""
+    import trimesh
+
+    from mitsuba_ir.config.scenario import DEFAULT as sc
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+    cfg = DetecConfig(oversampling=1)
+    write_scene_files(tmp_path, cfg)
+    mesh = trimesh.load(tmp_path / cfg.mesh_file, process=False)
+    side = np.abs(mesh.vertex_normals[:, 2]) < 0.5
+    V, UV = mesh.vertices[side], mesh.visual.uv[side]
+    inner = (UV[:, 0] > 1e-6) & (UV[:, 0] < 1 - 1e-6)  # off the duplicated seam (u = 0 and u = 1 are one place)
+    shape = (1150, 314)
+    rows, cols = Q.texture_coordinates(V[inner], sc.target_length_m, sc.hotspot_height_m, cfg.segments, shape)
+    np.testing.assert_allclose((rows + 0.5) / shape[0], UV[inner, 1], atol=1e-9)
+    np.testing.assert_allclose((cols + 0.5) / shape[1], UV[inner, 0], atol=1e-6)
