@@ -58,6 +58,9 @@ class SequenceSpec:
     n_sub: int = 4  # sub-samples per render pixel side of the fixed geometry (a steep spot needs more than 2)
     check_frames: tuple = (-1,)  # indices of the frames also rendered in full (0-based; negative from the end)
     seed: int = 0
+    estimate_every: int = 10  # per-frame retrievals on every n-th frame and the last (0: none)
+    estimate_methods: tuple = ("parametric", "inverse")  # mitsuba_ir.analysis.sequence_estimates.ESTIMATE_METHODS
+    texel_m: float | None = None  # the inverse method's texel size [m] (default: one FPA pixel's footprint)
 
     def validate(self) -> None:
         for name in ("power_w", "beam_radius_m", "thickness_m", "dwell_s", "dt_s", "spacing_m", "length_m",
@@ -71,6 +74,22 @@ class SequenceSpec:
             raise ValueError(f"sequence bands must be among {sorted(BAND_DETECTOR)}, got {list(self.bands)}")
         if any(not -int(self.frames) <= int(i) < int(self.frames) for i in self.check_frames):
             raise ValueError(f"sequence check_frames must index the {self.frames} frames, got {list(self.check_frames)}")
+        if not (isinstance(self.estimate_every, int) and self.estimate_every >= 0):
+            raise ValueError(f"sequence estimate_every must be an integer >= 0, got {self.estimate_every!r}")
+        from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+
+        if any(m not in ESTIMATE_METHODS for m in self.estimate_methods):
+            raise ValueError(f"sequence estimate_methods must be among {list(ESTIMATE_METHODS)}, got "
+                             f"{list(self.estimate_methods)}")
+        if self.estimate_every and set(self.bands) != {"mwir", "lwir"}:
+            raise ValueError("sequence estimate_every needs both bands (mwir, lwir); set it to 0 for one band")
+        if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
+            raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
+
+    def estimated_frames(self) -> list:
+        """Indices of the frames the per-frame retrievals run on: every ``estimate_every``-th and the last."""
+        n, k = int(self.frames), int(self.estimate_every)
+        return sorted(set(range(k - 1, n, k)) | {n - 1}) if k > 0 else []
 
     def frame_times(self) -> np.ndarray:
         return self.dwell_s * np.arange(1, int(self.frames) + 1) / int(self.frames)
@@ -96,7 +115,7 @@ def load_spec(spec) -> SequenceSpec:
     if bad:
         raise ValueError(f"sequence spec: unknown key(s) {bad}; valid: {sorted(names)}")
     kw = dict(spec)
-    for k in ("bands", "check_frames"):
+    for k in ("bands", "check_frames", "estimate_methods"):
         if k in kw:
             kw[k] = tuple(kw[k])
     s = SequenceSpec(**kw)
@@ -297,7 +316,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
         if "solar" in img.layers:
             refl = refl + crop_of(img, img.layers["solar"])
-        bands[band] = dict(img=img, g=g, op=op, s0=s_const + op(refl), xml=xml,
+        bands[band] = dict(img=img, g=g, op=op, s0=s_const + op(refl), s_const=s_const, s_refl=op(refl), xml=xml,
                            det=make_detector(det, sc.operating_temperature_k, sc.detector_thickness_m))
         tick(1, f"render {band}")
     cpu["render"] = time.process_time() - t0
@@ -362,9 +381,21 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         tick(1, f"check frame {i}")
     cpu["checks"] = time.process_time() - t0
 
-    # 5. outputs
+    res = {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
+           "checks": checks, "cpu_s": cpu, "heat": heat, "bands": bands, "segments": cfg.segments,
+           "integration_time_s": float(spec.integration_time_s)}
+
+    # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
+    if spec.estimated_frames():
+        from mitsuba_ir.analysis.sequence_estimates import estimate_frames
+
+        t0 = time.process_time()
+        res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+        cpu["estimates"] = time.process_time() - t0
+
+    # 6. outputs
     from mitsuba_ir.analysis import sequence_out
 
-    files = sequence_out.write_all(out, spec, times, heat.peak_temperature_k[frame_k], frames, bands, checks)
-    return {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
-            "checks": checks, "cpu_s": cpu, "files": files, "heat": heat, "bands": bands, "segments": cfg.segments}
+    res["files"] = sequence_out.write_all(out, spec, times, res["peak_temperature_k"], frames, bands, checks,
+                                          res.get("estimates"))
+    return res

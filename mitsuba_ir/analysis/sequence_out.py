@@ -11,15 +11,44 @@ from pathlib import Path
 import numpy as np
 
 
-def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list) -> list[Path]:
+def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list,
+              estimates: dict | None = None) -> list[Path]:
     out = Path(out)
-    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands),
+    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates),
              write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
              write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
+    if estimates and estimates["frames"]:
+        files.append(write_csv(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
     for band, f in _bands(frames).items():
         files.append(write_gif(out / f"frames_{band}.gif", f["frame"], times, f"{band.upper()} camera frames [e-]"))
-    files.append(figure(out / "T_peak.png", times, peak_k, frames))
+    files.append(figure(out / "T_peak.png", times, peak_k, frames, estimates=estimates))
     return files
+
+
+def _methods(estimates: dict) -> list:
+    from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+
+    return [m for m in ESTIMATE_METHODS if estimates.get(m)]
+
+
+def _estimate_rows(peak_k, est: dict):
+    """estimates.csv: one row per estimated frame: the truth and each method's peak, 1-sigma, error / sigma, eps."""
+    cols = ["frame", "time_s", "peak_temperature_k"]
+    for m in _methods(est):
+        cols += [f"{m}_peak_k", f"{m}_peak_sigma_k", f"{m}_error_over_sigma", f"{m}_emissivity",
+                 f"{m}_emissivity_sigma"]
+        cols += ["inverse_smoothness_k"] if m == "inverse" else ["parametric_chi2_per_dof"]
+    rows = []
+    for j, i in enumerate(est["frames"]):
+        row = [int(i), float(est["time_s"][j]), float(peak_k[i])]
+        for m in _methods(est):
+            e = est[m]
+            pk, sg = float(e["peak_temperature_k"][j]), float(e["peak_sigma_k"][j])
+            row += [pk, sg, (pk - float(peak_k[i])) / sg if sg > 0 else "", float(e["emissivity"][j]),
+                    float(e["emissivity_sigma"][j])]
+            row += [float(e["smoothness_k"][j])] if m == "inverse" else [float(e["chi2_per_dof"][j])]
+        rows.append(row)
+    return cols, rows
 
 
 def _bands(frames: dict) -> dict:
@@ -62,7 +91,7 @@ def write_csv(path: Path, cols, rows) -> Path:
     return write_text(path, buf.getvalue())
 
 
-def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> Path:
+def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, estimates: dict | None = None) -> Path:
     import dataclasses
 
     from mitsuba_ir.io.files import write_netcdf
@@ -90,6 +119,17 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict) -> 
         data[f"snr_{band}"] = (dims, f["signal"] / f["noise"], {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
         data[f"saturated_{band}"] = (dims, f["saturated"].astype(np.int8),
                                      {"units": "1", "long_name": f"{band}: the mean charge reaches the full well"})
+    if estimates and estimates["frames"]:  # per-frame retrievals on their own time axis (the estimated frames)
+        coords["estimate_time"] = ("estimate_time", np.asarray(estimates["time_s"], float),
+                                   {"units": "s", "long_name": "times of the frames with per-frame retrievals"})
+        for m in _methods(estimates):
+            e = estimates[m]
+            data[f"{m}_peak_temperature_k"] = ("estimate_time", np.asarray(e["peak_temperature_k"], float),
+                                               {"units": "K", "long_name": f"{m} retrieval's peak temperature"})
+            data[f"{m}_peak_temperature_sigma_k"] = ("estimate_time", np.asarray(e["peak_sigma_k"], float),
+                                                     {"units": "K", "long_name": f"{m} retrieval's 1-sigma"})
+            data[f"{m}_emissivity"] = ("estimate_time", np.asarray(e["emissivity"], float),
+                                       {"units": "1", "long_name": f"{m} retrieval's emissivity"})
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
     ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})
@@ -135,9 +175,10 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     return Path(path)
 
 
-def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None) -> Path:
-    """The skin's peak temperature against time (truth; with ``fit``: the joint estimate +- 1-sigma; the thesis'
-    estimator on every frame) and the hot-spot pixel's SNR per band."""
+def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None, estimates: dict | None = None) -> Path:
+    """The skin's peak temperature against time (truth; with ``fit``: the joint estimate +- 1-sigma; with
+    ``estimates``: the per-frame retrievals +- 1-sigma; the thesis' estimator on every frame) and the hot-spot pixel's
+    SNR per band."""
     from mitsuba_ir.io.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
@@ -146,9 +187,15 @@ def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None) -> 
         est, sig = np.asarray(fit["peak_temperature_k"]), np.asarray(fit["peak_temperature_sigma_k"])
         ax[0].fill_between(times, est - sig, est + sig, color="C0", alpha=0.3)
         ax[0].plot(times, est, "C0--", label=f"joint estimate (power {fit['power_w']:.0f} +- {fit['power_sigma_w']:.1g} W)")
+    for j, m in enumerate(_methods(estimates or {})):
+        e = estimates[m]
+        ax[0].errorbar(np.asarray(estimates["time_s"]) + 0.004 * (j - 0.5) * float(times[-1]), e["peak_temperature_k"],
+                       yerr=e["peak_sigma_k"], fmt="os"[j], ms=4, capsize=2, color=f"C{j + 1}",
+                       label=f"{m} retrieval per frame (+- 1 sigma)")
     th = frames.get("thesis")
     if th is not None:
         ax[0].plot(times, th["t_eff_k"], "k.", ms=3, label=f"thesis' estimator at pixel ({th['row']},{th['col']})")
+    if th is not None or fit is not None or estimates:
         ax[0].legend(fontsize=8)
     ax[0].set_xlabel("time [s]")
     ax[0].set_ylabel("skin temperature [K]")

@@ -48,7 +48,8 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
         res["files"].append(write_text(out / "power_fit.json", json.dumps(fit, indent=1)))
         from mitsuba_ir.analysis.sequence_out import figure
 
-        figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit)  # with the fit
+        figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,
+               estimates=res.get("estimates"))  # with the fit
         console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
                       f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
                       f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")

@@ -6,7 +6,7 @@ import pytest
 from mitsuba_ir.analysis import sequence as Q
 
 SMALL = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp=2, bins=2, oversampling=1,
-             check_frames=(-1,))
+             check_frames=(-1,), estimate_every=5)
 
 
 @pytest.fixture(scope="module")
@@ -128,3 +128,37 @@ def test_texel_coordinates_of_the_hits_are_the_meshs_own_uvs(tmp_path):
     rows, cols = Q.texture_coordinates(V[inner], sc.target_length_m, sc.hotspot_height_m, cfg.segments, shape)
     np.testing.assert_allclose((rows + 0.5) / shape[0], UV[inner, 1], atol=1e-9)
     np.testing.assert_allclose((cols + 0.5) / shape[1], UV[inner, 0], atol=1e-6)
+
+
+@pytest.mark.slow
+def test_per_frame_retrievals_follow_the_heating_spot(run):
+    """The parametric and the inverse method on frames 5 and 10 (1.5 s and 3 s: peaks 459 K and 613 K): the inverse
+    method (no shape assumed) within 3 of its 1-sigma of the truth, its smoothness chosen by the evidence (inside
+    the search range, larger for the hotter, steeper spot) with a data misfit of ~1 per pixel; the parametric
+    Gaussian within 1.5 % (the heated spot is not a Gaussian: its error is the model's, outside its 1-sigma, which
+    the CSV shows); both follow the rise; estimates.csv and the netCDF hold them."""
+    import csv
+
+    import xarray as xr
+
+    out, res = run
+    e = res["estimates"]
+    assert e["frames"] == [4, 9]
+    truth = res["peak_temperature_k"][e["frames"]]
+    inv, par = e["inverse"], e["parametric"]
+    err = np.array(inv["peak_temperature_k"]) - truth
+    assert np.all(np.abs(err) <= 3 * np.array(inv["peak_sigma_k"])), (err, inv["peak_sigma_k"])
+    assert np.all(np.array(inv["peak_sigma_k"]) < 0.2 * (truth - 300.0)), inv["peak_sigma_k"]
+    s = inv["smoothness_k"]
+    assert 1.0 * 1.3 < s[0] < s[1] < 1000.0 / 1.3, s
+    assert all(0.9 < c < 1.05 for c in inv["chi2_data_per_pixel"]), inv["chi2_data_per_pixel"]
+    assert np.all(np.abs(np.array(par["peak_temperature_k"]) / truth - 1) < 0.015), (par["peak_temperature_k"], truth)
+    for m in (inv, par):
+        assert m["peak_temperature_k"][1] > m["peak_temperature_k"][0] + 100
+        assert all(abs(x - 0.5) < 0.01 for x in m["emissivity"]), m["emissivity"]
+    rows = list(csv.DictReader(open(out / "estimates.csv")))
+    assert [int(r["frame"]) for r in rows] == [4, 9]
+    np.testing.assert_allclose([float(r["inverse_peak_k"]) for r in rows], inv["peak_temperature_k"], rtol=1e-8)
+    ds = xr.open_dataset(out / "sequence.nc")
+    np.testing.assert_allclose(ds["parametric_peak_temperature_k"].values, par["peak_temperature_k"], rtol=1e-12)
+    assert ds["estimate_time"].attrs["units"] == "s"

@@ -35,9 +35,11 @@ def _hit_coords(problem: TwoBandProblem, g: TargetGeometry):
     return z, phi
 
 
-def texel_grid(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5)) -> TexelGrid:
+def texel_grid(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
+               phi_max_rad: float | None = None) -> TexelGrid:
     """Texels of ``texel_m`` (default: one FPA pixel's footprint on the target) over ``z_range`` [m] and the
-    azimuths the camera sees."""
+    azimuths the camera sees (within ``phi_max_rad`` of the spot normal where given: the limb's grazing texels,
+    which the data hardly constrain, then belong to the rest of the body)."""
     b = problem.bands[0]
     g = b.geometry
     h = b.image.header
@@ -57,6 +59,8 @@ def texel_grid(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-
     inr = (z >= z_range[0]) & (z < z_range[1])
     iz = np.floor((z - z_range[0]) / texel_m).astype(int)
     ip = np.floor(phi / dphi + 0.5).astype(int)
+    if phi_max_rad is not None:
+        inr &= np.abs(ip * dphi) <= phi_max_rad
     keys = np.unique(np.stack([iz[inr], ip[inr]], axis=1), axis=0)
     return TexelGrid(float(texel_m), float(dphi), r, tuple(z_range), z_range[0] + (keys[:, 0] + 0.5) * texel_m,
                      keys[:, 1] * dphi, keys)
@@ -103,7 +107,7 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
 
 def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
                 smoothness_k: float = 40.0, max_iter: int = 40, progress=None, grid: TexelGrid | None = None,
-                ops=None, start=None, jacobian: bool = False) -> dict:
+                ops=None, start=None, jacobian: bool = False, gram=None) -> dict:
     # size: one Gauss-Newton loop with its prior and diagnostics; the parameters are the inverse method's own options
     """Non-parametric retrieval: texel temperatures T = exp(u), the rest of the body's temperature and eps, by
     damped Gauss-Newton on the noise-weighted misfit plus a prior (T_i - T_j) / smoothness_k ~ N(0, 1) over
@@ -134,39 +138,62 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
     eps0 = problem.eps0
     ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
 
-    def evaluate(u, u_rest, eps, jac=False):
+    gram = gram or texel_gram(problem, ops)
+
+    def evaluate(u, u_rest, eps, jac=False, full=False):
+        """Whitened residuals (data, then prior); with ``jac`` the normal equations (H = J^T J, g = J^T r) from
+        the precomputed Gram blocks of the texel map (no m x n Jacobian per iteration); with ``full`` also J."""
         T, Tr = np.exp(u), math.exp(u_rest)
         res, cols = [], []
+        H = np.zeros((n + 2, n + 2))
+        gv = np.zeros(n + 2)
         for bi, (b, (G, rest, _)) in enumerate(zip(problem.bands, ops)):
             B, dB = planck[bi](T, derivative=True)  # (K, n)
             Br, dBr = planck[bi](np.array([Tr]), derivative=True)
-            em = np.einsum("kqn,kn->q", G, B) + rest.T @ Br[:, 0]
+            em = np.matmul(G, B[:, :, None])[..., 0].sum(0) + rest.T @ Br[:, 0]
             ts = b.tau_scale
             m = b.s_const.ravel() + ts * ((eps / eps0) * em + refl_factor(eps, eps0) * b.s_refl.ravel())
             msk = b.mask.ravel()
-            res.append((m - b.data.ravel())[msk] * ws[bi])
+            rb = (m - b.data.ravel())[msk] * ws[bi]
+            res.append(rb)
             if jac:
-                Ju = ts * (eps / eps0) * np.einsum("kqn,kn->qn", G, dB * T[None, :])
-                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))
-                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))
-                cols.append(np.column_stack([Ju, Jr, Je])[msk] * ws[bi][:, None])
+                Gw, M = gram[bi]
+                a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
+                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws[bi]
+                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws[bi]
+                V = np.column_stack([Jr, Je, rb])  # (qm, 3)
+                GtV = np.matmul(Gw.transpose(0, 2, 1), V)  # (K, n, 3)
+                for k in range(len(a)):
+                    for m_ in range(len(a)):
+                        H[:n, :n] += a[k][:, None] * M[k, m_] * a[m_][None, :]
+                cross = (a[:, :, None] * GtV).sum(0)  # (n, 3): J_u^T [Jr, Je, r]
+                H[:n, n:] += cross[:, :2]
+                H[n:, :n] += cross[:, :2].T
+                H[n:, n:] += V[:, :2].T @ V[:, :2]
+                gv[:n] += cross[:, 2]
+                gv[n:] += V[:, :2].T @ rb
+                if full:
+                    Ju = np.einsum("kqn,kn->qn", G, a)
+                    cols.append(np.column_stack([Ju[msk] * ws[bi][:, None], Jr, Je]))
         pr = (T[pi] - T[pj]) / smoothness_k
         r = np.concatenate(res + [pr])
         if not jac:
             return r
-        Jp = np.zeros((len(pi), n + 2))
-        Jp[np.arange(len(pi)), pi] = T[pi] / smoothness_k
-        Jp[np.arange(len(pi)), pj] = -T[pj] / smoothness_k
-        return r, np.vstack(cols + [Jp])
+        import scipy.sparse as sps
+
+        rows = np.arange(len(pi))
+        Jp = sps.csr_matrix((np.concatenate([T[pi], -T[pj]]) / smoothness_k, (np.tile(rows, 2), np.concatenate([pi, pj]))),
+                            shape=(len(pi), n + 2))
+        H += (Jp.T @ Jp).toarray()
+        gv += Jp.T @ pr
+        return r, H, gv, (np.vstack(cols + [Jp.toarray()]) if full else None)
 
     lam = 1e-3
-    r, J = evaluate(u, u_rest, eps, True)
+    r, H, gvec, _ = evaluate(u, u_rest, eps, True)
     cost = float(r @ r)
     it = 0
     c_new = cost
     for it in range(1, max_iter + 1):
-        H = J.T @ J
-        gvec = J.T @ r
         while True:
             Hd = H + lam * np.diag(np.diag(H) + 1e-12)
             step = -sla.solve(Hd, gvec, assume_a="pos")
@@ -186,13 +213,18 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
             break
         rel = (cost - c_new) / cost
         u, u_rest, eps = nu, nr, ne
-        r, J = evaluate(u, u_rest, eps, True)
+        r, H, gvec, _ = evaluate(u, u_rest, eps, True)
         cost = c_new
         if rel < 1e-7:
             break
-    H = J.T @ J
+    if jacobian:
+        r, H, gvec, J = evaluate(u, u_rest, eps, True, full=True)
     cov = np.linalg.inv(H)
     T = np.exp(u)
+    # the Laplace approximation of the evidence p(data | smoothness) in T (the prior's normaliser on its range,
+    # rank = texels - connected pieces of the neighbour graph; d T / d u = T): for choose_smoothness
+    _, logdet = np.linalg.slogdet(H)
+    log_ev = -0.5 * cost - 0.5 * logdet + float(np.sum(u)) - _prior_rank(n, pi, pj) * math.log(smoothness_k)
     sig_T = T * np.sqrt(np.clip(np.diag(cov)[:n], 0, None))
     ip = int(np.argmax(T))
     nd = sum(int(b.mask.sum()) for b in problem.bands)
@@ -200,8 +232,79 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
             "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))),
             "chi2": cost, "chi2_data": float(np.sum(r[:nd] ** 2)), "n_data": nd, "iterations": it,
             "seconds": time.perf_counter() - t0, "peak_texel": ip, "peak_temperature_k": float(T[ip]),
-            "peak_sigma_k": float(sig_T[ip]), "smoothness_k": smoothness_k,
+            "peak_sigma_k": float(sig_T[ip]), "smoothness_k": smoothness_k, "log_evidence": float(log_ev),
             **({"residuals": r, "jacobian": J} if jacobian else {})}
+
+
+def texel_gram(problem: TwoBandProblem, ops) -> list:
+    """Per band (Gw (K, q_used, n), M (K, K, n, n)): the texel map's rows of the used pixels whitened by the noise
+    sigma, and its Gram blocks M[k, l] = Gw[k]^T Gw[l]; :func:`fit_inverse`'s normal equations for any temperatures
+    then cost O(K^2 n^2), not O(q n^2) per iteration. Valid while the data's weights and mask stay."""
+    out = []
+    for b, (G, _, _) in zip(problem.bands, ops):
+        msk = b.mask.ravel()
+        Gw = G[:, msk, :] * (1.0 / np.sqrt(b.var[b.mask]))[None, :, None]
+        K = len(Gw)
+        M = np.empty((K, K, Gw.shape[2], Gw.shape[2]))
+        for k in range(K):
+            for m in range(k, K):
+                M[k, m] = Gw[k].T @ Gw[m]
+                if m != k:
+                    M[m, k] = M[k, m].T
+        out.append((Gw, M))
+    return out
+
+
+def _prior_rank(n: int, pi, pj) -> int:
+    """Rank of the first-difference prior's precision on ``n`` texels with neighbour pairs (pi, pj): n minus the
+    connected pieces of the neighbour graph (a constant on each piece is unconstrained)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    if n == 0:
+        return 0
+    A = sp.coo_matrix((np.ones(len(pi)), (pi, pj)), shape=(n, n))
+    return n - int(connected_components(A, directed=False)[0])
+
+
+#: the smoothness search range [K] of choose_smoothness (first differences between neighbouring texels)
+SMOOTHNESS_RANGE_K = (1.0, 1000.0)
+
+
+def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5), grid=None,
+                      ops=None, start=None, bounds_k=SMOOTHNESS_RANGE_K, xatol: float = 0.1, max_iter: int = 100,
+                      progress=None) -> dict:
+    """:func:`fit_inverse` at the smoothness [K] the data choose: the maximum of the evidence p(data | smoothness)
+    (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), by a bounded
+    scalar search in log smoothness over ``bounds_k`` to ``xatol`` (each fit warm-started from the last). Returns
+    that fit, with "smoothness_k" the chosen value and "smoothness_search" [(smoothness_k, log_evidence)]. Its
+    texels' 1-sigma is the posterior at the chosen smoothness (it holds the data's noise; the smoothness' own
+    uncertainty is not added)."""
+    from scipy.optimize import minimize_scalar
+
+    lo, hi = (float(v) for v in bounds_k)
+    if not (0 < lo < hi and np.isfinite(hi)):
+        raise ValueError(f"smoothness bounds must satisfy 0 < lo < hi, got {bounds_k}")
+    grid = grid or texel_grid(problem, texel_m, z_range)
+    ops = ops or texel_operator(problem, grid)
+    gram = texel_gram(problem, ops)  # the data's weights stay: one Gram for every smoothness
+    fits, last = {}, [start]
+
+    def neg(logs):
+        f = fit_inverse(problem, grid=grid, ops=ops, smoothness_k=math.exp(logs), start=last[0], gram=gram,
+                        max_iter=max_iter)
+        fits[logs] = f
+        last[0] = (f["t_texel_k"], f["t_rest_k"], f["emissivity"])
+        if progress is not None:
+            progress(len(fits))
+        return -f["log_evidence"]
+
+    sol = minimize_scalar(neg, bounds=(math.log(lo), math.log(hi)), method="bounded", options={"xatol": xatol})
+    best = min(fits, key=lambda k: -fits[k]["log_evidence"])
+    out = dict(fits[best])
+    out["smoothness_search"] = sorted((math.exp(k), f["log_evidence"]) for k, f in fits.items())
+    out["smoothness_at_bound"] = bool(min(abs(sol.x - math.log(lo)), abs(sol.x - math.log(hi))) < 2 * xatol)
+    return out
 
 
 def apparent_field(problem: TwoBandProblem, eps: float, band: int = 0, t_grid=None) -> np.ndarray:

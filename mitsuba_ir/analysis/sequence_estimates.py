@@ -1,0 +1,124 @@
+"""Per-frame retrievals of a sequence (:mod:`mitsuba_ir.analysis.sequence`): the parametric Gaussian hot spot and the
+non-parametric texel field (:mod:`mitsuba_ir.analysis.inversion`) on each chosen noisy frame, with their 1-sigma.
+
+Every frame of a sequence shares one geometry and one camera operator per band, so the retrieval problem is built
+once (:func:`sequence_problem`: the render's hits with the spot frame of the heating model's beam, the window's
+constant and reflected parts) and each frame only swaps its data and noise variances in (:func:`with_frame`). The
+parametric fit of a frame starts from the previous frame's estimate; the texel map of the inverse method is built
+once and reused.
+
+The heated spot is not a Gaussian (conduction and the beam's obliquity shape it): the parametric method's peak is
+the best Gaussian's, and its 1-sigma (camera noise) does not contain that model error; the inverse method's texels
+carry no shape assumption (their 1-sigma: the posterior with the data-chosen smoothness,
+:func:`mitsuba_ir.analysis.inversion.texels.choose_smoothness`).
+
+Units: K, m, s; signals in electrons per FPA pixel.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import time
+
+import numpy as np
+
+ESTIMATE_METHODS = ("parametric", "inverse")
+
+
+def sc_radius(scenario=None) -> float:
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    return float((scenario or DEFAULT).target_radius_m)
+
+
+def sequence_problem(res: dict, scenario=None):
+    """A :class:`~mitsuba_ir.analysis.inversion.problem.TwoBandProblem` on the sequence's renders (both bands, MWIR
+    first), with the first frame as its data. The spot frame is the beam's aim point: the side wall facing the
+    observer at the hot-spot height (:func:`mitsuba_ir.scene.builder.named_points`), normal -Y."""
+    from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.scene.builder import named_points
+
+    sc = scenario or DEFAULT
+    bands = res["bands"]
+    if set(bands) != {"mwir", "lwir"}:
+        raise ValueError("per-frame retrievals need both bands (mwir, lwir) in the sequence")
+    out = []
+    for band in ("mwir", "lwir"):
+        b = bands[band]
+        g = dataclasses.replace(b["g"], spot_center=np.asarray(named_points(sc)["hotspot_center"], float),
+                                spot_normal=np.array([0.0, -1.0, 0.0]))
+        f = res["frames"][band]
+        out.append(BandData(band, b["img"], g, b["op"], np.zeros(b["op"].shape), np.ones(b["op"].shape),
+                            np.ones(b["op"].shape, bool), b["s_const"], b["s_refl"], f["signal"][0]))
+    eps0 = float(np.median(out[0].geometry.eps))
+    P = TwoBandProblem(out, eps0, float(res["integration_time_s"]), 0, True, {"n_sub": out[0].geometry.n_sub})
+    return with_frame(P, res, 0, sc)
+
+
+def with_frame(problem, res: dict, i: int, scenario=None):
+    """``problem`` with frame ``i``'s noisy data (frame - mean dark charge), its noise variances (the camera's
+    noise model at the measured signal, as :meth:`TwoBandProblem.from_images`) and unsaturated pixels."""
+    from mitsuba_ir.camera.noise import noise_terms
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    sc = scenario or DEFAULT
+    new = copy.copy(problem)
+    new.bands = []
+    for b in problem.bands:
+        f = res["frames"][b.band]
+        d = f["frame"][i] - f["dark_e"]
+        var = noise_terms(np.maximum(d, 0.0), problem.integration_time_s, b.op.det, sc)["total"] ** 2
+        nb = copy.copy(b)
+        nb.data, nb.var, nb.mask, nb.signal_true = d, var, np.isfinite(d) & ~f["saturated"][i], f["signal"][i]
+        new.bands.append(nb)
+    new.seed = i
+    return new
+
+
+def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, progress=None) -> dict:
+    """Peak temperature [K], emissivity and their 1-sigma per chosen frame (``spec.estimate_every``: every n-th frame
+    and the last) by each of ``methods``. Returns {"frames": indices, "time_s", method: {"peak_temperature_k",
+    "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
+    from mitsuba_ir.analysis.inversion.parametric import fit_parametric
+    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_grid, texel_operator
+
+    bad = [m for m in methods if m not in ESTIMATE_METHODS]
+    if bad:
+        raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
+    idx = spec.estimated_frames()
+    P0 = sequence_problem(res, scenario)
+    out = {"frames": idx, "time_s": [float(res["times_s"][i]) for i in idx], "cpu_s": {}}
+    tick = progress or (lambda a, d: None)
+    if "parametric" in methods:
+        t0 = time.process_time()
+        rows, x0 = [], None
+        for i in idx:
+            P = with_frame(P0, res, i, scenario)
+            fit = fit_parametric(P, x0=x0)
+            x0 = fit["x"] if fit["success"] else None
+            th, sg = fit["theta"], fit["sigma"]
+            rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
+                         "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
+                         "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)})
+            tick(1, f"parametric fit, frame {i}")
+        out["parametric"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
+        out["cpu_s"]["parametric"] = time.process_time() - t0
+    if "inverse" in methods:
+        t0 = time.process_time()
+        half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
+        grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / sc_radius(scenario))
+        ops = texel_operator(P0, grid)
+        rows, start = [], None
+        for i in idx:
+            P = with_frame(P0, res, i, scenario)
+            fit = choose_smoothness(P, grid=grid, ops=ops, start=start)
+            start = (fit["t_texel_k"], fit["t_rest_k"], fit["emissivity"])
+            rows.append({"peak_temperature_k": fit["peak_temperature_k"], "peak_sigma_k": fit["peak_sigma_k"],
+                         "emissivity": fit["emissivity"], "emissivity_sigma": fit["sigma_emissivity"],
+                         "smoothness_k": fit["smoothness_k"], "chi2_data_per_pixel": fit["chi2_data"] / fit["n_data"]})
+            tick(1, f"inverse fit, frame {i}")
+        out["inverse"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
+        out["inverse"]["texel_m"] = float(grid.dz)
+        out["cpu_s"]["inverse"] = time.process_time() - t0
+    return out
