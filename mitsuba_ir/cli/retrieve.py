@@ -30,8 +30,9 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
              seed: int = typer.Option(0, help="seed of the simulated noisy frames"),
              frames: tuple[Path, Path] | None = typer.Option(None, help="MWIR and LWIR camera EXRs from `mitsuba-ir "
                                                                 "camera` (their 'frame' channel) instead of simulated frames"),
-             smoothness: float = typer.Option(20.0, help="inverse method: prior std of neighbouring texels' "
-                                              "temperature difference [K]"),
+             smoothness: float | None = typer.Option(None, help="inverse method: prior std of neighbouring texels' "
+                                                     "temperature difference [K] (default: the value the data's "
+                                                     "evidence chooses)"),
              texel: float | None = typer.Option(None, help="inverse method: texel size [m] (default: one FPA "
                                                    "pixel's footprint)"),
              scenes: tuple[Path, Path] | None = typer.Option(None, help="the renders' MWIR and LWIR scene files "
@@ -47,7 +48,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     method = value(method)
     if not (math.isfinite(integration_time) and integration_time > 0):
         raise CliError(f"--integration-time must be finite and > 0 s, got {integration_time}")
-    if not (math.isfinite(smoothness) and smoothness > 0):
+    if smoothness is not None and not (math.isfinite(smoothness) and smoothness > 0):
         raise CliError(f"--smoothness must be finite and > 0 K, got {smoothness}")
     if texel is not None and not (math.isfinite(texel) and texel > 0):
         raise CliError(f"--texel must be finite and > 0 m, got {texel}")
@@ -107,8 +108,13 @@ def result_line(sm: dict, method: str) -> str:
     pm = lambda v, f: f" +- {v:{f}}" if v is not None else ""  # noqa: E731
     line = (f"peak {sm['peak_temperature_k']:.1f}{pm(sm['peak_temperature_uncertainty_k'], '.1f')} K, "
             f"eps {sm['emissivity']:.3f}{pm(sm['emissivity_uncertainty'], '.3f')}")
+    if "peak_temperature_sampling_sigma_k" in sm:
+        line += (f" (1-sigma: camera noise {sm['peak_temperature_camera_noise_sigma_k']:.2f} K, pixel sampling "
+                 f"{sm['peak_temperature_sampling_sigma_k']:.2f} K)")
     if method == "inverse" and sm.get("peak_temperature_uncertainty_k") is not None:
-        line += " (1-sigma: the posterior with the smoothness prior, not the data alone)"
+        how = "the evidence chose" if sm.get("smoothness_chosen_by", "").startswith("evidence") else "given"
+        s = f" {sm['smoothness_k']:.3g} K" if "smoothness_k" in sm else ""
+        line += f" (1-sigma: the posterior with the smoothness prior{s} {how}, not the data alone)"
     if "true_peak_temperature_k" in sm:
         crb = (f"; CRB of the parametric model {sm['crb_peak_temperature_k']:.2f} K"
                if method == "parametric" and "crb_peak_temperature_k" in sm else "")

@@ -37,7 +37,7 @@ def fit_parametric(problem: TwoBandProblem, x0=None, progress=None) -> dict:
     dof = int(len(sol.fun) - len(x0))
     return {"theta": dict(zip(PARAMS, map(float, sol.x))), "sigma": dict(zip(PARAMS, map(float, np.sqrt(np.diag(cov))))),
             "cov": cov, "chi2": chi2, "dof": dof, "nfev": int(n[0]), "seconds": time.perf_counter() - t0,
-            "x0": dict(zip(PARAMS, map(float, x0))), "success": bool(sol.success), "x": sol.x}
+            "x0": dict(zip(PARAMS, map(float, x0))), "success": bool(sol.success), "x": sol.x, "jac": J}
 
 
 def fisher_information(problem: TwoBandProblem, theta) -> np.ndarray:
@@ -81,3 +81,44 @@ def cramer_rao(problem: TwoBandProblem, theta_true, scenario=None) -> dict:
             b.var, b.data = v, d
     cov = np.linalg.inv(F)
     return dict(zip(PARAMS, map(float, np.sqrt(np.diag(cov)))))
+
+
+def emission_pass_spp(header) -> int | None:
+    """Samples per pixel of the render's emission pass (the header's ``passSpp``; else its ``spp``), None if unknown."""
+    for item in str(header.pass_spp or "").split(","):
+        name, _, v = item.partition("=")
+        if name.strip() == "emission" and v.strip().isdigit():
+            return int(v)
+    return int(header.spp) if header.spp else None
+
+
+def sampling_sigma(problem: TwoBandProblem, fit: dict, n_draws: int = 64, seed: int = 0) -> dict | None:
+    """1-sigma of the parametric estimate from the sampling of the pixels, which the camera-noise Fisher sigma does
+    not contain: the render's Monte Carlo noise (every simulated frame inherits the one render's) and the forward
+    model's own quadrature of each pixel (n_sub^2 fixed sub-samples). Per pixel and bin, at the estimate,
+    var_k(p) = (<e^2> - <e>^2) (1/spp + 1/n_sub^2) over the pixel's sub-samples e = eps'_k (tau B)_k(T(x)) (the
+    within-pixel spread of the spot's emission; the variance of independent samples: an upper bound for the
+    render's stratified sampler and the model's stratified sub-samples), through the camera (each draw of the pixel
+    noise, O[dL], whitened) and the fit's linear response (cov J^T). Returns {param: sigma} (``n_draws`` draws), or
+    None when the render's spp is unknown."""
+    from mitsuba_ir.analysis.inversion.problem import PARAMS
+
+    rng = np.random.default_rng(seed)
+    x = np.asarray(fit["x"], float)
+    A = fit["cov"] @ fit["jac"].T  # (6, n_used)
+    draws = np.zeros((n_draws, len(x)))
+    off = 0
+    for b in problem.bands:
+        spp = emission_pass_spp(b.image.header)
+        if spp is None:
+            return None
+        g = b.geometry
+        e = (x[5] / problem.eps0) * g.eps * g.planck(problem.hotspot_temperature(g, x))
+        # the render's pixel means (spp samples) and the model's (n_sub^2 fixed sub-samples) both sample the pixel
+        var = np.maximum(g.pixel_mean(e * e) - g.pixel_mean(e) ** 2, 0.0) * (1.0 / spp + 1.0 / g.samples_per_pixel)
+        sd = np.sqrt(var)
+        dz = np.stack([(b.tau_scale * b.op(sd * rng.standard_normal(sd.shape)) / np.sqrt(b.var))[b.mask]
+                       for _ in range(n_draws)])
+        draws += dz @ A[:, off:off + dz.shape[1]].T
+        off += dz.shape[1]
+    return dict(zip(PARAMS, map(float, np.sqrt(np.mean(draws**2, axis=0)))))

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.deconvolve import fit_deconvolve
-from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric, truth_theta
+from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric, sampling_sigma, truth_theta
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
-from mitsuba_ir.analysis.inversion.texels import fit_inverse, texel_index
+from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_index
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 METHODS = ("parametric", "inverse", "deconvolve")
@@ -54,8 +54,9 @@ class RetrievalOptions:
     """How :func:`run` retrieves (besides the method and the integration time).
 
     ``seed``: of the simulated noisy frames; ``noisy``: False for the noise-free signal; ``frames``: measured frames
-    (MWIR, LWIR) [e-] instead of simulated ones; ``smoothness_k``, ``texel_m``: the inverse method's prior [K] and
-    texel size [m] (default: one FPA pixel's footprint); ``scenario``: default :data:`mitsuba_ir.config.scenario.DEFAULT`;
+    (MWIR, LWIR) [e-] instead of simulated ones; ``smoothness_k``, ``texel_m``: the inverse method's prior [K] (None:
+    chosen by the evidence, :func:`~mitsuba_ir.analysis.inversion.texels.choose_smoothness`) and texel size [m]
+    (default: one FPA pixel's footprint); ``scenario``: default :data:`mitsuba_ir.config.scenario.DEFAULT`;
     ``tau_scale``, ``path_scale``: the atmosphere the estimators assume, relative to the render's
     (:meth:`TwoBandProblem.from_images`); ``crb``: also the Cramer-Rao bound at the truth; ``scene_xmls``: the
     renders' scene files where they are not the shipped ones."""
@@ -63,7 +64,7 @@ class RetrievalOptions:
     seed: int = 0
     noisy: bool = True
     frames: object = None
-    smoothness_k: float = 20.0
+    smoothness_k: float | None = None
     texel_m: float | None = None
     scenario: object = None
     tau_scale: float = 1.0
@@ -100,9 +101,15 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
     if method == "parametric":
         fit = fit_parametric(P, progress=progress)
         peak, peak_sig = fit["theta"]["peak_temperature_k"], fit["sigma"]["peak_temperature_k"]
+        fit["sampling_sigma"] = sampling_sigma(P, fit, seed=o.seed)
+        if fit["sampling_sigma"] is not None:  # the stated uncertainty: camera noise and pixel sampling together
+            peak_sig = math.hypot(peak_sig, fit["sampling_sigma"]["peak_temperature_k"])
         eps, eps_sig = fit["theta"]["emissivity"], fit["sigma"]["emissivity"]
     elif method == "inverse":
-        fit = fit_inverse(P, texel_m=o.texel_m, smoothness_k=o.smoothness_k, progress=progress)
+        if o.smoothness_k is None:
+            fit = choose_smoothness(P, texel_m=o.texel_m, progress=progress)
+        else:
+            fit = fit_inverse(P, texel_m=o.texel_m, smoothness_k=o.smoothness_k, progress=progress)
         peak, peak_sig, eps, eps_sig = fit["peak_temperature_k"], fit["peak_sigma_k"], fit["emissivity"], \
             fit["sigma_emissivity"]
     if method == "deconvolve":
@@ -123,7 +130,9 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
           "seed": o.seed, "peak_temperature_k": float(peak),
           "peak_temperature_uncertainty_k": float(peak_sig) if math.isfinite(peak_sig) else None,
           "uncertainty_meaning": "1-sigma from the Fisher information (J^T J of the noise-whitened residuals) at the "
-                                 "estimate" + ("" if method == "parametric" else ", posterior with the prior"),
+                                 "estimate" + ("" if method != "inverse" else
+                                               ", posterior with the smoothness prior" + (
+                                                   " the evidence chose" if o.smoothness_k is None else " given")),
           "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
           "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
           "seconds": float(fit["seconds"])}
@@ -165,11 +174,24 @@ def _thesis_on_axis(P, prof, integration_time_s: float, o: RetrievalOptions) -> 
 
 def _method_summary(method: str, fit: dict, o: RetrievalOptions) -> dict:
     if method == "parametric":
-        return {"parameters": fit["theta"], "parameter_uncertainties": fit["sigma"],
-                "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)}
+        out = {"parameters": fit["theta"], "parameter_uncertainties": fit["sigma"],
+               "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)}
+        ss = fit.get("sampling_sigma")
+        if ss is not None:
+            out.update({"peak_temperature_camera_noise_sigma_k": fit["sigma"]["peak_temperature_k"],
+                        "peak_temperature_sampling_sigma_k": ss["peak_temperature_k"],
+                        "parameter_sampling_uncertainties": ss,
+                        "uncertainty_meaning": "1-sigma: the camera noise (Fisher information of the noise-whitened "
+                                               "residuals) and the pixels' sampling (the render's Monte Carlo noise and "
+                                               "the model's sub-pixel quadrature: an upper bound from the spot's "
+                                               "within-pixel spread) in quadrature"})
+        return out
     if method == "deconvolve":
         return {"noise_to_signal": fit["nsr"], "uncertainty_meaning": "none (a baseline)"}
-    return {"texel_m": fit["grid"].dz, "texels": int(len(fit["grid"].keys)), "smoothness_k": o.smoothness_k,
+    return {"texel_m": fit["grid"].dz, "texels": int(len(fit["grid"].keys)), "smoothness_k": fit["smoothness_k"],
+            "smoothness_chosen_by": "evidence (type-II maximum likelihood)" if o.smoothness_k is None else "user",
+            **({"smoothness_search": [list(x) for x in fit["smoothness_search"]],
+                "smoothness_at_search_bound": fit["smoothness_at_bound"]} if "smoothness_search" in fit else {}),
             "rest_of_body_temperature_k": fit["t_rest_k"], "iterations": fit["iterations"],
             "chi2_data_per_pixel": fit["chi2_data"] / max(fit["n_data"], 1)}
 
