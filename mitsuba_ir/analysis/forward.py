@@ -238,13 +238,21 @@ class CameraOperator:
         r0, r1, c0, c1 = self.window
         return (r1 - r0, c1 - c0)
 
-    def __call__(self, delta_l, weights=None) -> np.ndarray:
+    def __call__(self, delta_l, weights=None, shift_px=None) -> np.ndarray:
         """Electrons per window FPA pixel from ``delta_l`` (K, h, w) on the crop [W/(m^2 sr nm)] above the
-        background (the background's own signal :attr:`s_bg` not included).  ``weights`` (K,) multiply the bins."""
+        background (the background's own signal :attr:`s_bg` not included).  ``weights`` (K,) multiply the bins.
+        ``shift_px`` (rows, cols): the scene moved on the focal plane by that many render pixels (any real value:
+        a phase ramp on the blurred image's spectrum, exact for the band-limited blurred field; a line-of-sight
+        offset between frames)."""
         x = np.asarray(delta_l, float)
         cw = self.c if weights is None else self.c * np.asarray(weights, float)
         spec = sfft.rfft2(x * cw[:, None, None], s=self._fshape, workers=-1)
-        full = sfft.irfft2(np.einsum("kij,kij->ij", spec, self._kf), s=self._fshape, workers=-1)
+        prod = np.einsum("kij,kij->ij", spec, self._kf)
+        if shift_px is not None and (shift_px[0] or shift_px[1]):
+            ky = np.fft.fftfreq(self._fshape[0])[:, None]
+            kx = np.fft.rfftfreq(self._fshape[1])[None, :]
+            prod = prod * np.exp(-2j * np.pi * (ky * float(shift_px[0]) + kx * float(shift_px[1])))
+        full = sfft.irfft2(prod, s=self._fshape, workers=-1)
         return full[np.ix_(self._ry, self._rx)]
 
     def adjoint(self, y, weights=None) -> np.ndarray:

@@ -58,9 +58,11 @@ class SequenceSpec:
     n_sub: int = 4  # sub-samples per render pixel side of the fixed geometry (a steep spot needs more than 2)
     check_frames: tuple = (-1,)  # indices of the frames also rendered in full (0-based; negative from the end)
     seed: int = 0
-    estimate_every: int = 10  # per-frame retrievals on every n-th frame and the last (0: none)
+    estimate_every: int = 20  # per-frame retrievals on every n-th frame and the last (0: none)
     estimate_methods: tuple = ("parametric", "inverse")  # mitsuba_ir.analysis.sequence_estimates.ESTIMATE_METHODS
     texel_m: float | None = None  # the inverse method's texel size [m] (default: one FPA pixel's footprint)
+    frame_exrs: bool = True  # an EXR per frame and band in frames/ (the camera EXR's channels on the window)
+    los_jitter_urad: float = 0.0  # rms line-of-sight jitter between frames, per axis [urad] (the image moves)
 
     def validate(self) -> None:
         for name in ("power_w", "beam_radius_m", "thickness_m", "dwell_s", "dt_s", "spacing_m", "length_m",
@@ -83,6 +85,9 @@ class SequenceSpec:
                              f"{list(self.estimate_methods)}")
         if self.estimate_every and set(self.bands) != {"mwir", "lwir"}:
             raise ValueError("sequence estimate_every needs both bands (mwir, lwir); set it to 0 for one band")
+        if not (isinstance(self.los_jitter_urad, (int, float)) and math.isfinite(self.los_jitter_urad)
+                and self.los_jitter_urad >= 0):
+            raise ValueError(f"sequence los_jitter_urad must be finite and >= 0, got {self.los_jitter_urad!r}")
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
 
@@ -211,17 +216,31 @@ def _fast_map(b: dict, spec: SequenceSpec, sc, segments: int, tex_shape) -> dict
             "e0": g.emission(t_body), "eps": g.eps[:, act], "pix": g.pixel[act], "b0": g.planck(t_body[act])}
 
 
-def frame_signals(b: dict, textures: dict, frame_k) -> np.ndarray:
-    """(n_frames, h, w) mean photo-electrons of one band's window: S_0 + O[E(T)], the temperatures the full render
-    would read (each frame's texture at the render's hits)."""
+def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
+    """(n_frames, h, w) mean photo-electrons of one band's window: S_bg + O[F + E(T)] (F the target's path-radiance
+    excess and reflections on the crop), the temperatures the full render would read (each frame's texture at the
+    render's hits); ``shifts`` (n_frames, 2): each frame's line-of-sight offset on the focal plane [render pixels]."""
     g, fm = b["g"], b["fast"]
     x0, y0, w, h = g.crop
     out = []
-    for k in frame_k:
+    for j, k in enumerate(frame_k):
         d = fm["eps"] * (g.planck(sample_texture(textures[k], *fm["rc"])) - fm["b0"])
         de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
-        out.append(b["s0"] + b["op"](fm["e0"] + de.reshape(-1, h, w) / g.samples_per_pixel))
+        field = b["f0"] + fm["e0"] + de.reshape(-1, h, w) / g.samples_per_pixel
+        out.append(b["op"].s_bg + b["op"](field, shift_px=None if shifts is None else shifts[j]))
     return np.maximum(np.array(out), 0.0)
+
+
+def los_shifts(spec, sc, image) -> np.ndarray:
+    """(n_frames, 2) line-of-sight offsets [render pixels] (rows, cols): independent Gaussian draws per frame and
+    axis of ``spec.los_jitter_urad`` rms [urad] (seeded), an angle x range / the render's object-plane pixel; zeros
+    without jitter."""
+    n = int(spec.frames)
+    if not spec.los_jitter_urad:
+        return np.zeros((n, 2))
+    px_m = float(image.header.object_plane_pixel_m)
+    rms_px = spec.los_jitter_urad * 1e-6 * float(image.header.range_m) / px_m
+    return np.random.default_rng((spec.seed * 7919 + 104729) % 2**32).normal(0.0, rms_px, (n, 2))
 
 
 def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3, 3.0)) -> dict:
@@ -242,7 +261,7 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
         n_eval[0] += 1
         heat, fk = heat_frames(spec, sc, power)
         tex = frame_textures(heat, fk, sc, segments)
-        return {band: frame_signals(b, tex, fk) for band, b in bands.items()}
+        return {band: frame_signals(b, tex, fk, res.get("los_shift_px")) for band, b in bands.items()}
 
     def chi2(power):
         S = signals(power)
@@ -316,7 +335,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
         if "solar" in img.layers:
             refl = refl + crop_of(img, img.layers["solar"])
-        bands[band] = dict(img=img, g=g, op=op, s0=s_const + op(refl), s_const=s_const, s_refl=op(refl), xml=xml,
+        f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
+        bands[band] = dict(img=img, g=g, op=op, f0=f0, s_const=s_const, s_refl=op(refl), xml=xml,
                            det=make_detector(det, sc.operating_temperature_k, sc.detector_thickness_m))
         tick(1, f"render {band}")
     cpu["render"] = time.process_time() - t0
@@ -325,9 +345,10 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     t0 = time.process_time()
     textures = frame_textures(heat, frame_k, sc, cfg.segments)
     frames = {}
+    shifts = los_shifts(spec, sc, next(iter(bands.values()))["img"])  # one line of sight for both bands
     for ib, (band, b) in enumerate(bands.items()):
         b["fast"] = _fast_map(b, spec, sc, cfg.segments, textures[frame_k[0]].shape)
-        S = frame_signals(b, textures, frame_k)
+        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
         nz = noise_terms(S, spec.integration_time_s, b["det"], sc)
         terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
                  if k in NOISE_NAMES or k == "total"}
@@ -362,7 +383,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
                 cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s)
                 full.append(cam.signal_e[rs, cs])
             full = np.array(full)
-            fast = frames[band]["signal"][i]
+            # the fast frame on the render's own line of sight (the full renders have no jitter)
+            fast = frame_signals(b, textures, [k])[0] if spec.los_jitter_urad else frames[band]["signal"][i]
             # the fast path inherits the one render's Monte Carlo error (its reflection layers; bounded here by a
             # whole render's at that spp: the check renders' scatter x sqrt(CHECK_SPP_FACTOR)), the checks their mean's
             mean = full.mean(0)
@@ -382,6 +404,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     cpu["checks"] = time.process_time() - t0
 
     res = {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
+           "los_shift_px": shifts if spec.los_jitter_urad else None,
            "checks": checks, "cpu_s": cpu, "heat": heat, "bands": bands, "segments": cfg.segments,
            "integration_time_s": float(spec.integration_time_s)}
 
@@ -397,5 +420,5 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     from mitsuba_ir.analysis import sequence_out
 
     res["files"] = sequence_out.write_all(out, spec, times, res["peak_temperature_k"], frames, bands, checks,
-                                          res.get("estimates"))
+                                          res.get("estimates"), res["los_shift_px"])
     return res

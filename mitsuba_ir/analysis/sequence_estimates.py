@@ -80,7 +80,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     """Peak temperature [K], emissivity and their 1-sigma per chosen frame (``spec.estimate_every``: every n-th frame
     and the last) by each of ``methods``. Returns {"frames": indices, "time_s", method: {"peak_temperature_k",
     "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
-    from mitsuba_ir.analysis.inversion.parametric import fit_parametric
+    from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
     from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_grid, texel_operator
 
     bad = [m for m in methods if m not in ESTIMATE_METHODS]
@@ -92,11 +92,18 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     tick = progress or (lambda a, d: None)
     if "parametric" in methods:
         t0 = time.process_time()
-        rows, x0 = [], None
+        rows, prev = [], None
         for i in idx:
             P = with_frame(P0, res, i, scenario)
+            # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
+            # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
+            x0 = prev
+            if x0 is None:
+                x0 = P.initial_guess()
+                x0[3] = x0[4] = 0.0
             fit = fit_parametric(P, x0=x0)
-            x0 = fit["x"] if fit["success"] else None
+            ok = fit["success"] and fit["x"][0] > fit["x"][1] + 1.0 and fit["x"][0] > BOUNDS[0][0] + 1.0
+            prev = fit["x"] if ok else None
             th, sg = fit["theta"], fit["sigma"]
             rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
                          "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],

@@ -12,13 +12,15 @@ import numpy as np
 
 
 def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list,
-              estimates: dict | None = None) -> list[Path]:
+              estimates: dict | None = None, los_shift_px=None) -> list[Path]:
     out = Path(out)
-    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates),
+    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates, los_shift_px),
              write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
              write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
     if estimates and estimates["frames"]:
         files.append(write_csv(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
+    if getattr(spec, "frame_exrs", False):
+        files.append(write_frame_exrs(out / "frames", spec, times, frames, bands))
     for band, f in _bands(frames).items():
         files.append(write_gif(out / f"frames_{band}.gif", f["frame"], times, f"{band.upper()} camera frames [e-]"))
     files.append(figure(out / "T_peak.png", times, peak_k, frames, estimates=estimates))
@@ -80,6 +82,27 @@ def _summary(times, peak_k, frames):
     return cols, rows
 
 
+def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Path:
+    """``folder/<band>_<frame:04d>.exr`` for every frame: the camera EXR's channels on the sequence's FPA window
+    (``signal_e``, ``frame`` [e-], ``noise.total`` [e-], ``snr``, ``saturated``) and its header (band, detector,
+    integration time [s], the frame's time [s], the window's first FPA row and column, 0-based). Returns the folder."""
+    from mitsuba_ir.config.scenario import BAND_DETECTOR
+    from mitsuba_ir.io.camera_exr import write_window_exr
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for band, f in _bands(frames).items():
+        r0, _, c0, _ = bands[band]["op"].window
+        for i, t in enumerate(times):
+            ch = {"signal_e": f["signal"][i], "frame": f["frame"][i], "noise.total": f["noise"][i],
+                  "snr": f["signal"][i] / f["noise"][i], "saturated": f["saturated"][i].astype(np.float32)}
+            meta = {"band": band, "detector": BAND_DETECTOR[band], "integration_time_s": float(spec.integration_time_s),
+                    "time_s": float(t), "frame_index": i, "window_row0": int(r0), "window_col0": int(c0),
+                    "units": "signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1"}
+            write_window_exr(folder / f"{band}_{i:04d}.exr", ch, meta)
+    return folder
+
+
 def write_csv(path: Path, cols, rows) -> Path:
     from mitsuba_ir.io.files import write_text
 
@@ -91,7 +114,8 @@ def write_csv(path: Path, cols, rows) -> Path:
     return write_text(path, buf.getvalue())
 
 
-def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, estimates: dict | None = None) -> Path:
+def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, estimates: dict | None = None,
+                 los_shift_px=None) -> Path:
     import dataclasses
 
     from mitsuba_ir.io.files import write_netcdf
@@ -119,6 +143,12 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
         data[f"snr_{band}"] = (dims, f["signal"] / f["noise"], {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
         data[f"saturated_{band}"] = (dims, f["saturated"].astype(np.int8),
                                      {"units": "1", "long_name": f"{band}: the mean charge reaches the full well"})
+    if los_shift_px is not None:  # the line of sight's offset per frame, in FPA pixels
+        os_ = float(next(iter(bands.values()))["img"].header.oversampling)
+        for j, ax in enumerate(("row", "col")):
+            data[f"los_offset_{ax}_px"] = ("time", np.asarray(los_shift_px, float)[:, j] / os_,
+                                           {"units": "1", "long_name": f"line-of-sight jitter: the image's offset "
+                                            f"along FPA {ax}s [FPA pixels]"})
     if estimates and estimates["frames"]:  # per-frame retrievals on their own time axis (the estimated frames)
         coords["estimate_time"] = ("estimate_time", np.asarray(estimates["time_s"], float),
                                    {"units": "s", "long_name": "times of the frames with per-frame retrievals"})
@@ -131,7 +161,7 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
             data[f"{m}_emissivity"] = ("estimate_time", np.asarray(e["emissivity"], float),
                                        {"units": "1", "long_name": f"{m} retrieval's emissivity"})
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
-    ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) else str(v))
+    ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})
     return write_netcdf(ds, path, "a sequence as netCDF")
 

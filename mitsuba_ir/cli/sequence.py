@@ -17,8 +17,9 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                                             "jointly through the heating model (power_fit.json)")) -> None:
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
-    compared. Writes sequence.nc (time x band window: signal, noisy frame, SNR; peak temperature), summary.csv,
-    checks.csv, frames_<band>.gif and T_peak.png."""
+    compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x
+    band window: signal, noisy frame, SNR; peak temperature; the retrievals), summary.csv, checks.csv, estimates.csv,
+    frames_<band>.gif and T_peak.png."""
     from rich.progress import TimeRemainingColumn
 
     from mitsuba_ir.analysis import sequence as Q
@@ -29,7 +30,8 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc).splitlines()[0]) from None
     check_writable(out / "sequence.nc")
-    n = 1 + 2 * len(sp.bands) + len({int(i) % sp.frames for i in sp.check_frames})
+    n = (1 + 2 * len(sp.bands) + len({int(i) % sp.frames for i in sp.check_frames})
+         + len(sp.estimated_frames()) * len(sp.estimate_methods))
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("sequence", total=n)

@@ -48,6 +48,24 @@ def write_camera_exr(res, out: Path) -> list[Path]:
     return written
 
 
+def write_window_exr(path: Path, channels: dict, meta: dict) -> Path:
+    """One camera frame on a window of FPA pixels as an EXR (the camera EXR's channel names and header convention:
+    ``mitsubaIR.<name>`` for each ``meta`` entry, the provenance), atomically; every channel finite. Readable with
+    :func:`read_camera_exr`."""
+    from mitsuba_ir.io.files import openexr
+
+    OpenEXR = openexr()
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+           **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in meta.items()}}
+    hdr.update({f"mitsubaIR.provenance.{k}": v for k, v in provenance().items()})
+    data = {k: np.ascontiguousarray(v, np.float32) for k, v in channels.items()}
+    for k, v in data.items():
+        require_finite(f"{path}: channel {k}", v)
+    with atomic_output(Path(path), ".exr") as tmp:
+        OpenEXR.File(hdr, data).write(str(tmp))
+    return Path(path)
+
+
 def irradiance_path(out: Path) -> Path:
     """The side output ``<out>_irradiance.exr`` of :func:`write_camera_exr`."""
     out = Path(out)

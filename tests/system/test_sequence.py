@@ -55,6 +55,14 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
     assert cf_problems(ds) == [] and ds["time"].attrs["units"] == "s" and ds.sizes["time"] == 10
     np.testing.assert_allclose(ds["signal_mwir"].values, f["signal"], rtol=1e-12)
     assert sum(1 for _ in ImageSequence.Iterator(Image.open(out / "frames_mwir.gif"))) == 10
+    # an EXR per frame and band: the same frame as the cube, at that frame's time, with the window's origin
+    from mitsuba_ir.io.camera_exr import read_camera_exr
+
+    assert len(list((out / "frames").glob("*.exr"))) == 20
+    ch, hdr = read_camera_exr(out / "frames" / "lwir_0006.exr")
+    np.testing.assert_allclose(ch["frame"], res["frames"]["lwir"]["frame"][6], rtol=1e-6)
+    assert float(hdr["mitsubaIR.time_s"]) == pytest.approx(res["times_s"][6], rel=1e-6)
+    assert int(hdr["mitsubaIR.window_row0"]) == int(ds["row_lwir"].values[0])
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert len(rows) == 10 and float(rows[-1]["mwir_hot_snr"]) > float(rows[0]["mwir_hot_snr"])
     # the thesis' estimator on the same frames: it sees the spot heat up (its bias is the thesis' own)
@@ -162,3 +170,30 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     ds = xr.open_dataset(out / "sequence.nc")
     np.testing.assert_allclose(ds["parametric_peak_temperature_k"].values, par["peak_temperature_k"], rtol=1e-12)
     assert ds["estimate_time"].attrs["units"] == "s"
+
+
+@pytest.mark.slow
+def test_line_of_sight_jitter_moves_the_image_on_the_fpa(run):
+    """A frame's line-of-sight offset (the camera operator's phase ramp): a whole-FPA-pixel offset is the unshifted
+    frame moved by that many rows and columns (interior pixels, to 1e-9 of the peak); a half-pixel offset keeps the
+    signal above the background and moves its centroid by half a pixel; the drawn offsets' rms is the spec's angle x
+    range / the object-plane pixel."""
+    from mitsuba_ir.config.scenario import DEFAULT as sc
+
+    _, res = run
+    b = res["bands"]["mwir"]
+    os_ = float(b["img"].header.oversampling)
+    k = int(np.argmax(res["heat"].times_s))
+    tex = Q.frame_textures(res["heat"], [k], sc, res["segments"])
+    s0 = Q.frame_signals(b, tex, [k])[0]
+    s1 = Q.frame_signals(b, tex, [k], [(1 * os_, -2 * os_)])[0]  # one FPA row down, two columns left
+    np.testing.assert_allclose(s1[4:-3, 3:-4], s0[3:-4, 5:-2], rtol=0, atol=1e-9 * s0.max())
+    half = Q.frame_signals(b, tex, [k], [(0.5 * os_, 0.0)])[0] - b["op"].s_bg
+    base = s0 - b["op"].s_bg
+    assert half.sum() == pytest.approx(base.sum(), rel=2e-4)  # (the PSF wings at the window edges: 2.6e-5)
+    rows = np.arange(base.shape[0])[:, None]
+    assert (half * rows).sum() / half.sum() - (base * rows).sum() / base.sum() == pytest.approx(0.5, abs=0.01)
+    spec = Q.SequenceSpec(frames=4000, los_jitter_urad=5.0)
+    sh = Q.los_shifts(spec, sc, b["img"])
+    want = 5e-6 * b["img"].header.range_m / b["img"].header.object_plane_pixel_m
+    assert np.std(sh) == pytest.approx(want, rel=0.03) and abs(np.corrcoef(sh[:, 0], sh[:, 1])[0, 1]) < 0.05

@@ -272,7 +272,7 @@ SMOOTHNESS_RANGE_K = (1.0, 1000.0)
 
 
 def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5), grid=None,
-                      ops=None, start=None, bounds_k=SMOOTHNESS_RANGE_K, xatol: float = 0.1, max_iter: int = 100,
+                      ops=None, start=None, bounds_k=SMOOTHNESS_RANGE_K, xatol: float = 0.1, max_iter: int = 40,
                       progress=None) -> dict:
     """:func:`fit_inverse` at the smoothness [K] the data choose: the maximum of the evidence p(data | smoothness)
     (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), by a bounded
