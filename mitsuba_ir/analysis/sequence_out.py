@@ -13,6 +13,7 @@ import numpy as np
 
 def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list,
               estimates: dict | None = None, los_shift_px=None) -> list[Path]:
+    # size: every result of a sequence goes to its files here, each an argument
     out = Path(out)
     files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates, los_shift_px),
              write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),

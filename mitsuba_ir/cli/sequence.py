@@ -56,11 +56,24 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                       f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
                       f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
     shutil.rmtree(out / "work", ignore_errors=True)
+    _print_summary(res, sp)
+    console.print("wrote " + ", ".join(str(f) for f in res["files"]))
+
+
+def _print_summary(res: dict, sp) -> None:
+    """The sequence's lines: the peak's rise and the stages' CPU seconds, the last estimated frame's retrievals, the
+    full-render checks."""
     cpu = res["cpu_s"]
     console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res['peak_temperature_k'][0]:.0f} -> "
                   f"{res['peak_temperature_k'][-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, one render per band "
                   f"{cpu['render']:.1f}, all frames {cpu['frames']:.2f}, full-render checks {cpu['checks']:.1f}")
+    est = res.get("estimates")
+    if est and est["frames"]:
+        i = est["frames"][-1]
+        parts = [f"{m} {est[m]['peak_temperature_k'][-1]:.1f} +- {est[m]['peak_sigma_k'][-1]:.1f} K"
+                 for m in ("parametric", "inverse") if est.get(m)]
+        console.print(f"per-frame retrievals, frame {i} ({res['times_s'][i]:g} s): " + ", ".join(parts) +
+                      f" (truth {res['peak_temperature_k'][i]:.1f} K; estimates.csv has every estimated frame)")
     for c in res["checks"]:
         console.print(f"check frame {c['frame']} ({c['time_s']:g} s) {c['band']}: hot pixel fast {c['hot_fast_e']:.4g} "
                       f"e- vs full {c['hot_full_e']:.4g} +- {c['hot_full_se_e']:.2g} e- ({c['hot_rel_diff']:+.2%})")
-    console.print("wrote " + ", ".join(str(f) for f in res["files"]))

@@ -138,12 +138,14 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
     eps0 = problem.eps0
     ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
 
-    gram = gram or texel_gram(problem, ops)
+    if gram is None and max_iter > 0:
+        gram = texel_gram(problem, ops)  # (without iterations the normal equations come from J itself)
 
     def evaluate(u, u_rest, eps, jac=False, full=False):
         """Whitened residuals (data, then prior); with ``jac`` the normal equations (H = J^T J, g = J^T r) from
         the precomputed Gram blocks of the texel map (no m x n Jacobian per iteration); with ``full`` also J."""
         T, Tr = np.exp(u), math.exp(u_rest)
+        full = full or gram is None  # without the Gram blocks: the normal equations from J itself
         res, cols = [], []
         H = np.zeros((n + 2, n + 2))
         gv = np.zeros(n + 2)
@@ -156,7 +158,7 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
             msk = b.mask.ravel()
             rb = (m - b.data.ravel())[msk] * ws[bi]
             res.append(rb)
-            if jac:
+            if jac and gram is not None:
                 Gw, M = gram[bi]
                 a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
                 Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws[bi]
@@ -172,9 +174,12 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
                 H[n:, n:] += V[:, :2].T @ V[:, :2]
                 gv[:n] += cross[:, 2]
                 gv[n:] += V[:, :2].T @ rb
-                if full:
-                    Ju = np.einsum("kqn,kn->qn", G, a)
-                    cols.append(np.column_stack([Ju[msk] * ws[bi][:, None], Jr, Je]))
+            if jac and full:
+                a = ts * (eps / eps0) * dB * T[None, :]
+                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws[bi]
+                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws[bi]
+                Ju = np.einsum("kqn,kn->qn", G, a)
+                cols.append(np.column_stack([Ju[msk] * ws[bi][:, None], Jr, Je]))
         pr = (T[pi] - T[pj]) / smoothness_k
         r = np.concatenate(res + [pr])
         if not jac:
@@ -184,6 +189,9 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
         rows = np.arange(len(pi))
         Jp = sps.csr_matrix((np.concatenate([T[pi], -T[pj]]) / smoothness_k, (np.tile(rows, 2), np.concatenate([pi, pj]))),
                             shape=(len(pi), n + 2))
+        if gram is None:  # the normal equations from the whole Jacobian
+            J = np.vstack(cols + [Jp.toarray()])
+            return r, J.T @ J, J.T @ r, J
         H += (Jp.T @ Jp).toarray()
         gv += Jp.T @ pr
         return r, H, gv, (np.vstack(cols + [Jp.toarray()]) if full else None)
@@ -274,6 +282,7 @@ SMOOTHNESS_RANGE_K = (1.0, 1000.0)
 def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5), grid=None,
                       ops=None, start=None, bounds_k=SMOOTHNESS_RANGE_K, xatol: float = 0.1, max_iter: int = 40,
                       progress=None) -> dict:
+    # size: fit_inverse's own options passed through, and the search's range, tolerance and iterations
     """:func:`fit_inverse` at the smoothness [K] the data choose: the maximum of the evidence p(data | smoothness)
     (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), by a bounded
     scalar search in log smoothness over ``bounds_k`` to ``xatol`` (each fit warm-started from the last). Returns
