@@ -413,7 +413,11 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         from mitsuba_ir.analysis.sequence_estimates import estimate_frames
 
         t0 = time.process_time()
-        res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+        try:
+            res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+        except (ValueError, np.linalg.LinAlgError) as exc:  # the frames and checks are still written
+            warnings.warn(f"per-frame retrievals failed ({str(exc).splitlines()[0]}); the sequence is written without "
+                          "them", RuntimeWarning, stacklevel=2)
         cpu["estimates"] = time.process_time() - t0
 
     # 6. outputs
