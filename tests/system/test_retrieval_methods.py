@@ -165,7 +165,7 @@ def test_inverse_jacobian_matches_finite_differences(problem):
     """The analytic Jacobian of the texel model (texel -> geometry -> camera -> whitened misfit) against central
     differences of the misfit, for texels at the spot, on its flank and off it, the rest of the body and eps;
     and the texel linear map against the per-hit forward path (op after pixel means) for a texel field."""
-    grid = I.texel_grid(problem)
+    grid = I.texel_grid(problem, z_range=(-0.6, 0.6))  # the spot and its surroundings (1600 texels cost 8x)
     ops = I.texel_operator(problem, grid)
     truth = I.texel_truth(problem, grid, I.truth_theta(problem))
     # the texel map against the per-hit path: hits take their texel's temperature
@@ -203,6 +203,14 @@ def test_inverse_jacobian_matches_finite_differences(problem):
         # node averages two pieces, whose slopes differ by up to 2.5e-4 in the LWIR (ln B is less linear in 1/T there)
         np.testing.assert_allclose(J[:, j], fd, rtol=5e-4, atol=1e-6 * np.abs(fd).max() + 1e-9)
     assert r0.shape[0] == J.shape[0]
+    # the normal equations from the Gram blocks of the texel map (how the fit iterates) against J^T J of the whole
+    # Jacobian: the posterior sigmas and the evidence agree
+    st = (truth * 1.05, 310.0, 0.48)
+    via_j = I.fit_inverse(problem, grid=grid, ops=ops, start=st, max_iter=0)
+    via_gram = I.fit_inverse(problem, grid=grid, ops=ops, start=st, max_iter=0, gram=I.texel_gram(problem, ops))
+    np.testing.assert_allclose(via_gram["sigma_texel_k"], via_j["sigma_texel_k"], rtol=1e-7)
+    assert via_gram["sigma_emissivity"] == pytest.approx(via_j["sigma_emissivity"], rel=1e-7)
+    assert via_gram["log_evidence"] == pytest.approx(via_j["log_evidence"], abs=1e-6)
 
 
 @pytest.mark.slow

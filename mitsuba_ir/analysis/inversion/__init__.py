@@ -45,6 +45,7 @@ from mitsuba_ir.analysis.inversion.texels import (
                                                TexelGrid,
                                                apparent_field,
                                                choose_smoothness,
+                                               texel_gram,
                                                fit_inverse,
                                                texel_grid,
                                                texel_index,
@@ -55,5 +56,5 @@ from mitsuba_ir.analysis.inversion.texels import (
 
 __all__ = ["TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
            "truth_theta", "sampling_sigma", "PARAMS", "BOUNDS", "TexelGrid", "texel_grid", "texel_operator", "texel_index", "fit_inverse",
-           "texel_start", "texel_truth", "choose_smoothness", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
+           "texel_start", "texel_truth", "choose_smoothness", "texel_gram", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
            "METHODS", "RetrievalOptions", "profile_model", "hit_temperatures", "run", "write"]

@@ -123,8 +123,8 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
     grid = grid or texel_grid(problem, texel_m, z_range)
     ops = ops or texel_operator(problem, grid)
     n = len(grid.keys)
-    x0 = problem.initial_guess()
     if start is None:
+        x0 = problem.initial_guess()
         u = np.log(texel_start(problem, grid, x0[1], x0[5]))
         u_rest, eps = math.log(max(x0[1], 100.0)), float(x0[5])
     else:
