@@ -42,16 +42,16 @@ from mitsuba_ir.analysis.inversion.parametric import (
 from mitsuba_ir.analysis.inversion.problem import PARAMS, BandData, TwoBandProblem, refl_factor
 from mitsuba_ir.analysis.inversion.run import METHODS, RetrievalOptions, hit_temperatures, profile_model, run, write
 from mitsuba_ir.analysis.inversion.texels import (
-                                               TexelGrid,
-                                               apparent_field,
-                                               choose_smoothness,
-                                               texel_gram,
-                                               fit_inverse,
-                                               texel_grid,
-                                               texel_index,
-                                               texel_operator,
-                                               texel_start,
-                                               texel_truth,
+                                                  TexelGrid,
+                                                  apparent_field,
+                                                  choose_smoothness,
+                                                  fit_inverse,
+                                                  texel_gram,
+                                                  texel_grid,
+                                                  texel_index,
+                                                  texel_operator,
+                                                  texel_start,
+                                                  texel_truth,
 )
 
 __all__ = ["TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
