@@ -103,16 +103,9 @@ class SequenceSpec:
 def load_spec(spec) -> SequenceSpec:
     """A :class:`SequenceSpec` from a YAML file or a dict (unknown keys refused, one line naming them)."""
     if isinstance(spec, (str, Path)):
-        from mitsuba_ir.io.optional import require
+        from mitsuba_ir.io.files import read_yaml
 
-        yaml = require("yaml", "a sequence spec in YAML")
-        p = Path(spec)
-        if not p.is_file():
-            raise ValueError(f"sequence spec {p} does not exist")
-        try:
-            spec = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise ValueError(f"sequence spec {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        spec = read_yaml(spec, "sequence spec") or {}
     if not isinstance(spec, dict):
         raise ValueError("sequence spec must be a mapping of SequenceSpec fields")
     names = {f.name for f in dataclasses.fields(SequenceSpec)}

@@ -25,12 +25,6 @@ import numpy as np
 ESTIMATE_METHODS = ("parametric", "inverse")
 
 
-def sc_radius(scenario=None) -> float:
-    from mitsuba_ir.config.scenario import DEFAULT
-
-    return float((scenario or DEFAULT).target_radius_m)
-
-
 def sequence_problem(res: dict, scenario=None):
     """A :class:`~mitsuba_ir.analysis.inversion.problem.TwoBandProblem` on the sequence's renders (both bands, MWIR
     first), with the first frame as its data. The spot frame is the beam's aim point: the side wall facing the
@@ -82,7 +76,9 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
     from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
     from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_grid, texel_operator
+    from mitsuba_ir.config.scenario import DEFAULT
 
+    radius_m = float((scenario or DEFAULT).target_radius_m)
     bad = [m for m in methods if m not in ESTIMATE_METHODS]
     if bad:
         raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
@@ -114,7 +110,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     if "inverse" in methods:
         t0 = time.process_time()
         half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
-        grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / sc_radius(scenario))
+        grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
         ops = texel_operator(P0, grid)
         rows, start = [], None
         for i in idx:

@@ -67,17 +67,9 @@ def _scenario_fields() -> dict:
 def load_spec(spec) -> dict:
     """Validate a spec (path to YAML, or dict) and return it normalised (lists of floats, defaults filled)."""
     if isinstance(spec, (str, Path)):
-        from mitsuba_ir.io.optional import require
+        from mitsuba_ir.io.files import read_yaml
 
-        yaml = require("yaml", "a sweep spec in YAML")
-
-        p = Path(spec)
-        if not p.is_file():
-            raise SweepError(f"sweep spec {p} does not exist")
-        try:
-            spec = yaml.safe_load(p.read_text())
-        except yaml.YAMLError as exc:
-            raise SweepError(f"sweep spec {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        spec = read_yaml(spec, "sweep spec", SweepError)
     if not isinstance(spec, dict):
         raise SweepError("sweep spec must be a mapping with 'grid' (and optionally base, bands, ...)")
     from pydantic import ValidationError

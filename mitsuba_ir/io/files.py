@@ -171,3 +171,18 @@ def write_netcdf(ds, path, what: str):
     with atomic_output(path, ".nc") as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
     return path
+
+
+def read_yaml(path, what: str, error=ValueError):
+    """The parsed content of the YAML file ``path`` (a spec: ``what`` names it in the one-line errors), raising
+    ``error`` when the file is missing or not valid YAML."""
+    from mitsuba_ir.io.optional import require
+
+    yaml = require("yaml", f"a {what} in YAML")
+    p = Path(path)
+    if not p.is_file():
+        raise error(f"{what} {p} does not exist")
+    try:
+        return yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise error(f"{what} {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
