@@ -1,4 +1,7 @@
-"""The ``mitsuba-ir`` console script: Ctrl-C is honoured from the first instruction.
+"""The ``mitsuba-ir`` console script: Ctrl-C, SIGTERM and SIGHUP are honoured from the first instruction.
+
+SIGTERM (``timeout``, ``kill``, a batch scheduler) and SIGHUP are handled as Ctrl-C is -- the same clean-up, one
+line (``mitsuba-ir: terminated (SIGTERM)``), exit 143 / 129 -- and what follows for SIGINT holds for them.
 
 This top-level module imports nothing heavy.  It installs a SIGINT handler *before*
 ``mitsuba_ir`` (NumPy, SciPy, Dr.Jit, Mitsuba: ~1 s) is imported, so an interrupt at any moment
@@ -19,40 +22,51 @@ import os
 import signal
 import sys
 
-_hit = False
+#: the signals handled from the first instruction: SIGINT 130, SIGTERM 143, SIGHUP 129 (128 + the number)
+_SAID = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated (SIGTERM)", signal.SIGHUP: "hung up (SIGHUP)"}
+
+_hit = None
 
 
 def _record(signum, frame) -> None:
     global _hit
-    _hit = True
+    if _hit is None or _hit == signal.SIGINT:
+        _hit = signum
 
 
-def _interrupted(say: bool = True) -> None:
+def _interrupted(say: bool = True, signum: int = signal.SIGINT) -> None:
     if say:
-        sys.stderr.write("mitsuba-ir: interrupted\n")
+        sys.stderr.write(f"mitsuba-ir: {_SAID.get(signum, 'interrupted')}\n")
     for f in (sys.stdout, sys.stderr):
         try:
             f.flush()
         except Exception:  # noqa: BLE001  (a closed pipe must not turn 130 into a traceback)
             pass
-    os._exit(130)
+    os._exit(128 + int(signum))
+
+
+def _signum(exc) -> int:
+    return int(getattr(exc, "signum", signal.SIGINT))
 
 
 def main() -> None:
-    signal.signal(signal.SIGINT, _record)
+    for s in _SAID:
+        if s == signal.SIGHUP and signal.getsignal(s) == signal.SIG_IGN:
+            continue  # nohup: keep ignoring the hang-up
+        signal.signal(s, _record)
     try:
         from mitsuba_ir.cli.main import main as cli_main
-    except KeyboardInterrupt:
-        _interrupted()
-    if _hit:
-        _interrupted()
+    except KeyboardInterrupt as exc:
+        _interrupted(signum=_hit or _signum(exc))
+    if _hit is not None:
+        _interrupted(signum=_hit)
     try:
-        cli_main()  # installs mitsuba_ir.io.interrupt.handler (raises KeyboardInterrupt)
-    except KeyboardInterrupt:
-        _interrupted()
+        cli_main()  # installs mitsuba_ir.io.interrupt.handler (raises KeyboardInterrupt / Terminated)
+    except KeyboardInterrupt as exc:
+        _interrupted(signum=_signum(exc))
     except SystemExit as exc:
-        if exc.code == 130:  # the CLI said "interrupted" already
-            _interrupted(say=False)
+        if exc.code in (130, 143, 129):  # the CLI said "interrupted" / "terminated" already
+            _interrupted(say=False, signum=exc.code - 128)
         raise
 
 

@@ -16,7 +16,6 @@ reference), all written atomically.
 """
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time
@@ -289,9 +288,9 @@ def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
     with atomic_output(out_dir / "bench.csv", ".csv") as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     paths.append(out_dir / "bench.csv")
-    with atomic_output(out_dir / "bench.json", ".json") as tmp:
-        tmp.write_text(json.dumps({**meta, "provenance": provenance()}, indent=2) + "\n")
-    paths.append(out_dir / "bench.json")
+    from mitsuba_ir.io.files import write_json
+
+    paths.append(write_json(out_dir / "bench.json", {**meta, "provenance": provenance()}, indent=2))
     paths.append(_plot(rows, base, out_dir / "bench.png"))
     if meta.get("processes"):
         with atomic_output(out_dir / "bench_processes.csv", ".csv") as tmp:

@@ -328,11 +328,10 @@ def write_retrieval(res: dict, out_dir) -> list:
     """profile.csv, summary.json and profile.png (estimates against the truth) into ``out_dir``."""
     import csv
     import io
-    import json
     from pathlib import Path
 
     from mitsuba_ir.io.figures import subplots
-    from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.files import write_json, write_text
     from mitsuba_ir.io.provenance import provenance
 
     out = Path(out_dir)
@@ -346,7 +345,7 @@ def write_retrieval(res: dict, out_dir) -> list:
         vals += [v[i] for v in res["apparent"].values()]
         w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
     paths = [write_text(out / "profile.csv", buf.getvalue()),
-             write_text(out / "summary.json", json.dumps({**res["summary"], "provenance": provenance()}, indent=1) + "\n")]
+             write_json(out / "summary.json", {**res["summary"], "provenance": provenance()})]
     fig, ax = subplots(figsize=(7, 4.2))
     z = res["z_m"]
     ax.plot(z, res["truth_k"], "k-", lw=2, label="truth (gaussian_hotspot on the axis)")

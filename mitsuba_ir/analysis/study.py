@@ -669,7 +669,7 @@ def evaluate_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=No
 
     Every mode of the ledger is evaluated (they share the renders and blurs); ``thesis`` picks which
     mode's SNRs go into ``snr.csv`` and the main tables (all switches on, or none)."""
-    from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.files import write_json
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -683,7 +683,7 @@ def evaluate_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=No
     files += write_tables(results, out, main)
     led = ledger(results)
     diag = path_radiance_diagnostic(st)
-    lp = write_text(out / "ledger.json", json.dumps(led, indent=1))
+    lp = write_json(out / "ledger.json", led)
     files.append(lp)
     files.append(_atomic_csv(out / "ledger.csv", ["table", "band", "detector", "integration_time_s", "pixel", "mode", "ratio"],
                              [{**{k: r[k] for k in ("table", "band", "detector", "integration_time_s", "pixel")},

@@ -90,19 +90,34 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
         log.info("Dr.Jit threads: %d", threads)
 
 
-def cleans_up(target):
-    """Command decorator: if the command is interrupted (Ctrl-C), the files and folders it created are removed
-    (:func:`mitsuba_ir.io.files.removed_on_interrupt`); ``target(kwargs)`` gives (folder, name prefix or None, keep)."""
+def check_finite_options(kwargs: dict) -> None:
+    """Every number a command is given must be finite: NaN or inf in any option (``--length-m inf``) is one line
+    naming the option, before any work (typer's ``min=`` lets inf and NaN through)."""
+    for name, v in kwargs.items():
+        vals = v if isinstance(v, (tuple, list)) else (v,)
+        for x in vals:
+            if isinstance(x, float) and not math.isfinite(x):
+                raise CliError(f"--{name.replace('_', '-')} must be a finite number, got {x}")
+
+
+def contract(plan_of):
+    """Command decorator: the command's contract with its files.  ``plan_of(kwargs)`` returns the command's
+    :class:`~mitsuba_ir.io.outputs.OutputPlan` (its inputs, output files, side outputs and folders, from its
+    options; it may raise :class:`CliError` for an option it cannot plan with); the plan is checked before any work
+    (one line, exit 2: an output that is an input, two outputs with one name, an unwritable folder, a missing input)
+    and the command runs inside :meth:`~mitsuba_ir.io.outputs.OutputPlan.guard`: if it fails, is interrupted or
+    terminated, what it created of its outputs is removed."""
     import functools
 
     def deco(fn):
         @functools.wraps(fn)
         def wrapper(*args, **kwargs):
-            from mitsuba_ir.io.files import removed_on_interrupt
-
-            folder, prefix, keep = target(kwargs)
-            with removed_on_interrupt(folder, prefix, keep):
+            check_finite_options(kwargs)
+            plan = plan_of(kwargs)
+            plan.check()
+            with plan.guard():
                 return fn(*args, **kwargs)
+        wrapper.output_plan = plan_of  # (the contract test reads it)
         return wrapper
     return deco
 
@@ -212,9 +227,8 @@ def save_table(rows: list[dict], base: Path) -> list[Path]:
     {"provenance": what made it (:func:`mitsuba_ir.io.provenance.provenance`), "rows": the table}."""
     import csv
     import io
-    import json
 
-    from mitsuba_ir.io.files import require_finite, write_text
+    from mitsuba_ir.io.files import require_finite, write_json, write_text
     from mitsuba_ir.io.provenance import provenance
 
     for row in rows:
@@ -226,5 +240,4 @@ def save_table(rows: list[dict], base: Path) -> list[Path]:
     w.writeheader()
     w.writerows(rows)
     return [write_text(base.with_name(base.name + ".csv"), buf.getvalue()),  # (not with_suffix: "0.125ms")
-            write_text(base.with_name(base.name + ".json"),
-                       json.dumps({"provenance": provenance(), "rows": rows}, indent=1) + "\n")]
+            write_json(base.with_name(base.name + ".json"), {"provenance": provenance(), "rows": rows})]

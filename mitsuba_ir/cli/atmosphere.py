@@ -6,11 +6,12 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     err_console,
 )
 from mitsuba_ir.cli.choices import Aerosol, Model, value
@@ -62,7 +63,7 @@ def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m,
 
 
 @app.command()
-@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+@contract(plans.atmosphere)
 def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (also writes OUT.png)"),
                observer_altitude_m: float = typer.Option(0.0, min=0.0, help="observer altitude [m]"),
                target_altitude_m: float = typer.Option(13.9e3, min=0.0, max=100e3, help="target altitude [m]"),

@@ -6,18 +6,19 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     progress_bar,
 )
 from mitsuba_ir.cli.choices import Band, value
 
 
 @app.command()
-@cleans_up(lambda kw: (kw["out_dir"], None, None))
+@contract(plans.bench)
 def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="folder for bench.csv, bench.png, bench.json"),
           quick: bool = typer.Option(False, "--quick", help="a small film, 4 bins, MWIR only (seconds; for the tests)"),
           band: list[Band] | None = typer.Option(None, "--band", case_sensitive=False, help="a band (repeatable; default both)"),

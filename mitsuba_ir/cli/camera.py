@@ -8,12 +8,13 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     STATE,
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     err_console,
     log,
     save_table,
@@ -135,7 +136,7 @@ def print_pixels(res, pix, title, save: Path | None = None):
 
 
 @app.command()
-@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+@contract(plans.camera)
 def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `mitsuba-ir render`"),
            detector: Detector | None = typer.Option(None, case_sensitive=False, help="focal-plane array; mct is "
                                                        "hgcdte (default: the render's band's, MWIR insb, LWIR hgcdte)"),

@@ -7,11 +7,12 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     save_table,
 )
 from mitsuba_ir.config.scenario import BAND_DETECTOR
@@ -35,7 +36,7 @@ def radiometry_summary(scenario=None) -> list[dict]:
 
 
 @app.command()
-@cleans_up(lambda kw: (kw["out_dir"], None, None))
+@contract(plans.demo)
 def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes its files"),
          spp: int | None = typer.Option(None, min=1, help="samples per pixel (default: the scenes')"),
          bins: int = typer.Option(16, min=1, help="wavelength bins per band"),

@@ -6,7 +6,8 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from mitsuba_ir.cli.app import CliError, app, console
+from mitsuba_ir.cli import plans
+from mitsuba_ir.cli.app import CliError, app, console, contract
 
 
 def examples_dir() -> Path:
@@ -29,6 +30,7 @@ def _first_line(p: Path) -> str:
 
 
 @app.command()
+@contract(plans.copy_to)
 def examples(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the examples into this folder "
                                                   "(created; existing files are not replaced)")) -> None:
     """List the shipped examples and how to run them; optionally copy them out."""

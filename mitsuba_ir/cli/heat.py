@@ -5,12 +5,13 @@ from pathlib import Path
 
 import typer
 
-from mitsuba_ir.cli.app import CliError, app, cleans_up, console, progress_bar
+from mitsuba_ir.cli import plans
+from mitsuba_ir.cli.app import CliError, app, console, contract, log, progress_bar
 from mitsuba_ir.cli.choices import SkinMaterialName, value
 
 
 @app.command()
-@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+@contract(plans.heat)
 def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (also writes OUT.png)"),
          power_w: float = typer.Option(35e3, min=0.0, help="laser power at the target [W] (the default passes 800 K "
                                        "at ~5 s)"),
@@ -44,19 +45,14 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     under a Gaussian beam from the observer's direction, with conduction, radiation and convection, implicit in
     time (Newton for T^4). Writes T(time, y, x) [K], peak_temperature_k(time) and the energy ledger per step."""
     import dataclasses
+    import warnings
 
     from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.io import heat_nc
-    from mitsuba_ir.io.files import atomic_output, check_writable
+    from mitsuba_ir.io.files import atomic_output
     from mitsuba_ir.physics import heating as H
     from mitsuba_ir.scene.builder import DetecConfig, observer_dir
 
-    if out.suffix.lower() != ".nc":
-        raise CliError(f"output must end in .nc, got {out}")
-    if texture is not None and texture.suffix != ".npy":
-        raise CliError(f"--texture must end in .npy, got {texture}")
-    for o in (out, out.with_suffix(".png"), *([texture] if texture else [])):
-        check_writable(o)
     sc = DEFAULT
     mat = H.MATERIALS[value(material)]
     over = {k: v for k, v in (("conductivity_w_m_k", conductivity_w_m_k), ("density_kg_m3", density_kg_m3),
@@ -64,26 +60,35 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     if over:
         mat = dataclasses.replace(mat, **over, name=mat.name + " (overridden: " + ", ".join(over) + ")")
     eps = (1 - sc.rho_spec - sc.rho_diff) if emissivity is None else emissivity
-    skin = H.Skin(material=mat, thickness_m=thickness_m, emissivity=0.0 if no_losses else eps,
-                  radiating_faces=0 if no_losses else 1, h_w_m2_k=0.0 if no_losses else h_w_m2_k,
-                  environment_k=environment_k, air_k=air_k)
+    # --no-losses: no radiating face and no convection; the emissivity stays, for Kirchhoff's laser absorptivity
+    # (zeroing it once switched the laser off: 300.0 K under 35 kW)
+    skin = H.Skin(material=mat, thickness_m=thickness_m, emissivity=eps, radiating_faces=0 if no_losses else 1,
+                  h_w_m2_k=0.0 if no_losses else h_w_m2_k, environment_k=environment_k, air_k=air_k)
     beam = H.Beam(power_w, beam_radius_m, direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=jitter_m)
-    grid = H.ShellGrid.cylinder(sc.target_radius_m, length_m, spacing_m)
+    try:
+        grid = H.ShellGrid.cylinder(sc.target_radius_m, length_m, spacing_m)
+    except ValueError as exc:
+        raise CliError(f"--{str(exc).replace('_', '-')}") from None
     if grid.nx * grid.ny > 400_000:
         raise CliError(f"{grid.nx} x {grid.ny} cells: more than 400000; use a larger --spacing-m or --length-m")
     n_steps = max(1, round(dwell_s / dt_s))
+    melt = []
     try:
-        with progress_bar() as prog:
+        with progress_bar() as prog, warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", H.MeltingWarning)
             task = prog.add_task("heat", total=n_steps)
             res = H.solve(grid, skin, beam, dwell_s, dt_s, alpha=absorptivity, sr_b=0.0, t0_k=air_k,
                           theta=0.5 if crank_nicolson else 1.0, save_every=max(1, n_steps // 100), seed=seed,
                           progress=lambda i, n: prog.update(task, completed=i))
+            melt = [w for w in caught if issubclass(w.category, H.MeltingWarning)]
     except (ValueError, RuntimeError) as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(_option_names(str(exc))) from None
+    for w in melt:
+        log.warning("%s (variable above_solidus in %s)", w.message, out)
     inputs = dict(power_w=power_w, beam_radius_m=beam_radius_m, absorptivity=absorptivity if absorptivity is not None
                   else "Kirchhoff (SR: eps g(b, theta)/G(b), b = 0)", material=mat.name, material_citation=mat.citation,
                   thickness_m=thickness_m, conductivity_w_m_k=mat.conductivity_w_m_k, density_kg_m3=mat.density_kg_m3,
-                  heat_capacity_j_kg_k=mat.heat_capacity_j_kg_k, emissivity=skin.emissivity, h_w_m2_k=skin.h_w_m2_k,
+                  heat_capacity_j_kg_k=mat.heat_capacity_j_kg_k, emissivity=skin.emissivity, radiating_faces=skin.radiating_faces, h_w_m2_k=skin.h_w_m2_k,
                   air_k=air_k, environment_k=environment_k, dwell_s=dwell_s, dt_s=dt_s, spacing_m=spacing_m,
                   length_m=length_m, jitter_m=jitter_m, seed=seed, scheme="Crank-Nicolson" if crank_nicolson
                   else "backward Euler", beam_direction=str(beam.direction))
@@ -100,8 +105,16 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     resid = float(max(abs(res.energy_residual()))) if len(res.ledger["absorbed_j"]) else 0.0
     console.print(f"peak skin temperature {pk[-1]:.1f} K after {dwell_s:g} s ({grid.nx} x {grid.ny} cells of "
                   f"{grid.dx * 1e3:.1f} x {grid.dy * 1e3:.1f} mm, {n_steps} steps; energy balance within "
-                  f"{resid:.1e} of each step's absorbed energy)")
+                  f"{resid:.1e} of each step's largest energy term)")
     console.print(f"wrote {out}, {out.with_suffix('.png')}" + (f", {texture}" if texture else ""))
+
+
+def _option_names(message: str) -> str:
+    """The heating model's message with its parameter names as this command's options (dt_s -> --dt-s)."""
+    import re
+
+    return re.sub(r"\b(dt_s|dwell_s|spacing_m|length_m|power_w|radius_m)\b",
+                  lambda m: "--" + {"radius_m": "beam_radius_m"}.get(m.group(1), m.group(1)).replace("_", "-"), message)
 
 
 def _figure(res, path: Path) -> Path:

@@ -61,28 +61,38 @@ def hoist_global_options(argv: list[str], commands) -> list[str]:
     return head + moved + [cmd] + kept
 
 
-def interrupted_by(exc: BaseException) -> bool:
-    """Whether ``exc`` is, or was raised while handling or because of, a KeyboardInterrupt: Ctrl-C during a lazy
-    import of an extension module surfaces as ``ImportError: initialization failed`` caused by it."""
+def interrupted_by(exc: BaseException):
+    """The KeyboardInterrupt (or :class:`~mitsuba_ir.io.interrupt.Terminated`) that ``exc`` is, or was raised while
+    handling or because of, else None: Ctrl-C during a lazy import of an extension module surfaces as ``ImportError:
+    initialization failed`` caused by it."""
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
-            return True
+            return exc
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
-    return False
+    return None
+
+
+def _stopped(exc: BaseException) -> SystemExit:
+    """One line for a signal's exception, and the exit 128 + its number (130 SIGINT, 143 SIGTERM, 129 SIGHUP)."""
+    from mitsuba_ir.io import interrupt as _interrupt
+
+    s = _interrupt.signum_of(exc)
+    typer.echo(_interrupt.message(s), err=True)
+    return SystemExit(_interrupt.exit_code(s))
 
 
 def main() -> None:
-    import signal
     import threading
 
     from mitsuba_ir.io import interrupt as _interrupt
 
     if threading.current_thread() is threading.main_thread():
-        # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT
-        # always ends a command with 130 and no output (mitsuba_ir_launch installs one before imports)
-        signal.signal(signal.SIGINT, _interrupt.handler)
+        # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT always ends a
+        # command with 130 and no output, SIGTERM with 143, SIGHUP with 129 (mitsuba_ir_launch records them
+        # before the imports)
+        _interrupt.install()
     # every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
     # SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them
     from mitsuba_ir.io.provenance import set_command
@@ -96,21 +106,18 @@ def main() -> None:
         commands = {c.name or c.callback.__name__ for c in app.registered_commands}
         rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], commands), prog_name="mitsuba-ir",
                                          standalone_mode=False)
-    except KeyboardInterrupt:
-        typer.echo("mitsuba-ir: interrupted", err=True)
-        raise SystemExit(130) from None
+    except KeyboardInterrupt as exc:
+        raise _stopped(exc) from None
     except (CliError, ValueError, LibLLVMNotFoundError) as exc:  # one clear line, exit 2
-        if interrupted_by(exc):
-            typer.echo("mitsuba-ir: interrupted", err=True)
-            raise SystemExit(130) from None
-        typer.echo(f"mitsuba-ir: error: {exc}", err=True)
+        if interrupted_by(exc) is not None:
+            raise _stopped(interrupted_by(exc)) from None
+        typer.echo(f"mitsuba-ir: error: {one_line(exc)}", err=True)
         raise SystemExit(2) from None
     except typer.Exit as exc:  # --version, --help
         raise SystemExit(exc.exit_code) from None
     except typer.Abort as exc:
-        if isinstance(exc.__context__, KeyboardInterrupt) or isinstance(exc.__cause__, KeyboardInterrupt):
-            typer.echo("mitsuba-ir: interrupted", err=True)
-            raise SystemExit(130) from None
+        if interrupted_by(exc) is not None:
+            raise _stopped(interrupted_by(exc)) from None
         raise SystemExit(1) from None
     except typer.TyperException as exc:  # usage errors (typer's public base class of its click errors)
         ctx = getattr(exc, "ctx", None)
@@ -119,17 +126,28 @@ def main() -> None:
             raise SystemExit(0) from None
         msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
-            typer.echo(f"mitsuba-ir: error: {msg}", err=True)
+            typer.echo(f"mitsuba-ir: error: {one_line(msg)}", err=True)
         raise SystemExit(getattr(exc, "exit_code", 2) if msg else 0) from None
+    except OSError as exc:  # a file the command could not read or write after its checks (a disk full, a race)
+        if interrupted_by(exc) is not None:
+            raise _stopped(interrupted_by(exc)) from None
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        typer.echo(f"mitsuba-ir: error:{where}: {exc.strerror or exc}", err=True)
+        raise SystemExit(2) from None
     except Exception as exc:  # Ctrl-C inside a lazy import (or any C extension) arrives wrapped
-        if interrupted_by(exc):
-            typer.echo("mitsuba-ir: interrupted", err=True)
-            raise SystemExit(130) from None
+        if interrupted_by(exc) is not None:
+            raise _stopped(interrupted_by(exc)) from None
         raise
     if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself
         if rv == 130:
             typer.echo("mitsuba-ir: interrupted", err=True)
         raise SystemExit(rv) from None
+
+
+def one_line(exc) -> str:
+    """An error's message as one line (the first line of a multi-line message, whitespace collapsed)."""
+    text = str(exc).strip()
+    return " ".join(text.splitlines()[0].split()) if text else type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -5,10 +5,12 @@ from pathlib import Path
 
 import typer
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
     console,
+    contract,
     log,
     notice,
     parse_defines,
@@ -79,6 +81,7 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
 
 
 @app.command()
+@contract(plans.render)
 def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a shipped scene's name (detec_mwir, "
                                          "detec_lwir; see `mitsuba-ir scenes`)"),
            out: Path = typer.Option(..., "-o", "--output", help="output spectral EXR"),

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import typer
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     progress_bar,
 )
 from mitsuba_ir.cli.choices import RetrievalMethod, value
@@ -18,7 +19,7 @@ from mitsuba_ir.config.scenario import BAND_DETECTOR
 
 
 @app.command()
-@cleans_up(lambda kw: (kw["out"], None, None))
+@contract(plans.retrieve)
 def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mitsuba-ir render`"),
              lwir: Path = typer.Argument(..., help="LWIR spectral EXR of the same scene"),
              method: RetrievalMethod = typer.Option(RetrievalMethod.parametric, case_sensitive=False, help="parametric (Gaussian spot, 6 parameters), inverse "

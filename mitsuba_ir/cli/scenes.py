@@ -6,14 +6,17 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
     console,
+    contract,
 )
 
 
 @app.command()
+@contract(plans.copy_to)
 def scenes(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the shipped scenes and their data "
                                                   "into this folder (created; existing files are not replaced)")) -> None:
     """List the shipped scenes (names for `mitsuba-ir render NAME`) and where they are; optionally copy them out."""

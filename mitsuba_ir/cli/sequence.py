@@ -5,11 +5,12 @@ from pathlib import Path
 
 import typer
 
-from mitsuba_ir.cli.app import CliError, app, cleans_up, console, err_console, progress_bar
+from mitsuba_ir.cli import plans
+from mitsuba_ir.cli.app import CliError, app, console, contract, err_console, progress_bar
 
 
 @app.command()
-@cleans_up(lambda kw: (kw["out"], None, None))
+@contract(plans.sequence)
 def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields of mitsuba_ir.analysis.sequence."
                                          "SequenceSpec; default: its defaults, 100 frames over 5 s)"),
              out: Path = typer.Option(Path("out/sequence"), "-o", "--output", help="output folder"),
@@ -39,15 +40,14 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             res = Q.run_sequence(sp, out, progress=lambda a, d: prog.update(task, advance=a, description=d))
         except ValueError as exc:
             raise CliError(str(exc).splitlines()[0]) from None
-    import json
     import shutil
 
-    from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.files import write_json
 
     if fit_power:
         with err_console.status("fitting the laser power to every frame"):
             fit = Q.fit_absorbed_power(res, sp)
-        res["files"].append(write_text(out / "power_fit.json", json.dumps(fit, indent=1)))
+        res["files"].append(write_json(out / "power_fit.json", fit))
         from mitsuba_ir.analysis.sequence_out import figure
 
         figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,

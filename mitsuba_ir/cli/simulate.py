@@ -5,18 +5,19 @@ from pathlib import Path
 
 import typer
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     parse_defines,
 )
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
 
 
 @app.command()
-@cleans_up(lambda kw: (Path(kw["out"]).parent, Path(kw["out"]).stem, None))
+@contract(plans.simulate)
 def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a shipped scene's name (detec_mwir, "
                                            "detec_lwir)"),
              out: Path = typer.Option(..., "-o", "--output", help="the camera's output (.exr, or .nc with --format nc)"),

@@ -6,17 +6,18 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     progress_bar,
 )
 
 
 @app.command()
-@cleans_up(lambda kw: (kw["out"], None, None))
+@contract(plans.study)
 def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="output folder"),
           thesis: bool = typer.Option(False, "--thesis", help="all of the thesis' stated assumptions on "
                                       "(flat target, tau_atm 0.64/0.54, eq. 3.24 weights, pixel MTF, Table 4.1 cutoffs)"),

@@ -5,34 +5,21 @@ from pathlib import Path
 
 import typer
 
+from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
     STATE,
     CliError,
     app,
-    cleans_up,
     console,
+    contract,
     err_console,
     log,
     progress_bar,
 )
 
 
-def _sweep_cleanup(kw):
-    out = Path(kw["out"])
-    # what the sweep made goes (the output and its figures, named after the output's stem; an interrupted task's
-    # .work folder in sweep_cache/), except the finished tasks' cache files (sweeps resume from them); anything
-    # else that appeared in the folder meanwhile is not the sweep's and stays
-
-    def keep(p: Path) -> bool:
-        top = p.relative_to(out.parent).parts[0]
-        finished = top == "sweep_cache" and p.suffix == ".json"
-        return finished or not (top.startswith(out.stem) or top == "sweep_cache")
-
-    return out.parent, None, keep
-
-
 @app.command()
-@cleans_up(_sweep_cleanup)
+@contract(plans.sweep)
 def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scenario fields, bands, times, render"),
           out: Path = typer.Option(..., "-o", "--output", help="result Dataset: OUT.nc (netCDF) or OUT.zarr"),
           scheduler: str | None = typer.Option(None, help="address of a running Dask scheduler (tcp://host:8786)"),

@@ -110,22 +110,17 @@ def write_text(path, text: str) -> Path:
 
 def check_writable(path, what: str = "output") -> Path:
     """Raise :class:`OutputError` (one line) unless ``path`` can be created or replaced: the path is not a folder, and
-    its folder exists and is writable or can be created (every command creates its output folder, when it writes:
-    :func:`atomic_output` makes the missing folders, so a command that fails before writing leaves none).  Call
-    before expensive work."""
+    its folder exists and a file can be created in it, or it can be made (every command creates its output folder,
+    when it writes: :func:`atomic_output` makes the missing folders, so a command that fails before writing leaves
+    none).  Tried by creating and removing a temporary file in the nearest existing folder: ``os.access`` says yes to
+    root everywhere, /proc included.  Call before expensive work (the CLI's commands do it through their
+    :class:`~mitsuba_ir.io.outputs.OutputPlan`)."""
+    from mitsuba_ir.io.outputs import check_folder_writable
+
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {path} is a folder, not a file")
-    parent = path.parent if str(path.parent) else Path(".")
-    base = parent
-    while not base.exists() and base != base.parent:  # the nearest existing folder above
-        base = base.parent
-    if not base.is_dir():
-        raise OutputError(f"{what} folder {parent} cannot be made: {base} is a file, not a folder")
-    if not os.access(base, os.W_OK | os.X_OK):
-        raise OutputError(f"{what} folder {base} is not writable")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise OutputError(f"{what} {path} exists and is not writable")
+    check_folder_writable(path.parent if str(path.parent) else Path("."), what)
     return path
 
 
@@ -186,3 +181,35 @@ def read_yaml(path, what: str, error=ValueError):
         return yaml.safe_load(p.read_text())
     except yaml.YAMLError as exc:
         raise error(f"{what} {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+
+
+def non_finite_keys(obj, where: str = "") -> list[str]:
+    """The key paths (``a.b[2]``) of every NaN or inf float in a JSON-like ``obj`` (dicts, lists, tuples, numbers,
+    NumPy scalars and arrays)."""
+    import math
+
+    out = []
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += non_finite_keys(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            out += non_finite_keys(v, f"{where}[{i}]")
+    elif isinstance(obj, np.ndarray):
+        if obj.dtype.kind in "fc" and not np.all(np.isfinite(obj)):
+            out.append(where or "(value)")
+    elif isinstance(obj, (float, np.floating)) and not math.isfinite(float(obj)):
+        out.append(where or "(value)")
+    return out
+
+
+def write_json(path, obj, indent: int = 1, default=None) -> Path:
+    """Atomically write ``obj`` as JSON to ``path``, refusing (:class:`OutputError`, naming the keys) any NaN or inf:
+    Python's ``json`` would write ``NaN``, which is not JSON.  A value that may be undefined must be None (null)."""
+    import json
+
+    bad = non_finite_keys(obj)
+    if bad:
+        raise OutputError(f"refusing to write {path}: non-finite value(s) (NaN or inf) at {', '.join(bad[:5])}"
+                          + (f" and {len(bad) - 5} more" if len(bad) > 5 else ""))
+    return write_text(path, json.dumps(obj, indent=indent, default=default, allow_nan=False) + "\n")

@@ -28,6 +28,12 @@ def to_dataset(res, **inputs):
                                    {"units": "K", "long_name": "peak skin temperature"}),
             **{k: ("step_end_time", np.asarray(res.ledger[v], float), {"units": "J", "long_name": ln})
                for k, (v, ln) in led.items()}}
+    solidus = float(getattr(res, "solidus_k", float("inf")))
+    if np.isfinite(solidus):
+        data["above_solidus"] = ("time", res.above_solidus.astype(np.int8),
+                                 {"units": "1", "long_name": "peak skin temperature above the material's solidus "
+                                  "(the model, with no phase change, is not valid there)", "flag_values": np.int8([0, 1]),
+                                  "flag_meanings": "solid above_solidus", "solidus_k": solidus})
     if res.absorptivity is not None:
         data["absorptivity"] = (("y", "x"), np.asarray(res.absorptivity, float),
                                 {"units": "1", "long_name": "laser absorptivity of each cell"})

@@ -43,6 +43,7 @@ class SkinMaterial:
     density_kg_m3: float
     heat_capacity_j_kg_k: float
     citation: str
+    solidus_k: float = math.inf  # where the alloy starts to melt [K] (the model has no phase change above it)
 
     @property
     def diffusivity_m2_s(self) -> float:
@@ -53,11 +54,32 @@ class SkinMaterial:
 _ASM = "ASM Aerospace Specification Metals Inc. data sheet (via MatWeb), room temperature"
 #: named skin materials (room-temperature values; the model keeps them constant)
 MATERIALS = {m.name: m for m in (
-    SkinMaterial("al2024-t3", 121.0, 2780.0, 875.0, f"Aluminum 2024-T3: {_ASM}"),
-    SkinMaterial("al7075-t6", 130.0, 2810.0, 960.0, f"Aluminum 7075-T6: {_ASM}"),
-    SkinMaterial("steel-4130", 42.7, 7850.0, 477.0, "AISI 4130 steel, normalized: MatWeb data sheet, room temperature"),
-    SkinMaterial("ti-6al-4v", 6.7, 4430.0, 526.3, f"Titanium Ti-6Al-4V (Grade 5), annealed: {_ASM}"),
+    SkinMaterial("al2024-t3", 121.0, 2780.0, 875.0, f"Aluminum 2024-T3: {_ASM}; solidus 502 C (melting range "
+                 "502-638 C)", solidus_k=775.15),
+    SkinMaterial("al7075-t6", 130.0, 2810.0, 960.0, f"Aluminum 7075-T6: {_ASM}; solidus 477 C (melting range "
+                 "477-635 C)", solidus_k=750.15),
+    SkinMaterial("steel-4130", 42.7, 7850.0, 477.0, "AISI 4130 steel, normalized: MatWeb data sheet, room temperature; "
+                 "solidus 1432 C", solidus_k=1705.15),
+    SkinMaterial("ti-6al-4v", 6.7, 4430.0, 526.3, f"Titanium Ti-6Al-4V (Grade 5), annealed: {_ASM}; solidus 1604 C "
+                 "(melting range 1604-1660 C)", solidus_k=1877.15),
 )}
+
+#: the most time steps one run may take (a step count above it is refused before any work: ``dt_s`` too small)
+MAX_STEPS = 200_000
+
+#: the coarsest grid that resolves the beam: cell <= beam 1/e^2 radius x this
+MAX_CELL_PER_RADIUS = 0.5
+
+
+class MeltingWarning(UserWarning):
+    """The skin's computed temperature passed its alloy's solidus: above it the model (constant room-temperature
+    properties, no latent heat, no melt flow) is not physical."""
+
+
+def _positive(**values) -> None:
+    for name, v in values.items():
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be finite and > 0, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -74,6 +96,7 @@ class ShellGrid:
     @classmethod
     def cylinder(cls, radius_m: float, length_m: float, spacing_m: float) -> ShellGrid:
         """The whole circumference (rounded to whole cells) by ``length_m`` of axis about the spot."""
+        _positive(radius_m=radius_m, length_m=length_m, spacing_m=spacing_m)
         nx = max(8, int(round(2 * math.pi * radius_m / spacing_m)))
         ny = max(3, int(round(length_m / spacing_m)))
         return cls(nx, ny, 2 * math.pi * radius_m / nx, length_m / ny, radius_m)
@@ -81,6 +104,7 @@ class ShellGrid:
     @classmethod
     def plate(cls, size_m: float, spacing_m: float) -> ShellGrid:
         """A square plate of side ``size_m`` about the spot (insulated edges)."""
+        _positive(size_m=size_m, spacing_m=spacing_m)
         n = max(3, int(round(size_m / spacing_m)))
         return cls(n, n, size_m / n, size_m / n, None)
 
@@ -204,15 +228,25 @@ class HeatResult:
     ledger: dict = field(default_factory=dict)
     absorptivity: np.ndarray | None = None  # (ny, nx) alpha of each cell
 
+    solidus_k: float = math.inf  # the material's solidus [K]
+
     @property
     def peak_temperature_k(self) -> np.ndarray:
         return self.T.reshape(len(self.times_s), -1).max(axis=1)
 
+    @property
+    def above_solidus(self) -> np.ndarray:
+        """Per saved time: whether any cell is above the material's solidus (the model is not valid there)."""
+        return self.peak_temperature_k > self.solidus_k
+
     def energy_residual(self) -> np.ndarray:
-        """Per step: (absorbed - stored - lost - conducted out) / absorbed of the whole run's step (dimensionless)."""
+        """Per step: (absorbed - stored - lost - conducted out) / the largest of those four terms in the step
+        (dimensionless; 0 for a step in which nothing moves)."""
         L = self.ledger
-        ref = np.maximum(np.abs(L["absorbed_j"]), 1e-300)
-        return (L["absorbed_j"] - L["stored_j"] - L["lost_j"] - L["conducted_out_j"]) / ref
+        terms = [np.abs(L[k]) for k in ("absorbed_j", "stored_j", "lost_j", "conducted_out_j")]
+        ref = np.maximum.reduce(terms)
+        num = L["absorbed_j"] - L["stored_j"] - L["lost_j"] - L["conducted_out_j"]
+        return np.divide(num, ref, out=np.zeros_like(num), where=ref > 0)
 
 
 def absorptivity(skin_eps: float, b: float, cos_t) -> np.ndarray:
@@ -236,6 +270,14 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
             raise ValueError(f"{name} must be finite and > 0, got {v}")
     if not 0.5 <= theta <= 1.0:
         raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
+    n_req = int(round(dwell_s / dt_s))
+    if n_req > MAX_STEPS:
+        raise ValueError(f"dt_s = {dt_s:g} s over dwell_s = {dwell_s:g} s is {n_req} time steps, more than {MAX_STEPS}: "
+                         f"use dt_s >= {dwell_s / MAX_STEPS:.3g} s (the scheme is stable for any step)")
+    cell = max(grid.dx, grid.dy)
+    if cell > MAX_CELL_PER_RADIUS * beam.radius_m:
+        raise ValueError(f"grid cell {cell:g} m cannot resolve the beam of radius {beam.radius_m:g} m: spacing_m must "
+                         f"be <= radius / 2 = {MAX_CELL_PER_RADIUS * beam.radius_m:g} m")
     m = skin.material
     A = grid.cell_area_m2
     n_cells = grid.nx * grid.ny
@@ -247,6 +289,9 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     a = np.full(cos_t.shape, float(alpha)) if alpha is not None else absorptivity(skin.emissivity, sr_b, cos_t)
     if np.any((a < 0) | (a > 1)) or not np.all(np.isfinite(a)):
         raise ValueError(f"absorptivity must be within [0, 1], got {float(np.min(a))}..{float(np.max(a))}")
+    if beam.power_w > 0 and not np.any(a > 0):
+        raise ValueError("absorptivity is 0 everywhere: the beam would deposit nothing (Kirchhoff's absorptivity "
+                         "follows the skin's emissivity; give alpha, or an emissivity > 0)")
     a_flat = a.ravel()
     rng = np.random.default_rng(seed)
     b_dir = np.asarray(beam.direction, float) / np.linalg.norm(beam.direction)
@@ -326,7 +371,16 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
             frames.append(T.reshape(grid.ny, grid.nx).copy())
         if progress is not None:
             progress(n + 1, n_steps)
-    return HeatResult(grid, np.array(times), np.array(frames), led, a)
+    res = HeatResult(grid, np.array(times), np.array(frames), led, a, solidus_k=float(m.solidus_k))
+    if np.any(res.above_solidus):
+        import warnings
+
+        k = int(np.argmax(res.above_solidus))
+        warnings.warn(MeltingWarning(
+            f"the skin reaches {float(res.peak_temperature_k.max()):.0f} K, above the solidus of {m.name} "
+            f"({m.solidus_k:.0f} K) from t = {float(res.times_s[k]):g} s: the model (no phase change) is not valid "
+            "there"), stacklevel=2)
+    return res
 
 
 # --------------------------------------------------------------------------- closed forms (the checks)

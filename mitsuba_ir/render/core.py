@@ -62,43 +62,57 @@ def scene_atmosphere(info: SceneInfo) -> atm_mod.Atmosphere:
 
 
 class _Interrupt:
-    """Ctrl-C during a render.  Mitsuba's own SIGINT handler cancels the running ``mi.render`` (which
-    then returns a partial image) and re-raises the signal to the previous handler; a Python
-    KeyboardInterrupt raised inside the traced Python integrator is lost.  So while rendering, the
-    previous handler is this one: it only records the signal, and :meth:`check` raises
-    KeyboardInterrupt from our own code after each launch, so a partial image is never used."""
+    """Ctrl-C (or SIGTERM, SIGHUP) during a render.  Mitsuba's own SIGINT handler cancels the running ``mi.render``
+    (which then returns a partial image) and re-raises the signal to the previous handler; a Python exception raised
+    inside the traced Python integrator is lost.  So while rendering, the previous handler of each signal is this
+    one: it only records the signal, and :meth:`check` raises its exception (KeyboardInterrupt, or
+    :class:`~mitsuba_ir.io.interrupt.Terminated`) from our own code after each launch, so a partial image is never
+    used."""
 
     def __init__(self):
-        self.hit = False
-        self._prev = None
+        self.hit = None
+        self._prev = {}
 
     def __enter__(self):
         import signal
         import threading
 
+        from mitsuba_ir.io.interrupt import SIGNALS
+
         if threading.current_thread() is threading.main_thread():
-            self._prev = signal.signal(signal.SIGINT, self._handler)
+            for s in SIGNALS:
+                if signal.getsignal(s) is signal.SIG_IGN and s != signal.SIGINT:
+                    continue  # (nohup)
+                self._prev[s] = signal.signal(s, self._handler)
         return self
 
     def _handler(self, signum, frame):
         from mitsuba_ir.io import interrupt as _interrupt
 
-        self.hit = True
-        _interrupt.request()
+        if self.hit is None or self.hit == signal_int():
+            self.hit = signum
+        _interrupt.request(signum)
 
     def check(self):
         from mitsuba_ir.io import interrupt as _interrupt
 
-        if self.hit:
+        if self.hit is not None:
             _interrupt.check()
-            raise KeyboardInterrupt
+            raise _interrupt.exception(self.hit)
 
     def __exit__(self, *exc):
         import signal
 
-        if self._prev is not None:
-            signal.signal(signal.SIGINT, self._prev)
+        for s, prev in self._prev.items():
+            if prev is not None:
+                signal.signal(s, prev)
         return False
+
+
+def signal_int() -> int:
+    import signal
+
+    return int(signal.SIGINT)
 
 
 _INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch

@@ -2,7 +2,6 @@
 the figures, ``report.html`` and ``summary.json``."""
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -14,7 +13,7 @@ def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, b
               progress=None, figures: bool = True, report: bool = True, quick: bool = False) -> dict:
     # size: the study's options, passed through from the command line
     """Run the study and write its outputs into ``out_dir``; returns the summary dict (also ``summary.json``)."""
-    from mitsuba_ir.io.files import write_text
+    from mitsuba_ir.io.files import write_json
     from mitsuba_ir.io.provenance import provenance
 
     run = evaluate_study(out_dir, thesis, sc, spp, bins, film_size, progress)
@@ -32,5 +31,5 @@ def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, b
                                         run.diagnostic, summary["provenance"]))
     summary["seconds"]["total"] = time.perf_counter() - run.t0
     summary["files"] = [str(Path(f).name) for f in files]
-    write_text(out / "summary.json", json.dumps(summary, indent=1, default=str))
+    write_json(out / "summary.json", summary, default=str)
     return summary

@@ -215,14 +215,13 @@ def write(res: dict, out_dir) -> list:
     """maps.exr (T_K, sigma_T_K, emissivity, A on the MWIR render grid), profile.csv, summary.json, profile.png."""
     import csv
     import io
-    import json
     from pathlib import Path
 
     import OpenEXR
 
     from mitsuba_ir.analysis.retrieval import save_profile_figure
     from mitsuba_ir.io.figures import subplots
-    from mitsuba_ir.io.files import atomic_output, require_finite, write_text
+    from mitsuba_ir.io.files import atomic_output, require_finite, write_json, write_text
     from mitsuba_ir.io.provenance import provenance
 
     out = Path(out_dir)
@@ -259,7 +258,7 @@ def write(res: dict, out_dir) -> list:
                 res["truth_k"][i] if res["truth_k"] is not None else float("nan"), res["t_k"][i], res["thesis_t_eff_k"][i]]
         wr.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])
     paths = [out / "maps.exr", write_text(out / "profile.csv", buf.getvalue()),
-             write_text(out / "summary.json", json.dumps({**res["summary"], "provenance": provenance()}, indent=1) + "\n")]
+             write_json(out / "summary.json", {**res["summary"], "provenance": provenance()})]
     fig, ax = subplots(figsize=(7, 4.2))
     z = res["z_m"]
     zf = np.linspace(float(np.min(z)), float(np.max(z)), 800)

@@ -1,0 +1,145 @@
+"""Every command's output plan: its inputs and the files and folders it writes, from its options alone (the
+:func:`mitsuba_ir.cli.app.contract` decorator checks it before any work and removes what a failed, interrupted or
+terminated run created).  A new command adds one function here and one decorator line; the contract test
+(``tests/cli/test_contract.py``) runs its bad inputs on every command of the app."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from mitsuba_ir.cli.app import CliError
+from mitsuba_ir.io.outputs import OutputPlan
+
+
+def _v(x):
+    return getattr(x, "value", x)
+
+
+def _suffix(path: Path, suffixes, what: str = "output") -> None:
+    if path.suffix.lower() not in suffixes:
+        raise CliError(f"{what} must end in {' or '.join(suffixes)}, got {path}")
+
+
+def _scene(scene) -> Path:
+    from mitsuba_ir.scene.shipped import resolve
+
+    try:
+        return resolve(scene)
+    except FileNotFoundError as exc:
+        raise CliError(str(exc)) from None
+
+
+def camera_outputs(plan: OutputPlan, out: Path, fmt: str, png: bool) -> OutputPlan:
+    """The camera stage's files: OUT (.exr or .nc), OUT_irradiance.exr (EXR), OUT.png, OUT_pixels.csv/.json."""
+    from mitsuba_ir.io.camera_exr import irradiance_path
+
+    _suffix(out, (f".{fmt}",), f"output (--format {fmt})")
+    plan.output(out, "output")
+    if fmt == "exr":
+        plan.output(irradiance_path(out), "side output")
+    if png:
+        plan.output(out.with_suffix(".png"), "preview")
+    base = out.with_name(out.stem + "_pixels")
+    for ext in (".csv", ".json"):
+        plan.output(base.with_name(base.name + ext), "pixel table")
+    return plan
+
+
+def render(kw) -> OutputPlan:
+    _suffix(kw["out"], (".exr",))
+    return OutputPlan("render").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh").output(kw["out"])
+
+
+def camera(kw) -> OutputPlan:
+    plan = OutputPlan("camera").input(kw["exr"], "render")
+    return camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
+
+
+def simulate(kw) -> OutputPlan:
+    plan = OutputPlan("simulate").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh")
+    camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
+    if kw.get("save_render") is not None:
+        _suffix(kw["save_render"], (".exr",), "--save-render")
+        plan.output(kw["save_render"], "--save-render")
+    return plan
+
+
+def heat(kw) -> OutputPlan:
+    out = kw["out"]
+    _suffix(out, (".nc",))
+    plan = OutputPlan("heat").output(out).output(out.with_suffix(".png"), "figure")
+    if kw.get("texture") is not None:
+        _suffix(kw["texture"], (".npy",), "--texture")
+        plan.output(kw["texture"], "--texture")
+    return plan
+
+
+def atmosphere(kw) -> OutputPlan:
+    out = kw["out"]
+    _suffix(out, (".nc",))
+    plan = OutputPlan("atmosphere").output(out).output(out.with_suffix(".png"), "figure")
+    if kw.get("scene_dir") is not None:
+        plan.folder(kw["scene_dir"], "--scene-dir", files=("detec_mwir.xml", "detec_lwir.xml"))
+    return plan
+
+
+RETRIEVE_FILES = ("maps.exr", "profile.csv", "summary.json", "profile.png")
+
+
+def retrieve(kw) -> OutputPlan:
+    plan = OutputPlan("retrieve").input(kw["mwir"], "MWIR render").input(kw["lwir"], "LWIR render")
+    for f in kw.get("frames") or ():
+        plan.input(f, "--frames")
+    for f in kw.get("scenes") or ():
+        plan.input(f, "--scenes")
+    return plan.folder(kw["out"], "output folder", files=RETRIEVE_FILES)
+
+
+SEQUENCE_FILES = ("sequence.nc", "summary.csv", "checks.csv", "estimates.csv", "frames_mwir.gif", "frames_lwir.gif",
+                  "T_peak.png", "power_fit.json")
+
+
+def sequence(kw) -> OutputPlan:
+    return (OutputPlan("sequence").input(kw.get("spec"), "sequence spec")
+            .folder(kw["out"], "output folder", files=SEQUENCE_FILES, replace_set=("frames", "work")))
+
+
+def sweep(kw) -> OutputPlan:
+    out = kw["out"]
+    _suffix(out, (".nc", ".zarr"))
+    plan = OutputPlan("sweep").input(kw["spec"], "sweep spec")
+    fixed = out.with_name(f"{out.stem}_fixed{out.suffix}")
+    outs = [out] + ([fixed] if kw.get("compare_fixed") else [])
+    for o in outs:
+        if o.suffix == ".zarr":
+            plan.store(o)  # a store (a folder) replaced whole by the rename of a complete one
+        else:
+            plan.output(o)
+
+    # what the sweep made goes (its outputs and figures, named after the output's stem; an interrupted task's .work
+    # folder in sweep_cache/), except the finished tasks' cache files (sweeps resume from them)
+    def keep(p: Path) -> bool:
+        top = p.relative_to(out.parent).parts[0]
+        return top == "sweep_cache" and p.suffix == ".json"
+
+    folder = out.parent if str(out.parent) else Path(".")
+    plan.folder(folder, "output folder", prefix=out.stem, keep=keep)
+    plan.folder(folder / "sweep_cache", "sweep cache", keep=keep)
+    return plan
+
+
+def study(kw) -> OutputPlan:
+    return OutputPlan("study").folder(kw["out"], "output folder")
+
+
+def bench(kw) -> OutputPlan:
+    return OutputPlan("bench").folder(kw["out_dir"], "--output",
+                                      files=("bench.csv", "bench.png", "bench.json", "bench_processes.csv"))
+
+
+def demo(kw) -> OutputPlan:
+    return OutputPlan("demo").folder(kw["out_dir"], "--out-dir")
+
+
+def copy_to(kw) -> OutputPlan:
+    """``scenes`` and ``examples``: the folder they copy into (existing files are kept, never replaced)."""
+    return OutputPlan("copy").folder(kw.get("copy_to"), "--copy-to")
