@@ -306,22 +306,40 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: 
     key = "frame" if noisy else "signal_e"
     s1 = np.maximum(getattr(cm, key)[r, c], 1.0)
     s2 = np.maximum(getattr(cl, key)[r, c], 1.0)
+    # a pixel at the full well in either band says nothing of its temperature but "at least": dropped (NaN in the
+    # profile, an empty CSV cell), counted in the summary
+    sat = np.zeros(r.shape, bool)
+    for cam in (cm, cl):
+        if cam.saturated is not None:
+            sat |= np.asarray(cam.saturated)[r, c]
+    i0 = int(np.argmin(np.abs(prof["z_m"])))
+    if sat[i0]:
+        raise ValueError(f"the peak pixel ({int(r[i0])}, {int(c[i0])}) reaches the full well at integration time "
+                         f"{integration_time_s:g} s: its temperature cannot be retrieved; use a shorter integration "
+                         "time")
     T, E = fit_thesis(s1, s2, mm, ml, case)
+    T, E = np.where(sat, np.nan, T), np.where(sat, np.nan, E)
+    at_bound = ~sat & ((T <= T_RANGE_K[0] * (1 + 1e-6)) | (T >= T_RANGE_K[1] * (1 - 1e-6)))
     app = {}
     for k in CASES:
-        app[(k, "mwir")] = apparent_temperature(s1, mm, k)
-        app[(k, "lwir")] = apparent_temperature(s2, ml, k)
-        app[(k, "two-band")] = apparent_temperature((s1, s2), (mm, ml), k)
-    i0 = int(np.argmin(np.abs(prof["z_m"])))
+        app[(k, "mwir")] = np.where(sat, np.nan, apparent_temperature(s1, mm, k))
+        app[(k, "lwir")] = np.where(sat, np.nan, apparent_temperature(s2, ml, k))
+        app[(k, "two-band")] = np.where(sat, np.nan, apparent_temperature((s1, s2), (mm, ml), k))
+    ok = np.isfinite(T)
     summary = {"method": f"thesis two-band least squares (eq. 4.4), case {case}",
                "integration_time_s": integration_time_s, "noise": "seeded noisy frame" if noisy else "none",
                "seed": seed, "peak_pixel_rc": [int(r[i0]), int(c[i0])],
                "peak_temperature_k": float(T[i0]), "true_temperature_at_peak_pixel_k": float(prof["truth_k"][i0]),
                "emissivity_at_peak": float(E[i0]),
-               "rms_error_along_axis_k": float(np.sqrt(np.nanmean((T - prof["truth_k"]) ** 2))),
-               "apparent_peak_k": {f"case{k}_{w}": float(np.nanmax(v)) for (k, w), v in app.items()},
-               "peak_temperature_uncertainty_k": None}
-    return {**prof, "t_eff_k": T, "eps": E, "apparent": app, "summary": summary}
+               "rms_error_along_axis_k": float(np.sqrt(np.mean((T[ok] - prof["truth_k"][ok]) ** 2))) if ok.any()
+               else None,
+               "apparent_peak_k": {f"case{k}_{w}": (float(np.nanmax(v)) if np.isfinite(v).any() else None)
+                                   for (k, w), v in app.items()},
+               "peak_temperature_uncertainty_k": None,
+               "axis_pixels": int(r.size), "saturated_pixels_dropped": int(sat.sum()),
+               "search_bounds_k": list(T_RANGE_K), "pixels_at_search_bound": int(at_bound.sum()),
+               "peak_at_search_bound": bool(at_bound[i0])}
+    return {**prof, "t_eff_k": T, "eps": E, "apparent": app, "summary": summary, "at_search_bound": at_bound}
 
 
 def write_retrieval(res: dict, out_dir) -> list:

@@ -12,6 +12,7 @@ from mitsuba_ir.cli.app import (
     app,
     console,
     contract,
+    log,
     progress_bar,
 )
 from mitsuba_ir.cli.choices import RetrievalMethod, value
@@ -71,14 +72,35 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         a0, a1 = getattr(hdrs[0], name), getattr(hdrs[1], name)
         if not math.isclose(a0, a1, rel_tol=1e-6):
             raise CliError(f"the renders differ in {hdrs[0].attribute(name)}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
+    for sc_path, band, render in zip(scenes or (), bands, (mwir, lwir)):  # each scene must be its render's band
+        from mitsuba_ir.scene.info import read_defaults
+
+        sband = read_defaults(sc_path).get("band")
+        if sband is None:
+            raise CliError(f"--scenes {sc_path}: no <default name=\"band\"> (a DETEC scene of mitsuba-ir names its band)")
+        if sband != band:
+            raise CliError(f"--scenes {sc_path} is a {sband.upper()} scene, but {render} is the {band.upper()} render: "
+                           "give the MWIR scene first, then the LWIR one")
     if method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
         res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
         paths = write_retrieval(res, out)
         sm = res["summary"]
+        if sm["saturated_pixels_dropped"]:
+            log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
+                        "saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
+        if sm["peak_at_search_bound"]:
+            log.warning("the peak pixel's estimate %.1f K is a bound of the search (%g-%g K), not a measurement: the "
+                        "signal is too weak or inconsistent with the model (summary.json: peak_at_search_bound)",
+                        sm["peak_temperature_k"], *sm["search_bounds_k"])
+        elif sm["pixels_at_search_bound"]:
+            log.warning("%d axis pixel(s) sit at a bound of the search (%g-%g K) (summary.json: "
+                        "pixels_at_search_bound)", sm["pixels_at_search_bound"], *sm["search_bounds_k"])
+        rms = sm["rms_error_along_axis_k"]
         console.print(f"peak T_eff {sm['peak_temperature_k']:.1f} K (truth {sm['true_temperature_at_peak_pixel_k']:.1f} K), "
-                      f"eps' {sm['emissivity_at_peak']:.3f}, RMS along the axis {sm['rms_error_along_axis_k']:.1f} K")
+                      f"eps' {sm['emissivity_at_peak']:.3f}, RMS along the axis "
+                      + (f"{rms:.1f} K" if rms is not None else "(no unsaturated pixel)"))
         console.print(f"wrote {', '.join(str(p) for p in paths)}")
         return
     from mitsuba_ir.analysis import inversion

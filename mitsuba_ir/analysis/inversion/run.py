@@ -135,7 +135,8 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
                                                    " the evidence chose" if o.smoothness_k is None else " given")),
           "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
           "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
-          "seconds": float(fit["seconds"])}
+          "seconds": float(fit["seconds"]),
+          "saturated_pixels_dropped": {b.band: int(np.size(b.mask) - np.count_nonzero(b.mask)) for b in P.bands}}
     sm.update(_method_summary(method, fit, o))
     if truth is not None:
         sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))
