@@ -19,6 +19,7 @@ Units: SI (m, s, K); signals in photo-electrons per FPA pixel.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 import warnings
@@ -90,6 +91,19 @@ class SequenceSpec:
             raise ValueError(f"sequence los_jitter_urad must be finite and >= 0, got {self.los_jitter_urad!r}")
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
+        for name in ("spp", "bins", "oversampling", "n_sub"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"sequence {name} must be an integer >= 1, got {v!r}")
+        if self.absorptivity is None and not self.emissivity > 0:
+            raise ValueError("sequence emissivity 0 with no absorptivity: Kirchhoff's laser absorptivity would be 0 "
+                             "(the beam deposits nothing); give absorptivity or an emissivity > 0")
+        from mitsuba_ir.config.scenario import DEFAULT
+        from mitsuba_ir.physics import heating as H
+
+        steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
+        H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
+                               self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame))
 
     def estimated_frames(self) -> list:
         """Indices of the frames the per-frame retrievals run on: every ``estimate_every``-th and the last."""
@@ -101,24 +115,100 @@ class SequenceSpec:
 
 
 def load_spec(spec) -> SequenceSpec:
-    """A :class:`SequenceSpec` from a YAML file or a dict (unknown keys refused, one line naming them)."""
+    """A :class:`SequenceSpec` from a YAML file or a dict, validated by one typed model (:func:`_spec_model`: unknown
+    keys, types -- an integer field takes an integer, a list field a list --, ranges, NaN and inf refused) and then
+    :meth:`SequenceSpec.validate` (the relations between fields, the heating grid), before any work; every message
+    is one line naming the file and the key."""
+    where = "sequence spec"
     if isinstance(spec, (str, Path)):
         from mitsuba_ir.io.files import read_yaml
 
+        where = f"sequence spec {spec}"
         spec = read_yaml(spec, "sequence spec") or {}
     if not isinstance(spec, dict):
-        raise ValueError("sequence spec must be a mapping of SequenceSpec fields")
-    names = {f.name for f in dataclasses.fields(SequenceSpec)}
-    bad = sorted(set(spec) - names)
-    if bad:
-        raise ValueError(f"sequence spec: unknown key(s) {bad}; valid: {sorted(names)}")
-    kw = dict(spec)
+        raise ValueError(f"{where}: must be a mapping of SequenceSpec fields")
+    from pydantic import ValidationError
+
+    try:
+        m = _spec_model().model_validate(spec)
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        key = ".".join(str(x) for x in e["loc"]) or "(top level)"
+        if e["type"] == "extra_forbidden":
+            valid = sorted(f.name for f in dataclasses.fields(SequenceSpec))
+            raise ValueError(f"{where}: unknown key {key!r}; valid: {valid}") from None
+        msg = e["msg"].removeprefix("Value error, ")
+        raise ValueError(f"{where}: {key}: {msg}, got {e.get('input')!r}") from None
+    kw = m.model_dump(exclude_unset=True)
     for k in ("bands", "check_frames", "estimate_methods"):
         if k in kw:
             kw[k] = tuple(kw[k])
     s = SequenceSpec(**kw)
-    s.validate()
+    try:
+        s.validate()
+    except ValueError as exc:
+        raise ValueError(f"{where}: {str(exc).removeprefix('sequence ')}") from None
     return s
+
+
+@functools.lru_cache(maxsize=1)
+def _spec_model():
+    """The sequence spec's typed model (pydantic, imported on first use): one field per :class:`SequenceSpec`
+    field with its type and range."""
+    from typing import Literal
+
+    from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, field_validator
+
+    from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+    from mitsuba_ir.physics.heating import MATERIALS
+
+    d = SequenceSpec()
+
+    def pos(name):
+        return Field(getattr(d, name), gt=0, allow_inf_nan=False)
+
+    class Spec(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        power_w: float = pos("power_w")
+        beam_radius_m: float = pos("beam_radius_m")
+        absorptivity: float | None = Field(None, ge=0, le=1, allow_inf_nan=False)
+        material: Literal[tuple(MATERIALS)] = "al2024-t3"
+        thickness_m: float = pos("thickness_m")
+        emissivity: float = Field(0.5, ge=0, le=1, allow_inf_nan=False)
+        h_w_m2_k: float = Field(0.0, ge=0, allow_inf_nan=False)
+        jitter_m: float = Field(0.0, ge=0, allow_inf_nan=False)
+        dwell_s: float = pos("dwell_s")
+        dt_s: float = pos("dt_s")
+        spacing_m: float = pos("spacing_m")
+        length_m: float = pos("length_m")
+        frames: StrictInt = Field(100, ge=1, le=10000)
+        bands: list[Literal[tuple(BAND_DETECTOR)]] = Field(["mwir", "lwir"], min_length=1)
+        integration_time_s: float = pos("integration_time_s")
+        spp: StrictInt = Field(4, ge=1)
+        bins: StrictInt = Field(4, ge=1)
+        oversampling: StrictInt = Field(2, ge=1)
+        n_sub: StrictInt = Field(4, ge=1, le=64)
+        check_frames: list[StrictInt] = []
+        seed: StrictInt = Field(0, ge=0)
+        estimate_every: StrictInt = Field(20, ge=0)
+        estimate_methods: list[Literal[tuple(ESTIMATE_METHODS)]] = []
+        texel_m: float | None = Field(None, gt=0, allow_inf_nan=False)
+        frame_exrs: StrictBool = True
+        los_jitter_urad: float = Field(0.0, ge=0, allow_inf_nan=False)
+
+        @field_validator("bands", "check_frames", "estimate_methods", mode="before")
+        @classmethod
+        def _one_or_list(cls, v):
+            return [v] if isinstance(v, (str, int)) and not isinstance(v, bool) else v
+
+        @field_validator("bands", "estimate_methods")
+        @classmethod
+        def _distinct(cls, v):
+            if len(set(v)) != len(v):
+                raise ValueError("repeats an entry")
+            return v
+
+    return Spec
 
 
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
@@ -170,7 +260,17 @@ def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
 
 def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
     """(the heating run, index of each frame time in its saved times) for ``spec`` (``power_w`` [W] instead of the
-    spec's, for the power fit)."""
+    spec's, for the power fit: its trial powers do not repeat the run's MeltingWarning)."""
+    from mitsuba_ir.physics import heating as H
+
+    if power_w is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", H.MeltingWarning)
+            return _heat_frames(spec, sc, power_w)
+    return _heat_frames(spec, sc, None)
+
+
+def _heat_frames(spec: SequenceSpec, sc, power_w: float | None):
     from mitsuba_ir.physics import heating as H
 
     if spec.material not in H.MATERIALS:

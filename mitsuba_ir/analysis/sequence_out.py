@@ -89,9 +89,15 @@ def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Pa
     integration time [s], the frame's time [s], the window's first FPA row and column, 0-based). Returns the folder."""
     from mitsuba_ir.config.scenario import BAND_DETECTOR
     from mitsuba_ir.io.camera_exr import write_window_exr
+    from mitsuba_ir.io.outputs import replace_folder
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    def write(tmp):  # the frames as one set: an earlier run's frames (more of them, another band) do not stay
+        _write_frames(tmp, spec, times, frames, bands, BAND_DETECTOR, write_window_exr)
+
+    return replace_folder(Path(folder), write)
+
+
+def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_window_exr) -> None:
     for band, f in _bands(frames).items():
         r0, _, c0, _ = bands[band]["op"].window
         for i, t in enumerate(times):
@@ -101,7 +107,6 @@ def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Pa
                     "time_s": float(t), "frame_index": i, "window_row0": int(r0), "window_col0": int(c0),
                     "units": "signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1"}
             write_window_exr(folder / f"{band}_{i:04d}.exr", ch, meta)
-    return folder
 
 
 def write_csv(path: Path, cols, rows) -> Path:
@@ -125,6 +130,14 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
 
     xr = require("xarray", "a sequence as netCDF")
     data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
+    from mitsuba_ir.physics.heating import MATERIALS
+
+    solidus = MATERIALS[spec.material].solidus_k
+    data["above_solidus"] = ("time", (np.asarray(peak_k, float) > solidus).astype(np.int8),
+                             {"units": "1", "long_name": "peak skin temperature above the material's solidus (the "
+                              "heating model, with no phase change, is not valid there)",
+                              "flag_values": np.int8([0, 1]), "flag_meanings": "solid above_solidus",
+                              "solidus_k": float(solidus)})
     coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
                                                           "axis": "T", "standard_name": "time"})}
     th = frames.get("thesis")

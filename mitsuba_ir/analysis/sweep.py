@@ -88,8 +88,41 @@ def load_spec(spec) -> dict:
         elif not msg.startswith(("grid", "bands", "integration_times_s", "render", "'")):
             msg = f"{where}: {msg}, got {e.get('input')!r}"
         raise SweepError(f"sweep spec: {msg}") from None
-    return {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
-            "render": m.render.model_dump(), "seed": m.seed, "atmosphere": m.atmosphere}
+    out = {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
+           "render": m.render.model_dump(), "seed": m.seed, "atmosphere": m.atmosphere}
+    check_values(out)
+    return out
+
+
+#: the most tasks one sweep may have (a bigger grid is refused at once: split it, or coarsen a dimension)
+MAX_TASKS = 10_000
+
+
+def check_values(spec: dict) -> None:
+    """Every task's scenario is a possible one, checked before any cluster starts: the grid's size (at most
+    :data:`MAX_TASKS`), each value's range (:func:`mitsuba_ir.config.scenario.check_values`: finite, > 0 for a length,
+    reflectivities within [0, 1] ...) and the engagement's geometry (a slant range that reaches the target)."""
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.config.scenario import check_values as check_scenario
+
+    n = math.prod(len(v) for v in spec["grid"].values())
+    if n > MAX_TASKS:
+        sizes = " x ".join(f"{len(v)} {k}" for k, v in spec["grid"].items())
+        raise SweepError(f"sweep spec: grid of {n} tasks ({sizes}) is more than {MAX_TASKS}; split it into several "
+                         "sweeps or use fewer values")
+    for name, v in spec["base"].items():
+        try:
+            check_scenario({name: v})
+        except ValueError as exc:
+            raise SweepError(f"sweep spec: base {exc}") from None
+    for params in tasks(spec):
+        values = {**spec["base"], **params}
+        try:
+            check_scenario(values)
+            dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
+        except ValueError as exc:
+            where = ", ".join(f"{k}={v:g}" for k, v in params.items())
+            raise SweepError(f"sweep spec: grid point ({where}): {exc}") from None
 
 
 @functools.lru_cache(maxsize=1)
@@ -121,7 +154,7 @@ def _spec_model():
         bands: list[str] = ["mwir", "lwir"]
         integration_times_s: list[float] = [1.25e-4, 1e-3]
         render: RenderSpec = RenderSpec()
-        seed: int = 0
+        seed: StrictInt = 0
         atmosphere: Literal["engagement", "fixed"] = "engagement"
 
         @field_validator("grid", mode="before")
@@ -146,11 +179,15 @@ def _spec_model():
         def _base(cls, v):
             return _names(v)
 
-        @field_validator("bands")
+        @field_validator("bands", mode="before")
         @classmethod
         def _bands(cls, v):
-            if not v or any(b not in DETECTOR for b in v):
+            if isinstance(v, str):
+                v = [v]
+            if not isinstance(v, list) or not v or any(b not in DETECTOR for b in v):
                 raise ValueError(f"bands must be a list of {sorted(DETECTOR)}, got {v!r}")
+            if len(set(v)) != len(v):
+                raise ValueError(f"bands repeats a band: {v!r}")
             return v
 
         @field_validator("integration_times_s")
@@ -158,6 +195,8 @@ def _spec_model():
         def _taus(cls, v):
             if not v or not all(math.isfinite(t) and t > 0 for t in v):
                 raise ValueError(f"integration_times_s must be finite and > 0 s, got {v!r}")
+            if len(set(v)) != len(v):
+                raise ValueError(f"integration_times_s repeats a value: {v!r}")
             return v
 
     return SweepSpec
@@ -190,8 +229,9 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
 
     key = task_key(params, spec)
     cache = Path(cache_dir) / f"{key}.json"
-    if cache.is_file():
-        return json.loads(cache.read_text())
+    hit = read_cached(cache)
+    if hit is not None:
+        return hit
     t0 = time.perf_counter()
     work = Path(cache_dir) / f"{key}.work"
     try:
@@ -236,11 +276,38 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
         if bad:
             raise ValueError(f"non-finite result(s) {bad[:3]}")
     except Exception as exc:  # recorded in the Dataset; the sweep goes on
+        # a failure is not a result: not cached, so the next run tries the task again
         out = {"params": params, "key": key, "error": f"{type(exc).__name__}: {exc}".splitlines()[0][:500]}
+        return out
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    write_text(cache, json.dumps(out))
+    try:
+        write_text(cache, json.dumps(out, allow_nan=False))
+    except OSError as exc:  # a read-only cache: the result still counts, the next run recomputes it
+        warnings.warn(f"sweep cache {cache.parent} is not writable ({exc.strerror}): task {key} not cached",
+                      stacklevel=2)
     return out
+
+
+def read_cached(path: Path) -> dict | None:
+    """A finished task's cached result, or None: absent, a recorded failure (an old cache's: retried), or unreadable
+    -- a truncated or corrupt entry is named in a warning and removed, so that the task runs again and replaces it."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        r = json.loads(path.read_text())
+        if not isinstance(r, dict) or ("error" not in r and "bands" not in r):
+            raise ValueError("not a task result")
+    except (OSError, ValueError) as exc:
+        warnings.warn(f"sweep cache entry {path} is unreadable ({str(exc).splitlines()[0]}): recomputing it",
+                      stacklevel=2)
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        return None
+    return None if "error" in r else r
 
 
 def _cast(name, v):
@@ -335,14 +402,12 @@ def write_dataset(ds, out: Path) -> Path:
             import zarr  # noqa: F401
         except ImportError:
             raise SweepError("writing .zarr needs the zarr package (pip install zarr); or write .nc") from None
-        import shutil
+        from mitsuba_ir.io.outputs import replace_folder
 
-        tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
-        # zarr format 2: its string dtypes are specified (format 3 has none yet for fixed-length strings)
-        ds.to_zarr(tmp, mode="w", encoding=enc, zarr_format=2, consolidated=True)
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
+        # zarr format 2: its string dtypes are specified (format 3 has none yet for fixed-length strings); the
+        # complete store is renamed into place (concurrent writers: the last rename wins, each store whole)
+        replace_folder(out, lambda tmp: ds.to_zarr(tmp / "store", mode="w", encoding=enc, zarr_format=2,
+                                                   consolidated=True), subfolder="store")
     else:
         raise SweepError(f"sweep output must end in .nc or .zarr, got {out}")
     return out
@@ -370,19 +435,26 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     spec = load_spec(spec)
     out = Path(out)
     cache = cache_dir(out)
-    cache.mkdir(parents=True, exist_ok=True)
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"sweep cache {cache} cannot be made ({exc.strerror})") from None
     todo = tasks(spec)
     results, pending = [], []
     for p in todo:
-        f = cache / f"{task_key(p, spec)}.json"
-        (results.append(json.loads(f.read_text())) if f.is_file() else pending.append(p))
+        hit = read_cached(cache / f"{task_key(p, spec)}.json")
+        (results.append(hit) if hit is not None else pending.append(p))
     if progress:
         progress(len(results), len(todo), f"{len(results)} cached")
     own = None
     if pending:
         if client is None:
             if scheduler:
-                client = own = Client(scheduler)
+                try:
+                    client = own = Client(scheduler, timeout="10s")
+                except (OSError, TimeoutError) as exc:
+                    raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
+                                     f"({str(exc).splitlines()[0][:200]})") from None
             else:
                 n = workers or max(1, (os.cpu_count() or 2) // 2)
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")

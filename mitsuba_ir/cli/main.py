@@ -99,6 +99,7 @@ def main() -> None:
     from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (standard library only)
 
     set_command(["mitsuba-ir", *sys.argv[1:]])  # every output records it (io.provenance)
+    _warnings_as_lines()
 
     try:
         import typer.main as typer_main
@@ -142,6 +143,19 @@ def main() -> None:
         if rv == 130:
             typer.echo("mitsuba-ir: interrupted", err=True)
         raise SystemExit(rv) from None
+
+
+def _warnings_as_lines() -> None:
+    """Every Python warning (the package's MeltingWarning, SaturationWarning, a cache entry recomputed ...) as one
+    ``mitsuba-ir: warning: ...`` line on stderr, not Python's two lines with a file name and source line."""
+    import warnings
+
+    from mitsuba_ir.cli.app import log
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        log.warning("%s", one_line(message))
+
+    warnings.showwarning = show
 
 
 def one_line(exc) -> str:

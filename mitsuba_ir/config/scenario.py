@@ -212,6 +212,45 @@ FIELD_UNITS: dict[str, tuple[str, str]] = {
 }
 
 
+#: the numeric fields' admissible ranges beyond their units' rule (see :func:`check_value`): [lo, hi], either end
+#: open with None; the rest of the lengths, temperatures, capacitances ... must be > 0
+FIELD_RANGES: dict[str, tuple] = {
+    "ground_range_m": (0.0, None), "target_altitude_m": (0.0, 100e3), "observer_altitude_m": (0.0, 100e3),
+    "los_azimuth_deg": (None, None), "sun_zenith_deg": (0.0, 180.0), "sun_azimuth_deg": (None, None),
+    "day_of_year": (0, 366), "body_separation_m": (None, None), "hotspot_height_m": (None, None),
+    "obscuration_m": (0.0, None), "rho_spec": (0.0, 1.0), "rho_diff": (0.0, 1.0), "filter_transmission": (0.0, 1.0),
+    "optics_transmission": (0.0, 1.0), "cte": (0.0, 1.0), "visibility_m": (0.0, None),
+}
+
+
+def check_value(name: str, v) -> None:
+    """Raise ValueError (one line naming the field, its unit and the range) unless ``v`` is an admissible value of
+    the numeric Scenario field ``name``: finite; within :data:`FIELD_RANGES` where listed, else > 0 (lengths,
+    temperatures, times, capacitances, counts: a zero or negative one is not a camera or an engagement)."""
+    unit = FIELD_UNITS.get(name, ("1", name))[0]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite number [{unit}], got {v!r}")
+    lo, hi = FIELD_RANGES.get(name, (0.0, None))
+    if name not in FIELD_RANGES and not v > 0:
+        raise ValueError(f"{name} must be > 0 [{unit}], got {v!r}")
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        rng = f"within [{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+        raise ValueError(f"{name} must be {rng} [{unit}], got {v!r}")
+
+
+def check_values(values: dict) -> None:
+    """:func:`check_value` for each item, then the fields' relations: reflectivities summing to at most 1, the
+    obscuration smaller than the aperture."""
+    for k, v in values.items():
+        check_value(k, v)
+    merged = {f: getattr(DEFAULT, f) for f in ("rho_spec", "rho_diff", "obscuration_m", "aperture_m")} | values
+    if merged["rho_spec"] + merged["rho_diff"] > 1:
+        raise ValueError(f"rho_spec + rho_diff must be <= 1 (energy), got {merged['rho_spec']} + {merged['rho_diff']}")
+    if merged["obscuration_m"] >= merged["aperture_m"]:
+        raise ValueError(f"obscuration_m ({merged['obscuration_m']} m) must be smaller than aperture_m "
+                         f"({merged['aperture_m']} m)")
+
+
 # --------------------------------------------------------------------------- thesis switches
 #: Band-mean observer-to-target transmission of the thesis' MODTRAN runs (section 4.1).
 THESIS_TAU_ATM = {"mwir": 0.64, "lwir": 0.54}

@@ -259,31 +259,51 @@ def _rmdir_if_empty(d: Path) -> None:
         pass
 
 
-def replace_folder(target, write) -> Path:
-    """Write a folder of files as a set: ``write(tmp)`` fills a fresh temporary folder beside ``target``, which then
-    replaces ``target`` whole (an earlier run's files that this run does not write -- more frames, another band --
-    are gone with it).  On any error the temporary goes and ``target`` is as it was."""
+def replace_folder(target, write, subfolder: str | None = None) -> Path:
+    """Write a folder of files as a set: ``write(tmp)`` fills a fresh temporary folder beside ``target`` (or writes
+    ``tmp / subfolder``, for a writer that must create its folder itself), which then replaces ``target`` whole: an
+    earlier run's files that this run does not write (more frames, another band) are gone with it.  Concurrent
+    writers each rename a complete folder into place (the last one wins).  On any error, Ctrl-C or SIGTERM the
+    temporary goes and ``target`` is as it was."""
+    import errno
+
+    from mitsuba_ir.io import interrupt as _interrupt
+
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent))
-    old = None
+    holder = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent))
+    olds, done = [], False
     try:
-        write(tmp)
-        from mitsuba_ir.io import interrupt as _interrupt
-
+        write(holder)
+        tmp = holder / subfolder if subfolder else holder
         _interrupt.check()
         os.chmod(tmp, 0o777 & ~_umask())
-        if target.exists():
-            old = target.with_name(f".{target.name}.old-{os.getpid()}")
-            os.replace(target, old)
-        os.replace(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and not target.exists():
-            os.replace(old, target)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        for _ in range(100):
+            if target.exists():
+                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+                try:
+                    os.replace(target, old / "x")
+                    olds.append(old)
+                except FileNotFoundError:  # another writer moved it first
+                    shutil.rmtree(old, ignore_errors=True)
+            try:
+                os.rename(tmp, target)
+                done = True
+                break
+            except OSError as exc:  # another writer's folder landed in between: move it aside, try again
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+        else:
+            raise OSError(errno.EBUSY, f"{target} kept changing under concurrent writers")
+    finally:
+        if not done and olds and not target.exists():  # failed after moving the earlier one aside: put it back
+            try:
+                os.replace(olds[-1] / "x", target)
+            except OSError:
+                pass
+        shutil.rmtree(holder, ignore_errors=True)
+        for old in olds:
+            shutil.rmtree(old, ignore_errors=True)
     return target
 
 

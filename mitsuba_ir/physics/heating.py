@@ -256,6 +256,20 @@ def absorptivity(skin_eps: float, b: float, cos_t) -> np.ndarray:
     return sr.directional_emissivity(sr.NP, skin_eps, b, sr.G(b), np.asarray(cos_t, float))
 
 
+def check_discretisation(grid: ShellGrid, beam_radius_m: float, dwell_s: float, dt_s: float) -> None:
+    """Refuse (ValueError, one line) a run that cannot be right or cannot end: more than :data:`MAX_STEPS` time steps,
+    or a grid cell larger than :data:`MAX_CELL_PER_RADIUS` x the beam's radius (the spot averaged away: ``spacing_m
+    10`` once gave 300.03 K under 35 kW)."""
+    n_req = int(round(dwell_s / dt_s))
+    if n_req > MAX_STEPS:
+        raise ValueError(f"dt_s = {dt_s:g} s over dwell_s = {dwell_s:g} s is {n_req} time steps, more than {MAX_STEPS}: "
+                         f"use dt_s >= {dwell_s / MAX_STEPS:.3g} s (the scheme is stable for any step)")
+    cell = max(grid.dx, grid.dy)
+    if cell > MAX_CELL_PER_RADIUS * beam_radius_m:
+        raise ValueError(f"grid cell {cell:g} m cannot resolve the beam of radius {beam_radius_m:g} m: spacing_m must "
+                         f"be <= radius / 2 = {MAX_CELL_PER_RADIUS * beam_radius_m:g} m")
+
+
 def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, t0_k: float | None = None,
           alpha=None, sr_b: float = 0.0, theta: float = 1.0, save_every: int = 1, seed: int = 0,
           newton_tol_k: float = 1e-9, progress=None) -> HeatResult:
@@ -270,14 +284,7 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
             raise ValueError(f"{name} must be finite and > 0, got {v}")
     if not 0.5 <= theta <= 1.0:
         raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
-    n_req = int(round(dwell_s / dt_s))
-    if n_req > MAX_STEPS:
-        raise ValueError(f"dt_s = {dt_s:g} s over dwell_s = {dwell_s:g} s is {n_req} time steps, more than {MAX_STEPS}: "
-                         f"use dt_s >= {dwell_s / MAX_STEPS:.3g} s (the scheme is stable for any step)")
-    cell = max(grid.dx, grid.dy)
-    if cell > MAX_CELL_PER_RADIUS * beam.radius_m:
-        raise ValueError(f"grid cell {cell:g} m cannot resolve the beam of radius {beam.radius_m:g} m: spacing_m must "
-                         f"be <= radius / 2 = {MAX_CELL_PER_RADIUS * beam.radius_m:g} m")
+    check_discretisation(grid, beam.radius_m, dwell_s, dt_s)
     m = skin.material
     A = grid.cell_area_m2
     n_cells = grid.nx * grid.ny
