@@ -67,7 +67,19 @@ def main() -> None:
     except SystemExit as exc:
         if exc.code in (130, 143, 129):  # the CLI said "interrupted" / "terminated" already
             _interrupted(say=False, signum=exc.code - 128)
+        _quiet_exit()
         raise
+    _quiet_exit()
+
+
+def _quiet_exit() -> None:
+    """The command has ended (its outputs complete, or refused): a signal now is only recorded, so that it cannot
+    raise into the interpreter's shutdown and print a traceback over the command's last line."""
+    for s in _SAID:
+        try:
+            signal.signal(s, _record)
+        except (ValueError, OSError):
+            pass
 
 
 if __name__ == "__main__":

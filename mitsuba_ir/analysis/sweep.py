@@ -225,7 +225,6 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
     returns (and caches) ``{"error": "..."}``."""
     import shutil
 
-    from mitsuba_ir.io.files import write_text
 
     key = task_key(params, spec)
     cache = Path(cache_dir) / f"{key}.json"
@@ -281,10 +280,18 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
         return out
     finally:
         shutil.rmtree(work, ignore_errors=True)
+    return _cache_result(cache, out)
+
+
+def _cache_result(cache: Path, out: dict) -> dict:
+    """Write a finished task's result to its cache file; a read-only cache: the result still counts (a warning),
+    the next run recomputes it."""
+    from mitsuba_ir.io.files import write_text
+
     try:
         write_text(cache, json.dumps(out, allow_nan=False))
-    except OSError as exc:  # a read-only cache: the result still counts, the next run recomputes it
-        warnings.warn(f"sweep cache {cache.parent} is not writable ({exc.strerror}): task {key} not cached",
+    except OSError as exc:
+        warnings.warn(f"sweep cache {cache.parent} is not writable ({exc.strerror}): task {out['key']} not cached",
                       stacklevel=2)
     return out
 
@@ -449,16 +456,7 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     own = None
     if pending:
         if client is None:
-            if scheduler:
-                try:
-                    client = own = Client(scheduler, timeout="10s")
-                except (OSError, TimeoutError) as exc:
-                    raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
-                                     f"({str(exc).splitlines()[0][:200]})") from None
-            else:
-                n = workers or max(1, (os.cpu_count() or 2) // 2)
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-                client = own = Client(cluster)
+            client = own = _client(Client, LocalCluster, scheduler, workers)
         if dashboard is not None and getattr(client, "dashboard_link", None):
             dashboard(client.dashboard_link)
         nworkers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
@@ -480,6 +478,19 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     ds = to_dataset(spec, results)
     write_dataset(ds, out)
     return ds
+
+
+def _client(Client, LocalCluster, scheduler, workers):
+    """A Client of the scheduler at ``scheduler`` (one line if none answers there in 10 s), or of a LocalCluster of
+    ``workers`` processes (default: one per two cores)."""
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
+                             f"({str(exc).splitlines()[0][:200]})") from None
+    n = workers or max(1, (os.cpu_count() or 2) // 2)
+    return Client(LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"))
 
 
 def summary_figures(ds, out: Path, spec_name: str = "sweep") -> list[Path]:

@@ -114,7 +114,9 @@ def main() -> None:
             raise _stopped(interrupted_by(exc)) from None
         typer.echo(f"mitsuba-ir: error: {one_line(exc)}", err=True)
         raise SystemExit(2) from None
-    except typer.Exit as exc:  # --version, --help
+    except typer.Exit as exc:  # --version, --help; typer's Exit(130) for an interrupt it caught (its cause)
+        if interrupted_by(exc) is not None:
+            raise _stopped(interrupted_by(exc)) from None
         raise SystemExit(exc.exit_code) from None
     except typer.Abort as exc:
         if interrupted_by(exc) is not None:
@@ -139,9 +141,11 @@ def main() -> None:
         if interrupted_by(exc) is not None:
             raise _stopped(interrupted_by(exc)) from None
         raise
-    if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself
+    if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself (SIGTERM's too)
         if rv == 130:
-            typer.echo("mitsuba-ir: interrupted", err=True)
+            s = _interrupt.last_signal() or 2
+            typer.echo(_interrupt.message(s), err=True)
+            raise SystemExit(_interrupt.exit_code(s)) from None
         raise SystemExit(rv) from None
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from mitsuba_ir.io import interrupt as _interrupt
 
 
-def _umask() -> int:
+def umask() -> int:
     """The process umask.  Read from /proc/self/status (Linux >= 4.7) where it can be: the portable way, setting
     and restoring it (os has no getter), briefly changes it for every thread of the process."""
     try:
@@ -53,7 +53,7 @@ def atomic_output(path, suffix: str | None = None):
         # umask (0644 under 022), so colleagues, web servers and Dask workers can read it
         _interrupt.check()  # a Ctrl-C that C++ code swallowed still leaves no output
         if tmp.is_file():
-            os.chmod(tmp, 0o666 & ~_umask())
+            os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -108,6 +108,40 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
+def probe_writable(folder: Path) -> str | None:
+    """None if a file can be created (and removed) in the existing ``folder``, else why not (the OS's words)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".mitsuba-ir-probe-", dir=folder)
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    os.close(fd)
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
+    return None
+
+
+def nearest_existing(path: Path) -> Path:
+    """``path`` or the nearest of its parents that exists (``.`` for a relative path with none)."""
+    base = Path(path)
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    return base if str(base) else Path(".")
+
+
+def check_folder_writable(folder: Path, what: str) -> None:
+    """:class:`OutputError` unless ``folder`` exists as a folder and a file can be created in it, or it can be made
+    (its nearest existing parent is a folder in which a file can be created)."""
+    folder = Path(folder) if str(folder) else Path(".")
+    base = nearest_existing(folder)
+    if not base.is_dir():
+        raise OutputError(f"{what} folder {folder} cannot be made: {base} is a file, not a folder")
+    why = probe_writable(base)
+    if why is not None:
+        raise OutputError(f"{what} folder {base} is not writable ({why})")
+
+
 def check_writable(path, what: str = "output") -> Path:
     """Raise :class:`OutputError` (one line) unless ``path`` can be created or replaced: the path is not a folder, and
     its folder exists and a file can be created in it, or it can be made (every command creates its output folder,
@@ -115,8 +149,6 @@ def check_writable(path, what: str = "output") -> Path:
     none).  Tried by creating and removing a temporary file in the nearest existing folder: ``os.access`` says yes to
     root everywhere, /proc included.  Call before expensive work (the CLI's commands do it through their
     :class:`~mitsuba_ir.io.outputs.OutputPlan`)."""
-    from mitsuba_ir.io.outputs import check_folder_writable
-
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {path} is a folder, not a file")

@@ -27,13 +27,22 @@ class Terminated(KeyboardInterrupt):
 
 
 _requested: int | None = None
+_last: int | None = None
 
 
 def request(signum: int = signal.SIGINT) -> None:
     """Record a signal (called from signal handlers); a SIGTERM or SIGHUP is not downgraded by a later SIGINT."""
-    global _requested
+    global _requested, _last
     if _requested is None or _requested == signal.SIGINT:
         _requested = int(signum)
+    if _last is None or _last == signal.SIGINT:
+        _last = int(signum)
+
+
+def last_signal() -> int | None:
+    """The signal this process received (SIGTERM/SIGHUP before SIGINT), or None: what an exit code of 130 that
+    lost its exception (typer's ``Exit(130)``) stood for."""
+    return _last
 
 
 def exception(signum: int) -> KeyboardInterrupt:

@@ -28,7 +28,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from mitsuba_ir.io.files import OutputError
+from mitsuba_ir.io.files import OutputError, check_folder_writable, umask
 
 
 def _real(p: Path) -> Path:
@@ -42,40 +42,6 @@ def _same_file(a: Path, b: Path) -> bool:
         return os.path.samefile(a, b)  # a hard link
     except OSError:
         return False
-
-
-def probe_writable(folder: Path) -> str | None:
-    """None if a file can be created (and removed) in the existing ``folder``, else why not (the OS's words)."""
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".mitsuba-ir-probe-", dir=folder)
-    except OSError as exc:
-        return exc.strerror or type(exc).__name__
-    os.close(fd)
-    try:
-        os.unlink(tmp)
-    except OSError:
-        pass
-    return None
-
-
-def nearest_existing(path: Path) -> Path:
-    """``path`` or the nearest of its parents that exists (``.`` for a relative path with none)."""
-    base = Path(path)
-    while not base.exists() and base != base.parent:
-        base = base.parent
-    return base if str(base) else Path(".")
-
-
-def check_folder_writable(folder: Path, what: str) -> None:
-    """:class:`OutputError` unless ``folder`` exists as a folder and a file can be created in it, or it can be made
-    (its nearest existing parent is a folder in which a file can be created)."""
-    folder = Path(folder) if str(folder) else Path(".")
-    base = nearest_existing(folder)
-    if not base.is_dir():
-        raise OutputError(f"{what} folder {folder} cannot be made: {base} is a file, not a folder")
-    why = probe_writable(base)
-    if why is not None:
-        raise OutputError(f"{what} folder {base} is not writable ({why})")
 
 
 @dataclasses.dataclass
@@ -128,7 +94,8 @@ class OutputPlan:
         ``replace_set``: sub-folders the command rewrites whole (:func:`replace_folder`); ``prefix``: only the new
         entries whose top-level name starts with it are the run's; ``keep(path)``: new files the clean-up leaves."""
         if path is not None:
-            self.outputs.append(_Out(Path(path), what, True, tuple(files), tuple(replace_set), prefix, keep))
+            self.outputs.append(_Out(Path(path), what, folder=True, files=tuple(files), replace_set=tuple(replace_set),
+                                     prefix=prefix, keep=keep))
         return self
 
     # --- checking --------------------------------------------------------------------------------------------
@@ -277,7 +244,7 @@ def replace_folder(target, write, subfolder: str | None = None) -> Path:
         write(holder)
         tmp = holder / subfolder if subfolder else holder
         _interrupt.check()
-        os.chmod(tmp, 0o777 & ~_umask())
+        os.chmod(tmp, 0o777 & ~umask())
         for _ in range(100):
             if target.exists():
                 old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
@@ -305,9 +272,3 @@ def replace_folder(target, write, subfolder: str | None = None) -> Path:
         for old in olds:
             shutil.rmtree(old, ignore_errors=True)
     return target
-
-
-def _umask() -> int:
-    from mitsuba_ir.io.files import _umask as umask
-
-    return umask()

@@ -135,8 +135,7 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
                                                    " the evidence chose" if o.smoothness_k is None else " given")),
           "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
           "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
-          "seconds": float(fit["seconds"]),
-          "saturated_pixels_dropped": {b.band: int(np.size(b.mask) - np.count_nonzero(b.mask)) for b in P.bands}}
+          "seconds": float(fit["seconds"]), "saturated_pixels_dropped": _dropped(P)}
     sm.update(_method_summary(method, fit, o))
     if truth is not None:
         sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))
@@ -209,6 +208,11 @@ def _truth_summary(P, tt, truth, peak, t_model, th, o: RetrievalOptions) -> dict
         sm["crb_meaning"] = ("Cramer-Rao bound of the peak for the 6-parameter Gaussian model at the truth (noise of the "
                              "noise-free signal); any unbiased estimator that knows less has a larger bound")
     return sm
+
+
+def _dropped(P) -> dict:
+    """Per band: the window's pixels left out of the fit (saturated, or not finite)."""
+    return {b.band: int(np.size(b.mask) - np.count_nonzero(b.mask)) for b in P.bands}
 
 
 def write(res: dict, out_dir) -> list:
