@@ -221,15 +221,13 @@ def task_seed(key: str) -> int:
 
 
 def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = None) -> dict:
-    """Render + camera for one grid point; cached in ``cache_dir/<key>.json``.  Never raises: a failure
-    returns (and caches) ``{"error": "..."}``."""
+    """Render + camera for one grid point; cached in ``cache_dir/<key>.json``.  Never raises: a failure returns
+    ``{"error": "..."}``, not cached (the next run tries the task again)."""
     import shutil
-
 
     key = task_key(params, spec)
     cache = Path(cache_dir) / f"{key}.json"
-    hit = read_cached(cache)
-    if hit is not None:
+    if (hit := read_cached(cache)) is not None:
         return hit
     t0 = time.perf_counter()
     work = Path(cache_dir) / f"{key}.work"

@@ -84,6 +84,7 @@ def _stopped(exc: BaseException) -> SystemExit:
 
 
 def main() -> None:
+    # size: the CLI's one exit path: each outcome (result, refusal, usage error, interrupt, signal) to its line and code
     import threading
 
     from mitsuba_ir.io import interrupt as _interrupt

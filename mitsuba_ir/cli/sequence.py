@@ -24,13 +24,11 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     from rich.progress import TimeRemainingColumn
 
     from mitsuba_ir.analysis import sequence as Q
-    from mitsuba_ir.io.files import check_writable
 
     try:
         sp = Q.load_spec(spec) if spec is not None else Q.SequenceSpec()
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc).splitlines()[0]) from None
-    check_writable(out / "sequence.nc")
     n = (1 + 2 * len(sp.bands) + len({int(i) % sp.frames for i in sp.check_frames})
          + len(sp.estimated_frames()) * len(sp.estimate_methods))
     with progress_bar() as prog:

@@ -32,7 +32,6 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     from rich.progress import TimeRemainingColumn
 
     from mitsuba_ir.analysis.sweep import SweepError, cache_dir, load_spec, run_sweep, summary_figures, tasks
-    from mitsuba_ir.io.files import check_writable
 
     if out.suffix not in (".nc", ".zarr"):
         raise CliError(f"output must end in .nc or .zarr, got {out}")
@@ -46,7 +45,8 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
         sp = load_spec(spec)
     except SweepError as exc:
         raise CliError(str(exc)) from None
-    check_writable(out)
+    if scheduler:
+        _check_scheduler(scheduler)
     if compare_fixed and sp["atmosphere"] == "fixed":
         raise CliError("--compare-fixed compares with the engagement's atmosphere: the spec already says "
                        "atmosphere: fixed")
@@ -61,7 +61,6 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
         from mitsuba_ir.analysis.sweep import atmosphere_comparison_figures
 
         fixed_out = out.with_name(f"{out.stem}_fixed{out.suffix}")
-        check_writable(fixed_out)
         with progress_bar() as prog:
             task = prog.add_task("sweep (fixed atmosphere)", total=len(tasks(sp)))
             dsf = run_sweep({**sp, "atmosphere": "fixed"}, fixed_out, scheduler=scheduler, workers=workers,
@@ -77,3 +76,19 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     if n_sat:
         log.warning("%d of %d named-pixel results reach the full well (variable 'saturated' in %s)", n_sat,
                     ds["saturated"].size, out)
+
+
+def _check_scheduler(address: str) -> None:
+    """One line, before any work, if nothing listens at the Dask scheduler's address (``tcp://host:port``): Dask's
+    own client gives up after its connect timeout with a 76-line traceback."""
+    import socket
+    from urllib.parse import urlsplit
+
+    u = urlsplit(address if "://" in address else f"tcp://{address}")
+    if u.scheme not in ("tcp", "tls") or not u.hostname or not u.port:
+        raise CliError(f"--scheduler must be tcp://HOST:PORT, got {address!r}")
+    try:
+        with socket.create_connection((u.hostname, u.port), timeout=5):
+            pass
+    except OSError as exc:
+        raise CliError(f"--scheduler {address}: no Dask scheduler answers there ({exc.strerror or exc})") from None

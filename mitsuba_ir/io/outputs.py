@@ -130,8 +130,8 @@ class OutputPlan:
                 raise OutputError(f"{what} {p} is a folder, not a file")
             for q, qwhat, _ in self.inputs:
                 if _same_file(p, q):
-                    raise OutputError(f"{what} {p} is also the {qwhat} {q}: the run would replace it; choose "
-                                      "another output")
+                    raise OutputError(f"{what} {p} is also an input (the {qwhat} {q}): the run would replace it; "
+                                      "choose another output")
             r = _real(p)
             if r in seen:
                 raise OutputError(f"{what} {p} and {seen[r][1]} {seen[r][0]} are one file; give them different "

@@ -1,4 +1,4 @@
-"""The contract of every command (issue 31), run on every command of the app.
+"""The contract of every command, run on every command of the app.
 
 A table of commands (``COMMANDS``: one row each, a valid command line with its inputs and outputs) crossed with
 the bad inputs every command must refuse the same way (``CASES``): a missing input, a corrupt input, an output
@@ -11,7 +11,6 @@ a row fails ``test_every_command_has_a_row``.
 from __future__ import annotations
 
 import hashlib
-import os
 import signal
 import subprocess
 import sys

@@ -100,16 +100,35 @@ def test_interrupted_sweep_resumes_without_redoing_tasks(serial, tmp_path):
     assert seen == [(2, 2, "2 cached")]
 
 
-def test_failing_task_is_recorded_and_the_sweep_goes_on(tmp_path):
+def test_failing_task_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
     spec = {**SPEC, "grid": {"peak_temperature_k": [800.0, float("nan")]}}
     with pytest.raises(S.SweepError, match="finite"):
         S.load_spec(spec)
-    spec = {**SPEC, "grid": {"hotspot_sigma_m": [0.2, -1.0]}}  # a negative spot size fails inside the task
-    sp = S.load_spec(spec)
+    # an impossible scenario is refused before any task runs, naming the grid point (it once failed inside every
+    # task after the cluster started, and the sweep exited 0)
+    with pytest.raises(S.SweepError, match=r"grid point \(hotspot_sigma_m=-1\): hotspot_sigma_m must be > 0"):
+        S.load_spec({**SPEC, "grid": {"hotspot_sigma_m": [0.2, -1.0]}})
+    sp = S.load_spec({**SPEC, "grid": {"hotspot_sigma_m": [0.2, 0.3]}})
+    import mitsuba_ir.render.core as core
+
+    real = core.render_scene
+    calls = []
+
+    def flaky(xml, *a, **k):  # the second task fails once (a transient fault: a full disk, a killed worker)
+        calls.append(xml)
+        if len(calls) == 2:
+            raise RuntimeError("transient sigma fault")
+        return real(xml, *a, **k)
+
+    monkeypatch.setattr(core, "render_scene", flaky)
     res = [S.run_task(p, sp, str(tmp_path)) for p in S.tasks(sp)]
     ds = S.to_dataset(sp, res)
     assert ds["error"].values[0] == "" and "sigma" in ds["error"].values[1]
     assert np.isfinite(ds["snr"].values[0]).all() and np.isnan(ds["snr"].values[1]).all()
+    # a failure is not a result: not cached, so the next run does the task again (and here succeeds)
+    assert len(list(tmp_path.glob("*.json"))) == 1
+    again = [S.run_task(p, sp, str(tmp_path)) for p in S.tasks(sp)]
+    assert all("error" not in r for r in again) and len(list(tmp_path.glob("*.json"))) == 2
     S.write_dataset(ds, tmp_path / "f.nc")
     import h5py
 
@@ -117,6 +136,22 @@ def test_failing_task_is_recorded_and_the_sweep_goes_on(tmp_path):
         raw = f["snr"][...]
         assert np.all(np.isfinite(raw)) and np.all(raw[1] == -1.0)
     assert np.isnan(xr.open_dataset(tmp_path / "f.nc")["snr"].values[1]).all()
+
+
+def test_a_corrupt_cache_entry_is_named_removed_and_recomputed(tmp_path):
+    """A truncated task file (a killed writer, a full disk) once gave "Expecting value: line 1 column 51" naming no
+    file; now a warning names it, the task runs again and its file is replaced."""
+    sp = S.load_spec({**SPEC, "grid": {"target_distance_m": [15794.0]}})
+    (p,) = S.tasks(sp)
+    good = S.run_task(p, sp, str(tmp_path))
+    f = tmp_path / f"{S.task_key(p, sp)}.json"
+    f.write_text(f.read_text()[:50])
+    with pytest.warns(UserWarning, match=re.escape(str(f))):
+        assert S.read_cached(f) is None
+    assert not f.exists()
+    again = S.run_task(p, sp, str(tmp_path))
+    assert again["bands"]["mwir"][0]["hot spot"]["signal_e"] == pytest.approx(good["bands"]["mwir"][0]["hot spot"]["signal_e"], rel=1e-6)
+    assert json.loads(f.read_text())["key"] == good["key"]
 
 
 def test_spec_errors_name_the_problem():

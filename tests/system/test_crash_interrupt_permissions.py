@@ -308,4 +308,4 @@ def test_ctrl_c_inside_a_lazy_import_is_an_interrupt(monkeypatch, capsys):
     monkeypatch.setattr(typer_main, "get_command", lambda app: plain_import_error)
     with pytest.raises(ImportError, match="foo"):
         M.main()
-    assert M.interrupted_by(ValueError("x")) is False
+    assert M.interrupted_by(ValueError("x")) is None
