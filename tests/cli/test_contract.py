@@ -211,7 +211,7 @@ def test_sigterm_and_sighup_clean_up_and_exit_128_plus_the_signal(tmp_path, comm
     row = _commands(i, o)[command]
     argv = list(row["argv"])
     if command == "heat":
-        argv[argv.index("--dwell-s") + 1] = "200"  # long enough to be mid-work
+        argv[argv.index("--dwell-s") + 1] = "40"  # long enough to be mid-work (800 steps)
     if command in ("render", "simulate"):
         argv = [command, "detec_mwir", "-o", o / "r.exr", "--bins", "4"]
     before = _snapshot(o)

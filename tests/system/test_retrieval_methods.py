@@ -331,6 +331,27 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
         p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--frames", *frames, "-o", tmp_path / "bad")
         assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
         assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
+    # the thesis estimator never writes NaN: at 10 s the peak pixel is at the full well (one line, exit 2, nothing
+    # written; it once wrote NaN into summary.json and reported 50 K), at 1e-12 s the search stops at its bound
+    # (said, in a warning line and summary.json; it once reported 5000 K silently)
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--method", "thesis", "--integration-time", 10,
+            "-o", tmp_path / "t10")
+    assert p.returncode == 2 and "full well" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / "t10").exists()
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--method", "thesis", "--integration-time", 1e-12,
+            "-o", tmp_path / "t12")
+    assert p.returncode == 0, p.stderr
+    s = json.loads((tmp_path / "t12" / "summary.json").read_text())  # (json.loads refuses nothing: check NaN)
+    assert "NaN" not in (tmp_path / "t12" / "summary.json").read_text()
+    assert s["peak_at_search_bound"] is True and s["pixels_at_search_bound"] >= 1
+    assert s["peak_temperature_k"] in (50.0, 5000.0) or min(abs(s["peak_temperature_k"] - b) for b in (50, 5000)) < 0.01
+    assert "bound of the search" in p.stderr
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--method", "thesis", "--integration-time", 3e-3,
+            "-o", tmp_path / "t3")
+    assert p.returncode == 0, p.stderr
+    s = json.loads((tmp_path / "t3" / "summary.json").read_text())
+    assert "NaN" not in (tmp_path / "t3" / "summary.json").read_text()
+    assert s["saturated_pixels_dropped"] >= 0 and s["axis_pixels"] > s["saturated_pixels_dropped"]
     for bad, msg in ((["--smoothness", "-1"], "--smoothness"), (["--method", "magic"], "--method"),
                      (["--frames", tmp_path / "cam_mwir.exr", tmp_path / "nosuch.exr"], "no such file")):
         p = run("retrieve", d / "mwir.exr", d / "lwir.exr", *bad, "-o", tmp_path / "x")
@@ -354,6 +375,10 @@ def test_retrieve_finds_a_users_scene_with_scenes_option(tmp_path):
         assert p.returncode == 0, p.stderr
     p = run("retrieve", tmp_path / "mwir.exr", tmp_path / "lwir.exr", "-o", tmp_path / "r")
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "--scenes" in p.stderr, p.stderr
+    # the scenes swapped: refused, naming the band (it once gave 1019.6 K for the 800 K spot, exit 0)
+    p = run("retrieve", tmp_path / "mwir.exr", tmp_path / "lwir.exr", "--scenes", *xmls[::-1], "-o", tmp_path / "r")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "LWIR scene" in p.stderr, p.stderr
+    assert not (tmp_path / "r").exists()
     p = run("retrieve", tmp_path / "mwir.exr", tmp_path / "lwir.exr", "--scenes", *xmls, "-o", tmp_path / "r")
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "r" / "summary.json").read_text())

@@ -1,0 +1,223 @@
+"""The machinery of the commands' contract, unit by unit: the output plan (overlaps through symlinks and hard links,
+duplicates, unwritable folders tried for real, the clean-up of a failed run), folders replaced as a set (also under
+concurrent writers), JSON without NaN, the signals, and the heating model's refusals and warnings."""
+import os
+import signal
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.io import interrupt as _interrupt
+from mitsuba_ir.io.files import OutputError, non_finite_keys, write_json
+from mitsuba_ir.io.outputs import OutputPlan, replace_folder
+
+
+def test_an_output_that_is_an_input_is_refused_through_symlinks_hard_links_and_folders(tmp_path):
+    src = tmp_path / "r.exr"
+    src.write_bytes(b"render")
+    (tmp_path / "link.exr").symlink_to(src)
+    os.link(src, tmp_path / "hard.exr")
+    for out in (src, tmp_path / "link.exr", tmp_path / "hard.exr", tmp_path / "sub" / ".." / "r.exr"):
+        with pytest.raises(OutputError, match="also an input"):
+            OutputPlan().input(src, "render").output(out).check()
+    with pytest.raises(OutputError, match="also an input"):  # a file the command writes into its output folder
+        OutputPlan().input(src, "render").folder(tmp_path, files=("r.exr",)).check()
+    OutputPlan().input(src, "render").folder(tmp_path, files=("maps.exr",)).check()  # another file: fine
+    with pytest.raises(OutputError, match="inside"):  # a folder replaced as a set may not hold an input
+        sub = tmp_path / "frames"
+        sub.mkdir()
+        (sub / "spec.yaml").write_text("x")
+        OutputPlan().input(sub / "spec.yaml", "spec").folder(tmp_path, replace_set=("frames",)).check()
+
+
+def test_two_outputs_with_one_name_folders_for_files_and_missing_inputs_are_refused(tmp_path):
+    with pytest.raises(OutputError, match="one file"):
+        OutputPlan().output(tmp_path / "o_irradiance.exr", "side output").output(tmp_path / "o_irradiance.exr").check()
+    (tmp_path / "d.exr").mkdir()
+    with pytest.raises(OutputError, match="is a folder, not a file"):
+        OutputPlan().output(tmp_path / "d.exr").check()
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(OutputError, match="not a folder"):
+        OutputPlan().folder(tmp_path / "f").check()
+    with pytest.raises(OutputError, match="cannot be made"):
+        OutputPlan().output(tmp_path / "f" / "x.nc").check()
+    with pytest.raises(OutputError, match="no such file"):
+        OutputPlan().input(tmp_path / "nosuch.exr", "render").check()
+
+
+def test_a_folder_is_writable_only_if_a_file_can_be_made_there():
+    """/proc exists and root passes os.access there; only a real write says no."""
+    assert os.path.isdir("/proc")
+    for plan in (OutputPlan().output("/proc/x.exr"), OutputPlan().folder("/proc/mitsuba-ir/out"),
+                 OutputPlan().store("/proc/x.zarr")):
+        with pytest.raises(OutputError, match="not writable"):
+            plan.check()
+
+
+def test_the_guard_removes_what_a_failed_run_made_and_nothing_else(tmp_path):
+    old = tmp_path / "out" / "earlier.csv"
+    old.parent.mkdir()
+    old.write_text("an earlier result")
+    keep = tmp_path / "c.exr"
+    keep.write_text("an earlier camera output")
+    plan = OutputPlan().folder(tmp_path / "out").output(tmp_path / "new" / "deep" / "x.nc").output(keep)
+    for exc in (ValueError("late"), KeyboardInterrupt(), _interrupt.Terminated(signal.SIGTERM), SystemExit(2)):
+        with pytest.raises(type(exc)):
+            with plan.guard():
+                (tmp_path / "out" / "work").mkdir()
+                (tmp_path / "out" / "work" / "skin.npy").write_text("x")
+                (tmp_path / "out" / "sequence.nc").write_text("x")
+                (tmp_path / "new" / "deep").mkdir(parents=True)
+                (tmp_path / "new" / "deep" / "x.nc").write_text("x")
+                raise exc
+        assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == \
+            ["c.exr", "out", "out/earlier.csv"]
+        assert old.read_text() == "an earlier result" and keep.read_text() == "an earlier camera output"
+    with plan.guard():  # success keeps everything
+        (tmp_path / "out" / "sequence.nc").write_text("x")
+    assert (tmp_path / "out" / "sequence.nc").exists()
+
+
+def test_a_folder_replaced_as_a_set_loses_the_stale_files_and_survives_a_failed_write(tmp_path):
+    target = tmp_path / "frames"
+
+    def frames(n):
+        def write(d):
+            for i in range(n):
+                (d / f"mwir_{i:04d}.exr").write_text(str(n))
+        return write
+
+    replace_folder(target, frames(5))
+    replace_folder(target, frames(2))
+    assert sorted(p.name for p in target.iterdir()) == ["mwir_0000.exr", "mwir_0001.exr"]
+
+    def broken(d):
+        (d / "half.exr").write_text("x")
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        replace_folder(target, broken)
+    assert sorted(p.name for p in target.iterdir()) == ["mwir_0000.exr", "mwir_0001.exr"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frames"]  # no temporary left
+
+
+def test_concurrent_writers_of_one_folder_each_land_whole(tmp_path):
+    """zarr stores once raced (rmtree then rename: 14 of 60 writers raised); now each writer renames a complete folder
+    and the last one wins."""
+    target = tmp_path / "s.zarr"
+    errors = []
+
+    def writer(k):
+        def write(d):
+            for i in range(20):
+                (d / f"chunk{i}").write_text(str(k))
+        try:
+            replace_folder(target, write)
+        except Exception as exc:  # noqa: BLE001
+            errors.append(exc)
+
+    threads = [threading.Thread(target=writer, args=(k,)) for k in range(24)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    vals = {p.read_text() for p in target.iterdir()}
+    assert len(list(target.iterdir())) == 20 and len(vals) == 1  # one writer's complete set
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.zarr"]
+
+
+def test_json_outputs_refuse_nan_and_inf_naming_the_key(tmp_path):
+    assert non_finite_keys({"a": 1.0, "b": [1.0, float("nan")], "c": {"d": np.float32("inf")}}) == ["b[1]", "c.d"]
+    with pytest.raises(OutputError, match=r"b\[1\], c\.d"):
+        write_json(tmp_path / "s.json", {"a": 1.0, "b": [1.0, float("nan")], "c": {"d": np.float32("inf")}})
+    assert not (tmp_path / "s.json").exists()
+    write_json(tmp_path / "s.json", {"a": None, "b": 2.5})
+    assert (tmp_path / "s.json").read_text().split() == ["{", '"a":', "null,", '"b":', "2.5", "}"]
+
+
+def test_sigterm_and_sighup_raise_a_keyboard_interrupt_with_their_exit_status(monkeypatch):
+    monkeypatch.setattr(_interrupt, "_last", None)  # (this process's record of signals, restored after)
+    for s, code, text in ((signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated (SIGTERM)"),
+                          (signal.SIGHUP, 129, "hung up (SIGHUP)")):
+        with pytest.raises(KeyboardInterrupt) as e:
+            _interrupt.handler(s, None)
+        assert _interrupt.signum_of(e.value) == s and _interrupt.exit_code(s) == code
+        assert _interrupt.message(s) == f"mitsuba-ir: {text}"
+        assert (type(e.value) is KeyboardInterrupt) == (s == signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt) as e2:  # recorded: the next check raises it once more, then not
+            _interrupt.check()
+        assert _interrupt.signum_of(e2.value) == s
+        _interrupt.check()
+
+
+# --- the heating model's refusals and warnings ---------------------------------------------------------------
+def test_heating_refuses_what_it_cannot_resolve_or_finish():
+    from mitsuba_ir.physics import heating as H
+
+    g = H.ShellGrid.cylinder(0.5, 1.0, 0.01)
+    H.check_discretisation(g, 0.1, 5.0, 0.05)
+    with pytest.raises(ValueError, match="time steps, more than"):
+        H.check_discretisation(g, 0.1, 5.0, 5.0 / (H.MAX_STEPS + 1))
+    H.check_discretisation(g, 0.1, 5.0, 5.0 / H.MAX_STEPS)
+    with pytest.raises(ValueError, match="cannot resolve the beam"):
+        H.check_discretisation(H.ShellGrid.cylinder(0.5, 1.0, 0.051), 0.1, 5.0, 0.05)
+    for bad in (float("inf"), float("nan"), 0.0, -1.0):
+        with pytest.raises(ValueError, match="length_m must be finite and > 0"):
+            H.ShellGrid.cylinder(0.5, bad, 0.01)
+    skin = H.Skin(emissivity=0.0)  # Kirchhoff's absorptivity from a zero emissivity: no heating at all
+    with pytest.raises(ValueError, match="absorptivity is 0 everywhere"):
+        H.solve(H.ShellGrid.plate(0.2, 0.01), skin, H.Beam(1e3, 0.05), 0.1, 0.05)
+
+
+def test_a_skin_above_its_solidus_is_flagged_and_warned_and_radiation_off_keeps_the_laser_on():
+    from mitsuba_ir.physics import heating as H
+
+    g = H.ShellGrid.plate(0.4, 0.01)
+    al = H.MATERIALS["al2024-t3"]
+    assert al.solidus_k == pytest.approx(775.15) and "solidus 502 C" in al.citation
+    hot = H.Beam(3e5, 0.05)
+    with pytest.warns(H.MeltingWarning, match="above the solidus of al2024-t3"):
+        res = H.solve(g, H.Skin(), hot, 0.5, 0.05)
+    assert res.above_solidus[-1] and not res.above_solidus[0]
+    assert np.array_equal(res.above_solidus, res.peak_temperature_k > al.solidus_k)
+    # losses off (no radiating face, no convection): at least as hot as with losses, the same absorbed energy
+    on = H.solve(g, H.Skin(emissivity=0.5), H.Beam(3e4, 0.05), 0.5, 0.05)
+    off = H.solve(g, H.Skin(emissivity=0.5, radiating_faces=0), H.Beam(3e4, 0.05), 0.5, 0.05)
+    assert off.peak_temperature_k[-1] >= on.peak_temperature_k[-1] > 310.0
+    assert np.allclose(off.ledger["absorbed_j"], on.ledger["absorbed_j"])
+    assert np.all(off.ledger["lost_j"] == 0) and np.max(np.abs(off.energy_residual())) < 1e-9
+    idle = H.solve(g, H.Skin(emissivity=0.5, radiating_faces=0), H.Beam(0.0, 0.05), 0.2, 0.05)
+    assert np.all(idle.energy_residual() == 0)  # nothing moves: 0, not 0/0 (it once printed "within 8.9e+289")
+
+
+def test_a_corrupt_lowtran_cache_entry_is_named_and_recomputed_and_a_read_only_cache_is_bypassed(tmp_path,
+                                                                                               monkeypatch):
+    from mitsuba_ir.physics import atmosphere as am
+    from mitsuba_ir.physics import lowtran7
+
+    calls = []
+    fake = {k: np.linspace(1.0, 2.0, 5) for k in am._RUN_FIELDS}
+
+    def run(deck):
+        calls.append(deck)
+        return fake
+
+    class Deck:
+        def cards(self):
+            return "a deck"
+
+    monkeypatch.setattr(lowtran7, "run", run)
+    first = am._lowtran_cached(Deck(), tmp_path)
+    (f,) = list(tmp_path.glob("*.npz"))
+    assert len(calls) == 1 and am._lowtran_cached(Deck(), tmp_path)["key"] == first["key"] and len(calls) == 1
+    f.write_bytes(b"PK\x03\x04 truncated")
+    with pytest.warns(UserWarning, match=str(f.name)):
+        again = am._lowtran_cached(Deck(), tmp_path)
+    assert len(calls) == 2 and np.array_equal(again["transmittance"], fake["transmittance"])
+    assert am._read_run(f) is not None  # replaced by a good entry
+    with pytest.warns(UserWarning, match="not writable"):
+        r = am._lowtran_cached(Deck(), Path("/proc/mitsuba-ir-cache"))
+    assert len(calls) == 3 and np.array_equal(r["path_radiance"], fake["path_radiance"])
