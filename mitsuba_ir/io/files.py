@@ -134,12 +134,13 @@ def check_folder_writable(folder: Path, what: str) -> None:
     """:class:`OutputError` unless ``folder`` exists as a folder and a file can be created in it, or it can be made
     (its nearest existing parent is a folder in which a file can be created)."""
     folder = Path(folder) if str(folder) else Path(".")
+    label = what if what.endswith("folder") else f"{what} folder"
     base = nearest_existing(folder)
     if not base.is_dir():
-        raise OutputError(f"{what} folder {folder} cannot be made: {base} is a file, not a folder")
+        raise OutputError(f"{label} {folder} cannot be made: {base} is a file, not a folder")
     why = probe_writable(base)
     if why is not None:
-        raise OutputError(f"{what} folder {base} is not writable ({why})")
+        raise OutputError(f"{label} {base} is not writable (creating a file there: {why})")
 
 
 def check_writable(path, what: str = "output") -> Path:

@@ -221,3 +221,41 @@ def test_a_corrupt_lowtran_cache_entry_is_named_and_recomputed_and_a_read_only_c
     with pytest.warns(UserWarning, match="not writable"):
         r = am._lowtran_cached(Deck(), Path("/proc/mitsuba-ir-cache"))
     assert len(calls) == 3 and np.array_equal(r["path_radiance"], fake["path_radiance"])
+
+
+def test_property_the_plan_refuses_exactly_the_outputs_that_resolve_to_an_input(tmp_path_factory):
+    """Hypothesis: random layouts of inputs, symlinks to them and outputs spelt with ``..`` and ``.``: the check
+    refuses exactly when some output names the same file as some input (compared by inode where both exist)."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    names = st.sampled_from(["a.exr", "b.exr", "c.exr"])
+    spell = st.sampled_from(["{n}", "./{n}", "sub/../{n}", "sub/./../{n}", "ln_{n}"])
+
+    @settings(max_examples=60, deadline=None)
+    @given(inputs=st.lists(names, min_size=1, max_size=3, unique=True),
+           outputs=st.lists(st.tuples(names, spell), min_size=1, max_size=3))
+    def check(inputs, outputs):
+        d = tmp_path_factory.mktemp("prop")
+        (d / "sub").mkdir()
+        for n in ("a.exr", "b.exr", "c.exr"):
+            if n in inputs:
+                (d / n).write_text(n)
+            (d / f"ln_{n}").symlink_to(d / n)  # (dangling where the file is not an input)
+        outs = [d / s.format(n=n) for n, s in outputs]
+        plan = OutputPlan()
+        for n in inputs:
+            plan.input(d / n)
+        for o in dict.fromkeys(outs):  # (duplicate outputs are their own refusal)
+            plan.output(o)
+        targets = {Path(os.path.realpath(o)).name for o in outs}
+        dup = len({os.path.realpath(o) for o in dict.fromkeys(outs)}) < len(dict.fromkeys(outs))
+        clash = bool(targets & set(inputs))
+        if clash or dup:
+            want = "|".join(w for w, on in (("also an input", clash), ("one file", dup)) if on)
+            with pytest.raises(OutputError, match=want):
+                plan.check()
+        else:
+            plan.check()
+
+    check()
