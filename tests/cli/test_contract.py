@@ -32,6 +32,12 @@ def _exr(path: Path, band: str = "mwir") -> Path:
     return path
 
 
+def _copy(src: Path, dst: Path) -> Path:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    dst.write_bytes(src.read_bytes())
+    return dst
+
+
 def _yaml(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
@@ -69,7 +75,8 @@ def _commands(i: Path, o: Path) -> dict:
         "retrieve": _row(["retrieve", m, l_, "-o", o / "rt"], [m, l_], o / "rt", True,
                          numbers=[("--integration-time", "inf"), ("--integration-time", "-1e-3"),
                                   ("--smoothness", "nan"), ("--texel", "0")],
-                         same=lambda: ["retrieve", m, l_, "-o", i]),  # (i holds m.exr: see the case)
+                         same=lambda: ["retrieve", _copy(m, o / "rt" / "maps.exr"), _copy(l_, o / "rt" / "summary.json"),
+                                       "--method", "thesis", "-o", o / "rt"]),
         "scenes": _row(["scenes", "--copy-to", o / "sc"], (), o / "sc", True),
         "examples": _row(["examples", "--copy-to", o / "ex"], (), o / "ex", True),
         "sweep": _row(["sweep", spec, "-o", o / "sw.nc"], [spec], o / "sw.nc",
@@ -132,7 +139,10 @@ def _case_argv(case: str, row: dict, i: Path, o: Path):
     if case == "output under /proc":
         return [Path("/proc/mitsuba-ir-contract") / Path(a).name if a == row["out"] else a for a in argv], "/proc"
     if case == "output is an input":
-        return (row["same"](), None) if row["same"] else None
+        if not row["same"]:
+            return None
+        argv = row["same"]()
+        return argv, ("one file" if "--save-render" in argv else "also an input")
     raise AssertionError(case)
 
 
