@@ -295,8 +295,14 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: 
     from mitsuba_ir.config.scenario import BAND_DETECTOR
 
     d_m, d_l = BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]
-    cm = run_camera(mwir_image, d_m, integration_time_s, seed=seed, scenario=scenario)
-    cl = run_camera(lwir_image, d_l, integration_time_s, seed=seed + 1, scenario=scenario)
+    import warnings
+
+    from mitsuba_ir.camera.pipeline import SaturationWarning
+
+    with warnings.catch_warnings():  # saturated pixels are dropped and counted below (summary, the CLI's warning)
+        warnings.simplefilter("ignore", SaturationWarning)
+        cm = run_camera(mwir_image, d_m, integration_time_s, seed=seed, scenario=scenario)
+        cl = run_camera(lwir_image, d_l, integration_time_s, seed=seed + 1, scenario=scenario)
     mm = BandModel.from_image(mwir_image, d_m, integration_time_s, scenario)
     ml = BandModel.from_image(lwir_image, d_l, integration_time_s, scenario)
     prof = axis_profile(mwir_image, scenario=scenario)

@@ -351,7 +351,13 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "t3" / "summary.json").read_text())
     assert "NaN" not in (tmp_path / "t3" / "summary.json").read_text()
-    assert s["saturated_pixels_dropped"] >= 0 and s["axis_pixels"] > s["saturated_pixels_dropped"]
+    assert s["saturated_pixels_dropped"] == 0 and s["axis_pixels"] > 10 and s["peak_at_search_bound"] is False
+    # the parametric fit drops the pixels at the full well and says how many, per band (at 10 ms the hot spot
+    # collects up to 3.8e7 e- in MWIR, 5.6e7 e- in LWIR, against the 2e7 e- well)
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--integration-time", 1e-2, "-o", tmp_path / "p3")
+    assert p.returncode == 0, p.stderr
+    s = json.loads((tmp_path / "p3" / "summary.json").read_text())
+    assert s["saturated_pixels_dropped"]["mwir"] > 0 and s["saturated_pixels_dropped"]["lwir"] > 0
     for bad, msg in ((["--smoothness", "-1"], "--smoothness"), (["--method", "magic"], "--method"),
                      (["--frames", tmp_path / "cam_mwir.exr", tmp_path / "nosuch.exr"], "no such file")):
         p = run("retrieve", d / "mwir.exr", d / "lwir.exr", *bad, "-o", tmp_path / "x")
