@@ -103,7 +103,8 @@ class SequenceSpec:
 
         steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
         H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
-                               self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame))
+                               self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame),
+                               self.thickness_m)
 
     def estimated_frames(self) -> list:
         """Indices of the frames the per-frame retrievals run on: every ``estimate_every``-th and the last."""

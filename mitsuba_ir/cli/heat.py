@@ -113,7 +113,7 @@ def _option_names(message: str) -> str:
     """The heating model's message with its parameter names as this command's options (dt_s -> --dt-s)."""
     import re
 
-    return re.sub(r"\b(dt_s|dwell_s|spacing_m|length_m|power_w|radius_m)\b",
+    return re.sub(r"\b(dt_s|dwell_s|spacing_m|length_m|power_w|radius_m|thickness_m)\b",
                   lambda m: "--" + {"radius_m": "beam_radius_m"}.get(m.group(1), m.group(1)).replace("_", "-"), message)
 
 

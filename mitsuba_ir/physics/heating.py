@@ -256,10 +256,14 @@ def absorptivity(skin_eps: float, b: float, cos_t) -> np.ndarray:
     return sr.directional_emissivity(sr.NP, skin_eps, b, sr.G(b), np.asarray(cos_t, float))
 
 
-def check_discretisation(grid: ShellGrid, beam_radius_m: float, dwell_s: float, dt_s: float) -> None:
+def check_discretisation(grid: ShellGrid, beam_radius_m: float, dwell_s: float, dt_s: float,
+                         thickness_m: float | None = None) -> None:
     """Refuse (ValueError, one line) a run that cannot be right or cannot end: more than :data:`MAX_STEPS` time steps,
-    or a grid cell larger than :data:`MAX_CELL_PER_RADIUS` x the beam's radius (the spot averaged away: ``spacing_m
-    10`` once gave 300.03 K under 35 kW)."""
+    a grid cell larger than :data:`MAX_CELL_PER_RADIUS` x the beam's radius (the spot averaged away: ``spacing_m
+    10`` once gave 300.03 K under 35 kW), or a shell thicker than a tenth of the cylinder's radius (not thin)."""
+    if thickness_m is not None and grid.radius_m and thickness_m > 0.1 * grid.radius_m:
+        raise ValueError(f"thickness_m = {thickness_m:g} m is not a thin shell on a {grid.radius_m:g} m radius "
+                         f"(the model needs thickness <= radius / 10 = {0.1 * grid.radius_m:g} m)")
     n_req = int(round(dwell_s / dt_s))
     if n_req > MAX_STEPS:
         raise ValueError(f"dt_s = {dt_s:g} s over dwell_s = {dwell_s:g} s is {n_req} time steps, more than {MAX_STEPS}: "
@@ -284,7 +288,7 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
             raise ValueError(f"{name} must be finite and > 0, got {v}")
     if not 0.5 <= theta <= 1.0:
         raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
-    check_discretisation(grid, beam.radius_m, dwell_s, dt_s)
+    check_discretisation(grid, beam.radius_m, dwell_s, dt_s, skin.thickness_m)
     m = skin.material
     A = grid.cell_area_m2
     n_cells = grid.nx * grid.ny
