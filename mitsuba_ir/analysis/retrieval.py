@@ -331,21 +331,27 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: 
         app[(k, "mwir")] = np.where(sat, np.nan, apparent_temperature(s1, mm, k))
         app[(k, "lwir")] = np.where(sat, np.nan, apparent_temperature(s2, ml, k))
         app[(k, "two-band")] = np.where(sat, np.nan, apparent_temperature((s1, s2), (mm, ml), k))
-    ok = np.isfinite(T)
-    summary = {"method": f"thesis two-band least squares (eq. 4.4), case {case}",
-               "integration_time_s": integration_time_s, "noise": "seeded noisy frame" if noisy else "none",
-               "seed": seed, "peak_pixel_rc": [int(r[i0]), int(c[i0])],
-               "peak_temperature_k": float(T[i0]), "true_temperature_at_peak_pixel_k": float(prof["truth_k"][i0]),
-               "emissivity_at_peak": float(E[i0]),
-               "rms_error_along_axis_k": float(np.sqrt(np.mean((T[ok] - prof["truth_k"][ok]) ** 2))) if ok.any()
-               else None,
-               "apparent_peak_k": {f"case{k}_{w}": (float(np.nanmax(v)) if np.isfinite(v).any() else None)
-                                   for (k, w), v in app.items()},
-               "peak_temperature_uncertainty_k": None,
-               "axis_pixels": int(r.size), "saturated_pixels_dropped": int(sat.sum()),
-               "search_bounds_k": list(T_RANGE_K), "pixels_at_search_bound": int(at_bound.sum()),
-               "peak_at_search_bound": bool(at_bound[i0])}
+    summary = _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof, app, sat, at_bound)
     return {**prof, "t_eff_k": T, "eps": E, "apparent": app, "summary": summary, "at_search_bound": at_bound}
+
+
+def _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof, app, sat, at_bound) -> dict:
+    # size: the thesis estimator's summary: one argument per quantity it reports
+    """summary.json of :func:`retrieve`: every value finite or None (the search bounds and dropped pixels said)."""
+    ok = np.isfinite(T)
+    return {"method": f"thesis two-band least squares (eq. 4.4), case {case}",
+            "integration_time_s": integration_time_s, "noise": "seeded noisy frame" if noisy else "none",
+            "seed": seed, "peak_pixel_rc": [int(r[i0]), int(c[i0])],
+            "peak_temperature_k": float(T[i0]), "true_temperature_at_peak_pixel_k": float(prof["truth_k"][i0]),
+            "emissivity_at_peak": float(E[i0]),
+            "rms_error_along_axis_k": float(np.sqrt(np.mean((T[ok] - prof["truth_k"][ok]) ** 2))) if ok.any()
+            else None,
+            "apparent_peak_k": {f"case{k}_{w}": (float(np.nanmax(v)) if np.isfinite(v).any() else None)
+                                for (k, w), v in app.items()},
+            "peak_temperature_uncertainty_k": None,
+            "axis_pixels": int(r.size), "saturated_pixels_dropped": int(sat.sum()),
+            "search_bounds_k": list(T_RANGE_K), "pixels_at_search_bound": int(at_bound.sum()),
+            "peak_at_search_bound": bool(at_bound[i0])}
 
 
 def write_retrieval(res: dict, out_dir) -> list:
