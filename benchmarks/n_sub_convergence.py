@@ -2,8 +2,9 @@
 the error bars: is the fixed per-render offset the quadrature?).  Renders one case per band (``-D`` peak and sigma),
 then fits the noise-free frames at each ``n_sub`` and prints error, camera-noise sigma, chi^2/dof and CPU seconds.
 
-    python benchmarks/n_sub_convergence.py PEAK_K SIGMA_M [FILM] [N_SUB ...]
+    python benchmarks/n_sub_convergence.py PEAK_K SIGMA_M [FILM] [N_SUB ...]   (MIR_SEED=7, MIR_BINS=4: the render)
 """
+import os
 import sys
 import time
 import warnings
@@ -18,7 +19,8 @@ def main(argv):
     film = int(argv[3]) if len(argv) > 3 else 512
     subs = [int(x) for x in argv[4:]] or [2, 4, 8]
     imgs = [render_scene(HERE / f"detec_{b}.xml", None, {"film_size": film, "peak_temperature": peak,
-                                                        "sigma": sigma}, spp=4, bins=4, seed=7).image
+                                                        "sigma": sigma}, spp=4, bins=int(os.environ.get("MIR_BINS", "4")),
+                         seed=int(os.environ.get("MIR_SEED", "7"))).image
             for b in ("mwir", "lwir")]
     print(f"| n_sub | peak [K] | error [K] | camera sigma [K] | chi^2/dof | CPU s |  ({peak:g} K, {sigma:g} m, "
           f"{film}^2, 4 spp, 4 bins, 1 ms)\n|---|---|---|---|---|---|")

@@ -138,7 +138,7 @@ def fit_bounded(s1, s2, m_mwir: BandModel, m_lwir: BandModel, case: int = 3, n_g
     for j in range(0, s1.size, 256):  # 256 pixels x n_grid at a time
         c, _ = profile(E1[None, :], E2[None, :], s1[j:j + 256, None], s2[j:j + 256, None])
         k[j:j + 256] = np.argmin(c, axis=1)
-    lo = np.log(g[k])
+    lo = np.log(g[np.maximum(k - 1, 0)])
     hi = np.log(g[np.minimum(k + 1, n_grid - 1)])
     r = (math.sqrt(5.0) - 1.0) / 2.0
 
