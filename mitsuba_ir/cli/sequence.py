@@ -55,7 +55,25 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                       f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
     shutil.rmtree(out / "work", ignore_errors=True)
     _print_summary(res, sp)
-    console.print("wrote " + ", ".join(str(f) for f in res["files"]))
+    stale = _remove_stale(out, res["files"])
+    console.print("wrote " + ", ".join(str(f) for f in res["files"])
+                  + (f"; removed an earlier run's {', '.join(stale)}" if stale else ""))
+
+
+def _remove_stale(out: Path, written) -> list:
+    """The folder's result is this run's, as a set: a file of the sequence's own outputs that an earlier run wrote
+    and this one did not (estimates.csv of a run with retrievals, power_fit.json of a --fit-power run, the GIF of a
+    band no longer in the spec) is removed, so nothing in the folder contradicts sequence.nc."""
+    from mitsuba_ir.cli.plans import SEQUENCE_FILES
+
+    done = {Path(f).resolve() for f in written}
+    stale = []
+    for name in SEQUENCE_FILES:
+        p = out / name
+        if p.is_file() and p.resolve() not in done:
+            p.unlink()
+            stale.append(name)
+    return stale
 
 
 def _print_summary(res: dict, sp) -> None:

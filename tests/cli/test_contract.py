@@ -248,3 +248,22 @@ def test_heat_no_losses_keeps_the_laser_on(tmp_path):
             assert float(ds.attrs["max_energy_residual"]) < 1e-9
     assert peaks["losses"] > 340.0  # 35 kW for 0.5 s raise the spot by ~50 K
     assert peaks["none"] >= peaks["losses"]
+
+
+@pytest.mark.slow
+def test_a_sequence_rerun_replaces_the_earlier_result_as_a_set(tmp_path):
+    """A re-run into the same folder with fewer frames and one band leaves none of the earlier run's frame EXRs, its
+    other band's GIF or its power fit (they once stayed beside the new sequence.nc), and no work/ folder."""
+    two = _yaml(tmp_path / "two.yaml", SEQ.replace("bands: [mwir]", "bands: [mwir, lwir]").replace("frames: 2", "frames: 3"))
+    one = _yaml(tmp_path / "one.yaml", SEQ)
+    out = tmp_path / "seq"
+    p = _run(["-q", "sequence", two, "-o", out, "--fit-power"], tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert {f.name for f in (out / "frames").iterdir()} == {f"{b}_{i:04d}.exr" for b in ("mwir", "lwir") for i in range(3)}
+    assert (out / "power_fit.json").is_file() and (out / "frames_lwir.gif").is_file()
+    p = _run(["-q", "sequence", one, "-o", out], tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert {f.name for f in (out / "frames").iterdir()} == {"mwir_0000.exr", "mwir_0001.exr"}
+    assert not (out / "power_fit.json").exists() and not (out / "frames_lwir.gif").exists()
+    assert not (out / "work").exists() and "removed an earlier run's" in p.stdout
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["one.yaml", "seq", "two.yaml"]  # no temporary left
