@@ -54,29 +54,32 @@ def camera(kw) -> OutputPlan:
     return camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
 
 
+def _optional(plan: OutputPlan, path, suffix: str, option: str) -> OutputPlan:
+    """An output file named by an option that may be absent (``--save-render``, ``--texture``)."""
+    if path is not None:
+        _suffix(path, (suffix,), option)
+        plan.output(path, option)
+    return plan
+
+
+def _netcdf_and_figure(command: str, out: Path) -> OutputPlan:
+    """OUT.nc and its OUT.png (``heat``, ``atmosphere``)."""
+    _suffix(out, (".nc",))
+    return OutputPlan(command).output(out).output(out.with_suffix(".png"), "figure")
+
+
 def simulate(kw) -> OutputPlan:
     plan = OutputPlan("simulate").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh")
     camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
-    if kw.get("save_render") is not None:
-        _suffix(kw["save_render"], (".exr",), "--save-render")
-        plan.output(kw["save_render"], "--save-render")
-    return plan
+    return _optional(plan, kw.get("save_render"), ".exr", "--save-render")
 
 
 def heat(kw) -> OutputPlan:
-    out = kw["out"]
-    _suffix(out, (".nc",))
-    plan = OutputPlan("heat").output(out).output(out.with_suffix(".png"), "figure")
-    if kw.get("texture") is not None:
-        _suffix(kw["texture"], (".npy",), "--texture")
-        plan.output(kw["texture"], "--texture")
-    return plan
+    return _optional(_netcdf_and_figure("heat", kw["out"]), kw.get("texture"), ".npy", "--texture")
 
 
 def atmosphere(kw) -> OutputPlan:
-    out = kw["out"]
-    _suffix(out, (".nc",))
-    plan = OutputPlan("atmosphere").output(out).output(out.with_suffix(".png"), "figure")
+    plan = _netcdf_and_figure("atmosphere", kw["out"])
     if kw.get("scene_dir") is not None:
         plan.folder(kw["scene_dir"], "--scene-dir", files=("detec_mwir.xml", "detec_lwir.xml"))
     return plan
