@@ -87,7 +87,7 @@ FAULTS = [
      "        T[sel], E[sel] = fit_bounded(s1[sel][::-1], s2[sel][::-1], m_mwir, m_lwir, case)",
      [R + "test_thesis_fit_treats_every_pixel_on_its_own"]),
     ("removed_on_interrupt deletes files that existed before", "mitsuba_ir/io/files.py",
-     "        for p in sorted(_listing(folder, prefix) - before, key=", "        for p in sorted(_listing(folder, prefix), key=",
+     "        for p in sorted(listing(folder, prefix) - before, key=", "        for p in sorted(listing(folder, prefix), key=",
      [S + "test_removed_on_interrupt_removes_only_what_the_block_created"]),
     ("removed_on_interrupt ignores keep", "mitsuba_ir/io/files.py",
      "            if keep is not None and keep(p):\n                continue\n", "",

@@ -165,37 +165,40 @@ def _spec_model():
 
     d = SequenceSpec()
 
+    def f(name, **limits):  # a field with the dataclass' default and its limits (finite unless said)
+        return Field(getattr(d, name), **({"allow_inf_nan": False} | limits))
+
     def pos(name):
-        return Field(getattr(d, name), gt=0, allow_inf_nan=False)
+        return f(name, gt=0)
 
     class Spec(BaseModel):
         model_config = ConfigDict(extra="forbid")
         power_w: float = pos("power_w")
         beam_radius_m: float = pos("beam_radius_m")
-        absorptivity: float | None = Field(None, ge=0, le=1, allow_inf_nan=False)
-        material: Literal[tuple(MATERIALS)] = "al2024-t3"
+        absorptivity: float | None = f("absorptivity", ge=0, le=1)
+        material: Literal[tuple(MATERIALS)] = d.material
         thickness_m: float = pos("thickness_m")
-        emissivity: float = Field(0.5, ge=0, le=1, allow_inf_nan=False)
-        h_w_m2_k: float = Field(0.0, ge=0, allow_inf_nan=False)
-        jitter_m: float = Field(0.0, ge=0, allow_inf_nan=False)
+        emissivity: float = f("emissivity", ge=0, le=1)
+        h_w_m2_k: float = f("h_w_m2_k", ge=0)
+        jitter_m: float = f("jitter_m", ge=0)
         dwell_s: float = pos("dwell_s")
         dt_s: float = pos("dt_s")
         spacing_m: float = pos("spacing_m")
         length_m: float = pos("length_m")
-        frames: StrictInt = Field(100, ge=1, le=10000)
-        bands: list[Literal[tuple(BAND_DETECTOR)]] = Field(["mwir", "lwir"], min_length=1)
+        frames: StrictInt = Field(d.frames, ge=1, le=10000)
+        bands: list[Literal[tuple(BAND_DETECTOR)]] = Field(list(d.bands), min_length=1)
         integration_time_s: float = pos("integration_time_s")
-        spp: StrictInt = Field(4, ge=1)
-        bins: StrictInt = Field(4, ge=1)
-        oversampling: StrictInt = Field(2, ge=1)
-        n_sub: StrictInt = Field(4, ge=1, le=64)
-        check_frames: list[StrictInt] = []
-        seed: StrictInt = Field(0, ge=0)
-        estimate_every: StrictInt = Field(20, ge=0)
-        estimate_methods: list[Literal[tuple(ESTIMATE_METHODS)]] = []
-        texel_m: float | None = Field(None, gt=0, allow_inf_nan=False)
-        frame_exrs: StrictBool = True
-        los_jitter_urad: float = Field(0.0, ge=0, allow_inf_nan=False)
+        spp: StrictInt = Field(d.spp, ge=1)
+        bins: StrictInt = Field(d.bins, ge=1)
+        oversampling: StrictInt = Field(d.oversampling, ge=1)
+        n_sub: StrictInt = Field(d.n_sub, ge=1, le=64)
+        check_frames: list[StrictInt] = list(d.check_frames)
+        seed: StrictInt = Field(d.seed, ge=0)
+        estimate_every: StrictInt = Field(d.estimate_every, ge=0)
+        estimate_methods: list[Literal[tuple(ESTIMATE_METHODS)]] = list(d.estimate_methods)
+        texel_m: float | None = f("texel_m", gt=0)
+        frame_exrs: StrictBool = d.frame_exrs
+        los_jitter_urad: float = f("los_jitter_urad", ge=0)
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod

@@ -68,7 +68,7 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     try:
         grid = H.ShellGrid.cylinder(sc.target_radius_m, length_m, spacing_m)
     except ValueError as exc:
-        raise CliError(f"--{str(exc).replace('_', '-')}") from None
+        raise CliError(_option_names(str(exc))) from None
     if grid.nx * grid.ny > 400_000:
         raise CliError(f"{grid.nx} x {grid.ny} cells: more than 400000; use a larger --spacing-m or --length-m")
     n_steps = max(1, round(dwell_s / dt_s))
@@ -88,7 +88,8 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
     inputs = dict(power_w=power_w, beam_radius_m=beam_radius_m, absorptivity=absorptivity if absorptivity is not None
                   else "Kirchhoff (SR: eps g(b, theta)/G(b), b = 0)", material=mat.name, material_citation=mat.citation,
                   thickness_m=thickness_m, conductivity_w_m_k=mat.conductivity_w_m_k, density_kg_m3=mat.density_kg_m3,
-                  heat_capacity_j_kg_k=mat.heat_capacity_j_kg_k, emissivity=skin.emissivity, radiating_faces=skin.radiating_faces, h_w_m2_k=skin.h_w_m2_k,
+                  heat_capacity_j_kg_k=mat.heat_capacity_j_kg_k, emissivity=skin.emissivity,
+                  radiating_faces=skin.radiating_faces, h_w_m2_k=skin.h_w_m2_k,
                   air_k=air_k, environment_k=environment_k, dwell_s=dwell_s, dt_s=dt_s, spacing_m=spacing_m,
                   length_m=length_m, jitter_m=jitter_m, seed=seed, scheme="Crank-Nicolson" if crank_nicolson
                   else "backward Euler", beam_direction=str(beam.direction))

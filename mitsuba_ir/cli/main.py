@@ -6,6 +6,7 @@ one line naming what is wrong, with exit status 2; Ctrl-C exits 130 and leaves n
 """
 from __future__ import annotations
 
+import signal
 import sys
 
 import typer
@@ -144,7 +145,7 @@ def main() -> None:
         raise
     if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself (SIGTERM's too)
         if rv == 130:
-            s = _interrupt.last_signal() or 2
+            s = _interrupt.last_signal() or signal.SIGINT
             typer.echo(_interrupt.message(s), err=True)
             raise SystemExit(_interrupt.exit_code(s)) from None
         raise SystemExit(rv) from None

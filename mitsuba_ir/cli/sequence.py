@@ -64,11 +64,9 @@ def _remove_stale(out: Path, written) -> list:
     """The folder's result is this run's, as a set: a file of the sequence's own outputs that an earlier run wrote
     and this one did not (estimates.csv of a run with retrievals, power_fit.json of a --fit-power run, the GIF of a
     band no longer in the spec) is removed, so nothing in the folder contradicts sequence.nc."""
-    from mitsuba_ir.cli.plans import SEQUENCE_FILES
-
     done = {Path(f).resolve() for f in written}
     stale = []
-    for name in SEQUENCE_FILES:
+    for name in plans.SEQUENCE_FILES:
         p = out / name
         if p.is_file() and p.resolve() not in done:
             p.unlink()

@@ -60,10 +60,13 @@ def atomic_output(path, suffix: str | None = None):
             tmp.unlink()
 
 
-def _listing(folder: Path, prefix: str | None) -> set:
+def listing(folder: Path, prefix: str | None = None) -> set:
+    """Every file and folder under ``folder`` (only the top-level names starting with ``prefix``, or with ``.prefix``:
+    the temporaries of :func:`atomic_output`, when given)."""
+    folder = Path(folder)
     if not folder.is_dir():
         return set()
-    tops = [p for p in folder.iterdir() if prefix is None or p.name.startswith(prefix)]
+    tops = [p for p in folder.iterdir() if prefix is None or p.name.startswith((prefix, "." + prefix))]
     out = set(tops)
     for t in tops:
         if t.is_dir() and not t.is_symlink():
@@ -79,11 +82,11 @@ def removed_on_interrupt(folder, prefix: str | None = None, keep=None):
     So an interrupted multi-file command (demo, study, bench, retrieve, camera) leaves no outputs behind."""
     folder = Path(folder)
     existed = folder.exists()
-    before = _listing(folder, prefix)
+    before = listing(folder, prefix)
     try:
         yield
     except KeyboardInterrupt:
-        for p in sorted(_listing(folder, prefix) - before, key=lambda q: len(q.parts), reverse=True):
+        for p in sorted(listing(folder, prefix) - before, key=lambda q: len(q.parts), reverse=True):
             if keep is not None and keep(p):
                 continue
             try:

@@ -28,7 +28,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from mitsuba_ir.io.files import OutputError, check_folder_writable, umask
+from mitsuba_ir.io.files import OutputError, check_folder_writable, listing, umask
 
 
 def _real(p: Path) -> Path:
@@ -64,14 +64,14 @@ class OutputPlan:
 
     def __init__(self, command: str = "mitsuba-ir"):
         self.command = command
-        self.inputs: list[tuple[Path, str, bool]] = []
+        self.inputs: list[tuple[Path, str]] = []
         self.outputs: list[_Out] = []
 
     # --- declaring -------------------------------------------------------------------------------------------
-    def input(self, path, what: str = "input", must_exist: bool = True) -> OutputPlan:
-        """An input file (a scene, a render, a spec): it must exist (``must_exist``) and no output may be it."""
+    def input(self, path, what: str = "input") -> OutputPlan:
+        """An input file (a scene, a render, a spec): it must exist and no output may be it."""
         if path is not None:
-            self.inputs.append((Path(path), what, must_exist))
+            self.inputs.append((Path(path), what))
         return self
 
     def output(self, path, what: str = "output") -> OutputPlan:
@@ -110,8 +110,8 @@ class OutputPlan:
 
     def check(self) -> OutputPlan:
         """Refuse, in one line, what the module's docstring lists; returns the plan."""
-        for p, what, must in self.inputs:
-            if must and not p.exists():
+        for p, what in self.inputs:
+            if not p.exists():
                 raise OutputError(f"{what} {p}: no such file")
             if p.is_dir():
                 raise OutputError(f"{what} {p} is a folder, not a file")
@@ -119,16 +119,19 @@ class OutputPlan:
             if (o.folder or o.store) and o.path.exists() and not o.path.is_dir():
                 raise OutputError(f"{o.what} {o.path} exists and is not a folder")
             if o.store:
-                for q, qwhat, _ in self.inputs:
+                for q, qwhat in self.inputs:
                     if _real(o.path) == _real(q) or _real(o.path) in _real(q).parents:
                         raise OutputError(f"{o.what} {o.path} would replace the {qwhat} {q}; choose another output")
             elif not o.folder and o.path.is_dir():
                 raise OutputError(f"{o.what} {o.path} is a folder, not a file")
         seen: dict[Path, tuple[Path, str]] = {}
+        stores = {_real(o.path): o for o in self.outputs if o.store}
         for p, what in self._written():
+            if _real(p) in stores:
+                raise OutputError(f"{what} {p} and {stores[_real(p)].what} {p} are one path; give them different names")
             if p.is_dir():
                 raise OutputError(f"{what} {p} is a folder, not a file")
-            for q, qwhat, _ in self.inputs:
+            for q, qwhat in self.inputs:
                 if _same_file(p, q):
                     raise OutputError(f"{what} {p} is also an input (the {qwhat} {q}): the run would replace it; "
                                       "choose another output")
@@ -140,17 +143,13 @@ class OutputPlan:
         for o in self.outputs:  # an input inside a folder the run rewrites as a set
             for sub in o.replace_set:
                 d = _real(o.path / sub)
-                for q, qwhat, _ in self.inputs:
+                for q, qwhat in self.inputs:
                     if d in _real(q).parents:
                         raise OutputError(f"{qwhat} {q} is inside {o.path / sub}, which the run replaces; move it "
                                           "or choose another output folder")
         folders = {}
         for o in self.outputs:
             folders.setdefault(o.path if o.folder else (o.path.parent if str(o.path.parent) else Path(".")), o.what)
-        stores = {_real(o.path): o for o in self.outputs if o.store}
-        for p, what in self._written():
-            if _real(p) in stores:
-                raise OutputError(f"{what} {p} and {stores[_real(p)].what} {p} are one path; give them different names")
         for f, what in folders.items():
             check_folder_writable(f, what)
         return self
@@ -164,12 +163,12 @@ class OutputPlan:
         made = []
         for o in self.outputs:
             if o.folder:
-                before[o.path] = _listing(o.path, o.prefix)
+                before[o.path] = listing(o.path, o.prefix)
                 if not o.path.exists():
                     made.append(o.path)
             else:
                 before[o.path] = o.path.exists()
-            top = o.path.parent if not o.folder else o.path.parent
+            top = o.path.parent
             while not top.exists() and top != top.parent:  # folders the run may create above an output
                 made.append(top)
                 top = top.parent
@@ -186,7 +185,7 @@ class OutputPlan:
     def _remove_new(self, before: dict) -> None:
         for o in self.outputs:
             if o.folder:
-                new = _listing(o.path, o.prefix) - before[o.path]
+                new = listing(o.path, o.prefix) - before[o.path]
                 for p in sorted(new, key=lambda q: len(q.parts), reverse=True):
                     if o.keep is not None and o.keep(p):
                         continue
@@ -196,17 +195,6 @@ class OutputPlan:
                         _remove(p)
             elif not before[o.path]:
                 _remove(o.path)
-
-
-def _listing(folder: Path, prefix: str | None = None) -> set:
-    if not folder.is_dir():
-        return set()
-    tops = [p for p in folder.iterdir() if prefix is None or p.name.startswith(prefix) or p.name.startswith("." + prefix)]
-    out = set(tops)
-    for t in tops:
-        if t.is_dir() and not t.is_symlink():
-            out.update(t.rglob("*"))
-    return out
 
 
 def _remove(p: Path) -> None:

@@ -70,7 +70,7 @@ class _Interrupt:
     used."""
 
     def __init__(self):
-        self.hit = None
+        self.hit = False
         self._prev = {}
 
     def __enter__(self):
@@ -89,16 +89,17 @@ class _Interrupt:
     def _handler(self, signum, frame):
         from mitsuba_ir.io import interrupt as _interrupt
 
-        if self.hit is None or self.hit == signal_int():
-            self.hit = signum
-        _interrupt.request(signum)
+        self.hit = True
+        _interrupt.request(signum)  # (which keeps a SIGTERM over a later SIGINT)
 
     def check(self):
+        import signal
+
         from mitsuba_ir.io import interrupt as _interrupt
 
-        if self.hit is not None:
+        if self.hit:
             _interrupt.check()
-            raise _interrupt.exception(self.hit)
+            raise _interrupt.exception(_interrupt.last_signal() or signal.SIGINT)
 
     def __exit__(self, *exc):
         import signal
@@ -107,12 +108,6 @@ class _Interrupt:
             if prev is not None:
                 signal.signal(s, prev)
         return False
-
-
-def signal_int() -> int:
-    import signal
-
-    return int(signal.SIGINT)
 
 
 _INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch
