@@ -131,6 +131,7 @@ def test_concurrent_writers_of_one_folder_each_land_whole(tmp_path):
 
 def test_json_outputs_refuse_nan_and_inf_naming_the_key(tmp_path):
     assert non_finite_keys({"a": 1.0, "b": [1.0, float("nan")], "c": {"d": np.float32("inf")}}) == ["b[1]", "c.d"]
+    assert non_finite_keys({"m": np.array([1.0, np.nan]), "ok": np.arange(3.0), "i": np.arange(3)}) == ["m"]
     with pytest.raises(OutputError, match=r"b\[1\], c\.d"):
         write_json(tmp_path / "s.json", {"a": 1.0, "b": [1.0, float("nan")], "c": {"d": np.float32("inf")}})
     assert not (tmp_path / "s.json").exists()
@@ -151,6 +152,23 @@ def test_sigterm_and_sighup_raise_a_keyboard_interrupt_with_their_exit_status(mo
             _interrupt.check()
         assert _interrupt.signum_of(e2.value) == s
         _interrupt.check()
+
+
+def test_scenario_values_are_checked_against_their_ranges_and_relations():
+    """What a sweep's grid point may be (config.scenario.check_values): finite, lengths and temperatures > 0,
+    reflectivities in [0, 1] summing to at most 1, an obscuration smaller than the aperture."""
+    from mitsuba_ir.config.scenario import check_value, check_values
+
+    check_values({"aperture_m": 0.6, "rho_spec": 0.5, "rho_diff": 0.5, "observer_altitude_m": 0.0})
+    for name, v, msg in (("aperture_m", 0.0, "> 0"), ("target_distance_m", -1000.0, "> 0"),
+                         ("r0_m", float("nan"), "finite"), ("rho_spec", 1.2, r"within \[0.0, 1.0\]"),
+                         ("sun_zenith_deg", 181.0, "within"), ("peak_temperature_k", float("inf"), "finite")):
+        with pytest.raises(ValueError, match=msg):
+            check_value(name, v)
+    with pytest.raises(ValueError, match="rho_spec \\+ rho_diff"):
+        check_values({"rho_spec": 0.6, "rho_diff": 0.5})
+    with pytest.raises(ValueError, match="smaller than aperture_m"):
+        check_values({"obscuration_m": 0.6})
 
 
 # --- the heating model's refusals and warnings ---------------------------------------------------------------
@@ -218,9 +236,13 @@ def test_a_corrupt_lowtran_cache_entry_is_named_and_recomputed_and_a_read_only_c
         again = am._lowtran_cached(Deck(), tmp_path)
     assert len(calls) == 2 and np.array_equal(again["transmittance"], fake["transmittance"])
     assert am._read_run(f) is not None  # replaced by a good entry
+    np.savez(f, **{k: np.full(5, np.nan) for k in am._RUN_FIELDS})  # readable, but not a run: recomputed too
+    with pytest.warns(UserWarning, match="non-finite"):
+        am._lowtran_cached(Deck(), tmp_path)
+    assert len(calls) == 3
     with pytest.warns(UserWarning, match="not writable"):
         r = am._lowtran_cached(Deck(), Path("/proc/mitsuba-ir-cache"))
-    assert len(calls) == 3 and np.array_equal(r["path_radiance"], fake["path_radiance"])
+    assert len(calls) == 4 and np.array_equal(r["path_radiance"], fake["path_radiance"])
 
 
 def test_property_the_plan_refuses_exactly_the_outputs_that_resolve_to_an_input(tmp_path_factory):
