@@ -4,7 +4,7 @@ temperature field and emissivity, for the fixed geometry of one render (render -
 Two pieces, both exact restatements of the render and camera stages, checked against them in the tests:
 
 :class:`TargetGeometry`
-    Rays of the render's own sensor through ``n_sub x n_sub`` stratified points of every render pixel of the
+    Rays of the render's own sensor through ``n_sub x n_sub`` Gauss-Legendre points of every render pixel of the
     target crop, intersected with the scene in Mitsuba: the world position and normal of each hit and the thermal
     emitter's Kirchhoff directional emissivity eps'(theta, lambda_k) there.  The emission layer of the render is
     then, per pixel and bin (the ``emission`` pass is first-hit self-emission)::
@@ -44,7 +44,8 @@ from mitsuba_ir.physics.band_planck import BandPlanck
 class TargetGeometry:
     """Sub-pixel hits of the render's sensor rays on the target crop.
 
-    crop: (x0, y0, w, h) render pixels; n_sub: sub-samples per pixel side; pixel: (Ns,) flat index of each hit's
+    crop: (x0, y0, w, h) render pixels; n_sub: sub-samples per pixel side (inside the body; the outline's pixels
+    are sampled by a finer net, :func:`mitsuba_ir.kernel.inspect.trace_crop`); pixel: (Ns,) flat index of each hit's
     pixel in the crop (row-major, h x w); p, n: (Ns, 3) world position [m] and unit normal of the hit;
     eps: (K, Ns) directional emissivity at the bin centres; spot_center, spot_normal: the scene's
     ``gaussian_hotspot`` frame (world, m), or None; axis: (3,) the target's long axis (unit);
@@ -62,15 +63,16 @@ class TargetGeometry:
     axis: np.ndarray
     planck: BandPlanck | None = None
     spot_truth: dict | None = None  # the scene's gaussian_hotspot {peak_temperature_k, body_temperature_k, sigma_m}
+    weight: np.ndarray | None = None  # (Ns,) each hit's quadrature weight, a pixel's summing to 1 (None: n_sub^-2)
+
+    def __post_init__(self):
+        if self.weight is None:
+            self.weight = np.full(len(self.pixel), 1.0 / (self.n_sub * self.n_sub))
 
     def emission(self, temperature_k, scale: float = 1.0) -> np.ndarray:
         """(K, h, w) the emission layer [W/(m^2 sr nm), at aperture] for per-hit temperatures (Ns,) [K], the
         directional emissivity multiplied by ``scale``."""
         return self.pixel_mean(scale * self.eps * self.planck(temperature_k))
-
-    @property
-    def samples_per_pixel(self) -> int:
-        return self.n_sub * self.n_sub
 
     def pixel_mean(self, values) -> np.ndarray:
         """(..., h, w) mean over each crop pixel's sub-samples of per-hit ``values`` (..., Ns) (misses = 0)."""
@@ -80,22 +82,25 @@ class TargetGeometry:
         flat = v.reshape(-1, v.shape[-1])
         out = np.zeros((flat.shape[0], h * w))
         for i in range(flat.shape[0]):
-            out[i] = np.bincount(self.pixel, weights=flat[i], minlength=h * w)
-        return (out / self.samples_per_pixel).reshape(*lead, h, w)
+            out[i] = np.bincount(self.pixel, weights=flat[i] * self.weight, minlength=h * w)
+        return out.reshape(*lead, h, w)
 
     def coverage(self) -> np.ndarray:
         return self.pixel_mean(np.ones(len(self.pixel)))
 
     @classmethod
-    def from_image(cls, image, scene_xml=None, n_sub: int = 2, defines: dict | None = None) -> TargetGeometry:
+    def from_image(cls, image, scene_xml=None, n_sub: int = 4, defines: dict | None = None,
+                   refine: int | None = None) -> TargetGeometry:
         # size: one sequence (scene from the header, check the named points, trace, emissivity per bin, truth), each
         #       step feeding the next
         """Trace the sub-pixel rays of the scene that made ``image`` (a :class:`SpectralImage` from
-        ``mitsuba-ir render``).  ``scene_xml``: its XML (default: the shipped scene the header names, with the
+        ``mitsuba-ir render``), n_sub x n_sub per pixel inside the body and ``refine`` (default
+        :data:`~mitsuba_ir.kernel.inspect.REFINE_POINTS`) on the outline and across the hot spot's one-sided edge.
+        ``scene_xml``: its XML (default: the shipped scene the header names, with the
         image's film size); ``defines``: the -D values of the render (default: those its header records,
         ``mitsubaIR.defines``).  Raises ValueError when the scene does not reproduce the render's named film
         positions."""
-        from mitsuba_ir.kernel.inspect import hotspot_truth, trace_crop
+        from mitsuba_ir.kernel.inspect import REFINE_POINTS, hotspot_truth, trace_crop
         from mitsuba_ir.kernel.runtime import attach_scene, default_variant
         from mitsuba_ir.kernel.runtime import dr as _drjit
         from mitsuba_ir.kernel.runtime import mi as _mi
@@ -136,11 +141,14 @@ class TargetGeometry:
                                                              atol=0.05):
                 raise ValueError(f"scene {scene_xml} does not reproduce the render ({key} {list(named[key])} vs "
                                  f"{list(a[key])}): pass the -D values of the render")
-        pixel, p, nrm, si, hit = trace_crop(mi, scene, sensor, crop, W, n_sub)
         emitting = [s for s in scene.shapes() if s.emitter() is not None and hasattr(s.emitter(), "directional_emissivity")]
         if len(emitting) != 1:
             raise ValueError(f"retrieval needs exactly one thermal-emitting shape, found {len(emitting)}")
         em = emitting[0].emitter()
+        spot = hotspot_truth(mi, em)  # the scene's own hot spot, where its temperature is a gaussian_hotspot
+        split = None if spot is None else (lambda p, n, nn=np.asarray(spot["normal"], float): (n @ nn) > 0)
+        tr = trace_crop(mi, scene, sensor, crop, W, n_sub, REFINE_POINTS if refine is None else int(refine), split)
+        pixel, p, nrm, si, hit = tr.pixel, tr.p, tr.n, tr.si, tr.hit
         lam_nm = np.asarray(image.wavelength_m, float) * 1e9
         eps = np.empty((K, int(hit.sum())))
         for k in range(K):
@@ -149,13 +157,12 @@ class TargetGeometry:
             eps[k] = (e[0] if e.ndim > 1 else e)[hit]
         dr.eval()
         center = normal = spot_truth = None
-        spot = hotspot_truth(mi, em)  # the scene's own hot spot, where its temperature is a gaussian_hotspot
         if spot is not None:
             center, normal = spot.pop("center"), spot.pop("normal")
             spot_truth = spot
         bp = BandPlanck(info.lo_m, info.hi_m, K, tau=scene_atmosphere(info).transmittance)
         return cls(crop, int(n_sub), pixel, p, nrm, eps, center, normal, np.array([0.0, 0.0, 1.0]), bp,
-                   spot_truth)
+                   spot_truth, tr.weight)
 
 
 # --------------------------------------------------------------------------- camera restricted to a window

@@ -310,7 +310,8 @@ def _fast_map(b: dict, spec: SequenceSpec, sc, segments: int, tex_shape) -> dict
     act = side & (np.abs(g.p[:, 2]) <= 0.5 * spec.length_m + 2 * spec.spacing_m)
     t_body = np.full(len(g.p), float(sc.body_temperature_k))
     return {"rc": texture_coordinates(g.p[act], sc.target_length_m, sc.hotspot_height_m, segments, tex_shape),
-            "e0": g.emission(t_body), "eps": g.eps[:, act], "pix": g.pixel[act], "b0": g.planck(t_body[act])}
+            "e0": g.emission(t_body), "eps": g.eps[:, act], "pix": g.pixel[act], "b0": g.planck(t_body[act]),
+            "w": g.weight[act]}
 
 
 def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
@@ -321,9 +322,9 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
     x0, y0, w, h = g.crop
     out = []
     for j, k in enumerate(frame_k):
-        d = fm["eps"] * (g.planck(sample_texture(textures[k], *fm["rc"])) - fm["b0"])
+        d = fm["eps"] * (g.planck(sample_texture(textures[k], *fm["rc"])) - fm["b0"]) * fm["w"]
         de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
-        field = b["f0"] + fm["e0"] + de.reshape(-1, h, w) / g.samples_per_pixel
+        field = b["f0"] + fm["e0"] + de.reshape(-1, h, w)
         out.append(b["op"].s_bg + b["op"](field, shift_px=None if shifts is None else shifts[j]))
     return np.maximum(np.array(out), 0.0)
 

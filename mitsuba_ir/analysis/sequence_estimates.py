@@ -7,9 +7,12 @@ constant and reflected parts) and each frame only swaps its data and noise varia
 parametric fit of a frame starts from the previous frame's estimate; the texel map of the inverse method is built
 once and reused.
 
-The heated spot is not a Gaussian (conduction and the beam's obliquity shape it): the parametric method's peak is
-the best Gaussian's, and its 1-sigma (camera noise) does not contain that model error; the inverse method's texels
-carry no shape assumption (their 1-sigma: the posterior with the data-chosen smoothness,
+The heated spot is not a Gaussian (conduction and the beam's obliquity shape it): the parametric method fits the
+heated-spot law (:data:`mitsuba_ir.analysis.inversion.spots.HEATED`: two widths and the flanks' shape besides the
+Gaussian's six parameters), its 1-sigma the camera noise inflated by the misfit where chi^2/dof > 1
+(:func:`~mitsuba_ir.analysis.inversion.uncertainty.stated_uncertainty`; the frames are the forward model's own, so
+neither the render's Monte Carlo noise nor the quadrature enters); the inverse method's texels carry no shape
+assumption (their 1-sigma: the posterior with the data-chosen smoothness,
 :func:`mitsuba_ir.analysis.inversion.texels.choose_smoothness`).
 
 Units: K, m, s; signals in electrons per FPA pixel.
@@ -30,6 +33,7 @@ def sequence_problem(res: dict, scenario=None):
     first), with the first frame as its data. The spot frame is the beam's aim point: the side wall facing the
     observer at the hot-spot height (:func:`mitsuba_ir.scene.builder.named_points`), normal -Y."""
     from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
+    from mitsuba_ir.analysis.inversion.spots import HEATED
     from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.scene.builder import named_points
 
@@ -46,7 +50,8 @@ def sequence_problem(res: dict, scenario=None):
         out.append(BandData(band, b["img"], g, b["op"], np.zeros(b["op"].shape), np.ones(b["op"].shape),
                             np.ones(b["op"].shape, bool), b["s_const"], b["s_refl"], f["signal"][0]))
     eps0 = float(np.median(out[0].geometry.eps))
-    P = TwoBandProblem(out, eps0, float(res["integration_time_s"]), 0, True, {"n_sub": out[0].geometry.n_sub})
+    P = TwoBandProblem(out, eps0, float(res["integration_time_s"]), 0, True, {"n_sub": out[0].geometry.n_sub},
+                       law=HEATED)
     return with_frame(P, res, 0, sc)
 
 
@@ -76,6 +81,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
     from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
     from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_grid, texel_operator
+    from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
     from mitsuba_ir.config.scenario import DEFAULT
 
     radius_m = float((scenario or DEFAULT).target_radius_m)
@@ -100,9 +106,11 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
             fit = fit_parametric(P, x0=x0)
             ok = fit["success"] and fit["x"][0] > fit["x"][1] + 1.0 and fit["x"][0] > BOUNDS[0][0] + 1.0
             prev = fit["x"] if ok else None
-            th, sg = fit["theta"], fit["sigma"]
+            th, sg = fit["theta"], stated_uncertainty(P, fit, None, render_noise=False)["total"]
             rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
+                         "peak_camera_sigma_k": fit["sigma"]["peak_temperature_k"],
                          "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
+                         **({"sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"]))} if "log_kappa" in th else {}),
                          "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)})
             tick(1, f"parametric fit, frame {i}")
         out["parametric"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}

@@ -85,7 +85,8 @@ def atmosphere(kw) -> OutputPlan:
     return plan
 
 
-RETRIEVE_FILES = ("maps.exr", "profile.csv", "summary.json", "profile.png")
+RETRIEVE_FILES = ("maps.exr", "profile.csv", "summary.json", "profile.png", "coverage.json", "coverage.csv",
+                  "coverage.png")
 
 
 def retrieve(kw) -> OutputPlan:

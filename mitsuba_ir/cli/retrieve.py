@@ -39,6 +39,10 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
                                                    "pixel's footprint)"),
              scenes: tuple[Path, Path] | None = typer.Option(None, help="the renders' MWIR and LWIR scene files "
                                                                 "(default: the shipped scenes their headers name)"),
+             coverage: int | None = typer.Option(None, min=2, max=1000, help="check the stated uncertainty instead: "
+                                                 "retrieve N seeded noisy frame pairs (from --seed) and write how "
+                                                 "often the stated 1- and 2-sigma hold the error against the truth "
+                                                 "(coverage.json, coverage.csv, coverage.png; parametric or inverse)"),
              out: Path = typer.Option(Path("out/retrieve"), "-o", "--output", help="output folder")) -> None:
     # size: a typer command: one parameter per command-line option, and its input cross-checks
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
@@ -105,6 +109,9 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         return
     from mitsuba_ir.analysis import inversion
 
+    if coverage is not None:
+        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
+        return
     fr = None
     if frames:
         fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)]
@@ -124,6 +131,32 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     console.print(f"wrote {', '.join(str(p) for p in paths)}")
 
 
+def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, frames, scenes, out: Path) -> None:
+    from mitsuba_ir.analysis.inversion.coverage import COVERAGE_METHODS, coverage
+    from mitsuba_ir.report import coverage as report
+
+    if method not in COVERAGE_METHODS:
+        raise CliError(f"--coverage: --method must be one of {', '.join(COVERAGE_METHODS)}, got {method}")
+    if frames:
+        raise CliError("--coverage: not with --frames (it simulates its own noisy frames)")
+    with progress_bar() as prog:
+        task = prog.add_task(f"coverage ({method})", total=n)
+        try:
+            cov = coverage(*imgs, n, integration_time, method, seed=seed, scene_xmls=scenes,
+                           label=f"{imgs[0].header.scene or 'render'}, {integration_time * 1e3:g} ms",
+                           progress=lambda i, m: prog.update(task, completed=i,
+                                                             description=f"coverage ({method}): draw {i}/{m}"))
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+    paths = report.write(cov, out)
+    s = cov.summary()
+    console.print(f"{method}, {n} draws: error {s['mean_error_k']:+.2f} K mean, {s['scatter_k']:.2f} K scatter; stated "
+                  f"1-sigma {s['mean_stated_sigma_k']:.2f} K; mean |err|/sigma {s['mean_abs_error_over_sigma']:.2f} "
+                  f"(0.80 if honest); within 1 sigma {100 * s['within_1_sigma']:.0f} % (68), 2 sigma "
+                  f"{100 * s['within_2_sigma']:.0f} % (95)")
+    console.print(f"wrote {', '.join(str(p) for p in paths)}")
+
+
 def result_line(sm: dict, method: str) -> str:
     """The retrieval's one line: the estimate with its 1-sigma, what that 1-sigma is where it is not the data's
     (the inverse method's is the posterior with the smoothness prior), the truth and errors where the scene knows
@@ -131,9 +164,11 @@ def result_line(sm: dict, method: str) -> str:
     pm = lambda v, f: f" +- {v:{f}}" if v is not None else ""  # noqa: E731
     line = (f"peak {sm['peak_temperature_k']:.1f}{pm(sm['peak_temperature_uncertainty_k'], '.1f')} K, "
             f"eps {sm['emissivity']:.3f}{pm(sm['emissivity_uncertainty'], '.3f')}")
-    if "peak_temperature_sampling_sigma_k" in sm:
-        line += (f" (1-sigma: camera noise {sm['peak_temperature_camera_noise_sigma_k']:.2f} K, pixel sampling "
-                 f"{sm['peak_temperature_sampling_sigma_k']:.2f} K)")
+    if "uncertainty_terms_k" in sm:
+        t = sm["uncertainty_terms_k"]
+        mc = f"{t['render_monte_carlo']:.2f} K" if sm.get("render_monte_carlo_measured") else "not measured (old render)"
+        line += (f" (1-sigma: camera noise {t['camera_noise']:.2f} K, model misfit {t['model_misfit']:.2f} K, render "
+                 f"Monte Carlo {mc}, quadrature {t['quadrature']:.2f} K at n_sub {sm['n_sub']})")
     if method == "inverse" and sm.get("peak_temperature_uncertainty_k") is not None:
         how = "the evidence chose" if sm.get("smoothness_chosen_by", "").startswith("evidence") else "given"
         s = f" {sm['smoothness_k']:.3g} K" if "smoothness_k" in sm else ""

@@ -117,6 +117,8 @@ class SpectralImage:
         for name, cube in self.layers.items():
             data["radiance" + (f"_{name}" if name else "")] = (
                 ("wavelength", "y", "x"), np.asarray(cube, np.float32),
+                {"units": "W2 m-4 sr-2 nm-2", "long_name": f"Monte Carlo variance of the spectral radiance ({name})"}
+                if name.endswith("variance") else
                 {"units": "W m-2 sr-1 nm-1", "long_name": f"spectral radiance{' (' + name + ')' if name else ''}"})
         for name, img in self.extra.items():
             data[name] = (("y", "x"), np.asarray(img, np.float32), {"units": "1", "long_name": name})

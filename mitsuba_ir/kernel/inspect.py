@@ -2,6 +2,8 @@
 whether it is one convex mesh, and rays traced through a film crop (the fixed geometry of the forward models)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from mitsuba_ir.kernel.hostmem import host_array
@@ -128,26 +130,119 @@ def suns(mi, scene) -> list:
     return out
 
 
-def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2):
-    """Rays of ``sensor`` (a ``size``^2 film) through n_sub x n_sub stratified points of every pixel of ``crop``
-    (x0, y0, w, h), intersected with ``scene``.  Returns (pixel: (Ns,) flat crop index of each hit, p: (Ns, 3)
-    world positions [m], n: (Ns, 3) normals, the SurfaceInteraction of all rays, hit: mask over all rays)."""
-    x0, y0, w, h = crop
-    jj, ii = np.meshgrid(np.arange(w * n_sub), np.arange(h * n_sub))
-    fx = (x0 + (jj + 0.5) / n_sub) / size
-    fy = (y0 + (ii + 0.5) / n_sub) / size
-    ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(fx.ravel())), mi.Float(host_array(fy.ravel()))),
-                               mi.Point2f(0.5, 0.5))
+#: sub-samples of a pixel on the target's outline (see :func:`trace_crop`): a randomly shifted (0, m, 2)-net of this many
+#: points.  The n_sub x n_sub grid projects a straight edge along the pixel rows or columns onto n_sub positions, so an
+#: outline pixel's coverage is rounded to 1/n_sub the same way all along a straight limb: the default scene's limb,
+#: 0.19 of a pixel, came out 0.25 at n_sub 4 and 8 and 0 at 2, which moved a wide spot's fitted peak by +1.5 / -4.9 K
+#: (docs/retrieval.md).  The shifted net is exact in expectation (a new shift per pixel), within 1/64 of a pixel on a
+#: straight edge.
+REFINE_POINTS = 64
+
+
+@dataclass
+class TracedCrop:
+    """Rays traced through a film crop: per hit the flat crop ``pixel`` index, world position ``p`` (Ns, 3) [m], normal
+    ``n`` (Ns, 3) and quadrature ``weight`` (a pixel's weights sum to 1: its mean is ``bincount(pixel, weight *
+    value)``); ``si`` the SurfaceInteraction of all rays, ``hit`` the mask of the hits among them, ``refined`` the
+    number of outline pixels sampled by the net."""
+
+    pixel: np.ndarray
+    p: np.ndarray
+    n: np.ndarray
+    si: object
+    hit: np.ndarray
+    weight: np.ndarray
+    refined: int = 0
+
+
+def subpixel_net(n_points: int, shift) -> np.ndarray:
+    """(n_points, 2) points in the unit pixel: the Hammersley (0, m, 2)-net in base 2 (``n_points`` = 2^m; every
+    elementary interval of area 1/n_points holds one point, so n_points distinct positions along either axis),
+    shifted by ``shift`` (2,) modulo 1 (Cranley-Patterson: each point uniform in the pixel, the set still
+    equidistributed)."""
+    m = int(round(np.log2(n_points)))
+    if 2**m != n_points:
+        raise ValueError(f"the outline net needs a power of 2 points, got {n_points}")
+    i = np.arange(n_points)
+    rev = np.zeros(n_points, dtype=np.int64)
+    for b in range(m):
+        rev |= ((i >> b) & 1) << (m - 1 - b)
+    pts = np.stack([(i + 0.5) / n_points, (rev + 0.5) / n_points], axis=1)
+    return np.mod(pts + np.asarray(shift, float)[None, :], 1.0)
+
+
+def _trace(mi, scene, sensor, fx, fy, size):
     import drjit as dr
 
+    ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(np.ravel(fx) / size)),
+                                                    mi.Float(host_array(np.ravel(fy) / size))), mi.Point2f(0.5, 0.5))
     si = scene.ray_intersect(ray)
     valid = si.is_valid()
     dr.eval(valid, si.p, si.n)  # one kernel for the three: each read back alone re-traced every ray (0.3 s each)
-    hit = np.asarray(valid, bool)
+    return si, np.asarray(valid, bool)
+
+
+def _outline(pix, hit, shape, per_pixel, labels=None) -> np.ndarray:
+    """(npx,) the pixels whose 3 x 3 neighbourhood of pixels holds both a hit and a miss or, among the hits, both
+    values of ``labels`` (a step between two pixels is caught even where the grid missed the sliver of it)."""
+    from scipy.ndimage import binary_dilation
+
+    npx = shape[0] * shape[1]
+    n_hit = np.bincount(pix[hit], minlength=npx)
+    near = np.ones((3, 3), bool)
+
+    def both(a, b):
+        return binary_dilation(a.reshape(shape), structure=near) & binary_dilation(b.reshape(shape), structure=near)
+
+    out = both(n_hit > 0, n_hit < per_pixel)
+    if labels is not None:
+        n_true = np.bincount(pix[hit], weights=labels[hit].astype(float), minlength=npx)
+        out |= both(n_true > 0, n_true < n_hit)
+    return out.ravel()
+
+
+def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int = REFINE_POINTS, split=None,
+               seed: int = 0) -> TracedCrop:
+    # size: the crop, its film, the two quadratures and the step the caller knows of (each a documented choice)
+    """Rays of ``sensor`` (a ``size``^2 film) through the pixels of ``crop`` (x0, y0, w, h), intersected with
+    ``scene``: the n_sub x n_sub product Gauss-Legendre rule (exact for polynomials of degree 2 n_sub - 1 along each
+    axis: the integrand is smooth inside the body; the midpoint rule's h^2 error needed n_sub 16 for a 0.15 m spot on
+    a 256^2 film, Gauss-Legendre's h^(2 n_sub) converges at 2-4), except
+    on the target's outline -- the pixels whose 3 x 3 neighbourhood holds both hits and misses at n_sub, or hits with
+    both values of ``split(p, n)`` (a temperature step the caller knows of, e.g. a one-sided hot spot) -- which are
+    sampled by a :func:`subpixel_net` of ``refine`` points with a seeded shift per pixel (0: the grid everywhere;
+    the shift depends on the pixel, not on n_sub, so that two quadratures differ only inside the body)."""
+    x0, y0, w, h = crop
+    npx = w * h
+    xi, wi = np.polynomial.legendre.leggauss(int(n_sub))  # Gauss-Legendre nodes and weights on [-1, 1]
+    node, wt = 0.5 * (xi + 1.0), 0.5 * wi
+    jj, ii = np.meshgrid(np.arange(w * n_sub), np.arange(h * n_sub))
+    jj, ii = jj.ravel(), ii.ravel()
+    fx, fy = x0 + jj // n_sub + node[jj % n_sub], y0 + ii // n_sub + node[ii % n_sub]
+    pix = (ii // n_sub) * w + jj // n_sub
+    weight = wt[jj % n_sub] * wt[ii % n_sub]
+    si, hit = _trace(mi, scene, sensor, fx, fy, size)
+    outline = np.zeros(npx, bool)
+    if refine:
+        labels = None
+        if split is not None:
+            labels = np.zeros(len(hit), bool)
+            labels[hit] = split(np.asarray(si.p, float).T[hit], np.asarray(si.n, float).T[hit])
+        outline = _outline(pix, hit, (h, w), n_sub * n_sub, labels)
+    if outline.any():
+        keep = ~outline[pix]
+        rows = np.flatnonzero(outline)
+        shifts = np.random.default_rng(seed).random((npx, 2))  # one per pixel of the crop: the same for any n_sub
+        net = np.concatenate([subpixel_net(refine, shifts[r]) for r in rows])  # (len(rows) * refine, 2)
+        rp = np.repeat(rows, refine)
+        fx = np.concatenate([fx[keep], x0 + rp % w + net[:, 0]])
+        fy = np.concatenate([fy[keep], y0 + rp // w + net[:, 1]])
+        pix = np.concatenate([pix[keep], rp])
+        weight = np.concatenate([weight[keep], np.full(len(rp), 1.0 / refine)])
+        si, hit = _trace(mi, scene, sensor, fx, fy, size)
     p = np.asarray(si.p, float).T[hit]
     nrm = np.asarray(si.n, float).T[hit]
-    pixel = ((ii.ravel() // n_sub) * w + jj.ravel() // n_sub)[hit]
-    return pixel, p, nrm, si, hit
+    return TracedCrop(pix[hit], p, nrm, si, hit, weight[hit], int(outline.sum()))
 
 
 # --------------------------------------------------------------------------- the project's plugins, from outside

@@ -50,25 +50,37 @@ def sampler_spp(spp: int) -> int:
     return w * -(-n // w)
 
 
-def render_launches(mi, scene, sensor, integrator, spp, seed, check=None):
+def render_launches(mi, scene, sensor, integrator, spp, seed, check=None, groups: int = 1):
     """Render, splitting spp so that no launch exceeds 2^24 samples; returns (H, W) float64.  ``spp`` must be a
-    count the sampler takes (:func:`sampler_spp`); split launches are squares (valid for every sampler)."""
+    count the sampler takes (:func:`sampler_spp`); split launches are squares (valid for every sampler).
+    ``groups`` > 1: that many independent renders of ``spp`` samples each (seeds apart); returns (their mean,
+    the variance of that mean) (H, W), the variance from their scatter (unbiased sample variance / groups): the
+    Monte Carlo error of this very estimate, the sampler's stratification within each render included.  (Groups of
+    fewer samples each would lose that stratification, of the pixel and of the wavelength in the bin: 2 x 2 spp
+    made the emission layer's noise ~5x that of one 4-spp render, 4 x 1 spp ~10x.)"""
     film = sensor.film()
     px = int(np.prod(film.crop_size()))
-    per = max(1, min(spp, _MAX_SAMPLES_PER_LAUNCH // max(px, 1)))
-    if per < spp:
+    g_spp = spp
+    per = max(1, min(g_spp, _MAX_SAMPLES_PER_LAUNCH // max(px, 1)))
+    if per < g_spp:
         per = math.isqrt(per) ** 2
-    acc, done, i = None, 0, 0
-    while done < spp:
-        n = min(per, spp - done)
-        img = np.array(mi.render(scene, sensor=sensor, integrator=integrator, spp=n, seed=seed * 1000 + i),
-                       dtype=np.float64)[..., 0]
-        if check is not None:  # e.g. raise KeyboardInterrupt after a launch cut short by Ctrl-C
-            check()
-        acc = img * n if acc is None else acc + img * n
-        done += n
-        i += 1
-    return acc / spp
+    means, i = [], 0
+    for _ in range(groups):
+        acc, done = None, 0
+        while done < g_spp:
+            n = min(per, g_spp - done)
+            img = np.array(mi.render(scene, sensor=sensor, integrator=integrator, spp=n, seed=seed * 1000 + i),
+                           dtype=np.float64)[..., 0]
+            if check is not None:  # e.g. raise KeyboardInterrupt after a launch cut short by Ctrl-C
+                check()
+            acc = img * n if acc is None else acc + img * n
+            done += n
+            i += 1
+        means.append(acc / g_spp)
+    if groups == 1:
+        return means[0]
+    stack = np.stack(means)
+    return stack.mean(axis=0), stack.var(axis=0, ddof=1) / groups
 
 
 def film_position(mi, sensor, point_m, size: int) -> tuple:

@@ -45,7 +45,13 @@ from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
-from mitsuba_ir.kernel.sensors import make_sensor, named_film_positions, render_launches, sampler_spp, sensor_transform
+from mitsuba_ir.kernel.sensors import (
+    make_sensor,
+    named_film_positions,
+    render_launches,
+    sampler_spp,
+    sensor_transform,
+)
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
 from mitsuba_ir.scene.info import SceneError, SceneInfo, check_overrides, scene_info
@@ -113,10 +119,10 @@ class _Interrupt:
 _INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch
 
 
-def _launch(mi, scene, sensor, integrator, spp, seed):
+def _launch(mi, scene, sensor, integrator, spp, seed, groups: int = 1):
     """:func:`~mitsuba_ir.kernel.sensors.render_launches` with Ctrl-C checked after every launch."""
     return render_launches(mi, scene, sensor, integrator, spp, seed,
-                           check=_INTERRUPT.check if _INTERRUPT is not None else None)
+                           check=_INTERRUPT.check if _INTERRUPT is not None else None, groups=groups)
 
 
 def _crop_window(cov, margin, size):
@@ -346,7 +352,7 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
     B = fr.B
     depth = int(opts.max_depth if opts.max_depth is not None else info.max_depth)
     plan = _plan(fr, depth)
-    out, passes, skipped = {}, ["coverage"], {}
+    out, passes, skipped, variances = {}, ["coverage"], {}, {}
     diffuse_how = "rendered"
     if opts.closed_form_diffuse and plan[1][2]:
         from mitsuba_ir.render import diffuse as diffuse_mod
@@ -374,21 +380,42 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
         integ = fr.integrator(props)
         cube = np.empty((B.k, crop[3], crop[2]))
         n_pass = pass_spp[name]
+        # the emission pass twice (it is the cheapest; the retrieval's model replaces it, so its Monte Carlo error
+        # is what a retrieval inherits): its pixels' variance from the two renders' difference
+        groups = VARIANCE_RENDERS if name == "emission" else 1
+        var = np.zeros_like(cube) if groups > 1 else None
         for k in range(B.k):
             s = fr.sensor(crop, B.weights[k] * fr.tau_grid, n_pass)
-            cube[k] = _launch(fr.mi, fr.scene, s, integ, n_pass, fr.seed + 17 * (k + 1) + len(passes) * 1009) / delta_nm
+            r = _launch(fr.mi, fr.scene, s, integ, n_pass, fr.seed + 17 * (k + 1) + len(passes) * 1009, groups)
+            if var is None:
+                cube[k] = r / delta_nm
+            else:
+                cube[k], var[k] = r[0] / delta_nm, r[1] / delta_nm**2
             tick(f"{name} bin {k + 1}/{B.k}")
         out[name] = cube
+        if var is not None:
+            variances[name] = var
         passes.append(name)
-    return out, passes, skipped, pass_spp, diffuse_how
+    return out, passes, skipped, pass_spp, diffuse_how, variances
 
 
-def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
+#: independent renders of the emission pass (each at the pass's spp) whose scatter measures its pixels' variance
+VARIANCE_RENDERS = 2
+
+
+def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s, variances=None):
+    # size: the film, its crop and every layer and term of the composite, each needed once
     """(total (K, N, N), {layer: (K, N, N)}, alpha (N, N)) float32 on the full film: S0 = the target layers +
     alpha L_path,target + (1 - alpha) L_path,space, computed in float64 inside the crop (outside it the target
-    layers are 0 and the radiance is the space path radiance: the same numbers, 2 CPU s less at 1024^2)."""
+    layers are 0 and the radiance is the space path radiance: the same numbers, 2 CPU s less at 1024^2).
+    ``variances`` ({"emission": (K, h, w)} on the crop, the Monte Carlo variance of the emission layer's pixels):
+    the layer ``emission_variance`` [(W/(m^2 sr nm))^2]."""
     alpha = np.zeros((size, size), np.float32)
     names = ("emission", "diffuse", "specular", *(("solar",) if "solar" in layers_c else ()))
+    variances = variances or {}
+    if "emission" in variances:
+        names = names + ("emission_variance",)
+        layers_c = {**layers_c, "emission_variance": variances["emission"]}
     layers = {n: np.zeros((B.k, size, size), np.float32) for n in names}
     total = np.empty((B.k, size, size), np.float32)
     total[:] = lp_s.astype(np.float32)[:, None, None]
@@ -402,7 +429,8 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s):
             c = layers_c.get(n)
             if c is not None:
                 layers[n][win] = c
-                tot = tot + c
+                if n != "emission_variance":
+                    tot = tot + c
         total[win] = tot
     return total, layers, alpha
 
@@ -446,13 +474,14 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     cov_probe = _launch(mi, scene, probe, cov_int, 1, fr.seed)
     margin = int(max(2, math.ceil(2 * info.oversampling)))
     crop = _crop_window(cov_probe, margin, size)
-    layers_c, passes, skipped, pass_spp, diffuse_how, alpha_c = {}, [], {}, {}, "none", None
+    layers_c, passes, skipped, pass_spp, diffuse_how, alpha_c, variances = {}, [], {}, {}, "none", None, {}
     if crop is not None:
         cs = fr.sensor(crop, W[0], info.spp)
         alpha_c = np.clip(_launch(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), fr.seed + 1) /
                           (np.trapezoid(W[0], fr.grid_nm)), 0.0, 1.0)
         tick("coverage")
-        layers_c, passes, skipped, pass_spp, diffuse_how = _render_passes(fr, info, opts, probe, crop, alpha_c, tick)
+        layers_c, passes, skipped, pass_spp, diffuse_how, variances = _render_passes(fr, info, opts, probe, crop,
+                                                                                    alpha_c, tick)
     else:
         skipped["all"] = "target not in the field of view"
     t_render = time.perf_counter()
@@ -462,7 +491,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     tau_b = B.mean(atmosphere.transmittance)
     if info.has_sun and "solar" not in layers_c and "solar" not in skipped:  # (no target in view)
         skipped["solar"] = "target not in the field of view"
-    total, layers, alpha = _composite(B, size, crop, alpha_c, layers_c, lp_t, lp_s)
+    total, layers, alpha = _composite(B, size, crop, alpha_c, layers_c, lp_t, lp_s, variances)
     sun_list = suns(mi, scene)
     e_sun = None
     sun_text = None
@@ -483,14 +512,16 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
         oversampling=float(info.oversampling), image_plane_pixel_m=float(info.pixel_pitch_m / info.oversampling),
         object_plane_pixel_m=float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
         spp=int(info.spp), variant=mi.variant(),
-        pass_spp=",".join(f"{n}={v}" for n, v in pass_spp.items()),
+        pass_spp=",".join(f"{n}={v * (VARIANCE_RENDERS if n == 'emission' else 1)}" for n, v in pass_spp.items()),
         diffuse_layer=diffuse_how,
         tau_atm=tuple(tau_b), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
         atmosphere=_portable(atmosphere.source), scene=str(xml_path.name), solar_irradiance=e_sun, sun=sun_text,
         # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)
         defines=";".join(f"{k}={_portable(v)}" for k, v in sorted(overrides.items()) if k != "spp"),
         layers="S0 = emission + diffuse + specular [+ solar] + alpha*pathTarget + (1-alpha)*pathSpace; "
-               "target layers are at-aperture (x tau_atm)",
+               "target layers are at-aperture (x tau_atm); emission_variance: the Monte Carlo variance of the "
+               "emission layer's pixel values [(W m-2 sr-1 nm-1)^2], from two independent renders of the pass "
+               "(their mean is the layer)",
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
         body_meaning=named.get("body_meaning"), sampler=_sampler_name(), **_provenance_fields())

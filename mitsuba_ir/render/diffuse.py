@@ -73,12 +73,14 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
 def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8) -> np.ndarray:
     """(K, h, w) the diffuse layer on ``crop`` (x0, y0, w, h) of a ``size``^2 film for ``bins``
     (:class:`mitsuba_ir.physics.bins.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
-    rays per pixel (8: a limb pixel's coverage is then within 1/16 of the truth, 0.375 for 0.391 in the default
-    scene; 4 rounded it to 0.5, which moved the LWIR body pixel by 1e-4 after the blur: docs/benchmarks.md)."""
+    rays per pixel inside the body, the outline's pixels by the finer net of :func:`trace_crop` (the grid alone rounds
+    a limb pixel's coverage: 0.375 for 0.391 in the default scene at 8, 0.5 at 4, which moved the LWIR body pixel
+    by 1e-4 after the blur: docs/benchmarks.md)."""
     from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop
     from mitsuba_ir.physics.analytic import irradiance
 
-    hit_pix, _p, nrm, _si, _hit = trace_crop(mi, scene, sensor, crop, size, n_sub)
+    tr = trace_crop(mi, scene, sensor, crop, size, n_sub)
+    hit_pix, nrm = tr.pixel, tr.n
     x0, y0, w, h = crop
     fine, q = bins.quadrature(tau_grid)  # (K, n_fine): the render's film weights
     env = scene.environment()
@@ -94,5 +96,5 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     out = np.zeros((bins.k, h * w))
     for k in range(bins.k):
         vals = rho_d / math.pi * np.interp(th, thetas, tauE[:, k])
-        out[k] = np.bincount(hit_pix, weights=vals, minlength=h * w)
-    return (out / (n_sub * n_sub)).reshape(bins.k, h, w)
+        out[k] = np.bincount(hit_pix, weights=vals * tr.weight, minlength=h * w)
+    return out.reshape(bins.k, h, w)

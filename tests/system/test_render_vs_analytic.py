@@ -468,7 +468,8 @@ def test_render_with_pass_allocation_records_it(mi_spectral, monkeypatch):
     assert r3.image.attrs["mitsubaIR.passSpp"] == r1.image.attrs["mitsubaIR.passSpp"]
     ps = dict(kv.split("=") for kv in r1.image.attrs["mitsubaIR.passSpp"].split(","))
     assert set(ps) == {"emission", "diffuse", "specular"} and all(int(v) >= 1 for v in ps.values())
-    assert r0.image.attrs["mitsubaIR.passSpp"] == "emission=8,diffuse=8,specular=8"
+    # (the emission pass is rendered twice, its pixels' variance from the pair: 2 x 8 samples per pixel)
+    assert r0.image.attrs["mitsubaIR.passSpp"] == "emission=16,diffuse=8,specular=8"
     # a different split draws different samples: compare within the 8-spp noise
     a, b = (np.asarray(r.image.radiance, float).sum() for r in (r0, r1))
     assert b == pytest.approx(a, rel=2e-2)

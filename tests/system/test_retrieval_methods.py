@@ -154,10 +154,14 @@ def test_parametric_fit_meets_the_target_and_its_uncertainty_is_the_scatter(prob
     ratio = np.std(peaks, ddof=1) / res["sigma"]["peak_temperature_k"]
     assert 0.65 < ratio < 1.4, (ratio, peaks)
     assert abs(np.mean(peaks) - 800.0) < 2.0
-    # what the 20 draws' mean keeps is not camera noise (> 3 of its sigma / sqrt(20)): the one render's Monte Carlo
-    # noise and the model's sub-pixel quadrature, which the stated uncertainty's sampling term bounds
-    bias, ss = np.mean(peaks) - 800.0, I.sampling_sigma(problem, res)["peak_temperature_k"]
-    assert 3 * res["sigma"]["peak_temperature_k"] / np.sqrt(20) < abs(bias) <= 2 * ss < 8.0, (bias, ss)
+    # what the 20 draws' mean keeps beyond the camera noise (its sigma / sqrt(20)) is the one render's Monte Carlo
+    # noise (measured: the render's emission_variance through the fit) and the quadrature (a refinement's move)
+    _, _, quad = I.converge_quadrature(problem, res)
+    u = I.stated_uncertainty(problem, res, quad)["terms"]
+    other = np.hypot(u["render_monte_carlo"]["peak_temperature_k"], u["quadrature"]["peak_temperature_k"])
+    bias = np.mean(peaks) - 800.0
+    assert abs(bias) <= 2 * np.hypot(other, res["sigma"]["peak_temperature_k"] / np.sqrt(20)), (bias, u)
+    assert 0 < u["render_monte_carlo"]["peak_temperature_k"] < 2.0, u
 
 
 @pytest.mark.slow

@@ -143,8 +143,9 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     """The parametric and the inverse method on frames 5 and 10 (1.5 s and 3 s: peaks 459 K and 613 K): the inverse
     method (no shape assumed) within 3 of its 1-sigma of the truth, its smoothness chosen by the evidence (inside
     the search range, larger for the hotter, steeper spot) with a data misfit of ~1 per pixel; the parametric
-    Gaussian within 1.5 % (the heated spot is not a Gaussian: its error is the model's, outside its 1-sigma, which
-    the CSV shows); both follow the rise; estimates.csv and the netCDF hold them."""
+    heated-spot law within 1.5 % and within 2.5 of its stated 1-sigma (the Gaussian law stood at 2.6 and 5.8 sigma
+    here: the heated spot is not a Gaussian), its misfit ~1 per degree of freedom; both follow the rise;
+    estimates.csv and the netCDF hold them."""
     import csv
 
     import xarray as xr
@@ -161,6 +162,9 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     assert 1.0 * 1.3 < s[0] < s[1] < 1000.0 / 1.3, s
     assert all(0.9 < c < 1.05 for c in inv["chi2_data_per_pixel"]), inv["chi2_data_per_pixel"]
     assert np.all(np.abs(np.array(par["peak_temperature_k"]) / truth - 1) < 0.015), (par["peak_temperature_k"], truth)
+    perr = np.array(par["peak_temperature_k"]) - truth
+    assert np.all(np.abs(perr) <= 2.5 * np.array(par["peak_sigma_k"])), (perr, par["peak_sigma_k"])
+    assert all(0.9 < c < 1.1 for c in par["chi2_per_dof"]), par["chi2_per_dof"]
     for m in (inv, par):
         assert m["peak_temperature_k"][1] > m["peak_temperature_k"][0] + 100
         assert all(abs(x - 0.5) < 0.01 for x in m["emissivity"]), m["emissivity"]

@@ -18,8 +18,8 @@ Estimators
 * :func:`fit_parametric` -- the scene's Gaussian hot spot, T = T_body + (T_peak - T_body) exp(-r^2 / 2 sigma^2),
   with free peak, body temperature, width, centre (along the axis and across it on the surface) and eps:
   six parameters by trust-region least squares (scipy); the covariance from the Jacobian (Fisher information),
-  and :func:`sampling_sigma`, the pixels' sampling (the render's Monte Carlo noise, the model's quadrature) as a
-  second term of the stated uncertainty.
+  and the stated uncertainty's other measured terms (:mod:`~mitsuba_ir.analysis.inversion.uncertainty`: model
+  misfit, the render's Monte Carlo noise, the converged sub-pixel quadrature).
 * :func:`fit_inverse` -- a non-parametric temperature field: piecewise-constant texels in (axial position,
   azimuth) around the spot plus one temperature for the rest of the body, and eps; T = exp(u) keeps temperatures
   positive; a first-difference smoothness prior; Gauss-Newton with Levenberg damping on the exact Jacobian
@@ -30,13 +30,13 @@ Estimators
 Units: K, m, s; signals in electrons.
 """
 from mitsuba_ir.analysis.inversion.ad import AD_PARAMS, ad_misfit
+from mitsuba_ir.analysis.inversion.coverage import Coverage, coverage, pooled
 from mitsuba_ir.analysis.inversion.deconvolve import fit_deconvolve, fpa_psf
 from mitsuba_ir.analysis.inversion.parametric import (
                                                   BOUNDS,
                                                   cramer_rao,
                                                   fisher_information,
                                                   fit_parametric,
-                                                  sampling_sigma,
                                                   truth_theta,
 )
 from mitsuba_ir.analysis.inversion.problem import PARAMS, BandData, TwoBandProblem, refl_factor
@@ -53,8 +53,9 @@ from mitsuba_ir.analysis.inversion.texels import (
                                                   texel_start,
                                                   texel_truth,
 )
+from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, render_noise_sigma, stated_uncertainty
 
 __all__ = ["TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
-           "truth_theta", "sampling_sigma", "PARAMS", "BOUNDS", "TexelGrid", "texel_grid", "texel_operator", "texel_index", "fit_inverse",
+           "truth_theta", "Coverage", "coverage", "pooled", "converge_quadrature", "render_noise_sigma", "stated_uncertainty", "PARAMS", "BOUNDS", "TexelGrid", "texel_grid", "texel_operator", "texel_index", "fit_inverse",
            "texel_start", "texel_truth", "choose_smoothness", "texel_gram", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
            "METHODS", "RetrievalOptions", "profile_model", "hit_temperatures", "run", "write"]

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotLaw
 from mitsuba_ir.config.scenario import BAND_DETECTOR
-from mitsuba_ir.physics.hotspot import hotspot_weight
 
-PARAMS = ("peak_temperature_k", "body_temperature_k", "sigma_m", "center_axial_m", "center_lateral_m", "emissivity")
+PARAMS = GAUSSIAN_PARAMS
 
 
 def refl_factor(eps: float, eps0: float) -> float:
@@ -48,6 +48,7 @@ class TwoBandProblem:
     seed: int
     noisy: bool
     meta: dict = field(default_factory=dict)
+    law: SpotLaw = GAUSSIAN  # the parametric spot law (mitsuba_ir.analysis.inversion.spots)
 
     @classmethod
     def from_images(cls, mwir_image, lwir_image, integration_time_s: float = 1.25e-4, seed: int = 0,
@@ -93,7 +94,21 @@ class TwoBandProblem:
         if g0.spot_center is None:
             raise ValueError("the scene's temperature texture is not a gaussian_hotspot: no spot frame to fit in")
         return cls(out, eps0, float(integration_time_s), int(seed), bool(noisy or frames is not None),
-                   {"n_sub": n_sub, "margin": margin})
+                   {"n_sub": n_sub, "margin": margin, "scene_xmls": scene_xmls, "defines": defines})
+
+    def with_n_sub(self, n_sub: int) -> TwoBandProblem:
+        """The same problem (frames, noise, operators) with the forward model's geometry traced at ``n_sub`` x
+        ``n_sub`` sub-samples per pixel inside the body."""
+        import copy
+
+        xmls = self.meta.get("scene_xmls")
+        new = copy.copy(self)
+        new.bands = [copy.copy(b) for b in self.bands]
+        for i, b in enumerate(new.bands):
+            b.geometry = TargetGeometry.from_image(b.image, scene_xml=xmls[i] if xmls else None, n_sub=int(n_sub),
+                                                   defines=self.meta.get("defines"))
+        new.meta = {**self.meta, "n_sub": int(n_sub)}
+        return new
 
     def redraw(self, seed: int, scenario=None) -> TwoBandProblem:
         """The same problem with new seeded noisy frames (geometry and operators reused)."""
@@ -127,14 +142,13 @@ class TwoBandProblem:
         return g.spot_center, n, ax, lat
 
     def hotspot_temperature(self, g: TargetGeometry, theta) -> np.ndarray:
-        """Per-hit temperature [K] of the Gaussian hot spot with parameters ``theta`` (see PARAMS); the same law
-        as the ``gaussian_hotspot`` texture (one-sided: points whose normal faces the spot normal)."""
-        tp, tb, sg, dz, dl = (float(v) for v in theta[:5])
+        """Per-hit temperature [K] of the problem's spot law (:attr:`law`) with parameters ``theta``; for the
+        Gaussian the same law as the ``gaussian_hotspot`` texture (one-sided: points whose normal faces the spot
+        normal)."""
+        tp, tb, _sg, dz, dl = (float(v) for v in theta[:5])
         c, n, ax, lat = self.spot_frame()
         d = g.p - (c + dz * ax + dl * lat)
-        along = d @ n
-        r2 = np.maximum(np.einsum("ij,ij->i", d, d) - along * along, 0.0)
-        w = hotspot_weight(r2, sg) * ((g.n @ n) > 0)
+        w = self.law.weight(d @ ax, d @ lat, theta) * ((g.n @ n) > 0)
         return tb + (tp - tb) * w
 
     def residuals(self, theta) -> np.ndarray:
@@ -188,7 +202,7 @@ class TwoBandProblem:
         s = b1.data[q] - b1.s_const[q]
         tp = _solve_temperature(lambda t: eps * float(models[0].emission(t, 3)) / 1.0, s)
         tp = max(tp if np.isfinite(tp) else 2 * tb, tb + 50.0)
-        return np.array([tp, tb, 0.3, dz, dl, eps])
+        return self.law.start(np.array([tp, tb, 0.3, dz, dl, eps]))
 
 
 def _solve_temperature(f, target):

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.deconvolve import fit_deconvolve
-from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric, sampling_sigma, truth_theta
+from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric, truth_theta
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
 from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_index
+from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, stated_uncertainty
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 METHODS = ("parametric", "inverse", "deconvolve")
@@ -99,12 +100,10 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
                                    scene_xmls=o.scene_xmls)
     prof = axis_profile(mwir_image, scenario=o.scenario)
     if method == "parametric":
-        fit = fit_parametric(P, progress=progress)
-        peak, peak_sig = fit["theta"]["peak_temperature_k"], fit["sigma"]["peak_temperature_k"]
-        fit["sampling_sigma"] = sampling_sigma(P, fit, seed=o.seed)
-        if fit["sampling_sigma"] is not None:  # the stated uncertainty: camera noise and pixel sampling together
-            peak_sig = math.hypot(peak_sig, fit["sampling_sigma"]["peak_temperature_k"])
-        eps, eps_sig = fit["theta"]["emissivity"], fit["sigma"]["emissivity"]
+        P, fit, quad = converge_quadrature(P, fit_parametric(P, progress=progress), progress=progress)
+        fit["quadrature"], fit["uncertainty"] = quad, stated_uncertainty(P, fit, quad)
+        peak, peak_sig = fit["theta"]["peak_temperature_k"], fit["uncertainty"]["total"]["peak_temperature_k"]
+        eps, eps_sig = fit["theta"]["emissivity"], fit["uncertainty"]["total"]["emissivity"]
     elif method == "inverse":
         if o.smoothness_k is None:
             fit = choose_smoothness(P, texel_m=o.texel_m, progress=progress)
@@ -176,15 +175,17 @@ def _method_summary(method: str, fit: dict, o: RetrievalOptions) -> dict:
     if method == "parametric":
         out = {"parameters": fit["theta"], "parameter_uncertainties": fit["sigma"],
                "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)}
-        ss = fit.get("sampling_sigma")
-        if ss is not None:
-            out.update({"peak_temperature_camera_noise_sigma_k": fit["sigma"]["peak_temperature_k"],
-                        "peak_temperature_sampling_sigma_k": ss["peak_temperature_k"],
-                        "parameter_sampling_uncertainties": ss,
-                        "uncertainty_meaning": "1-sigma: the camera noise (Fisher information of the noise-whitened "
-                                               "residuals) and the pixels' sampling (the render's Monte Carlo noise and "
-                                               "the model's sub-pixel quadrature: an upper bound from the spot's "
-                                               "within-pixel spread) in quadrature"})
+        u, q = fit["uncertainty"], fit["quadrature"]
+        out.update({"parameter_uncertainties": u["total"], "parameter_camera_noise_uncertainties": fit["sigma"],
+                    "uncertainty_terms_k": {t: u["terms"][t]["peak_temperature_k"] for t in u["terms"]},
+                    "render_monte_carlo_measured": u["render_monte_carlo_known"], "birge_factor": u["birge_factor"],
+                    "n_sub": q["n_sub"], "quadrature_converged": q["converged"],
+                    "quadrature_steps": [{k: v for k, v in st.items() if k != "shift"} for st in q["steps"]],
+                    "uncertainty_meaning": "1-sigma of four terms in quadrature (uncertainty_terms_k): the camera noise "
+                                           "(Fisher information of the noise-whitened residuals), the model misfit "
+                                           "(the camera term x sqrt(chi^2/dof - 1) where chi^2/dof > 1), the render's "
+                                           "Monte Carlo noise (its emission_variance layer through the camera and the "
+                                           "fit) and the sub-pixel quadrature (the last refinement's move)"})
         return out
     if method == "deconvolve":
         return {"noise_to_signal": fit["nsr"], "uncertainty_meaning": "none (a baseline)"}

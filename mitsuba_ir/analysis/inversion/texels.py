@@ -87,7 +87,6 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
         idx = texel_index(problem, grid, g)
         x0, y0, w, h = g.crop
         K = g.eps.shape[0]
-        S = g.samples_per_pixel
         npx = h * w
         rest = op.per_bin(g.pixel_mean(g.eps * (idx < 0)[None, :])).reshape(K, -1)
         inr = idx >= 0
@@ -96,7 +95,7 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
         pos[pix_used] = np.arange(len(pix_used))
         G = np.zeros((K, int(np.prod(op.shape)), len(grid.keys)))
         for k in range(K):
-            A = sp.csr_matrix((g.eps[k, inr] / S, (pos[g.pixel[inr]], idx[inr])), shape=(len(pix_used), len(grid.keys)))
+            A = sp.csr_matrix((g.eps[k, inr] * g.weight[inr], (pos[g.pixel[inr]], idx[inr])), shape=(len(pix_used), len(grid.keys)))
             for s0 in range(0, len(pix_used), chunk):
                 px = pix_used[s0:s0 + chunk]
                 P = op.point_matrix(k, px // w, px % w)  # (n_window, chunk)
