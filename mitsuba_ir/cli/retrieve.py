@@ -85,6 +85,9 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         if sband != band:
             raise CliError(f"--scenes {sc_path} is a {sband.upper()} scene, but {render} is the {band.upper()} render: "
                            "give the MWIR scene first, then the LWIR one")
+    if coverage is not None:
+        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
+        return
     if method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
@@ -109,9 +112,6 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         return
     from mitsuba_ir.analysis import inversion
 
-    if coverage is not None:
-        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
-        return
     fr = None
     if frames:
         fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)]

@@ -299,6 +299,11 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     s = json.loads((tmp_path / "p" / "summary.json").read_text())
     assert abs(s["peak_temperature_k"] - 800.0) < 2.0 and s["method_name"] == "parametric"
     assert s["crb_peak_temperature_k"] > 0 and s["thesis_rms_error_along_axis_k"] > 100
+    # the stated 1-sigma is its four named terms in quadrature; the render's Monte Carlo term is measured
+    terms = s["uncertainty_terms_k"]
+    assert set(terms) == {"camera_noise", "model_misfit", "render_monte_carlo", "quadrature"}
+    assert s["peak_temperature_uncertainty_k"] == pytest.approx(np.sqrt(sum(v * v for v in terms.values())), rel=1e-9)
+    assert s["render_monte_carlo_measured"] and terms["render_monte_carlo"] > 0 and s["quadrature_converged"]
     import OpenEXR
 
     with OpenEXR.File(str(tmp_path / "p" / "maps.exr")) as f:
@@ -393,3 +398,34 @@ def test_retrieve_finds_a_users_scene_with_scenes_option(tmp_path):
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert abs(s["peak_temperature_k"] - 800.0) < 5.0
+
+
+@pytest.mark.slow
+def test_retrieve_cli_coverage(renders, tmp_path):
+    """`mitsuba-ir retrieve --coverage 3` retrieves three seeded noisy frame pairs and writes coverage.json (the
+    summary: draws, coverage fractions, mean |error| / sigma), coverage.csv (one row per draw, error / sigma the
+    ratio of its columns) and coverage.png; the coverage needs a method with a stated sigma and simulated frames
+    (one line, exit 2, nothing written)."""
+    import csv
+
+    exe = Path(sys.executable).parent / "mitsuba-ir"
+    d = renders["dir"]
+    run = lambda *a: subprocess.run([str(exe), *map(str, a)], capture_output=True, text=True, timeout=600)  # noqa: E731
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--coverage", 3, "--seed", 40, "-o", tmp_path / "c")
+    assert p.returncode == 0, p.stderr
+    assert "within 1 sigma" in p.stdout
+    s = json.loads((tmp_path / "c" / "coverage.json").read_text())
+    assert s["draws"] == 3 and s["method"] == "parametric" and s["truth_peak_k"] == 800.0
+    assert 0.0 <= s["within_1_sigma"] <= s["within_2_sigma"] <= 1.0 and s["mean_stated_sigma_k"] > 0
+    rows = list(csv.DictReader(open(tmp_path / "c" / "coverage.csv")))
+    assert [int(r["seed"]) for r in rows] == [40, 42, 44]
+    for r in rows:
+        assert float(r["error_over_sigma"]) == pytest.approx(float(r["error_k"]) / float(r["stated_sigma_k"]))
+    z = np.array([float(r["error_over_sigma"]) for r in rows])
+    assert s["mean_abs_error_over_sigma"] == pytest.approx(np.mean(np.abs(z)))
+    assert (tmp_path / "c" / "coverage.png").stat().st_size > 1000
+    for extra, msg in ((("--method", "thesis"), "--method must be one of"),
+                       (("--frames", d / "mwir.exr", d / "lwir.exr"), "not with --frames")):
+        p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--coverage", 3, *extra, "-o", tmp_path / "bad")
+        assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+        assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
