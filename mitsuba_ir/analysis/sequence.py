@@ -42,6 +42,7 @@ class SequenceSpec:
     beam_radius_m: float = 0.1
     absorptivity: float | None = None
     material: str = "al2024-t3"
+    conductivity_w_m_k: float | None = None  # the material's thermal conductivity instead of its table value
     thickness_m: float = 2e-3
     emissivity: float = 0.5
     h_w_m2_k: float = 0.0
@@ -177,6 +178,7 @@ def _spec_model():
         beam_radius_m: float = pos("beam_radius_m")
         absorptivity: float | None = f("absorptivity", ge=0, le=1)
         material: Literal[tuple(MATERIALS)] = d.material
+        conductivity_w_m_k: float | None = f("conductivity_w_m_k", gt=0)
         thickness_m: float = pos("thickness_m")
         emissivity: float = f("emissivity", ge=0, le=1)
         h_w_m2_k: float = f("h_w_m2_k", ge=0)
@@ -281,7 +283,11 @@ def _heat_frames(spec: SequenceSpec, sc, power_w: float | None):
         raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
     from mitsuba_ir.scene.builder import observer_dir
 
-    skin = H.Skin(material=H.MATERIALS[spec.material], thickness_m=spec.thickness_m, emissivity=spec.emissivity,
+    mat = H.MATERIALS[spec.material]
+    if spec.conductivity_w_m_k is not None:
+        mat = dataclasses.replace(mat, conductivity_w_m_k=float(spec.conductivity_w_m_k),
+                                  citation=f"{mat.citation}; conductivity set to {spec.conductivity_w_m_k:g} W/(m K)")
+    skin = H.Skin(material=mat, thickness_m=spec.thickness_m, emissivity=spec.emissivity,
                   h_w_m2_k=spec.h_w_m2_k, environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
     beam = H.Beam(spec.power_w if power_w is None else power_w, spec.beam_radius_m,
                   direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=spec.jitter_m)  # from the camera
@@ -341,12 +347,13 @@ def los_shifts(spec, sc, image) -> np.ndarray:
     return np.random.default_rng((spec.seed * 7919 + 104729) % 2**32).normal(0.0, rms_px, (n, 2))
 
 
-def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3, 3.0)) -> dict:
+def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3, 3.0), model=None) -> dict:
     """The laser power [W] (with the skin's absorptivity as modelled: the absorbed power alpha P scales with it)
     that best explains every noisy frame of every band jointly, the heating model as the link between frames:
     least squares over the windows' pixels, whitened by the noise model's sigma, on ``bounds`` x the spec's power
     (bounded Brent). 1-sigma from the Fisher information (d S / d P by central differences). The frames and the
-    fit share the fixed-geometry map (its own error against full renders: ``res["checks"]``)."""
+    fit share the fixed-geometry map (its own error against full renders: ``res["checks"]``).  ``model``: the spec
+    the estimator assumes (default ``spec``, the one that made the frames; :func:`power_fit_systematics`)."""
     from scipy.optimize import minimize_scalar
 
     sc = scenario or DEFAULT
@@ -355,9 +362,11 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
     frames = res["frames"]
     n_eval = [0]
 
+    assumed = spec if model is None else model
+
     def signals(power):
         n_eval[0] += 1
-        heat, fk = heat_frames(spec, sc, power)
+        heat, fk = heat_frames(assumed, sc, power)
         tex = frame_textures(heat, fk, sc, segments)
         return {band: frame_signals(b, tex, fk, res.get("los_shift_px")) for band, b in bands.items()}
 
@@ -376,13 +385,58 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
     n_px = sum(frames[bd]["frame"].size for bd in bands)
     sigma = float(1 / math.sqrt(fisher))
     # the joint estimate over time: the heating model's peak at the fitted power, its 1-sigma from the power's
-    hat, fk = heat_frames(spec, sc, sol.x)
-    hi, _ = heat_frames(spec, sc, sol.x + h)
+    hat, fk = heat_frames(assumed, sc, sol.x)
+    hi, _ = heat_frames(assumed, sc, sol.x + h)
     pk = hat.peak_temperature_k[fk]
     pk_sigma = np.abs(hi.peak_temperature_k[fk] - pk) / h * sigma
     return {"power_w": float(sol.x), "power_sigma_w": sigma, "chi2_per_pixel": float(sol.fun) / n_px,
             "evaluations": n_eval[0], "cpu_s": time.process_time() - t0, "true_power_w": float(p0),
             "peak_temperature_k": [float(x) for x in pk], "peak_temperature_sigma_k": [float(x) for x in pk_sigma]}
+
+
+#: the heating model's inputs an engagement knows only roughly (the systematics of the joint estimate)
+SYSTEMATIC_PARAMS = ("conductivity_w_m_k", "thickness_m", "absorptivity", "beam_radius_m")
+
+
+def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float = 0.2, scenario=None,
+                          progress=None) -> dict:
+    """The joint estimate against a model that differs from the truth: the frames (made with ``spec``) fitted again
+    with each of SYSTEMATIC_PARAMS off by -``rel`` and +``rel`` in the estimator's model.  A model low by 20 % on
+    frames of the nominal truth reads as frames of a truth 20 % high to a nominal model (to first order, as the
+    fitted values move).  Returns {"relative_error": rel, "rows": [{param, factor, power_w, power_error_w,
+    peak_error_k (the last frame's joint peak against the truth)}], "systematic": {param: half the +/- spread of
+    the power [W] and of the last peak [K]}, "power_systematic_w", "peak_systematic_k" (in quadrature over the
+    parameters: each known to +-rel at 1 sigma), "power_total_sigma_w" (with the camera's 1-sigma)}."""
+    from mitsuba_ir.physics import heating as H
+
+    sc = scenario or DEFAULT
+    truth_peak = float(np.asarray(res["peak_temperature_k"])[-1])
+    nominal = {"conductivity_w_m_k": H.MATERIALS[spec.material].conductivity_w_m_k
+               if spec.conductivity_w_m_k is None else spec.conductivity_w_m_k,
+               "absorptivity": spec.emissivity if spec.absorptivity is None else spec.absorptivity}
+    rows, syst = [], {}
+    for name in SYSTEMATIC_PARAMS:
+        v0 = float(nominal.get(name, getattr(spec, name)))
+        got = []
+        for f in (1.0 - rel, 1.0 + rel):
+            value = min(v0 * f, 1.0) if name == "absorptivity" else v0 * f
+            g = fit_absorbed_power(res, spec, sc, model=dataclasses.replace(spec, **{name: value}))
+            row = {"param": name, "factor": f, "value": value, "power_w": g["power_w"],
+                   "power_error_w": g["power_w"] - fit["power_w"],
+                   "peak_error_k": g["peak_temperature_k"][-1] - truth_peak}
+            rows.append(row)
+            got.append(row)
+            if progress is not None:
+                progress(1, f"systematics: {name} x {f:g}")
+        syst[name] = {"power_w": abs(got[1]["power_w"] - got[0]["power_w"]) / 2,
+                      "peak_k": abs(got[1]["peak_error_k"] - got[0]["peak_error_k"]) / 2}
+    p_sys = math.sqrt(sum(v["power_w"] ** 2 for v in syst.values()))
+    t_sys = math.sqrt(sum(v["peak_k"] ** 2 for v in syst.values()))
+    return {"relative_error": rel, "rows": rows, "systematic": syst, "power_systematic_w": p_sys,
+            "peak_systematic_k": t_sys, "power_total_sigma_w": math.hypot(p_sys, fit["power_sigma_w"]),
+            "meaning": f"each of {', '.join(SYSTEMATIC_PARAMS)} known to +-{100 * rel:g} % (1 sigma): half the spread "
+                       "of the refits at -/+ that, in quadrature over the parameters; the camera's 1-sigma "
+                       "(power_sigma_w) assumes the model exact"}
 
 
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:

@@ -15,7 +15,11 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                                          "SequenceSpec; default: its defaults, 100 frames over 5 s)"),
              out: Path = typer.Option(Path("out/sequence"), "-o", "--output", help="output folder"),
              fit_power: bool = typer.Option(False, "--fit-power", help="also fit the laser power to all frames "
-                                            "jointly through the heating model (power_fit.json)")) -> None:
+                                            "jointly through the heating model (power_fit.json)"),
+             systematics: float | None = typer.Option(None, help="with --fit-power: refit with each of the heating "
+                                                      "model's conductivity, thickness, absorptivity and beam radius "
+                                                      "off by -/+ this fraction (e.g. 0.2) and state the systematic "
+                                                      "error it makes (power_fit.json: systematics)")) -> None:
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
     compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x
@@ -25,6 +29,10 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
 
     from mitsuba_ir.analysis import sequence as Q
 
+    if systematics is not None and not fit_power:
+        raise CliError("--systematics needs --fit-power (it states the joint estimate's systematic error)")
+    if systematics is not None and not 0.0 < systematics < 1.0:
+        raise CliError(f"--systematics must be a fraction in (0, 1), got {systematics}")
     try:
         sp = Q.load_spec(spec) if spec is not None else Q.SequenceSpec()
     except (ValueError, TypeError) as exc:
@@ -45,6 +53,9 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     if fit_power:
         with err_console.status("fitting the laser power to every frame"):
             fit = Q.fit_absorbed_power(res, sp)
+        if systematics is not None:
+            with err_console.status(f"refitting with the heating model's inputs off by +-{systematics:g}"):
+                fit["systematics"] = Q.power_fit_systematics(res, sp, fit, systematics)
         res["files"].append(write_json(out / "power_fit.json", fit))
         from mitsuba_ir.analysis.sequence_out import figure
 
@@ -53,6 +64,12 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
         console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
                       f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
                       f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
+        if "systematics" in fit:
+            sy = fit["systematics"]
+            console.print(f"with the heating model's inputs known to +-{100 * systematics:g} %: power +- "
+                          f"{sy['power_total_sigma_w']:.0f} W (systematic {sy['power_systematic_w']:.0f} W), last peak "
+                          f"systematic {sy['peak_systematic_k']:.1f} K; "
+                          + ", ".join(f"{k} {v['power_w']:.0f} W" for k, v in sy["systematic"].items()))
     shutil.rmtree(out / "work", ignore_errors=True)
     _print_summary(res, sp)
     stale = _remove_stale(out, res["files"])

@@ -89,6 +89,29 @@ def test_the_absorbed_power_is_recovered_from_all_frames_jointly(run):
     assert abs(fit["power_w"] - fit["true_power_w"]) < 4 * fit["power_sigma_w"], fit  # measured 3.1 sigma
 
 
+@pytest.mark.slow
+def test_the_joint_estimates_systematics_against_a_model_that_differs_from_the_truth(run):
+    """Refits with the heating model's inputs off by -/+20 %: the absorbed power alpha P is what the frames fix, so
+    an absorptivity off by a factor f moves the power to P / f exactly (half the spread P r / (1 - r^2), closed form)
+    and leaves the peak where it was; a model with a higher conductivity, a thicker skin or a wider beam spreads
+    or stores the heat and needs more power to make the same frames; the stated systematic is their quadrature sum
+    and exceeds the camera's 1-sigma by far (the 35 kW +- 0.6 W of the default run held only the camera noise)."""
+    _, res = run
+    spec = Q.load_spec(SMALL)
+    fit = Q.fit_absorbed_power(res, spec)
+    sy = Q.power_fit_systematics(res, spec, fit, 0.2)
+    r, p = 0.2, fit["power_w"]
+    assert sy["systematic"]["absorptivity"]["power_w"] == pytest.approx(p * r / (1 - r * r), rel=2e-3)
+    rows = {(x["param"], x["factor"]): x for x in sy["rows"]}
+    assert abs(rows[("absorptivity", 1.2)]["peak_error_k"] - (fit["peak_temperature_k"][-1]
+                                                                 - res["peak_temperature_k"][-1])) < 0.5
+    for name in ("conductivity_w_m_k", "thickness_m", "beam_radius_m"):
+        assert rows[(name, 1.2)]["power_error_w"] > 0 > rows[(name, 0.8)]["power_error_w"], (name, rows)
+    total = np.sqrt(sum(v["power_w"] ** 2 for v in sy["systematic"].values()))
+    assert sy["power_systematic_w"] == pytest.approx(total)
+    assert sy["power_systematic_w"] > 10 * fit["power_sigma_w"]
+
+
 def test_sequence_command_refuses_a_bad_spec_in_one_line(tmp_path):
     import subprocess
     import sys
