@@ -429,3 +429,27 @@ def test_retrieve_cli_coverage(renders, tmp_path):
         p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--coverage", 3, *extra, "-o", tmp_path / "bad")
         assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
         assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
+
+
+@pytest.mark.slow
+def test_render_noise_term_is_the_propagated_pixel_variance(problem):
+    """The render's Monte Carlo term (exact, through the camera operator's adjoint) against an independent
+    propagation: 300 draws of the emission layer's noise (N(0, emission_variance) per pixel and bin) pushed forward
+    through the camera and the fit's linear response; their scatter equals the stated term within 12 % (the 300-draw
+    standard deviation's spread is 4 %), for the peak and the emissivity."""
+    from mitsuba_ir.analysis.forward import crop_of
+
+    fit = I.fit_parametric(problem)
+    exact = I.render_noise_sigma(problem, fit)
+    A = fit["cov"] @ fit["jac"].T
+    rng = np.random.default_rng(5)
+    draws = []
+    for _ in range(300):
+        r = []
+        for b in problem.bands:
+            sd = np.sqrt(crop_of(b.image, b.image.layers["emission_variance"]).astype(float))
+            r.append((b.op(sd * rng.standard_normal(sd.shape)) / np.sqrt(b.var))[b.mask])
+        draws.append(-A @ np.concatenate(r))
+    mc = np.std(np.array(draws), axis=0)
+    for i in (0, 5):
+        assert mc[i] == pytest.approx(exact[i], rel=0.12), (i, mc[i], exact[i])
