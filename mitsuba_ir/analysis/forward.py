@@ -90,12 +90,13 @@ class TargetGeometry:
 
     @classmethod
     def from_image(cls, image, scene_xml=None, n_sub: int = 4, defines: dict | None = None,
-                   refine: int | None = None) -> TargetGeometry:
+                   refine: int | None = None, rule: str = "gauss") -> TargetGeometry:
         # size: one sequence (scene from the header, check the named points, trace, emissivity per bin, truth), each
         #       step feeding the next
         """Trace the sub-pixel rays of the scene that made ``image`` (a :class:`SpectralImage` from
         ``mitsuba-ir render``), n_sub x n_sub per pixel inside the body and ``refine`` (default
-        :data:`~mitsuba_ir.kernel.inspect.REFINE_POINTS`) on the outline and across the hot spot's one-sided edge.
+        :data:`~mitsuba_ir.kernel.inspect.REFINE_POINTS`; 0: none) on the outline and across the hot spot's
+        one-sided edge; ``rule``: "gauss" (Gauss-Legendre inside) or "midpoint" (the thesis baseline's rays).
         ``scene_xml``: its XML (default: the shipped scene the header names, with the
         image's film size); ``defines``: the -D values of the render (default: those its header records,
         ``mitsubaIR.defines``).  Raises ValueError when the scene does not reproduce the render's named film
@@ -147,7 +148,8 @@ class TargetGeometry:
         em = emitting[0].emitter()
         spot = hotspot_truth(mi, em)  # the scene's own hot spot, where its temperature is a gaussian_hotspot
         split = None if spot is None else (lambda p, n, nn=np.asarray(spot["normal"], float): (n @ nn) > 0)
-        tr = trace_crop(mi, scene, sensor, crop, W, n_sub, REFINE_POINTS if refine is None else int(refine), split)
+        tr = trace_crop(mi, scene, sensor, crop, W, n_sub, REFINE_POINTS if refine is None else int(refine), split,
+                        rule=rule)
         pixel, p, nrm, si, hit = tr.pixel, tr.p, tr.n, tr.si, tr.hit
         lam_nm = np.asarray(image.wavelength_m, float) * 1e9
         eps = np.empty((K, int(hit.sum())))

@@ -202,7 +202,7 @@ def _outline(pix, hit, shape, per_pixel, labels=None) -> np.ndarray:
 
 
 def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int = REFINE_POINTS, split=None,
-               seed: int = 0) -> TracedCrop:
+               seed: int = 0, rule: str = "gauss") -> TracedCrop:
     # size: the crop, its film, the two quadratures and the step the caller knows of (each a documented choice)
     """Rays of ``sensor`` (a ``size``^2 film) through the pixels of ``crop`` (x0, y0, w, h), intersected with
     ``scene``: the n_sub x n_sub product Gauss-Legendre rule (exact for polynomials of degree 2 n_sub - 1 along each
@@ -211,11 +211,17 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
     on the target's outline -- the pixels whose 3 x 3 neighbourhood holds both hits and misses at n_sub, or hits with
     both values of ``split(p, n)`` (a temperature step the caller knows of, e.g. a one-sided hot spot) -- which are
     sampled by a :func:`subpixel_net` of ``refine`` points with a seeded shift per pixel (0: the grid everywhere;
-    the shift depends on the pixel, not on n_sub, so that two quadratures differ only inside the body)."""
+    the shift depends on the pixel, not on n_sub, so that two quadratures differ only inside the body).  ``rule``
+    "midpoint": the n_sub x n_sub cell centres with equal weights instead (the thesis baseline's rays)."""
     x0, y0, w, h = crop
     npx = w * h
-    xi, wi = np.polynomial.legendre.leggauss(int(n_sub))  # Gauss-Legendre nodes and weights on [-1, 1]
-    node, wt = 0.5 * (xi + 1.0), 0.5 * wi
+    if rule == "gauss":
+        xi, wi = np.polynomial.legendre.leggauss(int(n_sub))  # Gauss-Legendre nodes and weights on [-1, 1]
+        node, wt = 0.5 * (xi + 1.0), 0.5 * wi
+    elif rule == "midpoint":
+        node, wt = (np.arange(n_sub) + 0.5) / n_sub, np.full(n_sub, 1.0 / n_sub)
+    else:
+        raise ValueError(f"trace_crop: rule must be 'gauss' or 'midpoint', got {rule!r}")
     jj, ii = np.meshgrid(np.arange(w * n_sub), np.arange(h * n_sub))
     jj, ii = jj.ravel(), ii.ravel()
     fx, fy = x0 + jj // n_sub + node[jj % n_sub], y0 + ii // n_sub + node[ii % n_sub]

@@ -123,7 +123,7 @@ def test_the_shipped_mesh_is_fine_enough_at_the_hot_spot_and_256_facets_are_not(
     ref = fpa_sum(b.layers["emission"].astype(float).sum(0), 2)[sl]
 
     def traced(defines):
-        g = TargetGeometry.from_image(r, n_sub=8, defines=defines)
+        g = TargetGeometry.from_image(r, n_sub=8, defines=defines, refine=0, rule="midpoint")  # the baseline's rays
         st, rel = g.spot_truth, g.p - g.spot_center
         r2 = (rel**2).sum(1) - (rel @ g.spot_normal) ** 2
         T = np.where(g.n @ g.spot_normal > 0, st["body_temperature_k"] + (st["peak_temperature_k"] - st["body_temperature_k"])
