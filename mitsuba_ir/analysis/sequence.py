@@ -155,6 +155,7 @@ def load_spec(spec) -> SequenceSpec:
 
 @functools.lru_cache(maxsize=1)
 def _spec_model():
+    # size: one typed field per SequenceSpec field (the model is the spec's one check), and its two validators
     """The sequence spec's typed model (pydantic, imported on first use): one field per :class:`SequenceSpec`
     field with its type and range."""
     from typing import Literal

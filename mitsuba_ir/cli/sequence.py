@@ -20,6 +20,7 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                                                       "model's conductivity, thickness, absorptivity and beam radius "
                                                       "off by -/+ this fraction (e.g. 0.2) and state the systematic "
                                                       "error it makes (power_fit.json: systematics)")) -> None:
+    # size: a typer command, its options and their cross-checks, then the run, the power fit and the summary
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
     compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x

@@ -509,4 +509,4 @@ def test_sampler_spp_is_the_count_the_sampler_takes(mi_spectral):
         s = mi.load_dict({"type": "multijitter", "sample_count": n})
         assert R.sampler_spp(n) == s.sample_count(), n
     r = render_scene(SCENES / "detec_mwir.xml", None, {"film_size": 256}, spp=10, bins=1)
-    assert r.image.attrs["mitsubaIR.passSpp"] == "emission=12,diffuse=12,specular=12"
+    assert r.image.attrs["mitsubaIR.passSpp"] == "emission=24,diffuse=12,specular=12"  # emission: 2 renders of 12
