@@ -110,7 +110,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
             rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
                          "peak_camera_sigma_k": fit["sigma"]["peak_temperature_k"],
                          "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
-                         **({"sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"]))} if "log_kappa" in th else {}),
+                         "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
                          "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)})
             tick(1, f"parametric fit, frame {i}")
         out["parametric"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
