@@ -80,7 +80,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     and the last) by each of ``methods``. Returns {"frames": indices, "time_s", method: {"peak_temperature_k",
     "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
     from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
-    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_grid, texel_operator
+    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
     from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
     from mitsuba_ir.config.scenario import DEFAULT
 
@@ -94,7 +94,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     tick = progress or (lambda a, d: None)
     if "parametric" in methods:
         t0 = time.process_time()
-        rows, prev = [], None
+        rows, prev, thetas = [], None, []
         for i in idx:
             P = with_frame(P0, res, i, scenario)
             # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
@@ -107,6 +107,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
             ok = fit["success"] and fit["x"][0] > fit["x"][1] + 1.0 and fit["x"][0] > BOUNDS[0][0] + 1.0
             prev = fit["x"] if ok else None
             th, sg = fit["theta"], stated_uncertainty(P, fit, None, render_noise=False)["total"]
+            thetas.append([th[k] for k in P.law.params])
             rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
                          "peak_camera_sigma_k": fit["sigma"]["peak_temperature_k"],
                          "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
@@ -128,6 +129,9 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
             rows.append({"peak_temperature_k": fit["peak_temperature_k"], "peak_sigma_k": fit["peak_sigma_k"],
                          "emissivity": fit["emissivity"], "emissivity_sigma": fit["sigma_emissivity"],
                          "smoothness_k": fit["smoothness_k"], "chi2_data_per_pixel": fit["chi2_data"] / fit["n_data"]})
+            if "parametric" in methods:  # the texels' resolution, for the spot the parametric fit found
+                rows[-1]["resolution_deficit_k"] = texel_deficit(P0.law, thetas[len(rows) - 1], grid.dz,
+                                                                 grid.dphi * grid.radius_m)
             tick(1, f"inverse fit, frame {i}")
         out["inverse"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
         out["inverse"]["texel_m"] = float(grid.dz)

@@ -41,6 +41,8 @@ def _estimate_rows(peak_k, est: dict):
         cols += [f"{m}_peak_k", f"{m}_peak_sigma_k", f"{m}_error_over_sigma", f"{m}_emissivity",
                  f"{m}_emissivity_sigma"]
         cols += ["inverse_smoothness_k"] if m == "inverse" else ["parametric_chi2_per_dof"]
+        if m == "inverse" and "resolution_deficit_k" in est[m]:
+            cols += ["inverse_resolution_deficit_k"]
     rows = []
     for j, i in enumerate(est["frames"]):
         row = [int(i), float(est["time_s"][j]), float(peak_k[i])]
@@ -50,6 +52,8 @@ def _estimate_rows(peak_k, est: dict):
             row += [pk, sg, (pk - float(peak_k[i])) / sg if sg > 0 else "", float(e["emissivity"][j]),
                     float(e["emissivity_sigma"][j])]
             row += [float(e["smoothness_k"][j])] if m == "inverse" else [float(e["chi2_per_dof"][j])]
+            if m == "inverse" and "resolution_deficit_k" in e:
+                row += [float(e["resolution_deficit_k"][j])]
         rows.append(row)
     return cols, rows
 
@@ -174,6 +178,11 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
                                                      {"units": "K", "long_name": f"{m} retrieval's 1-sigma"})
             data[f"{m}_emissivity"] = ("estimate_time", np.asarray(e["emissivity"], float),
                                        {"units": "1", "long_name": f"{m} retrieval's emissivity"})
+            if "resolution_deficit_k" in e:
+                data[f"{m}_resolution_deficit_k"] = (
+                    "estimate_time", np.asarray(e["resolution_deficit_k"], float),
+                    {"units": "K", "long_name": "bound on how far the hottest texel's temperature lies below the "
+                     "point peak, for the spot the parametric fit found (texel_deficit)"})
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
     ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})

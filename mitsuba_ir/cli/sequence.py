@@ -30,10 +30,10 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
 
     from mitsuba_ir.analysis import sequence as Q
 
-    if systematics is not None and not fit_power:
-        raise CliError("--systematics needs --fit-power (it states the joint estimate's systematic error)")
     if systematics is not None and not 0.0 < systematics < 1.0:
         raise CliError(f"--systematics must be a fraction in (0, 1), got {systematics}")
+    if systematics is not None and not fit_power:
+        raise CliError("--systematics needs --fit-power (it states the joint estimate's systematic error)")
     try:
         sp = Q.load_spec(spec) if spec is not None else Q.SequenceSpec()
     except (ValueError, TypeError) as exc:
@@ -106,6 +106,11 @@ def _print_summary(res: dict, sp) -> None:
                  for m in ("parametric", "inverse") if est.get(m)]
         console.print(f"per-frame retrievals, frame {i} ({res['times_s'][i]:g} s): " + ", ".join(parts) +
                       f" (truth {res['peak_temperature_k'][i]:.1f} K; estimates.csv has every estimated frame)")
+        inv = est.get("inverse") or {}
+        if inv.get("resolution_deficit_k") and inv["resolution_deficit_k"][-1] > inv["peak_sigma_k"][-1]:
+            console.print(f"note: the spot is narrower than the inverse method's {100 * inv['texel_m']:.1f}-cm texels: "
+                          f"its hottest texel may read up to {inv['resolution_deficit_k'][-1]:.0f} K below the point "
+                          "peak, beyond its 1-sigma (the parametric method resolves it; docs/heating.md)")
     for c in res["checks"]:
         console.print(f"check frame {c['frame']} ({c['time_s']:g} s) {c['band']}: hot pixel fast {c['hot_fast_e']:.4g} "
                       f"e- vs full {c['hot_full_e']:.4g} +- {c['hot_full_se_e']:.2g} e- ({c['hot_rel_diff']:+.2%})")

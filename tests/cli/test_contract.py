@@ -74,7 +74,8 @@ def _commands(i: Path, o: Path) -> dict:
         "study": _row(["study", "--quick", "-o", o / "st"], (), o / "st", True, numbers=[("--spp", "0")]),
         "retrieve": _row(["retrieve", m, l_, "-o", o / "rt"], [m, l_], o / "rt", True,
                          numbers=[("--integration-time", "inf"), ("--integration-time", "-1e-3"),
-                                  ("--smoothness", "nan"), ("--texel", "0")],
+                                  ("--smoothness", "nan"), ("--texel", "0"), ("--coverage", "1"),
+                                  ("--coverage", "-5")],
                          same=lambda: ["retrieve", _copy(m, o / "rt" / "maps.exr"), _copy(l_, o / "rt" / "summary.json"),
                                        "--method", "thesis", "-o", o / "rt"]),
         "scenes": _row(["scenes", "--copy-to", o / "sc"], (), o / "sc", True),
@@ -89,6 +90,7 @@ def _commands(i: Path, o: Path) -> dict:
                      numbers=[("--power-w", "nan"), ("--length-m", "inf"), ("--dt-s", "1e-9"), ("--spacing-m", "10"),
                               ("--power-w", "-5")]),
         "sequence": _row(["sequence", seq, "-o", o / "seq"], [seq], o / "seq", True,
+                         numbers=[("--systematics", "nan"), ("--systematics", "1.5")],
                          same=lambda: ["sequence", _yaml(o / "seq" / "sequence.nc", SEQ), "-o", o / "seq"]),
         "demo": _row(["demo", "--quick", "--out-dir", o / "d"], (), o / "d", True, numbers=[("--bins", "0")]),
     }

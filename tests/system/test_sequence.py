@@ -181,6 +181,9 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     err = np.array(inv["peak_temperature_k"]) - truth
     assert np.all(np.abs(err) <= 3 * np.array(inv["peak_sigma_k"])), (err, inv["peak_sigma_k"])
     assert np.all(np.array(inv["peak_sigma_k"]) < 0.2 * (truth - 300.0)), inv["peak_sigma_k"]
+    # the texels' resolution bound, from the parametric fit's spot: the hottest texel reads at most that far low
+    dfc = np.array(inv["resolution_deficit_k"])
+    assert np.all(dfc > 0) and np.all(err >= -(dfc + 2 * np.array(inv["peak_sigma_k"]))), (err, dfc)
     s = inv["smoothness_k"]
     assert 1.0 * 1.3 < s[0] < s[1] < 1000.0 / 1.3, s
     assert all(0.9 < c < 1.05 for c in inv["chi2_data_per_pixel"]), inv["chi2_data_per_pixel"]
@@ -194,8 +197,10 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     rows = list(csv.DictReader(open(out / "estimates.csv")))
     assert [int(r["frame"]) for r in rows] == [4, 9]
     np.testing.assert_allclose([float(r["inverse_peak_k"]) for r in rows], inv["peak_temperature_k"], rtol=1e-8)
+    np.testing.assert_allclose([float(r["inverse_resolution_deficit_k"]) for r in rows], dfc, rtol=1e-8)
     ds = xr.open_dataset(out / "sequence.nc")
     np.testing.assert_allclose(ds["parametric_peak_temperature_k"].values, par["peak_temperature_k"], rtol=1e-12)
+    np.testing.assert_allclose(ds["inverse_resolution_deficit_k"].values, dfc, rtol=1e-12)
     assert ds["estimate_time"].attrs["units"] == "s"
 
 

@@ -357,3 +357,29 @@ def texel_truth(problem: TwoBandProblem, grid: TexelGrid, theta) -> np.ndarray:
     s = np.bincount(idx[ok], weights=t[ok], minlength=len(grid.keys))
     c = np.bincount(idx[ok], minlength=len(grid.keys))
     return s / np.maximum(c, 1)
+
+
+def texel_deficit(law, theta, texel_m: float, texel_lateral_m: float | None = None, n_offsets: int = 8,
+                  n_points: int = 16) -> float:
+    """How far the hottest texel's mean temperature [K] lies below the point peak of the spot law ``law``
+    (:mod:`~mitsuba_ir.analysis.inversion.spots`) with parameters ``theta``, for texels of ``texel_m`` along and
+    ``texel_lateral_m`` (default the same) across the axis [m] placed at random relative to the spot's centre.
+
+    The expectation over the centre's position in a texel (``n_offsets`` x ``n_offsets`` offsets, each texel's mean
+    by an ``n_points`` x ``n_points`` midpoint rule) of peak - max over the 3 x 3 texels about the centre. A bound on
+    the inverse method's resolution error: its texels are uniform, so the data read the radiance-equivalent
+    temperature of each texel, which (Planck's law being convex in T) is at least the texel's mean temperature."""
+    hz = float(texel_m)
+    hl = hz if texel_lateral_m is None else float(texel_lateral_m)
+    if not (math.isfinite(hz) and hz > 0 and math.isfinite(hl) and hl > 0):
+        raise ValueError(f"texel sizes must be finite and > 0 m, got {texel_m}, {texel_lateral_m}")
+    th = np.asarray(theta, float)
+    sub = (np.arange(n_points) + 0.5) / n_points - 0.5  # midpoints of one texel, in texel units
+    off = (np.arange(n_offsets) + 0.5) / n_offsets - 0.5  # the centre's offset from the middle texel's centre
+    k = np.arange(-1, 2)
+    # points (offset_z, offset_l, texel_z, texel_l, point_z, point_l) relative to the spot's centre [m]
+    dz = (k[None, :, None] + sub[None, None, :] - off[:, None, None]) * hz  # (offsets, texels, points)
+    dl = (k[None, :, None] + sub[None, None, :] - off[:, None, None]) * hl
+    w = law.weight(dz[:, None, :, None, :, None], dl[None, :, None, :, None, :], th)
+    best = w.mean(axis=(4, 5)).max(axis=(2, 3))  # (offsets z, offsets l): the hottest texel's mean weight
+    return float((th[0] - th[1]) * np.mean(1.0 - best))
