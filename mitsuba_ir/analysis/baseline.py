@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.physics.band_planck import BandPlanck
@@ -207,23 +206,22 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
     ``pad_factor``: the padded frame as that multiple of the frame (default: the camera's 2x, 5-smooth)."""
     import scipy.fft as sfft
 
-    from mitsuba_ir.camera.detectors import detector as make_detector
     from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+    from mitsuba_ir.camera.model import CameraModel
     from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
-    from mitsuba_ir.physics.analytic import image_distance
 
     h = image.header
-    opt = sc.optics()
-    det = make_detector(detector, sc.operating_temperature_k, sc.detector_thickness_m)
+    cam = CameraModel.for_header(h, detector, integration_time_s, sc)
+    opt = cam.optics
     lam = np.asarray(image.wavelength_m, float)
     dlam = h.bin_widths_nm
     dx = h.image_plane_pixel_m
-    geo = image_gain(opt, lam, image_distance(opt.focal_length_m, h.range_m))
+    geo = cam.image_gain(lam)
     bg = geo * background_radiance(image)
     K, H, W = image.radiance.shape
     pad = (padded_size(H), padded_size(W)) if pad_factor is None else (pad_factor * H, pad_factor * W)
     fx, fy = rfft_frequencies(pad, dx)
-    w = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))
+    w = cam.electron_rate(lam, dlam, dx)
     rate = np.zeros((H, W))
     for k in range(K):
         e = image.radiance[k].astype(np.float64) * geo[k] - bg[k]

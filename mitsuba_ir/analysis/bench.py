@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
 
 CLASSES = ("hot spot", "body", "background")
-TAU_S = 1e-3
+TAU_S = CAMERA_INTEGRATION_TIME_S
 
 
 @dataclass(frozen=True)

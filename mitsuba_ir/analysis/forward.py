@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 import scipy.fft as sfft
 
-from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.physics.band_planck import BandPlanck
 
@@ -178,26 +177,21 @@ class CameraOperator:
 
         # size: builds the operator's kernel in one sequence (header, optics, MTF, PSF box sums, window); each step
         #       feeds the next
-        from mitsuba_ir.camera.detectors import Detector
-        from mitsuba_ir.camera.detectors import detector as make_detector
         from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+        from mitsuba_ir.camera.model import CameraModel
         from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
-        from mitsuba_ir.config.scenario import DEFAULT
-        from mitsuba_ir.physics.analytic import image_distance
 
-        sc = scenario or DEFAULT
-        self.det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
-                                                                                 sc.detector_thickness_m)
         hdr = image.header
+        self.model = CameraModel.for_header(hdr, detector, tau_s, scenario)
+        self.det = self.model.detector
         K, H, W = image.radiance.shape
-        optics = sc.optics()
+        optics = self.model.optics
         lam = np.asarray(image.wavelength_m, float)
         dlam = hdr.bin_widths_nm
         dx = hdr.image_plane_pixel_m
         os_, shift, nh, nw = fpa_layout((H, W), hdr.oversampling, alignment)
-        s_img = image_distance(optics.focal_length_m, hdr.range_m)
-        geo = image_gain(optics, lam, s_img)
-        w = signal_weight(lam, dlam, dx, self.det.quantum_efficiency(lam))
+        geo = self.model.image_gain(lam)
+        w = self.model.electron_rate(lam, dlam, dx)
         self.c = float(tau_s) * geo * w  # (K,) electrons per (W/(m^2 sr nm)) per render pixel
         self.tau_s = float(tau_s)
         self.bg = background_radiance(image)

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
-from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
@@ -57,25 +57,18 @@ class BandModel:
     def from_image(cls, image, detector, tau_s: float, scenario=None) -> BandModel:
         """The weights for a rendered spectral EXR (:class:`mitsuba_ir.io.spectral_exr.SpectralImage`) and a
         detector name or :class:`~mitsuba_ir.camera.detectors.Detector`, as the camera would apply them."""
-        from mitsuba_ir.camera.detectors import Detector
-        from mitsuba_ir.camera.detectors import detector as make_detector
-        from mitsuba_ir.config.scenario import DEFAULT
-        from mitsuba_ir.physics.analytic import image_distance
+        from mitsuba_ir.camera.model import CameraModel
 
-        sc = scenario or DEFAULT
-        det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
-                                                                            sc.detector_thickness_m)
         h = image.header
         for name in ("tau_atm", "path_radiance_target"):
             if getattr(h, name) is None:
                 raise ValueError(f"spectral EXR lacks the header attribute {h.attribute(name)}; render it with "
                                  "mitsuba-ir render")
-        optics = sc.optics()
+        cam = CameraModel.for_header(h, detector, tau_s, scenario)
         lam = np.asarray(image.wavelength_m, float)
         os_ = round(h.oversampling)
-        s_img = image_distance(optics.focal_length_m, h.range_m)
-        geo = image_gain(optics, lam, s_img)
-        w = signal_weight(lam, h.bin_widths_nm, h.image_plane_pixel_m, det.quantum_efficiency(lam)) * os_**2  # per FPA pixel
+        geo = cam.image_gain(lam)
+        w = cam.electron_rate(lam, h.bin_widths_nm, h.image_plane_pixel_m) * os_**2  # per FPA pixel
         return cls(h.band or "", lam, geo * w, np.asarray(h.tau_atm, float), np.asarray(h.path_radiance_target, float),
                    float(tau_s))
 
@@ -284,7 +277,7 @@ def render_spot(hdr, scenario=None) -> dict:
             "sigma_m": num("sigma", sc.hotspot_sigma_m), "source": src}
 
 
-def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: int = 3, seed: int = 0,
+def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S, case: int = 3, seed: int = 0,
              noisy: bool = True, scenario=None) -> dict:
     """The thesis' estimators along the missile axis of two rendered bands: simulate the camera (InSb MWIR,
     HgCdTe LWIR; the seeded noisy frame, or the noise-free signal), then per axis pixel the two-band (T_eff,
@@ -297,7 +290,7 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = 1.25e-4, case: 
     d_m, d_l = BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]
     import warnings
 
-    from mitsuba_ir.camera.pipeline import SaturationWarning
+    from mitsuba_ir.camera.model import SaturationWarning
 
     with warnings.catch_warnings():  # saturated pixels are dropped and counted below (summary, the CLI's warning)
         warnings.simplefilter("ignore", SaturationWarning)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT
+from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 
 #: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
 CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
@@ -53,7 +53,7 @@ class SequenceSpec:
     length_m: float = 1.0
     frames: int = 100  # frame times: uniform over (0, dwell]
     bands: tuple = ("mwir", "lwir")
-    integration_time_s: float = 1e-3
+    integration_time_s: float = CAMERA_INTEGRATION_TIME_S
     spp: int = 4
     bins: int = 4
     oversampling: int = 2
@@ -447,9 +447,9 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     peak_temperature_k(time)), ``summary.csv``, ``checks.csv``, ``frames_<band>.gif`` and ``T_peak.png``.
     ``progress(advance, description)``. Returns a dict of the numbers and the CPU seconds of each stage."""
     from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
-    from mitsuba_ir.camera.detectors import detector as make_detector
-    from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
-    from mitsuba_ir.camera.pipeline import SaturationWarning, noisy_frame, run_camera
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.noise import NOISE_NAMES
+    from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.physics import heating as H
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
@@ -489,8 +489,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         if "solar" in img.layers:
             refl = refl + crop_of(img, img.layers["solar"])
         f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
-        bands[band] = dict(img=img, g=g, op=op, f0=f0, s_const=s_const, s_refl=op(refl), xml=xml,
-                           det=make_detector(det, sc.operating_temperature_k, sc.detector_thickness_m))
+        bands[band] = dict(img=img, g=g, op=op, f0=f0, s_const=s_const, s_refl=op(refl), xml=xml)
         tick(1, f"render {band}")
     cpu["render"] = time.process_time() - t0
 
@@ -502,7 +501,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     for ib, (band, b) in enumerate(bands.items()):
         b["fast"] = _fast_map(b, spec, sc, cfg.segments, textures[frame_k[0]].shape)
         S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
-        nz = noise_terms(S, spec.integration_time_s, b["det"], sc)
+        cam = b["op"].model  # the band's camera: its noise and frames
+        nz = cam.noise(S)
         terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
                  if k in NOISE_NAMES or k == "total"}
         dark = float(nz["dark_current_e_s"]) * spec.integration_time_s
@@ -510,8 +510,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         with warnings.catch_warnings():  # saturation is recorded per pixel instead
             warnings.simplefilter("ignore", SaturationWarning)
             for i in range(len(S)):  # the camera's own noise (Poisson signal and dark charge, read noise, full
-                f_i, s_i = noisy_frame(S[i], {k: v[i] for k, v in terms.items()}, dark, spec.integration_time_s, sc,
-                                       seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)  # well), per frame
+                f_i, s_i = cam.frame(S[i], {k: v[i] for k, v in terms.items()}, dark,
+                                     seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)  # well), per frame
                 fr.append(f_i)
                 sat.append(s_i)
         frames[band] = dict(signal=S, noise=terms["total"], frame=np.array(fr, float), dark_e=dark,

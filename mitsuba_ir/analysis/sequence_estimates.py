@@ -52,22 +52,18 @@ def sequence_problem(res: dict, scenario=None):
     eps0 = float(np.median(out[0].geometry.eps))
     P = TwoBandProblem(out, eps0, float(res["integration_time_s"]), 0, True, {"n_sub": out[0].geometry.n_sub},
                        law=HEATED)
-    return with_frame(P, res, 0, sc)
+    return with_frame(P, res, 0)
 
 
-def with_frame(problem, res: dict, i: int, scenario=None):
-    """``problem`` with frame ``i``'s noisy data (frame - mean dark charge), its noise variances (the camera's
-    noise model at the measured signal, as :meth:`TwoBandProblem.from_images`) and unsaturated pixels."""
-    from mitsuba_ir.camera.noise import noise_terms
-    from mitsuba_ir.config.scenario import DEFAULT
-
-    sc = scenario or DEFAULT
+def with_frame(problem, res: dict, i: int):
+    """``problem`` with frame ``i``'s noisy data (frame - mean dark charge), its noise variances (each band's camera
+    model at the measured signal, as :meth:`TwoBandProblem.from_images`) and unsaturated pixels."""
     new = copy.copy(problem)
     new.bands = []
     for b in problem.bands:
         f = res["frames"][b.band]
         d = f["frame"][i] - f["dark_e"]
-        var = noise_terms(np.maximum(d, 0.0), problem.integration_time_s, b.op.det, sc)["total"] ** 2
+        var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
         nb = copy.copy(b)
         nb.data, nb.var, nb.mask, nb.signal_true = d, var, np.isfinite(d) & ~f["saturated"][i], f["signal"][i]
         new.bands.append(nb)
@@ -78,13 +74,11 @@ def with_frame(problem, res: dict, i: int, scenario=None):
 def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, progress=None) -> dict:
     """Peak temperature [K], emissivity and their 1-sigma per chosen frame (``spec.estimate_every``: every n-th frame
     and the last) by each of ``methods``. Returns {"frames": indices, "time_s", method: {"peak_temperature_k",
-    "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}."""
-    from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
-    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
-    from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
+    "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}; with both methods the inverse
+    method's ``resolution_deficit_k`` (:func:`~mitsuba_ir.analysis.inversion.texels.texel_deficit` of the spot the
+    parametric fit found)."""
     from mitsuba_ir.config.scenario import DEFAULT
 
-    radius_m = float((scenario or DEFAULT).target_radius_m)
     bad = [m for m in methods if m not in ESTIMATE_METHODS]
     if bad:
         raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
@@ -92,48 +86,67 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     P0 = sequence_problem(res, scenario)
     out = {"frames": idx, "time_s": [float(res["times_s"][i]) for i in idx], "cpu_s": {}}
     tick = progress or (lambda a, d: None)
+    thetas = None
     if "parametric" in methods:
         t0 = time.process_time()
-        rows, prev, thetas = [], None, []
-        for i in idx:
-            P = with_frame(P0, res, i, scenario)
-            # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
-            # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
-            x0 = prev
-            if x0 is None:
-                x0 = P.initial_guess()
-                x0[3] = x0[4] = 0.0
-            fit = fit_parametric(P, x0=x0)
-            ok = fit["success"] and fit["x"][0] > fit["x"][1] + 1.0 and fit["x"][0] > BOUNDS[0][0] + 1.0
-            prev = fit["x"] if ok else None
-            th, sg = fit["theta"], stated_uncertainty(P, fit, None, render_noise=False)["total"]
-            thetas.append([th[k] for k in P.law.params])
-            rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
-                         "peak_camera_sigma_k": fit["sigma"]["peak_temperature_k"],
-                         "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
-                         "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
-                         "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)})
-            tick(1, f"parametric fit, frame {i}")
-        out["parametric"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
+        out["parametric"], thetas = _parametric_rows(P0, res, idx, tick)
         out["cpu_s"]["parametric"] = time.process_time() - t0
     if "inverse" in methods:
         t0 = time.process_time()
-        half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
-        grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
-        ops = texel_operator(P0, grid)
-        rows, start = [], None
-        for i in idx:
-            P = with_frame(P0, res, i, scenario)
-            fit = choose_smoothness(P, grid=grid, ops=ops, start=start)
-            start = (fit["t_texel_k"], fit["t_rest_k"], fit["emissivity"])
-            rows.append({"peak_temperature_k": fit["peak_temperature_k"], "peak_sigma_k": fit["peak_sigma_k"],
-                         "emissivity": fit["emissivity"], "emissivity_sigma": fit["sigma_emissivity"],
-                         "smoothness_k": fit["smoothness_k"], "chi2_data_per_pixel": fit["chi2_data"] / fit["n_data"]})
-            if "parametric" in methods:  # the texels' resolution, for the spot the parametric fit found
-                rows[-1]["resolution_deficit_k"] = texel_deficit(P0.law, thetas[len(rows) - 1], grid.dz,
-                                                                 grid.dphi * grid.radius_m)
-            tick(1, f"inverse fit, frame {i}")
-        out["inverse"] = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
-        out["inverse"]["texel_m"] = float(grid.dz)
+        out["inverse"] = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick)
         out["cpu_s"]["inverse"] = time.process_time() - t0
     return out
+
+
+def _columns(rows: list) -> dict:
+    return {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
+
+
+def _parametric_rows(P0, res: dict, idx, tick) -> tuple:
+    """(the parametric method's columns, each frame's parameters in the law's order)."""
+    from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
+    from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
+
+    rows, prev, thetas = [], None, []
+    for i in idx:
+        P = with_frame(P0, res, i)
+        # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
+        # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
+        x0 = prev
+        if x0 is None:
+            x0 = P.initial_guess()
+            x0[3] = x0[4] = 0.0
+        fit = fit_parametric(P, x0=x0)
+        ok = fit["success"] and fit["x"][0] > fit["x"][1] + 1.0 and fit["x"][0] > BOUNDS[0][0] + 1.0
+        prev = fit["x"] if ok else None
+        th, sg = fit["theta"], stated_uncertainty(P, fit, None, render_noise=False)["total"]
+        thetas.append([th[k] for k in P.law.params])
+        rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
+                     "peak_camera_sigma_k": fit["sigma"]["peak_temperature_k"],
+                     "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
+                     "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
+                     "chi2_per_dof": fit["chi2"] / max(fit["dof"], 1)})
+        tick(1, f"parametric fit, frame {i}")
+    return _columns(rows), thetas
+
+
+def _inverse_rows(P0, res: dict, spec, idx, radius_m: float, thetas, tick) -> dict:
+    """The inverse method's columns (texels on the heated stretch, the smoothness by the evidence, warm-started from
+    the previous frame); with the parametric fits' ``thetas``, the texels' resolution bound per frame."""
+    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
+
+    half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
+    grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
+    ops = texel_operator(P0, grid)
+    rows, start = [], None
+    for j, i in enumerate(idx):
+        P = with_frame(P0, res, i)
+        fit = choose_smoothness(P, grid=grid, ops=ops, start=start)
+        start = (fit["t_texel_k"], fit["t_rest_k"], fit["emissivity"])
+        rows.append({"peak_temperature_k": fit["peak_temperature_k"], "peak_sigma_k": fit["peak_sigma_k"],
+                     "emissivity": fit["emissivity"], "emissivity_sigma": fit["sigma_emissivity"],
+                     "smoothness_k": fit["smoothness_k"], "chi2_data_per_pixel": fit["chi2_data"] / fit["n_data"]})
+        if thetas is not None:  # the texels' resolution, for the spot the parametric fit found
+            rows[-1]["resolution_deficit_k"] = texel_deficit(P0.law, thetas[j], grid.dz, grid.dphi * grid.radius_m)
+        tick(1, f"inverse fit, frame {i}")
+    return {**_columns(rows), "texel_m": float(grid.dz)}

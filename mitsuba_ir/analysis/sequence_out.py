@@ -170,23 +170,28 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
     if estimates and estimates["frames"]:  # per-frame retrievals on their own time axis (the estimated frames)
         coords["estimate_time"] = ("estimate_time", np.asarray(estimates["time_s"], float),
                                    {"units": "s", "long_name": "times of the frames with per-frame retrievals"})
-        for m in _methods(estimates):
-            e = estimates[m]
-            data[f"{m}_peak_temperature_k"] = ("estimate_time", np.asarray(e["peak_temperature_k"], float),
-                                               {"units": "K", "long_name": f"{m} retrieval's peak temperature"})
-            data[f"{m}_peak_temperature_sigma_k"] = ("estimate_time", np.asarray(e["peak_sigma_k"], float),
-                                                     {"units": "K", "long_name": f"{m} retrieval's 1-sigma"})
-            data[f"{m}_emissivity"] = ("estimate_time", np.asarray(e["emissivity"], float),
-                                       {"units": "1", "long_name": f"{m} retrieval's emissivity"})
-            if "resolution_deficit_k" in e:
-                data[f"{m}_resolution_deficit_k"] = (
-                    "estimate_time", np.asarray(e["resolution_deficit_k"], float),
-                    {"units": "K", "long_name": "bound on how far the hottest texel's temperature lies below the "
-                     "point peak, for the spot the parametric fit found (texel_deficit)"})
+        data.update(_estimate_variables(estimates))
     ds = xr.Dataset(data, coords=coords, attrs=cf_attributes("mitsuba-ir sequence: a laser-heated target over time"))
     ds.attrs.update({f"spec_{k}": (v if isinstance(v, (int, float, str)) and not isinstance(v, bool) else str(v))
                      for k, v in dataclasses.asdict(spec).items() if v is not None})
     return write_netcdf(ds, path, "a sequence as netCDF")
+
+
+#: the per-frame retrievals' variables of sequence.nc: (key of the estimates, variable suffix, units, long name)
+_ESTIMATE_VARIABLES = (
+    ("peak_temperature_k", "peak_temperature_k", "K", "{m} retrieval's peak temperature"),
+    ("peak_sigma_k", "peak_temperature_sigma_k", "K", "{m} retrieval's 1-sigma"),
+    ("emissivity", "emissivity", "1", "{m} retrieval's emissivity"),
+    ("resolution_deficit_k", "resolution_deficit_k", "K", "bound on how far the {m} method's hottest texel lies below "
+     "the point peak, for the spot the parametric fit found (texel_deficit)"),
+)
+
+
+def _estimate_variables(estimates: dict) -> dict:
+    """sequence.nc's variables of the per-frame retrievals, on the estimate_time axis (those the methods have)."""
+    return {f"{m}_{suffix}": ("estimate_time", np.asarray(estimates[m][key], float),
+                              {"units": units, "long_name": name.format(m=m)})
+            for m in _methods(estimates) for key, suffix, units, name in _ESTIMATE_VARIABLES if key in estimates[m]}
 
 
 def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80) -> Path:

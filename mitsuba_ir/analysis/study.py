@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
+from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.pipeline import radial_mtf_stack
-from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 
 RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
@@ -176,8 +176,7 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
 
 
 # --------------------------------------------------------------------------- camera on components
-def _blur_rates(br: BandRender, optics, alignment: str, s_img_m: float, mtf: np.ndarray, pix: np.ndarray,
-                pad: tuple) -> dict:
+def _blur_rates(br: BandRender, camera, alignment: str, mtf: np.ndarray, pix: np.ndarray, pad: tuple) -> dict:
     """{pixel_mtf: {component: (K, nh, nw) photons/s per FPA pixel per bin}} (eqs. 3.14-3.32, before QE),
     for pixel_mtf False and True (the thesis' MTF_det x MTF_samp, ``pix``) from one forward FFT per
     component.  ``mtf``: (K, Py, Px//2+1) from :func:`radial_mtf_stack`.  float32 FFTs: 2e-7 of the
@@ -193,8 +192,8 @@ def _blur_rates(br: BandRender, optics, alignment: str, s_img_m: float, mtf: np.
     dx = h.image_plane_pixel_m
     os_ = h.oversampling
     K, H, W = img.radiance.shape
-    geo = image_gain(optics, lam, s_img_m)
-    q = signal_weight(lam, dlam, dx)  # photons/s per (W/(m^2 nm)) per render pixel
+    geo = camera.image_gain(lam)
+    q = camera.photon_rate(lam, dlam, dx)  # photons/s per (W/(m^2 nm)) per render pixel
     m32 = {False: mtf.astype(np.float32), True: (mtf * pix[None]).astype(np.float32)}
     out = {False: {}, True: {}}
     buf = None
@@ -272,7 +271,6 @@ class Study:
         """Per-component, per-bin FPA photon rates (cached; both pixel-MTF variants at once)."""
         from mitsuba_ir.camera import mtf as M
         from mitsuba_ir.camera.fftconv import rfft_frequencies
-        from mitsuba_ir.physics.analytic import image_distance
 
         key = (band, geometry)
         if key not in self._rates:
@@ -286,8 +284,8 @@ class Study:
                 pitch = h.fpa_pixel_pitch_m
                 self._mtf[mkey] = (radial_mtf_stack(br.image.wavelength_m, fx, fy, self.optics),
                                    M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
-            s_img = image_distance(self.optics.focal_length_m, h.range_m)
-            self._rates[key] = _blur_rates(br, self.optics, self.alignment, s_img, *self._mtf[mkey], pad)
+            cam = CameraModel.for_header(h, BAND_DETECTOR[band], scenario=self.sc, optics=self.optics)
+            self._rates[key] = _blur_rates(br, cam, self.alignment, *self._mtf[mkey], pad)
             if self.progress:
                 self.progress(1, f"{band} {geometry}: camera")
         return self._rates[key][pixel_mtf]
@@ -367,8 +365,7 @@ class Study:
                  path_scale: dict | None = None) -> ModeResult:
         """SNRs of ``configs`` (default: all 66) at ``taus`` in the mode ``sw``.  ``path_scale``
         ({band: factor} on the path-radiance component) is for :func:`path_radiance_diagnostic` only."""
-        from mitsuba_ir.camera.detectors import detector as make_detector
-        from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+        from mitsuba_ir.camera.noise import NOISE_NAMES
         from mitsuba_ir.camera.pixels import named_pixels
 
         configs = configs or study_configurations()
@@ -378,8 +375,8 @@ class Study:
         for band, det_name in bands:
             br = self.render(band, geometry)
             R = self.rates(band, geometry, sw.pixel_mtf)
-            det = make_detector(det_name, self.sc.operating_temperature_k, self.sc.detector_thickness_m)
-            eta = det.quantum_efficiency(br.image.wavelength_m)
+            cam = CameraModel.for_header(br.image.header, det_name, scenario=self.sc, optics=self.optics)
+            eta = cam.detector.quantum_efficiency(br.image.wavelength_m)
             sol = self.solar_factors(band) if sw.solar_path_radiance else \
                 {"path": 1.0, "diffuse": 1.0, "specular": 1.0}
             comp = {"path": np.tensordot(eta * sol["path"], R["path"], axes=1),  # e-/s per FPA pixel
@@ -401,7 +398,7 @@ class Study:
                     S = tau * (comp["path"] + ts * (eps * comp["emission"] + rd * comp["diffuse"] + rs * comp["specular"]))
                     is_map = maps_at is not None and abs(rs - maps_at[0]) < 1e-9 and abs(rd - maps_at[1]) < 1e-9
                     S_eval = S if is_map else np.array([S[p.rc] for p in pix.values()])
-                    nz = noise_terms(S_eval, tau, det, self.sc, sw.table_cutoffs)
+                    nz = cam.with_integration_time(tau).noise(S_eval, sw.table_cutoffs)
                     snr = S_eval / nz["total"]
                     if is_map:
                         maps[(band, tau)] = snr

@@ -236,7 +236,8 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
             from mitsuba_ir.kernel.runtime import set_threads
 
             set_threads(threads)
-        from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+        from mitsuba_ir.camera.model import SaturationWarning
+        from mitsuba_ir.camera.pipeline import run_camera
         from mitsuba_ir.camera.pixels import named_pixels
         from mitsuba_ir.config.scenario import DEFAULT
         from mitsuba_ir.render.core import render_scene

@@ -23,19 +23,18 @@ The radiance -> electrons weights of all three are :mod:`mitsuba_ir.camera.signa
 """
 from __future__ import annotations
 
-import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mitsuba_ir.camera import mtf as M
 from mitsuba_ir.camera.detectors import Detector
-from mitsuba_ir.camera.detectors import detector as make_detector
 from mitsuba_ir.camera.fftconv import apply_mtf
-from mitsuba_ir.camera.noise import NOISE_NAMES, noise_terms
+from mitsuba_ir.camera.model import CameraModel, camera_detector
+from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.optics import Optics
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
 from mitsuba_ir.io.header import RenderHeader
 
 ALIGNMENTS = ("edge_center", "det_center")
@@ -117,10 +116,6 @@ class CameraResult:
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-class SaturationWarning(UserWarning):
-    """Some FPA pixels reach the full-well capacity."""
-
-
 def fpa_layout(shape, oversampling: float, alignment: str = "edge_center") -> tuple:
     """(os, shift, nh, nw): integer oversampling, render-pixel shift of the FPA grid (os/2 for
     ``det_center``), and the FPA size for a render grid of ``shape`` (H, W)."""
@@ -199,11 +194,12 @@ def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det
     return sig, Eb
 
 
-def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m: float,
-                    alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6):
+def fpa_signal_fast(image, camera: CameraModel, alignment: str = "edge_center", thesis_pixel_mtf: bool = False,
+                    pixel_m: float = 25e-6):
     """NumPy fast path of :func:`fpa_signal` for a rendered image (no gradients): the same model with
     the radial MTF table (:func:`radial_mtf_stack`; the thesis' separable pixel MTF multiplied on the 2-D
-    grid), float32 FFTs one bin at a time, the background exactly uniform.  Returns
+    grid), float32 FFTs one bin at a time, the background exactly uniform; ``camera`` the
+    :class:`~mitsuba_ir.camera.model.CameraModel` (optics, detector, image distance, integration time).  Returns
     (signal electrons per FPA pixel, float64; blurred image-plane irradiance per bin (K, H, W), float32)."""
     import scipy.fft as sfft
 
@@ -216,7 +212,8 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     dx = hdr.image_plane_pixel_m
     os_ = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)[0]
     K, H, W = image.radiance.shape
-    geo = image_gain(optics, lam, s_img_m)  # (K,)
+    optics, tau_s = camera.optics, camera.integration_time_s
+    geo = camera.image_gain(lam)  # (K,)
     bg = geo * background_radiance(image)  # uniform image-plane irradiance per nm, (K,)
     # 2 x the frame, as fpa_signal: the study's tighter support padding (frame + crop + 256 px) is 1.6x cheaper
     # but lets wrapped PSF tails reach the frame edge at 3e-4 of the signal; this keeps every pixel within 1e-5
@@ -225,7 +222,7 @@ def fpa_signal_fast(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     mtf = radial_mtf_stack(lam, fx, fy, optics)
     if thesis_pixel_mtf:
         mtf = mtf * (M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m))[None]
-    w = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))  # (K,) e-/s per (W/(m^2 nm))
+    w = camera.electron_rate(lam, dlam, dx)  # (K,) e-/s per (W/(m^2 nm))
     Eb = np.empty((K, H, W), np.float32)
     rate = np.zeros((H, W), np.float64)
     for k in range(K):  # one bin at a time: memory stays ~ 2 padded planes
@@ -263,9 +260,8 @@ def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: i
     return col
 
 
-def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m: float,
-                    alignment: str = "edge_center", thesis_pixel_mtf: bool = False, pixel_m: float = 25e-6,
-                    irradiance: bool = True):
+def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", thesis_pixel_mtf: bool = False,
+                    pixel_m: float = 25e-6, irradiance: bool = True):
     # size: one loop over bins with pruned FFTs; splitting it would pass the shared FFT geometry around
     """The camera's NumPy path restricted to where the image differs from its uniform background.
 
@@ -291,14 +287,15 @@ def fpa_signal_crop(image, det: Detector, tau_s: float, optics: Optics, s_img_m:
     dx = hdr.image_plane_pixel_m
     os_, shift, nh, nw = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)
     K, H, W = image.radiance.shape
-    geo = image_gain(optics, lam, s_img_m)  # (K,)
+    optics, tau_s = camera.optics, camera.integration_time_s
+    geo = camera.image_gain(lam)  # (K,)
     bg_rad = background_radiance(image)
     bg = geo * bg_rad  # uniform image-plane irradiance per nm, (K,)
     # padding: 2 x the frame (as fpa_signal_fast), rounded so the FPA grid divides it
     pad = tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
                 for n in (padded_size(H), padded_size(W)))
-    w_sig = signal_weight(lam, dlam, dx, det.quantum_efficiency(lam))  # (K,) e-/s per (W/(m^2 nm))
-    w_ph = signal_weight(lam, dlam, dx)  # photons/s per (W/(m^2 nm))
+    w_sig = camera.electron_rate(lam, dlam, dx)  # (K,) e-/s per (W/(m^2 nm))
+    w_ph = camera.photon_rate(lam, dlam, dx)  # photons/s per (W/(m^2 nm))
     # the uniform part, exactly: os^2 render pixels per FPA pixel
     S_bg = float(np.dot(w_sig, bg)) * os_ * os_
     P_bg = float(np.dot(w_ph, bg)) * os_ * os_
@@ -409,73 +406,46 @@ def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: b
     return hdr
 
 
-def noisy_frame(S, noise: dict, dark_mean, integration_time_s: float, sc, seed: int):
-    """The camera's noisy frame of mean signals ``S`` [e-] (:func:`_frame`; public for the sequences)."""
-    return _frame(S, noise, dark_mean, integration_time_s, sc, seed)
-
-
-def _frame(S, noise: dict, dark_mean, integration_time_s: float, sc, seed: int):
-    """(noisy frame [e-], saturated mask): Poisson signal and dark charge, Gaussian read noise (the other noise terms
-    in quadrature), clipped at the full well (a SaturationWarning counting the pixels that reach it)."""
-    rng = np.random.default_rng(seed)
-    read = np.sqrt(sum(noise[k] ** 2 for k in ("johnson", "transfer", "fat_zero", "ktc", "preamp")))
-    frame = rng.poisson(S) + rng.poisson(dark_mean, S.shape) + rng.normal(0.0, 1.0, S.shape) * read
-    full_well = float(sc.full_well_e)
-    if not (math.isfinite(full_well) and full_well > 0):
-        raise ValueError(f"full well must be finite and > 0 e-, got {full_well}")
-    saturated = (S + dark_mean) >= full_well
-    frame = np.minimum(frame, full_well)
-    n_sat = int(np.count_nonzero(saturated))
-    if n_sat:
-        warnings.warn(f"{n_sat} of {saturated.size} FPA pixels saturate: mean charge up to {float(np.max(S + dark_mean)):.3g} e- "
-                      f"reaches the full well {full_well:.3g} e- at tau = {integration_time_s:g} s; their frame values "
-                      "are clipped and flagged in 'saturated'", SaturationWarning, stacklevel=3)
-    return frame, saturated
-
-
-def run_camera(image, detector="insb", integration_time_s: float = 1e-3, options: CameraOptions | None = None,
-               **option_values) -> CameraResult:
+def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,
+               options: CameraOptions | None = None, **option_values) -> CameraResult:
     """Full camera model for a :class:`mitsuba_ir.io.spectral_exr.SpectralImage` from the renderer: ``detector``
     (a name or a :class:`~mitsuba_ir.camera.detectors.Detector`), ``integration_time_s`` [s], ``options`` a
     :class:`CameraOptions` or its fields as keywords (``seed=3, alignment="det_center"``).  A detector whose
     response ends (cutoff wavelength hc/Eg) before the render's band begins sees nothing of it: ValueError naming
     both, unless ``allow_band_mismatch`` (a deliberate choice)."""
     from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.physics.analytic import image_distance
 
     if options is not None and option_values:
         raise TypeError("run_camera: give options= or option keywords, not both")
     o = options if options is not None else CameraOptions(**option_values)
     sc = o.scenario or DEFAULT
-    optics = o.optics if o.optics is not None else sc.optics()
-    det = detector if isinstance(detector, Detector) else make_detector(detector, sc.operating_temperature_k,
-                                                                        sc.detector_thickness_m)
+    det = camera_detector(detector, sc)
     hdr = _checked_input(image, det, integration_time_s, o.allow_band_mismatch)
+    cam = CameraModel.for_header(hdr, det, integration_time_s, sc, o.optics)
     dlam, os_, dx = hdr.bin_widths_nm, hdr.oversampling, hdr.image_plane_pixel_m
     pitch = hdr.fpa_pixel_pitch_m if hdr.fpa_pixel_pitch_m is not None else sc.pixel_pitch_m
-    s_img = image_distance(optics.focal_length_m, hdr.range_m)
+    s_img = cam.image_distance_m
     K, H, W = image.radiance.shape
     sig = None
     if o.fast and not o.full_frame:
-        S, ph, irr = fpa_signal_crop(image, det, integration_time_s, optics, s_img, o.alignment, o.thesis_pixel_mtf,
-                                     pitch)
+        S, ph, irr = fpa_signal_crop(image, cam, o.alignment, o.thesis_pixel_mtf, pitch)
     elif o.fast:
-        S, Ebn = fpa_signal_fast(image, det, integration_time_s, optics, s_img, o.alignment, o.thesis_pixel_mtf, pitch)
+        S, Ebn = fpa_signal_fast(image, cam, o.alignment, o.thesis_pixel_mtf, pitch)
     else:
-        sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, optics,
+        sig, Eb = fpa_signal(image.radiance, image.wavelength_m, dlam, dx, os_, det, integration_time_s, cam.optics,
                              s_img, o.alignment, o.thesis_pixel_mtf, pitch, background=background_radiance(image))
         S = np.asarray(sig, np.float64)
         Ebn = np.asarray(Eb.array, np.float64).reshape(K, H, W)
     if not (o.fast and not o.full_frame):
         irr = np.tensordot(dlam, Ebn, axes=1)
-        q = signal_weight(image.wavelength_m, dlam, dx)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
+        q = cam.photon_rate(image.wavelength_m, dlam, dx)[:, None, None]  # photons/s per (W/(m^2 nm)) per bin
         ph = fpa_sum((Ebn * q).sum(axis=0), os_, o.alignment)  # photon flux per FPA pixel [photons/s] (eq. 3.32)
-    nz = noise_terms(S, integration_time_s, det, sc, o.table_cutoffs)
+    nz = cam.noise(S, o.table_cutoffs)
     noise = {k: (np.full(S.shape, float(v)) if np.ndim(v) == 0 else np.asarray(v, float)) for k, v in nz.items()
              if k in NOISE_NAMES or k == "total"}
     snr = S / noise["total"]
     dark_mean = nz["dark_current_e_s"] * integration_time_s
-    frame, saturated = _frame(S, noise, dark_mean, integration_time_s, sc, o.seed)
+    frame, saturated = cam.frame(S, noise, dark_mean, o.seed)
     meta = {"detector": det.name, "cutoff_m": det.cutoff_m(), "integration_time_s": integration_time_s,
             "alignment": o.alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
             "thesis_pixel_mtf": o.thesis_pixel_mtf, "table_cutoffs": o.table_cutoffs, "band": hdr.band or "",

@@ -20,6 +20,7 @@ from mitsuba_ir.cli.app import (
     save_table,
 )
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
 
 
 def check_camera_options(inputs: list[Path], tau: float, out: Path, full_well: float | None, fmt: str,
@@ -62,7 +63,8 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     the checks already (``simulate``, before its render); returns (result, pixels)."""
     import warnings
 
-    from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.camera.pixels import named_pixels
     from mitsuba_ir.io.camera_exr import write_camera_exr
     from mitsuba_ir.io.files import atomic_output
@@ -143,7 +145,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            allow_band_mismatch: bool = typer.Option(False, "--allow-band-mismatch",
                                                     help="accept a detector that does not respond to the render's "
                                                          "band (else an error)"),
-           integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
+           integration_time: float = typer.Option(CAMERA_INTEGRATION_TIME_S, help="integration time tau [s]"),
            out: Path = typer.Option(..., "-o", "--output", help="output EXR (also writes OUT.png)"),
            alignment: Alignment = typer.Option(Alignment.edge_center, help="FPA alignment"),
            thesis_pixel_mtf: bool = typer.Option(False, help="also apply MTF_det x MTF_samp as the thesis' eq. 3.30"),

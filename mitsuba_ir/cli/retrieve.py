@@ -16,7 +16,7 @@ from mitsuba_ir.cli.app import (
     progress_bar,
 )
 from mitsuba_ir.cli.choices import RetrievalMethod, value
-from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.config.scenario import BAND_DETECTOR, RETRIEVAL_INTEGRATION_TIME_S
 
 
 @app.command()
@@ -28,7 +28,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
                                         "baseline) or thesis (two-band least squares per pixel, eq. 4.4)"),
              case: int = typer.Option(3, min=1, max=3, help="thesis method: atmosphere known to the estimator: 1 none, 2 tau_atm, "
                                       "3 tau_atm + path (the other methods use case 3)"),
-             integration_time: float = typer.Option(1.25e-4, help="integration time [s]"),
+             integration_time: float = typer.Option(RETRIEVAL_INTEGRATION_TIME_S, help="integration time [s]"),
              seed: int = typer.Option(0, help="seed of the simulated noisy frames"),
              frames: tuple[Path, Path] | None = typer.Option(None, help="MWIR and LWIR camera EXRs from `mitsuba-ir "
                                                                 "camera` (their 'frame' channel) instead of simulated frames"),

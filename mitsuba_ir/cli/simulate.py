@@ -14,6 +14,7 @@ from mitsuba_ir.cli.app import (
     parse_defines,
 )
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
 
 
 @app.command()
@@ -31,7 +32,7 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
                                                      "(what `mitsuba-ir render` writes)"),
              detector: Detector | None = typer.Option(None, case_sensitive=False, help="focal-plane array (default: "
                                                       "the band's, MWIR insb, LWIR hgcdte)"),
-             integration_time: float = typer.Option(1e-3, help="integration time tau [s]"),
+             integration_time: float = typer.Option(CAMERA_INTEGRATION_TIME_S, help="integration time tau [s]"),
              alignment: Alignment = typer.Option(Alignment.edge_center, help="FPA alignment"),
              seed: int = typer.Option(0, help="seed of the noisy frame"),
              full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default 2e7)"),

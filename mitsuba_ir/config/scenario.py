@@ -31,6 +31,12 @@ BANDS = {b.name: b for b in (MWIR, LWIR)}
 BAND_DETECTOR = {name: b.detector.lower() for name, b in BANDS.items()}
 DETECTOR_BAND = {det: name for name, det in BAND_DETECTOR.items()}
 
+#: The integration time [s] each use defaults to, stated once: a camera frame (``camera``, ``simulate``, the
+#: sequences, :class:`mitsuba_ir.camera.model.CameraModel`): Table 4.1's longer 1 ms; a retrieval (``retrieve``,
+#: the two-band problem): the shorter 0.125 ms, which keeps the default hot spot below the full well.
+CAMERA_INTEGRATION_TIME_S = 1e-3
+RETRIEVAL_INTEGRATION_TIME_S = 1.25e-4
+
 
 @dataclass(frozen=True)
 class Scenario:

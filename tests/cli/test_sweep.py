@@ -200,7 +200,7 @@ def test_cli_sweep(serial, tmp_path):
 
 
 def test_saturation_is_recorded_not_warned_per_task(tmp_path, recwarn):
-    from mitsuba_ir.camera.pipeline import SaturationWarning
+    from mitsuba_ir.camera.model import SaturationWarning
 
     spec = S.load_spec({**SPEC, "grid": {"peak_temperature_k": [800.0]}, "base": {"full_well_e": 10.0}})
     r = S.run_task(S.tasks(spec)[0], spec, str(tmp_path))

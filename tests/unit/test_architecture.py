@@ -136,3 +136,61 @@ def test_code_above_the_kernel_reads_no_plugin_internals():
     hits = [f"{p.relative_to(ROOT)}:{i}" for p in _sources() if "kernel" not in p.relative_to(PACKAGE).parts
             for i, line in enumerate(p.read_text().splitlines(), 1) if pat.search(line)]
     assert hits == []
+
+
+#: the calls that build the camera chain (a detector from a name, the image distance, the noise model) and the one
+#: module allowed to make them (besides each function's own definition)
+_CHAIN_CALLS = {"image_distance": {"camera/model.py", "physics/analytic.py"},
+                "noise_terms": {"camera/model.py", "camera/noise.py"},
+                "detector": {"camera/model.py", "camera/detectors.py", "camera/__init__.py"},
+                "_named_detector": {"camera/model.py"}, "make_detector": {"camera/model.py"}}
+
+
+def _chain_violations(root: Path) -> list:
+    """(module, line, what) for every camera-chain construction outside camera/model.py, and every numeric
+    integration-time default (a parameter or typer option named integration_time* or tau*) outside config/."""
+    out = []
+    for p in sorted(q for q in root.rglob("*.py") if "__pycache__" not in q.parts):
+        rel = p.relative_to(root).as_posix()
+        tree = ast.parse(p.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call):
+                f = node.func
+                name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+                if name in _CHAIN_CALLS and rel not in _CHAIN_CALLS[name]:
+                    out.append((rel, node.lineno, f"{name}()"))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and not rel.startswith("config/"):
+                a = node.args
+                pos = a.posonlyargs + a.args
+                pairs = list(zip(pos[len(pos) - len(a.defaults):], a.defaults)) + \
+                    [(k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None]
+                for arg, d in pairs:
+                    if not re.match(r"(integration_time|tau)(_s)?$", arg.arg):
+                        continue
+                    if isinstance(d, ast.Call) and d.args:  # typer.Option(<default>, ...)
+                        d = d.args[0]
+                    if isinstance(d, ast.Constant) and isinstance(d.value, float):
+                        out.append((rel, node.lineno, f"{node.name}({arg.arg}={d.value!r})"))
+    return out
+
+
+def test_one_construction_of_the_camera_chain_and_one_integration_time_default():
+    """Only camera/model.py builds the camera chain (a detector from its name, the image distance, the noise
+    model: :class:`mitsuba_ir.camera.model.CameraModel`); no integration-time default is written outside config/
+    (``CAMERA_INTEGRATION_TIME_S``, ``RETRIEVAL_INTEGRATION_TIME_S``)."""
+    assert _chain_violations(PACKAGE) == []
+
+
+def test_the_camera_chain_check_finds_a_second_construction(tmp_path):
+    """The check can fail: a module that builds its own detector and image distance, and a function with its own
+    integration-time default, are each reported."""
+    d = tmp_path / "analysis"
+    d.mkdir()
+    (d / "rogue.py").write_text(
+        "from mitsuba_ir.camera.detectors import detector as make_detector\n"
+        "from mitsuba_ir.physics.analytic import image_distance\n\n\n"
+        "def gain(h, sc, integration_time_s: float = 1e-3):\n"
+        "    det = make_detector('insb', sc.operating_temperature_k, sc.detector_thickness_m)\n"
+        "    return det, image_distance(sc.focal_length_m, h.range_m)\n")
+    got = {w for _, _, w in _chain_violations(tmp_path)}
+    assert got == {"make_detector()", "image_distance()", "gain(integration_time_s=0.001)"}

@@ -277,7 +277,8 @@ def test_full_well_saturation_is_flagged_clipped_and_warned(mi_spectral, tmp_pat
     a SaturationWarning naming the count; at 1 ms nothing saturates."""
     import dataclasses
 
-    from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.io.camera_exr import write_camera_exr
 

@@ -26,7 +26,8 @@ def _uniform(T, eps, band, path=1e-6):
 # --- faults 1 and 2: the full well ------------------------------------------------------------------------
 def test_a_pixel_at_one_and_a_half_full_wells_is_flagged_and_clipped():
     """Charge between 1x and 2x the well: flagged and clipped (a flag raised at 2x the well once passed)."""
-    from mitsuba_ir.camera.pipeline import SaturationWarning, run_camera
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.config.scenario import DEFAULT
 
     img = _uniform(400.0, 0.8, "mwir")

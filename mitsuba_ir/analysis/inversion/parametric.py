@@ -66,18 +66,14 @@ def truth_theta(problem: TwoBandProblem) -> np.ndarray:
     return np.array([t["peak_temperature_k"], t["body_temperature_k"], t["sigma_m"], 0.0, 0.0, problem.eps0])
 
 
-def cramer_rao(problem: TwoBandProblem, theta_true, scenario=None) -> dict:
+def cramer_rao(problem: TwoBandProblem, theta_true) -> dict:
     """1-sigma Cramer-Rao bounds of the six parameters at the truth, with the noise variances of the
-    noise-free signal (the bound for the parametric model; a lower bound for any unbiased estimator that knows
-    the spot is Gaussian)."""
-    from mitsuba_ir.camera.noise import noise_terms
-    from mitsuba_ir.config.scenario import DEFAULT
-
-    sc = scenario or DEFAULT
+    noise-free signal (each band's camera model, :attr:`CameraOperator.model`; the bound for the parametric model;
+    a lower bound for any unbiased estimator that knows the spot is Gaussian)."""
     saved = [(b.var, b.data) for b in problem.bands]
     try:
         for b in problem.bands:
-            b.var = noise_terms(b.signal_true, problem.integration_time_s, b.op.det, sc)["total"] ** 2
+            b.var = b.op.model.noise(b.signal_true)["total"] ** 2
             b.data = b.signal_true
         F = fisher_information(problem, theta_true)
     finally:

@@ -8,7 +8,7 @@ import numpy as np
 
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
 from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotLaw
-from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.config.scenario import BAND_DETECTOR, RETRIEVAL_INTEGRATION_TIME_S
 
 PARAMS = GAUSSIAN_PARAMS
 
@@ -51,7 +51,7 @@ class TwoBandProblem:
     law: SpotLaw = GAUSSIAN  # the parametric spot law (mitsuba_ir.analysis.inversion.spots)
 
     @classmethod
-    def from_images(cls, mwir_image, lwir_image, integration_time_s: float = 1.25e-4, seed: int = 0,
+    def from_images(cls, mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S, seed: int = 0,
                     noisy: bool = True, scenario=None, n_sub: int = 2, margin: int = 8, defines=None,
                     frames=None, tau_scale: float = 1.0, path_scale: float = 1.0,
                     scene_xmls=None) -> TwoBandProblem:
@@ -62,7 +62,6 @@ class TwoBandProblem:
         ``tau_scale``, ``path_scale``: the estimator's atmosphere wrong by these factors (the observer-to-target
         transmission multiplies the target's terms; the path radiance over the target), for sensitivity studies.
         ``scene_xmls``: (MWIR, LWIR) scene files of the renders (default: the shipped scenes their headers name)."""
-        from mitsuba_ir.camera.noise import noise_terms
         from mitsuba_ir.camera.pipeline import run_camera
         from mitsuba_ir.config.scenario import DEFAULT
 
@@ -77,7 +76,7 @@ class TwoBandProblem:
             dark = float(cam.meta["dark_current_e_s"]) * integration_time_s
             raw = (np.asarray(frames[i], float) if frames is not None else (cam.frame if noisy else cam.signal_e + dark))
             d = raw[rs, cs] - dark
-            var = noise_terms(np.maximum(d, 0.0), integration_time_s, op.det, sc)["total"] ** 2
+            var = op.model.noise(np.maximum(d, 0.0))["total"] ** 2
             mask = np.isfinite(d) & ~cam.saturated[rs, cs]
             cov = g.coverage()
             lp_t = np.asarray(img.header.path_radiance_target, float)
@@ -114,7 +113,6 @@ class TwoBandProblem:
         """The same problem with new seeded noisy frames (geometry and operators reused)."""
         import copy
 
-        from mitsuba_ir.camera.noise import noise_terms
         from mitsuba_ir.camera.pipeline import run_camera
         from mitsuba_ir.config.scenario import DEFAULT
 
@@ -125,7 +123,7 @@ class TwoBandProblem:
             cam = run_camera(b.image, det, self.integration_time_s, seed=seed + i, scenario=sc)
             rs, cs = window_slices(b.op)
             d = cam.frame[rs, cs] - float(cam.meta["dark_current_e_s"]) * self.integration_time_s
-            var = noise_terms(np.maximum(d, 0.0), self.integration_time_s, b.op.det, sc)["total"] ** 2
+            var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
             nb = copy.copy(b)
             nb.data, nb.var, nb.mask = d, var, np.isfinite(d) & ~cam.saturated[rs, cs]
             new.bands.append(nb)

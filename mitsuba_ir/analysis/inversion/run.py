@@ -11,6 +11,7 @@ from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric,
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
 from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_index
 from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, stated_uncertainty
+from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 METHODS = ("parametric", "inverse", "deconvolve")
@@ -82,7 +83,7 @@ _METHOD_TEXT = {"parametric": "parametric Gaussian hot spot (6 parameters), nois
                               "(eq. 4.4) per pixel (a baseline)"}
 
 
-def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = 1.25e-4,
+def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S,
         options: RetrievalOptions | None = None, progress=None, **option_values) -> dict:
     """Retrieve the hot spot from two rendered bands with ``method`` (METHODS) at ``integration_time_s`` [s]; the
     thesis' estimator on the same frames and pixels alongside (with the same assumed atmosphere).  ``options``: a
@@ -203,7 +204,7 @@ def _truth_summary(P, tt, truth, peak, t_model, th, o: RetrievalOptions) -> dict
           "rms_error_along_axis_k": float(np.sqrt(np.nanmean((t_model - truth) ** 2))),
           "thesis_rms_error_along_axis_k": float(np.sqrt(np.nanmean((th - truth) ** 2)))}
     if o.crb and o.tau_scale == 1.0 and o.path_scale == 1.0:  # the bound of the true model
-        bound = cramer_rao(P, tt, o.scenario)
+        bound = cramer_rao(P, tt)
         sm["crb_peak_temperature_k"] = bound["peak_temperature_k"]
         sm["peak_error_over_crb"] = abs(sm["peak_error_k"]) / bound["peak_temperature_k"]
         sm["crb_meaning"] = ("Cramer-Rao bound of the peak for the 6-parameter Gaussian model at the truth (noise of the "

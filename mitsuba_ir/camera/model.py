@@ -1,0 +1,140 @@
+"""The camera model: one construction of the radiance -> electrons chain for every user of it.
+
+A render is seen through one camera: the scenario's optics, a detector material at the scenario's operating
+temperature and thickness, the image distance of the render's range (Gaussian lens equation), an integration time.
+:class:`CameraModel` holds these, built once from (render header, detector, integration time, scenario), and gives
+the chain's weights and its noise:
+
+* :meth:`CameraModel.image_gain` -- image-plane irradiance per at-aperture radiance [sr] per bin
+  (:func:`mitsuba_ir.camera.signal.image_gain`, thesis eq. 3.31);
+* :meth:`CameraModel.electron_rate` / :meth:`CameraModel.photon_rate` -- electrons (photons) per second per render
+  pixel per image-plane irradiance (:func:`mitsuba_ir.camera.signal.signal_weight`, eq. 3.32, with and without QE);
+* :meth:`CameraModel.noise` -- the seven noise terms for a signal (:func:`mitsuba_ir.camera.noise.noise_terms`);
+* :meth:`CameraModel.frame` -- a seeded noisy frame clipped at the full well.
+
+The camera command (:func:`mitsuba_ir.camera.pipeline.run_camera`), the retrievals' forward operator
+(:class:`mitsuba_ir.analysis.forward.CameraOperator`) and two-band model
+(:class:`mitsuba_ir.analysis.retrieval.BandModel`), the SNR study, the thesis-method baseline and the sequences
+all build their camera here (``tests/unit/test_architecture.py`` checks that nothing else builds a detector or
+an image distance).
+
+Units: SI (m, s, K); radiance W/(m^2 sr nm) as the spectral EXR stores it; signals in electrons.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from mitsuba_ir.camera.detectors import Detector
+from mitsuba_ir.camera.detectors import detector as _named_detector
+from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.config.optics import Optics
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT, Scenario
+from mitsuba_ir.physics.analytic import image_distance
+
+#: the noise terms a frame draws as Gaussian read noise (the photon and dark terms are its Poisson draws)
+READ_NOISE_NAMES = ("johnson", "transfer", "fat_zero", "ktc", "preamp")
+
+
+class SaturationWarning(UserWarning):
+    """Some FPA pixels reach the full-well capacity."""
+
+
+def camera_detector(detector, scenario: Scenario | None = None) -> Detector:
+    """``detector`` as a :class:`~mitsuba_ir.camera.detectors.Detector`: a name (``insb``, ``hgcdte``, ``mct``)
+    becomes the material at the scenario's operating temperature and detector thickness; a Detector is kept."""
+    if isinstance(detector, Detector):
+        return detector
+    sc = scenario or DEFAULT
+    return _named_detector(detector, sc.operating_temperature_k, sc.detector_thickness_m)
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The camera a render is seen through (see the module docstring).
+
+    optics: the telescope; detector: the FPA's material; scenario: the Table 4.1 values (pixel pitch, noise
+    constants, full well); range_m: the render's object distance [m]; integration_time_s: tau [s]."""
+
+    optics: Optics
+    detector: Detector
+    scenario: Scenario
+    range_m: float
+    integration_time_s: float = CAMERA_INTEGRATION_TIME_S
+
+    def __post_init__(self):
+        t = self.integration_time_s
+        if not (isinstance(t, (int, float)) and math.isfinite(t) and t > 0):
+            raise ValueError(f"integration time must be finite and > 0 s, got {t}")
+        if not (math.isfinite(self.range_m) and self.range_m > 0):
+            raise ValueError(f"range must be finite and > 0 m, got {self.range_m}")
+
+    @classmethod
+    def for_header(cls, header, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,
+                   scenario: Scenario | None = None, optics: Optics | None = None) -> CameraModel:
+        """The camera for a render with :class:`~mitsuba_ir.io.header.RenderHeader` ``header`` (its range):
+        ``detector`` a name or a Detector, ``optics`` default the scenario's."""
+        sc = scenario or DEFAULT
+        return cls(optics if optics is not None else sc.optics(), camera_detector(detector, sc), sc,
+                   float(header.range_m), float(integration_time_s))
+
+    @classmethod
+    def for_image(cls, image, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,
+                  scenario: Scenario | None = None, optics: Optics | None = None) -> CameraModel:
+        """:meth:`for_header` of a :class:`~mitsuba_ir.io.spectral_exr.SpectralImage`'s header."""
+        return cls.for_header(image.header, detector, integration_time_s, scenario, optics)
+
+    def with_integration_time(self, integration_time_s: float) -> CameraModel:
+        """The same camera at another integration time [s]."""
+        return dataclasses.replace(self, integration_time_s=float(integration_time_s))
+
+    @property
+    def image_distance_m(self) -> float:
+        """s_img [m]: the focal plane's distance behind the lens for the render's range (eq. 3.1)."""
+        return image_distance(self.optics.focal_length_m, self.range_m)
+
+    def image_gain(self, lam_m) -> np.ndarray:
+        """(K,) image-plane irradiance per at-aperture radiance [sr] at wavelengths ``lam_m`` [m]."""
+        return image_gain(self.optics, lam_m, self.image_distance_m)
+
+    def electron_rate(self, lam_m, dlam_nm, dx_m: float) -> np.ndarray:
+        """(K,) electrons per second per render pixel of side ``dx_m`` [m] per image-plane irradiance
+        [W/(m^2 nm)], bins at ``lam_m`` [m] of width ``dlam_nm`` [nm], the detector's QE included."""
+        return signal_weight(lam_m, dlam_nm, dx_m, self.detector.quantum_efficiency(lam_m))
+
+    def photon_rate(self, lam_m, dlam_nm, dx_m: float) -> np.ndarray:
+        """(K,) photons per second per render pixel per image-plane irradiance (:meth:`electron_rate` without QE)."""
+        return signal_weight(lam_m, dlam_nm, dx_m)
+
+    def noise(self, signal_e, table_cutoffs: bool = False) -> dict:
+        """The seven noise terms [e- rms], ``total`` and ``dark_current_e_s`` for mean signal(s) ``signal_e`` [e-]
+        at this camera's integration time (:func:`mitsuba_ir.camera.noise.noise_terms`)."""
+        from mitsuba_ir.camera.noise import noise_terms
+
+        return noise_terms(signal_e, self.integration_time_s, self.detector, self.scenario, table_cutoffs)
+
+    def frame(self, signal_e, noise: dict, dark_mean_e, seed: int):
+        """(noisy frame [e-], saturated mask) of mean signals ``signal_e`` [e-] with ``noise`` (:meth:`noise`'s
+        terms): Poisson signal and dark charge (mean ``dark_mean_e``), Gaussian read noise (the other terms in
+        quadrature), seeded by ``seed``, clipped at the scenario's full well (a :class:`SaturationWarning` counting
+        the pixels that reach it)."""
+        S = signal_e
+        rng = np.random.default_rng(seed)
+        read = np.sqrt(sum(noise[k] ** 2 for k in READ_NOISE_NAMES))
+        frame = rng.poisson(S) + rng.poisson(dark_mean_e, S.shape) + rng.normal(0.0, 1.0, S.shape) * read
+        full_well = float(self.scenario.full_well_e)
+        if not (math.isfinite(full_well) and full_well > 0):
+            raise ValueError(f"full well must be finite and > 0 e-, got {full_well}")
+        saturated = (S + dark_mean_e) >= full_well
+        frame = np.minimum(frame, full_well)
+        n_sat = int(np.count_nonzero(saturated))
+        if n_sat:
+            warnings.warn(f"{n_sat} of {saturated.size} FPA pixels saturate: mean charge up to "
+                          f"{float(np.max(S + dark_mean_e)):.3g} e- reaches the full well {full_well:.3g} e- at tau = "
+                          f"{self.integration_time_s:g} s; their frame values are clipped and flagged in 'saturated'",
+                          SaturationWarning, stacklevel=3)
+        return frame, saturated
