@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from enum import Enum
 
+from mitsuba_ir.config.detectors import detector_names
+
 
 class _Choice(str, Enum):
     def __str__(self) -> str:  # the value, as typed on the command line
@@ -23,10 +25,8 @@ class Band(_Choice):
     lwir = "lwir"
 
 
-class Detector(_Choice):
-    insb = "insb"
-    hgcdte = "hgcdte"
-    mct = "mct"
+#: the focal-plane arrays: every registered material and alias (:mod:`mitsuba_ir.config.detectors`)
+Detector = _Choice("Detector", {n: n for n in detector_names()})
 
 
 class Alignment(_Choice):
