@@ -9,8 +9,8 @@ plugins are registered.  Code that loads our XML scenes through Mitsuba directly
     mi.set_variant("llvm_ad_spectral"); mitsuba_ir.register()
     scene = mi.load_file("scene.xml")
 
-Layers (lowest first; docs/architecture.md): physics -> config -> io -> kernel -> scene -> render -> camera ->
-analysis -> report -> cli.  Units: SI at every public boundary.
+Layers (lowest first; docs/architecture.md): physics -> config -> io -> kernel -> scene -> render | camera (siblings:
+neither imports the other) -> analysis -> report -> cli.  Units: SI at every public boundary.
 """
 from __future__ import annotations
 

@@ -6,10 +6,12 @@ Public pieces (SI units; see each module):
   :func:`turbulence_mtf`, :func:`jitter_mtf` (:mod:`.mtf`); :func:`apply_mtf` (:mod:`.fftconv`);
 - :func:`detector`, :func:`quantum_efficiency` (:mod:`.detectors`);
 - :func:`noise_terms` and the seven terms (:mod:`.noise`);
-- :func:`run_camera`, :func:`fpa_signal`, :class:`Optics` (:mod:`.pipeline`).
+- :class:`CameraModel` (:mod:`.model`: the one construction of the chain);
+- :func:`run_camera`, :func:`fpa_signal` (:mod:`.pipeline`); :class:`Optics` (:mod:`mitsuba_ir.config.optics`).
 """
 from mitsuba_ir.camera.detectors import Detector, detector
 from mitsuba_ir.camera.fftconv import apply_mtf
+from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.mtf import (
     detector_mtf,
     jitter_mtf,
@@ -19,7 +21,8 @@ from mitsuba_ir.camera.mtf import (
     turbulence_mtf,
 )
 from mitsuba_ir.camera.noise import noise_terms
-from mitsuba_ir.camera.pipeline import CameraResult, Optics, fpa_signal, run_camera
+from mitsuba_ir.camera.pipeline import CameraResult, fpa_signal, run_camera
+from mitsuba_ir.config.optics import Optics
 
 
 def quantum_efficiency(name: str, wavelength_m, temperature_k: float = 77.0, thickness_m: float = 10e-6):
@@ -29,4 +32,4 @@ def quantum_efficiency(name: str, wavelength_m, temperature_k: float = 77.0, thi
 
 __all__ = ["Detector", "detector", "quantum_efficiency", "apply_mtf", "optical_mtf", "optical_mtf_numerical",
            "detector_mtf", "sampling_mtf", "turbulence_mtf", "jitter_mtf", "noise_terms", "run_camera",
-           "fpa_signal", "Optics", "CameraResult"]
+           "fpa_signal", "Optics", "CameraResult", "CameraModel"]

@@ -66,7 +66,7 @@ class Scenario:
     target_radius_m: float = 0.5  # r_trg
     # The thesis gives no missile length (its object plane is N Delta x_trg = 5.12 m).  The default
     # missile is 11.5 m long (a Scud-B is 11.25 m x 0.88 m) with the spot centre 2 m above its bottom
-    # end, so that the body point (below) is clean: see docs/study.md for the measurement.
+    # end, so that the body point (below) is clean (the body pixel's PSF stays on the side wall).
     target_length_m: float = 11.5
     hotspot_height_m: float = 2.0  # spot centre above the bottom end, along the axis
     # Named pixels (thesis section 4.2: hot spot (129,129), body (92,129), background (92,92), 1-based;

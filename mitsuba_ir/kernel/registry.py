@@ -57,4 +57,4 @@ def registered_plugins() -> list[str]:
     """Names of the Mitsuba plugins this package provides (XML ``type=`` values)."""
     from mitsuba_ir.kernel import plugins as _pkg
 
-    return list(_pkg.PLUGIN_NAMES)
+    return list(_pkg.PLUGINS)
