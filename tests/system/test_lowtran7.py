@@ -109,12 +109,12 @@ def test_without_a_build_the_error_says_what_to_run(tmp_path, monkeypatch):
 @needs_lowtran
 @pytest.mark.parametrize("aerosol,shipped", [("maritime", "maritime23"), ("none", "none")])
 def test_for_engagement_at_the_thesis_geometry_is_the_shipped_atmosphere(tmp_path, monkeypatch, aerosol, shipped):
-    """Atmosphere.for_engagement with the thesis' stated engagement equals the shipped tables the renders use (all
+    """for_engagement with the thesis' stated engagement equals the shipped tables the renders use (all
     four quantities, 5e-6); its runs are cached by their decks: a second call runs no LOWTRAN, another visibility
     is another run (another key in ``source``)."""
     from mitsuba_ir.physics import atmosphere as am
 
-    a = am.Atmosphere.for_engagement(aerosol=aerosol, cache=tmp_path)
+    a = am.for_engagement(aerosol=aerosol, cache=tmp_path)
     ref = am.default(shipped)
     np.testing.assert_allclose(a.wavelength_m, ref.wavelength_m, rtol=1e-6)
     for name in ("tau", "path_target", "path_space", "incident"):
@@ -126,11 +126,11 @@ def test_for_engagement_at_the_thesis_geometry_is_the_shipped_atmosphere(tmp_pat
         raise AssertionError("LOWTRAN ran although its result is cached")
 
     monkeypatch.setattr(L, "run", no_run)
-    again = am.Atmosphere.for_engagement(aerosol=aerosol, cache=tmp_path)
+    again = am.for_engagement(aerosol=aerosol, cache=tmp_path)
     assert again.source == a.source and np.array_equal(again.tau, a.tau)
     if aerosol == "maritime":
         monkeypatch.undo()
-        hazy = am.Atmosphere.for_engagement(aerosol=aerosol, visibility_km=5.0, cache=tmp_path)
+        hazy = am.for_engagement(aerosol=aerosol, visibility_km=5.0, cache=tmp_path)
         assert hazy.source != a.source and hazy.band_mean("tau", 3.4e-6, 4.2e-6) < a.band_mean("tau", 3.4e-6, 4.2e-6)
     with pytest.raises(am.AtmosphereError, match="aerosol must be one of"):
         am.for_engagement(aerosol="volcanic")

@@ -137,17 +137,6 @@ def test_tape7_reader_round_trip(tmp_path):
     assert np.allclose(d["transmittance"], a.tau, rtol=1e-6)
 
 
-def test_lowtran_path_runs_or_is_skipped_with_reason():
-    ok, why = am.lowtran_available()
-    if not ok:
-        with pytest.raises(am.AtmosphereError, match="unavailable"):
-            am.from_lowtran()
-        pytest.skip(f"lowtran path: {why}")
-    a = am.from_lowtran()  # pragma: no cover - needs gfortran
-    ref = am.default("none")
-    assert a.band_mean("tau", 3.4e-6, 4.2e-6) == pytest.approx(ref.band_mean("tau", 3.4e-6, 4.2e-6), abs=0.02)
-
-
 # --------------------------------------------------------------------------- analytic
 def test_band_weights_thesis_exact_and_erratum():
     t = an.thesis_band_weights()
