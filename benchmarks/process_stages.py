@@ -62,7 +62,7 @@ def main(argv):
 
     core._load_scene = load
 
-    def pass_name(mi, scene, sensor, integrator, spp, seed):
+    def pass_name(mi, scene, sensor, integrator, spp, seed, groups=1):
         s = str(integrator)
         mode = s.split("mode=")[1].split(",")[0]
         return {"coverage": "pass: coverage (probe + crop)", "emission": "pass: emission (16 bins)"}.get(

@@ -239,7 +239,8 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
         keep = ~outline[pix]
         rows = np.flatnonzero(outline)
         shifts = np.random.default_rng(seed).random((npx, 2))  # one per pixel of the crop: the same for any n_sub
-        net = np.concatenate([subpixel_net(refine, shifts[r]) for r in rows])  # (len(rows) * refine, 2)
+        # (len(rows) * refine, 2): the one net, shifted per pixel (subpixel_net's arithmetic, all pixels at once)
+        net = np.mod(subpixel_net(refine, (0.0, 0.0))[None, :, :] + shifts[rows][:, None, :], 1.0).reshape(-1, 2)
         rp = np.repeat(rows, refine)
         fx = np.concatenate([fx[keep], x0 + rp % w + net[:, 0]])
         fy = np.concatenate([fy[keep], y0 + rp // w + net[:, 1]])
