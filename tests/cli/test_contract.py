@@ -11,6 +11,7 @@ a row fails ``test_every_command_has_a_row``.
 from __future__ import annotations
 
 import hashlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -185,8 +186,10 @@ def test_every_command_refuses_bad_input_in_one_line_and_leaves_everything_as_it
 
 
 def _signal_at(argv, text: str, sig, cwd: Path):
+    # the child with SIGHUP at its default, as from a terminal: under nohup (a runner's or a user's) it would inherit
+    # SIGHUP ignored, which the CLI honours on purpose
     proc = subprocess.Popen([str(EXE), *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=cwd)
+                            cwd=cwd, preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_DFL))
     lines, seen = [], threading.Event()
 
     def read():
@@ -199,11 +202,12 @@ def _signal_at(argv, text: str, sig, cwd: Path):
     t = threading.Thread(target=read, daemon=True)
     t.start()
     seen.wait(timeout=300)
+    alive = proc.poll() is None  # the signal lands mid-work (not after the command ended, on a loaded machine)
     proc.send_signal(sig)
     proc.stdout.read()
     proc.wait(timeout=300)
     t.join(timeout=30)
-    return proc.returncode, "".join(lines)
+    return proc.returncode, "".join(lines), alive
 
 
 @pytest.mark.slow
@@ -227,7 +231,13 @@ def test_sigterm_and_sighup_clean_up_and_exit_128_plus_the_signal(tmp_path, comm
     if command in ("render", "simulate"):
         argv = [command, "detec_mwir", "-o", o / "r.exr", "--bins", "4"]
     before = _snapshot(o)
-    rc, err = _signal_at(argv, text, sig, tmp_path)
+    for _ in range(3):  # a short command (study --quick: ~10 s) can finish its work before a loaded machine's
+        rc, err, alive = _signal_at(argv, text, sig, tmp_path)  # signal lands (then it is only recorded: exit 0)
+        if alive and rc != 0:
+            break
+        shutil.rmtree(o)  # that run's complete result; the next try starts from the same empty folder
+        o.mkdir()
+    assert alive and rc != 0, ("the command finished before the signal took effect, three times", rc, err[-500:])
     assert rc == 128 + sig, (rc, err[-2000:])
     last = err.replace("\r", "\n").strip().splitlines()[-1]
     assert last == ("mitsuba-ir: terminated (SIGTERM)" if sig == signal.SIGTERM else "mitsuba-ir: hung up (SIGHUP)")
