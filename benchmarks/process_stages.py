@@ -48,9 +48,10 @@ def main(argv):
     _add("imports: NumPy", time.process_time() - t)
 
     import mitsuba_ir.render.core as core
-    from mitsuba_ir.camera import output, pipeline
+    from mitsuba_ir.camera import pipeline
     from mitsuba_ir.io import camera_exr, spectral_exr
     from mitsuba_ir.render import diffuse
+    from mitsuba_ir.report import preview
 
     orig_load = core._load_scene
 
@@ -77,7 +78,7 @@ def main(argv):
     _wrap(spectral_exr, "read", "spectral EXR read")
     _wrap(pipeline, "run_camera", "camera model (MTF, FPA, QE, noise)")
     _wrap(camera_exr, "write_camera_exr", "camera EXR write")
-    _wrap(output, "preview_png", "PNG preview (matplotlib)")
+    _wrap(preview, "preview_png", "PNG preview (Pillow)")
     sys.argv = ["mitsuba-ir", "-q", cmd, *argv[1:2], "-o", argv[2], *argv[3:]]
     try:
         cli_main.main()

@@ -32,7 +32,6 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
-from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
 CASES = (1, 2, 3)
@@ -218,7 +217,7 @@ def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), s
     from mitsuba_ir.config.scenario import DEFAULT
 
     sc = scenario or DEFAULT
-    hdr = RenderHeader.from_attrs(image.attrs)
+    hdr = image.header
     if hdr.hotspot_film_px is None or hdr.body_film_px is None:
         raise ValueError("axis_profile needs mitsubaIR.hotspotFilm_px and bodyFilm_px (render with mitsuba-ir render)")
     h = np.asarray(hdr.hotspot_film_px, float)
@@ -345,50 +344,6 @@ def _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof,
             "axis_pixels": int(r.size), "saturated_pixels_dropped": int(sat.sum()),
             "search_bounds_k": list(T_RANGE_K), "pixels_at_search_bound": int(at_bound.sum()),
             "peak_at_search_bound": bool(at_bound[i0])}
-
-
-def write_retrieval(res: dict, out_dir) -> list:
-    """profile.csv, summary.json and profile.png (estimates against the truth) into ``out_dir``."""
-    import csv
-    import io
-    from pathlib import Path
-
-    from mitsuba_ir.io.figures import subplots
-    from mitsuba_ir.io.files import write_json, write_text
-    from mitsuba_ir.io.provenance import provenance
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cols = ["z_m", "row", "col", "truth_k", "t_eff_k", "eps"] + [f"apparent_case{k}_{w}_k" for (k, w) in res["apparent"]]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for i in range(len(res["z_m"])):
-        vals = [res["z_m"][i], res["rows"][i], res["cols"][i], res["truth_k"][i], res["t_eff_k"][i], res["eps"][i]]
-        vals += [v[i] for v in res["apparent"].values()]
-        w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
-    paths = [write_text(out / "profile.csv", buf.getvalue()),
-             write_json(out / "summary.json", {**res["summary"], "provenance": provenance()})]
-    fig, ax = subplots(figsize=(7, 4.2))
-    z = res["z_m"]
-    ax.plot(z, res["truth_k"], "k-", lw=2, label="truth (gaussian_hotspot on the axis)")
-    ax.plot(z, res["t_eff_k"], "o-", label="thesis two-band LSQ T_eff")
-    for k in CASES:
-        ax.plot(z, res["apparent"][(k, "two-band")], "--", label=f"apparent, two-band, case {k}")
-    ax.plot(z, res["apparent"][(1, "mwir")], ":", label="apparent, MWIR, case 1")
-    return paths + [save_profile_figure(fig, ax, out / "profile.png")]
-
-
-def save_profile_figure(fig, ax, path):
-    """Axis labels, legend and grid of a temperature-profile figure; written atomically as ``path`` (PNG)."""
-    from mitsuba_ir.io.figures import save_png
-
-    ax.set_xlabel("position along the missile axis from the spot centre [m]")
-    ax.set_ylabel("temperature [K]")
-    ax.legend(fontsize=7)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return save_png(fig, path, dpi=90)
 
 
 def unblurred_signal(image, model: BandModel) -> np.ndarray:

@@ -27,7 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.analysis.heat import resolved, run_heat
+from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
+from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
+from mitsuba_ir.physics import heating as H
 
 #: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
 CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
@@ -38,19 +42,20 @@ class SequenceSpec:
     """A sequence: the laser and skin (``mitsuba_ir.physics.heating``), the frame times [s], the bands, the
     integration time [s], the render settings of the one render per band, the frames also rendered in full."""
 
-    power_w: float = 35e3
-    beam_radius_m: float = 0.1
-    absorptivity: float | None = None
-    material: str = "al2024-t3"
-    conductivity_w_m_k: float | None = None  # the material's thermal conductivity instead of its table value
-    thickness_m: float = 2e-3
-    emissivity: float = 0.5
-    h_w_m2_k: float = 0.0
-    jitter_m: float = 0.0
-    dwell_s: float = 5.0
-    dt_s: float = 0.05
-    spacing_m: float = 0.01
-    length_m: float = 1.0
+    # the heating set-up: HeatSpec's fields and defaults (mitsuba_ir.config.heating, shared with mitsuba-ir heat)
+    power_w: float = HEAT.power_w
+    beam_radius_m: float = HEAT.beam_radius_m
+    absorptivity: float | None = HEAT.absorptivity
+    material: str = HEAT.material
+    conductivity_w_m_k: float | None = HEAT.conductivity_w_m_k  # instead of the material's table value
+    thickness_m: float = HEAT.thickness_m
+    emissivity: float | None = HEAT.emissivity  # None: the scene's 1 - rho_spec - rho_diff
+    h_w_m2_k: float = HEAT.h_w_m2_k
+    jitter_m: float = HEAT.jitter_m
+    dwell_s: float = HEAT.dwell_s
+    dt_s: float = HEAT.dt_s
+    spacing_m: float = HEAT.spacing_m
+    length_m: float = HEAT.length_m
     frames: int = 100  # frame times: uniform over (0, dwell]
     bands: tuple = ("mwir", "lwir")
     integration_time_s: float = CAMERA_INTEGRATION_TIME_S
@@ -96,16 +101,19 @@ class SequenceSpec:
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
                 raise ValueError(f"sequence {name} must be an integer >= 1, got {v!r}")
-        if self.absorptivity is None and not self.emissivity > 0:
+        if self.absorptivity is None and not resolved(self.heat_spec()).emissivity > 0:
             raise ValueError("sequence emissivity 0 with no absorptivity: Kirchhoff's laser absorptivity would be 0 "
                              "(the beam deposits nothing); give absorptivity or an emissivity > 0")
-        from mitsuba_ir.config.scenario import DEFAULT
-        from mitsuba_ir.physics import heating as H
-
         steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
         H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
                                self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame),
                                self.thickness_m)
+
+    def heat_spec(self) -> HeatSpec:
+        """The heating set-up of this sequence (its HeatSpec fields; the time step as given: :func:`heat_frames`
+        aligns it with the frames)."""
+        return HeatSpec(**{f.name: getattr(self, f.name) for f in dataclasses.fields(HeatSpec)
+                           if hasattr(self, f.name)})
 
     def estimated_frames(self) -> list:
         """Indices of the frames the per-frame retrievals run on: every ``estimate_every``-th and the last."""
@@ -181,7 +189,7 @@ def _spec_model():
         material: Literal[tuple(MATERIALS)] = d.material
         conductivity_w_m_k: float | None = f("conductivity_w_m_k", gt=0)
         thickness_m: float = pos("thickness_m")
-        emissivity: float = f("emissivity", ge=0, le=1)
+        emissivity: float | None = f("emissivity", ge=0, le=1)
         h_w_m2_k: float = f("h_w_m2_k", ge=0)
         jitter_m: float = f("jitter_m", ge=0)
         dwell_s: float = pos("dwell_s")
@@ -268,8 +276,6 @@ def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
 def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
     """(the heating run, index of each frame time in its saved times) for ``spec`` (``power_w`` [W] instead of the
     spec's, for the power fit: its trial powers do not repeat the run's MeltingWarning)."""
-    from mitsuba_ir.physics import heating as H
-
     if power_w is not None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", H.MeltingWarning)
@@ -278,32 +284,16 @@ def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
 
 
 def _heat_frames(spec: SequenceSpec, sc, power_w: float | None):
-    from mitsuba_ir.physics import heating as H
-
     if spec.material not in H.MATERIALS:
         raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
-    from mitsuba_ir.scene.builder import observer_dir
-
-    mat = H.MATERIALS[spec.material]
-    if spec.conductivity_w_m_k is not None:
-        mat = dataclasses.replace(mat, conductivity_w_m_k=float(spec.conductivity_w_m_k),
-                                  citation=f"{mat.citation}; conductivity set to {spec.conductivity_w_m_k:g} W/(m K)")
-    skin = H.Skin(material=mat, thickness_m=spec.thickness_m, emissivity=spec.emissivity,
-                  h_w_m2_k=spec.h_w_m2_k, environment_k=sc.body_temperature_k, air_k=sc.body_temperature_k)
-    beam = H.Beam(spec.power_w if power_w is None else power_w, spec.beam_radius_m,
-                  direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=spec.jitter_m)  # from the camera
-    grid = H.ShellGrid.cylinder(sc.target_radius_m, spec.length_m, spec.spacing_m)
-    steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))
-    heat = H.solve(grid, skin, beam, spec.dwell_s, spec.dwell_s / (spec.frames * steps_per_frame),
-                   alpha=spec.absorptivity, t0_k=sc.body_temperature_k, theta=0.5, save_every=steps_per_frame,
-                   seed=spec.seed)
+    steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))  # the time step aligned with the frames
+    hs = dataclasses.replace(spec.heat_spec(), dt_s=spec.dwell_s / (spec.frames * steps_per_frame))
+    heat = run_heat(hs, sc, save_every=steps_per_frame, power_w=power_w)
     return heat, [int(np.argmin(np.abs(heat.times_s - t))) for t in spec.frame_times()]
 
 
 def frame_textures(heat, frame_k, sc, segments: int) -> dict:
     """{saved index: the frame's temperature_map texture [K]}, the body temperature beyond the computed stretch."""
-    from mitsuba_ir.physics import heating as H
-
     return {k: H.texture(heat, k, sc.target_length_m, sc.hotspot_height_m, segments, outside_k=sc.body_temperature_k)
             for k in set(frame_k)}
 
@@ -408,13 +398,12 @@ def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float =
     peak_error_k (the last frame's joint peak against the truth)}], "systematic": {param: half the +/- spread of
     the power [W] and of the last peak [K]}, "power_systematic_w", "peak_systematic_k" (in quadrature over the
     parameters: each known to +-rel at 1 sigma), "power_total_sigma_w" (with the camera's 1-sigma)}."""
-    from mitsuba_ir.physics import heating as H
-
     sc = scenario or DEFAULT
     truth_peak = float(np.asarray(res["peak_temperature_k"])[-1])
     nominal = {"conductivity_w_m_k": H.MATERIALS[spec.material].conductivity_w_m_k
                if spec.conductivity_w_m_k is None else spec.conductivity_w_m_k,
-               "absorptivity": spec.emissivity if spec.absorptivity is None else spec.absorptivity}
+               "absorptivity": resolved(spec.heat_spec(), sc).emissivity if spec.absorptivity is None
+               else spec.absorptivity}
     rows, syst = [], {}
     for name in SYSTEMATIC_PARAMS:
         v0 = float(nominal.get(name, getattr(spec, name)))
@@ -443,14 +432,13 @@ def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float =
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
     # size: the pipeline's stages in order (heat, render once per band, frames, full-render checks, outputs)
     """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
-    against full renders, and write ``out_dir``: ``sequence.nc`` (time, band, row, col: signal, noisy frame, SNR;
-    peak_temperature_k(time)), ``summary.csv``, ``checks.csv``, ``frames_<band>.gif`` and ``T_peak.png``.
-    ``progress(advance, description)``. Returns a dict of the numbers and the CPU seconds of each stage."""
+    against full renders, and retrieve on every ``estimate_every``-th frame. ``out_dir/work`` holds the scenes it
+    renders; :func:`mitsuba_ir.report.sequence.write_all` writes the results. ``progress(advance, description)``.
+    Returns a dict of the numbers and the CPU seconds of each stage."""
     from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
     from mitsuba_ir.camera.model import SaturationWarning
     from mitsuba_ir.camera.noise import NOISE_NAMES
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.physics import heating as H
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
@@ -573,9 +561,4 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
                           "them", RuntimeWarning, stacklevel=2)
         cpu["estimates"] = time.process_time() - t0
 
-    # 6. outputs
-    from mitsuba_ir.analysis import sequence_out
-
-    res["files"] = sequence_out.write_all(out, spec, times, res["peak_temperature_k"], frames, bands, checks,
-                                          res.get("estimates"), res["los_shift_px"])
     return res

@@ -338,13 +338,13 @@ class Study:
         ``diffuse`` and ``specular`` = the sky's irradiance on the lit surface (its mirror radiance) with the
         scattered sunlight over without (azimuthal-mean sky; the direct sun is not included). Raises
         :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` where LOWTRAN7 is not built."""
-        from mitsuba_ir.physics import atmosphere as atm_mod
+        from mitsuba_ir.io import lowtran7
         from mitsuba_ir.physics.bins import Bins
         from mitsuba_ir.physics.sun import thesis_noon
 
         if band in self._solar:
             return self._solar[band]
-        noon = atm_mod.for_engagement(sun=thesis_noon())
+        noon = lowtran7.engagement(sun=thesis_noon())
         dry = noon.without_solar_scattering()
         b = self.sc.bands[band]
         B = Bins(b.lo_m, b.hi_m, self.bins)
@@ -470,7 +470,7 @@ def ledger_modes(solar: bool | None = None) -> list[tuple[str, ThesisSwitches]]:
     for n in ThesisSwitches.NAMES:
         out.append((n + " alone", ThesisSwitches(**{n: True})))
     if solar is None:
-        from mitsuba_ir.physics import lowtran7
+        from mitsuba_ir.io import lowtran7
 
         solar = lowtran7.available()[0]
     if solar:

@@ -23,12 +23,13 @@ each integration time and records the named pixels (hot spot, body, background; 
   an interrupted sweep resumes where it stopped. A task that fails records its error string in the Dataset
   (variable ``error``) and the sweep goes on.
 * The atmosphere follows the engagement (``atmosphere: engagement``, the default): each task's scene gets the
-  atmosphere of its own geometry and conditions from LOWTRAN7 (:func:`mitsuba_ir.scene.builder.engagement_atmosphere`:
+  atmosphere of its own geometry and conditions from LOWTRAN7 (the ``engagement`` source of :mod:`mitsuba_ir.io.atmospheres`:
   its range, altitudes, elevation, aerosol, visibility, sun), each LOWTRAN run cached on disk by its card deck, so
   tasks of the same geometry (and Dask workers on one machine) share it. A swept ``target_distance_m`` moves the
   target at its altitude (the ground range follows; :meth:`Scenario.with_consistent_geometry`).
-  ``atmosphere: fixed`` keeps the shipped tables of the thesis' geometry for every task (the former behaviour:
-  the path is 15.8 km at every range), for comparison. The Dataset's ``atmosphere`` variable says which, per task.
+  ``atmosphere: fixed`` (or ``shipped``) keeps the shipped tables of the thesis' geometry for every task (the former behaviour:
+  the path is 15.8 km at every range), for comparison; any other registered source
+  (:mod:`mitsuba_ir.config.atmospheres`) gives each task its atmosphere the same way. The Dataset's ``atmosphere`` variable says which, per task.
 """
 from __future__ import annotations
 
@@ -46,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir import __version__
+from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import FIELD_UNITS
 
@@ -129,9 +131,8 @@ def check_values(spec: dict) -> None:
 def _spec_model():
     # size: the model's classes and validators in one place, built on first use (pydantic imported lazily)
     """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
-    from typing import Literal
 
-    from pydantic import BaseModel, ConfigDict, Field, StrictInt, field_validator
+    from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
 
     fields = _scenario_fields()
 
@@ -155,7 +156,13 @@ def _spec_model():
         integration_times_s: list[float] = [1.25e-4, 1e-3]
         render: RenderSpec = RenderSpec()
         seed: StrictInt = 0
-        atmosphere: Literal["engagement", "fixed"] = "engagement"
+        atmosphere: StrictStr = "engagement"  # a registered source (mitsuba_ir.config.atmospheres), as written
+
+        @field_validator("atmosphere")
+        @classmethod
+        def _atmosphere(cls, v):
+            canonical_atmosphere_source(v)  # ValueError naming the registered sources
+            return v
 
         @field_validator("grid", mode="before")
         @classmethod
@@ -236,39 +243,16 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
             from mitsuba_ir.kernel.runtime import set_threads
 
             set_threads(threads)
-        from mitsuba_ir.camera.model import SaturationWarning
-        from mitsuba_ir.camera.pipeline import run_camera
-        from mitsuba_ir.camera.pixels import named_pixels
-        from mitsuba_ir.config.scenario import DEFAULT
         from mitsuba_ir.render.core import render_scene
-        from mitsuba_ir.scene.builder import DetecConfig, engagement_atmosphere, write_scene_files
 
-        values = {**spec["base"], **params}
-        sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
-        r = spec["render"]
-        atm = engagement_atmosphere(sc) if spec.get("atmosphere", "engagement") == "engagement" else None
-        write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"], atmosphere=atm,
-                                            los_azimuth_deg=sc.los_azimuth_deg))
+        sc, atm = _task_scene(params, spec, work)
         out = {"params": params, "key": key, "bands": {},
                "atmosphere": atm.source.split(" [runs")[0] if atm is not None else "shipped tables (thesis geometry)"}
+        r = spec["render"]
         for band in spec["bands"]:
-            res = render_scene(work / f"detec_{band}.xml", None, None, spp=r["spp"], bins=r["bins"],
-                               seed=task_seed(key))
-            img = res.image
-            per_tau = []
-            for tau in spec["integration_times_s"]:
-                with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
-                    warnings.simplefilter("ignore", SaturationWarning)
-                    cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=task_seed(key))
-                pix = named_pixels(img, cam.meta.get("alignment", "edge_center"), scenario=sc)
-                row = {}
-                for name in PIXELS:
-                    rr, cc = pix[name].rc
-                    row[name] = {"snr": float(cam.snr[rr, cc]), "signal_e": float(cam.signal_e[rr, cc]),
-                                 **{f"noise_{k}": float(cam.noise[k][rr, cc]) for k in NOISE},
-                                 "saturated": bool(cam.saturated[rr, cc])}
-                per_tau.append(row)
-            out["bands"][band] = per_tau
+            img = render_scene(work / f"detec_{band}.xml", None, None, spp=r["spp"], bins=r["bins"],
+                               seed=task_seed(key)).image
+            out["bands"][band] = _camera_rows(img, band, spec, sc, task_seed(key))
         out["seconds"] = time.perf_counter() - t0
         bad = [k for k, v in _flat_numbers(out) if not math.isfinite(v)]
         if bad:
@@ -280,6 +264,47 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return _cache_result(cache, out)
+
+
+def _task_scene(params: dict, spec: dict, work: Path):
+    """(scenario, atmosphere) of a task, its DETEC scenes written into ``work``: the spec's base values and the task's
+    parameters on the default scenario (geometry made consistent), the atmosphere from the spec's source (None: the
+    shipped tables, which the scene names; any other source's tables are written beside the scene)."""
+    from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.io.atmospheres import atmosphere_for
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
+    values = {**spec["base"], **params}
+    sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
+    r = spec["render"]
+    source = canonical_atmosphere_source(spec.get("atmosphere", "engagement"))
+    atm = None if source == "shipped" else atmosphere_for(source, sc)
+    write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"], atmosphere=atm,
+                                        los_azimuth_deg=sc.los_azimuth_deg))
+    return sc, atm
+
+
+def _camera_rows(img, band: str, spec: dict, sc, seed: int) -> list:
+    """Per integration time of the spec: the named pixels' SNR, signal, noise terms and saturation of one band's
+    render through the camera."""
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.camera.pixels import named_pixels
+
+    per_tau = []
+    for tau in spec["integration_times_s"]:
+        with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
+            warnings.simplefilter("ignore", SaturationWarning)
+            cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=seed)
+        pix = named_pixels(img, cam.header.alignment, scenario=sc)
+        row = {}
+        for name in PIXELS:
+            rr, cc = pix[name].rc
+            row[name] = {"snr": float(cam.snr[rr, cc]), "signal_e": float(cam.signal_e[rr, cc]),
+                         **{f"noise_{k}": float(cam.noise[k][rr, cc]) for k in NOISE},
+                         "saturated": bool(cam.saturated[rr, cc])}
+        per_tau.append(row)
+    return per_tau
 
 
 def _cache_result(cache: Path, out: dict) -> dict:
@@ -490,63 +515,3 @@ def _client(Client, LocalCluster, scheduler, workers):
                              f"({str(exc).splitlines()[0][:200]})") from None
     n = workers or max(1, (os.cpu_count() or 2) // 2)
     return Client(LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"))
-
-
-def summary_figures(ds, out: Path, spec_name: str = "sweep") -> list[Path]:
-    """One PNG per swept dimension, ``OUT_<dimension>.png`` beside the result ``out``: hot-spot SNR against it per band
-    and integration time, the other swept dimensions held at their first value (the title says which, with the
-    spec's name)."""
-    from mitsuba_ir.io.figures import save_png, subplots
-
-    out = Path(out)
-    names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
-    paths = []
-    for n in names:
-        fig, ax = subplots(figsize=(6, 4))
-        held = {m: 0 for m in names if m != n}
-        sel = ds["snr"].sel(pixel="hot spot").isel(held)
-        held_txt = ", ".join(f"{m} = {float(ds[m].values[0]):g} {ds[m].attrs.get('units', '')}".strip() for m in held)
-        ax.set_title(f"{spec_name}" + (f" (held: {held_txt})" if held_txt else ""), fontsize=8)
-        for b in ds["band"].values:
-            for t in ds["integration_time"].values:
-                ax.plot(ds[n].values, sel.sel(band=b, integration_time=t).values, "o-", label=f"{b}, {t * 1e3:g} ms")
-        ax.set_xlabel(f"{ds[n].attrs.get('long_name', n)} [{ds[n].attrs.get('units', '')}]")
-        ax.set_ylabel("hot-spot SNR")
-        ax.set_yscale("log")
-        ax.legend(fontsize=8)
-        ax.grid(True, alpha=0.3)
-        fig.tight_layout()
-        p = out.with_name(f"{out.stem}_{n}.png")
-        paths.append(save_png(fig, p, dpi=90))
-    return paths
-
-
-def atmosphere_comparison_figures(ds, fixed, out: Path, spec_name: str = "sweep") -> list[Path]:
-    """One PNG per swept dimension, ``OUT_atmosphere_<dimension>.png``: hot-spot and background SNR against it
-    (first band, longest integration time, the other dimensions at their first value), with the engagement's own
-    atmosphere (``ds``, solid) and the shipped tables of the thesis' geometry (``fixed``, dashed), so the
-    difference the atmosphere makes is visible."""
-    from mitsuba_ir.io.figures import save_png, subplots
-
-    out = Path(out)
-    names = [d for d in ds["snr"].dims if d not in ("band", "integration_time", "pixel")]
-    band = str(ds["band"].values[0])
-    t = float(ds["integration_time"].values.max())
-    paths = []
-    for n in names:
-        held = {m: 0 for m in names if m != n}
-        fig, ax = subplots(1, 2, figsize=(11, 4))
-        for a, pixel in zip(ax, ("hot spot", "background")):
-            for d, style, label in ((ds, "o-", "atmosphere of each engagement (LOWTRAN7)"),
-                                    (fixed, "s--", "fixed: the thesis' geometry (shipped tables)")):
-                y = d["snr"].sel(pixel=pixel, band=band, integration_time=t).isel(held).values
-                a.plot(d[n].values, y, style, label=label)
-            a.set_title(f"{pixel}, {band.upper()}, {t * 1e3:g} ms", fontsize=9)
-            a.set_xlabel(f"{ds[n].attrs.get('long_name', n)} [{ds[n].attrs.get('units', '')}]")
-            a.set_ylabel("SNR")
-            a.grid(True, alpha=0.3)
-        ax[0].legend(fontsize=8)
-        fig.suptitle(f"{spec_name}: what the atmosphere does", fontsize=9)
-        fig.tight_layout()
-        paths.append(save_png(fig, out.with_name(f"{out.stem}_atmosphere_{n}.png"), dpi=90))
-    return paths

@@ -23,7 +23,7 @@ The radiance -> electrons weights of all three are :mod:`mitsuba_ir.camera.signa
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.optics import Optics
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
-from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.io.header import CameraHeader, RenderHeader
 
 ALIGNMENTS = ("edge_center", "det_center")
 
@@ -85,14 +85,14 @@ class CameraResult:
     noise: dict
     snr: np.ndarray
     frame: np.ndarray
-    meta: dict = field(default_factory=dict)
+    header: CameraHeader | None = None
     signal_dr: object = None
     saturated: np.ndarray | None = None
 
     def to_xarray(self):
         """This result as a CF-1.10 xarray Dataset on the FPA grid (y, x; 0-based row and column coordinates): signal
         and noise terms in electrons (UDUNITS ``count``), photon flux [``count s-1``], SNR, the noisy frame, the
-        saturation flag; ``meta`` as attributes."""
+        saturation flag; the camera header's fields as attributes."""
         from mitsuba_ir.io.optional import require
 
         xr = require("xarray", "a camera result as an xarray Dataset")
@@ -108,8 +108,7 @@ class CameraResult:
         from mitsuba_ir.io.provenance import cf_attributes
 
         attrs = cf_attributes("mitsuba-ir camera: FPA signal, noise and SNR")
-        attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.meta.items()
-                      if isinstance(v, (str, int, float, bool))})
+        attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.header.as_dict().items()})
         ny, nx = self.snr.shape
         coords = {"y": ("y", np.arange(ny), {"units": "1", "long_name": "FPA row (0-based)", "axis": "Y"}),
                   "x": ("x", np.arange(nx), {"units": "1", "long_name": "FPA column (0-based)", "axis": "X"})}
@@ -205,9 +204,8 @@ def fpa_signal_fast(image, camera: CameraModel, alignment: str = "edge_center", 
 
     from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
 
-    a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
-    hdr = RenderHeader.from_attrs(a)
+    hdr = image.header
     dlam = hdr.bin_widths_nm
     dx = hdr.image_plane_pixel_m
     os_ = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)[0]
@@ -280,9 +278,8 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
 
     from mitsuba_ir.camera.fftconv import padded_size
 
-    a = image.attrs
     lam = np.asarray(image.wavelength_m, float)
-    hdr = RenderHeader.from_attrs(a)
+    hdr = image.header
     dlam = hdr.bin_widths_nm
     dx = hdr.image_plane_pixel_m
     os_, shift, nh, nw = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)
@@ -387,7 +384,7 @@ def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: b
     non-negative radiance, a detector that responds to the band (ValueError naming what is wrong)."""
     if not integration_time_s > 0:
         raise ValueError(f"integration time must be > 0 s, got {integration_time_s}")
-    hdr = RenderHeader.from_attrs(image.attrs)  # validated: HeaderError (a ValueError) naming the attribute
+    hdr = image.header  # validated once: HeaderError (a ValueError) naming the attribute
     edges = np.asarray(hdr.bin_edges_nm, float)
     cut_m = det.cutoff_m()
     if cut_m <= edges[0] * 1e-9 and not allow_band_mismatch:
@@ -446,8 +443,9 @@ def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGR
     snr = S / noise["total"]
     dark_mean = nz["dark_current_e_s"] * integration_time_s
     frame, saturated = cam.frame(S, noise, dark_mean, o.seed)
-    meta = {"detector": det.name, "cutoff_m": det.cutoff_m(), "integration_time_s": integration_time_s,
-            "alignment": o.alignment, "s_img_m": s_img, "dark_current_e_s": nz["dark_current_e_s"],
-            "thesis_pixel_mtf": o.thesis_pixel_mtf, "table_cutoffs": o.table_cutoffs, "band": hdr.band or "",
-            "full_well_e": float(sc.full_well_e), "saturated_pixels": int(np.count_nonzero(saturated))}
-    return CameraResult(irr, ph, S, noise, snr, frame, meta, sig, saturated)
+    header = CameraHeader(band=hdr.band or "", detector=det.name, integration_time_s=float(integration_time_s),
+                          cutoff_m=float(det.cutoff_m()), alignment=o.alignment, s_img_m=float(s_img),
+                          dark_current_e_s=float(nz["dark_current_e_s"]), thesis_pixel_mtf=bool(o.thesis_pixel_mtf),
+                          table_cutoffs=bool(o.table_cutoffs), full_well_e=float(sc.full_well_e),
+                          saturated_pixels=int(np.count_nonzero(saturated)))
+    return CameraResult(irr, ph, S, noise, snr, frame, header, sig, saturated)

@@ -86,8 +86,8 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
                                            "mode): no solar scattering, no direct sun"),
                model: Model = typer.Option(Model.midlatitude_summer, help="LOWTRAN model atmosphere"),
                aerosol: Aerosol = typer.Option(Aerosol.maritime, help="LOWTRAN aerosol model"),
-               visibility_km: float = typer.Option(23.0, min=0.0, help="meteorological range [km] (0: the "
-                                                   "aerosol model's own)"),
+               visibility_m: float = typer.Option(23e3, min=0.0, help="meteorological range of the aerosol [m] "
+                                                  "(0: the aerosol model's own)"),
                scene_dir: Path = typer.Option(None, help="also write the DETEC scenes of this engagement here "
                                               "(detec_mwir.xml, detec_lwir.xml with this atmosphere and, in "
                                               "daylight, its sun) for render/simulate")) -> None:
@@ -96,10 +96,8 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     arriving at the target from six zenith angles and the direct sun there, from LOWTRAN7 run by the project.
     The defaults are the thesis' stated engagement and conditions (section 4.1: July 14, 2007, noon PDT,
     Vandenberg AFB, maritime 23 km): with --no-sun they reproduce the shipped tables."""
-    from mitsuba_ir.io import atmosphere_nc
+    from mitsuba_ir.io import atmosphere_nc, lowtran7
     from mitsuba_ir.io.files import check_writable
-    from mitsuba_ir.physics import atmosphere as am
-    from mitsuba_ir.physics import lowtran7
     from mitsuba_ir.report.atmosphere import figure
 
     if out.suffix.lower() != ".nc":
@@ -116,10 +114,10 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     if not ok:
         raise CliError(why)
     inputs = dict(observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
-                  zenith_deg=zen, model=value(model), aerosol=value(aerosol), visibility_km=visibility_km,
+                  zenith_deg=zen, model=value(model), aerosol=value(aerosol), visibility_m=visibility_m,
                   los_azimuth_deg=los_azimuth_deg)
     with err_console.status("LOWTRAN7: the engagement's paths"):
-        atm = am.for_engagement(**inputs, sun=sun)
+        atm = lowtran7.engagement(None, **inputs, sun=sun)
     atmosphere_nc.write(atm, out, **inputs, sun=sun.source if sun is not None else "none")
     figure(atm, out.with_suffix(".png"), atm.source.split(" [runs")[0])
     m = atm.band_mean("tau", 3.4e-6, 4.2e-6), atm.band_mean("tau", 8.5e-6, 12e-6)

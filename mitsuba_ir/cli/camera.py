@@ -100,7 +100,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
         with atomic_output(out, ".nc") as tmp:
             res.to_xarray().to_netcdf(tmp, engine="h5netcdf")
     if png:
-        from mitsuba_ir.camera.output import preview_png
+        from mitsuba_ir.report.preview import preview_png
 
         preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
                     out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
@@ -161,7 +161,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
     fmt = value(fmt)
     res, pix = run_camera_cli(exr, value(detector), integration_time, out, value(alignment), thesis_pixel_mtf, seed,
                               full_well, fmt, allow_band_mismatch, png=png)
-    print_pixels(res, pix, f"{exr.name}: {res.meta['detector']}, tau = {integration_time:g} s", save=pixels_base(out))
+    print_pixels(res, pix, f"{exr.name}: {res.header.detector}, tau = {integration_time:g} s", save=pixels_base(out))
     console.print(f"wrote {', '.join(str(p) for p in written(out, fmt, png))}")
 
 

@@ -124,7 +124,7 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
         console.print(f"wrote {res.path}")
 
     # camera stage: SNR maps of both bands (thesis figures 4.6/4.7) and the three-pixel summary
-    from mitsuba_ir.camera.output import preview_png
+    from mitsuba_ir.report.preview import preview_png
 
     snr_maps = {}
     for band, det in BAND_DETECTOR.items():

@@ -48,8 +48,8 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
     and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
     from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
-    from mitsuba_ir.analysis.retrieval import write_retrieval
     from mitsuba_ir.io.spectral_exr import read
+    from mitsuba_ir.report.retrieval import write_inversion, write_thesis
 
     method = value(method)
     if not (math.isfinite(integration_time) and integration_time > 0):
@@ -92,7 +92,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
         res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
-        paths = write_retrieval(res, out)
+        paths = write_thesis(res, out)
         sm = res["summary"]
         if sm["saturated_pixels_dropped"]:
             log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
@@ -126,7 +126,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
             raise CliError(str(exc)) from None
         except KeyError as exc:
             raise CliError(f"spectral EXR lacks the header attribute {exc.args[0]!r}: render it with mitsuba-ir render") from None
-    paths = inversion.write(res, out)
+    paths = write_inversion(res, out)
     console.print(result_line(res["summary"], method))
     console.print(f"wrote {', '.join(str(p) for p in paths)}")
 
@@ -200,20 +200,15 @@ def _read_frame(path: Path, image, tau: float):
     n = int(round(image.radiance.shape[1] / image.header.oversampling))
     if fr.shape != (n, n):
         raise CliError(f"--frames {path}: frame is {fr.shape[1]}x{fr.shape[0]} pixels, the render's FPA {n}x{n}")
-    t = hdr.get("mitsubaIR.integration_time_s")
-    if t is None:
-        raise CliError(f"--frames {path}: no mitsubaIR.integration_time_s in its header (write it with "
-                       "`mitsuba-ir camera`)")
-    if not abs(float(t) - tau) <= 1e-6 * tau:  # (the header holds a float32)
-        raise CliError(f"--frames {path}: integration time {float(t):g} s, not --integration-time {tau:g} s")
+    t = hdr.integration_time_s
+    if not abs(t - tau) <= 1e-6 * tau:  # (the header holds a float32)
+        raise CliError(f"--frames {path}: integration time {t:g} s, not --integration-time {tau:g} s")
     band = image.header.band or ""
-    fband = str(hdr.get("mitsubaIR.band", ""))
-    if fband != band:
-        raise CliError(f"--frames {path}: a frame of band {fband or '(none)'!r}, paired with a {band!r} render")
-    det = str(hdr.get("mitsubaIR.detector", ""))
-    if band in BAND_DETECTOR and det != BAND_DETECTOR[band]:
-        raise CliError(f"--frames {path}: detector {det or '(none)'!r}, but the retrieval models the {band} band "
-                       f"with {BAND_DETECTOR[band]!r}")
+    if hdr.band != band:
+        raise CliError(f"--frames {path}: a frame of band {hdr.band or '(none)'!r}, paired with a {band!r} render")
+    if band in BAND_DETECTOR and hdr.detector != BAND_DETECTOR[band]:
+        raise CliError(f"--frames {path}: detector {hdr.detector or '(none)'!r}, but the retrieval models the {band} "
+                       f"band with {BAND_DETECTOR[band]!r}")
     if not np.all(np.isfinite(fr)):
         raise CliError(f"--frames {path}: frame holds non-finite values")
     return fr

@@ -1,6 +1,7 @@
 """``mitsuba-ir sequence``: frames of a laser-heated target over time, through the camera."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import typer
@@ -29,6 +30,8 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     from rich.progress import TimeRemainingColumn
 
     from mitsuba_ir.analysis import sequence as Q
+    from mitsuba_ir.io.files import write_json
+    from mitsuba_ir.report.sequence import figure, write_all
 
     if systematics is not None and not 0.0 < systematics < 1.0:
         raise CliError(f"--systematics must be a fraction in (0, 1), got {systematics}")
@@ -47,10 +50,7 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             res = Q.run_sequence(sp, out, progress=lambda a, d: prog.update(task, advance=a, description=d))
         except ValueError as exc:
             raise CliError(str(exc).splitlines()[0]) from None
-    import shutil
-
-    from mitsuba_ir.io.files import write_json
-
+    res["files"] = write_all(res, sp, out)
     if fit_power:
         with err_console.status("fitting the laser power to every frame"):
             fit = Q.fit_absorbed_power(res, sp)
@@ -58,8 +58,6 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             with err_console.status(f"refitting with the heating model's inputs off by +-{systematics:g}"):
                 fit["systematics"] = Q.power_fit_systematics(res, sp, fit, systematics)
         res["files"].append(write_json(out / "power_fit.json", fit))
-        from mitsuba_ir.analysis.sequence_out import figure
-
         figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,
                estimates=res.get("estimates"))  # with the fit
         console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "

@@ -59,6 +59,6 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     res = run_render(scene, save_render, defines, variant, spp, bins, mesh, closed_form_diffuse=True)
     cam, pix = run_camera_cli(scene_path, value(detector), integration_time, out, value(alignment),
                               seed=seed, full_well=full_well, fmt=fmt, image=res.image, png=png, scenario=sc)
-    print_pixels(cam, pix, f"{scene_path.name}: {cam.meta['detector']}, tau = {integration_time:g} s",
+    print_pixels(cam, pix, f"{scene_path.name}: {cam.header.detector}, tau = {integration_time:g} s",
                  save=pixels_base(out))
     console.print("wrote " + ", ".join(str(p) for p in ([save_render] if save_render else []) + written(out, fmt, png)))

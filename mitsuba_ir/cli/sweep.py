@@ -31,7 +31,8 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     OUT, shared by the sweeps in that folder)."""
     from rich.progress import TimeRemainingColumn
 
-    from mitsuba_ir.analysis.sweep import SweepError, cache_dir, load_spec, run_sweep, summary_figures, tasks
+    from mitsuba_ir.analysis.sweep import SweepError, cache_dir, load_spec, run_sweep, tasks
+    from mitsuba_ir.report.sweep import atmosphere_comparison_figures, summary_figures
 
     if out.suffix not in (".nc", ".zarr"):
         raise CliError(f"output must end in .nc or .zarr, got {out}")
@@ -58,7 +59,6 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
                        dashboard=lambda link: None if STATE["quiet"] else err_console.print(f"Dask dashboard: {link}"))
     figs = summary_figures(ds, out, spec.stem)
     if compare_fixed:
-        from mitsuba_ir.analysis.sweep import atmosphere_comparison_figures
 
         fixed_out = out.with_name(f"{out.stem}_fixed{out.suffix}")
         with progress_bar() as prog:

@@ -13,9 +13,9 @@ import numpy as np
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR
-from mitsuba_ir.io.figures import save_png, subplots
 from mitsuba_ir.io.optional import MissingExtraError
 from mitsuba_ir.render import render_scene
+from mitsuba_ir.report.figures import save_png, subplots
 from mitsuba_ir.scene.shipped import resolve
 
 

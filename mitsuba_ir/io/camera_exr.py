@@ -3,8 +3,9 @@
 Layers (float32, FPA grid unless noted): ``signal_e`` [e-], ``photon_flux`` [photons/s], ``noise.<term>`` [e-] for
 the seven terms and ``noise.total``, ``snr``, ``frame`` [e-] (noisy frame, clipped at the full well), ``saturated``
 (1 where the mean charge reaches the full well, else 0); the render-grid band irradiance goes to a second file
-``<out>_irradiance.exr`` [W/m^2] because it has another size.  Header: ``mitsubaIR.<name>`` for each entry of the
-camera's ``meta`` (detector, integration_time_s, alignment, band, full_well_e, saturated_pixels, ...).
+``<out>_irradiance.exr`` [W/m^2] because it has another size.  Header: the result's
+:class:`~mitsuba_ir.io.header.CameraHeader` (``mitsubaIR.<field>``: detector, integration_time_s, alignment, band,
+full_well_e, saturated_pixels, ...).
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.io.files import atomic_output, require_finite
+from mitsuba_ir.io.header import CameraHeader, HeaderError
 from mitsuba_ir.io.provenance import provenance
 
 
@@ -32,10 +34,7 @@ def write_camera_exr(res, out: Path) -> list[Path]:
     if res.saturated is not None:
         ch["saturated"] = res.saturated.astype(np.float32)  # 1 where the mean charge reaches the full well
     ch.update({f"noise.{k}": v for k, v in res.noise.items()})
-    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
-           **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in res.meta.items()
-              if isinstance(v, (str, int, float, bool))}}
-    hdr = {k: (str(v) if isinstance(v, bool) else v) for k, v in hdr.items()}
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage, **res.header.to_attrs()}
     hdr.update({f"mitsubaIR.provenance.{k}": v for k, v in provenance().items()})
     written = []
     for path, chans in ((out, ch), (irradiance_path(out), {"irradiance_W_m-2": res.irradiance_w_m2})):
@@ -48,15 +47,13 @@ def write_camera_exr(res, out: Path) -> list[Path]:
     return written
 
 
-def write_window_exr(path: Path, channels: dict, meta: dict) -> Path:
-    """One camera frame on a window of FPA pixels as an EXR (the camera EXR's channel names and header convention:
-    ``mitsubaIR.<name>`` for each ``meta`` entry, the provenance), atomically; every channel finite. Readable with
-    :func:`read_camera_exr`."""
+def write_window_exr(path: Path, channels: dict, header: CameraHeader) -> Path:
+    """One camera frame on a window of FPA pixels as an EXR (the camera EXR's channel names and its header:
+    ``header``'s fields, the provenance), atomically; every channel finite. Readable with :func:`read_camera_exr`."""
     from mitsuba_ir.io.files import openexr
 
     OpenEXR = openexr()
-    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
-           **{f"mitsubaIR.{k}": (v if isinstance(v, str) else float(v)) for k, v in meta.items()}}
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage, **header.to_attrs()}
     hdr.update({f"mitsubaIR.provenance.{k}": v for k, v in provenance().items()})
     data = {k: np.ascontiguousarray(v, np.float32) for k, v in channels.items()}
     for k, v in data.items():
@@ -72,10 +69,10 @@ def irradiance_path(out: Path) -> Path:
     return out.with_name(out.stem + "_irradiance.exr")
 
 
-def read_camera_exr(path) -> tuple[dict, dict]:
-    """({channel: float64 array}, {header attribute: value}) of a camera EXR.  The header is copied while the file is
-    open: an OpenEXR header is empty after its ``with`` block (which once let a 1 ms frame be read as 0.125 ms).
-    Raises :class:`CameraExrError` naming the file."""
+def read_camera_exr(path) -> tuple[dict, CameraHeader]:
+    """({channel: float64 array}, its :class:`~mitsuba_ir.io.header.CameraHeader`) of a camera EXR.  The header is
+    copied while the file is open: an OpenEXR header is empty after its ``with`` block (which once let a 1 ms frame
+    be read as 0.125 ms). Raises :class:`CameraExrError` naming the file and, for the header, the attribute."""
     from mitsuba_ir.io.files import openexr
 
     OpenEXR = openexr()
@@ -86,4 +83,7 @@ def read_camera_exr(path) -> tuple[dict, dict]:
             channels = {k: np.asarray(v.pixels, float) for k, v in f.channels().items()}
     except Exception as exc:
         raise CameraExrError(f"{path}: cannot read it as an EXR ({exc})") from None
-    return channels, header
+    try:
+        return channels, CameraHeader.from_attrs(header, str(path))
+    except HeaderError as exc:
+        raise CameraExrError(str(exc)) from None

@@ -158,3 +158,66 @@ _VECTORS = {"bin_edges_nm", "tau_atm", "path_radiance_target", "path_radiance_sp
 _INTS = {"bins", "fpa_pixels", "spp", "version"}
 _FLOATS = {"oversampling", "image_plane_pixel_m", "range_m", "band_lo_m", "band_hi_m", "focal_length_m",
            "fpa_pixel_pitch_m", "object_plane_pixel_m"}
+
+
+@dataclass(frozen=True)
+class CameraHeader:
+    """What a camera result says about itself, typed: written into the camera EXR (and a sequence's frame EXRs) as
+    ``mitsubaIR.<field>`` and read back by :meth:`from_attrs`. SI units: seconds, metres, electrons (``_e``),
+    electrons per second (``_e_s``). ``band``, ``detector`` and ``integration_time_s`` are always set; the rest
+    where the writer knows them (a full frame: the detector's cutoff, the FPA alignment, the image distance, the
+    dark current, the full well, the saturated pixels; a sequence frame: its time and index, its window's origin)."""
+
+    band: str
+    detector: str
+    integration_time_s: float
+    cutoff_m: float | None = None
+    alignment: str | None = None
+    s_img_m: float | None = None
+    dark_current_e_s: float | None = None
+    thesis_pixel_mtf: bool | None = None
+    table_cutoffs: bool | None = None
+    full_well_e: float | None = None
+    saturated_pixels: int | None = None
+    time_s: float | None = None
+    frame_index: int | None = None
+    window_row0: int | None = None
+    window_col0: int | None = None
+    units: str | None = None
+
+    def as_dict(self) -> dict:
+        """The fields that are set, by name (the camera result's attributes in an xarray Dataset)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}
+
+    def to_attrs(self) -> dict:
+        """``mitsubaIR.<field>`` EXR attributes of the set fields: strings as they are, booleans as ``"True"`` /
+        ``"False"``, numbers as floats (an EXR attribute holds a float32)."""
+        return {PREFIX + k: (v if isinstance(v, str) else str(v) if isinstance(v, bool) else float(v))
+                for k, v in self.as_dict().items()}
+
+    @classmethod
+    def from_attrs(cls, attrs: dict, where: str = "camera EXR") -> CameraHeader:
+        """Read and validate: the three required attributes present, the integration time finite and > 0, every
+        number finite. Raises :class:`HeaderError` naming ``where`` and the attribute."""
+        kw = {}
+        for f in dataclasses.fields(cls):
+            key = PREFIX + f.name
+            if key not in attrs:
+                if f.default is dataclasses.MISSING:
+                    raise HeaderError(f"{where}: no {key} in its header (write it with `mitsuba-ir camera`)")
+                continue
+            v, kind = attrs[key], str(f.type)
+            if "bool" in kind:
+                v = str(v) == "True"
+            elif "int" in kind:
+                v = int(round(float(v)))
+            elif "float" in kind:
+                v = float(v)
+                if not math.isfinite(v):
+                    raise HeaderError(f"{where}: {key} = {v} must be finite")
+            else:
+                v = str(v)
+            kw[f.name] = v
+        if not kw["integration_time_s"] > 0:
+            raise HeaderError(f"{where}: {PREFIX}integration_time_s = {kw['integration_time_s']} must be > 0 s")
+        return cls(**kw)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.io.files import atomic_output, require_finite
+from mitsuba_ir.io.header import RenderHeader
 
 #: the layout's string for emissive spectra (Fichet et al. 2021): spectral radiance per wavelength, the
 #: wavelength in the channel names in nm.  Our values are W/(m^2 sr nm); ``mitsubaIR.radianceUnits`` says so
@@ -92,13 +93,16 @@ class SpectralImage:
     layers: dict
     extra: dict = field(default_factory=dict)
     attrs: dict = field(default_factory=dict)
+    _header: RenderHeader | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
-    def header(self):
-        """The render header (:class:`mitsuba_ir.io.header.RenderHeader`) read and validated from ``attrs``."""
-        from mitsuba_ir.io.header import RenderHeader
-
-        return RenderHeader.from_attrs(self.attrs)
+    def header(self) -> RenderHeader:
+        """The render header (:class:`mitsuba_ir.io.header.RenderHeader`), parsed and validated from ``attrs`` once,
+        on first use (a :class:`~mitsuba_ir.io.header.HeaderError` naming a bad attribute is raised on every use);
+        ``attrs`` are the header as written: an image with another header is a new image."""
+        if self._header is None:
+            self._header = RenderHeader.from_attrs(self.attrs)
+        return self._header
 
     @property
     def radiance(self) -> np.ndarray:

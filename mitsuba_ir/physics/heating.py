@@ -188,7 +188,7 @@ class Beam:
         return np.maximum(-(normals @ (b / np.linalg.norm(b))), 0.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Skin:
     """The shell: ``material``, thickness ``thickness_m`` [m], thermal emissivity ``emissivity`` (grey, for the
     radiative loss), radiating faces ``radiating_faces`` (0, 1, 2), convection ``h_w_m2_k`` [W m^-2 K^-1] from
@@ -196,7 +196,7 @@ class Skin:
 
     material: SkinMaterial = MATERIALS["al2024-t3"]
     thickness_m: float = 2e-3
-    emissivity: float = 0.11
+    emissivity: float  # no default: the set-up's (mitsuba_ir.config.heating.HeatSpec: the scene's)
     radiating_faces: int = 1
     h_w_m2_k: float = 0.0
     convecting_faces: int = 1

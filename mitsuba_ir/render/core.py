@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.atmospheres import atmosphere_for
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns
@@ -62,9 +63,12 @@ class RenderError(ValueError):
 
 
 def scene_atmosphere(info: SceneInfo) -> atm_mod.Atmosphere:
-    """The atmosphere a scene names (``<default name="atmosphere">``: an aerosol tag or a folder of CSV tables)."""
+    """The atmosphere a scene names (``<default name="atmosphere">``: a shipped table's name or a folder of CSV
+    tables with ``atmosphere_tag``), from its source (:mod:`mitsuba_ir.io.atmospheres`)."""
     spec = info.atmosphere
-    return atm_mod.default(spec) if spec in atm_mod.AEROSOL_TAGS else atm_mod.from_csv_dir(spec, info.atmosphere_tag)
+    if spec in atm_mod.SHIPPED_TABLES:
+        return atmosphere_for("shipped", table=spec)
+    return atmosphere_for("tables", directory=spec, tag=info.atmosphere_tag)
 
 
 class _Interrupt:

@@ -11,7 +11,7 @@ import numpy as np
 def figure(cov, path: Path) -> Path:
     """Errors [K] of the draws of a :class:`~mitsuba_ir.analysis.inversion.coverage.Coverage` against the draw
     index, with the stated 1-sigma (thick) and 2-sigma (thin) bars; the title gives the coverage."""
-    from mitsuba_ir.io.figures import save_png, subplots
+    from mitsuba_ir.report.figures import save_png, subplots
 
     s = cov.summary()
     e, sg = cov.error_k, cov.sigma_k

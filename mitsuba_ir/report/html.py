@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.figures import save_png, subplots
+from mitsuba_ir.report.figures import save_png, subplots
 
 
 def _save(fig, path: Path) -> Path:

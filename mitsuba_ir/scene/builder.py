@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+from mitsuba_ir.io.atmosphere_csv import write_csv_dir
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics import sandford_robertson as sr
 from mitsuba_ir.physics.hotspot import hotspot_temperature
@@ -70,7 +71,8 @@ class DetecConfig:
     # choice (docs/benchmarks.md: lower error than the thesis' method at every named pixel for about half its CPU)
     spp: int = 9
     aerosol: str = "maritime23"
-    #: an engagement's own atmosphere (a mitsuba_ir.physics.atmosphere.Atmosphere, e.g. from for_engagement): its
+    #: an engagement's own atmosphere (a mitsuba_ir.physics.atmosphere.Atmosphere from a source of
+    #: mitsuba_ir.io.atmospheres, e.g. atmosphere_for("engagement", scenario)): its
     #: tables are written beside the scene (``atmosphere/*_engagement.csv``) and, where it is sunlit, the sun is a
     #: directional emitter of the scene. None: the shipped tables named by ``aerosol``, no sun
     atmosphere: object = None
@@ -226,25 +228,6 @@ def _add_sky(root, zen, lam_nm, rows) -> None:
         ET.SubElement(sp, "string", name="values", value=", ".join(_fmt(x) for x in row))
 
 
-def engagement_atmosphere(sc: Scenario, cache=None) -> atm_mod.Atmosphere:
-    """The atmosphere of the scenario's own engagement, from LOWTRAN7 (:func:`~mitsuba_ir.physics.atmosphere.
-    for_engagement`): the observer -> target path at the scene's line of sight (zenith 90 deg - the scenario's
-    elevation, flat Earth as the scene's camera; 28.35 deg at the default geometry, where the thesis states 28.2),
-    the target's altitude, the scenario's aerosol, visibility and model atmosphere, and its sun
-    (``sun_zenith_deg`` < 180) with solar scattering and the direct sun. Raises
-    :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` (saying what to run) where LOWTRAN7 is not built."""
-    sun = None
-    if sc.sun_zenith_deg < 180.0:
-        from mitsuba_ir.physics.sun import SunPosition
-
-        sun = SunPosition(float(sc.sun_zenith_deg), float(sc.sun_azimuth_deg) % 360.0, int(sc.day_of_year),
-                          source=f"scenario: zenith {sc.sun_zenith_deg:g}, azimuth {sc.sun_azimuth_deg:g} deg")
-    return atm_mod.for_engagement(observer_altitude_m=sc.observer_altitude_m, target_altitude_m=sc.target_altitude_m,
-                                  zenith_deg=90.0 - sc.elevation_deg, model=sc.model_atmosphere, aerosol=sc.aerosol,
-                                  visibility_km=sc.visibility_m / 1e3, sun=sun, los_azimuth_deg=sc.los_azimuth_deg,
-                                  cache=cache)
-
-
 def sun_direction(sun, los_azimuth_deg: float) -> np.ndarray:
     """Unit vector towards the sun in the scene's frame (+Z zenith, +Y the line of sight's horizontal direction
     at azimuth ``los_azimuth_deg``, +X 90 deg clockwise from it seen from above), from a
@@ -355,7 +338,7 @@ def write_scene_files(directory=SCENE_DIR, cfg: DetecConfig = DetecConfig()) -> 
     mesh.apply_translation([0.0, 0.0, 0.5 * sc.target_length_m - sc.hotspot_height_m])  # spot centre at z = 0
     out = [write_ply(mesh, d / cfg.mesh_file)]
     if cfg.atmosphere is not None:
-        out += atm_mod.write_csv_dir(cfg.atmosphere, d / ENGAGEMENT_DIR, ENGAGEMENT_TAG)
+        out += write_csv_dir(cfg.atmosphere, d / ENGAGEMENT_DIR, ENGAGEMENT_TAG)
     for band in ("mwir", "lwir"):
         p = d / f"detec_{band}.xml"
         p.write_text(build_xml(DetecConfig(**{**cfg.__dict__, "band": band, "segments": n})))

@@ -85,7 +85,7 @@ def _commands(i: Path, o: Path) -> dict:
                       numbers=[("--workers", "0")],
                       same=lambda: ["sweep", _yaml(i / "sw.nc", SWEEP), "-o", i / "sw.nc"]),
         "atmosphere": _row(["atmosphere", "-o", o / "a.nc"], (), o / "a.nc",
-                           numbers=[("--visibility-km", "nan"), ("--range-m", "-1"), ("--lat", "inf")]),
+                           numbers=[("--visibility-m", "nan"), ("--range-m", "-1"), ("--lat", "inf")]),
         "bench": _row(["bench", "--quick", "-o", o / "b"], (), o / "b", True),
         "heat": _row(["heat", "-o", o / "T.nc", "--dwell-s", "0.2"], (), o / "T.nc",
                      numbers=[("--power-w", "nan"), ("--length-m", "inf"), ("--dt-s", "1e-9"), ("--spacing-m", "10"),

@@ -59,7 +59,7 @@ def test_user_mesh_example_renders_its_own_mesh_and_temperature_map(copied):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not __import__("mitsuba_ir.physics.lowtran7", fromlist=["available"]).available()[0],
+@pytest.mark.skipif(not __import__("mitsuba_ir.io.lowtran7", fromlist=["available"]).available()[0],
                     reason="the example's atmosphere is LOWTRAN7's for each engagement: LOWTRAN7 is not built here")
 def test_sweep_example_runs_and_hotter_means_a_higher_snr(copied):
     import xarray as xr

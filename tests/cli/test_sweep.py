@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from mitsuba_ir.analysis import sweep as S
+from mitsuba_ir.report.sweep import atmosphere_comparison_figures
 from tests._cf import cf_problems
 
 xr = pytest.importorskip("xarray")
 
 #: the sweep machinery's tests run with LOWTRAN7's per-task atmosphere where it is built (the set-up builds it),
 #: else with the fixed tables (the atmosphere's own test below then skips, saying why)
-LOWTRAN = __import__("mitsuba_ir.physics.lowtran7", fromlist=["available"]).available()[0]
+LOWTRAN = __import__("mitsuba_ir.io.lowtran7", fromlist=["available"]).available()[0]
 SPEC = {"grid": {"target_distance_m": [15000.0, 20000.0], "peak_temperature_k": [800.0]},
         "bands": ["mwir"], "integration_times_s": [1e-3], "render": {"spp": 1, "bins": 1, "oversampling": 1},
         "atmosphere": "engagement" if LOWTRAN else "fixed"}
@@ -210,7 +211,7 @@ def test_saturation_is_recorded_not_warned_per_task(tmp_path, recwarn):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not __import__("mitsuba_ir.physics.lowtran7", fromlist=["available"]).available()[0],
+@pytest.mark.skipif(not __import__("mitsuba_ir.io.lowtran7", fromlist=["available"]).available()[0],
                     reason="LOWTRAN7 is not built here")
 def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(serial, tmp_path):
     """The target at 13.9 km seen from 15 and 20 km: the longer, lower line of sight runs through more air, so
@@ -229,7 +230,7 @@ def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(seri
     bgf = dsf["signal_e"].sel(pixel="background", band="mwir").isel(integration_time=0, peak_temperature_k=0).values
     np.testing.assert_allclose(bgf[1], bgf[0], rtol=0.01)
     assert set(dsf["atmosphere"].values.ravel()) == {"shipped tables (thesis geometry)"}
-    figs = S.atmosphere_comparison_figures(ds, dsf, tmp_path / "r.nc", "range")
+    figs = atmosphere_comparison_figures(ds, dsf, tmp_path / "r.nc", "range")
     assert [f.name for f in figs][0] == "r_atmosphere_target_distance_m.png" and figs[0].stat().st_size > 10_000
     spec_file = tmp_path / "fixed.yaml"
     spec_file.write_text(json.dumps({**SPEC, "atmosphere": "fixed"}))

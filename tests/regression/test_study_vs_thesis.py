@@ -356,8 +356,7 @@ def _solar_noon_checks(summary):
     radiance to space by the band-mean ratio of LOWTRAN's two atmospheres (an independent computation) -- far more
     than 1.41 -- and the LWIR one by < 1.001. So it does not close the gap: it overshoots in the MWIR and is
     absent in the LWIR."""
-    from mitsuba_ir.physics import atmosphere as am
-    from mitsuba_ir.physics import lowtran7
+    from mitsuba_ir.io import lowtran7
     from mitsuba_ir.physics.sun import thesis_noon
 
     d = summary["path_radiance_diagnostic"]
@@ -365,8 +364,8 @@ def _solar_noon_checks(summary):
     if not lowtran7.available()[0]:
         assert "unavailable" in d["mwir"]["solar_noon"]
         return
-    noon = am.for_engagement(sun=thesis_noon())
-    dry = am.for_engagement()
+    noon = lowtran7.engagement(sun=thesis_noon())
+    dry = lowtran7.engagement()
     for band, lo, hi in (("mwir", 3.4e-6, 4.2e-6), ("lwir", 8.5e-6, 12e-6)):
         ratio = noon.band_mean("path_space", lo, hi) / dry.band_mean("path_space", lo, hi)
         assert d[band]["solar_noon"]["path_factor_band"] == pytest.approx(ratio, rel=1e-6)

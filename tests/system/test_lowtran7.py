@@ -1,4 +1,4 @@
-"""LOWTRAN7 run by the project (mitsuba_ir.physics.lowtran7): the shipped tables reproduced from the inputs their
+"""LOWTRAN7 run by the project (mitsuba_ir.io.lowtran7; its deck and output format in mitsuba_ir.physics.lowtran7): the shipped tables reproduced from the inputs their
 README states, physical limits of the transmittance and path radiance, and the card deck's fixed columns."""
 import csv
 from importlib.resources import files
@@ -6,7 +6,7 @@ from importlib.resources import files
 import numpy as np
 import pytest
 
-from mitsuba_ir.physics import lowtran7 as L
+from mitsuba_ir.io import lowtran7 as L
 from mitsuba_ir.physics.radiometry import planck
 
 OK, WHY = L.available()
@@ -114,7 +114,7 @@ def test_for_engagement_at_the_thesis_geometry_is_the_shipped_atmosphere(tmp_pat
     is another run (another key in ``source``)."""
     from mitsuba_ir.physics import atmosphere as am
 
-    a = am.for_engagement(aerosol=aerosol, cache=tmp_path)
+    a = L.engagement(aerosol=aerosol, cache=tmp_path)
     ref = am.default(shipped)
     np.testing.assert_allclose(a.wavelength_m, ref.wavelength_m, rtol=1e-6)
     for name in ("tau", "path_target", "path_space", "incident"):
@@ -126,16 +126,16 @@ def test_for_engagement_at_the_thesis_geometry_is_the_shipped_atmosphere(tmp_pat
         raise AssertionError("LOWTRAN ran although its result is cached")
 
     monkeypatch.setattr(L, "run", no_run)
-    again = am.for_engagement(aerosol=aerosol, cache=tmp_path)
+    again = L.engagement(aerosol=aerosol, cache=tmp_path)
     assert again.source == a.source and np.array_equal(again.tau, a.tau)
     if aerosol == "maritime":
         monkeypatch.undo()
-        hazy = am.for_engagement(aerosol=aerosol, visibility_km=5.0, cache=tmp_path)
+        hazy = L.engagement(aerosol=aerosol, visibility_m=5e3, cache=tmp_path)
         assert hazy.source != a.source and hazy.band_mean("tau", 3.4e-6, 4.2e-6) < a.band_mean("tau", 3.4e-6, 4.2e-6)
     with pytest.raises(am.AtmosphereError, match="aerosol must be one of"):
-        am.for_engagement(aerosol="volcanic")
+        L.engagement(aerosol="volcanic")
     with pytest.raises(am.AtmosphereError, match="target_altitude_m"):
-        am.for_engagement(observer_altitude_m=5e3, target_altitude_m=1e3)
+        L.engagement(observer_altitude_m=5e3, target_altitude_m=1e3)
 
 
 def test_cli_choices_are_the_physics_names():
@@ -273,11 +273,10 @@ def test_for_engagement_with_the_sun_keeps_its_solar_parts_apart(tmp_path):
     """The thesis' noon: the path radiances and the sky are the thermal ones (the no-sun engagement, 1e-6) plus
     their solar parts, which are >= 0 (5e-4: an IEMSCT 2 run's thermal part is IEMSCT 1's within 2e-4, measured); the direct sun is the IEMSCT 3 run's; at night (02:00 PDT) every solar term
     is 0 and the atmosphere equals the no-sun one; removing the solar scattering gives the thermal atmosphere."""
-    from mitsuba_ir.physics import atmosphere as am
     from mitsuba_ir.physics import sun as S
 
-    noon = am.for_engagement(sun=S.thesis_noon(), cache=tmp_path)
-    none = am.for_engagement(cache=tmp_path)
+    noon = L.engagement(sun=S.thesis_noon(), cache=tmp_path)
+    none = L.engagement(cache=tmp_path)
     for tot, part, ref in (("path_target", "solar_path_target", "path_target"),
                            ("path_space", "solar_path_space", "path_space"), ("incident", "solar_incident", "incident")):
         assert np.all(getattr(noon, part) >= 0) and np.any(getattr(noon, part) > 0)
@@ -290,7 +289,7 @@ def test_for_engagement_with_the_sun_keeps_its_solar_parts_apart(tmp_path):
     direct = L.run(L.Deck(iemsct=3, h1_km=13.9, angle_deg=s.zenith_deg, iday=195))
     np.testing.assert_allclose(noon.solar_irradiance, direct["solar_irradiance"], rtol=1e-6)
     assert noon.sunlit and not none.sunlit
-    night = am.for_engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE), cache=tmp_path)
+    night = L.engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE), cache=tmp_path)
     assert not night.sunlit and not np.any(night.solar_path_target) and not np.any(night.solar_incident)
     np.testing.assert_allclose(night.path_target, none.path_target, rtol=2e-5)
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from mitsuba_ir.analysis import sequence as Q
+from mitsuba_ir.report.sequence import write_all
 
 SMALL = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp=2, bins=2, oversampling=1,
              check_frames=(-1,), estimate_every=5)
@@ -12,7 +13,10 @@ SMALL = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("sequence")
-    return out, Q.run_sequence(Q.load_spec(SMALL), out)
+    spec = Q.load_spec(SMALL)
+    res = Q.run_sequence(spec, out)
+    res["files"] = write_all(res, spec, out)
+    return out, res
 
 
 @pytest.mark.slow
@@ -61,8 +65,8 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
     assert len(list((out / "frames").glob("*.exr"))) == 20
     ch, hdr = read_camera_exr(out / "frames" / "lwir_0006.exr")
     np.testing.assert_allclose(ch["frame"], res["frames"]["lwir"]["frame"][6], rtol=1e-6)
-    assert float(hdr["mitsubaIR.time_s"]) == pytest.approx(res["times_s"][6], rel=1e-6)
-    assert int(hdr["mitsubaIR.window_row0"]) == int(ds["row_lwir"].values[0])
+    assert hdr.time_s == pytest.approx(res["times_s"][6], rel=1e-6) and hdr.frame_index == 6 and hdr.band == "lwir"
+    assert hdr.window_row0 == int(ds["row_lwir"].values[0])
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert len(rows) == 10 and float(rows[-1]["mwir_hot_snr"]) > float(rows[0]["mwir_hot_snr"])
     # the thesis' estimator on the same frames: it sees the spot heat up (its bias is the thesis' own)

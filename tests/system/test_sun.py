@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from mitsuba_ir.io import lowtran7
 from mitsuba_ir.physics import atmosphere as am
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene
@@ -143,7 +144,7 @@ def test_the_scene_generator_places_lowtrans_sun_in_the_scene_frame():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not __import__("mitsuba_ir.physics.lowtran7", fromlist=["available"]).available()[0],
+@pytest.mark.skipif(not __import__("mitsuba_ir.io.lowtran7", fromlist=["available"]).available()[0],
                     reason="LOWTRAN7 is not built here")
 def test_a_generated_engagement_scene_carries_lowtrans_sun_and_atmosphere(tmp_path, mi_spectral):
     """The thesis' engagement at its stated noon, generated with for_engagement's atmosphere: the scene's tables
@@ -156,7 +157,7 @@ def test_a_generated_engagement_scene_carries_lowtrans_sun_and_atmosphere(tmp_pa
     from mitsuba_ir.scene.builder import DetecConfig, sun_direction, write_scene_files
 
     noon = S.thesis_noon()
-    atm = am.for_engagement(sun=noon)
+    atm = lowtran7.engagement(sun=noon)
     write_scene_files(tmp_path, DetecConfig(atmosphere=atm, oversampling=1, spp=2))
     root = ET.parse(tmp_path / "detec_mwir.xml").getroot()
     em = next(e for e in root.iter("emitter") if e.get("type") == "directional")
@@ -169,6 +170,6 @@ def test_a_generated_engagement_scene_carries_lowtrans_sun_and_atmosphere(tmp_pa
     np.testing.assert_allclose(h.solar_irradiance, B.mean(lambda l: am.per_nm(atm.solar_irradiance_at(l))),
                                rtol=1e-6)
     assert "solar" in r.passes and r.image.layers["solar"].max() > 0 and "lowtran7" in h.atmosphere
-    night = am.for_engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE))
+    night = lowtran7.engagement(sun=S.position("2007-07-14T02:00:00-07:00", *S.THESIS_SITE))
     write_scene_files(tmp_path / "night", DetecConfig(atmosphere=night, oversampling=1, spp=2))
     assert 'type="directional"' not in (tmp_path / "night" / "detec_mwir.xml").read_text()

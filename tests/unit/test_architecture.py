@@ -194,3 +194,102 @@ def test_the_camera_chain_check_finds_a_second_construction(tmp_path):
         "    return det, image_distance(sc.focal_length_m, h.range_m)\n")
     got = {w for _, _, w in _chain_violations(tmp_path)}
     assert got == {"make_detector()", "image_distance()", "gain(integration_time_s=0.001)"}
+
+
+#: drawing: the modules that make pictures (matplotlib, Pillow) and our figure helpers
+_DRAWING = ("matplotlib", "PIL", "mitsuba_ir.report.figures")
+#: I/O that physics/ may not do: processes, temporary files, folder trees
+_PROCESS_MODULES = ("subprocess", "shutil", "tempfile", "multiprocessing")
+#: calls that write a file or make a folder (``open`` in a write mode is checked apart)
+_WRITE_CALLS = {"write_text", "write_bytes", "mkdir", "makedirs", "replace", "rename", "unlink", "touch", "save",
+                "savez", "savez_compressed", "savetxt", "savefig", "to_netcdf", "system", "popen"}
+
+
+def _imported(node) -> list:
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    if isinstance(node, ast.ImportFrom) and node.module:
+        return [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+    return []
+
+
+def _presentation_and_io_violations(root: Path) -> list:
+    """(module, line, what) for every module outside report/ that draws (imports matplotlib, Pillow or the report's
+    figure helpers) and every process or file write in physics/."""
+    out = []
+    for p in sorted(q for q in root.rglob("*.py") if "__pycache__" not in q.parts):
+        rel = p.relative_to(root).as_posix()
+        layer = rel.split("/")[0]
+        for node in ast.walk(ast.parse(p.read_text())):
+            names = _imported(node)
+            if layer not in ("report", "examples") and any(n == d or n.startswith(d + ".") for n in names
+                                                            for d in _DRAWING):
+                out.append((rel, node.lineno, "draws: imports " + names[0]))
+            if layer != "physics":
+                continue
+            if any(n.split(".")[0] in _PROCESS_MODULES for n in names):
+                out.append((rel, node.lineno, "imports " + names[0]))
+            if isinstance(node, ast.Call):
+                f = node.func
+                name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+                mode = node.args[1] if name == "open" and len(node.args) > 1 else next(
+                    (k.value for k in node.keywords if k.arg == "mode"), None) if name == "open" else None
+                if name in _WRITE_CALLS and not (name == "replace" and isinstance(f, ast.Attribute)
+                                                 and _is_str_or_dataclass_replace(f)):
+                    out.append((rel, node.lineno, f"{name}()"))
+                elif isinstance(mode, ast.Constant) and any(c in str(mode.value) for c in "wax+"):
+                    out.append((rel, node.lineno, f"open(mode={mode.value!r})"))
+    return out
+
+
+def _is_str_or_dataclass_replace(f: ast.Attribute) -> bool:
+    """``dataclasses.replace(...)`` and ``text.replace(a, b)`` are not file renames (``os.replace`` is)."""
+    return not (isinstance(f.value, ast.Name) and f.value.id in ("os", "shutil"))
+
+
+def test_figures_are_drawn_in_report_and_physics_does_no_io():
+    """Every figure is drawn in report/ (xarray's plot/ apart from its core): nothing else imports matplotlib,
+    Pillow or the figure helpers (the user-facing examples/ excepted); physics/ keeps formulas: no process, no
+    temporary file, no file written (LOWTRAN7's build, runs and cache are io.lowtran7; the tables' writer
+    io.atmosphere_csv)."""
+    assert _presentation_and_io_violations(PACKAGE) == []
+
+
+def test_the_presentation_and_io_check_finds_a_figure_and_a_write(tmp_path):
+    """The check can fail: an analysis module drawing a figure, and a physics module running a process, writing a
+    file and opening one for writing, are each reported; a dataclasses.replace in physics is not."""
+    (tmp_path / "analysis").mkdir()
+    (tmp_path / "physics").mkdir()
+    (tmp_path / "analysis" / "rogue.py").write_text(
+        "def plot(path):\n    from mitsuba_ir.report.figures import subplots\n    fig, ax = subplots()\n")
+    (tmp_path / "physics" / "rogue.py").write_text(
+        "import dataclasses\nimport subprocess\nfrom pathlib import Path\n\n\n"
+        "def f(x, p: Path):\n    subprocess.run(['true'])\n    p.write_text('x')\n    open(p, 'w')\n"
+        "    return dataclasses.replace(x, a=1)\n")
+    got = sorted(w for _, _, w in _presentation_and_io_violations(tmp_path))
+    assert got == ["draws: imports mitsuba_ir.report.figures", "imports subprocess", "open(mode='w')", "write_text()"]
+
+
+def _module_names() -> set:
+    return {".".join(p.relative_to(ROOT).with_suffix("").parts).replace(".__init__", "") for p in _sources()
+            if "examples" not in p.relative_to(PACKAGE).parts}
+
+
+def _named_in_architecture(text: str) -> set:
+    """The modules docs/architecture.md names in its "Every module" table."""
+    section = text.split("## Every module", 1)[1] if "## Every module" in text else ""
+    return set(re.findall(r"^\| `(mitsuba_ir(?:\.\w+)*)` \|", section, re.MULTILINE))
+
+
+def test_docs_architecture_names_every_module():
+    """docs/architecture.md's "Every module" table names each module of the package, and nothing else."""
+    named = _named_in_architecture((ROOT / "docs" / "architecture.md").read_text())
+    mods = _module_names()
+    assert sorted(mods - named) == [] and sorted(named - mods) == []
+
+
+def test_the_module_index_check_finds_a_missing_and_a_stale_name():
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    text = text.replace("| `mitsuba_ir.physics.sun` |", "| `mitsuba_ir.physics.moon` |")
+    named = _named_in_architecture(text)
+    assert _module_names() - named == {"mitsuba_ir.physics.sun"} and named - _module_names() == {"mitsuba_ir.physics.moon"}

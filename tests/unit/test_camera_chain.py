@@ -284,12 +284,12 @@ def test_full_well_saturation_is_flagged_clipped_and_warned(mi_spectral, tmp_pat
 
     img = _uniform_image(2e-3)
     ok = run_camera(img, "insb", 1e-3)
-    assert ok.meta["saturated_pixels"] == 0 and not ok.saturated.any()
+    assert ok.header.saturated_pixels == 0 and not ok.saturated.any()
     S_1ms = float(ok.signal_e.flat[0])
     assert S_1ms * 1e3 > DEFAULT.full_well_e  # hence saturation at 1 s
     with pytest.warns(SaturationWarning, match=f"{ok.signal_e.size} of {ok.signal_e.size} FPA pixels saturate"):
         sat = run_camera(img, "insb", 1.0)
-    assert sat.saturated.all() and sat.meta["saturated_pixels"] == sat.signal_e.size
+    assert sat.saturated.all() and sat.header.saturated_pixels == sat.signal_e.size
     assert np.max(sat.frame) == DEFAULT.full_well_e
     # a larger well: no saturation, the frame keeps its Poisson spread
     big = run_camera(img, "insb", 1.0, scenario=dataclasses.replace(DEFAULT, full_well_e=1e12))

@@ -107,7 +107,7 @@ def test_any_step_is_stable_and_the_absorptivity_is_kirchhoffs():
     a = H.absorptivity(0.11, 0.05, np.array([1.0, 0.5, 0.0]))
     assert a[0] == pytest.approx(0.11 / sr.G(0.05), rel=1e-12) and a[2] == 0.0 and np.all((a >= 0) & (a <= 1))
     with pytest.raises(ValueError, match="thickness_m"):
-        H.solve(g, H.Skin(thickness_m=-1.0), H.Beam(P, W), 1.0, 0.1)
+        H.solve(g, H.Skin(thickness_m=-1.0, emissivity=0.5), H.Beam(P, W), 1.0, 0.1)
     with pytest.raises(ValueError, match="dt_s"):
         H.solve(g, skin, H.Beam(P, W), 1.0, float("nan"))
     with pytest.raises(ValueError, match="absorptivity"):

@@ -198,7 +198,7 @@ def test_a_skin_above_its_solidus_is_flagged_and_warned_and_radiation_off_keeps_
     assert al.solidus_k == pytest.approx(775.15) and "solidus 502 C" in al.citation
     hot = H.Beam(3e5, 0.05)
     with pytest.warns(H.MeltingWarning, match="above the solidus of al2024-t3"):
-        res = H.solve(g, H.Skin(), hot, 0.5, 0.05)
+        res = H.solve(g, H.Skin(emissivity=0.5), hot, 0.5, 0.05)
     assert res.above_solidus[-1] and not res.above_solidus[0]
     assert np.array_equal(res.above_solidus, res.peak_temperature_k > al.solidus_k)
     # losses off (no radiating face, no convection): at least as hot as with losses, the same absorbed energy
@@ -213,11 +213,10 @@ def test_a_skin_above_its_solidus_is_flagged_and_warned_and_radiation_off_keeps_
 
 def test_a_corrupt_lowtran_cache_entry_is_named_and_recomputed_and_a_read_only_cache_is_bypassed(tmp_path,
                                                                                                monkeypatch):
-    from mitsuba_ir.physics import atmosphere as am
-    from mitsuba_ir.physics import lowtran7
+    from mitsuba_ir.io import lowtran7
 
     calls = []
-    fake = {k: np.linspace(1.0, 2.0, 5) for k in am._RUN_FIELDS}
+    fake = {k: np.linspace(1.0, 2.0, 5) for k in lowtran7.RUN_FIELDS}
 
     def run(deck):
         calls.append(deck)
@@ -228,20 +227,20 @@ def test_a_corrupt_lowtran_cache_entry_is_named_and_recomputed_and_a_read_only_c
             return "a deck"
 
     monkeypatch.setattr(lowtran7, "run", run)
-    first = am._lowtran_cached(Deck(), tmp_path)
+    first = lowtran7.cached_run(Deck(), tmp_path)
     (f,) = list(tmp_path.glob("*.npz"))
-    assert len(calls) == 1 and am._lowtran_cached(Deck(), tmp_path)["key"] == first["key"] and len(calls) == 1
+    assert len(calls) == 1 and lowtran7.cached_run(Deck(), tmp_path)["key"] == first["key"] and len(calls) == 1
     f.write_bytes(b"PK\x03\x04 truncated")
     with pytest.warns(UserWarning, match=str(f.name)):
-        again = am._lowtran_cached(Deck(), tmp_path)
+        again = lowtran7.cached_run(Deck(), tmp_path)
     assert len(calls) == 2 and np.array_equal(again["transmittance"], fake["transmittance"])
-    assert am._read_run(f) is not None  # replaced by a good entry
-    np.savez(f, **{k: np.full(5, np.nan) for k in am._RUN_FIELDS})  # readable, but not a run: recomputed too
+    assert lowtran7.read_run(f) is not None  # replaced by a good entry
+    np.savez(f, **{k: np.full(5, np.nan) for k in lowtran7.RUN_FIELDS})  # readable, but not a run: recomputed too
     with pytest.warns(UserWarning, match="non-finite"):
-        am._lowtran_cached(Deck(), tmp_path)
+        lowtran7.cached_run(Deck(), tmp_path)
     assert len(calls) == 3
     with pytest.warns(UserWarning, match="not writable"):
-        r = am._lowtran_cached(Deck(), Path("/proc/mitsuba-ir-cache"))
+        r = lowtran7.cached_run(Deck(), Path("/proc/mitsuba-ir-cache"))
     assert len(calls) == 4 and np.array_equal(r["path_radiance"], fake["path_radiance"])
 
 

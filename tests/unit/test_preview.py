@@ -3,7 +3,7 @@ showing each map pixel for pixel in those colours."""
 import numpy as np
 import pytest
 
-from mitsuba_ir.camera.output import CUBEHELIX, NO_DATA_RGB, colourise, cubehelix, preview_png
+from mitsuba_ir.report.preview import CUBEHELIX, NO_DATA_RGB, colourise, cubehelix, preview_png
 
 
 def test_cubehelix_is_matplotlibs_and_its_luminance_rises():

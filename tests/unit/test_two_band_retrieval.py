@@ -90,14 +90,14 @@ def test_retrieve_cli_on_rendered_bands(tmp_path):
 def test_axis_profile_scales_by_the_scenes_body_separation():
     """The axis runs from the spot's film position to the body point's, which lies body_separation_m along it: the
     3-D missile's 7.48 m, or the thesis' 37-pixel body pixel on its flat target plane (a *_flat.xml render)."""
-    from types import SimpleNamespace
-
     from mitsuba_ir.config.scenario import DEFAULT
+    from mitsuba_ir.io.spectral_exr import SpectralImage
 
     for name, sep in (("detec_mwir.xml", DEFAULT.body_separation_m), ("detec_mwir_flat.xml", DEFAULT.thesis_body_separation_m)):
-        img = SimpleNamespace(attrs={"mitsubaIR.hotspotFilm_px": [512.0, 512.0], "mitsubaIR.bodyFilm_px": [512.0, 364.0],
-                                     "mitsubaIR.oversampling": 4.0, "mitsubaIR.scene": name, "mitsubaIR.range_m": 15794.0,
-                                     "mitsubaIR.imagePlanePixel_m": 6.25e-6, "mitsubaIR.binEdges_nm": [3400.0, 4200.0]})
+        img = SpectralImage(np.array([3.8e-6]), {}, attrs={
+            "mitsubaIR.hotspotFilm_px": [512.0, 512.0], "mitsubaIR.bodyFilm_px": [512.0, 364.0],
+            "mitsubaIR.oversampling": 4.0, "mitsubaIR.scene": name, "mitsubaIR.range_m": 15794.0,
+            "mitsubaIR.imagePlanePixel_m": 6.25e-6, "mitsubaIR.binEdges_nm": [3400.0, 4200.0]})
         p = RT.axis_profile(img, z_range_m=(-1.0, sep + 0.5))
         i = list(p["rows"]).index(364 // 4)  # the FPA row of the body point
         assert p["z_m"][i] == pytest.approx(sep * (1 - 2.0 / 148.0), abs=sep * 4.0 / 148.0)

@@ -73,7 +73,7 @@ class TwoBandProblem:
                                           defines=defines)
             op = CameraOperator(img, det, integration_time_s, sc, margin=margin)
             rs, cs = window_slices(op)
-            dark = float(cam.meta["dark_current_e_s"]) * integration_time_s
+            dark = cam.header.dark_current_e_s * integration_time_s
             raw = (np.asarray(frames[i], float) if frames is not None else (cam.frame if noisy else cam.signal_e + dark))
             d = raw[rs, cs] - dark
             var = op.model.noise(np.maximum(d, 0.0))["total"] ** 2
@@ -122,7 +122,7 @@ class TwoBandProblem:
         for i, (b, det) in enumerate(zip(self.bands, (BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]))):
             cam = run_camera(b.image, det, self.integration_time_s, seed=seed + i, scenario=sc)
             rs, cs = window_slices(b.op)
-            d = cam.frame[rs, cs] - float(cam.meta["dark_current_e_s"]) * self.integration_time_s
+            d = cam.frame[rs, cs] - cam.header.dark_current_e_s * self.integration_time_s
             var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
             nb = copy.copy(b)
             nb.data, nb.var, nb.mask = d, var, np.isfinite(d) & ~cam.saturated[rs, cs]

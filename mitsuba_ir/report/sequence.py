@@ -10,10 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.header import CameraHeader
 
-def write_all(out: Path, spec, times, peak_k, frames: dict, bands: dict, checks: list,
-              estimates: dict | None = None, los_shift_px=None) -> list[Path]:
-    # size: every result of a sequence goes to its files here, each an argument
+
+def write_all(res: dict, spec, out) -> list[Path]:
+    """Every file of a sequence (:func:`mitsuba_ir.analysis.sequence.run_sequence`'s result ``res``) into ``out``:
+    sequence.nc, summary.csv, checks.csv, estimates.csv (with retrievals), frames/ (``spec.frame_exrs``),
+    frames_<band>.gif and T_peak.png. Returns the paths written."""
+    times, peak_k, frames, bands = res["times_s"], res["peak_temperature_k"], res["frames"], res["bands"]
+    checks, estimates, los_shift_px = res["checks"], res.get("estimates"), res["los_shift_px"]
     out = Path(out)
     files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates, los_shift_px),
              write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
@@ -107,10 +112,10 @@ def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_windo
         for i, t in enumerate(times):
             ch = {"signal_e": f["signal"][i], "frame": f["frame"][i], "noise.total": f["noise"][i],
                   "snr": f["signal"][i] / f["noise"][i], "saturated": f["saturated"][i].astype(np.float32)}
-            meta = {"band": band, "detector": BAND_DETECTOR[band], "integration_time_s": float(spec.integration_time_s),
-                    "time_s": float(t), "frame_index": i, "window_row0": int(r0), "window_col0": int(c0),
-                    "units": "signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1"}
-            write_window_exr(folder / f"{band}_{i:04d}.exr", ch, meta)
+            hdr = CameraHeader(band=band, detector=BAND_DETECTOR[band], integration_time_s=float(spec.integration_time_s),
+                               time_s=float(t), frame_index=i, window_row0=int(r0), window_col0=int(c0),
+                               units="signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1")
+            write_window_exr(folder / f"{band}_{i:04d}.exr", ch, hdr)
 
 
 def write_csv(path: Path, cols, rows) -> Path:
@@ -199,8 +204,8 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     nearest-neighbour, a colour bar with ticks and ``t = ... s`` on every frame."""
     from PIL import Image, ImageDraw, ImageFont
 
-    from mitsuba_ir.camera.output import CUBEHELIX, cubehelix
     from mitsuba_ir.io.files import atomic_output
+    from mitsuba_ir.report.preview import CUBEHELIX, cubehelix
 
     a = np.asarray(cube, float)
     pos = a[a > 0]
@@ -237,7 +242,7 @@ def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None, est
     """The skin's peak temperature against time (truth; with ``fit``: the joint estimate +- 1-sigma; with
     ``estimates``: the per-frame retrievals +- 1-sigma; the thesis' estimator on every frame) and the hot-spot pixel's
     SNR per band."""
-    from mitsuba_ir.io.figures import save_png, subplots
+    from mitsuba_ir.report.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
     ax[0].plot(times, peak_k, "C3-", label="truth: the heating model's peak")

@@ -1,0 +1,14 @@
+"""Source ``shipped`` (alias ``fixed``): the LOWTRAN7 tables of the thesis' geometry shipped with the package
+(``physics/data/atmosphere``; maritime aerosol at 23 km visibility, or none), whatever the scenario's geometry."""
+from __future__ import annotations
+
+from mitsuba_ir.config.scenario import DEFAULT, Scenario
+from mitsuba_ir.physics.atmosphere import Atmosphere, default, shipped_table_name
+
+DESCRIPTION = "the shipped LOWTRAN7 tables of the thesis' geometry (maritime 23 km, or no aerosol)"
+
+
+def atmosphere(scenario: Scenario = DEFAULT, table: str | None = None) -> Atmosphere:
+    """The shipped table ``table`` (a name of :data:`mitsuba_ir.physics.atmosphere.SHIPPED_TABLES`); None: the one
+    of the scenario's aerosol and visibility (AtmosphereError where none is shipped)."""
+    return default(table if table is not None else shipped_table_name(scenario.aerosol, scenario.visibility_m))
