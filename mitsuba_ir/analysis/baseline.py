@@ -88,46 +88,26 @@ def _band_planck(fine, q, T, n_table: int = 4096):
 def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n_sub: int = 1,
                     sc: Scenario = DEFAULT, aerosol: str = "maritime23", b: float = 0.0, e: float = BARE_AL_LOBE_WIDTH,
                     window: tuple | None = None):
-    # size: the thesis' method in one NumPy pass, kept whole so that it reads as the method it stands for; one
-    #       parameter per input the benchmark varies
+    # size: one parameter per input the benchmark varies
     """At-aperture spectral radiance of the default scene, (K, N, N) W/(m^2 sr nm), as a
     :class:`mitsuba_ir.io.spectral_exr.SpectralImage` with a render's header attributes and its layers
     (``emission``, ``diffuse``, ``specular``: at aperture, x tau_atm, as a render's).
 
     ``n_sub``: stratified rays per render pixel and axis, or (rows, columns) (1: the thesis' one sample per grid
     point; the limbs of the vertical missile are vertical, so columns need many more than rows);
-    ``window``: (x0, y0, w, h) render pixels to trace (the rest is sky), default the whole film."""
-    from mitsuba_ir.io.spectral_exr import SpectralImage
-    from mitsuba_ir.physics import atmosphere as atm_mod
-    from mitsuba_ir.physics import sandford_robertson as sr
-    from mitsuba_ir.physics.analytic import irradiance
-    from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.scene.builder import sky_profiles
+    ``window``: (x0, y0, w, h) render pixels to trace (the rest is sky), default the whole film.
 
+    The thesis' method in one NumPy pass: the band's tables (:func:`_band_tables`), then, block by block of film
+    rows, rays of an orthographic camera hit the cylinder and each hit is shaded (:func:`_shade`: emission,
+    diffuse sky, specular sky), averaged into its pixel; :func:`_as_render` gives it a render's layers and header."""
     if b != 0.0:
         raise ValueError(f"the baseline's diffuse closed form needs b = 0, got b = {b}")
-    bd = BANDS[band]
-    atm = atm_mod.default(aerosol)
-    B = Bins(bd.lo_m, bd.hi_m, bins)
-    fine, q = B.quadrature(atm.transmittance(B.grid_m))  # (K, nf): tau inside the bins, as the films
-    z_prof, lam_nm, rows = sky_profiles(atm, bd.lo_m, bd.hi_m)
-    # the sky's zenith profiles weighted into the bins once (everything below is linear in them): (n_zenith, K)
-    sky_q = np.stack([q @ np.interp(fine * 1e9, lam_nm, r) for r in rows])
-    lp_t = B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "target")))
-    lp_s = B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "space")))
-
-    rho_s, rho_d = sc.rho_spec, sc.rho_diff
-    eps = sr.closure_emissivity(rho_s, rho_d)
-    G_b = sr.G(b)
-    table = sr.lobe_tables(b, e).packed(True)  # [NX, 4], the cutoff on (the plugins' default)
+    tb = _band_tables(band, bins, sc, aerosol, b, e)
     fwd, left, up, tgt, half = _frame(sc, film_size)
     x0, y0, w, h = window if window is not None else (0, 0, film_size, film_size)
     ny, nx = (n_sub, n_sub) if np.ndim(n_sub) == 0 else (int(n_sub[0]), int(n_sub[1]))
-    K = bins
-    acc = {n: np.zeros((K, h, w)) for n in ("emission", "diffuse", "specular")}
+    acc = {n: np.zeros((bins, h, w)) for n in ("emission", "diffuse", "specular")}
     cnt = np.zeros((h, w))
-    c = np.array([0.0, -sc.target_radius_m, 0.0])
-    n_spot = np.array([0.0, -1.0, 0.0])
     z0 = -sc.hotspot_height_m
     thetas_cache: dict = {}
     px = (x0 + np.arange(w)[:, None] + ((np.arange(nx) + 0.5) / nx)[None, :]).ravel()  # film x of every ray column
@@ -145,33 +125,78 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
         ray_pix = ((np.arange(hb * ny) // ny)[:, None] * w + (np.arange(w * nx) // nx)[None, :]).ravel()[hit]
         if not hit.any():
             continue
-        p, n = o[hit] + t[hit, None] * d[hit], n[hit]
-        cos_v = np.clip(-(n @ fwd), 0.0, 1.0)
-        # gaussian_hotspot: r measured in the plane normal to the spot normal, one-sided
-        rel = p - c
-        r2 = np.sum(rel * rel, axis=1) - (rel @ n_spot) ** 2
-        T = np.where(n @ n_spot > 0,
-                     hotspot_temperature(r2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m),
-                     sc.body_temperature_k)
-        eps_v = sr.kirchhoff_emissivity(sr.NP, eps, rho_d, b, G_b, table, cos_v)
-        emission = eps_v[None] * _band_planck(fine, q, T)  # (K, n_hit)
-        th_n = np.round(np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0))), 9)
-        thetas, inv = np.unique(th_n, return_inverse=True)
-        for th in thetas:
-            if th not in thetas_cache:
-                thetas_cache[th] = irradiance(z_prof, sky_q, th)  # (K,)
-        diffuse = rho_d / math.pi * np.stack([thetas_cache[th] for th in thetas], axis=1)[:, inv]
-        refl = np.maximum(1.0 - rho_d * sr.g(sr.NP, b, cos_v) / G_b - eps_v, 0.0)  # the specular lobe's albedo
-        mirror = d[hit] - 2 * (np.sum(d[hit] * n, axis=1))[:, None] * n
-        z_m = np.degrees(np.arccos(np.clip(mirror[:, 2], -1.0, 1.0)))
-        specular = refl[None] * np.stack([np.interp(z_m, z_prof, sky_q[:, k]) for k in range(bins)])
+        parts = _shade(o[hit] + t[hit, None] * d[hit], n[hit], d[hit], fwd, tb, sc, thetas_cache)
         cnt[r0:r0 + hb] = (np.bincount(ray_pix, minlength=hb * w) / (nx * ny)).reshape(hb, w)
-        for name, part in (("emission", emission), ("diffuse", diffuse), ("specular", specular)):
-            for k in range(K):
+        for name, part in zip(("emission", "diffuse", "specular"), parts):
+            for k in range(bins):
                 acc[name][k, r0:r0 + hb] = (np.bincount(ray_pix, weights=part[k], minlength=hb * w)
                                             / (nx * ny)).reshape(hb, w)
+    return _as_render(acc, cnt, (x0, y0, w, h), tb, band, film_size, sc, f"{ny} x {nx}")
 
-    N = film_size
+
+def _band_tables(band: str, bins: int, sc: Scenario, aerosol: str, b: float, e: float) -> dict:
+    """What the thesis' method tabulates once per band: the bins and their tau-weighted quadrature, the sky's zenith
+    profiles weighted into the bins, the path radiances, the SR parameters (closure emissivity, G(b), lobe table)."""
+    from mitsuba_ir.physics import atmosphere as atm_mod
+    from mitsuba_ir.physics import sandford_robertson as sr
+    from mitsuba_ir.physics.bins import Bins
+    from mitsuba_ir.scene.builder import sky_profiles
+
+    bd = BANDS[band]
+    atm = atm_mod.default(aerosol)
+    B = Bins(bd.lo_m, bd.hi_m, bins)
+    fine, q = B.quadrature(atm.transmittance(B.grid_m))  # (K, nf): tau inside the bins, as the films
+    z_prof, lam_nm, rows = sky_profiles(atm, bd.lo_m, bd.hi_m)
+    # the sky's zenith profiles weighted into the bins once (everything below is linear in them): (n_zenith, K)
+    sky_q = np.stack([q @ np.interp(fine * 1e9, lam_nm, r) for r in rows])
+    return {"atm": atm, "B": B, "fine": fine, "q": q, "z_prof": z_prof, "sky_q": sky_q, "b": b,
+            "lp_t": B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "target"))),
+            "lp_s": B.mean(lambda l: atm_mod.per_nm(atm.path_radiance(l, "space"))),
+            "eps": sr.closure_emissivity(sc.rho_spec, sc.rho_diff), "G_b": sr.G(b),
+            "table": sr.lobe_tables(b, e).packed(True)}  # [NX, 4], the cutoff on (the plugins' default)
+
+
+def _shade(p, n, d, fwd, tb: dict, sc: Scenario, thetas_cache: dict):
+    """(emission, diffuse, specular), each (K, n_hit) W/(m^2 sr nm) at the aperture, of hits at ``p`` with outward
+    normals ``n`` of rays along ``d``: the gaussian_hotspot's temperature (r in the plane normal to the spot normal,
+    one-sided), Kirchhoff's emissivity of the SR surface x the band-Planck means, the diffuse sky's irradiance over
+    pi (cached per zenith angle of the normal) and the specular sky along the mirror direction."""
+    from mitsuba_ir.physics import sandford_robertson as sr
+    from mitsuba_ir.physics.analytic import irradiance
+
+    b, rho_d, K = tb["b"], sc.rho_diff, tb["sky_q"].shape[1]
+    cos_v = np.clip(-(n @ fwd), 0.0, 1.0)
+    c = np.array([0.0, -sc.target_radius_m, 0.0])
+    n_spot = np.array([0.0, -1.0, 0.0])
+    rel = p - c
+    r2 = np.sum(rel * rel, axis=1) - (rel @ n_spot) ** 2
+    T = np.where(n @ n_spot > 0,
+                 hotspot_temperature(r2, sc.peak_temperature_k, sc.body_temperature_k, sc.hotspot_sigma_m),
+                 sc.body_temperature_k)
+    eps_v = sr.kirchhoff_emissivity(sr.NP, tb["eps"], rho_d, b, tb["G_b"], tb["table"], cos_v)
+    emission = eps_v[None] * _band_planck(tb["fine"], tb["q"], T)  # (K, n_hit)
+    th_n = np.round(np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0))), 9)
+    thetas, inv = np.unique(th_n, return_inverse=True)
+    for th in thetas:
+        if th not in thetas_cache:
+            thetas_cache[th] = irradiance(tb["z_prof"], tb["sky_q"], th)  # (K,)
+    diffuse = rho_d / math.pi * np.stack([thetas_cache[th] for th in thetas], axis=1)[:, inv]
+    refl = np.maximum(1.0 - rho_d * sr.g(sr.NP, b, cos_v) / tb["G_b"] - eps_v, 0.0)  # the specular lobe's albedo
+    mirror = d - 2 * (np.sum(d * n, axis=1))[:, None] * n
+    z_m = np.degrees(np.arccos(np.clip(mirror[:, 2], -1.0, 1.0)))
+    specular = refl[None] * np.stack([np.interp(z_m, tb["z_prof"], tb["sky_q"][:, k]) for k in range(K)])
+    return emission, diffuse, specular
+
+
+def _as_render(acc: dict, cnt, window: tuple, tb: dict, band: str, film_size: int, sc: Scenario, n_sub: str):
+    """The traced window's layers (``acc``) and coverage (``cnt``) on the whole film, with the path radiances
+    (alpha-weighted: to the target where covered, to space elsewhere) and a render's header."""
+    from mitsuba_ir.io.spectral_exr import SpectralImage
+    from mitsuba_ir.scene.builder import named_points
+
+    x0, y0, w, h = window
+    B, lp_t, lp_s, atm = tb["B"], tb["lp_t"], tb["lp_s"], tb["atm"]
+    K, N = len(lp_t), film_size
     L = np.empty((K, N, N), np.float64)
     L[:] = lp_s[:, None, None]
     alpha = np.zeros((N, N), np.float32)
@@ -184,17 +209,16 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
     L[:, y0:y0 + h, x0:x0 + w] = (sum(acc.values()) + cnt[None] * lp_t[:, None, None]
                                   + (1 - cnt[None]) * lp_s[:, None, None])
     os_ = film_size / sc.fpa_pixels
-    from mitsuba_ir.scene.builder import named_points
-
+    bd = BANDS[band]
     pts = named_points(sc)
     attrs = RenderHeader(
-        band=band, band_lo_m=bd.lo_m, band_hi_m=bd.hi_m, bins=bins, bin_edges_nm=tuple(B.edges_m * 1e9),
+        band=band, band_lo_m=bd.lo_m, band_hi_m=bd.hi_m, bins=K, bin_edges_nm=tuple(B.edges_m * 1e9),
         range_m=sc.target_distance_m, focal_length_m=sc.focal_length_m, fpa_pixel_pitch_m=sc.pixel_pitch_m,
         fpa_pixels=sc.fpa_pixels, oversampling=float(os_), image_plane_pixel_m=sc.pixel_pitch_m / os_,
         tau_atm=tuple(B.mean(atm.transmittance)), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
         hotspot_film_px=tuple(film_position(pts["hotspot_center"], sc, film_size)),
         body_film_px=tuple(film_position(pts["body_point"], sc, film_size)),
-        scene=f"baseline (thesis method, NumPy), n_sub = {ny} x {nx}").to_attrs()
+        scene=f"baseline (thesis method, NumPy), n_sub = {n_sub}").to_attrs()
     return SpectralImage(B.centers_m, {"": L.astype(np.float32), **layers}, {"A": alpha}, attrs)
 
 

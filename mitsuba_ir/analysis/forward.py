@@ -167,6 +167,13 @@ class TargetGeometry:
 
 
 # --------------------------------------------------------------------------- camera restricted to a window
+def _touched_window(crop: tuple, os_: int, shift: int, nh: int, nw: int, margin: int) -> tuple:
+    """(r0, r1, c0, c1), half-open: every FPA pixel the render crop (x0, y0, w, h) touches, grown by ``margin``."""
+    x0, y0, cw, ch = crop
+    return (max(0, (y0 - shift) // os_ - margin), min(nh, -(-(y0 + ch - shift) // os_) + margin),
+            max(0, (x0 - shift) // os_ - margin), min(nw, -(-(x0 + cw - shift) // os_) + margin))
+
+
 class CameraOperator:
     """The camera's linear map from radiance above the background on the target crop to FPA electrons in a
     window (see the module docstring).  ``window``: (r0, r1, c0, c1) FPA rows/cols (half-open); default: every
@@ -175,8 +182,6 @@ class CameraOperator:
     def __init__(self, image, detector, tau_s: float, scenario=None, window=None, margin: int = 8,
                  alignment: str = "edge_center"):
 
-        # size: builds the operator's kernel in one sequence (header, optics, MTF, PSF box sums, window); each step
-        #       feeds the next
         from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
         from mitsuba_ir.camera.model import CameraModel
         from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
@@ -198,13 +203,7 @@ class CameraOperator:
         self.s_bg = float(np.sum(self.c * self.bg)) * os_ * os_  # uniform background per FPA pixel
         x0, y0, cw, ch = _crop(hdr)
         self.crop = (x0, y0, cw, ch)
-        if window is None:
-            r0 = max(0, (y0 - shift) // os_ - margin)
-            r1 = min(nh, -(-(y0 + ch - shift) // os_) + margin)
-            c0 = max(0, (x0 - shift) // os_ - margin)
-            c1 = min(nw, -(-(x0 + cw - shift) // os_) + margin)
-            window = (r0, r1, c0, c1)
-        self.window = tuple(int(v) for v in window)
+        self.window = tuple(int(v) for v in (window or _touched_window(self.crop, os_, shift, nh, nw, margin)))
         r0, r1, c0, c1 = self.window
         self.os, self.shift, self.K = os_, shift, K
         # the camera's periodised PSF on its 2x padded grid, summed over an FPA pixel: Hbox(d) = sum_ab psf(d + ab)

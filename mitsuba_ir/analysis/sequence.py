@@ -124,6 +124,13 @@ class SequenceSpec:
         return self.dwell_s * np.arange(1, int(self.frames) + 1) / int(self.frames)
 
 
+def _spec_field(d: SequenceSpec, name: str, **limits):
+    """A pydantic field with the dataclass ``d``'s default of ``name`` and its limits (finite unless said)."""
+    from pydantic import Field
+
+    return Field(getattr(d, name), **({"allow_inf_nan": False} | limits))
+
+
 def load_spec(spec) -> SequenceSpec:
     """A :class:`SequenceSpec` from a YAML file or a dict, validated by one typed model (:func:`_spec_model`: unknown
     keys, types -- an integer field takes an integer, a list field a list --, ranges, NaN and inf refused) and then
@@ -174,31 +181,26 @@ def _spec_model():
     from mitsuba_ir.physics.heating import MATERIALS
 
     d = SequenceSpec()
-
-    def f(name, **limits):  # a field with the dataclass' default and its limits (finite unless said)
-        return Field(getattr(d, name), **({"allow_inf_nan": False} | limits))
-
-    def pos(name):
-        return f(name, gt=0)
+    f = functools.partial(_spec_field, d)  # a field with the dataclass' default and its limits
 
     class Spec(BaseModel):
         model_config = ConfigDict(extra="forbid")
-        power_w: float = pos("power_w")
-        beam_radius_m: float = pos("beam_radius_m")
+        power_w: float = f("power_w", gt=0)
+        beam_radius_m: float = f("beam_radius_m", gt=0)
         absorptivity: float | None = f("absorptivity", ge=0, le=1)
         material: Literal[tuple(MATERIALS)] = d.material
         conductivity_w_m_k: float | None = f("conductivity_w_m_k", gt=0)
-        thickness_m: float = pos("thickness_m")
+        thickness_m: float = f("thickness_m", gt=0)
         emissivity: float | None = f("emissivity", ge=0, le=1)
         h_w_m2_k: float = f("h_w_m2_k", ge=0)
         jitter_m: float = f("jitter_m", ge=0)
-        dwell_s: float = pos("dwell_s")
-        dt_s: float = pos("dt_s")
-        spacing_m: float = pos("spacing_m")
-        length_m: float = pos("length_m")
+        dwell_s: float = f("dwell_s", gt=0)
+        dt_s: float = f("dt_s", gt=0)
+        spacing_m: float = f("spacing_m", gt=0)
+        length_m: float = f("length_m", gt=0)
         frames: StrictInt = Field(d.frames, ge=1, le=10000)
         bands: list[Literal[tuple(BAND_DETECTOR)]] = Field(list(d.bands), min_length=1)
-        integration_time_s: float = pos("integration_time_s")
+        integration_time_s: float = f("integration_time_s", gt=0)
         spp: StrictInt = Field(d.spp, ge=1)
         bins: StrictInt = Field(d.bins, ge=1)
         oversampling: StrictInt = Field(d.oversampling, ge=1)
@@ -430,35 +432,66 @@ def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float =
 
 
 def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
-    # size: the pipeline's stages in order (heat, render once per band, frames, full-render checks, outputs)
     """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
     against full renders, and retrieve on every ``estimate_every``-th frame. ``out_dir/work`` holds the scenes it
     renders; :func:`mitsuba_ir.report.sequence.write_all` writes the results. ``progress(advance, description)``.
     Returns a dict of the numbers and the CPU seconds of each stage."""
-    from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
-    from mitsuba_ir.camera.model import SaturationWarning
-    from mitsuba_ir.camera.noise import NOISE_NAMES
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
-
     spec.validate()
     sc = scenario or DEFAULT
-    out = Path(out_dir)
-    work = out / "work"
+    work = Path(out_dir) / "work"
     work.mkdir(parents=True, exist_ok=True)
     tick = progress or (lambda n, d: None)
     cpu = {}
 
-    # 1. the heating model at the frame times
-    t0 = time.process_time()
+    t0 = time.process_time()  # 1. the heating model at the frame times
     heat, frame_k = heat_frames(spec, sc)
-    times = spec.frame_times()
     tick(1, "heating")
     cpu["heat"] = time.process_time() - t0
 
-    # 2. one render per band: the skin at the start temperature
-    t0 = time.process_time()
+    t0 = time.process_time()  # 2. one render per band: the skin at the start temperature
+    bands, segments = _render_bands(spec, sc, work, heat, tick)
+    cpu["render"] = time.process_time() - t0
+
+    t0 = time.process_time()  # 3. the frames (each frame's texture, as a full render would read it)
+    textures = frame_textures(heat, frame_k, sc, segments)
+    shifts = los_shifts(spec, sc, next(iter(bands.values()))["img"])  # one line of sight for both bands
+    frames = {}
+    for ib, (band, b) in enumerate(bands.items()):
+        b["fast"] = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
+        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
+        frames[band] = _noisy_frames(b["op"].model, S, spec, ib)
+        tick(1, f"frames {band}")
+    _thesis_per_frame(frames, bands, spec, sc)
+    cpu["frames"] = time.process_time() - t0
+
+    t0 = time.process_time()  # 4. full renders of some frames through the camera: the fast frames' check
+    checks = _full_render_checks(spec, sc, work, bands, frames, textures, frame_k, tick)
+    cpu["checks"] = time.process_time() - t0
+
+    res = {"times_s": spec.frame_times(), "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
+           "los_shift_px": shifts if spec.los_jitter_urad else None,
+           "checks": checks, "cpu_s": cpu, "heat": heat, "bands": bands, "segments": segments,
+           "integration_time_s": float(spec.integration_time_s)}
+    if spec.estimated_frames():  # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
+        from mitsuba_ir.analysis.sequence_estimates import estimate_frames
+
+        t0 = time.process_time()
+        try:
+            res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+        except (ValueError, np.linalg.LinAlgError) as exc:  # the frames and checks are still written
+            warnings.warn(f"per-frame retrievals failed ({str(exc).splitlines()[0]}); the sequence is written without "
+                          "them", RuntimeWarning, stacklevel=2)
+        cpu["estimates"] = time.process_time() - t0
+    return res
+
+
+def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict, int]:
+    """({band: the render, its fixed geometry and camera operator, the target's fixed radiance f0, the constant and
+    reflected signals}, the mesh's segments): one render per band with the skin at the start temperature."""
+    from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of
+    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
+
     cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy")
     write_scene_files(work, cfg)
     np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
@@ -467,9 +500,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
     for band in spec.bands:
         xml = work / f"detec_{band}.xml"
         img = render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image
-        det = BAND_DETECTOR[band]
         g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
-        op = CameraOperator(img, det, spec.integration_time_s, sc)
+        op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc)
         cov = g.coverage()
         lp_t = np.asarray(img.header.path_radiance_target, float)
         s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
@@ -479,38 +511,41 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
         f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
         bands[band] = dict(img=img, g=g, op=op, f0=f0, s_const=s_const, s_refl=op(refl), xml=xml)
         tick(1, f"render {band}")
-    cpu["render"] = time.process_time() - t0
+    return bands, cfg.segments
 
-    # 3. the frames (each frame's texture, as a full render would read it)
-    t0 = time.process_time()
-    textures = frame_textures(heat, frame_k, sc, cfg.segments)
-    frames = {}
-    shifts = los_shifts(spec, sc, next(iter(bands.values()))["img"])  # one line of sight for both bands
-    for ib, (band, b) in enumerate(bands.items()):
-        b["fast"] = _fast_map(b, spec, sc, cfg.segments, textures[frame_k[0]].shape)
-        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
-        cam = b["op"].model  # the band's camera: its noise and frames
-        nz = cam.noise(S)
-        terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
-                 if k in NOISE_NAMES or k == "total"}
-        dark = float(nz["dark_current_e_s"]) * spec.integration_time_s
-        fr, sat = [], []
-        with warnings.catch_warnings():  # saturation is recorded per pixel instead
-            warnings.simplefilter("ignore", SaturationWarning)
-            for i in range(len(S)):  # the camera's own noise (Poisson signal and dark charge, read noise, full
-                f_i, s_i = cam.frame(S[i], {k: v[i] for k, v in terms.items()}, dark,
-                                     seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)  # well), per frame
-                fr.append(f_i)
-                sat.append(s_i)
-        frames[band] = dict(signal=S, noise=terms["total"], frame=np.array(fr, float), dark_e=dark,
-                            saturated=np.array(sat))
-        tick(1, f"frames {band}")
-    _thesis_per_frame(frames, bands, spec, sc)
-    cpu["frames"] = time.process_time() - t0
 
-    # 4. checks: full renders of some frames through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:
-    # their mean and its standard error (the Monte Carlo error) per pixel
-    t0 = time.process_time()
+def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> dict:
+    """The band's frames through its camera ``cam`` (a :class:`~mitsuba_ir.camera.model.CameraModel`): per frame of
+    the mean signals ``S`` (n, h, w) [e-], the camera's own noise (Poisson signal and dark charge, read noise, full
+    well) with an independent seed; saturation recorded per pixel."""
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.noise import NOISE_NAMES
+
+    nz = cam.noise(S)
+    terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
+             if k in NOISE_NAMES or k == "total"}
+    dark = float(nz["dark_current_e_s"]) * spec.integration_time_s
+    fr, sat = [], []
+    with warnings.catch_warnings():  # saturation is recorded per pixel instead
+        warnings.simplefilter("ignore", SaturationWarning)
+        for i in range(len(S)):
+            f_i, s_i = cam.frame(S[i], {k: v[i] for k, v in terms.items()}, dark,
+                                 seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)
+            fr.append(f_i)
+            sat.append(s_i)
+    return dict(signal=S, noise=terms["total"], frame=np.array(fr, float), dark_e=dark, saturated=np.array(sat))
+
+
+def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames: dict, textures: dict, frame_k,
+                        tick) -> list:
+    """Full renders of ``spec.check_frames`` through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:
+    per frame and band, the fast frame's hot pixel and bright pixels against the renders' mean and its standard
+    error (the Monte Carlo error)."""
+    from mitsuba_ir.analysis.forward import window_slices
+    from mitsuba_ir.camera.pipeline import run_camera
+    from mitsuba_ir.render.core import render_scene
+
+    times = spec.frame_times()
     checks = []
     for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
         k = frame_k[i]
@@ -523,42 +558,25 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
                                    bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
                 cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s)
                 full.append(cam.signal_e[rs, cs])
-            full = np.array(full)
             # the fast frame on the render's own line of sight (the full renders have no jitter)
             fast = frame_signals(b, textures, [k])[0] if spec.los_jitter_urad else frames[band]["signal"][i]
-            # the fast path inherits the one render's Monte Carlo error (its reflection layers; bounded here by a
-            # whole render's at that spp: the check renders' scatter x sqrt(CHECK_SPP_FACTOR)), the checks their mean's
-            mean = full.mean(0)
-            single = full.std(0, ddof=1) * math.sqrt(CHECK_SPP_FACTOR)
-            se = np.sqrt(full.var(0, ddof=1) / len(full) + single ** 2)
-            bg = float(np.median(mean))
-            bright = (mean - bg) > 0.1 * (mean.max() - bg)
-            z = (fast - mean) / np.maximum(se, 1e-12 * mean.max())
-            hot = np.unravel_index(np.argmax(fast), fast.shape)
-            checks.append({"frame": i, "time_s": float(times[i]), "band": band, "hot_fast_e": float(fast[hot]),
-                           "hot_full_e": float(mean[hot]), "hot_full_se_e": float(se[hot]),
-                           "hot_rel_diff": float(fast[hot] / mean[hot] - 1), "hot_z": float(z[hot]),
-                           "bright_pixels": int(bright.sum()),
-                           "bright_rms_rel_diff": float(np.sqrt(np.mean(((fast - mean) / mean)[bright] ** 2))),
-                           "bright_rms_rel_se": float(np.sqrt(np.mean((se / mean)[bright] ** 2)))})
+            checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
         tick(1, f"check frame {i}")
-    cpu["checks"] = time.process_time() - t0
+    return checks
 
-    res = {"times_s": times, "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
-           "los_shift_px": shifts if spec.los_jitter_urad else None,
-           "checks": checks, "cpu_s": cpu, "heat": heat, "bands": bands, "segments": cfg.segments,
-           "integration_time_s": float(spec.integration_time_s)}
 
-    # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
-    if spec.estimated_frames():
-        from mitsuba_ir.analysis.sequence_estimates import estimate_frames
-
-        t0 = time.process_time()
-        try:
-            res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
-        except (ValueError, np.linalg.LinAlgError) as exc:  # the frames and checks are still written
-            warnings.warn(f"per-frame retrievals failed ({str(exc).splitlines()[0]}); the sequence is written without "
-                          "them", RuntimeWarning, stacklevel=2)
-        cpu["estimates"] = time.process_time() - t0
-
-    return res
+def _check_row(fast: np.ndarray, full: np.ndarray) -> dict:
+    """One check's numbers: the fast frame against the full renders' mean. The fast path inherits the one render's
+    Monte Carlo error (its reflection layers; bounded here by a whole render's at that spp: the check renders'
+    scatter x sqrt(CHECK_SPP_FACTOR)), the checks their mean's."""
+    mean = full.mean(0)
+    single = full.std(0, ddof=1) * math.sqrt(CHECK_SPP_FACTOR)
+    se = np.sqrt(full.var(0, ddof=1) / len(full) + single ** 2)
+    bg = float(np.median(mean))
+    bright = (mean - bg) > 0.1 * (mean.max() - bg)
+    z = (fast - mean) / np.maximum(se, 1e-12 * mean.max())
+    hot = np.unravel_index(np.argmax(fast), fast.shape)
+    return {"hot_fast_e": float(fast[hot]), "hot_full_e": float(mean[hot]), "hot_full_se_e": float(se[hot]),
+            "hot_rel_diff": float(fast[hot] / mean[hot] - 1), "hot_z": float(z[hot]), "bright_pixels": int(bright.sum()),
+            "bright_rms_rel_diff": float(np.sqrt(np.mean(((fast - mean) / mean)[bright] ** 2))),
+            "bright_rms_rel_se": float(np.sqrt(np.mean((se / mean)[bright] ** 2)))}

@@ -260,23 +260,17 @@ def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: i
 
 def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", thesis_pixel_mtf: bool = False,
                     pixel_m: float = 25e-6, irradiance: bool = True):
-    # size: one loop over bins with pruned FFTs; splitting it would pass the shared FFT geometry around
-    """The camera's NumPy path restricted to where the image differs from its uniform background.
-
-    The same model as :func:`fpa_signal_fast` (the same zero-padded periodic convolution, so the same numbers to
-    float32 rounding), computed in frequency space where the work is: the optics pass nothing above the cutoff
-    nu_c = 1/(lambda_min F#) [cycles/m], so the padded frame's spectrum is needed only for |nu| <= nu_c, and
-    the source (image minus the per-bin background, which a blur leaves uniform) only on its bounding box.
-    Per bin: FFTs of the box's rows, then of the kept columns; the bins are weighted (QE, lambda/(h c), the bin
-    widths) and summed *in frequency space*; the FPA integration (a box of os x os render pixels, then every
-    os-th) is a product with the box's transform and a fold of the os^2 aliases onto the FPA's own grid, so the
-    signal and photon flux come out of one small inverse FFT each, at FPA resolution, for the whole frame.
+    """The camera's NumPy path restricted to where the image differs from its uniform background: the model of
+    :func:`fpa_signal_fast` (the same zero-padded periodic convolution: the same numbers to float32 rounding) in
+    frequency space, where the work is. The optics pass nothing above nu_c = 1/(lambda_min F#) [cycles/m], so the
+    padded spectrum is needed only for |nu| <= nu_c (:func:`_kept_band`), and the source (image minus the per-bin
+    background, which a blur leaves uniform) only on its bounding box. Per bin: FFTs of the box's rows, then of
+    the kept columns (:func:`_pruned_spectrum`); the bins weighted (QE, lambda/(h c), bin widths) and summed in
+    frequency space; the FPA integration a product and a fold of the os^2 aliases (:func:`_fpa_fold`).
 
     Returns (signal electrons per FPA pixel, photon flux per FPA pixel [photons/s] (band), band-integrated
     blurred image-plane irradiance on the render grid [W/m^2] (None when ``irradiance`` is False))."""
     import scipy.fft as sfft
-
-    from mitsuba_ir.camera.fftconv import padded_size
 
     lam = np.asarray(image.wavelength_m, float)
     hdr = image.header
@@ -288,32 +282,19 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
     geo = camera.image_gain(lam)  # (K,)
     bg_rad = background_radiance(image)
     bg = geo * bg_rad  # uniform image-plane irradiance per nm, (K,)
-    # padding: 2 x the frame (as fpa_signal_fast), rounded so the FPA grid divides it
-    pad = tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
-                for n in (padded_size(H), padded_size(W)))
+    pad = _fpa_padding(H, W, os_)
     w_sig = camera.electron_rate(lam, dlam, dx)  # (K,) e-/s per (W/(m^2 nm))
     w_ph = camera.photon_rate(lam, dlam, dx)  # photons/s per (W/(m^2 nm))
     # the uniform part, exactly: os^2 render pixels per FPA pixel
-    S_bg = float(np.dot(w_sig, bg)) * os_ * os_
-    P_bg = float(np.dot(w_ph, bg)) * os_ * os_
-    I_bg = float(np.dot(dlam, bg))
-    rad = image.radiance
-    bg32 = bg_rad.astype(np.float32)
-    y0, y1, x0, x1 = source_window(rad != bg32[:, None, None])
-    e_all = rad[:, y0:y1, x0:x1] - bg32[:, None, None]  # the source: zero outside this box
+    S_bg, P_bg, I_bg = (float(np.dot(w_sig, bg)) * os_ * os_, float(np.dot(w_ph, bg)) * os_ * os_,
+                        float(np.dot(dlam, bg)))
+    (y0, y1, x0, x1), e_all = _source_box(image.radiance, bg_rad)
     if y1 == y0:
         return (np.full((nh, nw), S_bg * tau_s), np.full((nh, nw), P_bg),
                 np.full((H, W), I_bg) if irradiance else None)
     # the band the optics pass (all of it if the cutoff lies beyond the render grid's Nyquist frequency)
-    nu_c = 1.0 / (float(lam.min()) * optics.f_number)
-    my = min(pad[0] // 2, int(np.ceil(nu_c * pad[0] * dx)) + 1)
-    mx = min(pad[1] // 2, int(np.ceil(nu_c * pad[1] * dx)) + 1)
-    ky = np.r_[0:my + 1, pad[0] - my:pad[0]] if 2 * my + 1 < pad[0] else np.arange(pad[0])
-    fy = np.fft.fftfreq(pad[0], dx)[ky][:, None] * np.ones((1, mx + 1))
-    fx = np.fft.rfftfreq(pad[1], dx)[:mx + 1][None, :] * np.ones((len(ky), 1))
-    mtf = radial_mtf_stack(lam, fx, fy, optics)
-    if thesis_pixel_mtf:
-        mtf = mtf * (M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m))[None]
+    ky, my, mx, fx, fy = _kept_band(pad, dx, 1.0 / (float(lam.min()) * optics.f_number))
+    mtf = _band_mtf(lam, fx, fy, optics, pixel_m if thesis_pixel_mtf else None)
     acc_s = np.zeros(fx.shape, np.complex128)
     acc_p = np.zeros(fx.shape, np.complex128)
     acc_i = np.zeros(fx.shape, np.complex128) if irradiance else None
@@ -324,8 +305,63 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
         if irradiance:
             acc_i += dlam[k] * spec
 
-    # the FPA integration: a box of os x os render pixels from (shift, shift), then every os-th pixel, i.e. a
-    # product with the box's transform and a fold of the os aliases per axis onto the FPA's own grid
+    def fpa(acc):
+        return _fpa_fold(acc, ky, mx, pad, os_, shift, (nh, nw))
+
+    S = (fpa(acc_s) + S_bg) * tau_s
+    ph = fpa(acc_p) + P_bg
+    irr = None
+    if irradiance:
+        out = np.zeros((pad[0], pad[1] // 2 + 1), np.complex64)
+        out[ky, :mx + 1] = acc_i
+        irr = sfft.irfft2(out, s=pad, workers=-1)[:H, :W].astype(np.float64) + I_bg
+    return S, ph, irr
+
+
+def _source_box(rad, bg_rad):
+    """((y0, y1, x0, x1), the source): the bounding box of the render pixels that differ from the per-bin uniform
+    background ``bg_rad``, and the image minus the background on it (zero outside the box)."""
+    bg32 = bg_rad.astype(np.float32)
+    y0, y1, x0, x1 = source_window(rad != bg32[:, None, None])
+    return (y0, y1, x0, x1), rad[:, y0:y1, x0:x1] - bg32[:, None, None]
+
+
+def _fpa_padding(H: int, W: int, os_: int) -> tuple:
+    """The padded grid of :func:`fpa_signal_crop`: 2 x the frame (as :func:`fpa_signal_fast`), rounded so the FPA grid
+    divides it."""
+    import scipy.fft as sfft
+
+    from mitsuba_ir.camera.fftconv import padded_size
+
+    return tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
+                 for n in (padded_size(H), padded_size(W)))
+
+
+def _band_mtf(lam, fx, fy, optics, thesis_pixel_m: float | None):
+    """The system MTF per bin on the kept band, times the thesis' detector and sampling MTFs of pixel
+    ``thesis_pixel_m`` [m] where given."""
+    mtf = radial_mtf_stack(lam, fx, fy, optics)
+    if thesis_pixel_m is not None:
+        mtf = mtf * (M.detector_mtf(fx, fy, thesis_pixel_m) * M.sampling_mtf(fx, fy, thesis_pixel_m))[None]
+    return mtf
+
+
+def _kept_band(pad: tuple, dx: float, nu_c: float):
+    """The frequencies the optics pass on the padded grid ``pad`` of pixel ``dx`` [m] with cutoff ``nu_c``
+    [cycles/m]: (kept row indices ky, their half-width my, the columns 0..mx of the real FFT, fx, fy [cycles/m] on
+    that band); all of it where the cutoff lies beyond the grid's Nyquist frequency."""
+    my = min(pad[0] // 2, int(np.ceil(nu_c * pad[0] * dx)) + 1)
+    mx = min(pad[1] // 2, int(np.ceil(nu_c * pad[1] * dx)) + 1)
+    ky = np.r_[0:my + 1, pad[0] - my:pad[0]] if 2 * my + 1 < pad[0] else np.arange(pad[0])
+    fy = np.fft.fftfreq(pad[0], dx)[ky][:, None] * np.ones((1, mx + 1))
+    fx = np.fft.rfftfreq(pad[1], dx)[:mx + 1][None, :] * np.ones((len(ky), 1))
+    return ky, my, mx, fx, fy
+
+
+def _fpa_fold(acc, ky, mx: int, pad: tuple, os_: int, shift: int, shape: tuple) -> np.ndarray:
+    """The FPA integration of a kept band ``acc`` of a padded spectrum: a box of os x os render pixels from
+    (shift, shift), then every os-th pixel, i.e. a product with the box's transform and a fold of the os aliases per
+    axis onto the FPA's own grid; one small inverse FFT gives the FPA image ``shape``."""
     my_s = np.where(ky <= pad[0] // 2, ky, ky - pad[0])  # signed frequency indices of the kept rows
     mx_s = np.r_[-np.arange(mx, 0, -1), np.arange(mx + 1)]  # the x half completed to both signs
 
@@ -337,22 +373,11 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
     row_of = np.full(pad[0], -1)
     row_of[ky] = np.arange(len(ky))
     neg_rows = row_of[(-ky) % pad[0]]  # the row of -m_y for every kept m_y (the kept set is symmetric)
-
-    def fpa(acc):
-        both = np.concatenate([np.conj(acc[neg_rows][:, :0:-1]), acc], axis=1)  # F(m_y, -m_x) = F*(-m_y, m_x)
-        both *= by[:, None] * bx[None, :]
-        g = np.zeros(nc, np.complex128)
-        np.add.at(g, ((my_s % nc[0])[:, None], (mx_s % nc[1])[None, :]), both)
-        return np.fft.ifft2(g).real[:nh, :nw] / (os_ * os_)
-
-    S = (fpa(acc_s) + S_bg) * tau_s
-    ph = fpa(acc_p) + P_bg
-    irr = None
-    if irradiance:
-        out = np.zeros((pad[0], pad[1] // 2 + 1), np.complex64)
-        out[ky, :mx + 1] = acc_i
-        irr = sfft.irfft2(out, s=pad, workers=-1)[:H, :W].astype(np.float64) + I_bg
-    return S, ph, irr
+    both = np.concatenate([np.conj(acc[neg_rows][:, :0:-1]), acc], axis=1)  # F(m_y, -m_x) = F*(-m_y, m_x)
+    both *= by[:, None] * bx[None, :]
+    g = np.zeros(nc, np.complex128)
+    np.add.at(g, ((my_s % nc[0])[:, None], (mx_s % nc[1])[None, :]), both)
+    return np.fft.ifft2(g).real[:shape[0], :shape[1]] / (os_ * os_)
 
 
 @dataclass(frozen=True)

@@ -97,22 +97,11 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     The defaults are the thesis' stated engagement and conditions (section 4.1: July 14, 2007, noon PDT,
     Vandenberg AFB, maritime 23 km): with --no-sun they reproduce the shipped tables."""
     from mitsuba_ir.io import atmosphere_nc, lowtran7
-    from mitsuba_ir.io.files import check_writable
     from mitsuba_ir.report.atmosphere import figure
 
-    if out.suffix.lower() != ".nc":
-        raise CliError(f"output must end in .nc, got {out}")
-    if not observer_altitude_m < target_altitude_m:
-        raise CliError(f"--observer-altitude-m ({observer_altitude_m:g}) must be below --target-altitude-m "
-                       f"({target_altitude_m:g})")
+    _check_options(out, observer_altitude_m, target_altitude_m, scene_dir)
     zen = zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m)
     sun = sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year)
-    for o in (out, out.with_suffix(".png")):
-        check_writable(o)
-    _check_scene_dir(scene_dir)
-    ok, why = lowtran7.available()
-    if not ok:
-        raise CliError(why)
     inputs = dict(observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
                   zenith_deg=zen, model=value(model), aerosol=value(aerosol), visibility_m=visibility_m,
                   los_azimuth_deg=los_azimuth_deg)
@@ -120,21 +109,47 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
         atm = lowtran7.engagement(None, **inputs, sun=sun)
     atmosphere_nc.write(atm, out, **inputs, sun=sun.source if sun is not None else "none")
     figure(atm, out.with_suffix(".png"), atm.source.split(" [runs")[0])
-    m = atm.band_mean("tau", 3.4e-6, 4.2e-6), atm.band_mean("tau", 8.5e-6, 12e-6)
-    console.print(f"band-mean transmittance: {m[0]:.3f} (3.4-4.2 um), {m[1]:.3f} (8.5-12 um)")
-    if sun is not None:
-        bands = [np.linspace(3.4e-6, 4.2e-6, 801), np.linspace(8.5e-6, 12e-6, 801)]
-        e = [float(np.trapezoid(atm.solar_irradiance_at(lam), lam)) for lam in bands]
-        sp = [float(np.trapezoid(np.interp(lam, atm.wavelength_m, atm.solar_path_target), lam)
-                    / np.trapezoid(atm.path_radiance(lam), lam)) for lam in bands]
-        console.print(f"sun: zenith {sun.zenith_deg:.2f} deg, azimuth {sun.azimuth_deg:.2f} deg ({sun.source}); "
-                      f"direct at the target {e[0]:.3g} W/m^2 (3.4-4.2 um), {e[1]:.3g} W/m^2 (8.5-12 um); "
-                      f"solar share of the target path radiance {sp[0]:.1%} / {sp[1]:.1%}")
+    _print_summary(atm, sun)
     console.print(f"wrote {out}, {out.with_suffix('.png')}")
     if scene_dir is not None:
         paths = write_engagement_scenes(scene_dir, atm, observer_altitude_m, target_altitude_m, zen, los_azimuth_deg)
         console.print(f"wrote {', '.join(str(q) for q in paths if q.suffix == '.xml')} (sun: "
                       f"{'yes' if atm.sunlit else 'no, ' + ('night' if sun is not None else '--no-sun')})")
+
+
+def _check_options(out: Path, observer_altitude_m: float, target_altitude_m: float, scene_dir) -> None:
+    """Before any work: a .nc output and its figure writable, the observer below the target, no DETEC scenes to
+    replace in --scene-dir, LOWTRAN7 built here."""
+    from mitsuba_ir.io import lowtran7
+    from mitsuba_ir.io.files import check_writable
+
+    if out.suffix.lower() != ".nc":
+        raise CliError(f"output must end in .nc, got {out}")
+    if not observer_altitude_m < target_altitude_m:
+        raise CliError(f"--observer-altitude-m ({observer_altitude_m:g}) must be below --target-altitude-m "
+                       f"({target_altitude_m:g})")
+    for o in (out, out.with_suffix(".png")):
+        check_writable(o)
+    _check_scene_dir(scene_dir)
+    ok, why = lowtran7.available()
+    if not ok:
+        raise CliError(why)
+
+
+def _print_summary(atm, sun) -> None:
+    """The band-mean transmittances and, with a sun, its position, the direct irradiance at the target and the
+    solar share of the target path radiance, per band."""
+    m = atm.band_mean("tau", 3.4e-6, 4.2e-6), atm.band_mean("tau", 8.5e-6, 12e-6)
+    console.print(f"band-mean transmittance: {m[0]:.3f} (3.4-4.2 um), {m[1]:.3f} (8.5-12 um)")
+    if sun is None:
+        return
+    bands = [np.linspace(3.4e-6, 4.2e-6, 801), np.linspace(8.5e-6, 12e-6, 801)]
+    e = [float(np.trapezoid(atm.solar_irradiance_at(lam), lam)) for lam in bands]
+    sp = [float(np.trapezoid(np.interp(lam, atm.wavelength_m, atm.solar_path_target), lam)
+                / np.trapezoid(atm.path_radiance(lam), lam)) for lam in bands]
+    console.print(f"sun: zenith {sun.zenith_deg:.2f} deg, azimuth {sun.azimuth_deg:.2f} deg ({sun.source}); "
+                  f"direct at the target {e[0]:.3g} W/m^2 (3.4-4.2 um), {e[1]:.3g} W/m^2 (8.5-12 um); "
+                  f"solar share of the target path radiance {sp[0]:.1%} / {sp[1]:.1%}")
 
 
 def _check_scene_dir(directory) -> None:

@@ -42,22 +42,33 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
          bins: int = typer.Option(16, min=1, help="wavelength bins per band"),
          quick: bool = typer.Option(False, help="smoke run: oversampling 2, 4 spp, 4 bins"),
          overwrite: bool = typer.Option(False, help="replace the files of an earlier demo in OUT_DIR")) -> None:
-    # size: the demo is a script: scenario table, band radiances, two renders, the camera for each band and time
     """Run the main job on the default scenario (Table 4.1): render both bands, then the camera.
 
     Without --overwrite an OUT_DIR that already holds files gets a fresh run folder inside it
     (OUT_DIR/run-YYYYmmdd-HHMMSS), so no earlier result is replaced."""
     import time as _time
 
-    from mitsuba_ir.cli.camera import pixels_base, print_pixels, run_camera_cli  # (lazy: --help lists demo first)
-    from mitsuba_ir.cli.render import run_render
     from mitsuba_ir.config.scenario import DEFAULT as sc
 
     if out_dir.exists() and not out_dir.is_dir():
         raise CliError(f"--out-dir {out_dir} exists and is not a folder")
     if not overwrite and out_dir.is_dir() and any(out_dir.iterdir()):
         out_dir = out_dir / _time.strftime("run-%Y%m%d-%H%M%S")
+    scen_rows = _scenario_table(sc)
+    _radiometry_table(sc)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    console.print(f"demo output folder: {out_dir}")
+    save_table(scen_rows, out_dir / "scenario")
+    save_table(radiometry_summary(sc), out_dir / "band_radiance")
+    if quick:
+        spp, bins = spp or 4, 4
+    results = _render_both(out_dir, {"film_size": str(2 * sc.fpa_pixels)} if quick else {}, spp, bins)
+    _camera_stage(results, sc, out_dir)
+    console.print(f"spectral EXRs in {out_dir.resolve()}")
 
+
+def _scenario_table(sc) -> list:
+    """Print the default scenario beside the thesis' values; returns its rows."""
     scen_rows = []
     t = Table(title="Default scenario (thesis Table 4.1, SI units)")
     t.add_column("parameter")
@@ -79,7 +90,10 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
         t.add_row(name, val, ref)
         scen_rows.append({"parameter": name, "value": val, "thesis": ref})
     console.print(t)
+    return scen_rows
 
+
+def _radiometry_table(sc) -> None:
     r = Table(title="In-band blackbody radiance (eq. 2.14)")
     for col in ("band", "detector", "T [K]", "L [W/(m^2 sr)]", "L_q [photons/(s m^2 sr)]"):
         r.add_column(col, justify="right")
@@ -88,25 +102,21 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
                   f"{row['temperature_k']:g} ({row['what']})", f"{row['radiance_w']:.6g}", f"{row['radiance_q']:.6g}")
     console.print(r)
 
+
+def _render_both(out_dir: Path, defines: dict, spp, bins: int) -> dict:
+    """Both bands' shipped scenes rendered into ``out_dir``; their band-integrated radiance at the named pixels
+    printed and saved (render_summary)."""
+    from mitsuba_ir.camera.pixels import film_pixel, named_pixels
+    from mitsuba_ir.cli.render import run_render
     from mitsuba_ir.scene.shipped import path as scene_path
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    console.print(f"demo output folder: {out_dir}")
-    save_table(scen_rows, out_dir / "scenario")
-    save_table(radiometry_summary(sc), out_dir / "band_radiance")
-    results = {}
-    defines = {"film_size": str(2 * sc.fpa_pixels)} if quick else {}
-    if quick:
-        spp, bins = spp or 4, 4
-    for band in ("mwir", "lwir"):
-        results[band] = run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
-                                   bins, label=f"render {band.upper()}", closed_form_diffuse=True)
+    results = {band: run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
+                                bins, label=f"render {band.upper()}", closed_form_diffuse=True)
+               for band in ("mwir", "lwir")}
     render_rows = []
     s = Table(title="Rendered at-aperture radiance (band-integrated, W/(m^2 sr))")
     for col in ("band", "hot-spot pixel", "body pixel", "background", "passes", "time [s]"):
         s.add_column(col, justify="right")
-    from mitsuba_ir.camera.pixels import film_pixel, named_pixels
-
     for band, res in results.items():
         img = res.image
         dl = (res.info.hi_m - res.info.lo_m) * 1e9 / len(img.wavelength_m)  # nm per bin
@@ -122,8 +132,13 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
     save_table(render_rows, out_dir / "render_summary")
     for res in results.values():
         console.print(f"wrote {res.path}")
+    return results
 
-    # camera stage: SNR maps of both bands (thesis figures 4.6/4.7) and the three-pixel summary
+
+def _camera_stage(results: dict, sc, out_dir: Path) -> None:
+    """The camera for each band and integration time (the three-pixel summary, Table 4.15-style) and the SNR maps
+    of both bands (thesis figures 4.6/4.7)."""
+    from mitsuba_ir.cli.camera import pixels_base, print_pixels, run_camera_cli  # (lazy: --help lists demo first)
     from mitsuba_ir.report.preview import preview_png
 
     snr_maps = {}
@@ -139,4 +154,3 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
     fig = preview_png(snr_maps, out_dir / "snr_maps.png",
                       "SNR per FPA pixel, 64 x 64 pixels round the hot spot (cf. thesis figures 4.6/4.7)")
     console.print(f"SNR maps: {fig}")
-    console.print(f"spectral EXRs in {out_dir.resolve()}")

@@ -85,23 +85,13 @@ def _stopped(exc: BaseException) -> SystemExit:
 
 
 def main() -> None:
-    # size: the CLI's one exit path: each outcome (result, refusal, usage error, interrupt, signal) to its line and code
-    import threading
-
+    """The CLI's one exit path: each outcome (result, refusal, usage error, interrupt, signal) to its line and code.
+    Every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
+    SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them."""
     from mitsuba_ir.io import interrupt as _interrupt
-
-    if threading.current_thread() is threading.main_thread():
-        # also when started with SIGINT ignored (a background job of a script): Ctrl-C / kill -INT always ends a
-        # command with 130 and no output, SIGTERM with 143, SIGHUP with 129 (mitsuba_ir_launch records them
-        # before the imports)
-        _interrupt.install()
-    # every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
-    # SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them
-    from mitsuba_ir.io.provenance import set_command
     from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (standard library only)
 
-    set_command(["mitsuba-ir", *sys.argv[1:]])  # every output records it (io.provenance)
-    _warnings_as_lines()
+    _start()
 
     try:
         import typer.main as typer_main
@@ -125,14 +115,7 @@ def main() -> None:
             raise _stopped(interrupted_by(exc)) from None
         raise SystemExit(1) from None
     except typer.TyperException as exc:  # usage errors (typer's public base class of its click errors)
-        ctx = getattr(exc, "ctx", None)
-        if ctx is not None and exc.format_message() == ctx.get_help():  # a bare `mitsuba-ir`: its help, exit 0
-            typer.echo(exc.format_message())
-            raise SystemExit(0) from None
-        msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
-        if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
-            typer.echo(f"mitsuba-ir: error: {one_line(msg)}", err=True)
-        raise SystemExit(getattr(exc, "exit_code", 2) if msg else 0) from None
+        raise _usage_exit(exc) from None
     except OSError as exc:  # a file the command could not read or write after its checks (a disk full, a race)
         if interrupted_by(exc) is not None:
             raise _stopped(interrupted_by(exc)) from None
@@ -149,6 +132,34 @@ def main() -> None:
             typer.echo(_interrupt.message(s), err=True)
             raise SystemExit(_interrupt.exit_code(s)) from None
         raise SystemExit(rv) from None
+
+
+def _start() -> None:
+    """Signals handled from the first moment (in the main thread: also when started with SIGINT ignored, a
+    background job of a script, Ctrl-C / kill -INT always ends a command with 130 and no output, SIGTERM with 143,
+    SIGHUP with 129; mitsuba_ir_launch records them before the imports), the command line recorded for every
+    output (io.provenance), warnings as lines."""
+    import threading
+
+    from mitsuba_ir.io import interrupt as _interrupt
+    from mitsuba_ir.io.provenance import set_command
+
+    if threading.current_thread() is threading.main_thread():
+        _interrupt.install()
+    set_command(["mitsuba-ir", *sys.argv[1:]])
+    _warnings_as_lines()
+
+
+def _usage_exit(exc) -> SystemExit:
+    """A usage error's line and exit code (a bare `mitsuba-ir`: its help, exit 0)."""
+    ctx = getattr(exc, "ctx", None)
+    if ctx is not None and exc.format_message() == ctx.get_help():
+        typer.echo(exc.format_message())
+        return SystemExit(0)
+    msg = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+    if msg:  # (no_args_is_help: the help is the message; no empty "error:" line)
+        typer.echo(f"mitsuba-ir: error: {one_line(msg)}", err=True)
+    return SystemExit(getattr(exc, "exit_code", 2) if msg else 0)
 
 
 def _warnings_as_lines() -> None:

@@ -47,28 +47,39 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     # size: a typer command: one parameter per command-line option, and its input cross-checks
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
     and emissivity (maps.exr, profile.csv, summary.json, profile.png against the truth and the thesis' estimator)."""
-    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
-    from mitsuba_ir.io.spectral_exr import read
-    from mitsuba_ir.report.retrieval import write_inversion, write_thesis
-
     method = value(method)
-    if not (math.isfinite(integration_time) and integration_time > 0):
-        raise CliError(f"--integration-time must be finite and > 0 s, got {integration_time}")
-    if smoothness is not None and not (math.isfinite(smoothness) and smoothness > 0):
-        raise CliError(f"--smoothness must be finite and > 0 K, got {smoothness}")
-    if texel is not None and not (math.isfinite(texel) and texel > 0):
-        raise CliError(f"--texel must be finite and > 0 m, got {texel}")
+    for name, v, unit in (("--integration-time", integration_time, "s"), ("--smoothness", smoothness, "K"),
+                          ("--texel", texel, "m")):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise CliError(f"{name} must be finite and > 0 {unit}, got {v}")
     if out.exists() and not out.is_dir():
         raise CliError(f"output {out} exists and is not a folder")
     for f in (mwir, lwir, *(frames or ()), *(scenes or ())):
         if not f.is_file():
             raise CliError(f"{f}: no such file")
+    imgs = _read_pair(mwir, lwir)
+    for sc_path, band, render in zip(scenes or (), ("mwir", "lwir"), (mwir, lwir)):
+        _check_scene(sc_path, band, render)
+    if coverage is not None:
+        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
+    elif method == "thesis":
+        if frames:
+            raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
+        _thesis(imgs, integration_time, case, seed, out)
+    else:
+        _inversion(imgs, method, integration_time, seed, frames, smoothness, texel, scenes, out)
+
+
+def _read_pair(mwir: Path, lwir: Path) -> list:
+    """The two renders, read and their headers validated: an MWIR then an LWIR render of one scene through one
+    camera (same film, oversampling, range and image-plane pixel)."""
+    from mitsuba_ir.io.spectral_exr import read
+
     imgs = [read(mwir), read(lwir)]
     hdrs = [i.header for i in imgs]  # validated: one line naming a bad attribute
     bands = [h.band for h in hdrs]
     if bands != ["mwir", "lwir"]:
         raise CliError(f"need an MWIR then an LWIR render, got bands {bands}")
-    # the two bands must see one scene through one camera: same film, FPA and geometry
     if imgs[0].radiance.shape[1:] != imgs[1].radiance.shape[1:]:
         raise CliError(f"the renders' films differ: {mwir} is {imgs[0].radiance.shape[2]}x{imgs[0].radiance.shape[1]}, "
                        f"{lwir} {imgs[1].radiance.shape[2]}x{imgs[1].radiance.shape[1]} pixels")
@@ -76,45 +87,54 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
         a0, a1 = getattr(hdrs[0], name), getattr(hdrs[1], name)
         if not math.isclose(a0, a1, rel_tol=1e-6):
             raise CliError(f"the renders differ in {hdrs[0].attribute(name)}: {a0} ({mwir.name}) vs {a1} ({lwir.name})")
-    for sc_path, band, render in zip(scenes or (), bands, (mwir, lwir)):  # each scene must be its render's band
-        from mitsuba_ir.scene.info import read_defaults
+    return imgs
 
-        sband = read_defaults(sc_path).get("band")
-        if sband is None:
-            raise CliError(f"--scenes {sc_path}: no <default name=\"band\"> (a DETEC scene of mitsuba-ir names its band)")
-        if sband != band:
-            raise CliError(f"--scenes {sc_path} is a {sband.upper()} scene, but {render} is the {band.upper()} render: "
-                           "give the MWIR scene first, then the LWIR one")
-    if coverage is not None:
-        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
-        return
-    if method == "thesis":
-        if frames:
-            raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
-        res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
-        paths = write_thesis(res, out)
-        sm = res["summary"]
-        if sm["saturated_pixels_dropped"]:
-            log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
-                        "saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
-        if sm["peak_at_search_bound"]:
-            log.warning("the peak pixel's estimate %.1f K is a bound of the search (%g-%g K), not a measurement: the "
-                        "signal is too weak or inconsistent with the model (summary.json: peak_at_search_bound)",
-                        sm["peak_temperature_k"], *sm["search_bounds_k"])
-        elif sm["pixels_at_search_bound"]:
-            log.warning("%d axis pixel(s) sit at a bound of the search (%g-%g K) (summary.json: "
-                        "pixels_at_search_bound)", sm["pixels_at_search_bound"], *sm["search_bounds_k"])
-        rms = sm["rms_error_along_axis_k"]
-        console.print(f"peak T_eff {sm['peak_temperature_k']:.1f} K (truth {sm['true_temperature_at_peak_pixel_k']:.1f} K), "
-                      f"eps' {sm['emissivity_at_peak']:.3f}, RMS along the axis "
-                      + (f"{rms:.1f} K" if rms is not None else "(no unsaturated pixel)"))
-        console.print(f"wrote {', '.join(str(p) for p in paths)}")
-        return
+
+def _check_scene(sc_path: Path, band: str, render: Path) -> None:
+    """A --scenes file must be its render's band's DETEC scene."""
+    from mitsuba_ir.scene.info import read_defaults
+
+    sband = read_defaults(sc_path).get("band")
+    if sband is None:
+        raise CliError(f"--scenes {sc_path}: no <default name=\"band\"> (a DETEC scene of mitsuba-ir names its band)")
+    if sband != band:
+        raise CliError(f"--scenes {sc_path} is a {sband.upper()} scene, but {render} is the {band.upper()} render: "
+                       "give the MWIR scene first, then the LWIR one")
+
+
+def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path) -> None:
+    """The thesis' estimator: run, write, and say what its summary flags (saturation, the search's bounds)."""
+    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
+    from mitsuba_ir.report.retrieval import write_thesis
+
+    res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
+    paths = write_thesis(res, out)
+    sm = res["summary"]
+    if sm["saturated_pixels_dropped"]:
+        log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
+                    "saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
+    if sm["peak_at_search_bound"]:
+        log.warning("the peak pixel's estimate %.1f K is a bound of the search (%g-%g K), not a measurement: the "
+                    "signal is too weak or inconsistent with the model (summary.json: peak_at_search_bound)",
+                    sm["peak_temperature_k"], *sm["search_bounds_k"])
+    elif sm["pixels_at_search_bound"]:
+        log.warning("%d axis pixel(s) sit at a bound of the search (%g-%g K) (summary.json: "
+                    "pixels_at_search_bound)", sm["pixels_at_search_bound"], *sm["search_bounds_k"])
+    rms = sm["rms_error_along_axis_k"]
+    console.print(f"peak T_eff {sm['peak_temperature_k']:.1f} K (truth {sm['true_temperature_at_peak_pixel_k']:.1f} K), "
+                  f"eps' {sm['emissivity_at_peak']:.3f}, RMS along the axis "
+                  + (f"{rms:.1f} K" if rms is not None else "(no unsaturated pixel)"))
+    console.print(f"wrote {', '.join(str(p) for p in paths)}")
+
+
+def _inversion(imgs, method: str, integration_time: float, seed: int, frames, smoothness, texel, scenes,
+               out: Path) -> None:
+    # size: the inversion's options, passed through from the command line
+    """A physical retrieval (parametric, inverse, deconvolve) with a progress bar, written and summarised."""
     from mitsuba_ir.analysis import inversion
+    from mitsuba_ir.report.retrieval import write_inversion
 
-    fr = None
-    if frames:
-        fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)]
+    fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)] if frames else None
     with progress_bar() as prog:
         task = prog.add_task(f"retrieve ({method})", total=None)
         try:

@@ -21,7 +21,6 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                                                       "model's conductivity, thickness, absorptivity and beam radius "
                                                       "off by -/+ this fraction (e.g. 0.2) and state the systematic "
                                                       "error it makes (power_fit.json: systematics)")) -> None:
-    # size: a typer command, its options and their cross-checks, then the run, the power fit and the summary
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
     compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x
@@ -30,8 +29,7 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     from rich.progress import TimeRemainingColumn
 
     from mitsuba_ir.analysis import sequence as Q
-    from mitsuba_ir.io.files import write_json
-    from mitsuba_ir.report.sequence import figure, write_all
+    from mitsuba_ir.report.sequence import write_all
 
     if systematics is not None and not 0.0 < systematics < 1.0:
         raise CliError(f"--systematics must be a fraction in (0, 1), got {systematics}")
@@ -52,28 +50,38 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             raise CliError(str(exc).splitlines()[0]) from None
     res["files"] = write_all(res, sp, out)
     if fit_power:
-        with err_console.status("fitting the laser power to every frame"):
-            fit = Q.fit_absorbed_power(res, sp)
-        if systematics is not None:
-            with err_console.status(f"refitting with the heating model's inputs off by +-{systematics:g}"):
-                fit["systematics"] = Q.power_fit_systematics(res, sp, fit, systematics)
-        res["files"].append(write_json(out / "power_fit.json", fit))
-        figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,
-               estimates=res.get("estimates"))  # with the fit
-        console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
-                      f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
-                      f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
-        if "systematics" in fit:
-            sy = fit["systematics"]
-            console.print(f"with the heating model's inputs known to +-{100 * systematics:g} %: power +- "
-                          f"{sy['power_total_sigma_w']:.0f} W (systematic {sy['power_systematic_w']:.0f} W), last peak "
-                          f"systematic {sy['peak_systematic_k']:.1f} K; "
-                          + ", ".join(f"{k} {v['power_w']:.0f} W" for k, v in sy["systematic"].items()))
+        _fit_power(res, sp, out, systematics)
     shutil.rmtree(out / "work", ignore_errors=True)
     _print_summary(res, sp)
     stale = _remove_stale(out, res["files"])
     console.print("wrote " + ", ".join(str(f) for f in res["files"])
                   + (f"; removed an earlier run's {', '.join(stale)}" if stale else ""))
+
+
+def _fit_power(res: dict, sp, out: Path, systematics: float | None) -> None:
+    """--fit-power: the laser power from every frame through the heating model (power_fit.json, T_peak.png with the
+    fit), and with --systematics the fit's systematic error against a model off by that fraction."""
+    from mitsuba_ir.analysis import sequence as Q
+    from mitsuba_ir.io.files import write_json
+    from mitsuba_ir.report.sequence import figure
+
+    with err_console.status("fitting the laser power to every frame"):
+        fit = Q.fit_absorbed_power(res, sp)
+    if systematics is not None:
+        with err_console.status(f"refitting with the heating model's inputs off by +-{systematics:g}"):
+            fit["systematics"] = Q.power_fit_systematics(res, sp, fit, systematics)
+    res["files"].append(write_json(out / "power_fit.json", fit))
+    figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,
+           estimates=res.get("estimates"))  # with the fit
+    console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
+                  f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
+                  f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
+    if "systematics" in fit:
+        sy = fit["systematics"]
+        console.print(f"with the heating model's inputs known to +-{100 * systematics:g} %: power +- "
+                      f"{sy['power_total_sigma_w']:.0f} W (systematic {sy['power_systematic_w']:.0f} W), last peak "
+                      f"systematic {sy['peak_systematic_k']:.1f} K; "
+                      + ", ".join(f"{k} {v['power_w']:.0f} W" for k, v in sy["systematic"].items()))
 
 
 def _remove_stale(out: Path, written) -> list:

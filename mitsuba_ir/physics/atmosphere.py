@@ -463,6 +463,44 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
     Each run's ``key`` (the project's: a hash of its card deck) and the inputs are in the returned ``source``
     (render headers record it). The defaults are the thesis' stated engagement without its sun: they reproduce the shipped
     tables within 5e-7 (``tests/system/test_lowtran7.py``)."""
+    _check_engagement(observer_altitude_m, target_altitude_m, zenith_deg, model, aerosol, visibility_m,
+                      los_azimuth_deg)
+    v1, v2, dv = wavenumber_cm
+    common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
+                  else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
+    h0, h1 = observer_altitude_m / 1e3, target_altitude_m / 1e3
+
+    def path(az_rel, **kw):  # thermal (IEMSCT 1) or thermal + solar scattering (IEMSCT 2) along one path
+        if sun is None:
+            return run(Deck(iemsct=1, **kw, **common))
+        return run(Deck(iemsct=2, sun_zenith_deg=float(sun.zenith_deg),
+                        relative_azimuth_deg=round(_wrap180(az_rel), 3), iday=int(sun.day_of_year), **kw, **common))
+
+    az_sun = float(sun.azimuth_deg) if sun is not None else 0.0
+    tgt = path(az_sun - los_azimuth_deg, itype=2, h1_km=h0, h2_km=h1, angle_deg=zenith_deg)
+    spc = path(az_sun - los_azimuth_deg, itype=3, h1_km=h0, angle_deg=zenith_deg)
+    lam = tgt["wavelength_m"]
+    inc, inc_solar, keys = _incident_profiles(path, lam, h1, incident_zeniths_deg, sun is not None)
+    keys = [tgt["key"], spc["key"], *keys]
+    solar, notes = {}, ["thermal radiance only: no solar term (IEMSCT 1)"]
+    if sun is not None:
+        solar, notes, key = _solar_parts(run, common, sun, h1, target_altitude_m, lam, tgt, spc, inc_solar)
+        keys += [key] if key else []
+    source = (f"lowtran7 {model}, aerosol {aerosol}"
+              + (f" {visibility_m / 1e3:g} km" if aerosol != "none" else "")
+              + f", observer {observer_altitude_m:g} m, target {target_altitude_m:g} m, zenith {zenith_deg:g} deg"
+              + (f", sun zenith {sun.zenith_deg:.3f} azimuth {sun.azimuth_deg:.3f} deg (line of sight "
+                 f"{los_azimuth_deg:g}) day {sun.day_of_year}" if sun is not None else ", no sun")
+              + f" [runs {','.join(keys)}]")
+    return Atmosphere(lam, tgt["transmittance"], tgt["path_radiance"] + tgt["solar_path_radiance"],
+                      np.interp(lam, spc["wavelength_m"], spc["path_radiance"] + spc["solar_path_radiance"]),
+                      tuple(float(z) for z in incident_zeniths_deg), np.array(inc), specular_zenith_deg,
+                      source=source, notes=tuple(notes), **solar)
+
+
+def _check_engagement(observer_altitude_m, target_altitude_m, zenith_deg, model, aerosol, visibility_m,
+                      los_azimuth_deg) -> None:
+    """AtmosphereError naming the first bad input of an engagement."""
     if model not in MODELS:
         raise AtmosphereError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
     if aerosol not in AEROSOLS:
@@ -479,58 +517,39 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
         raise AtmosphereError(f"zenith_deg must be in [0, 90) (the target is above the observer), got {zenith_deg}")
     if visibility_m < 0:
         raise AtmosphereError(f"visibility_m must be >= 0 (0: the aerosol model's own), got {visibility_m}")
-    v1, v2, dv = wavenumber_cm
-    common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
-                  else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
-    h0, h1 = observer_altitude_m / 1e3, target_altitude_m / 1e3
 
-    def path(az_rel, **kw):  # thermal (IEMSCT 1) or thermal + solar scattering (IEMSCT 2) along one path
-        if sun is None:
-            return run(Deck(iemsct=1, **kw, **common))
-        return run(Deck(iemsct=2, sun_zenith_deg=float(sun.zenith_deg),
-                        relative_azimuth_deg=round(_wrap180(az_rel), 3), iday=int(sun.day_of_year), **kw, **common))
 
-    az_sun = float(sun.azimuth_deg) if sun is not None else 0.0
-    tgt = path(az_sun - los_azimuth_deg, itype=2, h1_km=h0, h2_km=h1, angle_deg=zenith_deg)
-    spc = path(az_sun - los_azimuth_deg, itype=3, h1_km=h0, angle_deg=zenith_deg)
-    lam = tgt["wavelength_m"]
-    keys = [tgt["key"], spc["key"]]
-    inc, inc_solar = [], []
-    for z in incident_zeniths_deg:
-        azs = (0.0,) if sun is None or z in (0.0, 180.0) else SKY_AZIMUTHS_DEG
+def _incident_profiles(path, lam, h1_km: float, zeniths_deg, sunlit: bool):
+    """The radiance arriving at the target (``h1_km``) from each zenith angle, on ``lam``: total and its solar part,
+    azimuthal means (trapezoid) over :data:`SKY_AZIMUTHS_DEG` where the sun scatters (the zenith and nadir need
+    one); and the runs' keys."""
+    inc, inc_solar, keys = [], [], []
+    for z in zeniths_deg:
+        azs = (0.0,) if not sunlit or z in (0.0, 180.0) else SKY_AZIMUTHS_DEG
         w = _trapezoid_weights(azs)
-        runs = [path(az, itype=3, h1_km=h1, angle_deg=float(z)) for az in azs]
+        runs = [path(az, itype=3, h1_km=h1_km, angle_deg=float(z)) for az in azs]
         keys += [r["key"] for r in runs]
         inc.append(sum(wi * np.interp(lam, r["wavelength_m"], r["path_radiance"] + r["solar_path_radiance"])
                        for wi, r in zip(w, runs)))
         inc_solar.append(sum(wi * np.interp(lam, r["wavelength_m"], r["solar_path_radiance"])
                              for wi, r in zip(w, runs)))
-    solar = {}
-    notes = ["thermal radiance only: no solar term (IEMSCT 1)"]
-    if sun is not None:
-        direct = run(Deck(iemsct=3, h1_km=h1, angle_deg=float(sun.zenith_deg), iday=int(sun.day_of_year),
-                          **common)) \
-            if sun.zenith_deg < horizon_zenith_deg(target_altitude_m) else None
-        e_sun = np.zeros(len(lam)) if direct is None else np.interp(lam, direct["wavelength_m"],
-                                                                      direct["solar_irradiance"])
-        if direct is not None:
-            keys.append(direct["key"])
-        solar = dict(solar_path_target=tgt["solar_path_radiance"],
-                     solar_path_space=np.interp(lam, spc["wavelength_m"], spc["solar_path_radiance"]),
-                     solar_incident=np.array(inc_solar), solar_irradiance=e_sun, sun=sun)
-        notes = [f"thermal radiance + solar single scattering (IEMSCT 2; sun at zenith {sun.zenith_deg:.2f} deg, "
-                 f"azimuth {sun.azimuth_deg:.2f} deg, day {sun.day_of_year}); direct sun at the target (IEMSCT 3)"
-                 + ("" if direct is not None else ": below the target's horizon, none"),
-                 f"incident profiles: azimuthal means over {len(SKY_AZIMUTHS_DEG)} relative azimuths"]
-    source = (f"lowtran7 {model}, aerosol {aerosol}"
-              + (f" {visibility_m / 1e3:g} km" if aerosol != "none" else "")
-              + f", observer {observer_altitude_m:g} m, target {target_altitude_m:g} m, zenith {zenith_deg:g} deg"
-              + (f", sun zenith {sun.zenith_deg:.3f} azimuth {sun.azimuth_deg:.3f} deg (line of sight "
-                 f"{los_azimuth_deg:g}) day {sun.day_of_year}" if sun is not None else ", no sun")
-              + f" [runs {','.join(keys)}]")
-    return Atmosphere(lam, tgt["transmittance"], tgt["path_radiance"] + tgt["solar_path_radiance"],
-                      np.interp(lam, spc["wavelength_m"], spc["path_radiance"] + spc["solar_path_radiance"]),
-                      tuple(float(z) for z in incident_zeniths_deg), np.array(inc), specular_zenith_deg,
-                      source=source, notes=tuple(notes), **solar)
+    return inc, inc_solar, keys
+
+
+def _solar_parts(run, common: dict, sun, h1_km: float, target_altitude_m: float, lam, tgt, spc, inc_solar):
+    # size: the solar parts of an engagement, each an input (the runs, the sun, the paths already run)
+    """(the Atmosphere's solar fields, the notes, the direct-sun run's key or None): the scattered sunlight of each
+    path kept apart, and the direct solar irradiance at the target (IEMSCT 3; none below its horizon)."""
+    direct = run(Deck(iemsct=3, h1_km=h1_km, angle_deg=float(sun.zenith_deg), iday=int(sun.day_of_year), **common)) \
+        if sun.zenith_deg < horizon_zenith_deg(target_altitude_m) else None
+    e_sun = np.zeros(len(lam)) if direct is None else np.interp(lam, direct["wavelength_m"], direct["solar_irradiance"])
+    solar = dict(solar_path_target=tgt["solar_path_radiance"],
+                 solar_path_space=np.interp(lam, spc["wavelength_m"], spc["solar_path_radiance"]),
+                 solar_incident=np.array(inc_solar), solar_irradiance=e_sun, sun=sun)
+    notes = [f"thermal radiance + solar single scattering (IEMSCT 2; sun at zenith {sun.zenith_deg:.2f} deg, "
+             f"azimuth {sun.azimuth_deg:.2f} deg, day {sun.day_of_year}); direct sun at the target (IEMSCT 3)"
+             + ("" if direct is not None else ": below the target's horizon, none"),
+             f"incident profiles: azimuthal means over {len(SKY_AZIMUTHS_DEG)} relative azimuths"]
+    return solar, notes, direct["key"] if direct is not None else None
 
 

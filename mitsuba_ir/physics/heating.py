@@ -282,13 +282,7 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     ``alpha``: absorptivity (scalar) or None for Kirchhoff's from the skin's emissivity and ``sr_b``; ``theta``:
     1 backward Euler, 0.5 Crank-Nicolson; frames kept every ``save_every`` steps (and the last);
     ``progress(step, n_steps)``."""
-    skin.validate()
-    for name, v in (("dwell_s", dwell_s), ("dt_s", dt_s), ("power_w", beam.power_w), ("radius_m", beam.radius_m)):
-        if not (math.isfinite(v) and v > 0) and not (name == "power_w" and v == 0):
-            raise ValueError(f"{name} must be finite and > 0, got {v}")
-    if not 0.5 <= theta <= 1.0:
-        raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
-    check_discretisation(grid, beam.radius_m, dwell_s, dt_s, skin.thickness_m)
+    _check_run(grid, skin, beam, dwell_s, dt_s, theta)
     m = skin.material
     A = grid.cell_area_m2
     n_cells = grid.nx * grid.ny
@@ -297,19 +291,10 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     pts, nrm = grid.positions()
     centre = np.array([0.0, -(grid.radius_m or 0.0), 0.0])  # the spot centre: on the line facing the observer
     cos_t = beam.cos_incidence(nrm)
-    a = np.full(cos_t.shape, float(alpha)) if alpha is not None else absorptivity(skin.emissivity, sr_b, cos_t)
-    if np.any((a < 0) | (a > 1)) or not np.all(np.isfinite(a)):
-        raise ValueError(f"absorptivity must be within [0, 1], got {float(np.min(a))}..{float(np.max(a))}")
-    if beam.power_w > 0 and not np.any(a > 0):
-        raise ValueError("absorptivity is 0 everywhere: the beam would deposit nothing (Kirchhoff's absorptivity "
-                         "follows the skin's emissivity; give alpha, or an emissivity > 0)")
+    a = _absorptivity_field(skin, beam, cos_t, alpha, sr_b)
     a_flat = a.ravel()
     rng = np.random.default_rng(seed)
-    b_dir = np.asarray(beam.direction, float) / np.linalg.norm(beam.direction)
-    e1 = np.cross(b_dir, [0.0, 0.0, 1.0]) if abs(b_dir[2]) < 0.9 else np.cross(b_dir, [1.0, 0.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(b_dir, e1)
-
+    e1, e2 = _across_beam(beam.direction)
     steady = {}  # without jitter the beam's absorbed power per cell is one array while it is on
 
     def source(t, shift):
@@ -347,35 +332,15 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
         if theta == 1.0:
             s_old = s_new
         rhs_old = (1 - theta) * (L @ T + s_old - loss(T))
-        Tn = T.copy()
-        Tk = T.copy()
-        for it in range(50):  # Newton on R(T) = C (T - Tn)/dt - theta F(T) - (1 - theta) F(Tn)
-            R = C * (Tk - Tn) / dt - theta * (L @ Tk + s_new - loss(Tk)) - rhs_old
-            if rad == 0:
-                Tk = Tk + lu.solve(-R)
-                break  # linear: exact in one solve
-            if it < 8:  # the chord method first: the factorised constant part (radiation's T^3 term is small
-                dT = lu.solve(-R)  # against the capacity at ordinary steps, so it contracts fast)
-                Tk = Tk + dT
-                if np.max(np.abs(dT)) < newton_tol_k:
-                    break
-                continue
-            J = J0 + sparse.diags(theta * 4 * rad * Tk ** 3)
-            dT, info = splinalg.cg(J, -R, rtol=1e-13, atol=0.0, maxiter=500,
-                                   M=splinalg.LinearOperator(J.shape, lu.solve))
-            if info != 0:
-                raise RuntimeError(f"heating: the Newton step's conjugate gradients did not converge ({info})")
-            Tk = Tk + dT
-            if np.max(np.abs(dT)) < newton_tol_k:
-                break
-        else:
-            raise RuntimeError("heating: Newton did not converge in 50 iterations")
-        if not np.all(np.isfinite(Tk)):
-            raise ValueError("heating: non-finite temperature (check the inputs)")
+
+        def residual(Tk, Tn=T, s_new=s_new, rhs_old=rhs_old):  # R(T) = C (T - Tn)/dt - theta F(T) - (1 - theta) F(Tn)
+            return C * (Tk - Tn) / dt - theta * (L @ Tk + s_new - loss(Tk)) - rhs_old
+
+        Tk = _implicit_step(T, residual, lu, J0, theta * 4 * rad, rad == 0, newton_tol_k)
         led["absorbed_j"][n] = dt * np.sum(theta * s_new + (1 - theta) * s_old)
-        led["stored_j"][n] = np.sum(C * (Tk - Tn))
-        led["lost_j"][n] = dt * np.sum(theta * loss(Tk) + (1 - theta) * loss(Tn))
-        led["conducted_out_j"][n] = -dt * np.sum(theta * (L @ Tk) + (1 - theta) * (L @ Tn))
+        led["stored_j"][n] = np.sum(C * (Tk - T))
+        led["lost_j"][n] = dt * np.sum(theta * loss(Tk) + (1 - theta) * loss(T))
+        led["conducted_out_j"][n] = -dt * np.sum(theta * (L @ Tk) + (1 - theta) * (L @ T))
         T, s_old = Tk, s_new
         if (n + 1) % save_every == 0 or n + 1 == n_steps:
             times.append(t1)
@@ -383,6 +348,74 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
         if progress is not None:
             progress(n + 1, n_steps)
     res = HeatResult(grid, np.array(times), np.array(frames), led, a, solidus_k=float(m.solidus_k))
+    _warn_if_melting(res, m)
+    return res
+
+
+def _check_run(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, theta: float) -> None:
+    """ValueError naming the first bad input of a run (the skin, the times, the beam, the scheme, the grid's
+    resolution of the beam and of the heat's diffusion)."""
+    skin.validate()
+    for name, v in (("dwell_s", dwell_s), ("dt_s", dt_s), ("power_w", beam.power_w), ("radius_m", beam.radius_m)):
+        if not (math.isfinite(v) and v > 0) and not (name == "power_w" and v == 0):
+            raise ValueError(f"{name} must be finite and > 0, got {v}")
+    if not 0.5 <= theta <= 1.0:
+        raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
+    check_discretisation(grid, beam.radius_m, dwell_s, dt_s, skin.thickness_m)
+
+
+def _absorptivity_field(skin: Skin, beam: Beam, cos_t, alpha, sr_b: float) -> np.ndarray:
+    """The laser absorptivity per cell: ``alpha``, or Kirchhoff's from the emissivity, ``sr_b`` and the incidence;
+    ValueError outside [0, 1] or where a beam with power would deposit nothing."""
+    a = np.full(cos_t.shape, float(alpha)) if alpha is not None else absorptivity(skin.emissivity, sr_b, cos_t)
+    if np.any((a < 0) | (a > 1)) or not np.all(np.isfinite(a)):
+        raise ValueError(f"absorptivity must be within [0, 1], got {float(np.min(a))}..{float(np.max(a))}")
+    if beam.power_w > 0 and not np.any(a > 0):
+        raise ValueError("absorptivity is 0 everywhere: the beam would deposit nothing (Kirchhoff's absorptivity "
+                         "follows the skin's emissivity; give alpha, or an emissivity > 0)")
+    return a
+
+
+def _across_beam(direction) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors across the beam (the axes of its pointing jitter)."""
+    b_dir = np.asarray(direction, float) / np.linalg.norm(direction)
+    e1 = np.cross(b_dir, [0.0, 0.0, 1.0]) if abs(b_dir[2]) < 0.9 else np.cross(b_dir, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(b_dir, e1)
+
+
+def _implicit_step(T: np.ndarray, residual, lu, J0, rad4, linear: bool, tol_k: float) -> np.ndarray:
+    """One implicit step: Newton on ``residual`` from ``T``. Linear (nothing radiates): one solve with the
+    factorised constant part ``lu`` of the matrix ``J0``; else the chord method on it first (radiation's T^3 term is
+    small against the capacity at ordinary steps, so it contracts fast), then conjugate gradients on the SPD Newton
+    system J0 + diag(``rad4`` T^3) preconditioned by ``lu``."""
+    Tk = T.copy()
+    for it in range(50):
+        R = residual(Tk)
+        if linear:
+            return _finite(Tk + lu.solve(-R))  # exact in one solve
+        if it < 8:
+            dT = lu.solve(-R)
+        else:
+            J = J0 + sparse.diags(rad4 * Tk ** 3)
+            dT, info = splinalg.cg(J, -R, rtol=1e-13, atol=0.0, maxiter=500,
+                                   M=splinalg.LinearOperator(J.shape, lu.solve))
+            if info != 0:
+                raise RuntimeError(f"heating: the Newton step's conjugate gradients did not converge ({info})")
+        Tk = Tk + dT
+        if np.max(np.abs(dT)) < tol_k:
+            return _finite(Tk)
+    raise RuntimeError("heating: Newton did not converge in 50 iterations")
+
+
+def _finite(T: np.ndarray) -> np.ndarray:
+    if not np.all(np.isfinite(T)):
+        raise ValueError("heating: non-finite temperature (check the inputs)")
+    return T
+
+
+def _warn_if_melting(res: HeatResult, m: SkinMaterial) -> None:
+    """A MeltingWarning from the first time the skin passes the material's solidus (the model has no phase change)."""
     if np.any(res.above_solidus):
         import warnings
 
@@ -390,8 +423,7 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
         warnings.warn(MeltingWarning(
             f"the skin reaches {float(res.peak_temperature_k.max()):.0f} K, above the solidus of {m.name} "
             f"({m.solidus_k:.0f} K) from t = {float(res.times_s[k]):g} s: the model (no phase change) is not valid "
-            "there"), stacklevel=2)
-    return res
+            "there"), stacklevel=3)
 
 
 # --------------------------------------------------------------------------- closed forms (the checks)

@@ -20,12 +20,21 @@ def _save(fig, path: Path) -> Path:
 
 
 def figures(st, results, main: str, out: Path) -> dict:
-    # size: one block per figure of the report, in the report's order
-    from mitsuba_ir.analysis.study import STUDY_BANDS, TABLES, thesis_table
+    """The report's figures of the study ``st`` (its results per mode, ``main`` the mode shown) into ``out``:
+    {name: PNG path}, in the report's order: the SNR maps, the tables as heat maps per pixel, the MTFs, the
+    spectral radiance contributions at the hot spot."""
     out = Path(out)
     res = results[main]
-    figs = {}
-    # SNR maps (figs. 4.6/4.7: rho_spec 0.2, rho_diff 0.5)
+    figs = {"snr_maps": _snr_maps(res, main, out)}
+    for pixel in ("hot spot", "body", "background"):
+        figs[f"tables_{pixel.replace(' ', '_')}"] = _table_maps(res, pixel, out)
+    figs["mtf"] = _mtfs(st, out)
+    figs["spectra"] = _spectra(st, res, out)
+    return figs
+
+
+def _snr_maps(res, main: str, out: Path) -> Path:
+    """SNR maps round the hot spot with the named pixels marked (figs. 4.6/4.7: rho_spec 0.2, rho_diff 0.5)."""
     keys = sorted(res.maps)
     fig, axes = subplots(1, len(keys), figsize=(4.2 * len(keys), 4), squeeze=False)
     for ax, key in zip(axes[0], keys):
@@ -45,27 +54,35 @@ def figures(st, results, main: str, out: Path) -> dict:
         fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="SNR")
     fig.suptitle(f"SNR maps, rho_spec 0.2, rho_diff 0.5 (cf. thesis figs. 4.6-4.7), mode {main}", fontsize=10)
     fig.tight_layout()
-    figs["snr_maps"] = _save(fig, out / "fig_snr_maps.png")
-    # heat maps: one figure per pixel, rows = band x tau, cols = ours / thesis / ratio
-    for pixel in ("hot spot", "body", "background"):
-        tabs = [t for t in TABLES if t[3] == pixel]
-        fig, axes = subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
-        for i, (band, det, tau, _) in enumerate(tabs):
-            num, th = thesis_table(band, tau, pixel)
-            ours = res.table(band, tau, pixel)
-            vmax = np.nanmax([np.nanmax(ours), np.nanmax(th)])
-            for j, (a, title, kw) in enumerate(((ours, "ours", dict(vmin=0, vmax=vmax, cmap="viridis")),
-                                               (th, "thesis", dict(vmin=0, vmax=vmax, cmap="viridis")),
-                                               (ours / th, "ours / thesis", dict(vmin=0.5, vmax=1.5, cmap="RdBu_r")))):
-                ax = axes[i, j]
-                im = ax.imshow(a, origin="upper", extent=(-0.05, 1.05, 1.05, -0.05), **kw)
-                ax.set_title(f"Table {num} {det} {tau * 1e3:g} ms: {title}", fontsize=8)
-                ax.set_xlabel("rho_spec")
-                ax.set_ylabel("rho_diff")
-                fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
-        fig.tight_layout()
-        figs[f"tables_{pixel.replace(' ', '_')}"] = _save(fig, out / f"fig_tables_{pixel.replace(' ', '_')}.png")
-    # MTFs (figs. 3.6, 3.10), cycles/mm in the image plane
+    return _save(fig, out / "fig_snr_maps.png")
+
+
+def _table_maps(res, pixel: str, out: Path) -> Path:
+    """One pixel's tables as heat maps: rows = band x integration time, columns = ours / thesis / ratio."""
+    from mitsuba_ir.analysis.study import TABLES, thesis_table
+
+    tabs = [t for t in TABLES if t[3] == pixel]
+    fig, axes = subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
+    for i, (band, det, tau, _) in enumerate(tabs):
+        num, th = thesis_table(band, tau, pixel)
+        ours = res.table(band, tau, pixel)
+        vmax = np.nanmax([np.nanmax(ours), np.nanmax(th)])
+        for j, (a, title, kw) in enumerate(((ours, "ours", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                           (th, "thesis", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                           (ours / th, "ours / thesis", dict(vmin=0.5, vmax=1.5, cmap="RdBu_r")))):
+            ax = axes[i, j]
+            im = ax.imshow(a, origin="upper", extent=(-0.05, 1.05, 1.05, -0.05), **kw)
+            ax.set_title(f"Table {num} {det} {tau * 1e3:g} ms: {title}", fontsize=8)
+            ax.set_xlabel("rho_spec")
+            ax.set_ylabel("rho_diff")
+            fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    fig.tight_layout()
+    return _save(fig, out / f"fig_tables_{pixel.replace(' ', '_')}.png")
+
+
+def _mtfs(st, out: Path) -> Path:
+    """The optical and system MTFs per band (figs. 3.6, 3.10), cycles/mm in the image plane."""
+    from mitsuba_ir.analysis.study import STUDY_BANDS
     from mitsuba_ir.camera import mtf as M
     from mitsuba_ir.camera.pipeline import system_mtf
 
@@ -86,8 +103,14 @@ def figures(st, results, main: str, out: Path) -> dict:
         ax.set_title(f"{band.upper()} (cf. thesis figs. 3.6, 3.10)", fontsize=9)
         ax.legend(fontsize=6)
     fig.tight_layout()
-    figs["mtf"] = _save(fig, out / "fig_mtf.png")
-    # spectral radiance contributions at the hot spot (figs. 4.10-4.11), rho_s 0.2 rho_d 0.3
+    return _save(fig, out / "fig_mtf.png")
+
+
+def _spectra(st, res, out: Path) -> Path:
+    """The spectral radiance contributions at the hot spot (figs. 4.10-4.11), rho_s 0.2 rho_d 0.3, with the per-bin
+    factors the mode's SNRs use (relighting, eq. 3.24, tau_atm scaling)."""
+    from mitsuba_ir.analysis.study import STUDY_BANDS
+
     geometry = "flat" if res.switches.flat_target else "cylinder"
     fig, axes = subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
@@ -96,7 +119,6 @@ def figures(st, results, main: str, out: Path) -> dict:
         iy, ix = int(y), int(x)
         lam = br.image.wavelength_m * 1e6
         u = br.units
-        # the same per-bin factors the mode's SNRs use (relighting, eq. 3.24, tau_atm scaling)
         fd, fs = st.lighting_factors(band, geometry, res.switches.band_weights)
         ts = st.tau_scale(band) if res.switches.thesis_tau_atm else 1.0
         for name, w in (("emission", 0.5 * ts), ("diffuse", 0.3 * ts * fd), ("specular", 0.2 * ts * fs), ("path", 1.0)):
@@ -106,8 +128,7 @@ def figures(st, results, main: str, out: Path) -> dict:
         ax.set_title(f"{band.upper()} hot spot, rho_s 0.2, rho_d 0.3 (cf. figs. 4.10-4.11)", fontsize=9)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    figs["spectra"] = _save(fig, out / "fig_spectra.png")
-    return figs
+    return _save(fig, out / "fig_spectra.png")
 
 
 def _grid(caption: str, a, fmt: str = "{:.0f}") -> dict:

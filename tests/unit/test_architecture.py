@@ -129,6 +129,16 @@ def test_long_functions_and_long_parameter_lists_say_why():
     assert bad == []
 
 
+def test_long_functions_are_few_and_none_is_very_long():
+    """Functions are split into named steps: at most 5 in the package over 60 lines (each with its ``# size:``
+    reason, above), none over 80."""
+    lengths = sorted(((node.end_lineno - node.lineno + 1, f"{p.relative_to(ROOT)}:{node.lineno} {node.name}")
+                      for p in _sources() for node in ast.walk(ast.parse(p.read_text()))
+                      if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))), reverse=True)
+    assert [w for n, w in lengths if n > 80] == []
+    assert len([w for n, w in lengths if n > 60]) <= 5, [w for n, w in lengths if n > 60]
+
+
 def test_code_above_the_kernel_reads_no_plugin_internals():
     """Above the kernel, plugins are seen through kernel.inspect (``mi.traverse``, isinstance): no ``.m_*`` member
     of a plugin is read and no class is recognised by its name as a string."""

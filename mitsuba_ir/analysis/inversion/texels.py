@@ -107,96 +107,133 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
 def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
                 smoothness_k: float = 40.0, max_iter: int = 40, progress=None, grid: TexelGrid | None = None,
                 ops=None, start=None, jacobian: bool = False, gram=None) -> dict:
-    # size: one Gauss-Newton loop with its prior and diagnostics; the parameters are the inverse method's own options
+    # size: the inverse method's own options (texels, prior, iterations, warm starts, precomputed operators)
     """Non-parametric retrieval: texel temperatures T = exp(u), the rest of the body's temperature and eps, by
     damped Gauss-Newton on the noise-weighted misfit plus a prior (T_i - T_j) / smoothness_k ~ N(0, 1) over
     neighbouring texels (axial and azimuthal).
 
     Returns {"grid", "t_texel_k", "sigma_texel_k" (posterior 1-sigma), "t_rest_k", "emissivity", "chi2",
     "iterations", "seconds", "peak_texel", "peak_temperature_k", "peak_sigma_k"}."""
-    import scipy.linalg as sla
-
     t0 = time.perf_counter()
     if not (math.isfinite(smoothness_k) and smoothness_k > 0):
         raise ValueError(f"smoothness must be finite and > 0 K, got {smoothness_k}")
     grid = grid or texel_grid(problem, texel_m, z_range)
     ops = ops or texel_operator(problem, grid)
-    n = len(grid.keys)
     if start is None:
         x0 = problem.initial_guess()
         u = np.log(texel_start(problem, grid, x0[1], x0[5]))
         u_rest, eps = math.log(max(x0[1], 100.0)), float(x0[5])
     else:
         u, u_rest, eps = np.log(np.asarray(start[0], float)), math.log(float(start[1])), float(start[2])
-    # neighbour pairs
+    if gram is None and max_iter > 0:
+        gram = texel_gram(problem, ops)  # (without iterations the normal equations come from J itself)
+    misfit = _TexelMisfit(problem, ops, gram, len(grid.keys), *_neighbour_pairs(grid), smoothness_k)
+    u, u_rest, eps, it, cost, r, H = _damped_gauss_newton(misfit, u, u_rest, eps, max_iter, progress)
+    if jacobian:
+        r, H, _, J = misfit(u, u_rest, eps, True, full=True)
+    p = _posterior(misfit, u, u_rest, cost, r, H)
+    return {"grid": grid, "t_texel_k": p["t_texel_k"], "sigma_texel_k": p["sigma_texel_k"], "t_rest_k": p["t_rest_k"],
+            "emissivity": eps, "sigma_emissivity": p["sigma_emissivity"], "chi2": cost, "chi2_data": p["chi2_data"],
+            "n_data": p["n_data"], "iterations": it, "seconds": time.perf_counter() - t0, "peak_texel": p["peak_texel"],
+            "peak_temperature_k": p["peak_temperature_k"], "peak_sigma_k": p["peak_sigma_k"],
+            "smoothness_k": smoothness_k, "log_evidence": p["log_evidence"],
+            **({"residuals": r, "jacobian": J} if jacobian else {})}
+
+
+def _neighbour_pairs(grid: TexelGrid) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) index arrays of the texel pairs the prior ties together: axial and azimuthal neighbours."""
     lut = {tuple(k): i for i, k in enumerate(grid.keys)}
     pairs = [(i, lut[(a + da, b + db)]) for i, (a, b) in enumerate(grid.keys) for da, db in ((1, 0), (0, 1))
              if (a + da, b + db) in lut]
-    pi, pj = (np.array(v, int) for v in zip(*pairs)) if pairs else (np.zeros(0, int), np.zeros(0, int))
-    planck = [b.geometry.planck for b in problem.bands]
-    eps0 = problem.eps0
-    ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
+    return (np.array(v, int) for v in zip(*pairs)) if pairs else (np.zeros(0, int), np.zeros(0, int))
 
-    if gram is None and max_iter > 0:
-        gram = texel_gram(problem, ops)  # (without iterations the normal equations come from J itself)
 
-    def evaluate(u, u_rest, eps, jac=False, full=False):
-        """Whitened residuals (data, then prior); with ``jac`` the normal equations (H = J^T J, g = J^T r) from
-        the precomputed Gram blocks of the texel map (no m x n Jacobian per iteration); with ``full`` also J."""
+class _TexelMisfit:
+    """The inverse method's whitened residuals (data, then prior) as a function of (u = log T per texel, log T of the
+    rest, eps), and their normal equations: from the precomputed Gram blocks of the texel map (no m x n Jacobian
+    per iteration) or, without them, from the Jacobian itself."""
+
+    def __init__(self, problem: TwoBandProblem, ops, gram, n: int, pi, pj, smoothness_k: float):
+        self.problem, self.ops, self.gram, self.n, self.pi, self.pj = problem, ops, gram, n, pi, pj
+        self.smoothness_k = smoothness_k
+        self.planck = [b.geometry.planck for b in problem.bands]
+        self.eps0 = problem.eps0
+        self.ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
+
+    def __call__(self, u, u_rest, eps, jac=False, full=False):
+        """Residuals ``r``; with ``jac`` (r, H = J^T J, g = J^T r, J or None); with ``full`` J always."""
+        n = self.n
         T, Tr = np.exp(u), math.exp(u_rest)
-        full = full or gram is None  # without the Gram blocks: the normal equations from J itself
+        full = full or self.gram is None  # without the Gram blocks: the normal equations from J itself
         res, cols = [], []
         H = np.zeros((n + 2, n + 2))
         gv = np.zeros(n + 2)
-        for bi, (b, (G, rest, _)) in enumerate(zip(problem.bands, ops)):
-            B, dB = planck[bi](T, derivative=True)  # (K, n)
-            Br, dBr = planck[bi](np.array([Tr]), derivative=True)
-            em = np.matmul(G, B[:, :, None])[..., 0].sum(0) + rest.T @ Br[:, 0]
-            ts = b.tau_scale
-            m = b.s_const.ravel() + ts * ((eps / eps0) * em + refl_factor(eps, eps0) * b.s_refl.ravel())
-            msk = b.mask.ravel()
-            rb = (m - b.data.ravel())[msk] * ws[bi]
+        for bi, (b, (G, rest, _)) in enumerate(zip(self.problem.bands, self.ops)):
+            rb, col = self._band(bi, b, G, rest, T, Tr, eps, jac, full, H, gv)
             res.append(rb)
-            if jac and gram is not None:
-                Gw, M = gram[bi]
-                a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
-                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws[bi]
-                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws[bi]
-                V = np.column_stack([Jr, Je, rb])  # (qm, 3)
-                GtV = np.matmul(Gw.transpose(0, 2, 1), V)  # (K, n, 3)
-                for k in range(len(a)):
-                    for m_ in range(len(a)):
-                        H[:n, :n] += a[k][:, None] * M[k, m_] * a[m_][None, :]
-                cross = (a[:, :, None] * GtV).sum(0)  # (n, 3): J_u^T [Jr, Je, r]
-                H[:n, n:] += cross[:, :2]
-                H[n:, :n] += cross[:, :2].T
-                H[n:, n:] += V[:, :2].T @ V[:, :2]
-                gv[:n] += cross[:, 2]
-                gv[n:] += V[:, :2].T @ rb
-            if jac and full:
-                a = ts * (eps / eps0) * dB * T[None, :]
-                Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws[bi]
-                Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws[bi]
-                Ju = np.einsum("kqn,kn->qn", G, a)
-                cols.append(np.column_stack([Ju[msk] * ws[bi][:, None], Jr, Je]))
-        pr = (T[pi] - T[pj]) / smoothness_k
+            if col is not None:
+                cols.append(col)
+        pr = (T[self.pi] - T[self.pj]) / self.smoothness_k
         r = np.concatenate(res + [pr])
         if not jac:
             return r
-        import scipy.sparse as sps
+        import scipy.sparse as sps  # (scipy.sparse only for the prior's Jacobian)
 
-        rows = np.arange(len(pi))
-        Jp = sps.csr_matrix((np.concatenate([T[pi], -T[pj]]) / smoothness_k, (np.tile(rows, 2), np.concatenate([pi, pj]))),
-                            shape=(len(pi), n + 2))
-        if gram is None:  # the normal equations from the whole Jacobian
+        rows = np.arange(len(self.pi))
+        Jp = sps.csr_matrix((np.concatenate([T[self.pi], -T[self.pj]]) / self.smoothness_k,
+                             (np.tile(rows, 2), np.concatenate([self.pi, self.pj]))), shape=(len(self.pi), n + 2))
+        if self.gram is None:  # the normal equations from the whole Jacobian
             J = np.vstack(cols + [Jp.toarray()])
             return r, J.T @ J, J.T @ r, J
         H += (Jp.T @ Jp).toarray()
         gv += Jp.T @ pr
         return r, H, gv, (np.vstack(cols + [Jp.toarray()]) if full else None)
 
+    def _band(self, bi, b, G, rest, T, Tr, eps, jac, full, H, gv):
+        # size: one band's model, residuals and its share of the normal equations (accumulated into H, gv)
+        """One band's whitened residuals and (``full``) its Jacobian columns; with ``jac`` and the Gram blocks its
+        share of H and g, added in place."""
+        n, eps0, ws = self.n, self.eps0, self.ws[bi]
+        B, dB = self.planck[bi](T, derivative=True)  # (K, n)
+        Br, dBr = self.planck[bi](np.array([Tr]), derivative=True)
+        em = np.matmul(G, B[:, :, None])[..., 0].sum(0) + rest.T @ Br[:, 0]
+        ts = b.tau_scale
+        m = b.s_const.ravel() + ts * ((eps / eps0) * em + refl_factor(eps, eps0) * b.s_refl.ravel())
+        msk = b.mask.ravel()
+        rb = (m - b.data.ravel())[msk] * ws
+        if not jac:
+            return rb, None
+        a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
+        Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws
+        Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws
+        if self.gram is not None:
+            Gw, M = self.gram[bi]
+            V = np.column_stack([Jr, Je, rb])  # (qm, 3)
+            GtV = np.matmul(Gw.transpose(0, 2, 1), V)  # (K, n, 3)
+            for k in range(len(a)):
+                for m_ in range(len(a)):
+                    H[:n, :n] += a[k][:, None] * M[k, m_] * a[m_][None, :]
+            cross = (a[:, :, None] * GtV).sum(0)  # (n, 3): J_u^T [Jr, Je, r]
+            H[:n, n:] += cross[:, :2]
+            H[n:, :n] += cross[:, :2].T
+            H[n:, n:] += V[:, :2].T @ V[:, :2]
+            gv[:n] += cross[:, 2]
+            gv[n:] += V[:, :2].T @ rb
+        if not full:
+            return rb, None
+        Ju = np.einsum("kqn,kn->qn", G, a)
+        return rb, np.column_stack([Ju[msk] * ws[:, None], Jr, Je])
+
+
+def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, progress):
+    """Levenberg-Marquardt on ``misfit`` from (u, u_rest, eps): at most a factor e^0.5 per iteration in T, eps in
+    [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. Returns (u, u_rest, eps,
+    iterations, cost, residuals, H)."""
+    import scipy.linalg as sla  # (SciPy's positive-definite solver)
+
+    n = misfit.n
     lam = 1e-3
-    r, H, gvec, _ = evaluate(u, u_rest, eps, True)
+    r, H, gvec, _ = misfit(u, u_rest, eps, True)
     cost = float(r @ r)
     it = 0
     c_new = cost
@@ -206,7 +243,7 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
             step = -sla.solve(Hd, gvec, assume_a="pos")
             step[:n + 1] = np.clip(step[:n + 1], -0.5, 0.5)  # at most a factor e^0.5 per iteration in T
             nu, nr, ne = u + step[:n], u_rest + step[n], float(np.clip(eps + step[n + 1], 0.01, 1.0))
-            r_new = evaluate(nu, nr, ne)
+            r_new = misfit(nu, nr, ne)
             c_new = float(r_new @ r_new)
             if c_new < cost:
                 lam = max(lam / 5, 1e-9)
@@ -220,27 +257,30 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
             break
         rel = (cost - c_new) / cost
         u, u_rest, eps = nu, nr, ne
-        r, H, gvec, _ = evaluate(u, u_rest, eps, True)
+        r, H, gvec, _ = misfit(u, u_rest, eps, True)
         cost = c_new
         if rel < 1e-7:
             break
-    if jacobian:
-        r, H, gvec, J = evaluate(u, u_rest, eps, True, full=True)
+    return u, u_rest, eps, it, cost, r, H
+
+
+def _posterior(misfit: _TexelMisfit, u, u_rest, cost: float, r, H) -> dict:
+    """The estimate's posterior (Laplace): texel temperatures and 1-sigma, the rest's temperature, eps' 1-sigma, the
+    data's chi^2, the peak texel, and the log-evidence of the smoothness (for choose_smoothness: the
+    prior's normaliser on its range, rank = texels - connected pieces of the neighbour graph; d T / d u = T)."""
+    n = misfit.n
     cov = np.linalg.inv(H)
     T = np.exp(u)
-    # the Laplace approximation of the evidence p(data | smoothness) in T (the prior's normaliser on its range,
-    # rank = texels - connected pieces of the neighbour graph; d T / d u = T): for choose_smoothness
     _, logdet = np.linalg.slogdet(H)
-    log_ev = -0.5 * cost - 0.5 * logdet + float(np.sum(u)) - _prior_rank(n, pi, pj) * math.log(smoothness_k)
+    log_ev = (-0.5 * cost - 0.5 * logdet + float(np.sum(u))
+              - _prior_rank(n, misfit.pi, misfit.pj) * math.log(misfit.smoothness_k))
     sig_T = T * np.sqrt(np.clip(np.diag(cov)[:n], 0, None))
     ip = int(np.argmax(T))
-    nd = sum(int(b.mask.sum()) for b in problem.bands)
-    return {"grid": grid, "t_texel_k": T, "sigma_texel_k": sig_T, "t_rest_k": math.exp(u_rest), "emissivity": eps,
-            "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))),
-            "chi2": cost, "chi2_data": float(np.sum(r[:nd] ** 2)), "n_data": nd, "iterations": it,
-            "seconds": time.perf_counter() - t0, "peak_texel": ip, "peak_temperature_k": float(T[ip]),
-            "peak_sigma_k": float(sig_T[ip]), "smoothness_k": smoothness_k, "log_evidence": float(log_ev),
-            **({"residuals": r, "jacobian": J} if jacobian else {})}
+    nd = sum(int(b.mask.sum()) for b in misfit.problem.bands)
+    return {"t_texel_k": T, "sigma_texel_k": sig_T, "t_rest_k": math.exp(u_rest),
+            "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))), "chi2_data": float(np.sum(r[:nd] ** 2)),
+            "n_data": nd, "peak_texel": ip, "peak_temperature_k": float(T[ip]), "peak_sigma_k": float(sig_T[ip]),
+            "log_evidence": float(log_ev)}
 
 
 def texel_gram(problem: TwoBandProblem, ops) -> list:
