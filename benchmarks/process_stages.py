@@ -63,13 +63,13 @@ def main(argv):
 
     core._load_scene = load
 
-    def pass_name(mi, scene, sensor, integrator, spp, seed, groups=1):
+    def pass_name(frame, sensor, integrator, spp, seed, groups=1):
         s = str(integrator)
         mode = s.split("mode=")[1].split(",")[0]
         return {"coverage": "pass: coverage (probe + crop)", "emission": "pass: emission (16 bins)"}.get(
             mode, f"pass: {s.split('lobes=')[1].split(',')[0]} reflection (16 bins)")
 
-    _wrap(core, "_launch", pass_name)
+    _wrap(core._Frame, "launch", pass_name)
     _wrap(diffuse, "diffuse_layer", "diffuse layer in closed form")
     _wrap(diffuse, "applicable", "closed-form check (convexity, sky layout)")
     _wrap(core, "_composite", "composite (layers + path radiance)")

@@ -151,20 +151,14 @@ def run_baseline(band: str, bins: int, film: int):
 def run_route(band: str, cfg: Config, seed: int = 0):
     """(signal [e-], CPU render, CPU camera, render result) of the Mitsuba route for one configuration."""
     from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.kernel import sensors as sensors_mod
     from mitsuba_ir.render import core as render_mod
     from mitsuba_ir.scene.shipped import resolve
 
     xml = resolve(f"detec_{band}")
-    keep = sensors_mod.SAMPLER  # the sampler of every pass (kernel.sensors reads it at each sensor)
-    sensors_mod.SAMPLER = cfg.sampler
-    try:
-        t0 = _cpu()
-        res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
-                                      allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form)
-        t1 = _cpu()
-    finally:
-        sensors_mod.SAMPLER = keep
+    t0 = _cpu()
+    res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
+                                  allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form, sampler=cfg.sampler)
+    t1 = _cpu()
     cam = run_camera(res.image, DETECTOR[band], TAU_S, full_frame=cfg.camera == "full")
     return cam.signal_e, t1 - t0, _cpu() - t1, res
 

@@ -32,6 +32,7 @@ from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.physics import heating as H
+from mitsuba_ir.physics import mesh_uv as UV
 
 #: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
 CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
@@ -230,27 +231,9 @@ def _spec_model():
 
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
     """Continuous texel coordinates (row, col) of world points (N, 3) [m] on the missile's side wall in a
-    ``temperature_map`` of ``shape`` over the mesh's UVs (:func:`mitsuba_ir.physics.heating.texture`'s layout:
-    u = (azimuth - phase)/2 pi, phase = -pi/2 + pi/segments, v = (z + spot height)/length; texel centres at
-    (i + 0.5)/n), as Dr.Jit's bilinear texture lookup reads them."""
-    p = np.asarray(points, float)
-    phase = -math.pi / 2 + math.pi / segments
-    u = ((np.arctan2(p[:, 1], p[:, 0]) - phase) / (2 * math.pi)) % 1.0
-    v = (p[:, 2] + spot_height_m) / length_m
-    return v * shape[0] - 0.5, u * shape[1] - 0.5
-
-
-def sample_texture(tex, rows, cols) -> np.ndarray:
-    """Bilinear lookup of ``tex`` (h, w) at continuous texel coordinates, edges clamped (the ``temperature_map``
-    plugin's Dr.Jit ``Texture2f``, linear filter, clamp wrap)."""
-    h, w = tex.shape
-    r = np.clip(rows, 0.0, h - 1.0)
-    c = np.clip(cols, 0.0, w - 1.0)
-    r0 = np.minimum(np.floor(r).astype(int), h - 2) if h > 1 else np.zeros(len(r), int)
-    c0 = np.minimum(np.floor(c).astype(int), w - 2) if w > 1 else np.zeros(len(c), int)
-    fr, fc = r - r0, c - c0
-    r1, c1 = np.minimum(r0 + 1, h - 1), np.minimum(c0 + 1, w - 1)
-    return ((1 - fr) * ((1 - fc) * tex[r0, c0] + fc * tex[r0, c1]) + fr * ((1 - fc) * tex[r1, c0] + fc * tex[r1, c1]))
+    ``temperature_map`` of ``shape`` (the mesh's UV layout, :mod:`mitsuba_ir.physics.mesh_uv`), as Dr.Jit's bilinear
+    texture lookup reads them."""
+    return UV.texel_coordinates(*UV.uv_of_points(points, length_m, spot_height_m, segments), shape)
 
 
 def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
@@ -321,7 +304,7 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
     x0, y0, w, h = g.crop
     out = []
     for j, k in enumerate(frame_k):
-        d = fm["eps"] * (g.planck(sample_texture(textures[k], *fm["rc"])) - fm["b0"]) * fm["w"]
+        d = fm["eps"] * (g.planck(UV.bilinear(textures[k], *fm["rc"])) - fm["b0"]) * fm["w"]
         de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
         field = b["f0"] + fm["e0"] + de.reshape(-1, h, w)
         out.append(b["op"].s_bg + b["op"](field, shift_px=None if shifts is None else shifts[j]))

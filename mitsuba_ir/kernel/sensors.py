@@ -20,14 +20,14 @@ def sensor_transform(mi, sensor):
     return mi.ScalarTransform4f(_world_matrix(sensor))
 
 
-#: the sampler of every render pass: Mitsuba's correlated multi-jittered sampler (Kensler 2013; any spp), stratified
-#: per pixel in the image plane and the wavelength. Against the independent sampler at the same spp and cost
-#: (default scene, 1024^2, 16 bins, emission layer against the closed form): 13x lower FPA-pixel error at the hot
-#: spot at 16 spp (1.6e-4 vs 2.1e-3), 53x at 64 spp (2.4e-5 vs 1.3e-3), no bias (docs/benchmarks.md).
+#: the sampler of every render pass by default: Mitsuba's correlated multi-jittered sampler (Kensler 2013; any spp),
+#: stratified per pixel in the image plane and the wavelength (against the independent sampler: docs/benchmarks.md)
 SAMPLER = "multijitter"
+#: the samplers a render may use (:class:`mitsuba_ir.render.core.RenderOptions` ``sampler``; the benchmark compares)
+SAMPLERS = ("multijitter", "independent", "stratified", "ldsampler")
 
 
-def make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
+def make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far, sampler: str = SAMPLER):
     # size: one parameter per property of the Mitsuba sensor it builds
     film = {"type": "specfilm", "width": size, "height": size, "rfilter": {"type": "box"},
             "component_format": "float32",
@@ -36,15 +36,15 @@ def make_sensor(mi, base, size, crop, srf_nm, srf_vals, spp, near, far):
     if crop is not None:
         film.update(crop_offset_x=crop[0], crop_offset_y=crop[1], crop_width=crop[2], crop_height=crop[3])
     return mi.load_dict({"type": "orthographic", "to_world": base, "near_clip": near, "far_clip": far,
-                         "sampler": {"type": SAMPLER, "sample_count": sampler_spp(spp)}, "film": film}, parallel=False)
+                         "sampler": {"type": sampler, "sample_count": sampler_spp(spp, sampler)}, "film": film}, parallel=False)
 
 
-def sampler_spp(spp: int) -> int:
+def sampler_spp(spp: int, sampler: str = SAMPLER) -> int:
     """The samples per pixel the render's sampler takes for a request of ``spp``: the multi-jittered sampler's
     strata grid is w x ceil(n / w) with w = floor(sqrt(n)) (Mitsuba rounds up: 46 -> 48, 32 -> 35; squares and
     w (w + 1) stay); the independent sampler takes any count."""
     n = max(1, int(spp))
-    if SAMPLER != "multijitter":
+    if sampler != "multijitter":
         return n
     w = math.isqrt(n)
     return w * -(-n // w)

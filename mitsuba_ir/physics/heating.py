@@ -31,6 +31,8 @@ import numpy as np
 from scipy import constants, sparse
 from scipy.sparse import linalg as splinalg
 
+from mitsuba_ir.physics import mesh_uv as UV
+
 SIGMA = constants.Stefan_Boltzmann  # W m^-2 K^-4
 
 
@@ -477,25 +479,22 @@ def plate_steady_rise(r_m, absorbed_w: float, radius_m: float, k_d_w_k: float, l
 # --------------------------------------------------------------------------- onto the target mesh
 def texture(result: HeatResult, k: int, length_m: float, spot_height_m: float, segments: int,
             rows: int | None = None, outside_k: float | None = None) -> np.ndarray:
-    """Frame ``k`` of a cylinder run as a ``temperature_map`` texture [K] over the missile mesh's UVs
-    (:func:`mitsuba_ir.scene.geometry.cylinder`: u = (azimuth - phase)/2 pi with phase = -pi/2 + pi/``segments``,
-    v = height above the bottom end / ``length_m``; the spot centre ``spot_height_m`` above it; row 0 at v = 0):
-    one column per grid cell around, ``rows`` rows along (default: the grid's spacing over the whole length), the
-    temperature outside the computed stretch ``outside_k`` (default: that frame's value at the stretch's ends,
-    which are insulated)."""
+    """Frame ``k`` of a cylinder run as a ``temperature_map`` texture [K] over the missile mesh's UVs (the layout of
+    :mod:`mitsuba_ir.physics.mesh_uv`: a mesh of ``segments`` facets, ``length_m`` long, the spot centre
+    ``spot_height_m`` above its bottom end; row 0 at v = 0): one column per grid cell around, ``rows`` rows along
+    (default: the grid's spacing over the whole length), the temperature outside the computed stretch ``outside_k``
+    (default: that frame's value at the stretch's ends, which are insulated)."""
     g = result.grid
     if not g.periodic:
         raise ValueError("texture: a cylinder run is needed (ShellGrid.cylinder)")
     T = result.T[k]
     n_rows = int(rows or max(2, round(length_m / g.dy)))
-    u = (np.arange(g.nx) + 0.5) / g.nx
-    phi_h = 2 * math.pi * u + math.pi / segments  # the grid's azimuth: 0 faces the observer (-Y)
+    phi_h = UV.azimuth_from_facing(UV.texel_centres(g.nx), segments)  # the grid's azimuth: 0 faces the observer
     x = (phi_h + math.pi) % (2 * math.pi) - math.pi  # (-pi, pi]
     xs = g.x_m / g.radius_m
     # periodic interpolation around: extend the grid by one cell on each side
     xs_ext = np.concatenate([[xs[-1] - 2 * math.pi], xs, [xs[0] + 2 * math.pi]])
-    v = (np.arange(n_rows) + 0.5) / n_rows
-    y = v * length_m - spot_height_m
+    y = UV.texel_centres(n_rows) * length_m - spot_height_m
     out = np.empty((n_rows, g.nx), np.float32)
     col = np.empty((g.ny, g.nx))
     for i in range(g.ny):

@@ -47,6 +47,8 @@ from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import (
+    SAMPLER,
+    SAMPLERS,
     make_sensor,
     named_film_positions,
     render_launches,
@@ -120,15 +122,6 @@ class _Interrupt:
         return False
 
 
-_INTERRUPT = None  # the active _Interrupt of render_scene, checked after every launch
-
-
-def _launch(mi, scene, sensor, integrator, spp, seed, groups: int = 1):
-    """:func:`~mitsuba_ir.kernel.sensors.render_launches` with Ctrl-C checked after every launch."""
-    return render_launches(mi, scene, sensor, integrator, spp, seed,
-                           check=_INTERRUPT.check if _INTERRUPT is not None else None, groups=groups)
-
-
 def _crop_window(cov, margin, size):
     ys, xs = np.nonzero(cov > 0)
     if len(xs) == 0:
@@ -173,7 +166,8 @@ class RenderOptions:
     passes' samples by a pilot estimate of each pass's contribution to the relative pixel variance per unit cost
     (:func:`allocate_spp`) at the cost of ``spp`` for every pass; ``closed_form_diffuse``: the diffuse layer from
     :mod:`mitsuba_ir.render.diffuse` instead of a rendered pass where it holds (single convex mesh, banded_sky,
-    b = 0, constant rho_d; else the pass is rendered and the header says why)."""
+    b = 0, constant rho_d; else the pass is rendered and the header says why); ``sampler``: Mitsuba's sampler of
+    every pass (:data:`mitsuba_ir.kernel.sensors.SAMPLER`, the correlated multi-jittered one, by default)."""
 
     variant: str | None = None
     spp: int | None = None
@@ -183,9 +177,12 @@ class RenderOptions:
     max_depth: int | None = None
     allocate: bool = False
     closed_form_diffuse: bool = False
+    sampler: str = SAMPLER
 
     def validate(self) -> None:
         """RenderError naming the first bad option."""
+        if self.sampler not in SAMPLERS:
+            raise RenderError(f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
         if not (isinstance(self.seed, (int, np.integer)) and 0 <= int(self.seed) < MAX_SEED):
             raise RenderError(f"seed must be an integer in [0, {MAX_SEED}), got {self.seed!r} (Mitsuba's seeds are "
                               "32-bit; each launch uses seed x 1000 + its index)")
@@ -202,26 +199,19 @@ def render_scene(xml_path, out_path=None, overrides: dict | None = None, options
     (``-D``), as strings or numbers.  ``options``: a :class:`RenderOptions`, or its fields as keywords
     (``spp=16, bins=4, seed=3``).  ``progress(advance, description)`` is called after each pass and bin.
     Returns a :class:`RenderResult`."""
-    global _INTERRUPT
     if options is not None and option_values:
         raise TypeError("render_scene: give options= or option keywords, not both")
     opts = options if options is not None else RenderOptions(**option_values)
     opts.validate()
-    with _Interrupt() as intr:
-        _INTERRUPT = intr
-        try:
-            with KernelCompiles() as jit:
-                res = _render_scene(Path(xml_path), out_path, overrides, opts, progress)
-            res.kernels = {"compiled": jit.n, "compile_s": jit.seconds, "launched": jit.launches}
-            return res
-        finally:
-            _INTERRUPT = None
+    with _Interrupt() as intr, KernelCompiles() as jit:
+        res = _render_scene(Path(xml_path), out_path, overrides, opts, progress, intr.check)
+    res.kernels = {"compiled": jit.n, "compile_s": jit.seconds, "launched": jit.launches}
+    return res
 
 
-#: CPU cost per sample of each pass relative to the emission pass, for the allocation: measured on the default scene
-#: (1024^2 film, per bin at 64 spp: emission 0.14 s, diffuse 0.49 s, specular 0.48 s; docs/benchmarks.md). Fixed
-#: ratios instead of the pilot's own clock keep a seeded render reproducible; Neyman's split is flat near its
-#: optimum, so a 20 % error in a ratio costs ~1 % in variance.
+#: CPU cost per sample of each pass relative to the emission pass, for the allocation: fixed measured ratios (not
+#: the pilot's clock, so that a seeded render is reproducible; docs/benchmarks.md, "Constants and the measurements
+#: behind them")
 PASS_COST = {"emission": 1.0, "diffuse": 3.5, "specular": 3.4, "solar": 1.6}
 
 
@@ -289,6 +279,8 @@ class _Frame:
     B: Bins
     tau_grid: np.ndarray  # tau_atm on the bin grid
     seed: int
+    sampler: str = SAMPLER
+    check: object = None  # called after every launch: raises KeyboardInterrupt on Ctrl-C (render_scene's _Interrupt)
     near: float = 0.5
     far: float = 1e4
 
@@ -299,7 +291,12 @@ class _Frame:
     def sensor(self, crop, response, spp):
         """An orthographic sensor of the scene's frame over ``crop`` (None: the full film) whose film channel has
         the spectral ``response`` on the bin grid."""
-        return make_sensor(self.mi, self.base, self.size, crop, self.grid_nm, response, spp, self.near, self.far)
+        return make_sensor(self.mi, self.base, self.size, crop, self.grid_nm, response, spp, self.near, self.far,
+                           self.sampler)
+
+    def launch(self, sensor, integrator, spp, seed, groups: int = 1):
+        """:func:`~mitsuba_ir.kernel.sensors.render_launches` of this scene, Ctrl-C checked after every launch."""
+        return render_launches(self.mi, self.scene, sensor, integrator, spp, seed, check=self.check, groups=groups)
 
     def integrator(self, props):
         return self.mi.load_dict({"type": "target_path", **props}, parallel=False)
@@ -338,8 +335,8 @@ def _pilot_allocation(fr: _Frame, plan, crop, alpha_c, spp: int) -> dict:
         if not run:
             continue
         integ = fr.integrator(props)
-        a = _launch(fr.mi, fr.scene, s, integ, npil, fr.seed + 5)
-        b = _launch(fr.mi, fr.scene, s, integ, npil, fr.seed + 7)
+        a = fr.launch(s, integ, npil, fr.seed + 5)
+        b = fr.launch(s, integ, npil, fr.seed + 7)
         cost[name] = PASS_COST[name]
         pil[name] = (a, b)
     tot = sum(0.5 * (a + b) for a, b in pil.values())
@@ -347,7 +344,7 @@ def _pilot_allocation(fr: _Frame, plan, crop, alpha_c, spp: int) -> dict:
     for name, (a, b) in pil.items():
         rel = ((a - b) ** 2 / 2 * npil)[cov] / np.maximum(tot[cov], 1e-30) ** 2
         var[name] = float(np.mean(rel)) if rel.size else 0.0
-    return {k: sampler_spp(v) for k, v in allocate_spp(var, cost, spp).items()}
+    return {k: sampler_spp(v, fr.sampler) for k, v in allocate_spp(var, cost, spp).items()}
 
 
 def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, tick):
@@ -368,7 +365,7 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
             diffuse_how = "closed form (mitsuba_ir.render.diffuse)"
         else:
             diffuse_how = f"rendered (closed form not applicable: {why_not})"
-    pass_spp = {name: sampler_spp(info.spp) for name, _, run, _ in plan if run}
+    pass_spp = {name: sampler_spp(info.spp, fr.sampler) for name, _, run, _ in plan if run}
     if opts.allocate and len(pass_spp) > 1:
         pass_spp = _pilot_allocation(fr, plan, crop, alpha_c, info.spp)
     delta_nm = B.width_m * 1e9
@@ -390,7 +387,7 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
         var = np.zeros_like(cube) if groups > 1 else None
         for k in range(B.k):
             s = fr.sensor(crop, B.weights[k] * fr.tau_grid, n_pass)
-            r = _launch(fr.mi, fr.scene, s, integ, n_pass, fr.seed + 17 * (k + 1) + len(passes) * 1009, groups)
+            r = fr.launch(s, integ, n_pass, fr.seed + 17 * (k + 1) + len(passes) * 1009, groups)
             if var is None:
                 cube[k] = r / delta_nm
             else:
@@ -448,14 +445,7 @@ def _provenance_fields() -> dict:
             "host_cpu": p["host_cpu"]}
 
 
-def _sampler_name() -> str:
-    """The passes' sampler, read at call time (the benchmark switches it)."""
-    from mitsuba_ir.kernel import sensors
-
-    return sensors.SAMPLER
-
-
-def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, progress):
+def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, progress, check=None):
     # size: the render's stages in order (load, coverage, passes, composite, header); each is its own function
     t_start = time.perf_counter()
     overrides = {k: str(v) for k, v in (overrides or {}).items()}
@@ -464,7 +454,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     mi, scene, info, atmosphere, B = _load_scene(xml_path, overrides, opts)
     sensor0 = scene.sensors()[0]
     fr = _Frame(mi, scene, sensor_transform(mi, sensor0), info.film_size, B, atmosphere.transmittance(B.grid_m),
-                opts.seed)
+                opts.seed, opts.sampler, check)
     size, W = fr.size, B.weights
     t_load = time.perf_counter()
 
@@ -475,13 +465,13 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     # coverage: a 1-spp probe of the full film finds the crop window, then alpha in the crop
     cov_int = fr.integrator({"mode": "coverage"})
     probe = fr.sensor(None, W[0], 1)
-    cov_probe = _launch(mi, scene, probe, cov_int, 1, fr.seed)
+    cov_probe = fr.launch(probe, cov_int, 1, fr.seed)
     margin = int(max(2, math.ceil(2 * info.oversampling)))
     crop = _crop_window(cov_probe, margin, size)
     layers_c, passes, skipped, pass_spp, diffuse_how, alpha_c, variances = {}, [], {}, {}, "none", None, {}
     if crop is not None:
         cs = fr.sensor(crop, W[0], info.spp)
-        alpha_c = np.clip(_launch(mi, scene, cs, cov_int, sampler_spp(max(4 * info.spp, 64)), fr.seed + 1) /
+        alpha_c = np.clip(fr.launch(cs, cov_int, sampler_spp(max(4 * info.spp, 64), fr.sampler), fr.seed + 1) /
                           (np.trapezoid(W[0], fr.grid_nm)), 0.0, 1.0)
         tick("coverage")
         layers_c, passes, skipped, pass_spp, diffuse_how, variances = _render_passes(fr, info, opts, probe, crop,
@@ -528,7 +518,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
                "(their mean is the layer)",
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
-        body_meaning=named.get("body_meaning"), sampler=_sampler_name(), **_provenance_fields())
+        body_meaning=named.get("body_meaning"), sampler=opts.sampler, **_provenance_fields())
     img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, header.to_attrs())
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()

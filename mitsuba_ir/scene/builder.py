@@ -34,6 +34,7 @@ from mitsuba_ir.io.atmosphere_csv import write_csv_dir
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics import sandford_robertson as sr
 from mitsuba_ir.physics.hotspot import hotspot_temperature
+from mitsuba_ir.physics.mesh_uv import seam_phase_rad
 from mitsuba_ir.scene.geometry import cylinder, segments_for_tolerance, write_ply
 from mitsuba_ir.scene.info import SceneError
 
@@ -60,15 +61,11 @@ class DetecConfig:
 
     band: str = "mwir"
     scenario: Scenario = DEFAULT
-    # facets of the missile mesh: 2048, not the 256 a 1e-4 projected-width tolerance needs. The facets lie inside the
-    # circle (mean depth 2/3 of the sagitta), which moves every hit along the inclined line of sight by depth x
-    # tan(elevation); in the spot's steep temperature gradient that changes the MWIR signal of the spot-flank FPA
-    # pixels by up to 9e-4 with 256 facets, 2.2e-4 (512), 4.4e-5 (1024), 5.6e-6 (2048) against the smooth cylinder
-    # (the former "hot-spot error floor"; docs/benchmarks.md). The render's cost does not change measurably.
+    # facets of the missile mesh: enough that the facets' depth inside the circle moves the spot-flank pixels' signal
+    # by < 1e-5 (docs/benchmarks.md, "Constants and the measurements behind them")
     segments: int = 2048
     oversampling: int = DEFAULT_OVERSAMPLING
-    # 9 spp (3 x 3 multi-jittered strata) with the closed-form diffuse layer (the CLI's default): the bench front's
-    # choice (docs/benchmarks.md: lower error than the thesis' method at every named pixel for about half its CPU)
+    # samples per pixel: the bench front's choice with the closed-form diffuse layer (docs/benchmarks.md)
     spp: int = 9
     aerosol: str = "maritime23"
     #: an engagement's own atmosphere (a mitsuba_ir.physics.atmosphere.Atmosphere from a source of
@@ -334,7 +331,7 @@ def write_scene_files(directory=SCENE_DIR, cfg: DetecConfig = DetecConfig()) -> 
     d = Path(directory)
     sc = cfg.scenario
     n = max(cfg.segments, segments_for_tolerance(1e-4))
-    mesh = cylinder(sc.target_radius_m, sc.target_length_m, n, caps=True, phase_rad=-math.pi / 2 + math.pi / n)
+    mesh = cylinder(sc.target_radius_m, sc.target_length_m, n, caps=True, phase_rad=seam_phase_rad(n))
     mesh.apply_translation([0.0, 0.0, 0.5 * sc.target_length_m - sc.hotspot_height_m])  # spot centre at z = 0
     out = [write_ply(mesh, d / cfg.mesh_file)]
     if cfg.atmosphere is not None:
