@@ -4,12 +4,12 @@ import pytest
 
 import mitsuba_ir
 
-mitsuba_ir.register()  # libLLVM + plugin registration before mitsuba is used
-
 
 @pytest.fixture(scope="session")
 def mi_spectral():
-    """Mitsuba in the llvm_ad_spectral variant with the project's plugins registered."""
+    """Mitsuba in the llvm_ad_spectral variant with the project's plugins registered (the unit and cli tiers import
+    no Mitsuba otherwise: the tiers that need it register it in their conftest.py)."""
+    mitsuba_ir.register()  # libLLVM + plugin registration before mitsuba is used
     import mitsuba as mi
 
     mi.set_variant("llvm_ad_spectral")

@@ -15,7 +15,7 @@ T = "tests/unit/test_planted_faults.py::"
 S = "tests/system/test_crash_interrupt_permissions.py::"
 I = "tests/system/test_retrieval_methods.py::"
 C = "tests/cli/test_cli_conventions.py::"
-R = "tests/unit/test_two_band_retrieval.py::"
+R = "tests/unit/analysis/test_two_band_retrieval.py::"
 
 FAULTS = [
     # the first seven: saturation, retrieval cases, sweep cache and seeds, paths
@@ -109,7 +109,7 @@ FAULTS = [
      [S + "test_sigint_stops_every_command_with_130_and_no_output"]),
     ("SIGTERM handled as SIGINT (exit 130, 'interrupted')", "mitsuba_ir/io/interrupt.py",
      "    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)", "    return KeyboardInterrupt()",
-     ["tests/unit/test_output_plan.py::test_sigterm_and_sighup_raise_a_keyboard_interrupt_with_their_exit_status"]),
+     ["tests/unit/io/test_output_plan.py::test_sigterm_and_sighup_raise_a_keyboard_interrupt_with_their_exit_status"]),
     ("the record of a SIGTERM lost (typer's Exit(130) then reads as Ctrl-C)", "mitsuba_ir/io/interrupt.py",
      "    if _last is None or _last == signal.SIGINT:\n        _last = int(signum)", "    pass",
      ["tests/cli/test_contract.py::test_sigterm_and_sighup_clean_up_and_exit_128_plus_the_signal"]),

@@ -1,15 +1,14 @@
 """CLI conventions: shipped scenes by name, `scenes` list/copy, -D names checked first."""
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
+from tests._cli import EXE
 
 ROOT = Path(__file__).resolve().parents[2]
 
-EXE = Path(sys.executable).parent / "mitsuba-ir"
 
 
 def _run(*args, **kw):

@@ -14,16 +14,15 @@ import hashlib
 import shutil
 import signal
 import subprocess
-import sys
 import threading
 from pathlib import Path
 
 import pytest
 
 from mitsuba_ir.cli import plans
+from tests._cli import EXE
 
 ROOT = Path(__file__).resolve().parents[2]
-EXE = Path(sys.executable).parent / "mitsuba-ir"
 
 
 def _exr(path: Path, band: str = "mwir") -> Path:

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-EXE = Path(sys.executable).with_name("mitsuba-ir")
+from tests._cli import EXE
 
 
 @pytest.fixture(scope="module")

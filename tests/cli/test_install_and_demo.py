@@ -74,7 +74,7 @@ def test_wheel_ships_plugins_inside_package(tmp_path):
 
 @pytest.mark.slow
 def test_cli_demo_prints_band_radiances(tmp_path):
-    exe = Path(sys.executable).with_name("mitsuba-ir")
+    from tests._cli import EXE as exe
     out = subprocess.run([str(exe), "demo", "--quick", "--out-dir", str(tmp_path)], capture_output=True, text=True,
                          timeout=600)
     assert out.returncode == 0, out.stderr
@@ -86,7 +86,7 @@ def test_cli_demo_prints_band_radiances(tmp_path):
 
 
 def test_cli_bad_command_exits_2():
-    exe = Path(sys.executable).with_name("mitsuba-ir")
+    from tests._cli import EXE as exe
     out = subprocess.run([str(exe), "no-such-command"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
 

@@ -3,12 +3,11 @@ first run on an empty kernel cache says that it compiles, once."""
 import json
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-EXE = Path(sys.executable).parent / "mitsuba-ir"
+from tests._cli import EXE
+
 SMALL = ["-D", "film_size=256", "--spp", "1", "--bins", "2"]
 
 

@@ -3,8 +3,6 @@ an external scheduler, the Dataset in plain xarray, and the CLI."""
 import json
 import re
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +10,7 @@ import pytest
 from mitsuba_ir.analysis import sweep as S
 from mitsuba_ir.report.sweep import atmosphere_comparison_figures
 from tests._cf import cf_problems
+from tests._cli import EXE
 
 xr = pytest.importorskip("xarray")
 
@@ -21,7 +20,6 @@ LOWTRAN = __import__("mitsuba_ir.io.lowtran7", fromlist=["available"]).available
 SPEC = {"grid": {"target_distance_m": [15000.0, 20000.0], "peak_temperature_k": [800.0]},
         "bands": ["mwir"], "integration_times_s": [1e-3], "render": {"spp": 1, "bins": 1, "oversampling": 1},
         "atmosphere": "engagement" if LOWTRAN else "fixed"}
-EXE = Path(sys.executable).parent / "mitsuba-ir"
 
 
 @pytest.fixture(scope="module")

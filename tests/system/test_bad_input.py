@@ -6,19 +6,17 @@ import hashlib
 import math
 import signal
 import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from mitsuba_ir.physics.radiometry import band_radiance, planck
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
+from tests._cli import EXE
 
 SCENES = SHIPPED
-EXE = Path(sys.executable).parent / "mitsuba-ir"
 
 
 # --------------------------------------------------------------------------- NaN and inf

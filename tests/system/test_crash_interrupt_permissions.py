@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
+from tests._cli import EXE
 
 ROOT = Path(__file__).resolve().parents[2]
-EXE = Path(sys.executable).with_name("mitsuba-ir")
 SCENES = SHIPPED
 
 

@@ -150,15 +150,12 @@ def test_cli_choices_are_the_physics_names():
 def test_atmosphere_command_writes_the_engagement_as_cf_netcdf(tmp_path):
     import os
     import subprocess
-    import sys
-    from pathlib import Path
 
     import xarray as xr
 
     from mitsuba_ir.physics import atmosphere as am
     from tests._cf import cf_problems
-
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     out = tmp_path / "new" / "a.nc"
     p = subprocess.run([str(exe), "-q", "atmosphere", "-o", str(out), "--no-sun"], capture_output=True, text=True,
                        timeout=300)
@@ -301,15 +298,12 @@ def test_atmosphere_command_writes_the_engagements_scenes(tmp_path):
     atmosphere reads back as the command's netCDF, 1e-6) and, in daylight, its sun; an existing scene folder is not
     overwritten (exit 2, the scenes unchanged); with --no-sun the scenes hold no sun."""
     import subprocess
-    import sys
-    from pathlib import Path
 
     import xarray as xr
 
     from mitsuba_ir.render.core import scene_atmosphere
     from mitsuba_ir.scene.info import scene_info
-
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     args = ["-q", "atmosphere", "-o", str(tmp_path / "a.nc"), "--sun-zenith-deg", "30", "--sun-azimuth-deg", "100",
             "--scene-dir", str(tmp_path / "s")]
     p = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=300)

@@ -1,7 +1,6 @@
 """Geometry, atmosphere, spectral EXR, analytic forms, and render regressions against them."""
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -328,7 +327,7 @@ def test_b_positive_blackbody_corner_error_names_b0(mi_spectral):
 
 @pytest.mark.slow
 def test_cli_render_writes_exr_and_bad_input_exits_2(tmp_path):
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     out = tmp_path / "m.exr"
     p = subprocess.run([str(exe), "render", str(SCENES / "detec_lwir.xml"), "-o", str(out), "-D", "film_size=64",
                         "--spp", "2", "--bins", "2"], capture_output=True, text=True, timeout=300)

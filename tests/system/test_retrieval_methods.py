@@ -4,9 +4,7 @@ and `mitsuba-ir retrieve --method parametric|inverse` end to end.  Reduced scena
 4 bins, 4 spp, the default DETEC geometry and materials, 0.125 ms frames."""
 import json
 import subprocess
-import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -291,7 +289,7 @@ def test_end_to_end_gradient_through_mitsuba_matches_finite_differences(problem)
 def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     """`mitsuba-ir retrieve --method parametric` writes maps.exr, profile.csv, summary.json, profile.png with the peak
     within 2 K; camera EXRs passed as --frames give a fit too; bad options are one line, exit 2."""
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     d = renders["dir"]
     run = lambda *a: subprocess.run([str(exe), *map(str, a)], capture_output=True, text=True, timeout=300)  # noqa: E731
     p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "-o", tmp_path / "p")
@@ -377,7 +375,7 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
 def test_retrieve_finds_a_users_scene_with_scenes_option(tmp_path):
     """A render of a user's copy of the scene (another file name) is retrieved with --scenes; without it, one line
     naming the option, exit 2."""
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     run = lambda *a: subprocess.run([str(exe), *map(str, a)], capture_output=True, text=True, timeout=300)  # noqa: E731
     assert run("scenes", "--copy-to", tmp_path / "s").returncode == 0
     xmls = []
@@ -408,7 +406,7 @@ def test_retrieve_cli_coverage(renders, tmp_path):
     (one line, exit 2, nothing written)."""
     import csv
 
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     d = renders["dir"]
     run = lambda *a: subprocess.run([str(exe), *map(str, a)], capture_output=True, text=True, timeout=600)  # noqa: E731
     p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--coverage", 3, "--seed", 40, "-o", tmp_path / "c")

@@ -118,10 +118,8 @@ def test_the_joint_estimates_systematics_against_a_model_that_differs_from_the_t
 
 def test_sequence_command_refuses_a_bad_spec_in_one_line(tmp_path):
     import subprocess
-    import sys
-    from pathlib import Path
 
-    exe = Path(sys.executable).parent / "mitsuba-ir"
+    from tests._cli import EXE as exe
     for text in ("frames: 0\n", "nosuch: 1\n", "frames: [1\n"):
         spec = tmp_path / "s.yaml"
         spec.write_text(text)

@@ -303,3 +303,29 @@ def test_the_module_index_check_finds_a_missing_and_a_stale_name():
     text = text.replace("| `mitsuba_ir.physics.sun` |", "| `mitsuba_ir.physics.moon` |")
     named = _named_in_architecture(text)
     assert _module_names() - named == {"mitsuba_ir.physics.sun"} and named - _module_names() == {"mitsuba_ir.physics.moon"}
+
+
+TESTS = ROOT / "tests"
+
+
+def test_tests_mirror_the_package_and_the_unit_tier_runs_no_command_line():
+    """tests/unit holds one folder per layer of the package (tests/unit/camera/test_camera_chain.py tests
+    mitsuba_ir/camera), beside the cross-cutting checks at its top; no unit test runs the command line (that is the
+    cli and system tiers', through tests._cli, the one definition of the executable); the root conftest imports no
+    Mitsuba (the plugins, system and regression tiers register it; the unit tests that need it take the mi_spectral
+    fixture)."""
+    unit = TESTS / "unit"
+    folders = sorted(d.name for d in unit.iterdir() if d.is_dir() and d.name != "__pycache__")
+    assert folders and set(folders) <= set(LAYERS), folders
+    for d in folders:
+        assert list((unit / d).glob("test_*.py")), f"tests/unit/{d} holds no test"
+    spawn = re.compile(r"tests\._cli|[\"']mitsuba-ir[\"']\)|with_name\([\"']mitsuba-ir")
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in sorted(unit.rglob("*.py")) if p.name != "test_architecture.py"
+            for i, line in enumerate(p.read_text().splitlines(), 1) if spawn.search(line)]
+    assert hits == []
+    defs = [p.relative_to(ROOT).as_posix() for p in sorted(TESTS.rglob("*.py"))
+            if re.search(r"with_name\([\"']mitsuba-ir[\"']\)|/ [\"']mitsuba-ir[\"']", p.read_text())]
+    assert defs == ["tests/_cli.py"]
+    p = _fresh_python(f"import sys; sys.path.insert(0, {str(ROOT)!r}); import tests.conftest; "
+                      "print(sorted(m for m in ('mitsuba', 'drjit') if m in sys.modules))")
+    assert p.returncode == 0 and p.stdout.strip() == "[]", p.stderr
