@@ -19,7 +19,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         Q.run_sequence(Q.SequenceSpec(frames=2, check_frames=()), Path(d) / "warm")  # the kernel cache warm
         res = Q.run_sequence(spec, Path(d))
-        cpu = res["cpu_s"]
+        cpu = res.cpu_s
         # the baseline: one full render + camera of each band at the same settings, with a frame's texture
         work = Path(d) / "work"
         np.save(work / "skin_b.npy", np.load(work / "skin.npy"))

@@ -38,6 +38,70 @@ from mitsuba_ir.physics import mesh_uv as UV
 CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
 
 
+@dataclasses.dataclass
+class BandFrames:
+    """One band's frames on its FPA window: the mean ``signal`` and its total ``noise`` (n, h, w) [e-, e- rms], the
+    noisy ``frame`` [e-] (the camera's, clipped at the full well), the dark charge ``dark_e`` [e-] in each, and the
+    ``saturated`` pixels (n, h, w)."""
+
+    signal: np.ndarray
+    noise: np.ndarray
+    frame: np.ndarray
+    dark_e: float
+    saturated: np.ndarray
+
+
+@dataclasses.dataclass
+class ThesisTrack:
+    """The thesis' two-band estimator (eq. 4.4, case 3) on every noisy frame at one FPA pixel (``row``, ``col``,
+    0-based): ``t_eff_k`` [K] and ``eps`` per frame."""
+
+    row: int
+    col: int
+    t_eff_k: np.ndarray
+    eps: np.ndarray
+
+
+@dataclasses.dataclass
+class BandSetup:
+    """One band's render and its fixed geometry: the render ``img``, the target geometry ``g``, the camera operator
+    ``op``, the target's fixed radiance above the background ``f0``, the constant and reflected signals, the scene
+    ``xml``; ``fast``: the fast frames' texture lookup (set when the frames are made)."""
+
+    img: object
+    g: object
+    op: object
+    f0: np.ndarray
+    s_const: np.ndarray
+    s_refl: np.ndarray
+    xml: Path
+    fast: dict | None = None
+
+
+@dataclasses.dataclass
+class SequenceResult:
+    """A sequence (:func:`run_sequence`): the frame times [s] and the true peak temperature [K] at each, each band's
+    frames (:class:`BandFrames`) and set-up (:class:`BandSetup`), the full-render checks (one row each), the thesis'
+    estimator's track, the per-frame retrievals (``estimates``:
+    :func:`mitsuba_ir.analysis.sequence_estimates.estimate_frames`), the line-of-sight shifts [FPA px] (None without
+    jitter), the heating run, the CPU seconds of each stage; ``files``: what
+    :func:`mitsuba_ir.report.sequence.write_all` wrote."""
+
+    times_s: np.ndarray
+    peak_temperature_k: np.ndarray
+    frames: dict
+    bands: dict
+    checks: list
+    cpu_s: dict
+    heat: object
+    segments: int
+    integration_time_s: float
+    los_shift_px: np.ndarray | None = None
+    thesis: ThesisTrack | None = None
+    estimates: dict | None = None
+    files: list = dataclasses.field(default_factory=list)
+
+
 @dataclasses.dataclass(frozen=True)
 class SequenceSpec:
     """A sequence: the laser and skin (``mitsuba_ir.physics.heating``), the frame times [s], the bands, the
@@ -236,26 +300,26 @@ def texture_coordinates(points, length_m: float, spot_height_m: float, segments:
     return UV.texel_coordinates(*UV.uv_of_points(points, length_m, spot_height_m, segments), shape)
 
 
-def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> None:
+def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> ThesisTrack | None:
     """The thesis' two-band estimator (eq. 4.4, case 3) on every noisy frame at the MWIR hot-spot pixel (the same
-    FPA pixel in both bands): ``frames["thesis"]`` = {row, col, t_eff_k (n,), eps (n,)}; nothing without both bands."""
+    FPA pixel in both bands), or None without both bands."""
     if set(frames) != {"mwir", "lwir"}:
         return
     from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 
     fm, fl = frames["mwir"], frames["lwir"]
-    r0m, _, c0m, _ = bands["mwir"]["op"].window
-    r0l, r1l, c0l, c1l = bands["lwir"]["op"].window
-    hr, hc = np.unravel_index(np.argmax(fm["signal"][-1]), fm["signal"][-1].shape)
+    r0m, _, c0m, _ = bands["mwir"].op.window
+    r0l, r1l, c0l, c1l = bands["lwir"].op.window
+    hr, hc = np.unravel_index(np.argmax(fm.signal[-1]), fm.signal[-1].shape)
     R, C = r0m + hr, c0m + hc  # FPA pixel
     if not (r0l <= R < r1l and c0l <= C < c1l):
         return
-    mm = BandModel.from_image(bands["mwir"]["img"], BAND_DETECTOR["mwir"], spec.integration_time_s, sc)
-    ml = BandModel.from_image(bands["lwir"]["img"], BAND_DETECTOR["lwir"], spec.integration_time_s, sc)
-    s1 = np.maximum(fm["frame"][:, hr, hc], 1.0)
-    s2 = np.maximum(fl["frame"][:, R - r0l, C - c0l], 1.0)
+    mm = BandModel.from_image(bands["mwir"].img, BAND_DETECTOR["mwir"], spec.integration_time_s, sc)
+    ml = BandModel.from_image(bands["lwir"].img, BAND_DETECTOR["lwir"], spec.integration_time_s, sc)
+    s1 = np.maximum(fm.frame[:, hr, hc], 1.0)
+    s2 = np.maximum(fl.frame[:, R - r0l, C - c0l], 1.0)
     T, E = fit_thesis(s1, s2, mm, ml, 3)
-    frames["thesis"] = {"row": int(R), "col": int(C), "t_eff_k": np.asarray(T, float), "eps": np.asarray(E, float)}
+    return ThesisTrack(int(R), int(C), np.asarray(T, float), np.asarray(E, float))
 
 
 def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
@@ -287,7 +351,7 @@ def _fast_map(b: dict, spec: SequenceSpec, sc, segments: int, tex_shape) -> dict
     """What every frame of one band reuses: only the hits on the computed stretch of the side change temperature
     (the textures hold the body temperature elsewhere, and the caps read it), so the emission of the rest is the
     start's, once; their texel coordinates, emissivities, pixels and start radiance."""
-    g = b["g"]
+    g = b.g
     side = np.abs(g.n[:, 2]) < 0.5
     act = side & (np.abs(g.p[:, 2]) <= 0.5 * spec.length_m + 2 * spec.spacing_m)
     t_body = np.full(len(g.p), float(sc.body_temperature_k))
@@ -300,14 +364,14 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
     """(n_frames, h, w) mean photo-electrons of one band's window: S_bg + O[F + E(T)] (F the target's path-radiance
     excess and reflections on the crop), the temperatures the full render would read (each frame's texture at the
     render's hits); ``shifts`` (n_frames, 2): each frame's line-of-sight offset on the focal plane [render pixels]."""
-    g, fm = b["g"], b["fast"]
+    g, fm = b.g, b.fast
     x0, y0, w, h = g.crop
     out = []
     for j, k in enumerate(frame_k):
         d = fm["eps"] * (g.planck(UV.bilinear(textures[k], *fm["rc"])) - fm["b0"]) * fm["w"]
         de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
-        field = b["f0"] + fm["e0"] + de.reshape(-1, h, w)
-        out.append(b["op"].s_bg + b["op"](field, shift_px=None if shifts is None else shifts[j]))
+        field = b.f0 + fm["e0"] + de.reshape(-1, h, w)
+        out.append(b.op.s_bg + b.op(field, shift_px=None if shifts is None else shifts[j]))
     return np.maximum(np.array(out), 0.0)
 
 
@@ -328,14 +392,14 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
     that best explains every noisy frame of every band jointly, the heating model as the link between frames:
     least squares over the windows' pixels, whitened by the noise model's sigma, on ``bounds`` x the spec's power
     (bounded Brent). 1-sigma from the Fisher information (d S / d P by central differences). The frames and the
-    fit share the fixed-geometry map (its own error against full renders: ``res["checks"]``).  ``model``: the spec
+    fit share the fixed-geometry map (its own error against full renders: ``res.checks``).  ``model``: the spec
     the estimator assumes (default ``spec``, the one that made the frames; :func:`power_fit_systematics`)."""
     from scipy.optimize import minimize_scalar
 
     sc = scenario or DEFAULT
-    segments = res["segments"]
-    bands = res["bands"]
-    frames = res["frames"]
+    segments = res.segments
+    bands = res.bands
+    frames = res.frames
     n_eval = [0]
 
     assumed = spec if model is None else model
@@ -344,11 +408,11 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
         n_eval[0] += 1
         heat, fk = heat_frames(assumed, sc, power)
         tex = frame_textures(heat, fk, sc, segments)
-        return {band: frame_signals(b, tex, fk, res.get("los_shift_px")) for band, b in bands.items()}
+        return {band: frame_signals(b, tex, fk, res.los_shift_px) for band, b in bands.items()}
 
     def chi2(power):
         S = signals(power)
-        return float(sum(np.sum(((frames[bd]["frame"] - frames[bd]["dark_e"] - S[bd]) / frames[bd]["noise"]) ** 2)
+        return float(sum(np.sum(((frames[bd].frame - frames[bd].dark_e - S[bd]) / frames[bd].noise) ** 2)
                          for bd in bands))
 
     p0 = spec.power_w
@@ -357,8 +421,8 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
                           options={"xatol": 1e-5 * p0})
     h = 1e-3 * sol.x
     sp, sm = signals(sol.x + h), signals(sol.x - h)
-    fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd]["noise"]) ** 2) for bd in bands)
-    n_px = sum(frames[bd]["frame"].size for bd in bands)
+    fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd].noise) ** 2) for bd in bands)
+    n_px = sum(frames[bd].frame.size for bd in bands)
     sigma = float(1 / math.sqrt(fisher))
     # the joint estimate over time: the heating model's peak at the fitted power, its 1-sigma from the power's
     hat, fk = heat_frames(assumed, sc, sol.x)
@@ -384,7 +448,7 @@ def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float =
     the power [W] and of the last peak [K]}, "power_systematic_w", "peak_systematic_k" (in quadrature over the
     parameters: each known to +-rel at 1 sigma), "power_total_sigma_w" (with the camera's 1-sigma)}."""
     sc = scenario or DEFAULT
-    truth_peak = float(np.asarray(res["peak_temperature_k"])[-1])
+    truth_peak = float(np.asarray(res.peak_temperature_k)[-1])
     nominal = {"conductivity_w_m_k": H.MATERIALS[spec.material].conductivity_w_m_k
                if spec.conductivity_w_m_k is None else spec.conductivity_w_m_k,
                "absorptivity": resolved(spec.heat_spec(), sc).emissivity if spec.absorptivity is None
@@ -414,7 +478,7 @@ def power_fit_systematics(res: dict, spec: SequenceSpec, fit: dict, rel: float =
                        "(power_sigma_w) assumes the model exact"}
 
 
-def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> dict:
+def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> SequenceResult:
     """Heat, render once per band, make every frame by the fixed-geometry forward map, check ``spec.check_frames``
     against full renders, and retrieve on every ``estimate_every``-th frame. ``out_dir/work`` holds the scenes it
     renders; :func:`mitsuba_ir.report.sequence.write_all` writes the results. ``progress(advance, description)``.
@@ -437,30 +501,28 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
     t0 = time.process_time()  # 3. the frames (each frame's texture, as a full render would read it)
     textures = frame_textures(heat, frame_k, sc, segments)
-    shifts = los_shifts(spec, sc, next(iter(bands.values()))["img"])  # one line of sight for both bands
+    shifts = los_shifts(spec, sc, next(iter(bands.values())).img)  # one line of sight for both bands
     frames = {}
     for ib, (band, b) in enumerate(bands.items()):
-        b["fast"] = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
+        b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
         S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
-        frames[band] = _noisy_frames(b["op"].model, S, spec, ib)
+        frames[band] = _noisy_frames(b.op.model, S, spec, ib)
         tick(1, f"frames {band}")
-    _thesis_per_frame(frames, bands, spec, sc)
+    thesis = _thesis_per_frame(frames, bands, spec, sc)
     cpu["frames"] = time.process_time() - t0
 
     t0 = time.process_time()  # 4. full renders of some frames through the camera: the fast frames' check
     checks = _full_render_checks(spec, sc, work, bands, frames, textures, frame_k, tick)
     cpu["checks"] = time.process_time() - t0
 
-    res = {"times_s": spec.frame_times(), "peak_temperature_k": heat.peak_temperature_k[frame_k], "frames": frames,
-           "los_shift_px": shifts if spec.los_jitter_urad else None,
-           "checks": checks, "cpu_s": cpu, "heat": heat, "bands": bands, "segments": segments,
-           "integration_time_s": float(spec.integration_time_s)}
+    res = SequenceResult(spec.frame_times(), heat.peak_temperature_k[frame_k], frames, bands, checks, cpu, heat,
+                         segments, float(spec.integration_time_s), shifts if spec.los_jitter_urad else None, thesis)
     if spec.estimated_frames():  # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
         from mitsuba_ir.analysis.sequence_estimates import estimate_frames
 
         t0 = time.process_time()
         try:
-            res["estimates"] = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+            res.estimates = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
         except (ValueError, np.linalg.LinAlgError) as exc:  # the frames and checks are still written
             warnings.warn(f"per-frame retrievals failed ({str(exc).splitlines()[0]}); the sequence is written without "
                           "them", RuntimeWarning, stacklevel=2)
@@ -469,8 +531,8 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> d
 
 
 def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict, int]:
-    """({band: the render, its fixed geometry and camera operator, the target's fixed radiance f0, the constant and
-    reflected signals}, the mesh's segments): one render per band with the skin at the start temperature."""
+    """({band: its :class:`BandSetup`}, the mesh's segments): one render per band with the skin at the start
+    temperature."""
     from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of
     from mitsuba_ir.render.core import render_scene
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
@@ -492,12 +554,12 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
         if "solar" in img.layers:
             refl = refl + crop_of(img, img.layers["solar"])
         f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
-        bands[band] = dict(img=img, g=g, op=op, f0=f0, s_const=s_const, s_refl=op(refl), xml=xml)
+        bands[band] = BandSetup(img, g, op, f0, s_const, op(refl), xml)
         tick(1, f"render {band}")
     return bands, cfg.segments
 
 
-def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> dict:
+def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> BandFrames:
     """The band's frames through its camera ``cam`` (a :class:`~mitsuba_ir.camera.model.CameraModel`): per frame of
     the mean signals ``S`` (n, h, w) [e-], the camera's own noise (Poisson signal and dark charge, read noise, full
     well) with an independent seed; saturation recorded per pixel."""
@@ -516,7 +578,7 @@ def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> dict:
                                  seed=(spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32)
             fr.append(f_i)
             sat.append(s_i)
-    return dict(signal=S, noise=terms["total"], frame=np.array(fr, float), dark_e=dark, saturated=np.array(sat))
+    return BandFrames(S, terms["total"], np.array(fr, float), dark, np.array(sat))
 
 
 def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames: dict, textures: dict, frame_k,
@@ -534,15 +596,15 @@ def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames:
         k = frame_k[i]
         np.save(work / f"skin_{i}.npy", textures[k])
         for band, b in bands.items():
-            rs, cs = window_slices(b["op"])
+            rs, cs = window_slices(b.op)
             full = []
             for s in range(CHECK_SEEDS):
-                img = render_scene(b["xml"], None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
+                img = render_scene(b.xml, None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
                                    bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
                 cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s)
                 full.append(cam.signal_e[rs, cs])
             # the fast frame on the render's own line of sight (the full renders have no jitter)
-            fast = frame_signals(b, textures, [k])[0] if spec.los_jitter_urad else frames[band]["signal"][i]
+            fast = frame_signals(b, textures, [k])[0] if spec.los_jitter_urad else frames[band].signal[i]
             checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
         tick(1, f"check frame {i}")
     return checks

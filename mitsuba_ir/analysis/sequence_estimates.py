@@ -38,19 +38,19 @@ def sequence_problem(res: dict, scenario=None):
     from mitsuba_ir.scene.builder import named_points
 
     sc = scenario or DEFAULT
-    bands = res["bands"]
+    bands = res.bands
     if set(bands) != {"mwir", "lwir"}:
         raise ValueError("per-frame retrievals need both bands (mwir, lwir) in the sequence")
     out = []
     for band in ("mwir", "lwir"):
         b = bands[band]
-        g = dataclasses.replace(b["g"], spot_center=np.asarray(named_points(sc)["hotspot_center"], float),
+        g = dataclasses.replace(b.g, spot_center=np.asarray(named_points(sc)["hotspot_center"], float),
                                 spot_normal=np.array([0.0, -1.0, 0.0]))
-        f = res["frames"][band]
-        out.append(BandData(band, b["img"], g, b["op"], np.zeros(b["op"].shape), np.ones(b["op"].shape),
-                            np.ones(b["op"].shape, bool), b["s_const"], b["s_refl"], f["signal"][0]))
+        f = res.frames[band]
+        out.append(BandData(band, b.img, g, b.op, np.zeros(b.op.shape), np.ones(b.op.shape),
+                            np.ones(b.op.shape, bool), b.s_const, b.s_refl, f.signal[0]))
     eps0 = float(np.median(out[0].geometry.eps))
-    P = TwoBandProblem(out, eps0, float(res["integration_time_s"]), 0, True, {"n_sub": out[0].geometry.n_sub},
+    P = TwoBandProblem(out, eps0, float(res.integration_time_s), 0, True, {"n_sub": out[0].geometry.n_sub},
                        law=HEATED)
     return with_frame(P, res, 0)
 
@@ -61,11 +61,11 @@ def with_frame(problem, res: dict, i: int):
     new = copy.copy(problem)
     new.bands = []
     for b in problem.bands:
-        f = res["frames"][b.band]
-        d = f["frame"][i] - f["dark_e"]
+        f = res.frames[b.band]
+        d = f.frame[i] - f.dark_e
         var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
         nb = copy.copy(b)
-        nb.data, nb.var, nb.mask, nb.signal_true = d, var, np.isfinite(d) & ~f["saturated"][i], f["signal"][i]
+        nb.data, nb.var, nb.mask, nb.signal_true = d, var, np.isfinite(d) & ~f.saturated[i], f.signal[i]
         new.bands.append(nb)
     new.seed = i
     return new
@@ -84,7 +84,7 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
         raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
     idx = spec.estimated_frames()
     P0 = sequence_problem(res, scenario)
-    out = {"frames": idx, "time_s": [float(res["times_s"][i]) for i in idx], "cpu_s": {}}
+    out = {"frames": idx, "time_s": [float(res.times_s[i]) for i in idx], "cpu_s": {}}
     tick = progress or (lambda a, d: None)
     thetas = None
     if "parametric" in methods:

@@ -48,17 +48,17 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
             res = Q.run_sequence(sp, out, progress=lambda a, d: prog.update(task, advance=a, description=d))
         except ValueError as exc:
             raise CliError(str(exc).splitlines()[0]) from None
-    res["files"] = write_all(res, sp, out)
+    res.files = write_all(res, sp, out)
     if fit_power:
         _fit_power(res, sp, out, systematics)
     shutil.rmtree(out / "work", ignore_errors=True)
     _print_summary(res, sp)
-    stale = _remove_stale(out, res["files"])
-    console.print("wrote " + ", ".join(str(f) for f in res["files"])
+    stale = _remove_stale(out, res.files)
+    console.print("wrote " + ", ".join(str(f) for f in res.files)
                   + (f"; removed an earlier run's {', '.join(stale)}" if stale else ""))
 
 
-def _fit_power(res: dict, sp, out: Path, systematics: float | None) -> None:
+def _fit_power(res, sp, out: Path, systematics: float | None) -> None:
     """--fit-power: the laser power from every frame through the heating model (power_fit.json, T_peak.png with the
     fit), and with --systematics the fit's systematic error against a model off by that fraction."""
     from mitsuba_ir.analysis import sequence as Q
@@ -70,9 +70,8 @@ def _fit_power(res: dict, sp, out: Path, systematics: float | None) -> None:
     if systematics is not None:
         with err_console.status(f"refitting with the heating model's inputs off by +-{systematics:g}"):
             fit["systematics"] = Q.power_fit_systematics(res, sp, fit, systematics)
-    res["files"].append(write_json(out / "power_fit.json", fit))
-    figure(out / "T_peak.png", res["times_s"], res["peak_temperature_k"], res["frames"], fit,
-           estimates=res.get("estimates"))  # with the fit
+    res.files.append(write_json(out / "power_fit.json", fit))
+    figure(out / "T_peak.png", res, fit)  # with the fit
     console.print(f"laser power from all frames: {fit['power_w']:.1f} +- {fit['power_sigma_w']:.1f} W "
                   f"(truth {fit['true_power_w']:.0f} W, {fit['power_w'] / fit['true_power_w'] - 1:+.2%}; "
                   f"chi^2 per pixel {fit['chi2_per_pixel']:.3f}, {fit['evaluations']} evaluations)")
@@ -98,25 +97,25 @@ def _remove_stale(out: Path, written) -> list:
     return stale
 
 
-def _print_summary(res: dict, sp) -> None:
+def _print_summary(res, sp) -> None:
     """The sequence's lines: the peak's rise and the stages' CPU seconds, the last estimated frame's retrievals, the
     full-render checks."""
-    cpu = res["cpu_s"]
-    console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res['peak_temperature_k'][0]:.0f} -> "
-                  f"{res['peak_temperature_k'][-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, one render per band "
+    cpu = res.cpu_s
+    console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res.peak_temperature_k[0]:.0f} -> "
+                  f"{res.peak_temperature_k[-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, one render per band "
                   f"{cpu['render']:.1f}, all frames {cpu['frames']:.2f}, full-render checks {cpu['checks']:.1f}")
-    est = res.get("estimates")
+    est = res.estimates
     if est and est["frames"]:
         i = est["frames"][-1]
         parts = [f"{m} {est[m]['peak_temperature_k'][-1]:.1f} +- {est[m]['peak_sigma_k'][-1]:.1f} K"
                  for m in ("parametric", "inverse") if est.get(m)]
-        console.print(f"per-frame retrievals, frame {i} ({res['times_s'][i]:g} s): " + ", ".join(parts) +
-                      f" (truth {res['peak_temperature_k'][i]:.1f} K; estimates.csv has every estimated frame)")
+        console.print(f"per-frame retrievals, frame {i} ({res.times_s[i]:g} s): " + ", ".join(parts) +
+                      f" (truth {res.peak_temperature_k[i]:.1f} K; estimates.csv has every estimated frame)")
         inv = est.get("inverse") or {}
         if inv.get("resolution_deficit_k") and inv["resolution_deficit_k"][-1] > inv["peak_sigma_k"][-1]:
             console.print(f"note: the spot is narrower than the inverse method's {100 * inv['texel_m']:.1f}-cm texels: "
                           f"its hottest texel may read up to {inv['resolution_deficit_k'][-1]:.0f} K below the point "
                           "peak, beyond its 1-sigma (the parametric method resolves it; docs/heating.md)")
-    for c in res["checks"]:
+    for c in res.checks:
         console.print(f"check frame {c['frame']} ({c['time_s']:g} s) {c['band']}: hot pixel fast {c['hot_fast_e']:.4g} "
                       f"e- vs full {c['hot_full_e']:.4g} +- {c['hot_full_se_e']:.2g} e- ({c['hot_rel_diff']:+.2%})")

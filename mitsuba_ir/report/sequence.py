@@ -13,23 +13,23 @@ import numpy as np
 from mitsuba_ir.io.header import CameraHeader
 
 
-def write_all(res: dict, spec, out) -> list[Path]:
-    """Every file of a sequence (:func:`mitsuba_ir.analysis.sequence.run_sequence`'s result ``res``) into ``out``:
+def write_all(res, spec, out) -> list[Path]:
+    """Every file of a sequence (a :class:`mitsuba_ir.analysis.sequence.SequenceResult`) into ``out``:
     sequence.nc, summary.csv, checks.csv, estimates.csv (with retrievals), frames/ (``spec.frame_exrs``),
     frames_<band>.gif and T_peak.png. Returns the paths written."""
-    times, peak_k, frames, bands = res["times_s"], res["peak_temperature_k"], res["frames"], res["bands"]
-    checks, estimates, los_shift_px = res["checks"], res.get("estimates"), res["los_shift_px"]
+    times, peak_k, frames, bands = res.times_s, res.peak_temperature_k, res.frames, res.bands
+    checks, estimates = res.checks, res.estimates
     out = Path(out)
-    files = [write_netcdf(out / "sequence.nc", spec, times, peak_k, frames, bands, estimates, los_shift_px),
-             write_csv(out / "summary.csv", *_summary(times, peak_k, frames)),
+    files = [write_netcdf(out / "sequence.nc", spec, res),
+             write_csv(out / "summary.csv", *_summary(times, peak_k, frames, res.thesis)),
              write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
     if estimates and estimates["frames"]:
         files.append(write_csv(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
     if getattr(spec, "frame_exrs", False):
         files.append(write_frame_exrs(out / "frames", spec, times, frames, bands))
-    for band, f in _bands(frames).items():
-        files.append(write_gif(out / f"frames_{band}.gif", f["frame"], times, f"{band.upper()} camera frames [e-]"))
-    files.append(figure(out / "T_peak.png", times, peak_k, frames, estimates=estimates))
+    for band, f in frames.items():
+        files.append(write_gif(out / f"frames_{band}.gif", f.frame, times, f"{band.upper()} camera frames [e-]"))
+    files.append(figure(out / "T_peak.png", res))
     return files
 
 
@@ -63,31 +63,25 @@ def _estimate_rows(peak_k, est: dict):
     return cols, rows
 
 
-def _bands(frames: dict) -> dict:
-    """The per-band entries of ``frames`` (not the thesis estimator's)."""
-    return {k: v for k, v in frames.items() if k != "thesis"}
-
-
 def _hot(f):
     """(row, col) of the brightest window pixel in the last frame's signal."""
-    return np.unravel_index(np.argmax(f["signal"][-1]), f["signal"][-1].shape)
+    return np.unravel_index(np.argmax(f.signal[-1]), f.signal[-1].shape)
 
 
-def _summary(times, peak_k, frames):
+def _summary(times, peak_k, frames, th):
     cols = ["time_s", "peak_temperature_k"]
-    for band in _bands(frames):
+    for band in frames:
         cols += [f"{band}_hot_signal_e", f"{band}_hot_snr"]
-    th = frames.get("thesis")
     if th is not None:
         cols += ["thesis_t_eff_k", "thesis_eps"]
     rows = []
     for i, t in enumerate(times):
         row = [float(t), float(peak_k[i])]
-        for f in _bands(frames).values():
+        for f in frames.values():
             h = _hot(f)
-            row += [float(f["signal"][i][h]), float(f["signal"][i][h] / f["noise"][i][h])]
+            row += [float(f.signal[i][h]), float(f.signal[i][h] / f.noise[i][h])]
         if th is not None:
-            row += [float(th["t_eff_k"][i]), float(th["eps"][i])]
+            row += [float(th.t_eff_k[i]), float(th.eps[i])]
         rows.append(row)
     return cols, rows
 
@@ -107,11 +101,11 @@ def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Pa
 
 
 def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_window_exr) -> None:
-    for band, f in _bands(frames).items():
-        r0, _, c0, _ = bands[band]["op"].window
+    for band, f in frames.items():
+        r0, _, c0, _ = bands[band].op.window
         for i, t in enumerate(times):
-            ch = {"signal_e": f["signal"][i], "frame": f["frame"][i], "noise.total": f["noise"][i],
-                  "snr": f["signal"][i] / f["noise"][i], "saturated": f["saturated"][i].astype(np.float32)}
+            ch = {"signal_e": f.signal[i], "frame": f.frame[i], "noise.total": f.noise[i],
+                  "snr": f.signal[i] / f.noise[i], "saturated": f.saturated[i].astype(np.float32)}
             hdr = CameraHeader(band=band, detector=BAND_DETECTOR[band], integration_time_s=float(spec.integration_time_s),
                                time_s=float(t), frame_index=i, window_row0=int(r0), window_col0=int(c0),
                                units="signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1")
@@ -129,8 +123,12 @@ def write_csv(path: Path, cols, rows) -> Path:
     return write_text(path, buf.getvalue())
 
 
-def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, estimates: dict | None = None,
-                 los_shift_px=None) -> Path:
+def write_netcdf(path: Path, spec, res) -> Path:
+    """``sequence.nc`` (CF-1.10) of a :class:`mitsuba_ir.analysis.sequence.SequenceResult`: the peak temperature
+    against time, each band's window cube (signal, noisy frame, SNR, saturation), the thesis' estimator, the
+    line-of-sight shifts and the per-frame retrievals."""
+    times, peak_k, frames, bands = res.times_s, res.peak_temperature_k, res.frames, res.bands
+    estimates, los_shift_px = res.estimates, res.los_shift_px
     import dataclasses
 
     from mitsuba_ir.io.files import write_netcdf
@@ -149,25 +147,25 @@ def write_netcdf(path: Path, spec, times, peak_k, frames: dict, bands: dict, est
                               "solidus_k": float(solidus)})
     coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
                                                           "axis": "T", "standard_name": "time"})}
-    th = frames.get("thesis")
+    th = res.thesis
     if th is not None:
-        data["thesis_t_eff_k"] = ("time", th["t_eff_k"], {"units": "K", "long_name": "the thesis' two-band estimate "
-                                  f"(eq. 4.4, case 3) at FPA pixel ({th['row']}, {th['col']}), 0-based"})
-    for band, f in _bands(frames).items():
-        r0, r1, c0, c1 = bands[band]["op"].window
+        data["thesis_t_eff_k"] = ("time", th.t_eff_k, {"units": "K", "long_name": "the thesis' two-band estimate "
+                                  f"(eq. 4.4, case 3) at FPA pixel ({th.row}, {th.col}), 0-based"})
+    for band, f in frames.items():
+        r0, r1, c0, c1 = bands[band].op.window
         rows, cols = f"row_{band}", f"col_{band}"
         coords[rows] = (rows, np.arange(r0, r1), {"long_name": f"FPA row of the {band} window (0-based)", "units": "1"})
         coords[cols] = (cols, np.arange(c0, c1), {"long_name": f"FPA column of the {band} window (0-based)",
                                                   "units": "1"})
         dims = ("time", rows, cols)
-        data[f"signal_{band}"] = (dims, f["signal"], {"units": "count", "long_name": f"{band} mean photo-electrons"})
-        data[f"frame_{band}"] = (dims, f["frame"], {"units": "count", "long_name": f"{band} noisy frame, electrons "
+        data[f"signal_{band}"] = (dims, f.signal, {"units": "count", "long_name": f"{band} mean photo-electrons"})
+        data[f"frame_{band}"] = (dims, f.frame, {"units": "count", "long_name": f"{band} noisy frame, electrons "
                                                     "(independent seeded noise per frame)"})
-        data[f"snr_{band}"] = (dims, f["signal"] / f["noise"], {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
-        data[f"saturated_{band}"] = (dims, f["saturated"].astype(np.int8),
+        data[f"snr_{band}"] = (dims, f.signal / f.noise, {"units": "1", "long_name": f"{band} signal-to-noise ratio"})
+        data[f"saturated_{band}"] = (dims, f.saturated.astype(np.int8),
                                      {"units": "1", "long_name": f"{band}: the mean charge reaches the full well"})
     if los_shift_px is not None:  # the line of sight's offset per frame, in FPA pixels
-        os_ = float(next(iter(bands.values()))["img"].header.oversampling)
+        os_ = float(next(iter(bands.values())).img.header.oversampling)
         for j, ax in enumerate(("row", "col")):
             data[f"los_offset_{ax}_px"] = ("time", np.asarray(los_shift_px, float)[:, j] / os_,
                                            {"units": "1", "long_name": f"line-of-sight jitter: the image's offset "
@@ -238,10 +236,11 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     return Path(path)
 
 
-def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None, estimates: dict | None = None) -> Path:
-    """The skin's peak temperature against time (truth; with ``fit``: the joint estimate +- 1-sigma; with
-    ``estimates``: the per-frame retrievals +- 1-sigma; the thesis' estimator on every frame) and the hot-spot pixel's
-    SNR per band."""
+def figure(path: Path, res, fit: dict | None = None) -> Path:
+    """T_peak.png of a :class:`mitsuba_ir.analysis.sequence.SequenceResult`: the skin's peak temperature against time
+    (truth; with ``fit``: the joint estimate +- 1-sigma; the per-frame retrievals +- 1-sigma; the thesis' estimator
+    on every frame) and the hot-spot pixel's SNR per band."""
+    times, peak_k, frames, estimates, th = res.times_s, res.peak_temperature_k, res.frames, res.estimates, res.thesis
     from mitsuba_ir.report.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
@@ -255,16 +254,15 @@ def figure(path: Path, times, peak_k, frames: dict, fit: dict | None = None, est
         ax[0].errorbar(np.asarray(estimates["time_s"]) + 0.004 * (j - 0.5) * float(times[-1]), e["peak_temperature_k"],
                        yerr=e["peak_sigma_k"], fmt="os"[j], ms=4, capsize=2, color=f"C{j + 1}",
                        label=f"{m} retrieval per frame (+- 1 sigma)")
-    th = frames.get("thesis")
     if th is not None:
-        ax[0].plot(times, th["t_eff_k"], "k.", ms=3, label=f"thesis' estimator at pixel ({th['row']},{th['col']})")
+        ax[0].plot(times, th.t_eff_k, "k.", ms=3, label=f"thesis' estimator at pixel ({th.row},{th.col})")
     if th is not None or fit is not None or estimates:
         ax[0].legend(fontsize=8)
     ax[0].set_xlabel("time [s]")
     ax[0].set_ylabel("skin temperature [K]")
-    for band, f in _bands(frames).items():
+    for band, f in frames.items():
         h = _hot(f)
-        ax[1].plot(times, f["signal"][:, h[0], h[1]] / f["noise"][:, h[0], h[1]], label=band.upper())
+        ax[1].plot(times, f.signal[:, h[0], h[1]] / f.noise[:, h[0], h[1]], label=band.upper())
     ax[1].set_xlabel("time [s]")
     ax[1].set_ylabel("hot-spot pixel SNR")
     ax[1].legend()

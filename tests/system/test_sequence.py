@@ -15,7 +15,7 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("sequence")
     spec = Q.load_spec(SMALL)
     res = Q.run_sequence(spec, out)
-    res["files"] = write_all(res, spec, out)
+    res.files = write_all(res, spec, out)
     return out, res
 
 
@@ -26,14 +26,14 @@ def test_fast_frames_agree_with_full_renders_within_their_monte_carlo_error(run)
     render the fast path reuses) + 0.2 % and within 5 %; the bright pixels' rms difference within 4 rms standard errors;
     and the frames cost far less than the renders (<= 10 % of the one render per band)."""
     _, res = run
-    assert len(res["checks"]) == 2
-    for c in res["checks"]:
+    assert len(res.checks) == 2
+    for c in res.checks:
         # 4 combined standard errors, plus 0.2 % for the forward map's own approximations (eps at the bin centre,
         # 16 fixed sub-samples per pixel; measured 0.11 % in the LWIR, where the Monte Carlo error is 0.03 %)
         assert abs(c["hot_fast_e"] - c["hot_full_e"]) <= 4 * c["hot_full_se_e"] + 2e-3 * c["hot_full_e"], c
         assert abs(c["hot_rel_diff"]) < 0.05 and c["bright_rms_rel_diff"] <= 4 * c["bright_rms_rel_se"] + 2e-3, c
-    assert res["cpu_s"]["frames"] <= 0.1 * res["cpu_s"]["render"], res["cpu_s"]
-    pk = res["peak_temperature_k"]
+    assert res.cpu_s["frames"] <= 0.1 * res.cpu_s["render"], res.cpu_s
+    pk = res.peak_temperature_k
     assert np.all(np.diff(pk) > 0) and 450 < pk[-1] < 800
 
 
@@ -50,27 +50,27 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
     from tests._cf import cf_problems
 
     out, res = run
-    f = res["frames"]["mwir"]
-    z = (f["frame"] - f["signal"] - f["dark_e"]) / f["noise"]  # the camera's frames hold the dark charge
+    f = res.frames["mwir"]
+    z = (f.frame - f.signal - f.dark_e) / f.noise  # the camera's frames hold the dark charge
     assert abs(z.mean()) < 0.05 and abs(z.var() - 1) < 0.1
     r = [np.corrcoef(z[i].ravel(), z[i + 1].ravel())[0, 1] for i in range(len(z) - 1)]
     assert max(abs(x) for x in r) < 0.1, r
     ds = xr.open_dataset(out / "sequence.nc")
     assert cf_problems(ds) == [] and ds["time"].attrs["units"] == "s" and ds.sizes["time"] == 10
-    np.testing.assert_allclose(ds["signal_mwir"].values, f["signal"], rtol=1e-12)
+    np.testing.assert_allclose(ds["signal_mwir"].values, f.signal, rtol=1e-12)
     assert sum(1 for _ in ImageSequence.Iterator(Image.open(out / "frames_mwir.gif"))) == 10
     # an EXR per frame and band: the same frame as the cube, at that frame's time, with the window's origin
     from mitsuba_ir.io.camera_exr import read_camera_exr
 
     assert len(list((out / "frames").glob("*.exr"))) == 20
     ch, hdr = read_camera_exr(out / "frames" / "lwir_0006.exr")
-    np.testing.assert_allclose(ch["frame"], res["frames"]["lwir"]["frame"][6], rtol=1e-6)
-    assert hdr.time_s == pytest.approx(res["times_s"][6], rel=1e-6) and hdr.frame_index == 6 and hdr.band == "lwir"
+    np.testing.assert_allclose(ch["frame"], res.frames["lwir"].frame[6], rtol=1e-6)
+    assert hdr.time_s == pytest.approx(res.times_s[6], rel=1e-6) and hdr.frame_index == 6 and hdr.band == "lwir"
     assert hdr.window_row0 == int(ds["row_lwir"].values[0])
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert len(rows) == 10 and float(rows[-1]["mwir_hot_snr"]) > float(rows[0]["mwir_hot_snr"])
     # the thesis' estimator on the same frames: it sees the spot heat up (its bias is the thesis' own)
-    th = res["frames"]["thesis"]["t_eff_k"]
+    th = res.thesis.t_eff_k
     assert np.all(np.isfinite(th)) and th[-1] > th[0] + 100 and "thesis_t_eff_k" in rows[0]
 
 
@@ -108,7 +108,7 @@ def test_the_joint_estimates_systematics_against_a_model_that_differs_from_the_t
     assert sy["systematic"]["absorptivity"]["power_w"] == pytest.approx(p * r / (1 - r * r), rel=2e-3)
     rows = {(x["param"], x["factor"]): x for x in sy["rows"]}
     assert abs(rows[("absorptivity", 1.2)]["peak_error_k"] - (fit["peak_temperature_k"][-1]
-                                                                 - res["peak_temperature_k"][-1])) < 0.5
+                                                                 - res.peak_temperature_k[-1])) < 0.5
     for name in ("conductivity_w_m_k", "thickness_m", "beam_radius_m"):
         assert rows[(name, 1.2)]["power_error_w"] > 0 > rows[(name, 0.8)]["power_error_w"], (name, rows)
     total = np.sqrt(sum(v["power_w"] ** 2 for v in sy["systematic"].values()))
@@ -137,7 +137,7 @@ def test_the_joint_estimate_follows_the_peak_over_time(run):
     _, res = run
     fit = Q.fit_absorbed_power(res, Q.load_spec(SMALL))
     est, sig = np.array(fit["peak_temperature_k"]), np.array(fit["peak_temperature_sigma_k"])
-    truth = res["peak_temperature_k"]
+    truth = res.peak_temperature_k
     assert np.all(np.abs(est - truth) <= 4 * sig) and np.all(np.abs(est - truth) < 0.2), (est - truth, sig)
     assert np.all(np.diff(sig) > 0) and sig[-1] < 5.0
 
@@ -176,9 +176,9 @@ def test_per_frame_retrievals_follow_the_heating_spot(run):
     import xarray as xr
 
     out, res = run
-    e = res["estimates"]
+    e = res.estimates
     assert e["frames"] == [4, 9]
-    truth = res["peak_temperature_k"][e["frames"]]
+    truth = res.peak_temperature_k[e["frames"]]
     inv, par = e["inverse"], e["parametric"]
     err = np.array(inv["peak_temperature_k"]) - truth
     assert np.all(np.abs(err) <= 3 * np.array(inv["peak_sigma_k"])), (err, inv["peak_sigma_k"])
@@ -215,19 +215,19 @@ def test_line_of_sight_jitter_moves_the_image_on_the_fpa(run):
     from mitsuba_ir.config.scenario import DEFAULT as sc
 
     _, res = run
-    b = res["bands"]["mwir"]
-    os_ = float(b["img"].header.oversampling)
-    k = int(np.argmax(res["heat"].times_s))
-    tex = Q.frame_textures(res["heat"], [k], sc, res["segments"])
+    b = res.bands["mwir"]
+    os_ = float(b.img.header.oversampling)
+    k = int(np.argmax(res.heat.times_s))
+    tex = Q.frame_textures(res.heat, [k], sc, res.segments)
     s0 = Q.frame_signals(b, tex, [k])[0]
     s1 = Q.frame_signals(b, tex, [k], [(1 * os_, -2 * os_)])[0]  # one FPA row down, two columns left
     np.testing.assert_allclose(s1[4:-3, 3:-4], s0[3:-4, 5:-2], rtol=0, atol=1e-9 * s0.max())
-    half = Q.frame_signals(b, tex, [k], [(0.5 * os_, 0.0)])[0] - b["op"].s_bg
-    base = s0 - b["op"].s_bg
+    half = Q.frame_signals(b, tex, [k], [(0.5 * os_, 0.0)])[0] - b.op.s_bg
+    base = s0 - b.op.s_bg
     assert half.sum() == pytest.approx(base.sum(), rel=2e-4)  # (the PSF wings at the window edges: 2.6e-5)
     rows = np.arange(base.shape[0])[:, None]
     assert (half * rows).sum() / half.sum() - (base * rows).sum() / base.sum() == pytest.approx(0.5, abs=0.01)
     spec = Q.SequenceSpec(frames=4000, los_jitter_urad=5.0)
-    sh = Q.los_shifts(spec, sc, b["img"])
-    want = 5e-6 * b["img"].header.range_m / b["img"].header.object_plane_pixel_m
+    sh = Q.los_shifts(spec, sc, b.img)
+    want = 5e-6 * b.img.header.range_m / b.img.header.object_plane_pixel_m
     assert np.std(sh) == pytest.approx(want, rel=0.03) and abs(np.corrcoef(sh[:, 0], sh[:, 1])[0, 1]) < 0.05
