@@ -41,7 +41,7 @@ def row(label, imgs, tau=1.25e-4, sc=DEFAULT, tau_scale=1.0, path_scale=1.0):
         t0 = time.process_time()
         res = I.run(*imgs, method=method, integration_time_s=tau, seed=0, scenario=sc, tau_scale=tau_scale,
                     path_scale=path_scale, crb=(method == "parametric"))
-        s = res["summary"]
+        s = res.summary
         rec[f"{method}_peak_k"] = s["peak_temperature_k"]
         rec[f"{method}_sigma_k"] = s["peak_temperature_uncertainty_k"]
         rec[f"{method}_rms_k"] = s["rms_error_along_axis_k"]

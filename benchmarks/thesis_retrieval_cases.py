@@ -32,9 +32,9 @@ def main():
             imgs = [render_scene(xml[b], Path(tmp) / f"{b}.exr",
                                  {"rho_spec": rs, "rho_diff": rd}, spp=16, bins=16, seed=3).image for b in ("mwir", "lwir")]
             res = retrieve(*imgs, integration_time_s=1.25e-4, case=3)
-            s = res["summary"]
-            i0 = int(np.argmin(np.abs(res["z_m"])))
-            body = np.abs(res["z_m"]) > 1.0
+            s = res.summary
+            i0 = int(np.argmin(np.abs(res.z_m)))
+            body = np.abs(res.z_m) > 1.0
             print(f"{geo}, rho_spec {rs}, rho_diff {rd}: T_eff at the spot {s['peak_temperature_k']:.0f} K, max along the axis "
                   f"{np.nanmax(res['t_eff_k']):.0f} K (truth {s['true_temperature_at_peak_pixel_k']:.0f} K); "
                   f"total reflectance 1 - eps' at the spot {1 - res['eps'][i0]:.2f} (truth {rs + rd:.2f}); "

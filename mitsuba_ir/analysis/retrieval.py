@@ -276,6 +276,23 @@ def render_spot(hdr, scenario=None) -> dict:
             "sigma_m": num("sigma", sc.hotspot_sigma_m), "source": src}
 
 
+@dataclass
+class ThesisRetrieval:
+    """The thesis' estimator along the missile's axis (:func:`retrieve`): per FPA pixel of the axis (``rows``,
+    ``cols``; ``z_m`` [m] from the spot centre) the truth [K] (None without one), T_eff [K] and eps' of eq. 4.4, the
+    apparent temperatures [K] by (case, band) and ``at_search_bound``; ``summary``: the numbers summary.json holds."""
+
+    z_m: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    truth_k: np.ndarray | None
+    t_eff_k: np.ndarray
+    eps: np.ndarray
+    apparent: dict
+    summary: dict
+    at_search_bound: np.ndarray
+
+
 def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S, case: int = 3, seed: int = 0,
              noisy: bool = True, scenario=None) -> dict:
     """The thesis' estimators along the missile axis of two rendered bands: simulate the camera (InSb MWIR,
@@ -324,7 +341,7 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEG
         app[(k, "lwir")] = np.where(sat, np.nan, apparent_temperature(s2, ml, k))
         app[(k, "two-band")] = np.where(sat, np.nan, apparent_temperature((s1, s2), (mm, ml), k))
     summary = _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof, app, sat, at_bound)
-    return {**prof, "t_eff_k": T, "eps": E, "apparent": app, "summary": summary, "at_search_bound": at_bound}
+    return ThesisRetrieval(prof["z_m"], prof["rows"], prof["cols"], prof["truth_k"], T, E, app, summary, at_bound)
 
 
 def _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof, app, sat, at_bound) -> dict:

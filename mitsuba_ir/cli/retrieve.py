@@ -109,7 +109,7 @@ def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path) -> N
 
     res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
     paths = write_thesis(res, out)
-    sm = res["summary"]
+    sm = res.summary
     if sm["saturated_pixels_dropped"]:
         log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
                     "saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
@@ -147,7 +147,7 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
         except KeyError as exc:
             raise CliError(f"spectral EXR lacks the header attribute {exc.args[0]!r}: render it with mitsuba-ir render") from None
     paths = write_inversion(res, out)
-    console.print(result_line(res["summary"], method))
+    console.print(result_line(res.summary, method))
     console.print(f"wrote {', '.join(str(p) for p in paths)}")
 
 

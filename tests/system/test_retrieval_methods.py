@@ -221,7 +221,7 @@ def test_inverse_meets_the_target(problem):
     point truth) <= 15 K, eps within 0.02; the thesis' estimator on the same frames is off by > 100 K RMS."""
     res = I.run(problem.bands[0].image, problem.bands[1].image, "inverse", TAU, seed=0, smoothness_k=20.0)  # (the
     # evidence's choice, the default, costs ~9 fits here: the sequence tests check it on a smaller grid)
-    s = res["summary"]
+    s = res.summary
     assert abs(s["peak_temperature_k"] - 800.0) < 10.0
     assert s["rms_error_along_axis_k"] <= 15.0
     assert abs(s["emissivity"] - 0.5) < 0.02

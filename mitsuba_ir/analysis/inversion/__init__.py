@@ -40,7 +40,14 @@ from mitsuba_ir.analysis.inversion.parametric import (
                                                   truth_theta,
 )
 from mitsuba_ir.analysis.inversion.problem import PARAMS, BandData, TwoBandProblem, refl_factor
-from mitsuba_ir.analysis.inversion.run import METHODS, RetrievalOptions, hit_temperatures, profile_model, run
+from mitsuba_ir.analysis.inversion.run import (
+    METHODS,
+    InversionResult,
+    RetrievalOptions,
+    hit_temperatures,
+    profile_model,
+    run,
+)
 from mitsuba_ir.analysis.inversion.texels import (
                                                   TexelGrid,
                                                   apparent_field,
@@ -55,7 +62,7 @@ from mitsuba_ir.analysis.inversion.texels import (
 )
 from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, render_noise_sigma, stated_uncertainty
 
-__all__ = ["TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
+__all__ = ["InversionResult", "TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
            "truth_theta", "Coverage", "coverage", "pooled", "converge_quadrature", "render_noise_sigma", "stated_uncertainty", "PARAMS", "BOUNDS", "TexelGrid", "texel_grid", "texel_operator", "texel_index", "fit_inverse",
            "texel_start", "texel_truth", "choose_smoothness", "texel_gram", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
            "METHODS", "RetrievalOptions", "profile_model", "hit_temperatures", "run"]

@@ -83,12 +83,32 @@ _METHOD_TEXT = {"parametric": "parametric Gaussian hot spot (6 parameters), nois
                               "(eq. 4.4) per pixel (a baseline)"}
 
 
+@dataclass
+class InversionResult:
+    """A physical retrieval (:func:`run`): the ``problem`` it solved, the estimator's ``fit`` (its own fields by
+    ``method``), the true spot's parameters (``truth_theta``, None without a truth), and along the missile's axis
+    (FPA ``rows``, ``cols``; ``z_m`` [m] from the spot centre) the truth, the estimate and the thesis' T_eff [K];
+    ``summary``: the numbers summary.json holds."""
+
+    problem: TwoBandProblem
+    fit: dict
+    method: str
+    truth_theta: tuple | None
+    z_m: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    truth_k: np.ndarray | None
+    t_k: np.ndarray
+    thesis_t_eff_k: np.ndarray
+    summary: dict
+
+
 def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S,
-        options: RetrievalOptions | None = None, progress=None, **option_values) -> dict:
+        options: RetrievalOptions | None = None, progress=None, **option_values) -> InversionResult:
     """Retrieve the hot spot from two rendered bands with ``method`` (METHODS) at ``integration_time_s`` [s]; the
     thesis' estimator on the same frames and pixels alongside (with the same assumed atmosphere).  ``options``: a
-    :class:`RetrievalOptions`, or its fields as keywords (``seed=3, noisy=False``).  Returns {"problem", "fit",
-    "z_m", "rows", "cols", "truth_k", "t_k", "thesis_t_eff_k", "summary"}."""
+    :class:`RetrievalOptions`, or its fields as keywords (``seed=3, noisy=False``).  Returns an
+    :class:`InversionResult`."""
     from mitsuba_ir.analysis.retrieval import axis_profile
 
     if options is not None and option_values:
@@ -139,8 +159,7 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
     sm.update(_method_summary(method, fit, o))
     if truth is not None:
         sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))
-    return {"problem": P, "fit": fit, "method": method, "truth_theta": tt, "z_m": prof["z_m"], "rows": prof["rows"],
-            "cols": prof["cols"], "truth_k": truth, "t_k": t_model, "thesis_t_eff_k": th, "summary": sm}
+    return InversionResult(P, fit, method, tt, prof["z_m"], prof["rows"], prof["cols"], truth, t_model, th, sm)
 
 
 def _on_axis(P, prof, field: np.ndarray) -> np.ndarray:
