@@ -60,14 +60,41 @@ class SweepError(ValueError):
     """A bad sweep spec (one line naming the problem)."""
 
 
+@dataclasses.dataclass(frozen=True)
+class RenderSettings:
+    """How each task renders: samples per pixel, wavelength bins, film oversampling (render pixels per FPA pixel)."""
+
+    spp: int = 8
+    bins: int = 4
+    oversampling: int = 2
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep (:func:`load_spec`): the ``grid`` {Scenario field: values} (SI, the field's units), the
+    ``base`` values of other fields, the bands, the integration times [s], the render settings, the seed, and the
+    ``atmosphere`` source as written (a name of :mod:`mitsuba_ir.config.atmospheres`)."""
+
+    grid: dict
+    base: dict
+    bands: list
+    integration_times_s: list
+    render: RenderSettings
+    seed: int
+    atmosphere: str = "engagement"
+
+
 def _scenario_fields() -> dict:
     from mitsuba_ir.config.scenario import Scenario
 
     return {f.name: f for f in dataclasses.fields(Scenario) if f.type in ("float", "int", float, int)}
 
 
-def load_spec(spec) -> dict:
-    """Validate a spec (path to YAML, or dict) and return it normalised (lists of floats, defaults filled)."""
+def load_spec(spec) -> SweepSpec:
+    """Validate a spec (path to YAML, a dict, or a SweepSpec) and return it as a :class:`SweepSpec` (lists of
+    floats, defaults filled)."""
+    if isinstance(spec, SweepSpec):
+        return spec
     if isinstance(spec, (str, Path)):
         from mitsuba_ir.io.files import read_yaml
 
@@ -90,8 +117,8 @@ def load_spec(spec) -> dict:
         elif not msg.startswith(("grid", "bands", "integration_times_s", "render", "'")):
             msg = f"{where}: {msg}, got {e.get('input')!r}"
         raise SweepError(f"sweep spec: {msg}") from None
-    out = {"grid": m.grid, "base": m.base, "bands": m.bands, "integration_times_s": m.integration_times_s,
-           "render": m.render.model_dump(), "seed": m.seed, "atmosphere": m.atmosphere}
+    out = SweepSpec(m.grid, m.base, m.bands, m.integration_times_s, RenderSettings(**m.render.model_dump()), m.seed,
+                    m.atmosphere)
     check_values(out)
     return out
 
@@ -100,25 +127,25 @@ def load_spec(spec) -> dict:
 MAX_TASKS = 10_000
 
 
-def check_values(spec: dict) -> None:
+def check_values(spec: SweepSpec) -> None:
     """Every task's scenario is a possible one, checked before any cluster starts: the grid's size (at most
     :data:`MAX_TASKS`), each value's range (:func:`mitsuba_ir.config.scenario.check_values`: finite, > 0 for a length,
     reflectivities within [0, 1] ...) and the engagement's geometry (a slant range that reaches the target)."""
     from mitsuba_ir.config.scenario import DEFAULT
     from mitsuba_ir.config.scenario import check_values as check_scenario
 
-    n = math.prod(len(v) for v in spec["grid"].values())
+    n = math.prod(len(v) for v in spec.grid.values())
     if n > MAX_TASKS:
-        sizes = " x ".join(f"{len(v)} {k}" for k, v in spec["grid"].items())
+        sizes = " x ".join(f"{len(v)} {k}" for k, v in spec.grid.items())
         raise SweepError(f"sweep spec: grid of {n} tasks ({sizes}) is more than {MAX_TASKS}; split it into several "
                          "sweeps or use fewer values")
-    for name, v in spec["base"].items():
+    for name, v in spec.base.items():
         try:
             check_scenario({name: v})
         except ValueError as exc:
             raise SweepError(f"sweep spec: base {exc}") from None
     for params in tasks(spec):
-        values = {**spec["base"], **params}
+        values = {**spec.base, **params}
         try:
             check_scenario(values)
             dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
@@ -209,17 +236,17 @@ def _spec_model():
     return SweepSpec
 
 
-def tasks(spec: dict) -> list[dict]:
+def tasks(spec: SweepSpec) -> list[dict]:
     """The grid points, in C order of the grid's dimensions."""
-    names = list(spec["grid"])
-    return [dict(zip(names, vals)) for vals in itertools.product(*(spec["grid"][n] for n in names))]
+    names = list(spec.grid)
+    return [dict(zip(names, vals)) for vals in itertools.product(*(spec.grid[n] for n in names))]
 
 
-def task_key(params: dict, spec: dict) -> str:
+def task_key(params: dict, spec: SweepSpec) -> str:
     """Content hash of everything a task's result depends on (its cache file name)."""
-    blob = json.dumps({"params": params, "base": spec["base"], "bands": spec["bands"], "render": spec["render"],
-                       "taus": spec["integration_times_s"], "seed": spec["seed"], "version": __version__,
-                       "atmosphere": spec.get("atmosphere", "engagement")}, sort_keys=True)
+    blob = json.dumps({"params": params, "base": spec.base, "bands": spec.bands, "render": dataclasses.asdict(spec.render),
+                       "taus": spec.integration_times_s, "seed": spec.seed, "version": __version__,
+                       "atmosphere": spec.atmosphere}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
@@ -227,7 +254,7 @@ def task_seed(key: str) -> int:
     return int(key[:5], 16)  # 20 bits: render_scene takes seeds < 4e6 (Mitsuba seeds are 32-bit, x 1000 per launch)
 
 
-def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = None) -> dict:
+def run_task(params: dict, spec: SweepSpec, cache_dir: str, threads: int | None = None) -> dict:
     """Render + camera for one grid point; cached in ``cache_dir/<key>.json``.  Never raises: a failure returns
     ``{"error": "..."}``, not cached (the next run tries the task again)."""
     import shutil
@@ -248,9 +275,9 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
         sc, atm = _task_scene(params, spec, work)
         out = {"params": params, "key": key, "bands": {},
                "atmosphere": atm.source.split(" [runs")[0] if atm is not None else "shipped tables (thesis geometry)"}
-        r = spec["render"]
-        for band in spec["bands"]:
-            img = render_scene(work / f"detec_{band}.xml", None, None, spp=r["spp"], bins=r["bins"],
+        r = spec.render
+        for band in spec.bands:
+            img = render_scene(work / f"detec_{band}.xml", None, None, spp=r.spp, bins=r.bins,
                                seed=task_seed(key)).image
             out["bands"][band] = _camera_rows(img, band, spec, sc, task_seed(key))
         out["seconds"] = time.perf_counter() - t0
@@ -266,7 +293,7 @@ def run_task(params: dict, spec: dict, cache_dir: str, threads: int | None = Non
     return _cache_result(cache, out)
 
 
-def _task_scene(params: dict, spec: dict, work: Path):
+def _task_scene(params: dict, spec: SweepSpec, work: Path):
     """(scenario, atmosphere) of a task, its DETEC scenes written into ``work``: the spec's base values and the task's
     parameters on the default scenario (geometry made consistent), the atmosphere from the spec's source (None: the
     shipped tables, which the scene names; any other source's tables are written beside the scene)."""
@@ -274,17 +301,17 @@ def _task_scene(params: dict, spec: dict, work: Path):
     from mitsuba_ir.io.atmospheres import atmosphere_for
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
-    values = {**spec["base"], **params}
+    values = {**spec.base, **params}
     sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
-    r = spec["render"]
-    source = canonical_atmosphere_source(spec.get("atmosphere", "engagement"))
+    r = spec.render
+    source = canonical_atmosphere_source(spec.atmosphere)
     atm = None if source == "shipped" else atmosphere_for(source, sc)
-    write_scene_files(work, DetecConfig(scenario=sc, oversampling=r["oversampling"], spp=r["spp"], atmosphere=atm,
+    write_scene_files(work, DetecConfig(scenario=sc, oversampling=r.oversampling, spp=r.spp, atmosphere=atm,
                                         los_azimuth_deg=sc.los_azimuth_deg))
     return sc, atm
 
 
-def _camera_rows(img, band: str, spec: dict, sc, seed: int) -> list:
+def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int) -> list:
     """Per integration time of the spec: the named pixels' SNR, signal, noise terms and saturation of one band's
     render through the camera."""
     from mitsuba_ir.camera.model import SaturationWarning
@@ -292,7 +319,7 @@ def _camera_rows(img, band: str, spec: dict, sc, seed: int) -> list:
     from mitsuba_ir.camera.pixels import named_pixels
 
     per_tau = []
-    for tau in spec["integration_times_s"]:
+    for tau in spec.integration_times_s:
         with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
             warnings.simplefilter("ignore", SaturationWarning)
             cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=seed)
@@ -357,16 +384,16 @@ def _flat_numbers(d, prefix=""):
         yield prefix[:-1], d
 
 
-def to_dataset(spec: dict, results: list[dict]):
+def to_dataset(spec: SweepSpec, results: list[dict]):
     """xarray Dataset: dims (grid..., band, integration_time, pixel); SNR, signal, the noise terms, a saturation
     flag, and per task the error string ('' when it succeeded) and run time."""
     from mitsuba_ir.io.optional import require
 
     xr = require("xarray", "a sweep's Dataset")
 
-    names = list(spec["grid"])
-    shape = tuple(len(spec["grid"][n]) for n in names)
-    nb, nt, npx = len(spec["bands"]), len(spec["integration_times_s"]), len(PIXELS)
+    names = list(spec.grid)
+    shape = tuple(len(spec.grid[n]) for n in names)
+    nb, nt, npx = len(spec.bands), len(spec.integration_times_s), len(PIXELS)
     by_key = {r["key"]: r for r in results}
     fields = ["snr", "signal_e", *[f"noise_{k}" for k in NOISE]]
     arrs = {f: np.full(shape + (nb, nt, npx), np.nan) for f in fields}
@@ -375,7 +402,7 @@ def to_dataset(spec: dict, results: list[dict]):
     atm = np.full(shape, "", dtype=object)
     secs = np.full(shape, np.nan)
     for idx in itertools.product(*(range(s) for s in shape)):
-        params = {n: spec["grid"][n][i] for n, i in zip(names, idx)}
+        params = {n: spec.grid[n][i] for n, i in zip(names, idx)}
         r = by_key.get(task_key(params, spec))
         if r is None:
             err[idx] = "not run"
@@ -385,7 +412,7 @@ def to_dataset(spec: dict, results: list[dict]):
             continue
         secs[idx] = r["seconds"]
         atm[idx] = r.get("atmosphere", "")
-        for ib, band in enumerate(spec["bands"]):
+        for ib, band in enumerate(spec.bands):
             for it in range(nt):
                 for ip, p in enumerate(PIXELS):
                     v = r["bands"][band][it][p]
@@ -401,15 +428,15 @@ def to_dataset(spec: dict, results: list[dict]):
     data["error"] = (tuple(names), err.astype(str), {"long_name": "task error ('' = succeeded)"})
     data["task_seconds"] = (tuple(names), secs, {"units": "s", "long_name": "task wall time"})
     data["atmosphere"] = (tuple(names), atm.astype(str), {"long_name": "the task's atmosphere (LOWTRAN7 inputs)"})
-    coords = {n: (n, np.asarray(spec["grid"][n]), {"units": FIELD_UNITS[n][0], "long_name": FIELD_UNITS[n][1]})
+    coords = {n: (n, np.asarray(spec.grid[n]), {"units": FIELD_UNITS[n][0], "long_name": FIELD_UNITS[n][1]})
               for n in names}
-    coords["band"] = ("band", np.asarray(spec["bands"]), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})
-    coords["integration_time"] = ("integration_time", np.asarray(spec["integration_times_s"]),
+    coords["band"] = ("band", np.asarray(spec.bands), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})
+    coords["integration_time"] = ("integration_time", np.asarray(spec.integration_times_s),
                                   {"units": "s", "long_name": "integration time"})
     coords["pixel"] = ("pixel", np.asarray(PIXELS), {"long_name": "named FPA pixel (mitsuba_ir.camera.pixels)"})
     from mitsuba_ir.io.provenance import cf_attributes
 
-    attrs = {**cf_attributes("mitsuba-ir parameter sweep"), "spec": json.dumps(spec, sort_keys=True),
+    attrs = {**cf_attributes("mitsuba-ir parameter sweep"), "spec": json.dumps(dataclasses.asdict(spec), sort_keys=True),
              "comment": "SI units; radiance per nm inside spectral EXRs, per m in the Python API"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 

@@ -1,6 +1,7 @@
 """``mitsuba-ir sweep``: a parameter sweep on Dask."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import typer
@@ -48,7 +49,7 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
         raise CliError(str(exc)) from None
     if scheduler:
         _check_scheduler(scheduler)
-    if compare_fixed and sp["atmosphere"] == "fixed":
+    if compare_fixed and sp.atmosphere == "fixed":
         raise CliError("--compare-fixed compares with the engagement's atmosphere: the spec already says "
                        "atmosphere: fixed")
     with progress_bar() as prog:
@@ -63,7 +64,7 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
         fixed_out = out.with_name(f"{out.stem}_fixed{out.suffix}")
         with progress_bar() as prog:
             task = prog.add_task("sweep (fixed atmosphere)", total=len(tasks(sp)))
-            dsf = run_sweep({**sp, "atmosphere": "fixed"}, fixed_out, scheduler=scheduler, workers=workers,
+            dsf = run_sweep(dataclasses.replace(sp, atmosphere="fixed"), fixed_out, scheduler=scheduler, workers=workers,
                             progress=lambda d, n, t: prog.update(task, completed=d, description=f"fixed: {t}"))
         figs += atmosphere_comparison_figures(ds, dsf, out, spec.stem)
     n_err = int((ds["error"] != "").sum())
