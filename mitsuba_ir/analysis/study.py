@@ -28,7 +28,6 @@ Units: SNR dimensionless, signal and noise in electrons, times in s.
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 import time
@@ -41,6 +40,7 @@ from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.pipeline import radial_mtf_stack
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
+from mitsuba_ir.io.files import write_csv
 
 RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
 BASE_RHO = (0.2, 0.3)  # (rho_spec, rho_diff) of the one render per band
@@ -561,19 +561,8 @@ def write_snr_csv(res: ModeResult, path: Path) -> Path:
 
 
 def _atomic_csv(path: Path, cols, rows) -> Path:
-    from mitsuba_ir.io.files import atomic_output, require_finite
-
-    path = Path(path)
-    for r in rows:
-        for k, v in r.items():
-            if isinstance(v, float):
-                require_finite(f"{path}: column {k}", v)
-    with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, cols, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    return path
+    """A study table (rows: dicts; floats to 6 significant digits, CRLF rows as the csv module writes them)."""
+    return write_csv(path, cols, rows, float_format="{:.6g}", line_end="\r\n")
 
 
 def table_markdown(title: str, a: np.ndarray, fmt="{:.0f}") -> str:

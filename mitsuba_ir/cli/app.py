@@ -225,19 +225,8 @@ def progress_bar():
 def save_table(rows: list[dict], base: Path) -> list[Path]:
     """Write a printed table also as BASE.csv and BASE.json (atomic; numbers full precision, finite); the JSON holds
     {"provenance": what made it (:func:`mitsuba_ir.io.provenance.provenance`), "rows": the table}."""
-    import csv
-    import io
-
-    from mitsuba_ir.io.files import require_finite, write_json, write_text
+    from mitsuba_ir.io.files import write_csv, write_json
     from mitsuba_ir.io.provenance import provenance
 
-    for row in rows:
-        for k, v in row.items():
-            if isinstance(v, float):
-                require_finite(f"{base}: {k}", v)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    return [write_text(base.with_name(base.name + ".csv"), buf.getvalue()),  # (not with_suffix: "0.125ms")
+    return [write_csv(base.with_name(base.name + ".csv"), list(rows[0]), rows),  # (not with_suffix: "0.125ms")
             write_json(base.with_name(base.name + ".json"), {"provenance": provenance(), "rows": rows})]

@@ -111,6 +111,39 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
+def write_csv(path, header, rows, float_format: str | None = None, non_finite: str = "error",
+              line_end: str = "\n") -> Path:
+    """The one CSV writer of the package: ``header`` and ``rows`` (sequences in the header's order, or mappings whose
+    keys beyond the header are ignored) written atomically to ``path``. Floats as ``float_format`` (e.g. ``"{:.6g}"``;
+    None: Python's shortest round-trip repr); a non-finite float is an error naming the file and the column
+    (``non_finite="error"``) or an empty cell (``"blank"``): no NaN or inf in a file. ``line_end``: the row separator
+    (``"\r\n"``, the csv module's own, for the tables that always had it)."""
+    import csv
+    import io
+    import math
+
+    if non_finite not in ("error", "blank"):
+        raise ValueError(f"non_finite must be 'error' or 'blank', got {non_finite!r}")
+    header = list(header)
+
+    def cell(col, v):
+        if isinstance(v, float):  # (numpy's float64 too; a float32 is written as it prints)
+            if not math.isfinite(v):
+                if non_finite == "error":
+                    raise ValueError(f"{path}: column {col} holds a non-finite value ({v})")
+                return ""
+            return float_format.format(v) if float_format else v
+        return v
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator=line_end)
+    w.writerow(header)
+    for r in rows:
+        vals = [r.get(c, "") for c in header] if isinstance(r, dict) else list(r)
+        w.writerow([cell(c, v) for c, v in zip(header, vals)])
+    return write_text(path, buf.getvalue())
+
+
 def probe_writable(folder: Path) -> str | None:
     """None if a file can be created (and removed) in the existing ``folder``, else why not (the OS's words)."""
     try:

@@ -7,40 +7,34 @@ from pathlib import Path
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from mitsuba_ir.analysis.bench import BEFORE, CLASSES, DEFAULT_CONFIG, PROCESS_ROUTES, Row, pareto
-from mitsuba_ir.io.files import atomic_output, write_json
+from mitsuba_ir.io.files import write_csv, write_json
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.report.figures import save_png, subplots
 
 
-def write_outputs(rows: list[Row], meta: dict, out_dir) -> list:
+def write_outputs(rows_in: list[Row], meta: dict, out_dir) -> list:
     """bench.csv, bench.json and bench.png in ``out_dir`` (atomic writes); returns the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    base = {b: next(r for r in rows if r.band == b and r.config is None) for b in {r.band for r in rows}}
+    base = {b: next(r for r in rows_in if r.band == b and r.config is None) for b in {r.band for r in rows_in}}
     header = ["band", "configuration", "spp", "bins", "film", "closed_form_diffuse", "allocate", "sampler", "camera",
               "cpu_render_s", "cpu_camera_s", "cpu_total_s", "ratio_to_baseline",
               "err_hot_spot", "err_body", "err_background", "default"]
-    lines = [",".join(header)]
-    for r in rows:
+    rows = []
+    for r in rows_in:
         c = r.config
-        vals = [r.band, f'"{r.name}"'] + ([c.spp, c.bins, c.film, int(c.closed_form), int(c.allocate), c.sampler,
-                                           c.camera] if c else ["", "", "", "", "", "", "thesis"])
-        vals += [f"{r.cpu_render_s:.3f}", f"{r.cpu_camera_s:.3f}", f"{r.cpu_s:.3f}",
-                 f"{r.cpu_s / base[r.band].cpu_s:.3f}"]
+        vals = [r.band, r.name] + ([c.spp, c.bins, c.film, int(c.closed_form), int(c.allocate), c.sampler, c.camera]
+                                   if c else ["", "", "", "", "", "", "thesis"])
+        vals += [f"{r.cpu_render_s:.3f}", f"{r.cpu_camera_s:.3f}", f"{r.cpu_s:.3f}", f"{r.cpu_s / base[r.band].cpu_s:.3f}"]
         vals += [f"{r.errors[k]:.3e}" for k in CLASSES] + [int(c == DEFAULT_CONFIG) if c else 0]
-        lines.append(",".join(str(v) for v in vals))
-    paths = []
-    with atomic_output(out_dir / "bench.csv", ".csv") as tmp:
-        tmp.write_text("\n".join(lines) + "\n")
-    paths.append(out_dir / "bench.csv")
+        rows.append(vals)
+    paths = [write_csv(out_dir / "bench.csv", header, rows)]
     paths.append(write_json(out_dir / "bench.json", {**meta, "provenance": provenance()}, indent=2))
-    paths.append(plot(rows, base, out_dir / "bench.png"))
+    paths.append(plot(rows_in, base, out_dir / "bench.png"))
     if meta.get("processes"):
-        with atomic_output(out_dir / "bench_processes.csv", ".csv") as tmp:
-            tmp.write_text("\n".join(["band,route,cpu_s,ratio_to_thesis_method_process"] + [
-                f"{b},{k},{v:.3f},{v / t[PROCESS_ROUTES[-1]]:.3f}" for b, t in meta["processes"].items()
-                for k, v in t.items()]) + "\n")
-        paths.append(out_dir / "bench_processes.csv")
+        paths.append(write_csv(out_dir / "bench_processes.csv", ["band", "route", "cpu_s", "ratio_to_thesis_method_process"],
+                               [[b, k, f"{v:.3f}", f"{v / t[PROCESS_ROUTES[-1]]:.3f}"]
+                                for b, t in meta["processes"].items() for k, v in t.items()]))
     return paths
 
 

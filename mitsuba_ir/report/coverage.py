@@ -1,11 +1,11 @@
 """The figure and files of ``mitsuba-ir retrieve --coverage N``: each draw's error with its stated 1- and 2-sigma."""
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import numpy as np
+
+from mitsuba_ir.io.files import write_csv
 
 
 def figure(cov, path: Path) -> Path:
@@ -29,24 +29,21 @@ def figure(cov, path: Path) -> Path:
     return save_png(fig, path)
 
 
-def table(cov) -> str:
-    """CSV text: one row per draw (seed, peak, stated sigma, error, error / sigma, the stated terms) [K]."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+def table(cov, path: Path) -> Path:
+    """coverage.csv: one row per draw (seed, peak, stated sigma, error, error / sigma, the stated terms) [K]."""
     terms = list(cov.terms_k)
-    w.writerow(["seed", "peak_k", "stated_sigma_k", "error_k", "error_over_sigma", *(f"{t}_k" for t in terms)])
-    for j in range(len(cov.seeds)):
-        w.writerow([int(cov.seeds[j]), float(cov.peak_k[j]), float(cov.sigma_k[j]), float(cov.error_k[j]),
-                    float(cov.z[j]), *(float(cov.terms_k[t][j]) for t in terms)])
-    return buf.getvalue()
+    rows = [[int(cov.seeds[j]), float(cov.peak_k[j]), float(cov.sigma_k[j]), float(cov.error_k[j]), float(cov.z[j]),
+             *(float(cov.terms_k[t][j]) for t in terms)] for j in range(len(cov.seeds))]
+    return write_csv(path, ["seed", "peak_k", "stated_sigma_k", "error_k", "error_over_sigma",
+                            *(f"{t}_k" for t in terms)], rows)
 
 
 def write(cov, out_dir) -> list:
     """coverage.json (the summary), coverage.csv (the draws), coverage.png in ``out_dir``."""
-    from mitsuba_ir.io.files import write_json, write_text
+    from mitsuba_ir.io.files import write_json
     from mitsuba_ir.io.provenance import provenance
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [write_json(out / "coverage.json", {**cov.summary(), "provenance": provenance()}),
-            write_text(out / "coverage.csv", table(cov)), figure(cov, out / "coverage.png")]
+            table(cov, out / "coverage.csv"), figure(cov, out / "coverage.png")]

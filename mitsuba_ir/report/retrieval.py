@@ -2,9 +2,6 @@
 inversion's maps, profile and summary (:func:`write_inversion`), each with its figure against the truth."""
 from __future__ import annotations
 
-import csv
-import io
-import math
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +9,7 @@ import OpenEXR
 
 from mitsuba_ir.analysis.inversion.run import InversionResult, hit_temperatures, profile_model
 from mitsuba_ir.analysis.retrieval import CASES, ThesisRetrieval
-from mitsuba_ir.io.files import atomic_output, require_finite, write_json, write_text
+from mitsuba_ir.io.files import atomic_output, require_finite, write_csv, write_json
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 from mitsuba_ir.report.figures import save_png, subplots
@@ -23,14 +20,9 @@ def write_thesis(res: ThesisRetrieval, out_dir) -> list:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cols = ["z_m", "row", "col", "truth_k", "t_eff_k", "eps"] + [f"apparent_case{k}_{w}_k" for (k, w) in res.apparent]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for i in range(len(res.z_m)):
-        vals = [res.z_m[i], res.rows[i], res.cols[i], res.truth_k[i], res.t_eff_k[i], res.eps[i]]
-        vals += [v[i] for v in res.apparent.values()]
-        w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])  # no NaN in files
-    paths = [write_text(out / "profile.csv", buf.getvalue()),
+    rows = [[res.z_m[i], res.rows[i], res.cols[i], res.truth_k[i], res.t_eff_k[i], res.eps[i],
+             *(v[i] for v in res.apparent.values())] for i in range(len(res.z_m))]
+    paths = [write_csv(out / "profile.csv", cols, rows, non_finite="blank"),
              write_json(out / "summary.json", {**res.summary, "provenance": provenance()})]
     fig, ax = subplots(figsize=(7, 4.2))
     z = res.z_m
@@ -82,14 +74,10 @@ def write_inversion(res: InversionResult, out_dir) -> list:
            "mitsubaIR.grid": "MWIR render grid (deconvolve: each render pixel carries its FPA pixel's estimate)"}
     with atomic_output(out / "maps.exr", ".exr") as tmp:
         OpenEXR.File(hdr, {k: np.ascontiguousarray(v) for k, v in maps.items()}).write(str(tmp))
-    buf = io.StringIO()
-    wr = csv.writer(buf, lineterminator="\n")
-    wr.writerow(["z_m", "row", "col", "truth_k", f"{method}_k", "thesis_t_eff_k"])
-    for i in range(len(res.z_m)):
-        vals = [res.z_m[i], res.rows[i], res.cols[i],
-                res.truth_k[i] if res.truth_k is not None else float("nan"), res.t_k[i], res.thesis_t_eff_k[i]]
-        wr.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in vals])
-    paths = [out / "maps.exr", write_text(out / "profile.csv", buf.getvalue()),
+    rows = [[res.z_m[i], res.rows[i], res.cols[i], res.truth_k[i] if res.truth_k is not None else float("nan"),
+             res.t_k[i], res.thesis_t_eff_k[i]] for i in range(len(res.z_m))]
+    paths = [out / "maps.exr", write_csv(out / "profile.csv", ["z_m", "row", "col", "truth_k", f"{method}_k",
+                                                              "thesis_t_eff_k"], rows, non_finite="blank"),
              write_json(out / "summary.json", {**res.summary, "provenance": provenance()})]
     fig, ax = subplots(figsize=(7, 4.2))
     z = res.z_m

@@ -3,13 +3,12 @@ GIF per band (Pillow; the noisy frames on one fixed log colour scale, with a col
 peak temperature and hot-spot SNR against time."""
 from __future__ import annotations
 
-import csv
-import io
 import math
 from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.files import write_csv
 from mitsuba_ir.io.header import CameraHeader
 
 
@@ -21,10 +20,10 @@ def write_all(res, spec, out) -> list[Path]:
     checks, estimates = res.checks, res.estimates
     out = Path(out)
     files = [write_netcdf(out / "sequence.nc", spec, res),
-             write_csv(out / "summary.csv", *_summary(times, peak_k, frames, res.thesis)),
-             write_csv(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
+             _table(out / "summary.csv", *_summary(times, peak_k, frames, res.thesis)),
+             _table(out / "checks.csv", list(checks[0]) if checks else ["frame"], [list(c.values()) for c in checks])]
     if estimates and estimates["frames"]:
-        files.append(write_csv(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
+        files.append(_table(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
     if getattr(spec, "frame_exrs", False):
         files.append(write_frame_exrs(out / "frames", spec, times, frames, bands))
     for band, f in frames.items():
@@ -112,15 +111,10 @@ def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_windo
             write_window_exr(folder / f"{band}_{i:04d}.exr", ch, hdr)
 
 
-def write_csv(path: Path, cols, rows) -> Path:
-    from mitsuba_ir.io.files import write_text
-
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(cols)
-    for r in rows:
-        w.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in r])
-    return write_text(path, buf.getvalue())
+def _table(path: Path, cols, rows) -> Path:
+    """A sequence table (floats to 9 significant digits, a non-finite value an empty cell, CRLF rows as the csv
+    module writes them)."""
+    return write_csv(path, cols, rows, float_format="{:.9g}", non_finite="blank", line_end="\r\n")
 
 
 def write_netcdf(path: Path, spec, res) -> Path:

@@ -329,3 +329,10 @@ def test_tests_mirror_the_package_and_the_unit_tier_runs_no_command_line():
     p = _fresh_python(f"import sys; sys.path.insert(0, {str(ROOT)!r}); import tests.conftest; "
                       "print(sorted(m for m in ('mitsuba', 'drjit') if m in sys.modules))")
     assert p.returncode == 0 and p.stdout.strip() == "[]", p.stderr
+
+
+def test_one_csv_writer():
+    """Every table is written by io.files.write_csv (atomic, no NaN or inf): no other module makes a csv writer."""
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in _sources() if p.relative_to(PACKAGE).as_posix() != "io/files.py"
+            for i, line in enumerate(p.read_text().splitlines(), 1) if re.search(r"csv\.(writer|DictWriter)\(", line)]
+    assert hits == []

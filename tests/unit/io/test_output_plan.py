@@ -280,3 +280,19 @@ def test_property_the_plan_refuses_exactly_the_outputs_that_resolve_to_an_input(
             plan.check()
 
     check()
+
+
+def test_the_one_csv_writer_formats_refuses_or_blanks_non_finite_values(tmp_path):
+    """io.files.write_csv: rows as sequences or mappings (extra keys ignored, missing ones empty), floats as given,
+    a NaN an error naming the file and column or an empty cell, never the text 'nan'; the row separator as asked."""
+    import csv as _csv
+
+    from mitsuba_ir.io.files import write_csv
+
+    p = write_csv(tmp_path / "a.csv", ["x", "y"], [[1.0, 2.5], {"y": 0.125, "x": 3, "z": 9}], float_format="{:.2f}")
+    assert list(_csv.reader(open(p))) == [["x", "y"], ["1.00", "2.50"], ["3", "0.12"]]
+    with pytest.raises(ValueError, match=r"b.csv: column y holds a non-finite value"):
+        write_csv(tmp_path / "b.csv", ["x", "y"], [[1.0, float("nan")]])
+    assert not (tmp_path / "b.csv").exists()
+    q = write_csv(tmp_path / "c.csv", ["x", "y"], [[float("inf"), 1.5]], non_finite="blank", line_end="\r\n")
+    assert q.read_bytes() == b"x,y\r\n,1.5\r\n" and "nan" not in q.read_text() and "inf" not in q.read_text()
