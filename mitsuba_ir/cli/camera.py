@@ -63,47 +63,28 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     the checks already (``simulate``, before its render); returns (result, pixels)."""
     import warnings
 
+    from mitsuba_ir.analysis.simulate import default_detector
     from mitsuba_ir.camera.model import SaturationWarning
     from mitsuba_ir.camera.pipeline import run_camera
     from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.io.camera_exr import write_camera_exr
-    from mitsuba_ir.io.files import atomic_output
+    from mitsuba_ir.io.spectral_exr import read
+    from mitsuba_ir.report.camera import write_camera
 
     sc = scenario if scenario is not None else check_camera_options([exr], tau, out, full_well, fmt, png)
-    if image is None:
-        from mitsuba_ir.io.spectral_exr import read
-
-        img = read(exr)
-    else:
-        img = image
+    img = read(exr) if image is None else image
     if detector is None:
-        from mitsuba_ir.config.scenario import BAND_DETECTOR
-
-        band = img.header.band or ""
-        if band not in BAND_DETECTOR:
-            raise CliError(f"{exr}: header band {band!r} has no default detector; name one with --detector")
-        detector = BAND_DETECTOR[band]
+        try:
+            detector = default_detector(img)
+        except ValueError as exc:
+            raise CliError(f"{exr}: {exc} with --detector") from None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SaturationWarning)
         log.info("camera: %s (%s, tau = %g s)", exr.name, detector, tau)
         with (contextlib.nullcontext() if STATE["quiet"] else err_console.status(f"camera: {exr.name} ({detector}, {tau:g} s)")):
             res = run_camera(img, detector, tau, alignment=alignment, thesis_pixel_mtf=thesis_pixel_mtf, seed=seed,
                              scenario=sc, allow_band_mismatch=allow_band_mismatch)
-    for w in caught:
-        if issubclass(w.category, SaturationWarning):
-            log.warning("%s", w.message)
-        else:
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    if fmt == "exr":
-        write_camera_exr(res, out)
-    else:
-        with atomic_output(out, ".nc") as tmp:
-            res.to_xarray().to_netcdf(tmp, engine="h5netcdf")
-    if png:
-        from mitsuba_ir.report.preview import preview_png
-
-        preview_png({"signal [e-]": res.signal_e, "SNR": res.snr, "noisy frame [e-]": res.frame},
-                    out.with_suffix(".png"), f"{exr.name}: {detector}, tau = {tau:g} s")
+    say_warnings(caught)
+    write_camera(res, out, fmt, png, f"{exr.name}: {detector}, tau = {tau:g} s")
     return res, {k: v.rc for k, v in named_pixels(img, alignment).items()}
 
 
@@ -116,6 +97,19 @@ def pixel_rows(res, pix) -> list[dict]:
         row["snr"] = float(res.snr[r, c])
         rows.append(row)
     return rows
+
+
+def say_warnings(caught) -> None:
+    """A saturation warning as a log line; any other warning as Python shows it."""
+    import warnings
+
+    from mitsuba_ir.camera.model import SaturationWarning
+
+    for w in caught:
+        if issubclass(w.category, SaturationWarning):
+            log.warning("%s", w.message)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
 def pixels_base(out: Path) -> Path:
@@ -167,7 +161,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 
 def written(out: Path, fmt: str, png: bool) -> list:
     """The camera's outputs, as the 'wrote' line names them."""
-    from mitsuba_ir.io.camera_exr import irradiance_path
+    from mitsuba_ir.report.camera import irradiance_path
 
     side = [irradiance_path(out)] if fmt == "exr" else []
     return [out, *side, *([out.with_suffix(".png")] if png else []), f"{pixels_base(out)}.csv/.json"]

@@ -1,6 +1,7 @@
 """``mitsuba-ir render``: a scene to at-aperture spectral radiance (a spectral EXR)."""
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import typer
@@ -30,17 +31,31 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
                allocate: bool = False, closed_form_diffuse: bool = False):
     # size: one parameter per `render` option
     """Render one scene with a progress bar; returns the RenderResult."""
+    from mitsuba_ir.render.core import render_scene
+
+    with render_session(scene, out, defines, bins, mesh, label) as (scene_path, defs, progress):
+        res = render_scene(scene_path, out, defs, variant=variant, spp=spp, bins=bins, allocate=allocate,
+                           closed_form_diffuse=closed_form_diffuse, progress=progress)
+    compiled_notice(res)
+    return res
+
+
+@contextlib.contextmanager
+def render_session(scene: Path, out: Path | None, defines: dict, bins: int, mesh=None, label=None):
+    """What a command does around a render: the output and the -D values checked before any work, a user's mesh as
+    the scene's, the first run's kernel-compile notice, a progress bar. Yields (the scene's path, its -D values,
+    the ``progress(advance, description)`` callback)."""
     import tempfile
 
     from mitsuba_ir.io.files import check_writable, refuse_overlap
-    from mitsuba_ir.render.core import n_steps, render_scene
+    from mitsuba_ir.kernel.runtime import kernel_cache_dir, kernel_cache_is_cold
+    from mitsuba_ir.render.core import n_steps
     from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
     from mitsuba_ir.scene.info import scene_info
+    from mitsuba_ir.scene.shipped import resolve
 
     if out is not None and out.suffix.lower() != ".exr":
         raise CliError(f"output must end in .exr, got {out}")
-    from mitsuba_ir.scene.shipped import resolve
-
     try:
         scene = resolve(scene)
     except FileNotFoundError as exc:
@@ -50,34 +65,32 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
         check_writable(out)  # before any rendering
         refuse_overlap([out], [scene] + ([mesh] if mesh is not None else []))
     info = scene_info(scene, defines)  # validates the defaults before any work
-    log.info("render %s: band %s, %d bins, %s spp, film %d^2 -> %s", scene, info.band, bins, spp or info.spp,
-             info.film_size, out)
+    log.info("render %s: band %s, %d bins, film %d^2 -> %s", scene, info.band, bins, info.film_size, out)
     with tempfile.TemporaryDirectory() as tmp:
         if mesh is not None:
             try:
                 defines = {**defines, "mesh": str(write_ply(load_mesh(mesh), Path(tmp) / "user_mesh.ply"))}
             except GeometryError as exc:
                 raise CliError(str(exc)) from None
-        from mitsuba_ir.kernel.runtime import kernel_cache_dir, kernel_cache_is_cold
-
         if kernel_cache_is_cold():
             notice(f"first run on this machine: Dr.Jit compiles the render's kernels (a few seconds per band; kept "
                    f"in {kernel_cache_dir()} for later runs)")
         with progress_bar() as prog:
-            from mitsuba_ir.scene.info import scene_info
-
             try:
                 sun = scene_info(scene, defines).has_sun
             except ValueError:
                 sun = False  # render_scene says what is wrong
             task = prog.add_task(label or f"render {scene.name}", total=n_steps(bins, sun))
-            res = render_scene(scene, out, defines, variant=variant, spp=spp, bins=bins, allocate=allocate,
-                               closed_form_diffuse=closed_form_diffuse,
-                               progress=lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}"))
+            yield scene, defines, lambda n, d: prog.update(task, advance=n, description=f"{label or scene.name}: {d}")
+
+
+def compiled_notice(res) -> None:
+    """Say how many Dr.Jit kernels a render compiled (kept for later runs)."""
+    from mitsuba_ir.kernel.runtime import kernel_cache_dir
+
     if res.kernels.get("compiled"):
         notice(f"compiled {res.kernels['compiled']} Dr.Jit kernel(s) in {res.kernels['compile_s']:.1f} s (kept in "
                f"{kernel_cache_dir()}: later runs load them)")
-    return res
 
 
 @app.command()
