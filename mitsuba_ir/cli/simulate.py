@@ -42,14 +42,10 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     # size: a typer command: the options of `render` and `camera` together
     """Render a scene and put it through the camera in one process: the same numbers as `render` then `camera`
     with the same options (tested), without a second start-up and the spectral EXR's write and read."""
-    import warnings
 
-    from mitsuba_ir.analysis.simulate import simulate as run_simulation
-    from mitsuba_ir.camera.model import SaturationWarning
     from mitsuba_ir.camera.pipeline import CameraOptions
     from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.cli.camera import check_camera_options, pixels_base, print_pixels, say_warnings, written
-    from mitsuba_ir.cli.render import compiled_notice, render_session
+    from mitsuba_ir.cli.camera import check_camera_options, pixels_base, print_pixels, written
     from mitsuba_ir.render.core import RenderOptions
     from mitsuba_ir.report.camera import write_camera
     from mitsuba_ir.scene.shipped import resolve
@@ -64,21 +60,37 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     sc = check_camera_options(inputs, integration_time, out, full_well, fmt, png)  # before the render
     if save_render is not None and save_render.resolve() == out.resolve():
         raise CliError(f"--save-render {save_render} is the camera's output")
-    with render_session(scene, save_render, defines, bins, mesh) as (xml, defs, progress), \
-            warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", SaturationWarning)
-        try:
-            sim = run_simulation(xml, detector, integration_time, defs,
-                                 RenderOptions(variant=variant, spp=spp, bins=bins, closed_form_diffuse=True),
-                                 CameraOptions(alignment=alignment, seed=seed, scenario=sc), out_render=save_render,
-                                 progress=progress)
-        except ValueError as exc:
-            raise CliError(f"{scene_path}: {exc} with --detector" if "default detector" in str(exc) else str(exc)) from None
-    say_warnings(caught)
-    compiled_notice(sim.render)
+    sim = _run(scene, scene_path, save_render, defines, bins, mesh, detector, integration_time,
+               RenderOptions(variant=variant, spp=spp, bins=bins, closed_form_diffuse=True),
+               CameraOptions(alignment=alignment, seed=seed, scenario=sc))
     cam = sim.camera
     write_camera(cam, out, fmt, png, f"{scene_path.name}: {cam.header.detector}, tau = {integration_time:g} s")
     pix = {k: v.rc for k, v in named_pixels(sim.render.image, alignment).items()}
     print_pixels(cam, pix, f"{scene_path.name}: {cam.header.detector}, tau = {integration_time:g} s",
                  save=pixels_base(out))
     console.print("wrote " + ", ".join(str(p) for p in ([save_render] if save_render else []) + written(out, fmt, png)))
+
+
+def _run(scene, scene_path, save_render, defines, bins, mesh, detector, integration_time, render_options,
+         camera_options):
+    # size: the command's inputs to the one library call, passed through
+    """The library's :func:`~mitsuba_ir.analysis.simulate.simulate` inside a render session (progress, mesh,
+    notices); the camera's saturation said as a log line."""
+    import warnings
+
+    from mitsuba_ir.analysis.simulate import simulate as run_simulation
+    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.cli.camera import say_warnings
+    from mitsuba_ir.cli.render import compiled_notice, render_session
+
+    with render_session(scene, save_render, defines, bins, mesh) as (xml, defs, progress), \
+            warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", SaturationWarning)
+        try:
+            sim = run_simulation(xml, detector, integration_time, defs, render_options, camera_options,
+                                 out_render=save_render, progress=progress)
+        except ValueError as exc:
+            raise CliError(f"{scene_path}: {exc} with --detector" if "default detector" in str(exc) else str(exc)) from None
+    say_warnings(caught)
+    compiled_notice(sim.render)
+    return sim
