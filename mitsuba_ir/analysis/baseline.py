@@ -23,19 +23,29 @@ Units: SI (m, K) at the interface; radiance W/(m^2 sr nm) per bin as in the rend
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
+import scipy.fft as sfft
 
-from mitsuba_ir.config.scenario import BANDS, DEFAULT, Scenario
+from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+from mitsuba_ir.camera.model import CameraModel
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
+from mitsuba_ir.camera.pixels import named_pixels
+from mitsuba_ir.config.scenario import BAND_DETECTOR, BANDS, DEFAULT, Scenario
 from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.io.spectral_exr import SpectralImage
+from mitsuba_ir.physics import atmosphere as atm_mod
+from mitsuba_ir.physics import sandford_robertson as sr
+from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.physics.band_planck import BandPlanck
+from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 from mitsuba_ir.physics.sandford_robertson import BARE_AL_LOBE_WIDTH
+from mitsuba_ir.scene.builder import camera_target, lookat_basis, named_points, observer_dir, sky_profiles
 
 
 def _frame(sc: Scenario, film_size: int):
-    from mitsuba_ir.scene.builder import camera_target, lookat_basis, observer_dir
-
     d_obs = observer_dir(sc.elevation_deg)
     left, up = lookat_basis(d_obs)
     half = 0.5 * sc.fpa_pixels * sc.pixel_footprint_m  # half the field [m] (the scene's orthographic scale)
@@ -137,11 +147,6 @@ def thesis_radiance(band: str = "mwir", film_size: int = 1024, bins: int = 16, n
 def _band_tables(band: str, bins: int, sc: Scenario, aerosol: str, b: float, e: float) -> dict:
     """What the thesis' method tabulates once per band: the bins and their tau-weighted quadrature, the sky's zenith
     profiles weighted into the bins, the path radiances, the SR parameters (closure emissivity, G(b), lobe table)."""
-    from mitsuba_ir.physics import atmosphere as atm_mod
-    from mitsuba_ir.physics import sandford_robertson as sr
-    from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.scene.builder import sky_profiles
-
     bd = BANDS[band]
     atm = atm_mod.default(aerosol)
     B = Bins(bd.lo_m, bd.hi_m, bins)
@@ -161,9 +166,6 @@ def _shade(p, n, d, fwd, tb: dict, sc: Scenario, thetas_cache: dict):
     normals ``n`` of rays along ``d``: the gaussian_hotspot's temperature (r in the plane normal to the spot normal,
     one-sided), Kirchhoff's emissivity of the SR surface x the band-Planck means, the diffuse sky's irradiance over
     pi (cached per zenith angle of the normal) and the specular sky along the mirror direction."""
-    from mitsuba_ir.physics import sandford_robertson as sr
-    from mitsuba_ir.physics.analytic import irradiance
-
     b, rho_d, K = tb["b"], sc.rho_diff, tb["sky_q"].shape[1]
     cos_v = np.clip(-(n @ fwd), 0.0, 1.0)
     c = np.array([0.0, -sc.target_radius_m, 0.0])
@@ -191,9 +193,6 @@ def _shade(p, n, d, fwd, tb: dict, sc: Scenario, thetas_cache: dict):
 def _as_render(acc: dict, cnt, window: tuple, tb: dict, band: str, film_size: int, sc: Scenario, n_sub: str):
     """The traced window's layers (``acc``) and coverage (``cnt``) on the whole film, with the path radiances
     (alpha-weighted: to the target where covered, to space elsewhere) and a render's header."""
-    from mitsuba_ir.io.spectral_exr import SpectralImage
-    from mitsuba_ir.scene.builder import named_points
-
     x0, y0, w, h = window
     B, lp_t, lp_s, atm = tb["B"], tb["lp_t"], tb["lp_s"], tb["atm"]
     K, N = len(lp_t), film_size
@@ -228,11 +227,6 @@ def thesis_camera_signal(image, detector: str, integration_time_s: float, sc: Sc
     float64 with the closed-form 2-D system MTF (eq. 3.30 without the pixel MTFs, as the camera's default),
     tau_opt tau_filter A_eff / s_img^2, QE, lambda/(h c), bin width, block sums over FPA pixels.
     ``pad_factor``: the padded frame as that multiple of the frame (default: the camera's 2x, 5-smooth)."""
-    import scipy.fft as sfft
-
-    from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
-    from mitsuba_ir.camera.model import CameraModel
-    from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, system_mtf
 
     h = image.header
     cam = CameraModel.for_header(h, detector, integration_time_s, sc)
@@ -258,10 +252,6 @@ def main(argv=None) -> None:
     """``python -m mitsuba_ir.analysis.baseline [BAND [FILM [BINS]]]``: the thesis' method as a process of its own
     (NumPy and SciPy only: no Mitsuba, Dr.Jit or matplotlib), as ``mitsuba-ir bench`` times it beside the commands;
     prints the signal [e-] at the named pixels (tau 1 ms)."""
-    import sys
-
-    from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.config.scenario import BAND_DETECTOR
 
     args = list(sys.argv[1:] if argv is None else argv)
     band = args[0] if args else "mwir"

@@ -16,15 +16,26 @@ reference), all written atomically.
 """
 from __future__ import annotations
 
+import csv
+import dataclasses
 import os
 import platform
+import resource
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from mitsuba_ir.analysis.baseline import thesis_radiance
+from mitsuba_ir.camera.pipeline import run_camera
+from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
+from mitsuba_ir.render import core as render_mod
+from mitsuba_ir.scene.shipped import resolve
 
 CLASSES = ("hot spot", "body", "background")
 TAU_S = CAMERA_INTEGRATION_TIME_S
@@ -112,10 +123,6 @@ def reference(band: str, bins: int, film: int, window, n_sub=(8, 32), limb_colum
     coverage is a step in x that no extrapolation helps: the columns holding a limb (fractional coverage along the
     body) are traced again with ``limb_columns`` sub-columns (32 sub-columns put 0.406 for the true 0.391: 3.8 %
     of the limb sliver; 256: within 0.5 %)."""
-    import dataclasses
-
-    from mitsuba_ir.analysis.baseline import thesis_radiance
-    from mitsuba_ir.camera.pipeline import run_camera
 
     ny, nx = n_sub
     x0, y0, w, h = window
@@ -150,10 +157,6 @@ def run_baseline(band: str, bins: int, film: int):
 
 def run_route(band: str, cfg: Config, seed: int = 0):
     """(signal [e-], CPU render, CPU camera, render result) of the Mitsuba route for one configuration."""
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render import core as render_mod
-    from mitsuba_ir.scene.shipped import resolve
-
     xml = resolve(f"detec_{band}")
     t0 = _cpu()
     res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
@@ -180,9 +183,6 @@ PROCESS_ROUTES = ("render + camera", "simulate", "simulate --no-png", "thesis me
 
 def _child_cpu(cmd: list, cwd) -> float:
     """CPU seconds (user + system, all threads) of one child process; raises if it fails."""
-    import resource
-    import subprocess
-
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -196,9 +196,6 @@ def processes(band: str, film: int, bins: int, repeat: int = 2) -> dict:
     defaults, tau 1 ms), ``simulate`` with and without its PNG, and the thesis' method in NumPy as its own process
     (``python -m mitsuba_ir.analysis.baseline``), one after the other on this machine, warm kernel cache (a first,
     untimed render fills it)."""
-    import sys
-    import tempfile
-
     exe = [sys.executable, "-c", "import mitsuba_ir_launch as m; m.main()", "-q"]
     scene = f"detec_{band}"
     film_d = ["-D", f"film_size={film}", "--bins", str(bins)]
@@ -219,8 +216,6 @@ def processes(band: str, film: int, bins: int, repeat: int = 2) -> dict:
 def run_bench(quick: bool = False, bands=None, progress=None, whole_process: bool = True) -> tuple[list[Row], dict]:
     """Measure every configuration of :func:`grid` and the baseline for each band, and (``whole_process``) the
     commands as processes (:func:`processes`, in ``meta["processes"]``); returns (rows, meta)."""
-    from mitsuba_ir.camera.pixels import named_pixels
-
     bands = list(bands or (("mwir",) if quick else ("mwir", "lwir")))
     configs = grid(quick)
     ref_bins = 4 if quick else 32
@@ -265,8 +260,6 @@ def process_table(meta: dict) -> list[list[str]]:
 
 def rows_from_csv(path) -> list[Row]:
     """The rows of a ``bench.csv`` (to re-plot a run: :func:`mitsuba_ir.report.bench.plot`)."""
-    import csv
-
     out = []
     for r in csv.DictReader(open(path)):
         cfg = None if r["camera"] == "thesis" else Config(

@@ -34,8 +34,18 @@ from pathlib import Path
 import numpy as np
 import scipy.fft as sfft
 
+from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
+from mitsuba_ir.camera.model import CameraModel
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
 from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.kernel.inspect import REFINE_POINTS, hotspot_truth, trace_crop
+from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+from mitsuba_ir.kernel.runtime import dr as _drjit
+from mitsuba_ir.kernel.runtime import mi as _mi
+from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
 from mitsuba_ir.physics.band_planck import BandPlanck
+from mitsuba_ir.render.core import scene_atmosphere
+from mitsuba_ir.scene.info import scene_info
 
 
 # --------------------------------------------------------------------------- geometry of the render
@@ -100,14 +110,6 @@ class TargetGeometry:
         image's film size); ``defines``: the -D values of the render (default: those its header records,
         ``mitsubaIR.defines``).  Raises ValueError when the scene does not reproduce the render's named film
         positions."""
-        from mitsuba_ir.kernel.inspect import REFINE_POINTS, hotspot_truth, trace_crop
-        from mitsuba_ir.kernel.runtime import attach_scene, default_variant
-        from mitsuba_ir.kernel.runtime import dr as _drjit
-        from mitsuba_ir.kernel.runtime import mi as _mi
-        from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
-        from mitsuba_ir.render.core import scene_atmosphere
-        from mitsuba_ir.scene.info import scene_info
-
         a = image.attrs
         hdr = image.header
         K, H, W = image.radiance.shape
@@ -182,9 +184,6 @@ class CameraOperator:
     def __init__(self, image, detector, tau_s: float, scenario=None, window=None, margin: int = 8,
                  alignment: str = "edge_center"):
 
-        from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
-        from mitsuba_ir.camera.model import CameraModel
-        from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
 
         hdr = image.header
         self.model = CameraModel.for_header(hdr, detector, tau_s, scenario)
@@ -270,8 +269,6 @@ class CameraOperator:
     def dr_apply(self, delta_l):
         """:meth:`__call__` on a Dr.Jit tensor (K, h, w), differentiable (adjoint in the backward pass):
         the camera stage of an end-to-end gradient (render -> camera -> misfit)."""
-        from mitsuba_ir.kernel.runtime import dr as _drjit
-
         return _drjit().custom(_op_class(), delta_l, self)
 
     def per_bin(self, delta_l) -> np.ndarray:
@@ -294,8 +291,6 @@ class CameraOperator:
 
 
 def _make_op_class():
-    from mitsuba_ir.kernel.runtime import dr as _drjit
-
     dr = _drjit()
 
     class OperatorOp(dr.CustomOp):

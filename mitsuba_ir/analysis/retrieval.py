@@ -25,14 +25,21 @@ Units: temperatures K, signals electrons per FPA pixel, wavelengths m.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
-from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
+from mitsuba_ir.camera.model import CameraModel, SaturationWarning
+from mitsuba_ir.camera.pipeline import fpa_sum, run_camera
+from mitsuba_ir.camera.pixels import film_to_fpa
+from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.physics.hotspot import hotspot_temperature
+from mitsuba_ir.physics.radiometry import planck
+from mitsuba_ir.scene import shipped
+from mitsuba_ir.scene.info import SceneError, read_defaults
 
 CASES = (1, 2, 3)
 T_RANGE_K = (50.0, 5000.0)
@@ -56,8 +63,6 @@ class BandModel:
     def from_image(cls, image, detector, tau_s: float, scenario=None) -> BandModel:
         """The weights for a rendered spectral EXR (:class:`mitsuba_ir.io.spectral_exr.SpectralImage`) and a
         detector name or :class:`~mitsuba_ir.camera.detectors.Detector`, as the camera would apply them."""
-        from mitsuba_ir.camera.model import CameraModel
-
         h = image.header
         for name in ("tau_atm", "path_radiance_target"):
             if getattr(h, name) is None:
@@ -80,8 +85,6 @@ class BandModel:
 
     def emission(self, temperature_k, case: int = 3):
         """tau_int sum_k c_k a_k B_k(T) [electrons] (eps = 1, no path term); broadcasts over T."""
-        from mitsuba_ir.physics.radiometry import planck
-
         a, _ = self._terms(case)
         t = np.asarray(temperature_k, float)
         B = planck(self.lam_m[:, None], t.ravel()[None, :]) * 1e-9  # W/(m^2 sr nm)
@@ -213,9 +216,6 @@ def axis_profile(image, alignment: str = "edge_center", z_range_m=(-1.5, 3.5), s
     plane, a ``*_flat.xml`` render, its ``thesis_body_separation_m``).
 
     Returns {"rows", "cols": FPA indices, "z_m": axial position of the pixel's axis point, "truth_k"}."""
-    from mitsuba_ir.camera.pixels import film_to_fpa
-    from mitsuba_ir.config.scenario import DEFAULT
-
     sc = scenario or DEFAULT
     hdr = image.header
     if hdr.hotspot_film_px is None or hdr.body_film_px is None:
@@ -247,10 +247,6 @@ def render_spot(hdr, scenario=None) -> dict:
     """The hot spot a render was made with: its scene's ``<default>`` values (the shipped scene its header names,
     where it is one) under the render's recorded ``-D`` values; the scenario's where neither says. {peak_temperature_k,
     body_temperature_k, sigma_m, source}."""
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.scene import shipped
-    from mitsuba_ir.scene.info import SceneError, read_defaults
-
     sc = scenario or DEFAULT
     vals, src = {}, "scenario"
     name = Path(str(hdr.scene or "")).stem
@@ -300,13 +296,8 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEG
     eps') fit of ``case`` and the apparent temperatures of cases 1-3 (MWIR, LWIR, two-band).
 
     Returns {"z_m", "truth_k", "rows", "cols", "t_eff_k", "eps", "apparent": {(case, which): K}, "summary"}."""
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.config.scenario import BAND_DETECTOR
-
     d_m, d_l = BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]
-    import warnings
 
-    from mitsuba_ir.camera.model import SaturationWarning
 
     with warnings.catch_warnings():  # saturated pixels are dropped and counted below (summary, the CLI's warning)
         warnings.simplefilter("ignore", SaturationWarning)
@@ -367,8 +358,6 @@ def unblurred_signal(image, model: BandModel) -> np.ndarray:
     """Diagnostic: the FPA signal [electrons] the camera would record without any blur (optics, turbulence):
     the render's radiance summed over each FPA pixel with the band model's weights.  The thesis' estimator
     applied to it isolates what the point spread function does to the retrieval."""
-    from mitsuba_ir.camera.pipeline import fpa_sum
-
     os_ = round(image.header.oversampling)
     rate = np.tensordot(model.c / os_**2, np.asarray(image.radiance, np.float64), axes=1)
     return model.tau_s * fpa_sum(rate, os_)

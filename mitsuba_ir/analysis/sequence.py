@@ -24,15 +24,26 @@ import math
 import time
 import warnings
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
+from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
 from mitsuba_ir.analysis.heat import resolved, run_heat
+from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
+from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+from mitsuba_ir.camera.model import SaturationWarning
+from mitsuba_ir.camera.noise import NOISE_NAMES
+from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.physics import heating as H
 from mitsuba_ir.physics import mesh_uv as UV
+from mitsuba_ir.physics.heating import MATERIALS
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
 #: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
 CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
@@ -150,7 +161,6 @@ class SequenceSpec:
             raise ValueError(f"sequence check_frames must index the {self.frames} frames, got {list(self.check_frames)}")
         if not (isinstance(self.estimate_every, int) and self.estimate_every >= 0):
             raise ValueError(f"sequence estimate_every must be an integer >= 0, got {self.estimate_every!r}")
-        from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
 
         if any(m not in ESTIMATE_METHODS for m in self.estimate_methods):
             raise ValueError(f"sequence estimate_methods must be among {list(ESTIMATE_METHODS)}, got "
@@ -238,12 +248,8 @@ def _spec_model():
     # size: one typed field per SequenceSpec field (the model is the spec's one check), and its two validators
     """The sequence spec's typed model (pydantic, imported on first use): one field per :class:`SequenceSpec`
     field with its type and range."""
-    from typing import Literal
-
     from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, field_validator
 
-    from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
-    from mitsuba_ir.physics.heating import MATERIALS
 
     d = SequenceSpec()
     f = functools.partial(_spec_field, d)  # a field with the dataclass' default and its limits
@@ -305,7 +311,6 @@ def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> ThesisTrack | None
     FPA pixel in both bands), or None without both bands."""
     if set(frames) != {"mwir", "lwir"}:
         return
-    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 
     fm, fl = frames["mwir"], frames["lwir"]
     r0m, _, c0m, _ = bands["mwir"].op.window
@@ -394,8 +399,6 @@ def fit_absorbed_power(res: dict, spec: SequenceSpec, scenario=None, bounds=(0.3
     (bounded Brent). 1-sigma from the Fisher information (d S / d P by central differences). The frames and the
     fit share the fixed-geometry map (its own error against full renders: ``res.checks``).  ``model``: the spec
     the estimator assumes (default ``spec``, the one that made the frames; :func:`power_fit_systematics`)."""
-    from scipy.optimize import minimize_scalar
-
     sc = scenario or DEFAULT
     segments = res.segments
     bands = res.bands
@@ -533,10 +536,6 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
 def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict, int]:
     """({band: its :class:`BandSetup`}, the mesh's segments): one render per band with the skin at the start
     temperature."""
-    from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
-
     cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy")
     write_scene_files(work, cfg)
     np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
@@ -563,9 +562,6 @@ def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> BandFrames
     """The band's frames through its camera ``cam`` (a :class:`~mitsuba_ir.camera.model.CameraModel`): per frame of
     the mean signals ``S`` (n, h, w) [e-], the camera's own noise (Poisson signal and dark charge, read noise, full
     well) with an independent seed; saturation recorded per pixel."""
-    from mitsuba_ir.camera.model import SaturationWarning
-    from mitsuba_ir.camera.noise import NOISE_NAMES
-
     nz = cam.noise(S)
     terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
              if k in NOISE_NAMES or k == "total"}
@@ -586,10 +582,6 @@ def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames:
     """Full renders of ``spec.check_frames`` through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:
     per frame and band, the fast frame's hot pixel and bright pixels against the renders' mean and its standard
     error (the Monte Carlo error)."""
-    from mitsuba_ir.analysis.forward import window_slices
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render.core import render_scene
-
     times = spec.frame_times()
     checks = []
     for i in sorted({int(i) % spec.frames for i in spec.check_frames}):

@@ -25,6 +25,14 @@ import time
 
 import numpy as np
 
+from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
+from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
+from mitsuba_ir.analysis.inversion.spots import HEATED
+from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
+from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
+from mitsuba_ir.config.scenario import DEFAULT
+from mitsuba_ir.scene.builder import named_points
+
 ESTIMATE_METHODS = ("parametric", "inverse")
 
 
@@ -32,11 +40,6 @@ def sequence_problem(res: dict, scenario=None):
     """A :class:`~mitsuba_ir.analysis.inversion.problem.TwoBandProblem` on the sequence's renders (both bands, MWIR
     first), with the first frame as its data. The spot frame is the beam's aim point: the side wall facing the
     observer at the hot-spot height (:func:`mitsuba_ir.scene.builder.named_points`), normal -Y."""
-    from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
-    from mitsuba_ir.analysis.inversion.spots import HEATED
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.scene.builder import named_points
-
     sc = scenario or DEFAULT
     bands = res.bands
     if set(bands) != {"mwir", "lwir"}:
@@ -77,8 +80,6 @@ def estimate_frames(res: dict, spec, methods=ESTIMATE_METHODS, scenario=None, pr
     "peak_sigma_k", "emissivity", "emissivity_sigma", ...}, "cpu_s": {method: s}}; with both methods the inverse
     method's ``resolution_deficit_k`` (:func:`~mitsuba_ir.analysis.inversion.texels.texel_deficit` of the spot the
     parametric fit found)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-
     bad = [m for m in methods if m not in ESTIMATE_METHODS]
     if bad:
         raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
@@ -104,9 +105,6 @@ def _columns(rows: list) -> dict:
 
 def _parametric_rows(P0, res: dict, idx, tick) -> tuple:
     """(the parametric method's columns, each frame's parameters in the law's order)."""
-    from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
-    from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
-
     rows, prev, thetas = [], None, []
     for i in idx:
         P = with_frame(P0, res, i)
@@ -133,8 +131,6 @@ def _parametric_rows(P0, res: dict, idx, tick) -> tuple:
 def _inverse_rows(P0, res: dict, spec, idx, radius_m: float, thetas, tick) -> dict:
     """The inverse method's columns (texels on the heated stretch, the smoothness by the evidence, warm-started from
     the previous frame); with the parametric fits' ``thetas``, the texels' resolution bound per frame."""
-    from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
-
     half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
     grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
     ops = texel_operator(P0, grid)

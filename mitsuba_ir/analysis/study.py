@@ -35,12 +35,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.fft as sfft
+from scipy.optimize import brentq
 
+from mitsuba_ir.camera import mtf as M
+from mitsuba_ir.camera.fftconv import rfft_frequencies
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.model import CameraModel
-from mitsuba_ir.camera.pipeline import radial_mtf_stack
+from mitsuba_ir.camera.noise import NOISE_NAMES
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, radial_mtf_stack, run_camera
+from mitsuba_ir.camera.pixels import NamedPixel, named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
-from mitsuba_ir.io.files import write_csv
+from mitsuba_ir.io import lowtran7
+from mitsuba_ir.io.files import write_csv, write_json, write_text
+from mitsuba_ir.io.spectral_exr import read
+from mitsuba_ir.physics import analytic
+from mitsuba_ir.physics import atmosphere as atm_mod
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.physics.lowtran7 import Lowtran7Error
+from mitsuba_ir.physics.sun import thesis_noon
+from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG, write_flat_scene
+from mitsuba_ir.scene.shipped import path as scene_path
 
 RHO_STEPS = np.round(np.arange(11) * 0.1, 10)
 BASE_RHO = (0.2, 0.3)  # (rho_spec, rho_diff) of the one render per band
@@ -117,11 +133,6 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
     ~0.2 deg, where it is flat), times the pixel's coverage A.  E from :func:`mitsuba_ir.physics.analytic.irradiance`
     (which the cylinder's renders match to 1e-3, tests/system/test_render_vs_analytic.py); the plane faces the
     observer, normal 90 + el deg from the zenith.  Bin means over the render's own responses."""
-    from mitsuba_ir.physics import analytic
-    from mitsuba_ir.physics import atmosphere as atm_mod
-    from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
-
     h = image.header
     atm = atm_mod.default()
     zi = list(atm.incident_zenith_deg)
@@ -142,11 +153,6 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
     """Render (or reuse from ``workdir``) one band's scene: the cylinder at BASE_RHO; the flat plane
     at eps = 1 (emission and coverage passes only), its reflection layers in closed form
     (:func:`flat_reflection_units`)."""
-    from mitsuba_ir.io.spectral_exr import read
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.builder import write_flat_scene
-    from mitsuba_ir.scene.shipped import path as scene_path
-
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     tag = f"{band}_{geometry}{'_eps1' if geometry == 'flat' else ''}_spp{spp or 'scene'}_bins{bins}_fs{film_size or 'scene'}_seed{seed}"
@@ -166,7 +172,6 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
         res = render_scene(xml, exr, ov, spp=spp, bins=bins, seed=seed,
                            progress=(lambda n, d: progress(n, f"{band} {geometry}: {d}")) if progress else None)
         img = res.image
-    from mitsuba_ir.camera.pipeline import background_radiance
 
     if geometry == "flat":
         units = {**unit_components(img, (0.0, 0.0)), **flat_reflection_units(img, sc)}
@@ -181,9 +186,6 @@ def _blur_rates(br: BandRender, camera, alignment: str, mtf: np.ndarray, pix: np
     for pixel_mtf False and True (the thesis' MTF_det x MTF_samp, ``pix``) from one forward FFT per
     component.  ``mtf``: (K, Py, Px//2+1) from :func:`radial_mtf_stack`.  float32 FFTs: 2e-7 of the
     image peak (measured against float64), 5x faster."""
-    import scipy.fft as sfft
-
-    from mitsuba_ir.camera.pipeline import fpa_sum
 
     img = br.image
     lam = np.asarray(img.wavelength_m, float)
@@ -232,9 +234,6 @@ def sky_lighting(atm, B, elevation_deg: float, n_zen: float) -> tuple[np.ndarray
     """Per-bin tau-weighted (irradiance, mirror radiance) of the banded sky of ``atm`` on a surface whose normal is
     ``n_zen`` [deg] from the zenith, seen from ``elevation_deg`` below: bin means over ``B`` of
     E(n) tau and L(mirror direction) tau (:mod:`mitsuba_ir.physics.analytic`)."""
-    from mitsuba_ir.physics import analytic
-    from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG
-
     zi = list(atm.incident_zenith_deg)
     mirror = analytic.specular_zenith_deg(elevation_deg, n_zen)
 
@@ -269,9 +268,6 @@ class Study:
 
     def rates(self, band, geometry, pixel_mtf) -> dict:
         """Per-component, per-bin FPA photon rates (cached; both pixel-MTF variants at once)."""
-        from mitsuba_ir.camera import mtf as M
-        from mitsuba_ir.camera.fftconv import rfft_frequencies
-
         key = (band, geometry)
         if key not in self._rates:
             br = self.render(band, geometry)
@@ -293,8 +289,6 @@ class Study:
     # -- switch factors ---------------------------------------------------------------
     def tau_scale(self, band) -> float:
         """thesis band mean / ours of tau_atm (section 4.1)."""
-        from mitsuba_ir.physics import atmosphere as atm_mod
-
         b = self.sc.bands[band]
         return THESIS_TAU_ATM[band] / atm_mod.default().band_mean("tau", b.lo_m, b.hi_m)
 
@@ -307,10 +301,6 @@ class Study:
         L(mirror of a vertical wall)/L(151.65 deg).  With ``thesis_weights`` the vertical wall's exact
         irradiance is then replaced by eq. 3.24's and its mirror radiance by the 28.4 deg profile.  All
         are tau-weighted bin means; exact for a surface of one orientation."""
-        from mitsuba_ir.physics import analytic
-        from mitsuba_ir.physics import atmosphere as atm_mod
-        from mitsuba_ir.physics.bins import Bins
-
         atm = atm_mod.default()
         b = self.sc.bands[band]
         B = Bins(b.lo_m, b.hi_m, self.bins)
@@ -338,10 +328,6 @@ class Study:
         ``diffuse`` and ``specular`` = the sky's irradiance on the lit surface (its mirror radiance) with the
         scattered sunlight over without (azimuthal-mean sky; the direct sun is not included). Raises
         :class:`~mitsuba_ir.physics.lowtran7.Lowtran7Error` where LOWTRAN7 is not built."""
-        from mitsuba_ir.io import lowtran7
-        from mitsuba_ir.physics.bins import Bins
-        from mitsuba_ir.physics.sun import thesis_noon
-
         if band in self._solar:
             return self._solar[band]
         noon = lowtran7.engagement(sun=thesis_noon())
@@ -365,9 +351,6 @@ class Study:
                  path_scale: dict | None = None) -> ModeResult:
         """SNRs of ``configs`` (default: all 66) at ``taus`` in the mode ``sw``.  ``path_scale``
         ({band: factor} on the path-radiance component) is for :func:`path_radiance_diagnostic` only."""
-        from mitsuba_ir.camera.noise import NOISE_NAMES
-        from mitsuba_ir.camera.pixels import named_pixels
-
         configs = configs or study_configurations()
         taus = taus or self.sc.integration_times_s
         geometry = "flat" if sw.flat_target else "cylinder"
@@ -429,8 +412,6 @@ def psf_background(pix: dict, comp: dict, sc: Scenario = DEFAULT):
     below :data:`CLEAR_SKY_FRACTION` of the path radiance's signal there. ``comp``: per-component FPA rates
     [e-/s] (:meth:`Study.evaluate`). The geometric rule (three Airy radii of coverage) ignores turbulence and the
     PSF's r^-3 wings: at the thesis' offset, 52 pixels from the spot, the wings add ~4 % at eps = 1."""
-    from mitsuba_ir.camera.pixels import NamedPixel
-
     bg, (hr, hc) = pix["background"], pix["hot spot"].rc
     dr_, dc = int(np.sign(bg.row - hr)) or -1, int(np.sign(bg.col - hc)) or -1
     path = comp["path"]
@@ -506,8 +487,6 @@ def path_radiance_diagnostic(st: Study) -> dict:
     ours/thesis ranges with it (cells with eps > 0 and eps = 0).  Our LOWTRAN7 path radiances are an
     input the thesis does not print; this measures how much of the remaining difference they carry.
     Nothing else in the study uses s."""
-    from scipy.optimize import brentq
-
     sw = ThesisSwitches.all()
     out = {}
     for band, det in STUDY_BANDS:
@@ -519,7 +498,6 @@ def path_radiance_diagnostic(st: Study) -> dict:
             return next(x["snr"] for x in r.rows if x["pixel"] == "background") - target
 
         scale = float(brentq(snr_bg, 0.2, 5.0, xtol=1e-6))
-        from mitsuba_ir.physics.lowtran7 import Lowtran7Error
         # the mirror cell (rho_s = 1): the target neither emits nor reflects diffusely, so the only target light
         # in the background pixel is the specular sky's wings; the scale fitted there is the path radiance's
         mirror_target = thesis_table(band, 1e-3, "background")[1][0, -1]
@@ -553,8 +531,6 @@ def path_radiance_diagnostic(st: Study) -> dict:
 
 # --------------------------------------------------------------------------- outputs
 def write_snr_csv(res: ModeResult, path: Path) -> Path:
-    from mitsuba_ir.camera.noise import NOISE_NAMES
-
     cols = ["band", "detector", "integration_time_s", "rho_spec", "rho_diff", "pixel", "row", "col", "snr", "signal_e",
             "noise_e"] + [f"{k}_e" for k in NOISE_NAMES] + ["target_light_fraction"]
     return _atomic_csv(path, cols, res.rows)
@@ -593,7 +569,6 @@ def write_tables(results: dict, out: Path, mode: str) -> list[Path]:
                                  "snr_thesis": float(th[i, j]), "ratio": float(ours[i, j] / th[i, j])})
     t415 = table_415(res)
     md.append(t415["markdown"])
-    from mitsuba_ir.io.files import write_text
 
     mdp = write_text(Path(out) / f"tables_{mode}.md", "\n".join(md))
     return [mdp, _atomic_csv(Path(out) / f"tables_{mode}.csv", list(rows[0]), rows),
@@ -602,8 +577,6 @@ def write_tables(results: dict, out: Path, mode: str) -> list[Path]:
 
 def table_415(res: ModeResult) -> dict:
     """Table 4.15 (noise terms at the hot spot, rho_s = 0.2, rho_d = 0.3): ours and the thesis'."""
-    from mitsuba_ir.camera.noise import NOISE_NAMES
-
     th = thesis_data()["tables"]["4.15"]["noise_e"]
     rows = []
     for band, det in STUDY_BANDS:
@@ -655,8 +628,6 @@ def evaluate_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=No
 
     Every mode of the ledger is evaluated (they share the renders and blurs); ``thesis`` picks which
     mode's SNRs go into ``snr.csv`` and the main tables (all switches on, or none)."""
-    from mitsuba_ir.io.files import write_json
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -690,10 +661,6 @@ def n_steps(bins: int) -> int:
 def verify(study: Study, configs, bands=STUDY_BANDS, taus=None) -> list[dict]:
     """Independent full simulations (render at the configuration, then ``run_camera``) against the
     study's linear combination, default mode: max relative SNR difference over every FPA pixel."""
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.render.core import render_scene
-    from mitsuba_ir.scene.shipped import path as scene_path
-
     taus = taus or study.sc.integration_times_s
     out = []
     for band, det in bands:

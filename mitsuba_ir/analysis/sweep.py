@@ -40,6 +40,7 @@ import itertools
 import json
 import math
 import os
+import shutil
 import time
 import warnings
 from pathlib import Path
@@ -47,9 +48,18 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir import __version__
+from mitsuba_ir.camera.model import SaturationWarning
+from mitsuba_ir.camera.pipeline import run_camera
+from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
-from mitsuba_ir.config.scenario import FIELD_UNITS
+from mitsuba_ir.config.scenario import DEFAULT, FIELD_UNITS, Scenario
+from mitsuba_ir.config.scenario import check_values as check_scenario
+from mitsuba_ir.io.atmospheres import atmosphere_for
+from mitsuba_ir.io.files import atomic_output, write_text
+from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.provenance import cf_attributes
+from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
 PIXELS = ("hot spot", "body", "background")
 
@@ -85,8 +95,6 @@ class SweepSpec:
 
 
 def _scenario_fields() -> dict:
-    from mitsuba_ir.config.scenario import Scenario
-
     return {f.name: f for f in dataclasses.fields(Scenario) if f.type in ("float", "int", float, int)}
 
 
@@ -131,9 +139,6 @@ def check_values(spec: SweepSpec) -> None:
     """Every task's scenario is a possible one, checked before any cluster starts: the grid's size (at most
     :data:`MAX_TASKS`), each value's range (:func:`mitsuba_ir.config.scenario.check_values`: finite, > 0 for a length,
     reflectivities within [0, 1] ...) and the engagement's geometry (a slant range that reaches the target)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.config.scenario import check_values as check_scenario
-
     n = math.prod(len(v) for v in spec.grid.values())
     if n > MAX_TASKS:
         sizes = " x ".join(f"{len(v)} {k}" for k, v in spec.grid.items())
@@ -257,8 +262,6 @@ def task_seed(key: str) -> int:
 def run_task(params: dict, spec: SweepSpec, cache_dir: str, threads: int | None = None) -> dict:
     """Render + camera for one grid point; cached in ``cache_dir/<key>.json``.  Never raises: a failure returns
     ``{"error": "..."}``, not cached (the next run tries the task again)."""
-    import shutil
-
     key = task_key(params, spec)
     cache = Path(cache_dir) / f"{key}.json"
     if (hit := read_cached(cache)) is not None:
@@ -297,10 +300,6 @@ def _task_scene(params: dict, spec: SweepSpec, work: Path):
     """(scenario, atmosphere) of a task, its DETEC scenes written into ``work``: the spec's base values and the task's
     parameters on the default scenario (geometry made consistent), the atmosphere from the spec's source (None: the
     shipped tables, which the scene names; any other source's tables are written beside the scene)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.io.atmospheres import atmosphere_for
-    from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
-
     values = {**spec.base, **params}
     sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
     r = spec.render
@@ -314,10 +313,6 @@ def _task_scene(params: dict, spec: SweepSpec, work: Path):
 def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int) -> list:
     """Per integration time of the spec: the named pixels' SNR, signal, noise terms and saturation of one band's
     render through the camera."""
-    from mitsuba_ir.camera.model import SaturationWarning
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.camera.pixels import named_pixels
-
     per_tau = []
     for tau in spec.integration_times_s:
         with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
@@ -337,8 +332,6 @@ def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int) -> list:
 def _cache_result(cache: Path, out: dict) -> dict:
     """Write a finished task's result to its cache file; a read-only cache: the result still counts (a warning),
     the next run recomputes it."""
-    from mitsuba_ir.io.files import write_text
-
     try:
         write_text(cache, json.dumps(out, allow_nan=False))
     except OSError as exc:
@@ -387,8 +380,6 @@ def _flat_numbers(d, prefix=""):
 def to_dataset(spec: SweepSpec, results: list[dict]):
     """xarray Dataset: dims (grid..., band, integration_time, pixel); SNR, signal, the noise terms, a saturation
     flag, and per task the error string ('' when it succeeded) and run time."""
-    from mitsuba_ir.io.optional import require
-
     xr = require("xarray", "a sweep's Dataset")
 
     names = list(spec.grid)
@@ -434,7 +425,6 @@ def to_dataset(spec: SweepSpec, results: list[dict]):
     coords["integration_time"] = ("integration_time", np.asarray(spec.integration_times_s),
                                   {"units": "s", "long_name": "integration time"})
     coords["pixel"] = ("pixel", np.asarray(PIXELS), {"long_name": "named FPA pixel (mitsuba_ir.camera.pixels)"})
-    from mitsuba_ir.io.provenance import cf_attributes
 
     attrs = {**cf_attributes("mitsuba-ir parameter sweep"), "spec": json.dumps(dataclasses.asdict(spec), sort_keys=True),
              "comment": "SI units; radiance per nm inside spectral EXRs, per m in the Python API"}
@@ -443,8 +433,6 @@ def to_dataset(spec: SweepSpec, results: list[dict]):
 
 def write_dataset(ds, out: Path) -> Path:
     """netCDF (``.nc``, h5netcdf engine) or zarr (``.zarr``, format 2), written atomically."""
-    from mitsuba_ir.io.files import atomic_output
-
     out = Path(out)
     # tasks that failed hold NaN in memory; on disk they are the netCDF fill value -1 (every quantity is >= 0),
     # which xarray and netCDF readers decode back to NaN: no file holds a non-finite value
@@ -485,8 +473,6 @@ def run_sweep(spec, out: Path, scheduler: str | None = None, workers: int | None
     LocalCluster with ``workers`` processes (default: one per two cores, >= 1). ``progress(done, total, text)``;
     ``dashboard(link)``: called with the Dask dashboard's address once the cluster runs.  Finished tasks are
     taken from :func:`cache_dir` (shared across outputs: the same task under another output name is not redone)."""
-    from mitsuba_ir.io.optional import require
-
     dd = require("dask.distributed", "mitsuba-ir sweep")
     Client, LocalCluster, as_completed = dd.Client, dd.LocalCluster, dd.as_completed
 

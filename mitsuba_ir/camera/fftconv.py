@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sfft
 
+from mitsuba_ir.kernel.fft import apply_mtf_dr
+
 
 def padded_size(n: int, support: int | None = None) -> int:
     """FFT length >= 2 n (or n + support), 5-smooth."""
@@ -50,7 +52,6 @@ def apply_mtf(img, mtf_fn, dx_m: float, keep_padding: bool = False):
     mtf = np.stack([np.asarray(mtf_fn(k, fx, fy), np.float64) for k in range(K)])
     if isinstance(img, np.ndarray):
         return _apply_np(img.astype(np.float64), mtf, pad, crop=not keep_padding)
-    from mitsuba_ir.kernel.fft import apply_mtf_dr
 
     return apply_mtf_dr(img, mtf, pad, _apply_np)
 

@@ -31,6 +31,7 @@ import numpy as np
 
 from mitsuba_ir.camera.detectors import Detector
 from mitsuba_ir.camera.detectors import detector as _named_detector
+from mitsuba_ir.camera.noise import noise_terms
 from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.optics import Optics
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT, Scenario
@@ -113,8 +114,6 @@ class CameraModel:
     def noise(self, signal_e, table_cutoffs: bool = False) -> dict:
         """The seven noise terms [e- rms], ``total`` and ``dark_current_e_s`` for mean signal(s) ``signal_e`` [e-]
         at this camera's integration time (:func:`mitsuba_ir.camera.noise.noise_terms`)."""
-        from mitsuba_ir.camera.noise import noise_terms
-
         return noise_terms(signal_e, self.integration_time_s, self.detector, self.scenario, table_cutoffs)
 
     def frame(self, signal_e, noise: dict, dark_mean_e, seed: int):

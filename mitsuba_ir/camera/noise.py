@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from scipy import constants as C
 
-from mitsuba_ir.camera.detectors import K_EV
+from mitsuba_ir.camera.detectors import HC_EV_M, K_EV
+from mitsuba_ir.config.scenario import DEFAULT
 
 Q = C.e
 KB = C.k
@@ -29,7 +31,6 @@ def _sqrt(x):
 
         dr = _drjit()
         return dr.sqrt(dr.maximum(x, 0))
-    import numpy as np
 
     return np.sqrt(np.maximum(x, 0))
 
@@ -93,9 +94,6 @@ def dark_current_bandgaps_ev(detector, scenario=None, table_cutoffs: bool = Fals
     """(Eg(T_opr), Eg(T_amb)) [eV] for eqs. 3.40-3.41: from the material model, or with
     ``table_cutoffs`` from Table 4.1's cutoff wavelengths, Eg = h c / lambda_c (the thesis' inputs:
     InSb 5.5 um at 77 K, 7 um at 300 K; MCT 13.75 um, 7.293 um)."""
-    from mitsuba_ir.camera.detectors import HC_EV_M
-    from mitsuba_ir.config.scenario import DEFAULT
-
     sc = scenario or DEFAULT
     if table_cutoffs:
         from mitsuba_ir.config.scenario import DETECTOR_BAND
@@ -111,8 +109,6 @@ def noise_terms(signal_e, tau_s: float, detector, scenario=None, table_cutoffs: 
     ``detector``: :class:`mitsuba_ir.camera.detectors.Detector`; ``scenario``: Table 4.1
     values (:data:`mitsuba_ir.config.scenario.DEFAULT`); ``table_cutoffs``: dark-current bandgaps from
     Table 4.1's cutoff wavelengths (:func:`dark_current_bandgaps_ev`)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-
     sc = scenario or DEFAULT
     area = sc.pixel_pitch_m**2
     T = detector.temperature_k

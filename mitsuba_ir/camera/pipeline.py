@@ -26,23 +26,26 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft as sfft
 
 from mitsuba_ir.camera import mtf as M
 from mitsuba_ir.camera.detectors import Detector
-from mitsuba_ir.camera.fftconv import apply_mtf
+from mitsuba_ir.camera.fftconv import apply_mtf, padded_size, rfft_frequencies
 from mitsuba_ir.camera.model import CameraModel, camera_detector
 from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.optics import Optics
-from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.header import CameraHeader, RenderHeader
+from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.provenance import cf_attributes
+from mitsuba_ir.kernel.runtime import dr as _drjit
+from mitsuba_ir.kernel.runtime import jit_backend
 
 ALIGNMENTS = ("edge_center", "det_center")
 
 
 def _dr():
-    from mitsuba_ir.kernel.runtime import jit_backend
-
     return jit_backend()
 
 
@@ -93,8 +96,6 @@ class CameraResult:
         """This result as a CF-1.10 xarray Dataset on the FPA grid (y, x; 0-based row and column coordinates): signal
         and noise terms in electrons (UDUNITS ``count``), photon flux [``count s-1``], SNR, the noisy frame, the
         saturation flag; the camera header's fields as attributes."""
-        from mitsuba_ir.io.optional import require
-
         xr = require("xarray", "a camera result as an xarray Dataset")
 
         data = {"signal_e": (("y", "x"), self.signal_e, {"units": "count", "long_name": "signal (photo-electrons)"}),
@@ -105,7 +106,6 @@ class CameraResult:
             data[f"noise_{k}"] = (("y", "x"), np.asarray(v, float), {"units": "count", "long_name": f"{k} noise (rms electrons)"})
         if self.saturated is not None:
             data["saturated"] = (("y", "x"), self.saturated.astype(np.int8), {"units": "1", "long_name": "full well reached"})
-        from mitsuba_ir.io.provenance import cf_attributes
 
         attrs = cf_attributes("mitsuba-ir camera: FPA signal, noise and SNR")
         attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.header.as_dict().items()})
@@ -138,7 +138,6 @@ def fpa_sum(img, oversampling: float, alignment: str = "edge_center"):
     if isinstance(img, np.ndarray):
         x = img[..., shift:shift + nh * os_, shift:shift + nw * os_]
         return x.reshape(*x.shape[:-2], nh, os_, nw, os_).sum(axis=(-3, -1))
-    from mitsuba_ir.kernel.runtime import dr as _drjit
 
     dr = _drjit()
     if len(shape) != 2:
@@ -200,9 +199,6 @@ def fpa_signal_fast(image, camera: CameraModel, alignment: str = "edge_center", 
     grid), float32 FFTs one bin at a time, the background exactly uniform; ``camera`` the
     :class:`~mitsuba_ir.camera.model.CameraModel` (optics, detector, image distance, integration time).  Returns
     (signal electrons per FPA pixel, float64; blurred image-plane irradiance per bin (K, H, W), float32)."""
-    import scipy.fft as sfft
-
-    from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
 
     lam = np.asarray(image.wavelength_m, float)
     hdr = image.header
@@ -246,8 +242,6 @@ def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: i
     """Unnormalised DFT, on the (Py, Px) zero-padded frame, of a (h, w) block placed at (y0, x0), at the rfft
     frequencies |m_y| <= my (FFT order: rows 0..my, then Py-my..Py-1) and 0 <= m_x <= mx: the full-frame rfft2
     restricted to the band the MTF passes, from FFTs of the block's own rows and of only the kept columns."""
-    import scipy.fft as sfft
-
     h, w = x.shape
     row = sfft.rfft(x, n=pad[1], axis=1, workers=-1)[:, :mx + 1]
     row *= np.exp(-2j * np.pi * np.arange(mx + 1) * x0 / pad[1]).astype(row.dtype)[None]
@@ -270,8 +264,6 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
 
     Returns (signal electrons per FPA pixel, photon flux per FPA pixel [photons/s] (band), band-integrated
     blurred image-plane irradiance on the render grid [W/m^2] (None when ``irradiance`` is False))."""
-    import scipy.fft as sfft
-
     lam = np.asarray(image.wavelength_m, float)
     hdr = image.header
     dlam = hdr.bin_widths_nm
@@ -329,8 +321,6 @@ def _source_box(rad, bg_rad):
 def _fpa_padding(H: int, W: int, os_: int) -> tuple:
     """The padded grid of :func:`fpa_signal_crop`: 2 x the frame (as :func:`fpa_signal_fast`), rounded so the FPA grid
     divides it."""
-    import scipy.fft as sfft
-
     from mitsuba_ir.camera.fftconv import padded_size
 
     return tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
@@ -435,8 +425,6 @@ def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGR
     :class:`CameraOptions` or its fields as keywords (``seed=3, alignment="det_center"``).  A detector whose
     response ends (cutoff wavelength hc/Eg) before the render's band begins sees nothing of it: ValueError naming
     both, unless ``allow_band_mismatch`` (a deliberate choice)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-
     if options is not None and option_values:
         raise TypeError("run_camera: give options= or option keywords, not both")
     o = options if options is not None else CameraOptions(**option_values)

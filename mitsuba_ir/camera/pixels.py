@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mitsuba_ir.camera.pipeline import fpa_layout, fpa_sum
 from mitsuba_ir.config.scenario import DEFAULT
 
 
@@ -56,8 +57,6 @@ class NamedPixel:
 
 def film_to_fpa(x_px: float, y_px: float, oversampling: float, alignment: str = "edge_center") -> tuple:
     """FPA (row, col) containing the film point (x, y) [render pixels]."""
-    from mitsuba_ir.camera.pipeline import fpa_layout
-
     os_, shift, _, _ = fpa_layout((1, 1), oversampling, alignment)
     return int(math.floor((y_px - shift) / os_)), int(math.floor((x_px - shift) / os_))
 
@@ -65,16 +64,12 @@ def film_to_fpa(x_px: float, y_px: float, oversampling: float, alignment: str = 
 def film_pixel(pixel: NamedPixel, image, alignment: str = "edge_center") -> tuple:
     """The render (film) pixel (row, col) at the centre of a named FPA pixel: where a table of the rendered radiance
     reads the same place the camera's table does."""
-    from mitsuba_ir.camera.pipeline import fpa_layout
-
     os_, shift, _, _ = fpa_layout((1, 1), image.header.oversampling, alignment)
     return shift + pixel.row * os_ + os_ // 2, shift + pixel.col * os_ + os_ // 2
 
 
 def fpa_coverage(image, alignment: str = "edge_center") -> np.ndarray | None:
     """Mean geometric coverage of the target per FPA pixel (0..1), or None without an ``A`` layer."""
-    from mitsuba_ir.camera.pipeline import fpa_sum
-
     A = image.extra.get("A")
     if A is None:
         return None

@@ -6,8 +6,11 @@ embedded default that ``make demo`` and the scenes use.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+
+from mitsuba_ir.config.optics import Optics
 
 
 @dataclass(frozen=True)
@@ -149,8 +152,6 @@ class Scenario:
         from the slant range at the same altitudes; when an altitude or the ground range is given and the slant
         range is not, the slant range follows from them. Raises ValueError when the range cannot reach the
         target's height."""
-        import dataclasses
-
         given = set(given)
         dh = self.target_altitude_m - self.observer_altitude_m
         if "target_distance_m" in given and "ground_range_m" not in given:
@@ -164,8 +165,6 @@ class Scenario:
 
     def optics(self, **overrides):
         """The camera's :class:`mitsuba_ir.config.optics.Optics` from this scenario (one source of truth)."""
-        from mitsuba_ir.config.optics import Optics
-
         kw = dict(aperture_m=self.aperture_m, obscuration_m=self.obscuration_m, focal_length_m=self.focal_length_m,
                   tau_opt=self.optics_transmission, tau_filter=self.filter_transmission, r0_m=self.r0_m)
         kw.update(overrides)

@@ -9,6 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.files import write_netcdf
+from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.provenance import cf_attributes
+
 
 def _or_zero(v, atm):
     return np.zeros(len(atm.wavelength_m)) if v is None else np.asarray(v, float)
@@ -16,9 +20,6 @@ def _or_zero(v, atm):
 
 def to_dataset(atm, **inputs):
     """xarray Dataset of ``atm``; ``inputs`` (the engagement's values) become attributes ``input_<name>``."""
-    from mitsuba_ir.io.optional import require
-    from mitsuba_ir.io.provenance import cf_attributes
-
     xr = require("xarray", "the atmosphere as netCDF")
     rad = "W m-2 sr-1 m-1"
     ds = xr.Dataset(
@@ -59,6 +60,4 @@ def to_dataset(atm, **inputs):
 
 def write(atm, path: Path, **inputs) -> Path:
     """Write :func:`to_dataset` atomically as netCDF (h5netcdf); every value finite (checked)."""
-    from mitsuba_ir.io.files import write_netcdf
-
     return write_netcdf(to_dataset(atm, **inputs), path, "the atmosphere as netCDF")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.files import atomic_output, require_finite
+from mitsuba_ir.io.files import atomic_output, openexr, require_finite
 from mitsuba_ir.io.header import CameraHeader, HeaderError
 from mitsuba_ir.io.provenance import provenance
 
@@ -25,8 +25,6 @@ class CameraExrError(ValueError):
 def write_camera_exr(res, out: Path) -> list[Path]:
     """Write a camera result (a :class:`mitsuba_ir.camera.pipeline.CameraResult`) as ``out`` and
     ``<out>_irradiance.exr``, atomically; every channel finite.  Returns both paths."""
-    from mitsuba_ir.io.files import openexr
-
     OpenEXR = openexr()
 
     out = Path(out)
@@ -50,8 +48,6 @@ def write_camera_exr(res, out: Path) -> list[Path]:
 def write_window_exr(path: Path, channels: dict, header: CameraHeader) -> Path:
     """One camera frame on a window of FPA pixels as an EXR (the camera EXR's channel names and its header:
     ``header``'s fields, the provenance), atomically; every channel finite. Readable with :func:`read_camera_exr`."""
-    from mitsuba_ir.io.files import openexr
-
     OpenEXR = openexr()
     hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage, **header.to_attrs()}
     hdr.update({f"mitsubaIR.provenance.{k}": v for k, v in provenance().items()})
@@ -73,8 +69,6 @@ def read_camera_exr(path) -> tuple[dict, CameraHeader]:
     """({channel: float64 array}, its :class:`~mitsuba_ir.io.header.CameraHeader`) of a camera EXR.  The header is
     copied while the file is open: an OpenEXR header is empty after its ``with`` block (which once let a 1 ms frame
     be read as 0.125 ms). Raises :class:`CameraExrError` naming the file and, for the header, the attribute."""
-    from mitsuba_ir.io.files import openexr
-
     OpenEXR = openexr()
 
     try:

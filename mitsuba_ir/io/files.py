@@ -8,6 +8,10 @@ rename wins: the target is always one complete file.
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
+import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -15,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir.io import interrupt as _interrupt
+from mitsuba_ir.io.optional import require
 
 
 def umask() -> int:
@@ -118,10 +123,6 @@ def write_csv(path, header, rows, float_format: str | None = None, non_finite: s
     None: Python's shortest round-trip repr); a non-finite float is an error naming the file and the column
     (``non_finite="error"``) or an empty cell (``"blank"``): no NaN or inf in a file. ``line_end``: the row separator
     (``"\r\n"``, the csv module's own, for the tables that always had it)."""
-    import csv
-    import io
-    import math
-
     if non_finite not in ("error", "blank"):
         raise ValueError(f"non_finite must be 'error' or 'blank', got {non_finite!r}")
     header = list(header)
@@ -214,8 +215,6 @@ def require_finite(name: str, array) -> None:
 def openexr():
     """The OpenEXR module with its compression threads on (one per core, at most 8): the spectral EXR's 65 ZIP
     channels then write in 0.65 s of wall time instead of 1.1 s (the same CPU seconds, the same bytes)."""
-    import os
-
     import OpenEXR
 
     if OpenEXR.global_thread_count() == 0:
@@ -226,8 +225,6 @@ def openexr():
 def write_netcdf(ds, path, what: str):
     """Write the xarray Dataset ``ds`` to ``path`` as netCDF (h5netcdf) atomically, after checking that every data
     variable is finite (:func:`require_finite`); ``what`` names the result in the missing-package message."""
-    from mitsuba_ir.io.optional import require
-
     require("h5netcdf", what)
     for name, var in ds.data_vars.items():
         require_finite(name, var.values)
@@ -240,8 +237,6 @@ def write_netcdf(ds, path, what: str):
 def read_yaml(path, what: str, error=ValueError):
     """The parsed content of the YAML file ``path`` (a spec: ``what`` names it in the one-line errors), raising
     ``error`` when the file is missing or not valid YAML."""
-    from mitsuba_ir.io.optional import require
-
     yaml = require("yaml", f"a {what} in YAML")
     p = Path(path)
     if not p.is_file():
@@ -255,8 +250,6 @@ def read_yaml(path, what: str, error=ValueError):
 def non_finite_keys(obj, where: str = "") -> list[str]:
     """The key paths (``a.b[2]``) of every NaN or inf float in a JSON-like ``obj`` (dicts, lists, tuples, numbers,
     NumPy scalars and arrays)."""
-    import math
-
     out = []
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -275,8 +268,6 @@ def non_finite_keys(obj, where: str = "") -> list[str]:
 def write_json(path, obj, indent: int = 1, default=None) -> Path:
     """Atomically write ``obj`` as JSON to ``path``, refusing (:class:`OutputError`, naming the keys) any NaN or inf:
     Python's ``json`` would write ``NaN``, which is not JSON.  A value that may be undefined must be None (null)."""
-    import json
-
     bad = non_finite_keys(obj)
     if bad:
         raise OutputError(f"refusing to write {path}: non-finite value(s) (NaN or inf) at {', '.join(bad[:5])}"

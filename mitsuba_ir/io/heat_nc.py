@@ -8,11 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.files import write_netcdf
+from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.provenance import cf_attributes
+
 
 def to_dataset(res, **inputs):
-    from mitsuba_ir.io.optional import require
-    from mitsuba_ir.io.provenance import cf_attributes
-
     xr = require("xarray", "a heating run as netCDF")
     g = res.grid
     n_steps = len(res.ledger["absorbed_j"])
@@ -51,6 +52,4 @@ def to_dataset(res, **inputs):
 
 def write(res, path: Path, **inputs) -> Path:
     """Write :func:`to_dataset` atomically as netCDF (h5netcdf); every value finite (checked)."""
-    from mitsuba_ir.io.files import write_netcdf
-
     return write_netcdf(to_dataset(res, **inputs), path, "a heating run as netCDF")

@@ -23,11 +23,13 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
+from mitsuba_ir.io import interrupt as _interrupt
 from mitsuba_ir.io.files import OutputError, check_folder_writable, listing, umask
 
 
@@ -220,9 +222,6 @@ def replace_folder(target, write, subfolder: str | None = None) -> Path:
     earlier run's files that this run does not write (more frames, another band) are gone with it.  Concurrent
     writers each rename a complete folder into place (the last one wins).  On any error, Ctrl-C or SIGTERM the
     temporary goes and ``target`` is as it was."""
-    import errno
-
-    from mitsuba_ir.io import interrupt as _interrupt
 
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)

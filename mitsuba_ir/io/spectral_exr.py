@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.files import atomic_output, require_finite
+from mitsuba_ir.io.files import atomic_output, openexr, require_finite
 from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.io.optional import require
 
 #: the layout's string for emissive spectra (Fichet et al. 2021): spectral radiance per wavelength, the
 #: wavelength in the channel names in nm.  Our values are W/(m^2 sr nm); ``mitsubaIR.radianceUnits`` says so
@@ -112,8 +113,6 @@ class SpectralImage:
     def to_xarray(self):
         """xarray Dataset: each layer as ``radiance`` / ``radiance_<layer>`` (wavelength, y, x) in W/(m^2 sr nm),
         single channels (y, x); coordinate ``wavelength`` in m; the header as attributes (numbers, strings)."""
-        from mitsuba_ir.io.optional import require
-
         xr = require("xarray", "a spectral image as an xarray Dataset")
 
         K, H, W = self.radiance.shape
@@ -136,8 +135,6 @@ class SpectralImage:
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def write(self, path) -> Path:
-        from mitsuba_ir.io.files import openexr
-
         OpenEXR = openexr()
 
         path = Path(path)
@@ -179,8 +176,6 @@ class SpectralImage:
 
 def read(path) -> SpectralImage:
     """Read a spectral EXR written in this layout (any layers)."""
-    from mitsuba_ir.io.files import openexr
-
     OpenEXR = openexr()
 
     path = Path(path)

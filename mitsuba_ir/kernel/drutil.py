@@ -7,6 +7,7 @@ import drjit as dr
 import numpy as np
 
 from mitsuba_ir.kernel.hostmem import host_array
+from mitsuba_ir.physics import sandford_robertson as sr
 
 
 def scalar(v) -> float:
@@ -29,7 +30,6 @@ def emissivity_texture(props, plugin: str, default_eps: float, default_rho_d: fl
     given, else ``emissivity`` (texture or number), else a uniform ``default_eps``."""
     import mitsuba as mi
 
-    from mitsuba_ir.physics import sandford_robertson as sr
 
     eps = sr.emissivity_from_props(props, plugin, default_rho_d)
     if eps is None and "emissivity" in props:

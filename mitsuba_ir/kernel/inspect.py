@@ -2,10 +2,13 @@
 whether it is one convex mesh, and rays traced through a film crop (the fixed geometry of the forward models)."""
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
+from mitsuba_ir.kernel.drutil import const_value, scalar
 from mitsuba_ir.kernel.hostmem import host_array
 
 
@@ -185,8 +188,6 @@ def _trace(mi, scene, sensor, fx, fy, size):
 def _outline(pix, hit, shape, per_pixel, labels=None) -> np.ndarray:
     """(npx,) the pixels whose 3 x 3 neighbourhood of pixels holds both a hit and a miss or, among the hits, both
     values of ``labels`` (a step between two pixels is caught even where the grid missed the sliver of it)."""
-    from scipy.ndimage import binary_dilation
-
     npx = shape[0] * shape[1]
     n_hit = np.bincount(pix[hit], minlength=npx)
     near = np.ones((3, 3), bool)
@@ -262,8 +263,6 @@ PLUGIN_CLASSES = {"banded_sky": "BandedSky", "sandford_robertson": "SandfordRobe
 def is_plugin(obj, name: str) -> bool:
     """Whether ``obj`` is an instance of the project's plugin ``name`` (its XML ``type``), in the current variant
     (the plugin modules are re-executed per variant, so the class is looked up each time)."""
-    import importlib
-
     cls = getattr(importlib.import_module(f"mitsuba_ir.kernel.plugins.{name}"), PLUGIN_CLASSES[name])
     return isinstance(obj, cls)
 
@@ -286,8 +285,6 @@ def banded_sky_layout(env) -> dict:
 def sr_diffuse(bsdf) -> tuple:
     """(b, rho_d) of a ``sandford_robertson`` BSDF: the lobe parameter b and the diffuse reflectivity where it is a
     constant (else None)."""
-    from mitsuba_ir.kernel.drutil import const_value, scalar
-
     return scalar(bsdf.m_b), const_value(bsdf.m_rho_d)
 
 

@@ -34,6 +34,7 @@ continuum).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 import re
@@ -245,8 +246,6 @@ class Atmosphere:
     def without_solar_scattering(self) -> Atmosphere:
         """This atmosphere with the solar single-scattering parts taken out of the path radiances and the incident
         profiles (the direct sun kept): the thermal-only atmosphere of the same engagement."""
-        import dataclasses
-
         if self.solar_path_target is None:
             return self
         return dataclasses.replace(
@@ -257,8 +256,6 @@ class Atmosphere:
 
     def without_sun(self) -> Atmosphere:
         """This atmosphere without the direct sun (solar scattering kept, if any)."""
-        import dataclasses
-
         return dataclasses.replace(self, solar_irradiance=None, sun=None, notes=(*self.notes, "direct sun removed"))
 
     def is_black(self, lo_m: float, hi_m: float) -> bool:

@@ -28,10 +28,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import constants, sparse
+from scipy import constants, integrate, sparse
 from scipy.sparse import linalg as splinalg
+from scipy.special import exp1
 
 from mitsuba_ir.physics import mesh_uv as UV
+from mitsuba_ir.physics import sandford_robertson as sr
 
 SIGMA = constants.Stefan_Boltzmann  # W m^-2 K^-4
 
@@ -253,8 +255,6 @@ class HeatResult:
 
 def absorptivity(skin_eps: float, b: float, cos_t) -> np.ndarray:
     """Kirchhoff's absorptivity from Sandford-Robertson parameters: eps(theta) = eps g(b, theta)/G(b) (eq. A.1)."""
-    from mitsuba_ir.physics import sandford_robertson as sr
-
     return sr.directional_emissivity(sr.NP, skin_eps, b, sr.G(b), np.asarray(cos_t, float))
 
 
@@ -438,8 +438,6 @@ def plate_temperature_rise(r_m, t_s, absorbed_w: float, radius_m: float, materia
         dT(r, t) = alpha P / (4 pi k d) [E1(r^2 / (2 (s^2 + 2 kappa t))) - E1(r^2 / (2 s^2))]
 
     and at r = 0 its limit alpha P / (4 pi k d) ln(1 + 2 kappa t / s^2)."""
-    from scipy.special import exp1
-
     r = np.asarray(r_m, float)
     t = np.asarray(t_s, float)
     s2 = radius_m ** 2 / 4
@@ -459,7 +457,6 @@ def plate_steady_rise(r_m, absorbed_w: float, radius_m: float, k_d_w_k: float, l
         dT(r) = alpha P / (2 pi k d) int_0^inf exp(-q^2 s^2 / 2) q J0(q r) / (q^2 + m^2) dq,  m^2 = h_eff / (k d)
 
     (at r = 0: alpha P / (4 pi k d) exp(m^2 s^2 / 2) E1(m^2 s^2 / 2))."""
-    from scipy import integrate
     from scipy.special import exp1, j0
 
     s2 = radius_m ** 2 / 4

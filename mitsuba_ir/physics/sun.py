@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from datetime import datetime, timezone
 
+import pandas as pd
+
 #: The thesis' stated conditions (section 4.1): Vandenberg AFB (34 deg 44' N, 120 deg 34' W: the base's reference
 #: coordinates), July 14, 2007, noon local time (Pacific Daylight Time, UTC-7), observer at sea level.
 THESIS_SITE = (34.733, -120.567)
@@ -80,7 +82,6 @@ def position(when, latitude_deg: float, longitude_deg: float, altitude_m: float 
         raise ValueError(f"latitude must be within -90..90 deg, got {latitude_deg}")
     if not (math.isfinite(longitude_deg) and -180 <= longitude_deg <= 360):
         raise ValueError(f"longitude must be within -180..360 deg (east positive), got {longitude_deg}")
-    import pandas as pd
     from pvlib import solarposition
 
     idx = pd.DatetimeIndex([pd.Timestamp(t)])

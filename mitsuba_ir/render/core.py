@@ -34,14 +34,19 @@ single convex mesh, and only the crop window around the target (plus a
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io import interrupt as _interrupt
 from mitsuba_ir.io.atmospheres import atmosphere_for
 from mitsuba_ir.io.header import RenderHeader
+from mitsuba_ir.io.interrupt import SIGNALS
+from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.io.spectral_exr import SpectralImage
 from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
@@ -86,10 +91,6 @@ class _Interrupt:
         self._prev = {}
 
     def __enter__(self):
-        import signal
-        import threading
-
-        from mitsuba_ir.io.interrupt import SIGNALS
 
         if threading.current_thread() is threading.main_thread():
             for s in SIGNALS:
@@ -99,23 +100,16 @@ class _Interrupt:
         return self
 
     def _handler(self, signum, frame):
-        from mitsuba_ir.io import interrupt as _interrupt
-
         self.hit = True
         _interrupt.request(signum)  # (which keeps a SIGTERM over a later SIGINT)
 
     def check(self):
-        import signal
-
-        from mitsuba_ir.io import interrupt as _interrupt
 
         if self.hit:
             _interrupt.check()
             raise _interrupt.exception(_interrupt.last_signal() or signal.SIGINT)
 
     def __exit__(self, *exc):
-        import signal
-
         for s, prev in self._prev.items():
             if prev is not None:
                 signal.signal(s, prev)
@@ -438,8 +432,6 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s, va
 
 def _provenance_fields() -> dict:
     """The render header's provenance fields (:func:`mitsuba_ir.io.provenance.provenance`), local paths cut."""
-    from mitsuba_ir.io.provenance import provenance
-
     p = provenance()
     return {"software": p["software"], "created_utc": p["created_utc"], "command": _portable(p["command"]),
             "host_cpu": p["host_cpu"]}

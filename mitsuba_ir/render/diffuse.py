@@ -21,12 +21,13 @@ import math
 import numpy as np
 
 from mitsuba_ir.kernel.hostmem import host_array
+from mitsuba_ir.kernel.inspect import banded_sky_layout, is_plugin, single_convex, sr_diffuse
+from mitsuba_ir.kernel.runtime import dr as _drjit
+from mitsuba_ir.physics.analytic import irradiance
 
 
 def applicable(mi, scene) -> str | None:
     """None when the closed form holds for ``scene``, else why not (one phrase)."""
-    from mitsuba_ir.kernel.inspect import banded_sky_layout, is_plugin, single_convex, sr_diffuse
-
     env = scene.environment()
     if env is None or not is_plugin(env, "banded_sky"):
         return "the environment is not banded_sky"
@@ -51,8 +52,6 @@ def applicable(mi, scene) -> str | None:
 def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     """(zenith angles [deg], (n_zenith, n_lambda) radiance [W/(m^2 sr nm)]) of a ``banded_sky``, read back with
     its own ``eval`` at its profile angles (exact: the plugin is linear in zenith between them)."""
-    from mitsuba_ir.kernel.runtime import dr as _drjit
-
     dr = _drjit()
     from mitsuba_ir.kernel.inspect import banded_sky_layout
 
@@ -77,7 +76,6 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     a limb pixel's coverage: 0.375 for 0.391 in the default scene at 8, 0.5 at 4, which moved the LWIR body pixel
     by 1e-4 after the blur: docs/benchmarks.md)."""
     from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop
-    from mitsuba_ir.physics.analytic import irradiance
 
     tr = trace_crop(mi, scene, sensor, crop, size, n_sub)
     hit_pix, nrm = tr.pixel, tr.n

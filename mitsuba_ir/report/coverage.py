@@ -5,14 +5,14 @@ from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.files import write_csv
+from mitsuba_ir.io.files import write_csv, write_json
+from mitsuba_ir.io.provenance import provenance
+from mitsuba_ir.report.figures import save_png, subplots
 
 
 def figure(cov, path: Path) -> Path:
     """Errors [K] of the draws of a :class:`~mitsuba_ir.analysis.inversion.coverage.Coverage` against the draw
     index, with the stated 1-sigma (thick) and 2-sigma (thin) bars; the title gives the coverage."""
-    from mitsuba_ir.report.figures import save_png, subplots
-
     s = cov.summary()
     e, sg = cov.error_k, cov.sigma_k
     i = np.arange(len(e))
@@ -40,9 +40,6 @@ def table(cov, path: Path) -> Path:
 
 def write(cov, out_dir) -> list:
     """coverage.json (the summary), coverage.csv (the draws), coverage.png in ``out_dir``."""
-    from mitsuba_ir.io.files import write_json
-    from mitsuba_ir.io.provenance import provenance
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [write_json(out / "coverage.json", {**cov.summary(), "provenance": provenance()}),

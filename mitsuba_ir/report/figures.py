@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from mitsuba_ir.io.files import atomic_output
+
 
 def subplots(*args, figsize=None, **kw):
     """(figure, axes) as ``pyplot.subplots(*args, figsize=..., **kw)`` gives them, on a private Agg canvas."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig, fig.subplots(*args, **kw)
@@ -17,8 +19,6 @@ def subplots(*args, figsize=None, **kw):
 
 def save_png(fig, path, dpi: int = 90) -> Path:
     """Write ``fig`` to ``path`` (PNG) atomically; returns the path."""
-    from mitsuba_ir.io.files import atomic_output
-
     path = Path(path)
     with atomic_output(path, ".png") as tmp:
         fig.savefig(tmp, dpi=dpi)

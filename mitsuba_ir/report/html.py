@@ -11,7 +11,13 @@ import math
 from pathlib import Path
 
 import numpy as np
+from markupsafe import Markup
 
+from mitsuba_ir.analysis.study import STUDY_BANDS, TABLES, thesis_table
+from mitsuba_ir.camera import mtf as M
+from mitsuba_ir.camera.pipeline import system_mtf
+from mitsuba_ir.io.files import write_text
+from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.report.figures import save_png, subplots
 
 
@@ -59,8 +65,6 @@ def _snr_maps(res, main: str, out: Path) -> Path:
 
 def _table_maps(res, pixel: str, out: Path) -> Path:
     """One pixel's tables as heat maps: rows = band x integration time, columns = ours / thesis / ratio."""
-    from mitsuba_ir.analysis.study import TABLES, thesis_table
-
     tabs = [t for t in TABLES if t[3] == pixel]
     fig, axes = subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
     for i, (band, det, tau, _) in enumerate(tabs):
@@ -82,10 +86,6 @@ def _table_maps(res, pixel: str, out: Path) -> Path:
 
 def _mtfs(st, out: Path) -> Path:
     """The optical and system MTFs per band (figs. 3.6, 3.10), cycles/mm in the image plane."""
-    from mitsuba_ir.analysis.study import STUDY_BANDS
-    from mitsuba_ir.camera import mtf as M
-    from mitsuba_ir.camera.pipeline import system_mtf
-
     opt = st.optics
     fig, axes = subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
@@ -109,8 +109,6 @@ def _mtfs(st, out: Path) -> Path:
 def _spectra(st, res, out: Path) -> Path:
     """The spectral radiance contributions at the hot spot (figs. 4.10-4.11), rho_s 0.2 rho_d 0.3, with the per-bin
     factors the mode's SNRs use (relighting, eq. 3.24, tau_atm scaling)."""
-    from mitsuba_ir.analysis.study import STUDY_BANDS
-
     geometry = "flat" if res.switches.flat_target else "cylinder"
     fig, axes = subplots(1, 2, figsize=(10, 3.8))
     for ax, (band, _) in zip(axes, STUDY_BANDS):
@@ -138,8 +136,6 @@ def _grid(caption: str, a, fmt: str = "{:.0f}") -> dict:
 
 def differences_paragraphs(st, led, diag=None, results=None, main: str = "") -> list[str]:
     """One paragraph per remaining difference, each naming its cause, with numbers from the run."""
-    from mitsuba_ir.physics import atmosphere as atm_mod
-
     atm = atm_mod.default()
     m, l_ = st.sc.bands["mwir"], st.sc.bands["lwir"]
     tm, tl = atm.band_mean("tau", m.lo_m, m.hi_m), atm.band_mean("tau", l_.lo_m, l_.hi_m)
@@ -238,10 +234,8 @@ def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, p
     paragraphs, built here with their own markup, are passed as markup): provenance (a visible block, a --quick run
     flagged), named pixels, the ledger, the differences, the figures as data URIs and every table."""
     import jinja2
-    from markupsafe import Markup
 
     from mitsuba_ir.analysis.study import RHO_STEPS, TABLES, table_415, thesis_table
-    from mitsuba_ir.io.files import write_text
 
     res = results[main]
     prov = provenance or {}

@@ -3,13 +3,23 @@ GIF per band (Pillow; the noisy frames on one fixed log colour scale, with a col
 peak temperature and hot-spot SNR against time."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 
-from mitsuba_ir.io.files import write_csv
+from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.io.camera_exr import write_window_exr
+from mitsuba_ir.io.files import atomic_output, write_csv
 from mitsuba_ir.io.header import CameraHeader
+from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.outputs import replace_folder
+from mitsuba_ir.io.provenance import cf_attributes
+from mitsuba_ir.physics.heating import MATERIALS
+from mitsuba_ir.report.figures import save_png, subplots
+from mitsuba_ir.report.preview import CUBEHELIX, cubehelix
 
 
 def write_all(res, spec, out) -> list[Path]:
@@ -33,8 +43,6 @@ def write_all(res, spec, out) -> list[Path]:
 
 
 def _methods(estimates: dict) -> list:
-    from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
-
     return [m for m in ESTIMATE_METHODS if estimates.get(m)]
 
 
@@ -89,10 +97,6 @@ def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Pa
     """``folder/<band>_<frame:04d>.exr`` for every frame: the camera EXR's channels on the sequence's FPA window
     (``signal_e``, ``frame`` [e-], ``noise.total`` [e-], ``snr``, ``saturated``) and its header (band, detector,
     integration time [s], the frame's time [s], the window's first FPA row and column, 0-based). Returns the folder."""
-    from mitsuba_ir.config.scenario import BAND_DETECTOR
-    from mitsuba_ir.io.camera_exr import write_window_exr
-    from mitsuba_ir.io.outputs import replace_folder
-
     def write(tmp):  # the frames as one set: an earlier run's frames (more of them, another band) do not stay
         _write_frames(tmp, spec, times, frames, bands, BAND_DETECTOR, write_window_exr)
 
@@ -123,15 +127,11 @@ def write_netcdf(path: Path, spec, res) -> Path:
     line-of-sight shifts and the per-frame retrievals."""
     times, peak_k, frames, bands = res.times_s, res.peak_temperature_k, res.frames, res.bands
     estimates, los_shift_px = res.estimates, res.los_shift_px
-    import dataclasses
 
     from mitsuba_ir.io.files import write_netcdf
-    from mitsuba_ir.io.optional import require
-    from mitsuba_ir.io.provenance import cf_attributes
 
     xr = require("xarray", "a sequence as netCDF")
     data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
-    from mitsuba_ir.physics.heating import MATERIALS
 
     solidus = MATERIALS[spec.material].solidus_k
     data["above_solidus"] = ("time", (np.asarray(peak_k, float) > solidus).astype(np.int8),
@@ -196,8 +196,6 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     nearest-neighbour, a colour bar with ticks and ``t = ... s`` on every frame."""
     from PIL import Image, ImageDraw, ImageFont
 
-    from mitsuba_ir.io.files import atomic_output
-    from mitsuba_ir.report.preview import CUBEHELIX, cubehelix
 
     a = np.asarray(cube, float)
     pos = a[a > 0]
@@ -235,7 +233,6 @@ def figure(path: Path, res, fit: dict | None = None) -> Path:
     (truth; with ``fit``: the joint estimate +- 1-sigma; the per-frame retrievals +- 1-sigma; the thesis' estimator
     on every frame) and the hot-spot pixel's SNR per band."""
     times, peak_k, frames, estimates, th = res.times_s, res.peak_temperature_k, res.frames, res.estimates, res.thesis
-    from mitsuba_ir.report.figures import save_png, subplots
 
     fig, ax = subplots(1, 2, figsize=(11, 4))
     ax[0].plot(times, peak_k, "C3-", label="truth: the heating model's peak")

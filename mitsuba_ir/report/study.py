@@ -7,15 +7,14 @@ from pathlib import Path
 
 from mitsuba_ir.analysis.study import evaluate_study
 from mitsuba_ir.config.scenario import DEFAULT, Scenario
+from mitsuba_ir.io.files import write_json
+from mitsuba_ir.io.provenance import provenance
 
 
 def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
               progress=None, figures: bool = True, report: bool = True, quick: bool = False) -> dict:
     # size: the study's options, passed through from the command line
     """Run the study and write its outputs into ``out_dir``; returns the summary dict (also ``summary.json``)."""
-    from mitsuba_ir.io.files import write_json
-    from mitsuba_ir.io.provenance import provenance
-
     run = evaluate_study(out_dir, thesis, sc, spp, bins, film_size, progress)
     out, files, summary = Path(out_dir), run.files, run.summary
     summary["provenance"] = provenance(mode=summary["mode"], quick=quick, spp=run.study.spp, bins=run.study.bins,

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.io.files import atomic_output
+
 
 class GeometryError(ValueError):
     """Bad geometry input (message names the parameter or file)."""
@@ -127,7 +129,6 @@ def write_ply(mesh, path) -> Path:
     fdata = np.empty(len(F), fdt)
     fdata["n"] = 3
     fdata["i"] = F
-    from mitsuba_ir.io.files import atomic_output
 
     with atomic_output(path) as tmp, open(tmp, "wb") as fh:
         fh.write(("\n".join(header) + "\n").encode("ascii"))

@@ -4,6 +4,7 @@ Mitsuba.  Lengths in metres, wavelengths in metres (the XML's ``*_nm`` values co
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,8 +39,6 @@ OWN_OVERRIDES = frozenset({"mesh"})
 def used_defaults(xml_path, names=None) -> set[str]:
     """The ``<default>`` names a scene's objects reference as ``$name`` (the ones ``-D`` can change); ``names``:
     the scene's defaults when already read."""
-    import re
-
     text = Path(xml_path).read_text(errors="replace")
     names = set(read_defaults(xml_path) if names is None else names)
     return {n for n in names if re.search(r"\$" + re.escape(n) + r"(?![A-Za-z0-9_])", text)}

@@ -5,6 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem, refl_factor
+from mitsuba_ir.kernel.runtime import attach_scene, jit_backend
+from mitsuba_ir.kernel.runtime import mi as _mi
+from mitsuba_ir.kernel.sensors import make_sensor as _make_sensor
+from mitsuba_ir.kernel.sensors import sampler_spp
+from mitsuba_ir.kernel.sensors import sensor_transform as _sensor_transform
+from mitsuba_ir.physics.bins import Bins
+from mitsuba_ir.render.core import scene_atmosphere
+from mitsuba_ir.scene.info import scene_info
+from mitsuba_ir.scene.shipped import HERE
 
 AD_PARAMS = ("peak_temperature", "body_temperature", "sigma")
 
@@ -18,16 +27,6 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
     parameters (AD_PARAMS; kelvin, metres) -- the end-to-end chain temperature -> render -> camera -> misfit.
     ``values`` override the scene's parameters; eps stays the scene's.  Returns (misfit, {name: d misfit / d name}).
     Monte Carlo: seeded, so finite differences with the same seed see the same samples."""
-    from mitsuba_ir.kernel.runtime import attach_scene, jit_backend
-    from mitsuba_ir.kernel.runtime import mi as _mi
-    from mitsuba_ir.kernel.sensors import make_sensor as _make_sensor
-    from mitsuba_ir.kernel.sensors import sampler_spp
-    from mitsuba_ir.kernel.sensors import sensor_transform as _sensor_transform
-    from mitsuba_ir.physics.bins import Bins
-    from mitsuba_ir.render.core import scene_atmosphere
-    from mitsuba_ir.scene.info import scene_info
-    from mitsuba_ir.scene.shipped import HERE
-
     mi = _mi()
     dr, m = jit_backend()
 

@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
+from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 
 
 def fpa_psf(b: BandData, center, temperature_k: float = 600.0) -> np.ndarray:
@@ -30,8 +31,6 @@ def fit_deconvolve(problem: TwoBandProblem, nsr: float = 1e-2, case: int = 3) ->
     """The cheap baseline: per-band Wiener deconvolution of the frames at FPA sampling (the FPA-level PSF from
     :func:`fpa_psf` at the brightest MWIR pixel; noise-to-signal ratio ``nsr``), then the thesis' two-band fit
     (eq. 4.4) per pixel.  Returns {"t_eff_k" (window), "eps" (window), "restored": [two windows]}."""
-    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
-
     t0 = time.perf_counter()
     if not (math.isfinite(nsr) and nsr > 0):
         raise ValueError(f"noise-to-signal ratio must be finite and > 0, got {nsr}")

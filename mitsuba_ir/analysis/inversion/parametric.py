@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from mitsuba_ir.analysis.inversion.problem import PARAMS, TwoBandProblem
 from mitsuba_ir.analysis.inversion.spots import GAUSSIAN
@@ -18,8 +19,6 @@ def fit_parametric(problem: TwoBandProblem, x0=None, progress=None) -> dict:
 
     Returns {"theta": dict, "sigma": dict (1-sigma from the Fisher information at the optimum), "cov": (6, 6),
     "chi2", "dof", "nfev", "seconds", "x0"}."""
-    from scipy.optimize import least_squares
-
     t0 = time.perf_counter()
     x0 = problem.initial_guess() if x0 is None else np.asarray(x0, float)
     law = problem.law

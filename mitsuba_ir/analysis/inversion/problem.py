@@ -2,13 +2,17 @@
 weights (see :mod:`mitsuba_ir.analysis.inversion`)."""
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq, least_squares
 
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
 from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotLaw
-from mitsuba_ir.config.scenario import BAND_DETECTOR, RETRIEVAL_INTEGRATION_TIME_S
+from mitsuba_ir.analysis.retrieval import BandModel
+from mitsuba_ir.camera.pipeline import fpa_sum, run_camera
+from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, RETRIEVAL_INTEGRATION_TIME_S
 
 PARAMS = GAUSSIAN_PARAMS
 
@@ -62,9 +66,6 @@ class TwoBandProblem:
         ``tau_scale``, ``path_scale``: the estimator's atmosphere wrong by these factors (the observer-to-target
         transmission multiplies the target's terms; the path radiance over the target), for sensitivity studies.
         ``scene_xmls``: (MWIR, LWIR) scene files of the renders (default: the shipped scenes their headers name)."""
-        from mitsuba_ir.camera.pipeline import run_camera
-        from mitsuba_ir.config.scenario import DEFAULT
-
         sc = scenario or DEFAULT
         out = []
         for i, (img, det) in enumerate(((mwir_image, BAND_DETECTOR["mwir"]), (lwir_image, BAND_DETECTOR["lwir"]))):
@@ -98,8 +99,6 @@ class TwoBandProblem:
     def with_n_sub(self, n_sub: int) -> TwoBandProblem:
         """The same problem (frames, noise, operators) with the forward model's geometry traced at ``n_sub`` x
         ``n_sub`` sub-samples per pixel inside the body."""
-        import copy
-
         xmls = self.meta.get("scene_xmls")
         new = copy.copy(self)
         new.bands = [copy.copy(b) for b in self.bands]
@@ -111,10 +110,6 @@ class TwoBandProblem:
 
     def redraw(self, seed: int, scenario=None) -> TwoBandProblem:
         """The same problem with new seeded noisy frames (geometry and operators reused)."""
-        import copy
-
-        from mitsuba_ir.camera.pipeline import run_camera
-        from mitsuba_ir.config.scenario import DEFAULT
 
         sc = scenario or DEFAULT
         new = copy.copy(self)
@@ -162,8 +157,6 @@ class TwoBandProblem:
         from the brightest one (where the spot does not reach), the centre at the surface point the brightest MWIR pixel
         sees, the peak from that pixel's apparent temperature, sigma = 0.3 m.  (The thesis' two-band fit there
         is biased by the reflected sky it leaves out: eps 0.28 for 0.5 on the default scene.)"""
-        from mitsuba_ir.analysis.retrieval import BandModel
-
         b1, b2 = self.bands
         models = [BandModel.from_image(b.image, b.op.det, self.integration_time_s) for b in self.bands]
         d1 = np.where(b1.mask, b1.data, -np.inf)
@@ -173,7 +166,6 @@ class TwoBandProblem:
         cov = _fpa_coverage(b1)
         rr, cc = np.nonzero((cov > 0.99) & b1.mask & b2.mask)
         far = np.argsort(-np.hypot(rr - q[0], cc - q[1]))[:max(20, len(rr) // 4)]
-        from scipy.optimize import least_squares
 
         sel = np.zeros(b1.data.shape, bool)
         sel[rr[far], cc[far]] = True
@@ -204,8 +196,6 @@ class TwoBandProblem:
 
 
 def _solve_temperature(f, target):
-    from scipy.optimize import brentq
-
     lo, hi = 50.0, 5000.0
     if not (f(lo) < target < f(hi)):
         return float("nan")
@@ -214,8 +204,6 @@ def _solve_temperature(f, target):
 
 def _fpa_coverage(b: BandData) -> np.ndarray:
     """Coverage of each window FPA pixel by the target (from the traced hits), window-shaped."""
-    from mitsuba_ir.camera.pipeline import fpa_sum
-
     g, op = b.geometry, b.op
     x0, y0, w, h = g.crop
     H, W = b.image.radiance.shape[1:]

@@ -1,6 +1,7 @@
 """A retrieval end to end: problem, estimator, the thesis' estimator on the same frames, summary and files."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -11,6 +12,7 @@ from mitsuba_ir.analysis.inversion.parametric import cramer_rao, fit_parametric,
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
 from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_index
 from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, stated_uncertainty
+from mitsuba_ir.analysis.retrieval import BandModel, axis_profile, fit_thesis
 from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
@@ -109,8 +111,6 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
     thesis' estimator on the same frames and pixels alongside (with the same assumed atmosphere).  ``options``: a
     :class:`RetrievalOptions`, or its fields as keywords (``seed=3, noisy=False``).  Returns an
     :class:`InversionResult`."""
-    from mitsuba_ir.analysis.retrieval import axis_profile
-
     if options is not None and option_values:
         raise TypeError("run: give options= or option keywords, not both")
     o = options if options is not None else RetrievalOptions(**option_values)
@@ -174,9 +174,6 @@ def _on_axis(P, prof, field: np.ndarray) -> np.ndarray:
 def _thesis_on_axis(P, prof, integration_time_s: float, o: RetrievalOptions) -> np.ndarray:
     """The thesis' two-band estimator (case 3, with the same assumed atmosphere) on the problem's frames at the
     axis profile's pixels [K] (NaN outside the window)."""
-    import dataclasses
-
-    from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 
     b1, b2 = P.bands
     r = prof["rows"] - b1.op.window[0]

@@ -7,6 +7,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse as sps
+from scipy.optimize import minimize_scalar
+from scipy.sparse.csgraph import connected_components
 
 from mitsuba_ir.analysis.forward import TargetGeometry
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem, refl_factor
@@ -79,8 +84,6 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
     """Per band: (G (K, n_window, n_texel), rest (K, n_window)) electrons per unit (tau B)_k in each texel, resp.
     in the rest of the body, at the scene's emissivity -- the exact linear map of the forward model for
     piecewise-constant temperatures (gathered from the camera operator's kernel)."""
-    import scipy.sparse as sp
-
     out = []
     for b in problem.bands:
         g, op = b.geometry, b.op
@@ -177,7 +180,6 @@ class _TexelMisfit:
         r = np.concatenate(res + [pr])
         if not jac:
             return r
-        import scipy.sparse as sps  # (scipy.sparse only for the prior's Jacobian)
 
         rows = np.arange(len(self.pi))
         Jp = sps.csr_matrix((np.concatenate([T[self.pi], -T[self.pj]]) / self.smoothness_k,
@@ -229,8 +231,6 @@ def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, pr
     """Levenberg-Marquardt on ``misfit`` from (u, u_rest, eps): at most a factor e^0.5 per iteration in T, eps in
     [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. Returns (u, u_rest, eps,
     iterations, cost, residuals, H)."""
-    import scipy.linalg as sla  # (SciPy's positive-definite solver)
-
     n = misfit.n
     lam = 1e-3
     r, H, gvec, _ = misfit(u, u_rest, eps, True)
@@ -305,9 +305,6 @@ def texel_gram(problem: TwoBandProblem, ops) -> list:
 def _prior_rank(n: int, pi, pj) -> int:
     """Rank of the first-difference prior's precision on ``n`` texels with neighbour pairs (pi, pj): n minus the
     connected pieces of the neighbour graph (a constant on each piece is unconstrained)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
     if n == 0:
         return 0
     A = sp.coo_matrix((np.ones(len(pi)), (pi, pj)), shape=(n, n))
@@ -328,8 +325,6 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
     that fit, with "smoothness_k" the chosen value and "smoothness_search" [(smoothness_k, log_evidence)]. Its
     texels' 1-sigma is the posterior at the chosen smoothness (it holds the data's noise; the smoothness' own
     uncertainty is not added)."""
-    from scipy.optimize import minimize_scalar
-
     lo, hi = (float(v) for v in bounds_k)
     if not (0 < lo < hi and np.isfinite(hi)):
         raise ValueError(f"smoothness bounds must satisfy 0 < lo < hi, got {bounds_k}")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from mitsuba_ir.camera.constants import HC_EV_M
 
@@ -43,8 +44,6 @@ def hsc_bandgap_ev(x, temperature_k):
 
 def x_for_cutoff(cutoff_m: float, temperature_k: float) -> float:
     """Cd fraction x whose HSC bandgap at T gives cutoff hc/Eg = ``cutoff_m`` [m]."""
-    from scipy.optimize import brentq
-
     eg = HC_EV_M / cutoff_m
     return float(brentq(lambda x: hsc_bandgap_ev(x, temperature_k) - eg, 0.15, 0.6, xtol=1e-12))
 
