@@ -41,6 +41,7 @@ from mitsuba_ir.physics.analytic import irradiance
 from mitsuba_ir.physics.band_planck import BandPlanck
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.physics.hotspot import hotspot_temperature
+from mitsuba_ir.physics.radiometry import planck
 from mitsuba_ir.physics.sandford_robertson import BARE_AL_LOBE_WIDTH
 from mitsuba_ir.scene.builder import camera_target, lookat_basis, named_points, observer_dir, sky_profiles
 
@@ -89,8 +90,6 @@ def _band_planck(fine, q, T, n_table: int = 4096):
     (:class:`~mitsuba_ir.physics.band_planck.BandPlanck`) over the range of T, exact at its ends."""
     t0, t1 = float(T.min()), float(T.max())
     if t1 - t0 < 1e-9:
-        from mitsuba_ir.physics.radiometry import planck
-
         return np.repeat(q @ planck(fine, t0) * 1e-9, T.size).reshape(len(q), T.size)
     return BandPlanck.from_quadrature(fine, q, n_table, (t0, t1))(T)
 

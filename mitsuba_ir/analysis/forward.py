@@ -46,6 +46,7 @@ from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positi
 from mitsuba_ir.physics.band_planck import BandPlanck
 from mitsuba_ir.render.core import scene_atmosphere
 from mitsuba_ir.scene.info import scene_info
+from mitsuba_ir.scene.shipped import HERE
 
 
 # --------------------------------------------------------------------------- geometry of the render
@@ -114,8 +115,6 @@ class TargetGeometry:
         hdr = image.header
         K, H, W = image.radiance.shape
         if scene_xml is None:
-            from mitsuba_ir.scene.shipped import HERE
-
             name = str(hdr.scene or "")
             scene_xml = HERE / name
             if not name or not scene_xml.is_file():

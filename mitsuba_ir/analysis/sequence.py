@@ -32,13 +32,14 @@ from scipy.optimize import minimize_scalar
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
 from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
-from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS
+from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, estimate_frames
 from mitsuba_ir.camera.model import SaturationWarning
 from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
+from mitsuba_ir.io.files import read_yaml
 from mitsuba_ir.physics import heating as H
 from mitsuba_ir.physics import mesh_uv as UV
 from mitsuba_ir.physics.heating import MATERIALS
@@ -213,8 +214,6 @@ def load_spec(spec) -> SequenceSpec:
     is one line naming the file and the key."""
     where = "sequence spec"
     if isinstance(spec, (str, Path)):
-        from mitsuba_ir.io.files import read_yaml
-
         where = f"sequence spec {spec}"
         spec = read_yaml(spec, "sequence spec") or {}
     if not isinstance(spec, dict):
@@ -521,7 +520,6 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     res = SequenceResult(spec.frame_times(), heat.peak_temperature_k[frame_k], frames, bands, checks, cpu, heat,
                          segments, float(spec.integration_time_s), shifts if spec.los_jitter_urad else None, thesis)
     if spec.estimated_frames():  # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
-        from mitsuba_ir.analysis.sequence_estimates import estimate_frames
 
         t0 = time.process_time()
         try:

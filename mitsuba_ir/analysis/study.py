@@ -451,8 +451,6 @@ def ledger_modes(solar: bool | None = None) -> list[tuple[str, ThesisSwitches]]:
     for n in ThesisSwitches.NAMES:
         out.append((n + " alone", ThesisSwitches(**{n: True})))
     if solar is None:
-        from mitsuba_ir.io import lowtran7
-
         solar = lowtran7.available()[0]
     if solar:
         out.append(("+solar_path_radiance", ThesisSwitches(**on, solar_path_radiance=True)))

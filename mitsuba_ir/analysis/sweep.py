@@ -56,9 +56,12 @@ from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import DEFAULT, FIELD_UNITS, Scenario
 from mitsuba_ir.config.scenario import check_values as check_scenario
 from mitsuba_ir.io.atmospheres import atmosphere_for
-from mitsuba_ir.io.files import atomic_output, write_text
+from mitsuba_ir.io.files import atomic_output, read_yaml, write_text
 from mitsuba_ir.io.optional import require
+from mitsuba_ir.io.outputs import replace_folder
 from mitsuba_ir.io.provenance import cf_attributes
+from mitsuba_ir.kernel.runtime import set_threads
+from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
 PIXELS = ("hot spot", "body", "background")
@@ -104,8 +107,6 @@ def load_spec(spec) -> SweepSpec:
     if isinstance(spec, SweepSpec):
         return spec
     if isinstance(spec, (str, Path)):
-        from mitsuba_ir.io.files import read_yaml
-
         spec = read_yaml(spec, "sweep spec", SweepError)
     if not isinstance(spec, dict):
         raise SweepError("sweep spec must be a mapping with 'grid' (and optionally base, bands, ...)")
@@ -270,10 +271,7 @@ def run_task(params: dict, spec: SweepSpec, cache_dir: str, threads: int | None 
     work = Path(cache_dir) / f"{key}.work"
     try:
         if threads:
-            from mitsuba_ir.kernel.runtime import set_threads
-
             set_threads(threads)
-        from mitsuba_ir.render.core import render_scene
 
         sc, atm = _task_scene(params, spec, work)
         out = {"params": params, "key": key, "bands": {},
@@ -448,7 +446,6 @@ def write_dataset(ds, out: Path) -> Path:
             import zarr  # noqa: F401
         except ImportError:
             raise SweepError("writing .zarr needs the zarr package (pip install zarr); or write .nc") from None
-        from mitsuba_ir.io.outputs import replace_folder
 
         # zarr format 2: its string dtypes are specified (format 3 has none yet for fixed-length strings); the
         # complete store is renamed into place (concurrent writers: the last rename wins, each store whole)

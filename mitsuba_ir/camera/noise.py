@@ -19,7 +19,8 @@ import numpy as np
 from scipy import constants as C
 
 from mitsuba_ir.camera.detectors import HC_EV_M, K_EV
-from mitsuba_ir.config.scenario import DEFAULT
+from mitsuba_ir.config.scenario import DEFAULT, DETECTOR_BAND
+from mitsuba_ir.kernel.runtime import dr as _drjit
 
 Q = C.e
 KB = C.k
@@ -27,7 +28,6 @@ KB = C.k
 
 def _sqrt(x):
     if type(x).__module__.startswith("drjit"):  # a Dr.Jit array: the differentiable path
-        from mitsuba_ir.kernel.runtime import dr as _drjit
 
         dr = _drjit()
         return dr.sqrt(dr.maximum(x, 0))
@@ -96,8 +96,6 @@ def dark_current_bandgaps_ev(detector, scenario=None, table_cutoffs: bool = Fals
     InSb 5.5 um at 77 K, 7 um at 300 K; MCT 13.75 um, 7.293 um)."""
     sc = scenario or DEFAULT
     if table_cutoffs:
-        from mitsuba_ir.config.scenario import DETECTOR_BAND
-
         band = sc.bands[DETECTOR_BAND[detector.name]]
         return HC_EV_M / band.cutoff_m, HC_EV_M / band.cutoff_ambient_m
     return float(detector.bandgap_ev(detector.temperature_k)), float(detector.bandgap_ev(sc.ambient_temperature_k))

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import binary_dilation
 
-from mitsuba_ir.kernel.drutil import const_value, scalar
 from mitsuba_ir.kernel.hostmem import host_array
 
 
@@ -285,6 +284,8 @@ def banded_sky_layout(env) -> dict:
 def sr_diffuse(bsdf) -> tuple:
     """(b, rho_d) of a ``sandford_robertson`` BSDF: the lobe parameter b and the diffuse reflectivity where it is a
     constant (else None)."""
+    from mitsuba_ir.kernel.drutil import const_value, scalar  # lazy: drutil imports Dr.Jit (after kernel.runtime)
+
     return scalar(bsdf.m_b), const_value(bsdf.m_rho_d)
 
 
@@ -292,7 +293,7 @@ def hotspot_truth(mi, emitter) -> dict | None:
     """The Gaussian hot spot of a thermal emitter whose temperature is a ``gaussian_hotspot`` (read through
     ``mi.traverse``): {"center": (3,) [m], "normal": (3,) unit, "peak_temperature_k", "body_temperature_k",
     "sigma_m"}; None for any other temperature."""
-    from mitsuba_ir.kernel.drutil import scalar
+    from mitsuba_ir.kernel.drutil import scalar  # lazy: drutil imports Dr.Jit (after kernel.runtime)
 
     p = parameters(mi, emitter)
     if "temperature.center" not in p or "temperature.peak_temperature" not in p:

@@ -62,6 +62,7 @@ from mitsuba_ir.kernel.sensors import (
 )
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
+from mitsuba_ir.render import diffuse as diffuse_mod
 from mitsuba_ir.scene.info import SceneError, SceneInfo, check_overrides, scene_info
 
 
@@ -350,8 +351,6 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
     out, passes, skipped, variances = {}, ["coverage"], {}, {}
     diffuse_how = "rendered"
     if opts.closed_form_diffuse and plan[1][2]:
-        from mitsuba_ir.render import diffuse as diffuse_mod
-
         why_not = diffuse_mod.applicable(fr.mi, fr.scene)
         if why_not is None:
             out["diffuse"] = diffuse_mod.diffuse_layer(fr.mi, fr.scene, probe, crop, fr.size, B, fr.tau_grid)

@@ -9,6 +9,7 @@ from mitsuba_ir.analysis.study import evaluate_study
 from mitsuba_ir.config.scenario import DEFAULT, Scenario
 from mitsuba_ir.io.files import write_json
 from mitsuba_ir.io.provenance import provenance
+from mitsuba_ir.report import html as rep
 
 
 def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
@@ -21,8 +22,6 @@ def run_study(out_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None, b
                                        film_size=run.study.film_size or "the scenes' (4 x the FPA)",
                                        atmosphere="maritime23 (LOWTRAN7, shipped tables)")
     if figures or report:
-        from mitsuba_ir.report import html as rep
-
         figs = rep.figures(run.study, run.results, run.main, out)
         files += list(figs.values())
         if report:

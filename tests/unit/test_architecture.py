@@ -336,3 +336,18 @@ def test_one_csv_writer():
     hits = [f"{p.relative_to(ROOT)}:{i}" for p in _sources() if p.relative_to(PACKAGE).as_posix() != "io/files.py"
             for i, line in enumerate(p.read_text().splitlines(), 1) if re.search(r"csv\.(writer|DictWriter)\(", line)]
     assert hits == []
+
+
+def test_no_module_imports_mitsuba_or_drjit_at_import():
+    """Every module of the package imports at its top (their dependencies in plain sight), and none of them loads
+    Mitsuba or Dr.Jit doing so: kernel.runtime locates libLLVM on first use, before Dr.Jit loads (the plugins and
+    kernel.drutil, which are Dr.Jit code, are imported by the kernel after that)."""
+    mods = [".".join(p.relative_to(ROOT).with_suffix("").parts).replace(".__init__", "") for p in _sources()
+            if "plugins" not in p.parts and "examples" not in p.parts and p.name != "drutil.py"]
+    code = ("import importlib, sys\n"
+            f"for m in {mods!r}:\n"
+            "    importlib.import_module(m)\n"
+            "print(sorted(m for m in ('mitsuba', 'drjit') if m in sys.modules))\n")
+    p = _fresh_python(code)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.strip() == "[]"

@@ -17,6 +17,7 @@ import numpy as np
 
 from mitsuba_ir.analysis.inversion.parametric import fit_parametric, truth_theta
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
+from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_grid, texel_operator
 from mitsuba_ir.analysis.inversion.uncertainty import TERMS, converge_quadrature, stated_uncertainty
 
 COVERAGE_METHODS = ("parametric", "inverse")
@@ -93,8 +94,6 @@ def coverage(mwir_image, lwir_image, n: int, integration_time_s: float, method: 
         P, fit0, quad = converge_quadrature(P, fit_parametric(P))
         extra = {"n_sub": quad["n_sub"], "quadrature_converged": quad["converged"]}
     else:
-        from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_grid, texel_operator
-
         grid = texel_grid(P)
         ops = texel_operator(P, grid)  # the geometry's: the same for every draw
         fit0 = choose_smoothness(P, grid=grid, ops=ops)
