@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from mitsuba_ir.cli import plans
@@ -139,6 +138,8 @@ def _check_options(out: Path, observer_altitude_m: float, target_altitude_m: flo
 def _print_summary(atm, sun) -> None:
     """The band-mean transmittances and, with a sun, its position, the direct irradiance at the target and the
     solar share of the target path radiance, per band."""
+    import numpy as np  # lazy: the command modules load for --help without NumPy
+
     m = atm.band_mean("tau", 3.4e-6, 4.2e-6), atm.band_mean("tau", 8.5e-6, 12e-6)
     console.print(f"band-mean transmittance: {m[0]:.3f} (3.4-4.2 um), {m[1]:.3f} (8.5-12 um)")
     if sun is None:

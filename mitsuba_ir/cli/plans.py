@@ -5,9 +5,19 @@ terminated run created).  A new command adds one function here and one decorator
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mitsuba_ir.cli.app import CliError
-from mitsuba_ir.io.outputs import OutputPlan
+
+if TYPE_CHECKING:
+    from mitsuba_ir.io.outputs import OutputPlan
+
+
+def _new(command: str) -> OutputPlan:
+    """A command's empty plan (io.outputs loads NumPy: imported when a command runs, not for --help)."""
+    from mitsuba_ir.io.outputs import OutputPlan
+
+    return OutputPlan(command)
 
 
 def _v(x):
@@ -46,11 +56,11 @@ def camera_outputs(plan: OutputPlan, out: Path, fmt: str, png: bool) -> OutputPl
 
 def render(kw) -> OutputPlan:
     _suffix(kw["out"], (".exr",))
-    return OutputPlan("render").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh").output(kw["out"])
+    return _new("render").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh").output(kw["out"])
 
 
 def camera(kw) -> OutputPlan:
-    plan = OutputPlan("camera").input(kw["exr"], "render")
+    plan = _new("camera").input(kw["exr"], "render")
     return camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
 
 
@@ -65,11 +75,11 @@ def _optional(plan: OutputPlan, path, suffix: str, option: str) -> OutputPlan:
 def _netcdf_and_figure(command: str, out: Path) -> OutputPlan:
     """OUT.nc and its OUT.png (``heat``, ``atmosphere``)."""
     _suffix(out, (".nc",))
-    return OutputPlan(command).output(out).output(out.with_suffix(".png"), "figure")
+    return _new(command).output(out).output(out.with_suffix(".png"), "figure")
 
 
 def simulate(kw) -> OutputPlan:
-    plan = OutputPlan("simulate").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh")
+    plan = _new("simulate").input(_scene(kw["scene"]), "scene").input(kw.get("mesh"), "--mesh")
     camera_outputs(plan, kw["out"], _v(kw["fmt"]), kw["png"])
     return _optional(plan, kw.get("save_render"), ".exr", "--save-render")
 
@@ -90,7 +100,7 @@ RETRIEVE_FILES = ("maps.exr", "profile.csv", "summary.json", "profile.png", "cov
 
 
 def retrieve(kw) -> OutputPlan:
-    plan = OutputPlan("retrieve").input(kw["mwir"], "MWIR render").input(kw["lwir"], "LWIR render")
+    plan = _new("retrieve").input(kw["mwir"], "MWIR render").input(kw["lwir"], "LWIR render")
     for f in kw.get("frames") or ():
         plan.input(f, "--frames")
     for f in kw.get("scenes") or ():
@@ -103,14 +113,14 @@ SEQUENCE_FILES = ("sequence.nc", "summary.csv", "checks.csv", "estimates.csv", "
 
 
 def sequence(kw) -> OutputPlan:
-    return (OutputPlan("sequence").input(kw.get("spec"), "sequence spec")
+    return (_new("sequence").input(kw.get("spec"), "sequence spec")
             .folder(kw["out"], "output folder", files=SEQUENCE_FILES, replace_set=("frames", "work")))
 
 
 def sweep(kw) -> OutputPlan:
     out = kw["out"]
     _suffix(out, (".nc", ".zarr"))
-    plan = OutputPlan("sweep").input(kw["spec"], "sweep spec")
+    plan = _new("sweep").input(kw["spec"], "sweep spec")
     fixed = out.with_name(f"{out.stem}_fixed{out.suffix}")
     outs = [out] + ([fixed] if kw.get("compare_fixed") else [])
     for o in outs:
@@ -132,18 +142,18 @@ def sweep(kw) -> OutputPlan:
 
 
 def study(kw) -> OutputPlan:
-    return OutputPlan("study").folder(kw["out"], "output folder")
+    return _new("study").folder(kw["out"], "output folder")
 
 
 def bench(kw) -> OutputPlan:
-    return OutputPlan("bench").folder(kw["out_dir"], "--output",
+    return _new("bench").folder(kw["out_dir"], "--output",
                                       files=("bench.csv", "bench.png", "bench.json", "bench_processes.csv"))
 
 
 def demo(kw) -> OutputPlan:
-    return OutputPlan("demo").folder(kw["out_dir"], "--out-dir")
+    return _new("demo").folder(kw["out_dir"], "--out-dir")
 
 
 def copy_to(kw) -> OutputPlan:
     """``scenes`` and ``examples``: the folder they copy into (existing files are kept, never replaced)."""
-    return OutputPlan("copy").folder(kw.get("copy_to"), "--copy-to")
+    return _new("copy").folder(kw.get("copy_to"), "--copy-to")

@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 
 @dataclass(frozen=True)
 class Optics:
@@ -23,6 +21,9 @@ class Optics:
     jitter_rms_rad: float = 0.0
 
     def transmission(self, lam_m):
+        """tau_opt tau_filter at ``lam_m`` [m]."""
+        import numpy as np  # lazy: config stays NumPy-free, so that the command line's --help loads no NumPy
+
         f = lambda t: np.asarray(t(lam_m) if callable(t) else np.full_like(np.asarray(lam_m, float), t))  # noqa: E731
         return f(self.tau_opt) * f(self.tau_filter)
 

@@ -351,3 +351,12 @@ def test_no_module_imports_mitsuba_or_drjit_at_import():
     p = _fresh_python(code)
     assert p.returncode == 0, p.stderr[-2000:]
     assert p.stdout.strip() == "[]"
+
+
+def test_the_command_line_loads_its_commands_without_numpy():
+    """``mitsuba-ir --help`` imports the app and every command module (their options and defaults) but no NumPy,
+    SciPy, Mitsuba or Dr.Jit: a command's library loads when it runs (--help in ~0.25 CPU s on the 2-core machine)."""
+    p = _fresh_python("import sys, mitsuba_ir.cli.main; "
+                      "print(sorted(m for m in ('numpy', 'scipy', 'mitsuba', 'drjit', 'matplotlib') if m in sys.modules))")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
