@@ -36,9 +36,9 @@ def main():
             i0 = int(np.argmin(np.abs(res.z_m)))
             body = np.abs(res.z_m) > 1.0
             print(f"{geo}, rho_spec {rs}, rho_diff {rd}: T_eff at the spot {s['peak_temperature_k']:.0f} K, max along the axis "
-                  f"{np.nanmax(res['t_eff_k']):.0f} K (truth {s['true_temperature_at_peak_pixel_k']:.0f} K); "
-                  f"total reflectance 1 - eps' at the spot {1 - res['eps'][i0]:.2f} (truth {rs + rd:.2f}); "
-                  f"body T_eff {np.nanmedian(res['t_eff_k'][body]):.0f} K")
+                  f"{np.nanmax(res.t_eff_k):.0f} K (truth {s['true_temperature_at_peak_pixel_k']:.0f} K); "
+                  f"total reflectance 1 - eps' at the spot {1 - res.eps[i0]:.2f} (truth {rs + rd:.2f}); "
+                  f"body T_eff {np.nanmedian(res.t_eff_k[body]):.0f} K")
             if rs == 0 and rd == 0:
                 for k, v in s["apparent_peak_k"].items():
                     print(f"   apparent peak {k}: {v:.0f} K" + (f"   (thesis {THESIS[k]} K)" if k in THESIS else ""))

@@ -146,6 +146,7 @@ def reference(band: str, bins: int, film: int, window, n_sub=(8, 32), limb_colum
 
 def run_baseline(band: str, bins: int, film: int):
     """(signal [e-], CPU seconds radiance, CPU seconds camera) of the thesis' method in NumPy."""
+    # lazy: loads NumPy only where it is used
     from mitsuba_ir.analysis.baseline import thesis_camera_signal, thesis_radiance
 
     t0 = _cpu()

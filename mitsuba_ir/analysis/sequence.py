@@ -202,7 +202,7 @@ class SequenceSpec:
 
 def _spec_field(d: SequenceSpec, name: str, **limits):
     """A pydantic field with the dataclass ``d``'s default of ``name`` and its limits (finite unless said)."""
-    from pydantic import Field
+    from pydantic import Field  # lazy: pydantic loads only where it is used
 
     return Field(getattr(d, name), **({"allow_inf_nan": False} | limits))
 
@@ -218,7 +218,7 @@ def load_spec(spec) -> SequenceSpec:
         spec = read_yaml(spec, "sequence spec") or {}
     if not isinstance(spec, dict):
         raise ValueError(f"{where}: must be a mapping of SequenceSpec fields")
-    from pydantic import ValidationError
+    from pydantic import ValidationError  # lazy: pydantic loads only where it is used
 
     try:
         m = _spec_model().model_validate(spec)
@@ -247,6 +247,7 @@ def _spec_model():
     # size: one typed field per SequenceSpec field (the model is the spec's one check), and its two validators
     """The sequence spec's typed model (pydantic, imported on first use): one field per :class:`SequenceSpec`
     field with its type and range."""
+    # lazy: pydantic loads only where it is used
     from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, field_validator
 
 

@@ -110,7 +110,7 @@ def load_spec(spec) -> SweepSpec:
         spec = read_yaml(spec, "sweep spec", SweepError)
     if not isinstance(spec, dict):
         raise SweepError("sweep spec must be a mapping with 'grid' (and optionally base, bands, ...)")
-    from pydantic import ValidationError
+    from pydantic import ValidationError  # lazy: pydantic loads only where it is used
 
     try:
         m = _spec_model().model_validate(spec)
@@ -165,6 +165,7 @@ def _spec_model():
     # size: the model's classes and validators in one place, built on first use (pydantic imported lazily)
     """The sweep spec as a pydantic model: unknown keys refused, numbers finite, names Scenario fields."""
 
+    # lazy: pydantic loads only where it is used
     from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
 
     fields = _scenario_fields()
@@ -443,6 +444,7 @@ def write_dataset(ds, out: Path) -> Path:
             ds.to_netcdf(tmp, engine="h5netcdf", encoding=enc)
     elif out.suffix == ".zarr":
         try:
+            # lazy: zarr loads only where it is used
             import zarr  # noqa: F401
         except ImportError:
             raise SweepError("writing .zarr needs the zarr package (pip install zarr); or write .nc") from None

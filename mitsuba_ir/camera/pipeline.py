@@ -321,7 +321,7 @@ def _source_box(rad, bg_rad):
 def _fpa_padding(H: int, W: int, os_: int) -> tuple:
     """The padded grid of :func:`fpa_signal_crop`: 2 x the frame (as :func:`fpa_signal_fast`), rounded so the FPA grid
     divides it."""
-    from mitsuba_ir.camera.fftconv import padded_size
+    from mitsuba_ir.camera.fftconv import padded_size  # lazy: loads NumPy only where it is used
 
     return tuple(n if n % os_ == 0 else os_ * sfft.next_fast_len(-(-n // os_), real=True)
                  for n in (padded_size(H), padded_size(W)))

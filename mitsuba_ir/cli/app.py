@@ -3,15 +3,23 @@ progress and messages on stderr) and what every command shares (one-line errors,
 progress bars, tables as CSV/JSON)."""
 from __future__ import annotations
 
+import functools
 import logging
 import math
+import re
 import sys
+import time
+from importlib.metadata import version
 from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.logging import RichHandler
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from mitsuba_ir.cli.choices import LogLevel, value
+from mitsuba_ir.io.provenance import provenance
+from mitsuba_ir.kernel.runtime import set_threads
 
 # rich_markup_mode=None: help texts are plain text, so units in brackets ("tau [s]", "[e-]") show as written
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
@@ -27,8 +35,6 @@ err_console = Console(stderr=True, width=None if Console(stderr=True).is_termina
 
 def _version(value: bool) -> None:
     if value:
-        from importlib.metadata import version
-
         typer.echo(f"mitsuba-ir {version('mitsuba-ir')}")
         raise typer.Exit()
 
@@ -56,8 +62,6 @@ def setup_logging(level: str = "warning") -> None:
     if level not in LOG_LEVELS:
         raise CliError(f"--log-level must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
     if err_console.is_terminal:
-        from rich.logging import RichHandler
-
         handler = RichHandler(console=err_console, show_time=False, show_path=False, markup=False)
     else:
         handler = logging.StreamHandler(sys.stderr)
@@ -84,8 +88,6 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     level = value(log_level).lower()
     setup_logging("info" if verbose and level == "warning" else level)
     if threads is not None:
-        from mitsuba_ir.kernel.runtime import set_threads
-
         set_threads(threads)
         log.info("Dr.Jit threads: %d", threads)
 
@@ -107,8 +109,6 @@ def contract(plan_of):
     (one line, exit 2: an output that is an input, two outputs with one name, an unwritable folder, a missing input)
     and the command runs inside :meth:`~mitsuba_ir.io.outputs.OutputPlan.guard`: if it fails, is interrupted or
     terminated, what it created of its outputs is removed."""
-    import functools
-
     def deco(fn):
         @functools.wraps(fn)
         def wrapper(*args, **kwargs):
@@ -156,8 +156,6 @@ class LogProgress:
     first is still the only line.  The subset of ``rich.progress.Progress`` the commands use."""
 
     def __init__(self, stream=None, heartbeat_s: float = 30.0, clock=None):
-        import time
-
         self.stream = stream if stream is not None else sys.stderr
         self.heartbeat_s = heartbeat_s
         self.clock = clock or time.monotonic
@@ -194,8 +192,6 @@ class LogProgress:
             self._line(t, now, frac)
 
     def _stage(self, t, description):
-        import re
-
         stage = re.sub(r"\s*\d+\s*/\s*\d+.*$|\s+bin \d+.*$|: iteration \d+$", "", description)  # no counters
         if stage != t["stage"]:
             t["stage"] = stage
@@ -214,8 +210,6 @@ def progress_bar():
     """A progress display on stderr: a transient rich bar on a terminal, :class:`LogProgress` lines otherwise
     (both off with ``-q``).  Results (tables, "wrote ...") go to stdout: ``mitsuba-ir camera ... > table.txt``
     stays clean; the bar is transient, so an error after it started is still the only line on stderr."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     if not STATE["quiet"] and not err_console.is_terminal:
         return LogProgress()
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -225,8 +219,7 @@ def progress_bar():
 def save_table(rows: list[dict], base: Path) -> list[Path]:
     """Write a printed table also as BASE.csv and BASE.json (atomic; numbers full precision, finite); the JSON holds
     {"provenance": what made it (:func:`mitsuba_ir.io.provenance.provenance`), "rows": the table}."""
-    from mitsuba_ir.io.files import write_csv, write_json
-    from mitsuba_ir.io.provenance import provenance
+    from mitsuba_ir.io.files import write_csv, write_json  # lazy: loads NumPy; --help does not
 
     return [write_csv(base.with_name(base.name + ".csv"), list(rows[0]), rows),  # (not with_suffix: "0.125ms")
             write_json(base.with_name(base.name + ".json"), {"provenance": provenance(), "rows": rows})]

@@ -29,9 +29,10 @@ def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="fo
     spot, body and background pixels; then the commands as whole processes (what a user pays: start-up, imports,
     files) beside the thesis' method run as a process. Writes CSVs, a Pareto plot (defaults marked) and the run's
     machine facts."""
+    # lazy: loads NumPy; --help does not
     from mitsuba_ir.analysis.bench import CLASSES, grid, process_table, run_bench, table
-    from mitsuba_ir.io.files import check_writable
-    from mitsuba_ir.report.bench import write_outputs
+    from mitsuba_ir.io.files import check_writable  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.report.bench import write_outputs  # lazy: loads NumPy; --help does not
 
     band = [value(b) for b in band] if band else None
     if out_dir.exists() and not out_dir.is_dir():

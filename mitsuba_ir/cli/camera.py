@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import typer
@@ -20,23 +22,20 @@ from mitsuba_ir.cli.app import (
     save_table,
 )
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
-from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT
+from mitsuba_ir.io.optional import require
 
 
 def check_camera_options(inputs: list[Path], tau: float, out: Path, full_well: float | None, fmt: str,
                          png: bool = True):
     """The camera's option checks, before any work (one line each, exit 2): the output's suffix and folder, no
     output overwriting an input, tau > 0 [s], the full well > 0 [e-]; returns the Scenario with the full well."""
-    import dataclasses
-
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.io.camera_exr import irradiance_path
-    from mitsuba_ir.io.files import check_writable, refuse_overlap
+    from mitsuba_ir.io.camera_exr import irradiance_path  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.io.files import check_writable, refuse_overlap  # lazy: loads NumPy; --help does not
 
     if out.suffix.lower() != f".{fmt}":
         raise CliError(f"output must end in .{fmt} for --format {fmt}, got {out}")
     if fmt == "nc":  # before any work: the analysis extra's netCDF writer
-        from mitsuba_ir.io.optional import require
 
         require("xarray", "camera --format nc")
         require("h5netcdf", "camera --format nc")
@@ -61,14 +60,12 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     OUT.exr and OUT_irradiance.exr (``fmt`` = ``exr``) or OUT.nc (netCDF of :meth:`CameraResult.to_xarray`), and
     OUT.png unless ``png`` is false; ``scenario``: what :func:`check_camera_options` returned when the caller ran
     the checks already (``simulate``, before its render); returns (result, pixels)."""
-    import warnings
-
-    from mitsuba_ir.analysis.simulate import default_detector
-    from mitsuba_ir.camera.model import SaturationWarning
-    from mitsuba_ir.camera.pipeline import run_camera
-    from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.io.spectral_exr import read
-    from mitsuba_ir.report.camera import write_camera
+    from mitsuba_ir.analysis.simulate import default_detector  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.model import SaturationWarning  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.pipeline import run_camera  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.pixels import named_pixels  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.io.spectral_exr import read  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.report.camera import write_camera  # lazy: loads NumPy; --help does not
 
     sc = scenario if scenario is not None else check_camera_options([exr], tau, out, full_well, fmt, png)
     img = read(exr) if image is None else image
@@ -101,9 +98,7 @@ def pixel_rows(res, pix) -> list[dict]:
 
 def say_warnings(caught) -> None:
     """A saturation warning as a log line; any other warning as Python shows it."""
-    import warnings
-
-    from mitsuba_ir.camera.model import SaturationWarning
+    from mitsuba_ir.camera.model import SaturationWarning  # lazy: loads NumPy; --help does not
 
     for w in caught:
         if issubclass(w.category, SaturationWarning):
@@ -161,7 +156,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 
 def written(out: Path, fmt: str, png: bool) -> list:
     """The camera's outputs, as the 'wrote' line names them."""
-    from mitsuba_ir.report.camera import irradiance_path
+    from mitsuba_ir.report.camera import irradiance_path  # lazy: loads NumPy; --help does not
 
     side = [irradiance_path(out)] if fmt == "exr" else []
     return [out, *side, *([out.with_suffix(".png")] if png else []), f"{pixels_base(out)}.csv/.json"]

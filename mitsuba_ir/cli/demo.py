@@ -2,6 +2,7 @@
 for each band and integration time, SNR maps)."""
 from __future__ import annotations
 
+import time as _time
 from pathlib import Path
 
 import typer
@@ -15,14 +16,17 @@ from mitsuba_ir.cli.app import (
     contract,
     save_table,
 )
-from mitsuba_ir.config.scenario import BAND_DETECTOR
+from mitsuba_ir.cli.camera import pixels_base, print_pixels, run_camera_cli
+from mitsuba_ir.cli.render import run_render
+from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT
+from mitsuba_ir.config.scenario import DEFAULT as sc
+from mitsuba_ir.scene.shipped import path as scene_path
 
 
 def radiometry_summary(scenario=None) -> list[dict]:
     """In-band blackbody radiances of the default scenario's peak and body
     temperatures in both bands, W/(m^2 sr) and photons/(s m^2 sr)."""
-    from mitsuba_ir.config.scenario import DEFAULT
-    from mitsuba_ir.physics.radiometry import band_radiance
+    from mitsuba_ir.physics.radiometry import band_radiance  # lazy: loads NumPy; --help does not
 
     sc = scenario or DEFAULT
     rows = []
@@ -46,9 +50,6 @@ def demo(out_dir: Path = typer.Option(Path("out"), help="where the demo writes i
 
     Without --overwrite an OUT_DIR that already holds files gets a fresh run folder inside it
     (OUT_DIR/run-YYYYmmdd-HHMMSS), so no earlier result is replaced."""
-    import time as _time
-
-    from mitsuba_ir.config.scenario import DEFAULT as sc
 
     if out_dir.exists() and not out_dir.is_dir():
         raise CliError(f"--out-dir {out_dir} exists and is not a folder")
@@ -106,9 +107,7 @@ def _radiometry_table(sc) -> None:
 def _render_both(out_dir: Path, defines: dict, spp, bins: int) -> dict:
     """Both bands' shipped scenes rendered into ``out_dir``; their band-integrated radiance at the named pixels
     printed and saved (render_summary)."""
-    from mitsuba_ir.camera.pixels import film_pixel, named_pixels
-    from mitsuba_ir.cli.render import run_render
-    from mitsuba_ir.scene.shipped import path as scene_path
+    from mitsuba_ir.camera.pixels import film_pixel, named_pixels  # lazy: loads NumPy; --help does not
 
     results = {band: run_render(scene_path(f"detec_{band}.xml"), out_dir / f"detec_{band}.exr", defines, None, spp,
                                 bins, label=f"render {band.upper()}", closed_form_diffuse=True)
@@ -138,8 +137,7 @@ def _render_both(out_dir: Path, defines: dict, spp, bins: int) -> dict:
 def _camera_stage(results: dict, sc, out_dir: Path) -> None:
     """The camera for each band and integration time (the three-pixel summary, Table 4.15-style) and the SNR maps
     of both bands (thesis figures 4.6/4.7)."""
-    from mitsuba_ir.cli.camera import pixels_base, print_pixels, run_camera_cli  # (lazy: --help lists demo first)
-    from mitsuba_ir.report.preview import preview_png
+    from mitsuba_ir.report.preview import preview_png  # lazy: loads NumPy; --help does not
 
     snr_maps = {}
     for band, det in BAND_DETECTOR.items():

@@ -1,6 +1,9 @@
 """``mitsuba-ir examples``: list or copy the shipped examples (the Python chain, a user mesh, a sweep spec)."""
 from __future__ import annotations
 
+import json
+import shutil
+from importlib import resources
 from pathlib import Path
 
 import typer
@@ -12,8 +15,6 @@ from mitsuba_ir.cli.app import CliError, app, console, contract
 
 def examples_dir() -> Path:
     """The shipped examples (package data of the wheel: ``mitsuba_ir/examples``)."""
-    from importlib import resources
-
     return Path(str(resources.files("mitsuba_ir") / "examples"))
 
 
@@ -22,7 +23,6 @@ def _first_line(p: Path) -> str:
     if p.suffix == ".py":
         return text.split('"""', 2)[1].strip().splitlines()[0] if text.startswith('"""') else ""
     if p.suffix == ".ipynb":  # the first markdown cell's title
-        import json
 
         cells = [c for c in json.loads(text)["cells"] if c["cell_type"] == "markdown"]
         return "".join(cells[0]["source"]).splitlines()[0].lstrip("# ").strip() if cells else ""
@@ -34,8 +34,6 @@ def _first_line(p: Path) -> str:
 def examples(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the examples into this folder "
                                                   "(created; existing files are not replaced)")) -> None:
     """List the shipped examples and how to run them; optionally copy them out."""
-    import shutil
-
     here = examples_dir()
     files = sorted(p for p in here.iterdir() if p.suffix in (".py", ".yaml", ".ipynb"))
     t = Table(title=f"examples ({here})")

@@ -8,10 +8,15 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
+import warnings
 
 import typer
 
-from mitsuba_ir.cli.app import CliError, app
+from mitsuba_ir.cli.app import CliError, app, log
+from mitsuba_ir.io import interrupt as _interrupt
+from mitsuba_ir.io.provenance import set_command
+from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (the standard library only)
 
 # the commands register with the app when their modules are imported, in the order `mitsuba-ir --help` lists them
 # isort: off
@@ -77,8 +82,6 @@ def interrupted_by(exc: BaseException):
 
 def _stopped(exc: BaseException) -> SystemExit:
     """One line for a signal's exception, and the exit 128 + its number (130 SIGINT, 143 SIGTERM, 129 SIGHUP)."""
-    from mitsuba_ir.io import interrupt as _interrupt
-
     s = _interrupt.signum_of(exc)
     typer.echo(_interrupt.message(s), err=True)
     return SystemExit(_interrupt.exit_code(s))
@@ -88,13 +91,10 @@ def main() -> None:
     """The CLI's one exit path: each outcome (result, refusal, usage error, interrupt, signal) to its line and code.
     Every input error of the package is a ValueError (RenderError, SceneError, AtmosphereError, GeometryError,
     SpectralExrError, HeaderError, ...): caught as such, so that --help and usage errors import none of them."""
-    from mitsuba_ir.io import interrupt as _interrupt
-    from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (standard library only)
-
     _start()
 
     try:
-        import typer.main as typer_main
+        import typer.main as typer_main  # lazy: imported where it is used, at call time
 
         commands = {c.name or c.callback.__name__ for c in app.registered_commands}
         rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], commands), prog_name="mitsuba-ir",
@@ -139,10 +139,6 @@ def _start() -> None:
     background job of a script, Ctrl-C / kill -INT always ends a command with 130 and no output, SIGTERM with 143,
     SIGHUP with 129; mitsuba_ir_launch records them before the imports), the command line recorded for every
     output (io.provenance), warnings as lines."""
-    import threading
-
-    from mitsuba_ir.io import interrupt as _interrupt
-    from mitsuba_ir.io.provenance import set_command
 
     if threading.current_thread() is threading.main_thread():
         _interrupt.install()
@@ -165,9 +161,6 @@ def _usage_exit(exc) -> SystemExit:
 def _warnings_as_lines() -> None:
     """Every Python warning (the package's MeltingWarning, SaturationWarning, a cache entry recomputed ...) as one
     ``mitsuba-ir: warning: ...`` line on stderr, not Python's two lines with a file name and source line."""
-    import warnings
-
-    from mitsuba_ir.cli.app import log
 
     def show(message, category, filename, lineno, file=None, line=None):
         log.warning("%s", one_line(message))

@@ -8,14 +8,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mitsuba_ir.cli.app import CliError
+from mitsuba_ir.scene.shipped import resolve
 
 if TYPE_CHECKING:
-    from mitsuba_ir.io.outputs import OutputPlan
+    from mitsuba_ir.io.outputs import OutputPlan  # lazy: loads NumPy; --help does not
 
 
 def _new(command: str) -> OutputPlan:
     """A command's empty plan (io.outputs loads NumPy: imported when a command runs, not for --help)."""
-    from mitsuba_ir.io.outputs import OutputPlan
+    from mitsuba_ir.io.outputs import OutputPlan  # lazy: loads NumPy; --help does not
 
     return OutputPlan(command)
 
@@ -30,8 +31,6 @@ def _suffix(path: Path, suffixes, what: str = "output") -> None:
 
 
 def _scene(scene) -> Path:
-    from mitsuba_ir.scene.shipped import resolve
-
     try:
         return resolve(scene)
     except FileNotFoundError as exc:
@@ -40,7 +39,7 @@ def _scene(scene) -> Path:
 
 def camera_outputs(plan: OutputPlan, out: Path, fmt: str, png: bool) -> OutputPlan:
     """The camera stage's files: OUT (.exr or .nc), OUT_irradiance.exr (EXR), OUT.png, OUT_pixels.csv/.json."""
-    from mitsuba_ir.io.camera_exr import irradiance_path
+    from mitsuba_ir.io.camera_exr import irradiance_path  # lazy: loads NumPy; --help does not
 
     _suffix(out, (f".{fmt}",), f"output (--format {fmt})")
     plan.output(out, "output")

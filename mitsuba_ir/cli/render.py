@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import contextlib
+import tempfile
 from pathlib import Path
 
 import typer
@@ -17,13 +18,14 @@ from mitsuba_ir.cli.app import (
     parse_defines,
     progress_bar,
 )
+from mitsuba_ir.kernel.runtime import kernel_cache_dir, kernel_cache_is_cold
+from mitsuba_ir.scene.info import check_overrides, scene_info
+from mitsuba_ir.scene.shipped import resolve
 
 
 def check_defines(scene: Path, defines: dict) -> None:
     """-D names must be defaults the scene's objects use (checked before anything starts): one line listing them
     (:func:`mitsuba_ir.scene.info.check_overrides`)."""
-    from mitsuba_ir.scene.info import check_overrides
-
     check_overrides(scene, defines)
 
 
@@ -31,7 +33,7 @@ def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bi
                allocate: bool = False, closed_form_diffuse: bool = False):
     # size: one parameter per `render` option
     """Render one scene with a progress bar; returns the RenderResult."""
-    from mitsuba_ir.render.core import render_scene
+    from mitsuba_ir.render.core import render_scene  # lazy: loads NumPy; --help does not
 
     with render_session(scene, out, defines, bins, mesh, label) as (scene_path, defs, progress):
         res = render_scene(scene_path, out, defs, variant=variant, spp=spp, bins=bins, allocate=allocate,
@@ -45,14 +47,9 @@ def render_session(scene: Path, out: Path | None, defines: dict, bins: int, mesh
     """What a command does around a render: the output and the -D values checked before any work, a user's mesh as
     the scene's, the first run's kernel-compile notice, a progress bar. Yields (the scene's path, its -D values,
     the ``progress(advance, description)`` callback)."""
-    import tempfile
-
-    from mitsuba_ir.io.files import check_writable, refuse_overlap
-    from mitsuba_ir.kernel.runtime import kernel_cache_dir, kernel_cache_is_cold
-    from mitsuba_ir.render.core import n_steps
-    from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply
-    from mitsuba_ir.scene.info import scene_info
-    from mitsuba_ir.scene.shipped import resolve
+    from mitsuba_ir.io.files import check_writable, refuse_overlap  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.render.core import n_steps  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.scene.geometry import GeometryError, load_mesh, write_ply  # lazy: loads NumPy; --help does not
 
     if out is not None and out.suffix.lower() != ".exr":
         raise CliError(f"output must end in .exr, got {out}")
@@ -86,7 +83,7 @@ def render_session(scene: Path, out: Path | None, defines: dict, bins: int, mesh
 
 def compiled_notice(res) -> None:
     """Say how many Dr.Jit kernels a render compiled (kept for later runs)."""
-    from mitsuba_ir.kernel.runtime import kernel_cache_dir
+    from mitsuba_ir.kernel.runtime import kernel_cache_dir  # lazy: imported where it is used, at call time
 
     if res.kernels.get("compiled"):
         notice(f"compiled {res.kernels['compiled']} Dr.Jit kernel(s) in {res.kernels['compile_s']:.1f} s (kept in "

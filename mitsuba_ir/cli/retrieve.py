@@ -73,7 +73,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
 def _read_pair(mwir: Path, lwir: Path) -> list:
     """The two renders, read and their headers validated: an MWIR then an LWIR render of one scene through one
     camera (same film, oversampling, range and image-plane pixel)."""
-    from mitsuba_ir.io.spectral_exr import read
+    from mitsuba_ir.io.spectral_exr import read  # lazy: loads NumPy only where it is used
 
     imgs = [read(mwir), read(lwir)]
     hdrs = [i.header for i in imgs]  # validated: one line naming a bad attribute
@@ -92,7 +92,7 @@ def _read_pair(mwir: Path, lwir: Path) -> list:
 
 def _check_scene(sc_path: Path, band: str, render: Path) -> None:
     """A --scenes file must be its render's band's DETEC scene."""
-    from mitsuba_ir.scene.info import read_defaults
+    from mitsuba_ir.scene.info import read_defaults  # lazy: imported where it is used, at call time
 
     sband = read_defaults(sc_path).get("band")
     if sband is None:
@@ -104,8 +104,8 @@ def _check_scene(sc_path: Path, band: str, render: Path) -> None:
 
 def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path) -> None:
     """The thesis' estimator: run, write, and say what its summary flags (saturation, the search's bounds)."""
-    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve
-    from mitsuba_ir.report.retrieval import write_thesis
+    from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve  # lazy: loads NumPy only where it is used
+    from mitsuba_ir.report.retrieval import write_thesis  # lazy: loads matplotlib only where it is used
 
     res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
     paths = write_thesis(res, out)
@@ -131,8 +131,8 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
                out: Path) -> None:
     # size: the inversion's options, passed through from the command line
     """A physical retrieval (parametric, inverse, deconvolve) with a progress bar, written and summarised."""
-    from mitsuba_ir.analysis import inversion
-    from mitsuba_ir.report.retrieval import write_inversion
+    from mitsuba_ir.analysis import inversion  # lazy: imported where it is used, at call time
+    from mitsuba_ir.report.retrieval import write_inversion  # lazy: loads matplotlib only where it is used
 
     fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)] if frames else None
     with progress_bar() as prog:
@@ -152,8 +152,9 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
 
 
 def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, frames, scenes, out: Path) -> None:
+    # lazy: loads NumPy only where it is used
     from mitsuba_ir.analysis.inversion.coverage import COVERAGE_METHODS, coverage
-    from mitsuba_ir.report import coverage as report
+    from mitsuba_ir.report import coverage as report  # lazy: imported where it is used, at call time
 
     if method not in COVERAGE_METHODS:
         raise CliError(f"--coverage: --method must be one of {', '.join(COVERAGE_METHODS)}, got {method}")
@@ -206,9 +207,9 @@ def _read_frame(path: Path, image, tau: float):
     value the retrieval relies on is copied while the file is open (an OpenEXR header is empty after its
     ``with`` block, which once let a 1 ms frame be retrieved as 0.125 ms: 882 K for a true 800 K) and must be
     present and agree -- integration time, band, the band's detector, FPA size."""
-    import numpy as np
+    import numpy as np  # lazy: loads NumPy only where it is used
 
-    from mitsuba_ir.io.camera_exr import CameraExrError, read_camera_exr
+    from mitsuba_ir.io.camera_exr import CameraExrError, read_camera_exr  # lazy: loads NumPy only where it is used
 
     try:
         ch, hdr = read_camera_exr(path)

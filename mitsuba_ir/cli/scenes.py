@@ -1,6 +1,7 @@
 """``mitsuba-ir scenes``: list or copy the shipped scenes."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import typer
@@ -13,6 +14,8 @@ from mitsuba_ir.cli.app import (
     console,
     contract,
 )
+from mitsuba_ir.scene.info import read_defaults
+from mitsuba_ir.scene.shipped import HERE, names
 
 
 @app.command()
@@ -20,10 +23,6 @@ from mitsuba_ir.cli.app import (
 def scenes(copy_to: Path | None = typer.Option(None, "--copy-to", help="copy the shipped scenes and their data "
                                                   "into this folder (created; existing files are not replaced)")) -> None:
     """List the shipped scenes (names for `mitsuba-ir render NAME`) and where they are; optionally copy them out."""
-    import shutil
-
-    from mitsuba_ir.scene.info import read_defaults
-    from mitsuba_ir.scene.shipped import HERE, names
 
     t = Table(title=f"shipped scenes ({HERE})")
     for col in ("name", "band", "band [nm]", "file"):

@@ -1,6 +1,7 @@
 """``mitsuba-ir simulate``: render + camera in one process (one start-up, no spectral EXR written and read back)."""
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import typer
@@ -13,8 +14,11 @@ from mitsuba_ir.cli.app import (
     contract,
     parse_defines,
 )
+from mitsuba_ir.cli.camera import check_camera_options, pixels_base, print_pixels, say_warnings, written
 from mitsuba_ir.cli.choices import Alignment, CameraFormat, Detector, value
+from mitsuba_ir.cli.render import compiled_notice, render_session
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
+from mitsuba_ir.scene.shipped import resolve
 
 
 @app.command()
@@ -43,12 +47,10 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     """Render a scene and put it through the camera in one process: the same numbers as `render` then `camera`
     with the same options (tested), without a second start-up and the spectral EXR's write and read."""
 
-    from mitsuba_ir.camera.pipeline import CameraOptions
-    from mitsuba_ir.camera.pixels import named_pixels
-    from mitsuba_ir.cli.camera import check_camera_options, pixels_base, print_pixels, written
-    from mitsuba_ir.render.core import RenderOptions
-    from mitsuba_ir.report.camera import write_camera
-    from mitsuba_ir.scene.shipped import resolve
+    from mitsuba_ir.camera.pipeline import CameraOptions  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.pixels import named_pixels  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.render.core import RenderOptions  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.report.camera import write_camera  # lazy: loads NumPy; --help does not
 
     fmt, alignment, detector = value(fmt), value(alignment), value(detector)
     defines = parse_defines(define)
@@ -76,12 +78,8 @@ def _run(scene, scene_path, save_render, defines, bins, mesh, detector, integrat
     # size: the command's inputs to the one library call, passed through
     """The library's :func:`~mitsuba_ir.analysis.simulate.simulate` inside a render session (progress, mesh,
     notices); the camera's saturation said as a log line."""
-    import warnings
-
-    from mitsuba_ir.analysis.simulate import simulate as run_simulation
-    from mitsuba_ir.camera.model import SaturationWarning
-    from mitsuba_ir.cli.camera import say_warnings
-    from mitsuba_ir.cli.render import compiled_notice, render_session
+    from mitsuba_ir.analysis.simulate import simulate as run_simulation  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.model import SaturationWarning  # lazy: loads NumPy; --help does not
 
     with render_session(scene, save_render, defines, bins, mesh) as (xml, defs, progress), \
             warnings.catch_warnings(record=True) as caught:

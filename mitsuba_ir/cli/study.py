@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from rich.progress import TimeRemainingColumn
 from rich.table import Table
 
 from mitsuba_ir.cli import plans
@@ -25,15 +26,14 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
           bins: int = typer.Option(16, min=1, help="wavelength bins per band"),
           quick: bool = typer.Option(False, help="smoke run: oversampling 2, 8 spp, 4 bins")) -> None:
     """The thesis' 264-configuration SNR study (Tables 4.3-4.15) with the factor ledger and report.html."""
-    from mitsuba_ir.analysis.study import n_steps
-    from mitsuba_ir.report.study import run_study
+    from mitsuba_ir.analysis.study import n_steps  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.report.study import run_study  # lazy: loads NumPy; --help does not
 
     film = None
     if quick:
         film, spp, bins = 512, spp or 8, 4
     if out.exists() and not out.is_dir():
         raise CliError(f"output {out} exists and is not a folder")
-    from rich.progress import TimeRemainingColumn
 
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())

@@ -2,9 +2,12 @@
 from __future__ import annotations
 
 import dataclasses
+import socket
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import typer
+from rich.progress import TimeRemainingColumn
 
 from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
@@ -17,6 +20,7 @@ from mitsuba_ir.cli.app import (
     log,
     progress_bar,
 )
+from mitsuba_ir.io.optional import require
 
 
 @app.command()
@@ -30,14 +34,14 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
                                              "OUT_atmosphere_<dimension>.png")) -> None:
     """Parameter sweep on Dask: one task per scenario, results as an xarray Dataset; resumable (sweep_cache/ beside
     OUT, shared by the sweeps in that folder)."""
-    from rich.progress import TimeRemainingColumn
-
+    # lazy: loads NumPy; --help does not
     from mitsuba_ir.analysis.sweep import SweepError, cache_dir, load_spec, run_sweep, tasks
+
+    # lazy: loads NumPy; --help does not
     from mitsuba_ir.report.sweep import atmosphere_comparison_figures, summary_figures
 
     if out.suffix not in (".nc", ".zarr"):
         raise CliError(f"output must end in .nc or .zarr, got {out}")
-    from mitsuba_ir.io.optional import require
 
     for mod in ("yaml", "dask.distributed", "xarray", "h5netcdf" if out.suffix == ".nc" else "zarr"):
         require(mod, "mitsuba-ir sweep")  # before any work: the analysis extra
@@ -82,9 +86,6 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
 def _check_scheduler(address: str) -> None:
     """One line, before any work, if nothing listens at the Dask scheduler's address (``tcp://host:port``): Dask's
     own client gives up after its connect timeout with a 76-line traceback."""
-    import socket
-    from urllib.parse import urlsplit
-
     u = urlsplit(address if "://" in address else f"tcp://{address}")
     if u.scheme not in ("tcp", "tls") or not u.hostname or not u.port:
         raise CliError(f"--scheduler must be tcp://HOST:PORT, got {address!r}")

@@ -215,7 +215,7 @@ def require_finite(name: str, array) -> None:
 def openexr():
     """The OpenEXR module with its compression threads on (one per core, at most 8): the spectral EXR's 65 ZIP
     channels then write in 0.65 s of wall time instead of 1.1 s (the same CPU seconds, the same bytes)."""
-    import OpenEXR
+    import OpenEXR  # lazy: OpenEXR loads only where it is used
 
     if OpenEXR.global_thread_count() == 0:
         OpenEXR.set_global_thread_count(min(os.cpu_count() or 1, 8))

@@ -23,7 +23,7 @@ def set_command(argv) -> None:
 
 
 def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from importlib.metadata import PackageNotFoundError, version  # lazy: imported where it is used, at call time
 
     try:
         return version(dist)
@@ -34,7 +34,7 @@ def _version(dist: str) -> str:
 @functools.lru_cache(maxsize=1)
 def host_cpu() -> str:
     """The CPU model (``/proc/cpuinfo``'s model name where there is one) and the number of logical CPUs."""
-    import os
+    import os  # lazy: imported where it is used, at call time
 
     name = platform.processor() or platform.machine()
     try:

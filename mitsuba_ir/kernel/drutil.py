@@ -28,7 +28,7 @@ def emissivity_texture(props, plugin: str, default_eps: float, default_rho_d: fl
     """The emissivity texture of a ``sandford_robertson``/``thermal`` Properties: the eq. 3.8
     closure 1 - specular_reflectivity - diffuse_reflectivity when ``specular_reflectivity`` is
     given, else ``emissivity`` (texture or number), else a uniform ``default_eps``."""
-    import mitsuba as mi
+    import mitsuba as mi  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
 
     eps = sr.emissivity_from_props(props, plugin, default_rho_d)
@@ -57,8 +57,8 @@ def max_value(tex):
 
 
 def dr_namespace():
-    import drjit as dr
-    import mitsuba as mi
+    import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
+    import mitsuba as mi  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     def gather_row(table, i):
         # a row of the [NX, 4] table, stored flat: one packed 4-wide gather (JIT variants);
@@ -86,8 +86,8 @@ SR_DR = _LazyDR()
 def sr_device_table(arr):
     """A [NX, 4] float32 table for the plugins: a flat Dr.Jit Float in JIT variants, the NumPy
     array itself in scalar variants (where Dr.Jit has no packed gather)."""
-    import drjit as dr
-    import mitsuba as mi
+    import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
+    import mitsuba as mi  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     if dr.is_jit_v(mi.Float):
         return mi.Float(host_array(np.ravel(arr)))

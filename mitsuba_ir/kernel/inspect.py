@@ -12,7 +12,7 @@ from mitsuba_ir.kernel.hostmem import host_array
 
 
 def env_is_black(mi, scene, lo_nm, hi_nm) -> bool:
-    import drjit as dr
+    import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     env = scene.environment()
     if env is None:
@@ -108,7 +108,7 @@ def suns(mi, scene) -> list:
     """The scene's directional emitters (its sun) as [(unit vector towards the light (3,), wavelengths [nm],
     irradiance [W/(m^2 nm)] at them)] (an ``irregular`` irradiance spectrum; other spectra are read at 1 nm
     steps over 200 nm - 20 um)."""
-    import drjit as dr
+    import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     out = []
     for em in scene.emitters():
@@ -174,7 +174,7 @@ def subpixel_net(n_points: int, shift) -> np.ndarray:
 
 
 def _trace(mi, scene, sensor, fx, fy, size):
-    import drjit as dr
+    import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(np.ravel(fx) / size)),
                                                     mi.Float(host_array(np.ravel(fy) / size))), mi.Point2f(0.5, 0.5))

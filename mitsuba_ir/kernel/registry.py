@@ -22,7 +22,7 @@ def _is_spectral(variant: str | None) -> bool:
 
 
 def _load_plugins(variant: str) -> None:
-    from mitsuba_ir.kernel import plugins as _pkg
+    from mitsuba_ir.kernel import plugins as _pkg  # lazy: imported where it is used, at call time
 
     for name in _pkg.PLUGINS:
         modname = f"{_pkg.__name__}.{name}"
@@ -42,7 +42,7 @@ def register() -> list[str]:
     """Register all plugins for the current Mitsuba variant (if spectral) and for
     every variant set from now on.  Returns the plugin names.  Idempotent."""
     global _callback_installed
-    import mitsuba as mi
+    import mitsuba as mi  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     if not _callback_installed:
         mi.detail.add_variant_callback(_on_variant_change)
@@ -55,6 +55,6 @@ def register() -> list[str]:
 
 def registered_plugins() -> list[str]:
     """Names of the Mitsuba plugins this package provides (XML ``type=`` values)."""
-    from mitsuba_ir.kernel import plugins as _pkg
+    from mitsuba_ir.kernel import plugins as _pkg  # lazy: imported where it is used, at call time
 
     return list(_pkg.PLUGINS)

@@ -14,16 +14,16 @@ def mi():
     """The ``mitsuba`` module, with libLLVM located and the project's plugins registered."""
     global _READY
     if not _READY:
-        from mitsuba_ir.kernel.llvm import ensure_libllvm
+        from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: imported where it is used, at call time
 
         ensure_libllvm()
-        import mitsuba
+        import mitsuba  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
-        from mitsuba_ir.kernel.registry import register
+        from mitsuba_ir.kernel.registry import register  # lazy: imported where it is used, at call time
 
         register()
         _READY = True
-    import mitsuba
+    import mitsuba  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     return mitsuba
 
@@ -31,10 +31,10 @@ def mi():
 def dr():
     """The ``drjit`` module, libLLVM located first (Mitsuba is not imported): how code above the kernel (the camera's
     differentiable path, the analysis' forward operators) reaches Dr.Jit."""
-    from mitsuba_ir.kernel.llvm import ensure_libllvm
+    from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: imported where it is used, at call time
 
     ensure_libllvm()
-    import drjit
+    import drjit  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     return drjit
 
@@ -57,9 +57,9 @@ def jit_backend():
     """(drjit, array module) of the best JIT backend: ``drjit.cuda.ad`` where a CUDA device is present, else
     ``drjit.llvm.ad``."""
     if has_cuda():
-        import drjit.cuda.ad as m
+        import drjit.cuda.ad as m  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
     else:
-        import drjit.llvm.ad as m
+        import drjit.llvm.ad as m  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
     return dr(), m
 
 
@@ -108,7 +108,7 @@ class KernelCompiles:
 
 def kernel_cache_dir():
     """Dr.Jit's on-disk kernel cache (``~/.drjit``; Path)."""
-    from pathlib import Path
+    from pathlib import Path  # lazy: imported where it is used, at call time
 
     return Path.home() / ".drjit"
 

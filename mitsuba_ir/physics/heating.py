@@ -419,7 +419,7 @@ def _finite(T: np.ndarray) -> np.ndarray:
 def _warn_if_melting(res: HeatResult, m: SkinMaterial) -> None:
     """A MeltingWarning from the first time the skin passes the material's solidus (the model has no phase change)."""
     if np.any(res.above_solidus):
-        import warnings
+        import warnings  # lazy: imported where it is used, at call time
 
         k = int(np.argmax(res.above_solidus))
         warnings.warn(MeltingWarning(
@@ -457,7 +457,7 @@ def plate_steady_rise(r_m, absorbed_w: float, radius_m: float, k_d_w_k: float, l
         dT(r) = alpha P / (2 pi k d) int_0^inf exp(-q^2 s^2 / 2) q J0(q r) / (q^2 + m^2) dq,  m^2 = h_eff / (k d)
 
     (at r = 0: alpha P / (4 pi k d) exp(m^2 s^2 / 2) E1(m^2 s^2 / 2))."""
-    from scipy.special import exp1, j0
+    from scipy.special import exp1, j0  # lazy: loads NumPy only where it is used
 
     s2 = radius_m ** 2 / 4
     m2 = loss_w_m2_k / k_d_w_k

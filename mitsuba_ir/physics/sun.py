@@ -82,7 +82,7 @@ def position(when, latitude_deg: float, longitude_deg: float, altitude_m: float 
         raise ValueError(f"latitude must be within -90..90 deg, got {latitude_deg}")
     if not (math.isfinite(longitude_deg) and -180 <= longitude_deg <= 360):
         raise ValueError(f"longitude must be within -180..360 deg (east positive), got {longitude_deg}")
-    from pvlib import solarposition
+    from pvlib import solarposition  # lazy: pvlib loads only where it is used
 
     idx = pd.DatetimeIndex([pd.Timestamp(t)])
     sp = solarposition.get_solarposition(idx, latitude_deg, longitude_deg, altitude=altitude_m, method="nrel_numpy")

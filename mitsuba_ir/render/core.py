@@ -250,7 +250,7 @@ def _load_scene(xml_path: Path, overrides: dict, opts: RenderOptions):
     except Exception as exc:
         # Mitsuba's messages span lines ("[parser.cpp:111] Found unused parameters:\n  - $x=1"): keep them all,
         # on one line, without the source-location prefixes
-        import re
+        import re  # lazy: imported where it is used, at call time
 
         text = str(exc).strip()
         head, tb, _ = text.partition("Traceback (most recent call last):")

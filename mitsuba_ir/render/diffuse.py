@@ -53,7 +53,7 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     """(zenith angles [deg], (n_zenith, n_lambda) radiance [W/(m^2 sr nm)]) of a ``banded_sky``, read back with
     its own ``eval`` at its profile angles (exact: the plugin is linear in zenith between them)."""
     dr = _drjit()
-    from mitsuba_ir.kernel.inspect import banded_sky_layout
+    from mitsuba_ir.kernel.inspect import banded_sky_layout  # lazy: loads NumPy only where it is used
 
     z = banded_sky_layout(env)["profile_zenith_deg"]
     lam = np.asarray(wavelengths_nm, float)
@@ -75,7 +75,7 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     rays per pixel inside the body, the outline's pixels by the finer net of :func:`trace_crop` (the grid alone rounds
     a limb pixel's coverage: 0.375 for 0.391 in the default scene at 8, 0.5 at 4, which moved the LWIR body pixel
     by 1e-4 after the blur: docs/benchmarks.md)."""
-    from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop
+    from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop  # lazy: loads NumPy only where it is used
 
     tr = trace_crop(mi, scene, sensor, crop, size, n_sub)
     hit_pix, nrm = tr.pixel, tr.n

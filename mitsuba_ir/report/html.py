@@ -233,8 +233,9 @@ def write_html(path: Path, st, results, main: str, led, figs: dict, diag=None, p
     """``report.html`` from the Jinja2 template ``templates/report.html.j2`` (autoescaped; only the differences
     paragraphs, built here with their own markup, are passed as markup): provenance (a visible block, a --quick run
     flagged), named pixels, the ledger, the differences, the figures as data URIs and every table."""
-    import jinja2
+    import jinja2  # lazy: Jinja2 loads only where it is used
 
+    # lazy: loads NumPy only where it is used
     from mitsuba_ir.analysis.study import RHO_STEPS, TABLES, table_415, thesis_table
 
     res = results[main]

@@ -68,7 +68,7 @@ def _ticks(vmin: float, vmax: float, is_log: bool, n: int = 5) -> list[tuple[flo
 def preview_png(images: dict, path: Path, title: str = "", log: bool = True) -> Path:
     """Side-by-side maps (row down, column across, one square per pixel of the map) with a colour bar each (ticks in the maps' units,
     log scale where ``log`` and the map has positive values), a name above each and ``title`` on top."""
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw, ImageFont  # lazy: Pillow loads only where it is used
 
     font = ImageFont.load_default(size=13)
     small = ImageFont.load_default(size=11)

@@ -87,11 +87,11 @@ def write_inversion(res: InversionResult, out_dir) -> list:
         ax.plot(zf, hotspot_temperature(zf**2, tt[0], tt[1], tt[2]), "k-", lw=3, alpha=0.35,
                 label="truth (the scene's gaussian_hotspot)")
     sig = res.summary["peak_temperature_uncertainty_k"]
-    lab = f"{method} (peak {res['summary']['peak_temperature_k']:.1f}" + (f" +- {sig:.1f} K)" if sig else " K)")
+    lab = f"{method} (peak {res.summary['peak_temperature_k']:.1f}" + (f" +- {sig:.1f} K)" if sig else " K)")
     if method == "deconvolve":
         ax.plot(z, res.t_k, "s-", ms=3, lw=1, label=lab + ", per FPA pixel")
     else:
         ax.plot(zf, profile_model(P, method, fit, zf), "-", lw=1.2, label=lab)
     ax.plot(z, res.thesis_t_eff_k, "o", ms=3, label="thesis two-band LSQ T_eff (eq. 4.4), same frames, per FPA pixel")
-    ax.set_title(f"hot-spot retrieval, {res['summary']['integration_time_s'] * 1e3:g} ms frames")
+    ax.set_title(f"hot-spot retrieval, {res.summary['integration_time_s'] * 1e3:g} ms frames")
     return paths + [save_profile_figure(fig, ax, out / "profile.png")]

@@ -128,7 +128,7 @@ def write_netcdf(path: Path, spec, res) -> Path:
     times, peak_k, frames, bands = res.times_s, res.peak_temperature_k, res.frames, res.bands
     estimates, los_shift_px = res.estimates, res.los_shift_px
 
-    from mitsuba_ir.io.files import write_netcdf
+    from mitsuba_ir.io.files import write_netcdf  # lazy: loads NumPy only where it is used
 
     xr = require("xarray", "a sequence as netCDF")
     data = {"peak_temperature_k": ("time", np.asarray(peak_k, float), {"units": "K", "long_name": "peak skin temperature"})}
@@ -194,7 +194,7 @@ def _estimate_variables(estimates: dict) -> dict:
 def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80) -> Path:
     """An animated GIF of ``cube`` (n, h, w) on one log colour scale (the sequence's own range), ``scale`` x
     nearest-neighbour, a colour bar with ticks and ``t = ... s`` on every frame."""
-    from PIL import Image, ImageDraw, ImageFont
+    from PIL import Image, ImageDraw, ImageFont  # lazy: Pillow loads only where it is used
 
 
     a = np.asarray(cube, float)

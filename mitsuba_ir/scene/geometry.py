@@ -45,7 +45,7 @@ def cylinder(radius_m: float = 0.5, length_m: float = 3.0, segments: int = 256, 
     separate fans with flat normals (+-Z) and planar UVs.  Vertices lie on the
     circle at azimuths ``phase_rad + 2 pi k / N``.  The mesh's vertex normals and
     UVs are kept in ``mesh.vertex_normals`` and ``mesh.visual.uv``."""
-    import trimesh
+    import trimesh  # lazy: trimesh loads only where it is used
 
     if not radius_m > 0:
         raise GeometryError(f"cylinder radius must be > 0 m, got {radius_m}")
@@ -93,7 +93,7 @@ def load_mesh(path, smooth: bool = False):
     ``smooth=False`` (default) unmerges the vertices so every triangle carries its own
     (flat) normal: trimesh would otherwise average normals across sharp edges (a box
     would shade like a sphere).  ``smooth=True`` keeps shared vertices and averaged normals."""
-    import trimesh
+    import trimesh  # lazy: trimesh loads only where it is used
 
     p = Path(path)
     if not p.is_file():

@@ -360,3 +360,21 @@ def test_the_command_line_loads_its_commands_without_numpy():
                       "print(sorted(m for m in ('numpy', 'scipy', 'mitsuba', 'drjit', 'matplotlib') if m in sys.modules))")
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]"
+
+
+def test_every_function_local_import_says_why():
+    """Imports are at module top; the few inside functions (a heavy or optional dependency, Dr.Jit after libLLVM is
+    located, the command modules' libraries that --help does not load) carry a one-line ``lazy:`` reason."""
+    bad = []
+    for p in (q for q in _sources() if "examples" not in q.parts):  # (the examples are a user's scripts)
+        src = p.read_text()
+        lines = src.splitlines()
+        tree = ast.parse(src)
+        top = {id(n) for n in tree.body}
+        top |= {id(x) for n in tree.body if isinstance(n, ast.If) for x in n.body}  # if TYPE_CHECKING: ...
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in top:
+                here = " ".join(lines[node.lineno - 2:node.end_lineno])
+                if "lazy" not in here:
+                    bad.append(f"{p.relative_to(ROOT)}:{node.lineno}")
+    assert bad == []

@@ -56,7 +56,7 @@ def _floats(s, name):
 def _check_band(tex, key):
     """Raise unless the band's radiance is finite and >= 0 at 512 wavelengths over its range (a negative or NaN
     band makes the band-sampling probabilities NaN)."""
-    import numpy as np
+    import numpy as np  # lazy: loads NumPy only where it is used
 
     lo, hi = (float(v) for v in tex.wavelength_range())
     lo, hi = max(lo, 1.0), min(hi, 1e6)
@@ -147,9 +147,9 @@ class BandedSky(mi.Emitter):
         (the six texture evaluations -- six searches per lane, at every sky lookup -- were half of a specular
         pass).  Same piecewise-linear values, zero outside the nodes, as Mitsuba's ``irregular`` spectrum.
         ``None`` otherwise (the bands are then evaluated one by one)."""
-        import numpy as np
+        import numpy as np  # lazy: loads NumPy only where it is used
 
-        from mitsuba_ir.kernel.hostmem import host_array
+        from mitsuba_ir.kernel.hostmem import host_array  # lazy: loads NumPy only where it is used
 
         wl, vals = None, []
         for t in self.m_bands:

@@ -26,7 +26,7 @@ def _load(filename):
     if filename.endswith(".npy"):
         arr = np.load(filename)
     else:
-        import OpenEXR
+        import OpenEXR  # lazy: OpenEXR loads only where it is used
 
         with OpenEXR.File(filename) as f:
             chans = f.channels()

@@ -139,7 +139,10 @@ class ThermalEmitter(mi.Emitter):
     def _surface(self):
         """The shape's ``sandford_robertson`` BSDF, or None; checks once that parameters given to
         both agree."""
+        # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
         from mitsuba_ir.kernel.drutil import const_value
+
+        # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
         from mitsuba_ir.kernel.plugins.sandford_robertson import SandfordRobertsonBSDF
 
         shape = self.get_shape()
@@ -168,6 +171,7 @@ class ThermalEmitter(mi.Emitter):
         if bsdf is not None:
             return bsdf.directional_emissivity(si, active)
         if not self.m_standalone_checked:
+            # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
             from mitsuba_ir.kernel.drutil import max_value
 
             sr.validate(max_value(self.m_eps) or 0.0, max_value(self.m_rho_d) or 0.0, scalar(self.m_b), self.m_e)
