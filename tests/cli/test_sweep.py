@@ -119,7 +119,7 @@ def test_failing_task_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
             raise RuntimeError("transient sigma fault")
         return real(xml, *a, **k)
 
-    monkeypatch.setattr(core, "render_scene", flaky)
+    monkeypatch.setattr(S, "render_scene", flaky)  # (the sweep's own name of it)
     res = [S.run_task(p, sp, str(tmp_path)) for p in S.tasks(sp)]
     ds = S.to_dataset(sp, res)
     assert ds["error"].values[0] == "" and "sigma" in ds["error"].values[1]
