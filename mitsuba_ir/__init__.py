@@ -21,8 +21,8 @@ __all__ = ["register", "attach_scene", "registered_plugins", "LibLLVMNotFoundErr
 def register() -> list[str]:
     """Locate libLLVM, import Mitsuba and register the project's plugins for the current and every later variant
     (idempotent).  Returns the plugin names an XML scene can use."""
-    from mitsuba_ir.kernel.registry import registered_plugins as _names  # lazy: imported where it is used, at call time
-    from mitsuba_ir.kernel.runtime import mi  # lazy: imported where it is used, at call time
+    from mitsuba_ir.kernel.registry import registered_plugins as _names  # lazy: `import mitsuba_ir` loads no kernel
+    from mitsuba_ir.kernel.runtime import mi  # lazy: `import mitsuba_ir` loads no kernel
 
     mi()
     return _names()
@@ -30,15 +30,15 @@ def register() -> list[str]:
 
 def __getattr__(name):  # lazy: nothing heavy at import
     if name == "attach_scene":
-        from mitsuba_ir.kernel.runtime import attach_scene  # lazy: imported where it is used, at call time
+        from mitsuba_ir.kernel.runtime import attach_scene  # lazy: `import mitsuba_ir` loads no kernel
 
         return attach_scene
     if name == "registered_plugins":
-        from mitsuba_ir.kernel.registry import registered_plugins  # lazy: imported where it is used, at call time
+        from mitsuba_ir.kernel.registry import registered_plugins  # lazy: `import mitsuba_ir` loads no kernel
 
         return registered_plugins
     if name == "LibLLVMNotFoundError":
-        from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # lazy: imported where it is used, at call time
+        from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # lazy: `import mitsuba_ir` loads no kernel
 
         return LibLLVMNotFoundError
     raise AttributeError(f"module 'mitsuba_ir' has no attribute {name!r}")

@@ -20,7 +20,7 @@ def sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no
     """The :class:`~mitsuba_ir.physics.sun.SunPosition` the options name: ``--datetime`` + ``--lat`` + ``--lon``
     (NREL SPA), or ``--sun-zenith-deg`` + ``--sun-azimuth-deg``, or none with ``--no-sun``; none of them: the thesis'
     stated noon (July 14, 2007, 12:00 PDT, Vandenberg AFB). A mixture is one usage error."""
-    from mitsuba_ir.physics import sun  # lazy: imported where it is used, at call time
+    from mitsuba_ir.physics import sun  # lazy: loaded when the command runs, not for --help
 
     by_time = [x is not None for x in (datetime_iso, lat, lon)]
     by_angle = [x is not None for x in (sun_zenith_deg, sun_azimuth_deg)]
@@ -46,7 +46,7 @@ def sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no
 def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m) -> float:
     """The line of sight's zenith angle at the observer [deg]: ``--zenith-deg``, or from ``--range-m`` (spherical
     Earth, no refraction), or 90 - ``--elevation-deg``; default the thesis' 28.2 deg."""
-    from mitsuba_ir.physics import atmosphere as am  # lazy: imported where it is used, at call time
+    from mitsuba_ir.physics import atmosphere as am  # lazy: loaded when the command runs, not for --help
 
     given = [x is not None for x in (zenith_deg, range_m, elevation_deg)]
     if sum(given) > 1:
@@ -95,7 +95,7 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     arriving at the target from six zenith angles and the direct sun there, from LOWTRAN7 run by the project.
     The defaults are the thesis' stated engagement and conditions (section 4.1: July 14, 2007, noon PDT,
     Vandenberg AFB, maritime 23 km): with --no-sun they reproduce the shipped tables."""
-    from mitsuba_ir.io import atmosphere_nc, lowtran7  # lazy: imported where it is used, at call time
+    from mitsuba_ir.io import atmosphere_nc, lowtran7  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.atmosphere import figure  # lazy: loads matplotlib only where it is used
 
     _check_options(out, observer_altitude_m, target_altitude_m, scene_dir)
@@ -119,7 +119,7 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
 def _check_options(out: Path, observer_altitude_m: float, target_altitude_m: float, scene_dir) -> None:
     """Before any work: a .nc output and its figure writable, the observer below the target, no DETEC scenes to
     replace in --scene-dir, LOWTRAN7 built here."""
-    from mitsuba_ir.io import lowtran7  # lazy: imported where it is used, at call time
+    from mitsuba_ir.io import lowtran7  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.io.files import check_writable  # lazy: loads NumPy only where it is used
 
     if out.suffix.lower() != ".nc":
@@ -162,10 +162,10 @@ def write_engagement_scenes(directory: Path, atm, observer_altitude_m: float, ta
                             zenith_deg: float, los_azimuth_deg: float) -> list:
     """The DETEC scenes (Table 4.1's target and camera) seen along this line of sight: the ground range follows
     from the altitudes and the zenith angle, the slant range from both; the scene keeps ``atm``'s tables and sun."""
-    import dataclasses  # lazy: imported where it is used, at call time
-    import math  # lazy: imported where it is used, at call time
+    import dataclasses  # lazy: loaded when the command runs, not for --help
+    import math  # lazy: loaded when the command runs, not for --help
 
-    from mitsuba_ir.config.scenario import DEFAULT  # lazy: imported where it is used, at call time
+    from mitsuba_ir.config.scenario import DEFAULT  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files  # lazy: loads NumPy only where it is used
 
     ground = (target_altitude_m - observer_altitude_m) * math.tan(math.radians(zenith_deg))

@@ -68,10 +68,10 @@ def heat(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (al
 
 def _run(spec, out: Path):
     """The heating run of ``spec`` with a progress bar; a melting skin is a warning naming the netCDF's variable."""
-    import warnings  # lazy: imported where it is used, at call time
+    import warnings  # lazy: loaded when the command runs, not for --help
 
     from mitsuba_ir.analysis.heat import heat_setup, run_heat  # lazy: loads NumPy only where it is used
-    from mitsuba_ir.physics import heating as H  # lazy: imported where it is used, at call time
+    from mitsuba_ir.physics import heating as H  # lazy: loaded when the command runs, not for --help
 
     try:
         grid, _, _ = heat_setup(spec)
@@ -97,10 +97,10 @@ def _write(res, spec, out: Path, texture: Path | None) -> None:
     import numpy as np  # lazy: loads NumPy only where it is used
 
     from mitsuba_ir.analysis.heat import heat_inputs  # lazy: loads NumPy only where it is used
-    from mitsuba_ir.config.scenario import DEFAULT  # lazy: imported where it is used, at call time
-    from mitsuba_ir.io import heat_nc  # lazy: imported where it is used, at call time
+    from mitsuba_ir.config.scenario import DEFAULT  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.io import heat_nc  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.io.files import atomic_output  # lazy: loads NumPy only where it is used
-    from mitsuba_ir.physics import heating as H  # lazy: imported where it is used, at call time
+    from mitsuba_ir.physics import heating as H  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.heat import figure  # lazy: loads matplotlib only where it is used
     from mitsuba_ir.scene.builder import DetecConfig  # lazy: loads NumPy only where it is used
 
@@ -114,7 +114,7 @@ def _write(res, spec, out: Path, texture: Path | None) -> None:
 
 def _option_names(message: str) -> str:
     """The heating model's message with its parameter names as this command's options (dt_s -> --dt-s)."""
-    import re  # lazy: imported where it is used, at call time
+    import re  # lazy: loaded when the command runs, not for --help
 
     return re.sub(r"\b(dt_s|dwell_s|spacing_m|length_m|power_w|radius_m|thickness_m)\b",
                   lambda m: "--" + {"radius_m": "beam_radius_m"}.get(m.group(1), m.group(1)).replace("_", "-"), message)

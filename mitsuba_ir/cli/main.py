@@ -94,7 +94,7 @@ def main() -> None:
     _start()
 
     try:
-        import typer.main as typer_main  # lazy: imported where it is used, at call time
+        import typer.main as typer_main  # lazy: loaded when the command runs, not for --help
 
         commands = {c.name or c.callback.__name__ for c in app.registered_commands}
         rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], commands), prog_name="mitsuba-ir",

@@ -83,7 +83,7 @@ def render_session(scene: Path, out: Path | None, defines: dict, bins: int, mesh
 
 def compiled_notice(res) -> None:
     """Say how many Dr.Jit kernels a render compiled (kept for later runs)."""
-    from mitsuba_ir.kernel.runtime import kernel_cache_dir  # lazy: imported where it is used, at call time
+    from mitsuba_ir.kernel.runtime import kernel_cache_dir  # lazy: loaded when the command runs, not for --help
 
     if res.kernels.get("compiled"):
         notice(f"compiled {res.kernels['compiled']} Dr.Jit kernel(s) in {res.kernels['compile_s']:.1f} s (kept in "

@@ -92,7 +92,7 @@ def _read_pair(mwir: Path, lwir: Path) -> list:
 
 def _check_scene(sc_path: Path, band: str, render: Path) -> None:
     """A --scenes file must be its render's band's DETEC scene."""
-    from mitsuba_ir.scene.info import read_defaults  # lazy: imported where it is used, at call time
+    from mitsuba_ir.scene.info import read_defaults  # lazy: loaded when the command runs, not for --help
 
     sband = read_defaults(sc_path).get("band")
     if sband is None:
@@ -131,7 +131,7 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
                out: Path) -> None:
     # size: the inversion's options, passed through from the command line
     """A physical retrieval (parametric, inverse, deconvolve) with a progress bar, written and summarised."""
-    from mitsuba_ir.analysis import inversion  # lazy: imported where it is used, at call time
+    from mitsuba_ir.analysis import inversion  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.retrieval import write_inversion  # lazy: loads matplotlib only where it is used
 
     fr = [_read_frame(f, i, integration_time) for i, f in zip(imgs, frames)] if frames else None
@@ -154,7 +154,7 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
 def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, frames, scenes, out: Path) -> None:
     # lazy: loads NumPy only where it is used
     from mitsuba_ir.analysis.inversion.coverage import COVERAGE_METHODS, coverage
-    from mitsuba_ir.report import coverage as report  # lazy: imported where it is used, at call time
+    from mitsuba_ir.report import coverage as report  # lazy: loaded when the command runs, not for --help
 
     if method not in COVERAGE_METHODS:
         raise CliError(f"--coverage: --method must be one of {', '.join(COVERAGE_METHODS)}, got {method}")

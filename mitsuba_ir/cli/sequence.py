@@ -26,9 +26,9 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
     compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x
     band window: signal, noisy frame, SNR; peak temperature; the retrievals), summary.csv, checks.csv, estimates.csv,
     frames_<band>.gif and T_peak.png."""
-    from rich.progress import TimeRemainingColumn  # lazy: imported where it is used, at call time
+    from rich.progress import TimeRemainingColumn  # lazy: loaded when the command runs, not for --help
 
-    from mitsuba_ir.analysis import sequence as Q  # lazy: imported where it is used, at call time
+    from mitsuba_ir.analysis import sequence as Q  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.sequence import write_all  # lazy: loads matplotlib only where it is used
 
     if systematics is not None and not 0.0 < systematics < 1.0:
@@ -61,7 +61,7 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
 def _fit_power(res, sp, out: Path, systematics: float | None) -> None:
     """--fit-power: the laser power from every frame through the heating model (power_fit.json, T_peak.png with the
     fit), and with --systematics the fit's systematic error against a model off by that fraction."""
-    from mitsuba_ir.analysis import sequence as Q  # lazy: imported where it is used, at call time
+    from mitsuba_ir.analysis import sequence as Q  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.io.files import write_json  # lazy: loads NumPy only where it is used
     from mitsuba_ir.report.sequence import figure  # lazy: loads matplotlib only where it is used
 

@@ -51,7 +51,7 @@ class Scenario:
     observer_altitude_m: float = 0.0
     target_distance_m: float = 15794.0  # s_trg
     # the engagement's conditions (section 4.1), for an atmosphere computed per engagement
-    # (mitsuba_ir.scene.builder.engagement_atmosphere; the default renders use the shipped tables)
+    # (the engagement atmosphere source, mitsuba_ir.io.atmospheres; the default renders use the shipped tables)
     los_azimuth_deg: float = 40.0  # line of sight's azimuth, east of north ("azimuth 40 deg from north")
     visibility_m: float = 23e3  # meteorological range of the aerosol (maritime, 23 km)
     aerosol: str = "maritime"  # a key of mitsuba_ir.physics.atmosphere.AEROSOLS

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import os
 import platform
 import sys
 
@@ -23,7 +24,7 @@ def set_command(argv) -> None:
 
 
 def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version  # lazy: imported where it is used, at call time
+    from importlib.metadata import PackageNotFoundError, version  # lazy: when an output is written, not for --help
 
     try:
         return version(dist)
@@ -34,8 +35,6 @@ def _version(dist: str) -> str:
 @functools.lru_cache(maxsize=1)
 def host_cpu() -> str:
     """The CPU model (``/proc/cpuinfo``'s model name where there is one) and the number of logical CPUs."""
-    import os  # lazy: imported where it is used, at call time
-
     name = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as f:

@@ -22,7 +22,7 @@ def _is_spectral(variant: str | None) -> bool:
 
 
 def _load_plugins(variant: str) -> None:
-    from mitsuba_ir.kernel import plugins as _pkg  # lazy: imported where it is used, at call time
+    from mitsuba_ir.kernel import plugins as _pkg  # lazy: the plugins are Mitsuba code (after libLLVM)
 
     for name in _pkg.PLUGINS:
         modname = f"{_pkg.__name__}.{name}"
@@ -55,6 +55,6 @@ def register() -> list[str]:
 
 def registered_plugins() -> list[str]:
     """Names of the Mitsuba plugins this package provides (XML ``type=`` values)."""
-    from mitsuba_ir.kernel import plugins as _pkg  # lazy: imported where it is used, at call time
+    from mitsuba_ir.kernel import plugins as _pkg  # lazy: the plugins are Mitsuba code (after libLLVM)
 
     return list(_pkg.PLUGINS)

@@ -14,12 +14,12 @@ def mi():
     """The ``mitsuba`` module, with libLLVM located and the project's plugins registered."""
     global _READY
     if not _READY:
-        from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: imported where it is used, at call time
+        from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: llvm and the registry run before and with Mitsuba
 
         ensure_libllvm()
         import mitsuba  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
-        from mitsuba_ir.kernel.registry import register  # lazy: imported where it is used, at call time
+        from mitsuba_ir.kernel.registry import register  # lazy: llvm and the registry run before and with Mitsuba
 
         register()
         _READY = True
@@ -31,7 +31,7 @@ def mi():
 def dr():
     """The ``drjit`` module, libLLVM located first (Mitsuba is not imported): how code above the kernel (the camera's
     differentiable path, the analysis' forward operators) reaches Dr.Jit."""
-    from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: imported where it is used, at call time
+    from mitsuba_ir.kernel.llvm import ensure_libllvm  # lazy: llvm and the registry run before and with Mitsuba
 
     ensure_libllvm()
     import drjit  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
@@ -108,7 +108,7 @@ class KernelCompiles:
 
 def kernel_cache_dir():
     """Dr.Jit's on-disk kernel cache (``~/.drjit``; Path)."""
-    from pathlib import Path  # lazy: imported where it is used, at call time
+    from pathlib import Path  # lazy: llvm and the registry run before and with Mitsuba
 
     return Path.home() / ".drjit"
 

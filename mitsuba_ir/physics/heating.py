@@ -25,6 +25,7 @@ Units: SI throughout (m, s, K, W, kg, J); temperatures in kelvin.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -419,8 +420,6 @@ def _finite(T: np.ndarray) -> np.ndarray:
 def _warn_if_melting(res: HeatResult, m: SkinMaterial) -> None:
     """A MeltingWarning from the first time the skin passes the material's solidus (the model has no phase change)."""
     if np.any(res.above_solidus):
-        import warnings  # lazy: imported where it is used, at call time
-
         k = int(np.argmax(res.above_solidus))
         warnings.warn(MeltingWarning(
             f"the skin reaches {float(res.peak_temperature_k.max()):.0f} K, above the solidus of {m.name} "

@@ -34,6 +34,7 @@ single convex mesh, and only the crop window around the target (plus a
 from __future__ import annotations
 
 import math
+import re
 import signal
 import threading
 import time
@@ -250,8 +251,6 @@ def _load_scene(xml_path: Path, overrides: dict, opts: RenderOptions):
     except Exception as exc:
         # Mitsuba's messages span lines ("[parser.cpp:111] Found unused parameters:\n  - $x=1"): keep them all,
         # on one line, without the source-location prefixes
-        import re  # lazy: imported where it is used, at call time
-
         text = str(exc).strip()
         head, tb, _ = text.partition("Traceback (most recent call last):")
         lines = [re.sub(r"^\[[^\]]*\]\s*", "", ln).strip() for ln in head.splitlines()]
