@@ -156,7 +156,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
 
 def written(out: Path, fmt: str, png: bool) -> list:
     """The camera's outputs, as the 'wrote' line names them."""
-    from mitsuba_ir.report.camera import irradiance_path  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.io.camera_exr import irradiance_path  # lazy: loads NumPy; --help does not
 
     side = [irradiance_path(out)] if fmt == "exr" else []
     return [out, *side, *([out.with_suffix(".png")] if png else []), f"{pixels_base(out)}.csv/.json"]

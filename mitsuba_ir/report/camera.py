@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mitsuba_ir.io.camera_exr import irradiance_path, write_camera_exr
+from mitsuba_ir.io.camera_exr import write_camera_exr
 from mitsuba_ir.io.files import atomic_output
 from mitsuba_ir.report.preview import preview_png
 
@@ -25,5 +25,3 @@ def write_camera(res, out: Path, fmt: str = "exr", png: bool = True, title: str 
                                  out.with_suffix(".png"), title))
     return paths
 
-
-__all__ = ["write_camera", "irradiance_path"]
