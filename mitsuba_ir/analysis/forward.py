@@ -36,7 +36,7 @@ import scipy.fft as sfft
 
 from mitsuba_ir.camera.fftconv import padded_size, rfft_frequencies
 from mitsuba_ir.camera.model import CameraModel
-from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, radial_mtf_stack
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.kernel.inspect import REFINE_POINTS, hotspot_truth, trace_crop
 from mitsuba_ir.kernel.runtime import attach_scene, default_variant
@@ -239,7 +239,6 @@ class CameraOperator:
         self.model = CameraModel.for_header(hdr, detector, integration_time_s, scenario)
         self.det = self.model.detector
         K, H, W = image.radiance.shape
-        optics = self.model.optics
         lam = np.asarray(image.wavelength_m, float)
         dlam = hdr.bin_widths_nm
         dx = hdr.image_plane_pixel_m
@@ -258,7 +257,7 @@ class CameraOperator:
         # the camera's periodised PSF on its 2x padded grid, summed over an FPA pixel: Hbox(d) = sum_ab psf(d + ab)
         pad = (padded_size(H), padded_size(W))
         fx, fy = rfft_frequencies(pad, dx)
-        mtf = radial_mtf_stack(lam, fx, fy, optics)
+        mtf = self.model.mtf(lam, fx, fy)
         # the box sum over a = 0..os-1 is a correlation: multiply the spectrum by sum_a exp(+2 pi i f a dx)
         ky = np.fft.fftfreq(pad[0])[:, None]
         kx = np.fft.rfftfreq(pad[1])[None, :]

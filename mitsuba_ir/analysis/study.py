@@ -43,7 +43,7 @@ from mitsuba_ir.camera.fftconv import rfft_frequencies
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.noise import NOISE_NAMES
-from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, radial_mtf_stack, run_camera
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera
 from mitsuba_ir.camera.pixels import NamedPixel, named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 from mitsuba_ir.io import lowtran7
@@ -418,12 +418,12 @@ class Study:
             K, H, W = br.image.radiance.shape
             pad = _support_padding(br.image)
             mkey = (band, pad, h.image_plane_pixel_m)
-            if mkey not in self._mtf:  # one MTF stack per band serves both geometries
-                fx, fy = rfft_frequencies(pad, mkey[2])
-                pitch = h.fpa_pixel_pitch_m
-                self._mtf[mkey] = (radial_mtf_stack(br.image.wavelength_m, fx, fy, self.optics),
-                                   M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
             cam = CameraModel.for_header(h, BAND_DETECTOR[band], scenario=self.sc, optics=self.optics)
+            if mkey not in self._mtf:  # one MTF stack per band serves both geometries (a still line of sight:
+                fx, fy = rfft_frequencies(pad, mkey[2])  # the MTF does not depend on the integration time)
+                pitch = h.fpa_pixel_pitch_m
+                self._mtf[mkey] = (cam.mtf(br.image.wavelength_m, fx, fy),
+                                   M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
             self._rates[key] = _blur_rates(br, cam, self.alignment, *self._mtf[mkey], pad)
             if self.progress:
                 self.progress(1, f"{band} {geometry}: camera")

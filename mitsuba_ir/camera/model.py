@@ -10,7 +10,10 @@ the chain's weights and its noise:
 * :meth:`CameraModel.electron_rate` / :meth:`CameraModel.photon_rate` -- electrons (photons) per second per render
   pixel per image-plane irradiance (:func:`mitsuba_ir.camera.signal.signal_weight`, eq. 3.32, with and without QE);
 * :meth:`CameraModel.noise` -- the seven noise terms for a signal (:func:`mitsuba_ir.camera.noise.noise_terms`);
-* :meth:`CameraModel.frame` -- a seeded noisy frame clipped at the full well.
+* :meth:`CameraModel.frame` -- a seeded noisy frame clipped at the full well;
+* :meth:`CameraModel.mtf` -- the camera's MTF on a frequency grid: the optics' (diffraction x turbulence x jitter)
+  times the line of sight's motion during the exposure (smear, jitter from a PSD: :mod:`mitsuba_ir.camera.temporal`),
+  the one MTF every path uses (the camera command, the retrievals' forward operator, the SNR study).
 
 The camera command (:func:`mitsuba_ir.camera.pipeline.run_camera`), the retrievals' forward operator
 (:class:`mitsuba_ir.analysis.forward.CameraOperator`) and two-band model
@@ -29,11 +32,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.detectors import Detector
 from mitsuba_ir.camera.detectors import detector as _named_detector
+from mitsuba_ir.camera.mtf import radial_mtf_stack
 from mitsuba_ir.camera.noise import noise_terms
 from mitsuba_ir.camera.readout import FixedPattern, Readout, fixed_pattern
 from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.config.motion import Motion
 from mitsuba_ir.config.optics import Optics
 from mitsuba_ir.config.readout import ReadoutSpec
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT, Scenario
@@ -79,7 +85,8 @@ class CameraModel:
     optics: the telescope; detector: the FPA's material; scenario: the Table 4.1 values (pixel pitch, noise
     constants, full well); range_m: the render's object distance [m]; integration_time_s: tau [s]; readout: the
     array's ADC, fixed pattern and calibration (:class:`~mitsuba_ir.config.readout.ReadoutSpec`; None or an ideal
-    spec: the thesis' array, frames in electrons)."""
+    spec: the thesis' array, frames in electrons); motion: the line of sight's motion during a frame
+    (:class:`~mitsuba_ir.config.motion.Motion`; None: a still line of sight)."""
 
     optics: Optics
     detector: Detector
@@ -87,6 +94,7 @@ class CameraModel:
     range_m: float
     integration_time_s: float = CAMERA_INTEGRATION_TIME_S
     readout: ReadoutSpec | None = None
+    motion: Motion | None = None
 
     def __post_init__(self):
         t = self.integration_time_s
@@ -98,7 +106,7 @@ class CameraModel:
     @classmethod
     def for_header(cls, header, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,
                    scenario: Scenario | None = None, optics: Optics | None = None,
-                   readout: ReadoutSpec | None = None) -> CameraModel:
+                   readout: ReadoutSpec | None = None, motion: Motion | None = None) -> CameraModel:
         """The camera for a render with :class:`~mitsuba_ir.io.header.RenderHeader` ``header`` (its range):
         ``detector`` a name or a Detector, ``optics`` default the scenario's. A render made for another focal length
         than the optics' (the header's ``focal_length_m``: its object-plane pixel is pitch / f x range) would be
@@ -118,6 +126,8 @@ class CameraModel:
             The optics (default: the scenario's).
         readout : ReadoutSpec, optional
             The array's readout (default: the ideal array).
+        motion : Motion, optional
+            The line of sight's motion (default: still).
 
         Returns
         -------
@@ -130,12 +140,13 @@ class CameraModel:
             raise ValueError(f"the render was made for a focal length of {f_render:g} m, the camera's optics have "
                              f"{opt.focal_length_m:g} m: render the scene for the camera (or give the camera that "
                              "focal length)")
-        return cls(opt, camera_detector(detector, sc), sc, float(header.range_m), float(integration_time_s), readout)
+        return cls(opt, camera_detector(detector, sc), sc, float(header.range_m), float(integration_time_s), readout,
+                   motion)
 
     @classmethod
     def for_image(cls, image, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,
                   scenario: Scenario | None = None, optics: Optics | None = None,
-                  readout: ReadoutSpec | None = None) -> CameraModel:
+                  readout: ReadoutSpec | None = None, motion: Motion | None = None) -> CameraModel:
         """:meth:`for_header` of a :class:`~mitsuba_ir.io.spectral_exr.SpectralImage`'s header.
 
         Parameters
@@ -152,12 +163,14 @@ class CameraModel:
             The optics.
         readout : ReadoutSpec, optional
             The array's readout.
+        motion : Motion, optional
+            The line of sight's motion.
 
         Returns
         -------
         CameraModel
         """
-        return cls.for_header(image.header, detector, integration_time_s, scenario, optics, readout)
+        return cls.for_header(image.header, detector, integration_time_s, scenario, optics, readout, motion)
 
     def with_readout(self, readout: ReadoutSpec | None) -> CameraModel:
         """The same camera with another readout.
@@ -172,6 +185,47 @@ class CameraModel:
         CameraModel
         """
         return dataclasses.replace(self, readout=readout)
+
+    def with_motion(self, motion: Motion | None) -> CameraModel:
+        """The same camera with another line-of-sight motion.
+
+        Parameters
+        ----------
+        motion : Motion or None
+            The motion (None: still).
+
+        Returns
+        -------
+        CameraModel
+        """
+        return dataclasses.replace(self, motion=motion)
+
+    def mtf(self, lam_m, fx, fy) -> np.ndarray:
+        """The camera's MTF per bin on a frequency grid: the optics' radial table
+        (:func:`~mitsuba_ir.camera.mtf.radial_mtf_stack`) times the motion's OTF during this integration time
+        (:func:`~mitsuba_ir.camera.temporal.motion_mtf`: the smear's signed sinc, the within-exposure jitter's
+        Gaussian).
+
+        Parameters
+        ----------
+        lam_m : ndarray, shape (K,)
+            Bin centres [m].
+        fx, fy : ndarray
+            Frequencies [cycles/m] (an rfft2 grid or any broadcastable pair).
+
+        Returns
+        -------
+        ndarray, shape (K, ...)
+            The MTF [1] (signed where a smear's sinc is negative).
+        """
+        m = radial_mtf_stack(np.atleast_1d(np.asarray(lam_m, float)), fx, fy, self.optics)
+        moved = temporal.motion_mtf(self.motion, fx, fy, self.optics.focal_length_m, self.integration_time_s)
+        return m if np.ndim(moved) == 0 else m * moved[None]
+
+    @property
+    def rolling(self) -> bool:
+        """Whether a rolling shutter shifts this camera's rows (a row time and a line-of-sight rate)."""
+        return self.motion is not None and self.motion.rolling
 
     @property
     def digital(self) -> Readout | None:

@@ -20,12 +20,17 @@ it is a real, symmetric convolution (see :mod:`mitsuba_ir.camera.fftconv`).
   by default r0 is the same at every wavelength; give ``r0_wavelength_m`` to scale
   r0 as lambda^(6/5) from that reference wavelength.
 - :func:`jitter_mtf` -- Gaussian platform jitter exp(-2 pi^2 sigma^2 nu^2).
+- :func:`system_mtf`, :func:`radial_mtf_stack` -- the optics' product (diffraction x turbulence x jitter, radial)
+  for an :class:`~mitsuba_ir.config.optics.Optics`; the camera's whole MTF, with the line of sight's motion, is
+  :meth:`mitsuba_ir.camera.model.CameraModel.mtf`.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from mitsuba_ir.config.optics import Optics
 
 
 def frequency_grid(n: int, dx_m: float):
@@ -273,3 +278,62 @@ def jitter_mtf(nu, sigma_m: float):
         The MTF [1].
     """
     return np.exp(-2 * math.pi**2 * sigma_m**2 * np.asarray(nu, float) ** 2)
+
+
+def system_mtf(lam_m, fx, fy, optics: Optics, pixel_m: float | None = None, thesis_pixel_mtf: bool = False):
+    """MTF_sys at wavelength lam_m on frequency arrays [cycles/m].
+
+    Parameters
+    ----------
+    lam_m : float
+        Wavelength [m].
+    fx, fy : ndarray
+        Frequencies [cycles/m].
+    optics : Optics
+        The optics.
+    pixel_m : float, optional
+        Pixel pitch [m] (the thesis' pixel MTF).
+    thesis_pixel_mtf : bool
+        Multiply by the detector and sampling MTFs.
+
+    Returns
+    -------
+    ndarray
+        MTF_sys [1].
+    """
+    nu = np.hypot(fx, fy)
+    m = optical_mtf(nu, lam_m, optics.f_number, optics.obscuration_m / optics.aperture_m)
+    if optics.turbulence != "none":
+        m = m * turbulence_mtf(nu, lam_m, optics.focal_length_m, optics.r0_m, optics.r0_wavelength_m,
+                                 short_exposure=optics.turbulence == "short", aperture_m=optics.aperture_m)
+    if optics.jitter_rms_rad > 0:
+        m = m * jitter_mtf(nu, optics.jitter_rms_rad * optics.focal_length_m)
+    if thesis_pixel_mtf:
+        m = m * detector_mtf(fx, fy, pixel_m) * sampling_mtf(fx, fy, pixel_m)
+    return m
+
+
+def radial_mtf_stack(lam_m, fx, fy, optics, n_table: int = 4096) -> np.ndarray:
+    """(K, *fx.shape) MTF_opt x MTF_turb (x jitter) on an rfft2 grid, from a 1-D table in
+    |nu| per bin (the MTF is radial: linear interpolation on ``n_table`` points, quadratically spaced; max error
+    < 1e-5) -- a few times cheaper than evaluating the closed forms on the 2-D grid.
+
+    Parameters
+    ----------
+    lam_m : ndarray, shape (K,)
+        Bin centres [m].
+    fx, fy : ndarray
+        Frequencies [cycles/m].
+    optics : Optics
+        The optics.
+    n_table : int
+        Table nodes [1].
+
+    Returns
+    -------
+    ndarray, shape (K, ...)
+        The MTFs [1].
+    """
+    nu = np.hypot(fx, fy)
+    grid = float(nu.max()) * np.linspace(0.0, 1.0, n_table) ** 2  # dense near 0: turbulence's nu^(5/3) cusp
+    return np.stack([np.interp(nu, grid, system_mtf(lam, grid, np.zeros_like(grid), optics)) for lam in lam_m])

@@ -29,14 +29,17 @@ import numpy as np
 import scipy.fft as sfft
 
 from mitsuba_ir.camera import mtf as M
+from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.detectors import Detector
 from mitsuba_ir.camera.display import agc
 from mitsuba_ir.camera.fftconv import apply_mtf, padded_size, rfft_frequencies
 from mitsuba_ir.camera.model import CameraModel, camera_detector
+from mitsuba_ir.camera.mtf import system_mtf
 from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.nuc import NucTable, calibrated
 from mitsuba_ir.camera.readout import FixedPattern
 from mitsuba_ir.camera.signal import image_gain, signal_weight
+from mitsuba_ir.config.motion import Motion
 from mitsuba_ir.config.optics import Optics
 from mitsuba_ir.config.readout import OUTPUT_LEVELS, ReadoutSpec
 from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT
@@ -51,65 +54,6 @@ ALIGNMENTS = ("edge_center", "det_center")
 
 def _dr():
     return jit_backend()
-
-
-def system_mtf(lam_m, fx, fy, optics: Optics, pixel_m: float | None = None, thesis_pixel_mtf: bool = False):
-    """MTF_sys at wavelength lam_m on frequency arrays [cycles/m].
-
-    Parameters
-    ----------
-    lam_m : float
-        Wavelength [m].
-    fx, fy : ndarray
-        Frequencies [cycles/m].
-    optics : Optics
-        The optics.
-    pixel_m : float, optional
-        Pixel pitch [m] (the thesis' pixel MTF).
-    thesis_pixel_mtf : bool
-        Multiply by the detector and sampling MTFs.
-
-    Returns
-    -------
-    ndarray
-        MTF_sys [1].
-    """
-    nu = np.hypot(fx, fy)
-    m = M.optical_mtf(nu, lam_m, optics.f_number, optics.obscuration_m / optics.aperture_m)
-    if optics.turbulence != "none":
-        m = m * M.turbulence_mtf(nu, lam_m, optics.focal_length_m, optics.r0_m, optics.r0_wavelength_m,
-                                 short_exposure=optics.turbulence == "short", aperture_m=optics.aperture_m)
-    if optics.jitter_rms_rad > 0:
-        m = m * M.jitter_mtf(nu, optics.jitter_rms_rad * optics.focal_length_m)
-    if thesis_pixel_mtf:
-        m = m * M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m)
-    return m
-
-
-def radial_mtf_stack(lam_m, fx, fy, optics, n_table: int = 4096) -> np.ndarray:
-    """(K, *fx.shape) MTF_opt x MTF_turb (x jitter) on an rfft2 grid, from a 1-D table in
-    |nu| per bin (the MTF is radial: linear interpolation on ``n_table`` points, quadratically spaced; max error
-    < 1e-5) -- a few times cheaper than evaluating the closed forms on the 2-D grid.
-
-    Parameters
-    ----------
-    lam_m : ndarray, shape (K,)
-        Bin centres [m].
-    fx, fy : ndarray
-        Frequencies [cycles/m].
-    optics : Optics
-        The optics.
-    n_table : int
-        Table nodes [1].
-
-    Returns
-    -------
-    ndarray, shape (K, ...)
-        The MTFs [1].
-    """
-    nu = np.hypot(fx, fy)
-    grid = float(nu.max()) * np.linspace(0.0, 1.0, n_table) ** 2  # dense near 0: turbulence's nu^(5/3) cusp
-    return np.stack([np.interp(nu, grid, system_mtf(lam, grid, np.zeros_like(grid), optics)) for lam in lam_m])
 
 
 #: the ``frame`` variable's attributes at each output level
@@ -354,8 +298,8 @@ def fpa_signal(radiance, lam_m, dlam_nm, dx_img_m: float, oversampling: int, det
 def fpa_signal_fast(image, camera: CameraModel, alignment: str = "edge_center", thesis_pixel_mtf: bool = False,
                     pixel_m: float = 25e-6):
     """NumPy fast path of :func:`fpa_signal` for a rendered image (no gradients): the same model with
-    the radial MTF table (:func:`radial_mtf_stack`; the thesis' separable pixel MTF multiplied on the 2-D
-    grid), float32 FFTs one bin at a time, the background exactly uniform; ``camera`` the
+    the camera's MTF (:meth:`CameraModel.mtf`: the radial table :func:`~mitsuba_ir.camera.mtf.radial_mtf_stack` and
+    the line of sight's motion; the thesis' separable pixel MTF multiplied on the 2-D grid), float32 FFTs one bin at a time, the background exactly uniform; ``camera`` the
     :class:`~mitsuba_ir.camera.model.CameraModel` (optics, detector, image distance, integration time).  Returns
     (signal electrons per FPA pixel, float64; blurred image-plane irradiance per bin (K, H, W), float32).
 
@@ -386,14 +330,14 @@ def fpa_signal_fast(image, camera: CameraModel, alignment: str = "edge_center", 
     dx = hdr.image_plane_pixel_m
     os_ = fpa_layout(image.radiance.shape, hdr.oversampling, alignment)[0]
     K, H, W = image.radiance.shape
-    optics, integration_time_s = camera.optics, camera.integration_time_s
+    integration_time_s = camera.integration_time_s
     geo = camera.image_gain(lam)  # (K,)
     bg = geo * background_radiance(image)  # uniform image-plane irradiance per nm, (K,)
     # 2 x the frame, as fpa_signal: the study's tighter support padding (frame + crop + 256 px) is 1.6x cheaper
     # but lets wrapped PSF tails reach the frame edge at 3e-4 of the signal; this keeps every pixel within 1e-5
     pad = (padded_size(H), padded_size(W))
     fx, fy = rfft_frequencies(pad, dx)
-    mtf = radial_mtf_stack(lam, fx, fy, optics)
+    mtf = camera.mtf(lam, fx, fy)
     if thesis_pixel_mtf:
         mtf = mtf * (M.detector_mtf(fx, fy, pixel_m) * M.sampling_mtf(fx, fy, pixel_m))[None]
     w = camera.electron_rate(lam, dlam, dx)  # (K,) e-/s per (W/(m^2 nm))
@@ -502,7 +446,7 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
                 np.full((H, W), I_bg) if irradiance else None)
     # the band the optics pass (all of it if the cutoff lies beyond the render grid's Nyquist frequency)
     ky, my, mx, fx, fy = _kept_band(pad, dx, 1.0 / (float(lam.min()) * optics.f_number))
-    mtf = _band_mtf(lam, fx, fy, optics, pixel_m if thesis_pixel_mtf else None)
+    mtf = _band_mtf(lam, fx, fy, camera, pixel_m if thesis_pixel_mtf else None)
     acc_s = np.zeros(fx.shape, np.complex128)
     acc_p = np.zeros(fx.shape, np.complex128)
     acc_i = np.zeros(fx.shape, np.complex128) if irradiance else None
@@ -512,6 +456,10 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
         acc_p += w_ph[k] * spec
         if irradiance:
             acc_i += dlam[k] * spec
+
+    if camera.rolling:  # each FPA row its own time: the rows' shifted evaluation, then the pixels' sums
+        S, ph, irr = _rolling_outputs(camera, (acc_s, acc_p, acc_i), ky, mx, pad, dx, (H, W), os_, alignment, nh)
+        return ((S + S_bg) * integration_time_s, ph + P_bg, irr + I_bg if irradiance else None)
 
     def fpa(acc):
         return _fpa_fold(acc, ky, mx, pad, os_, shift, (nh, nw))
@@ -524,6 +472,24 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
         out[ky, :mx + 1] = acc_i
         irr = sfft.irfft2(out, s=pad, workers=-1)[:H, :W].astype(np.float64) + I_bg
     return S, ph, irr
+
+
+def _rolling_outputs(camera: CameraModel, accs: tuple, ky, mx: int, pad: tuple, dx: float, shape: tuple, os_: int,
+                     alignment: str, nh: int) -> tuple:
+    # size: the crop path's band layout (rows, columns, padding, grid) travels as it is
+    """A rolling shutter's signal, photon flux and irradiance (without their uniform parts): each band spectrum of
+    ``accs`` evaluated on the render grid with every render row shifted as its FPA row
+    (:func:`~mitsuba_ir.camera.temporal.rolling_shifts_m`; the FPA row of render row u is (u + shift) // os), then
+    summed over the FPA pixels."""
+    H, W = shape
+    shift = fpa_layout(shape, os_, alignment)[1]
+    sx, sy = temporal.rolling_shifts_m(camera.motion, camera.optics.focal_length_m, nh)
+    row = np.clip((np.arange(H) - shift) // os_, 0, nh - 1)
+    keep = ky if np.ndim(ky) == 1 else np.asarray(ky).ravel()
+    todo = [a for a in accs if a is not None]
+    imgs = temporal.shifted_rows(np.stack(todo), keep, mx, pad, dx, shape, sx[row], sy[row])
+    S, ph = fpa_sum(imgs[0], os_, alignment), fpa_sum(imgs[1], os_, alignment)
+    return S, ph, (imgs[2] if len(todo) > 2 else None)
 
 
 def _source_box(rad, bg_rad):
@@ -543,10 +509,10 @@ def _fpa_padding(H: int, W: int, os_: int) -> tuple:
                  for n in (padded_size(H), padded_size(W)))
 
 
-def _band_mtf(lam, fx, fy, optics, thesis_pixel_m: float | None):
-    """The system MTF per bin on the kept band, times the thesis' detector and sampling MTFs of pixel
-    ``thesis_pixel_m`` [m] where given."""
-    mtf = radial_mtf_stack(lam, fx, fy, optics)
+def _band_mtf(lam, fx, fy, camera: CameraModel, thesis_pixel_m: float | None):
+    """The camera's MTF per bin on the kept band (:meth:`CameraModel.mtf`), times the thesis' detector and sampling
+    MTFs of pixel ``thesis_pixel_m`` [m] where given."""
+    mtf = camera.mtf(lam, fx, fy)
     if thesis_pixel_m is not None:
         mtf = mtf * (M.detector_mtf(fx, fy, thesis_pixel_m) * M.sampling_mtf(fx, fy, thesis_pixel_m))[None]
     return mtf
@@ -600,7 +566,9 @@ class CameraOptions:
     tensor); ``allow_band_mismatch``: accept a detector whose response ends before the render's band begins;
     ``readout``: the array's ADC, fixed pattern and NUC (:class:`~mitsuba_ir.config.readout.ReadoutSpec`; None: the
     thesis' ideal array); ``output_level``: what the ``frame`` channel holds (``radiance``, ``electrons``, ``dn``,
-    ``display``; ``dn`` and ``display`` need an ADC); ``agc``: the display's AGC mode (``plateau``, ``linear``)."""
+    ``display``; ``dn`` and ``display`` need an ADC); ``agc``: the display's AGC mode (``plateau``, ``linear``);
+    ``motion``: the line of sight's motion during the frame (:class:`~mitsuba_ir.config.motion.Motion`: smear, jitter
+    from a PSD, a rolling shutter; None: still), on the NumPy paths (a rolling shutter on the default one)."""
 
     optics: Optics | None = None
     alignment: str = "edge_center"
@@ -614,12 +582,18 @@ class CameraOptions:
     readout: ReadoutSpec | None = None
     output_level: str = "electrons"
     agc: str = "plateau"
+    motion: Motion | None = None
 
     def __post_init__(self):
         if self.output_level not in OUTPUT_LEVELS:
             raise ValueError(f"output level must be one of {', '.join(OUTPUT_LEVELS)}, got {self.output_level!r}")
         if self.output_level in ("dn", "display") and (self.readout is None or self.readout.adc_bits is None):
             raise ValueError(f"output level {self.output_level} needs an ADC: give --adc-bits or a camera --preset")
+        if self.motion is not None and self.motion.moves and not self.fast:
+            raise ValueError("line-of-sight motion is modelled on the NumPy camera paths (fast=True), not on the "
+                             "differentiable one")
+        if self.motion is not None and self.motion.rolling and self.full_frame:
+            raise ValueError("a rolling shutter is modelled on the default camera path, not with full_frame")
 
 
 def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: bool) -> RenderHeader:
@@ -677,7 +651,7 @@ def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGR
     sc = o.scenario or DEFAULT
     det = camera_detector(detector, sc)
     hdr = _checked_input(image, det, integration_time_s, o.allow_band_mismatch)
-    cam = CameraModel.for_header(hdr, det, integration_time_s, sc, o.optics, o.readout)
+    cam = CameraModel.for_header(hdr, det, integration_time_s, sc, o.optics, o.readout, o.motion)
     dlam, os_, dx = hdr.bin_widths_nm, hdr.oversampling, hdr.image_plane_pixel_m
     pitch = hdr.fpa_pixel_pitch_m if hdr.fpa_pixel_pitch_m is not None else sc.pixel_pitch_m
     s_img = cam.image_distance_m
@@ -710,7 +684,8 @@ def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGR
                           cutoff_m=float(det.cutoff_m()), alignment=o.alignment, s_img_m=float(s_img),
                           dark_current_e_s=float(nz["dark_current_e_s"]), thesis_pixel_mtf=bool(o.thesis_pixel_mtf),
                           table_cutoffs=bool(o.table_cutoffs), full_well_e=float(sc.full_well_e),
-                          saturated_pixels=int(np.count_nonzero(saturated)), **_readout_header(cam, o, real))
+                          saturated_pixels=int(np.count_nonzero(saturated)), **_readout_header(cam, o, real),
+                          **_motion_header(cam))
     return CameraResult(irr, ph, S, noise, snr, frame, header, sig, saturated, o.output_level, apparent_radiance=radiance,
                         **real)
 
@@ -744,6 +719,18 @@ def _readout_header(cam: CameraModel, o: CameraOptions, real: dict) -> dict:
             out.update(nuc_temperatures_k=f"{real['nuc'].t1_k:g},{real['nuc'].t2_k:g}",
                        bad_pixels=int(np.count_nonzero(real["nuc"].bad)))
     return out
+
+
+def _motion_header(cam: CameraModel) -> dict:
+    """The camera header's fields of the line of sight's motion (none for a still one): its parameters as
+    ``name=value;...`` text, the smear's length on the focal plane [m] and the within-exposure jitter's rms [rad]."""
+    mo = cam.motion
+    if mo is None or not (mo.moves or mo.row_time_s):
+        return {}
+    f, tau = cam.optics.focal_length_m, cam.integration_time_s
+    ax, ay = temporal.smear_vector_m(mo, f, tau)
+    return {"motion": ";".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in mo.as_attrs().items()),
+            "smear_m": float(np.hypot(ax, ay)), "jitter_within_rad": temporal.within_sigma_m(mo, f, tau) / f}
 
 
 def _apparent_radiance(cam: CameraModel, image, irr: np.ndarray, alignment: str) -> np.ndarray:

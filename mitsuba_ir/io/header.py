@@ -195,7 +195,9 @@ class CameraHeader:
     where the writer knows them (a full frame: the detector's cutoff, the FPA alignment, the image distance, the
     dark current, the full well, the saturated pixels; a sequence frame: its time and index, its window's origin;
     a real array's: the ``output_level`` of the ``frame`` channel, the ADC's bits and system gain [DN/e-], every
-    readout parameter as ``name=value;...`` text, the NUC's temperatures [K] and its bad pixels)."""
+    readout parameter as ``name=value;...`` text, the NUC's temperatures [K] and its bad pixels; a moving line of
+    sight's ``motion`` as ``name=value;...`` text, its smear on the focal plane ``smear_m`` [m] and within-exposure
+    jitter ``jitter_within_rad`` [rad])."""
 
     band: str
     detector: str
@@ -219,6 +221,9 @@ class CameraHeader:
     readout: str | None = None
     nuc_temperatures_k: str | None = None
     bad_pixels: int | None = None
+    motion: str | None = None
+    smear_m: float | None = None
+    jitter_within_rad: float | None = None
 
     def as_dict(self) -> dict:
         """The fields that are set, by name (the camera result's attributes in an xarray Dataset).

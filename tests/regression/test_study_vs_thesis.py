@@ -319,7 +319,7 @@ def test_report_loads_in_headless_chromium(study_dir, tmp_path):
 
 def test_radial_mtf_table_matches_the_closed_forms_on_the_2d_grid():
     from mitsuba_ir.camera.fftconv import rfft_frequencies
-    from mitsuba_ir.camera.pipeline import radial_mtf_stack, system_mtf
+    from mitsuba_ir.camera.mtf import radial_mtf_stack, system_mtf
 
     opt = DEFAULT.optics()
     fx, fy = rfft_frequencies((512, 512), 25e-6 / 4)
