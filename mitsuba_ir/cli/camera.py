@@ -10,6 +10,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from mitsuba_ir.cli import motion_options as MO
 from mitsuba_ir.cli import plans
 from mitsuba_ir.cli import readout_options as R
 from mitsuba_ir.cli.app import (
@@ -59,7 +60,8 @@ def check_camera_options(inputs: list[Path], tau: float, out: Path, full_well: f
 def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, alignment: str = "edge_center",
                    thesis_pixel_mtf: bool = False, seed: int = 0, full_well: float | None = None, fmt: str = "exr",
                    allow_band_mismatch: bool = False, image=None, png: bool = True, scenario=None, readout=None,
-                   scenario_fields: dict | None = None, output_level: str = "electrons", agc: str = "plateau"):
+                   scenario_fields: dict | None = None, output_level: str = "electrons", agc: str = "plateau",
+                   motion=None):
     # size: one parameter per `camera` option
     """Camera stage for one spectral EXR (or ``image``, a SpectralImage already in memory, named ``exr``): writes
     OUT.exr and OUT_irradiance.exr (``fmt`` = ``exr``) or OUT.nc (netCDF of :meth:`CameraResult.to_xarray`), and
@@ -87,7 +89,7 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
         with (contextlib.nullcontext() if STATE["quiet"] else err_console.status(f"camera: {exr.name} ({detector}, {tau:g} s)")):
             res = run_camera(img, detector, tau, alignment=alignment, thesis_pixel_mtf=thesis_pixel_mtf, seed=seed,
                              scenario=sc, allow_band_mismatch=allow_band_mismatch, readout=readout,
-                             output_level=output_level, agc=agc)
+                             output_level=output_level, agc=agc, motion=motion)
     say_warnings(caught)
     write_camera(res, out, fmt, png, f"{exr.name}: {detector}, tau = {tau:g} s")
     pix = {k: v.rc for k, v in named_pixels(img, alignment).items()}
@@ -146,16 +148,19 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            preset: Preset = R.PRESET, adc_bits: int | None = R.ADC_BITS,
            conversion_gain_uv_per_e: float | None = R.CONVERSION_GAIN, prnu_percent: float | None = R.PRNU,
            dsnu_e: float | None = R.DSNU, dead_pixel_rate: float | None = R.DEAD, nuc: str | None = R.NUC,
-           output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC) -> None:
+           output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC, los_rate_urad_s: str | None = MO.LOS_RATE,
+           jitter_psd: Path | None = MO.JITTER_PSD, row_time_us: float | None = MO.ROW_TIME) -> None:
     # size: a typer command: one parameter per command-line option
     """Camera model: MTFs, FPA integration, QE, the seven noise terms, SNR and a noisy frame; with a real array
-    (--preset, --adc-bits ...) its fixed pattern, ADC, NUC and display too."""
+    (--preset, --adc-bits ...) its fixed pattern, ADC, NUC and display too; with a moving line of sight
+    (--los-rate-urad-s, --jitter-psd, --row-time-us) its smear, jitter blur and rolling shutter."""
     fmt = value(fmt)
     readout, fields = R.camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e,
                                        dead_pixel_rate, nuc, output_level)
+    motion = MO.camera_motion(los_rate_urad_s, jitter_psd, row_time_us)
     res, pix = run_camera_cli(exr, value(detector), integration_time, out, value(alignment), thesis_pixel_mtf, seed,
                               full_well, fmt, allow_band_mismatch, png=png, readout=readout, scenario_fields=fields,
-                              output_level=value(output_level), agc=value(agc))
+                              output_level=value(output_level), agc=value(agc), motion=motion)
     print_pixels(res, pix, f"{exr.name}: {res.header.detector}, tau = {integration_time:g} s")
     print_readout(res)
     console.print(f"wrote {', '.join(str(p) for p in written(out, fmt, png, readout is not None))}")

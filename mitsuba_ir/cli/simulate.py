@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from mitsuba_ir.cli import motion_options as MO
 from mitsuba_ir.cli import plans
 from mitsuba_ir.cli import readout_options as R
 from mitsuba_ir.cli.app import (
@@ -54,7 +55,9 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
              preset: Preset = R.PRESET, adc_bits: int | None = R.ADC_BITS,
              conversion_gain_uv_per_e: float | None = R.CONVERSION_GAIN, prnu_percent: float | None = R.PRNU,
              dsnu_e: float | None = R.DSNU, dead_pixel_rate: float | None = R.DEAD, nuc: str | None = R.NUC,
-             output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC) -> None:
+             output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC,
+             los_rate_urad_s: str | None = MO.LOS_RATE, jitter_psd: Path | None = MO.JITTER_PSD,
+             row_time_us: float | None = MO.ROW_TIME) -> None:
     # size: a typer command: the options of `render` and `camera` together
     """Render a scene and put it through the camera in one process: the same numbers as `render` then `camera`
     with the same options (tested), without a second start-up and the spectral EXR's write and read."""
@@ -74,13 +77,14 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     inputs = [scene_path] + ([mesh] if mesh is not None else [])
     readout, fields = R.camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e,
                                        dead_pixel_rate, nuc, output_level)
+    motion = MO.camera_motion(los_rate_urad_s, jitter_psd, row_time_us)
     sc = check_camera_options(inputs, integration_time, out, full_well, fmt, png, readout, fields)  # before the render
     if save_render is not None and save_render.resolve() == out.resolve():
         raise CliError(f"--save-render {save_render} is the camera's output")
     sim = _run(scene, scene_path, save_render, defines, bins, mesh, detector, integration_time,
                RenderOptions(variant=variant, spp=spp, bins=bins, closed_form_diffuse=True),
                CameraOptions(alignment=alignment, seed=seed, scenario=sc, readout=readout,
-                             output_level=value(output_level), agc=value(agc)))
+                             output_level=value(output_level), agc=value(agc), motion=motion))
     cam = sim.camera
     write_camera(cam, out, fmt, png, f"{scene_path.name}: {cam.header.detector}, tau = {integration_time:g} s")
     pix = {k: v.rc for k, v in named_pixels(sim.render.image, alignment).items()}

@@ -73,3 +73,22 @@ def test_characterize_writes_given_and_measured(tmp_path):
     assert doc["given"]["nominal_prnu_percent"] == 2.0
     assert abs(doc["measured"]["prnu_percent"] / doc["given"]["prnu_percent"] - 1) < 0.05
     assert (out / "ptc.png").stat().st_size > 5000 and (out / "residual_nonuniformity.png").stat().st_size > 5000
+
+
+def test_a_moving_line_of_sight_from_the_command_line_smears_and_says_so(scene, tmp_path):
+    from mitsuba_ir.camera import temporal
+
+    d, p = scene
+    psd = tmp_path / "psd.csv"
+    psd.write_text("# flat to 500 Hz, then to zero at 2 kHz\nfrequency_hz,psd_rad2_per_hz\n0,1e-14\n500,1e-14\n"
+                   "2000,0\n")
+    (ch0, h0), _, _ = _camera(d, p, "still")
+    (ch, h), _, r = _camera(d, p, "moving", "--los-rate-urad-s", "4000,0", "--jitter-psd", psd, "--row-time-us", "20")
+    f, tau = 6.0, h.integration_time_s
+    assert h.smear_m == pytest.approx(4e-3 * f * tau, rel=1e-9)
+    w, _ = temporal.jitter_split([0, 500, 2000], [1e-14, 1e-14, 0], tau)
+    assert h.jitter_within_rad == pytest.approx(np.sqrt(w), rel=1e-9)
+    assert "row_time_s=2e-05" in h.motion and "jitter_psd=psd.csv" in h.motion
+    # the motion moves signal about and keeps it: the hot spot's peak drops, the frame's total stays
+    s0, s1 = ch0["signal_e"], ch["signal_e"]
+    assert s1.max() < s0.max() and s1.sum() == pytest.approx(s0.sum(), rel=1e-4)
