@@ -229,14 +229,18 @@ def _touched_window(crop: tuple, os_: int, shift: int, nh: int, nw: int, margin:
 class CameraOperator:
     """The camera's linear map from radiance above the background on the target crop to FPA electrons in a
     window (see the module docstring).  ``window``: (r0, r1, c0, c1) FPA rows/cols (half-open); default: every
-    FPA pixel the crop touches, grown by ``margin`` pixels."""
+    FPA pixel the crop touches, grown by ``margin`` pixels; ``motion``: the line of sight's motion during a frame
+    (:class:`~mitsuba_ir.config.motion.Motion`: its smear and within-exposure jitter in the camera's MTF; a rolling
+    shutter, whose kernel changes from row to row, is refused)."""
 
     def __init__(self, image, detector, integration_time_s: float, scenario=None, window=None, margin: int = 8,
-                 alignment: str = "edge_center"):
-
-
+                 alignment: str = "edge_center", motion=None):
+        # size: the camera's set-up (render, detector, integration time, scenario, motion) and the window's
+        if motion is not None and motion.rolling:
+            raise ValueError("the forward operator models a global shutter (one kernel for every row); a rolling "
+                             "shutter is modelled by the camera command")
         hdr = image.header
-        self.model = CameraModel.for_header(hdr, detector, integration_time_s, scenario)
+        self.model = CameraModel.for_header(hdr, detector, integration_time_s, scenario, motion=motion)
         self.det = self.model.detector
         K, H, W = image.radiance.shape
         lam = np.asarray(image.wavelength_m, float)

@@ -33,13 +33,16 @@ from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of,
 from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstimates, estimate_frames
+from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.model import SaturationWarning
 from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
+from mitsuba_ir.config.motion import Motion
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.files import read_yaml
+from mitsuba_ir.io.jitter_psd import read_jitter_psd
 from mitsuba_ir.physics import heating as H
 from mitsuba_ir.physics import mesh_uv as UV
 from mitsuba_ir.physics.heating import MATERIALS
@@ -147,6 +150,9 @@ class SequenceSpec:
     texel_m: float | None = None  # the inverse method's texel size [m] (default: one FPA pixel's footprint)
     frame_exrs: bool = True  # an EXR per frame and band in frames/ (the camera EXR's channels on the window)
     los_jitter_urad: float = 0.0  # rms line-of-sight jitter between frames, per axis [urad] (the image moves)
+    # or a jitter PSD (CSV: frequency_hz, psd_rad2_per_hz; relative to the spec's folder): the part slower than the
+    # integration time moves the image from frame to frame (correlated), the faster part blurs every frame
+    los_jitter_psd: str | None = None
 
     def validate(self) -> None:
         """Raise ValueError (one line, naming the field) for a spec that cannot run: ranges, the frames' count against
@@ -174,6 +180,10 @@ class SequenceSpec:
         if not (isinstance(self.los_jitter_urad, (int, float)) and math.isfinite(self.los_jitter_urad)
                 and self.los_jitter_urad >= 0):
             raise ValueError(f"sequence los_jitter_urad must be finite and >= 0, got {self.los_jitter_urad!r}")
+        if self.los_jitter_psd is not None:
+            if self.los_jitter_urad:
+                raise ValueError("sequence los_jitter_urad and los_jitter_psd: give one of them")
+            self.motion()  # the file read and its PSD checked (ValueError naming what is wrong)
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
         for name in ("spp", "bins", "oversampling", "n_sub"):
@@ -208,6 +218,21 @@ class SequenceSpec:
         """
         n, k = int(self.frames), int(self.estimate_every)
         return sorted(set(range(k - 1, n, k)) | {n - 1}) if k > 0 else []
+
+    def motion(self) -> Motion | None:
+        """The line of sight's motion during a frame: the jitter PSD of ``los_jitter_psd`` (None without one).
+
+        Returns
+        -------
+        Motion or None
+        """
+        if self.los_jitter_psd is None:
+            return None
+        try:
+            f, s = read_jitter_psd(self.los_jitter_psd)
+            return Motion(jitter_psd_hz=f, jitter_psd_rad2_hz=s, source=Path(self.los_jitter_psd).name)
+        except ValueError as exc:
+            raise ValueError(f"sequence los_jitter_psd: {exc}") from None
 
     def frame_times(self) -> np.ndarray:
         """The frames' times [s]: ``frames`` equal steps ending at ``dwell_s``.
@@ -264,6 +289,8 @@ def load_spec(spec) -> SequenceSpec:
     for k in ("bands", "check_frames", "estimate_methods"):
         if k in kw:
             kw[k] = tuple(kw[k])
+    if kw.get("los_jitter_psd") is not None and where != "sequence spec":  # relative to the spec file's folder
+        kw["los_jitter_psd"] = str(Path(where.removeprefix("sequence spec ")).parent / kw["los_jitter_psd"])
     s = SequenceSpec(**kw)
     try:
         s.validate()
@@ -313,6 +340,7 @@ def _spec_model():
         texel_m: float | None = f("texel_m", gt=0)
         frame_exrs: StrictBool = d.frame_exrs
         los_jitter_urad: float = f("los_jitter_urad", ge=0)
+        los_jitter_psd: str | None = d.los_jitter_psd
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod
@@ -480,7 +508,9 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
 
 def los_shifts(spec, sc, image) -> np.ndarray:
     """(n_frames, 2) line-of-sight offsets [render pixels] (rows, cols): independent Gaussian draws per frame and
-    axis of ``spec.los_jitter_urad`` rms [urad] (seeded), an angle x range / the render's object-plane pixel; zeros
+    axis of ``spec.los_jitter_urad`` rms [urad] (seeded), or with ``spec.los_jitter_psd`` the exposure averages of
+    a seeded record with that PSD at the frame times (correlated from frame to frame:
+    :func:`~mitsuba_ir.camera.temporal.los_series`), an angle x range / the render's object-plane pixel; zeros
     without jitter.
 
     Parameters
@@ -498,11 +528,17 @@ def los_shifts(spec, sc, image) -> np.ndarray:
         [render px].
     """
     n = int(spec.frames)
+    px_per_rad = float(image.header.range_m) / float(image.header.object_plane_pixel_m)
+    seed = (spec.seed * 7919 + 104729) % 2**32
+    mo = spec.motion()
+    if mo is not None:  # the exposure-averaged angle of a record with the PSD, at the frame times; (x, y) -> (rows, cols)
+        ang = temporal.los_series(mo.jitter_psd_hz, mo.jitter_psd_rad2_hz, spec.frame_times(),
+                                  float(spec.integration_time_s), seed)
+        return ang[:, ::-1] * px_per_rad
     if not spec.los_jitter_urad:
         return np.zeros((n, 2))
-    px_m = float(image.header.object_plane_pixel_m)
-    rms_px = spec.los_jitter_urad * 1e-6 * float(image.header.range_m) / px_m
-    return np.random.default_rng((spec.seed * 7919 + 104729) % 2**32).normal(0.0, rms_px, (n, 2))
+    rms_px = spec.los_jitter_urad * 1e-6 * px_per_rad
+    return np.random.default_rng(seed).normal(0.0, rms_px, (n, 2))
 
 
 @dataclasses.dataclass
@@ -721,7 +757,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     frames = {}
     for ib, (band, b) in enumerate(bands.items()):
         b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
-        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad else None)
+        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad or spec.los_jitter_psd else None)
         frames[band] = _noisy_frames(b.op.model, S, spec, ib)
         tick(1, f"frames {band}")
     thesis = _thesis_per_frame(frames, bands, spec, sc)
@@ -732,7 +768,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     cpu["checks"] = time.process_time() - t0
 
     res = SequenceResult(spec.frame_times(), heat.peak_temperature_k[frame_k], frames, bands, checks, cpu, heat,
-                         segments, float(spec.integration_time_s), shifts if spec.los_jitter_urad else None, thesis)
+                         segments, float(spec.integration_time_s), shifts if spec.los_jitter_urad or spec.los_jitter_psd else None, thesis)
     if spec.estimated_frames():  # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
 
         t0 = time.process_time()
@@ -757,7 +793,7 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
         xml = work / f"detec_{band}.xml"
         img = render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image
         g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
-        op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc)
+        op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, motion=spec.motion())
         cov = g.coverage()
         lp_t = np.asarray(img.header.path_radiance_target, float)
         s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
@@ -805,10 +841,12 @@ def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames:
             for s in range(CHECK_SEEDS):
                 img = render_scene(b.xml, None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
                                    bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
-                cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s)
+                cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s,
+                                 motion=spec.motion())
                 full.append(cam.signal_e[rs, cs])
             # the fast frame on the render's own line of sight (the full renders have no jitter)
-            fast = frame_signals(b, textures, [k])[0] if spec.los_jitter_urad else frames[band].signal[i]
+            moved = spec.los_jitter_urad or spec.los_jitter_psd
+            fast = frame_signals(b, textures, [k])[0] if moved else frames[band].signal[i]
             checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
         tick(1, f"check frame {i}")
     return checks
