@@ -16,6 +16,7 @@ from mitsuba_ir.cli.app import (
     progress_bar,
 )
 from mitsuba_ir.cli.choices import RetrievalMethod, value
+from mitsuba_ir.config.readout import PRESETS
 from mitsuba_ir.config.scenario import BAND_DETECTOR, RETRIEVAL_INTEGRATION_TIME_S
 
 
@@ -43,6 +44,11 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
                                                  "retrieve N seeded noisy frame pairs (from --seed) and write how "
                                                  "often the stated 1- and 2-sigma hold the error against the truth "
                                                  "(coverage.json, coverage.csv, coverage.png; parametric or inverse)"),
+             presets: str | None = typer.Option(None, "--presets", help="MWIR,LWIR real cameras (presets of "
+                                                 "`camera --preset`, e.g. mwir_insb_14bit,lwir_mct_14bit): their "
+                                                 "frames in codes after the NUC, converted to electrons by the "
+                                                 "array's radiometric calibration; the residual fixed pattern and "
+                                                 "quantisation in the stated 1-sigma (default: the ideal arrays)"),
              out: Path = typer.Option(Path("out/retrieve"), "-o", "--output", help="output folder")) -> None:
     # size: a typer command: one parameter per command-line option, and its input cross-checks
     """Hot-spot temperature from two bands: simulate the camera (or read its frames), then retrieve the temperature
@@ -54,6 +60,7 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
             raise CliError(f"{name} must be finite and > 0 {unit}, got {v}")
     if out.exists() and not out.is_dir():
         raise CliError(f"output {out} exists and is not a folder")
+    names = _presets(presets, method, frames)
     for f in (mwir, lwir, *(frames or ()), *(scenes or ())):
         if not f.is_file():
             raise CliError(f"{f}: no such file")
@@ -61,13 +68,33 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     for sc_path, band, render in zip(scenes or (), ("mwir", "lwir"), (mwir, lwir)):
         _check_scene(sc_path, band, render)
     if coverage is not None:
-        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out)
+        _coverage(imgs, method, coverage, integration_time, seed, frames, scenes, out, names)
     elif method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
         _thesis(imgs, integration_time, case, seed, out)
     else:
-        _inversion(imgs, method, integration_time, seed, frames, smoothness, texel, scenes, out)
+        _inversion(imgs, method, integration_time, seed, frames, smoothness, texel, scenes, out, names)
+
+
+def _presets(text: str | None, method: str, frames) -> tuple | None:
+    """The (MWIR, LWIR) camera presets of ``--presets``, checked: two registered real cameras with a NUC, not with
+    --frames or the thesis' method (which simulate the ideal arrays' frames)."""
+    if text is None:
+        return None
+    names = tuple(n.strip().lower() for n in str(text).split(","))
+    if len(names) != 2 or not all(names):
+        raise CliError(f"--presets must be two camera presets MWIR,LWIR, got {text!r}")
+    for n in names:
+        if n not in PRESETS:
+            raise CliError(f"--presets: unknown camera preset {n!r}; choose among {', '.join(PRESETS)}")
+        if PRESETS[n].readout.nuc_temperatures_k is None or PRESETS[n].readout.adc_bits is None:
+            raise CliError(f"--presets: {n} has no ADC and NUC to retrieve through (a real camera's preset)")
+    if frames:
+        raise CliError("--presets: not with --frames (it simulates the real cameras' frames)")
+    if method == "thesis":
+        raise CliError("--presets: not with --method thesis (the thesis' estimator simulates the ideal arrays)")
+    return names
 
 
 def _read_pair(mwir: Path, lwir: Path) -> list:
@@ -128,7 +155,7 @@ def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path) -> N
 
 
 def _inversion(imgs, method: str, integration_time: float, seed: int, frames, smoothness, texel, scenes,
-               out: Path) -> None:
+               out: Path, presets: tuple | None = None) -> None:
     # size: the inversion's options, passed through from the command line
     """A physical retrieval (parametric, inverse, deconvolve) with a progress bar, written and summarised."""
     from mitsuba_ir.analysis import inversion  # lazy: loaded when the command runs, not for --help
@@ -139,7 +166,7 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
         task = prog.add_task(f"retrieve ({method})", total=None)
         try:
             res = inversion.run(*imgs, method=method, integration_time_s=integration_time, seed=seed, frames=fr,
-                                smoothness_k=smoothness, texel_m=texel, scene_xmls=scenes,
+                                smoothness_k=smoothness, texel_m=texel, scene_xmls=scenes, presets=presets,
                                 progress=lambda n: prog.update(task, completed=n,
                                                                description=f"retrieve ({method}): iteration {n}"))
         except ValueError as exc:
@@ -151,7 +178,9 @@ def _inversion(imgs, method: str, integration_time: float, seed: int, frames, sm
     console.print(f"wrote {', '.join(str(p) for p in paths)}")
 
 
-def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, frames, scenes, out: Path) -> None:
+def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, frames, scenes, out: Path,
+              presets: tuple | None = None) -> None:
+    # size: the coverage's options, passed through from the command line
     # lazy: loads NumPy only where it is used
     from mitsuba_ir.analysis.inversion.coverage import COVERAGE_METHODS, coverage
     from mitsuba_ir.report import coverage as report  # lazy: loaded when the command runs, not for --help
@@ -163,7 +192,7 @@ def _coverage(imgs, method: str, n: int, integration_time: float, seed: int, fra
     with progress_bar() as prog:
         task = prog.add_task(f"coverage ({method})", total=n)
         try:
-            cov = coverage(*imgs, n, integration_time, method, seed=seed, scene_xmls=scenes,
+            cov = coverage(*imgs, n, integration_time, method, seed=seed, scene_xmls=scenes, presets=presets,
                            label=f"{imgs[0].header.scene or 'render'}, {integration_time * 1e3:g} ms",
                            progress=lambda i, m: prog.update(task, completed=i,
                                                              description=f"coverage ({method}): draw {i}/{m}"))
@@ -189,7 +218,9 @@ def result_line(sm: dict, method: str) -> str:
         t = sm["uncertainty_terms_k"]
         mc = f"{t['render_monte_carlo']:.2f} K" if sm.get("render_monte_carlo_measured") else "not measured (old render)"
         line += (f" (1-sigma: camera noise {t['camera_noise']:.2f} K, model misfit {t['model_misfit']:.2f} K, render "
-                 f"Monte Carlo {mc}, quadrature {t['quadrature']:.2f} K at n_sub {sm['n_sub']})")
+                 f"Monte Carlo {mc}, quadrature {t['quadrature']:.2f} K at n_sub {sm['n_sub']}"
+                 + (f", calibration {t['calibration']:.2f} K" if sm.get("cameras") not in (None, "ideal") else "")
+                 + ")")
     if method == "inverse" and sm.get("peak_temperature_uncertainty_k") is not None:
         how = "the evidence chose" if sm.get("smoothness_chosen_by", "").startswith("evidence") else "given"
         s = f" {sm['smoothness_k']:.3g} K" if "smoothness_k" in sm else ""

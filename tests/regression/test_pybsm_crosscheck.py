@@ -63,7 +63,6 @@ def test_signal_and_noise_on_a_uniform_scene_are_pybsms_up_to_the_stated_geometr
     img = uniform_image(300.0, 1.0, "mwir", os_=2, n=16)
     cam = CameraModel.for_image(img, "insb", tau)
     lam = np.asarray(img.wavelength_m, float)
-    dlam_m = np.asarray(img.header.bin_widths_nm, float) * 1e-9
     L = img.radiance[:, 0, 0].astype(float) * 1e9  # W m-2 sr-1 m-1
     ours_e = float(np.sum(cam.electron_rate(lam, img.header.bin_widths_nm, img.header.image_plane_pixel_m)
                           * cam.image_gain(lam) * img.radiance[:, 0, 0]) * 4 * tau)  # os^2 = 4 render pixels

@@ -163,6 +163,38 @@ def test_parametric_fit_meets_the_target_and_its_uncertainty_is_the_scatter(prob
 
 
 @pytest.mark.slow
+def test_real_arrays_after_nuc_their_stated_sigma_is_the_scatter_over_arrays(renders):
+    """The 14-bit presets' arrays (PRNU, offsets, a spread non-linearity, defects, 14-bit codes) through their NUC
+    and radiometric calibration: over 12 arrays of each make (fixed-pattern seeds) and noise draws, the peak's
+    scatter agrees with the stated Fisher 1-sigma, whose pixel variances carry the residual fixed pattern and the
+    quantisation (chi-square interval of a 12-sample standard deviation: 0.58 .. 1.5), the mean within 2 K of
+    800 K; without those variances the same frames' 1-sigma is 10 % smaller (the temporal noise alone)."""
+    from mitsuba_ir.config.readout import preset
+
+    readouts = (preset("mwir_insb_14bit"), preset("lwir_mct_14bit"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        P = I.TwoBandProblem.from_images(renders["mwir"], renders["lwir"], TAU, seed=0, readouts=readouts)
+        assert all(b.radiometric is not None for b in P.bands) and all((~b.mask).any() for b in P.bands)
+        fit0 = I.fit_parametric(P)
+        peaks, sig, sig_temporal = [], [], []
+        for k in range(12):
+            Q = P if k == 0 else P.redraw(200 + 2 * k, fpn_seed_offset=k)
+            f = I.fit_parametric(Q, x0=fit0.x)
+            peaks.append(f.theta["peak_temperature_k"])
+            sig.append(f.sigma["peak_temperature_k"])
+            for b in Q.bands:  # the temporal noise alone
+                b.var = b.op.model.noise(np.maximum(b.data, 0.0))["total"] ** 2
+            sig_temporal.append(I.fit_parametric(Q, x0=f.x).sigma["peak_temperature_k"])
+    ratio = np.std(peaks, ddof=1) / np.mean(sig)
+    assert 0.58 < ratio < 1.5, (ratio, peaks, sig)
+    assert abs(np.mean(peaks) - 800.0) < 2.0
+    assert np.mean(sig_temporal) < 0.95 * np.mean(sig)  # what the conversion leaves: +11 % on the 1-sigma here
+    u = I.stated_uncertainty(P, fit0)["terms"]
+    assert 0 < u["calibration"]["peak_temperature_k"] < 0.5 * u["camera_noise"]["peak_temperature_k"], u
+
+
+@pytest.mark.slow
 def test_inverse_jacobian_matches_finite_differences(problem):
     """The analytic Jacobian of the texel model (texel -> geometry -> camera -> whitened misfit) against central
     differences of the misfit, for texels at the spot, on its flank and off it, the rest of the body and eps;

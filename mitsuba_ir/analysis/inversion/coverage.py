@@ -19,6 +19,7 @@ from mitsuba_ir.analysis.inversion.parametric import fit_parametric, truth_theta
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
 from mitsuba_ir.analysis.inversion.texels import choose_smoothness, fit_inverse, texel_grid, texel_operator
 from mitsuba_ir.analysis.inversion.uncertainty import TERMS, converge_quadrature, stated_uncertainty
+from mitsuba_ir.config.readout import preset
 
 COVERAGE_METHODS = ("parametric", "inverse")
 
@@ -109,7 +110,7 @@ def pooled(results: list, label: str = "pooled") -> Coverage:
 
 
 def coverage(mwir_image, lwir_image, n: int, integration_time_s: float, method: str = "parametric", seed: int = 1000,
-             scenario=None, scene_xmls=None, label: str = "", progress=None) -> Coverage:
+             scenario=None, scene_xmls=None, label: str = "", progress=None, presets: tuple | None = None) -> Coverage:
     # size: the case (two renders, the frames' integration time), the draws and the options of a retrieval
     """Retrieve the hot spot from ``n`` seeded noisy frame pairs (seeds ``seed``, ``seed`` + 2, ...; each pair is
     (s, s + 1)) of one render pair with ``method`` (COVERAGE_METHODS) and collect error and stated 1-sigma.  The
@@ -136,6 +137,10 @@ def coverage(mwir_image, lwir_image, n: int, integration_time_s: float, method: 
         The case's name.
     progress : callable, optional
         ``progress(advance, description)``.
+    presets : tuple of str, optional
+        (MWIR, LWIR) real arrays' camera presets: every draw a different camera of that make (its fixed pattern's
+        seed ``fpn_seed`` + the draw), its frames in codes after its NUC (the stated 1-sigma's claim is over the
+        arrays a maker builds, not over the frames of one).
 
     Returns
     -------
@@ -145,8 +150,9 @@ def coverage(mwir_image, lwir_image, n: int, integration_time_s: float, method: 
         raise ValueError(f"coverage: method must be one of {COVERAGE_METHODS}, got {method!r}")
     if int(n) < 2:
         raise ValueError(f"coverage needs at least 2 draws, got {n}")
+    readouts = tuple(preset(name) for name in presets) if presets else None
     P = TwoBandProblem.from_images(mwir_image, lwir_image, integration_time_s, seed, True, scenario,
-                                   scene_xmls=scene_xmls)
+                                   scene_xmls=scene_xmls, readouts=readouts)
     if P.bands[0].geometry.spot_truth is None:
         raise ValueError("coverage needs the truth: the renders' temperature must be a gaussian_hotspot")
     truth = float(truth_theta(P)[0])
@@ -161,7 +167,7 @@ def coverage(mwir_image, lwir_image, n: int, integration_time_s: float, method: 
         extra = {"smoothness_k": float(fit0.smoothness_k)}
     for i in range(int(n)):
         s = seed + 2 * i
-        Q = P if i == 0 else P.redraw(s, scenario)
+        Q = P if i == 0 else P.redraw(s, scenario, fpn_seed_offset=i if readouts else 0)
         if method == "parametric":
             f = fit0 if i == 0 else fit_parametric(Q, x0=fit0.x)
             u = stated_uncertainty(Q, f, quad)

@@ -3,6 +3,7 @@ weights (see :mod:`mitsuba_ir.analysis.inversion`)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,7 +12,10 @@ from scipy.optimize import brentq, least_squares
 from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
 from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotLaw
 from mitsuba_ir.analysis.retrieval import BandModel
+from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.pipeline import fpa_sum, run_camera
+from mitsuba_ir.camera.radiometric import RadiometricCalibration, radiometric_calibration
+from mitsuba_ir.config.readout import CameraPreset
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, RETRIEVAL_INTEGRATION_TIME_S
 
 PARAMS = GAUSSIAN_PARAMS
@@ -48,6 +52,8 @@ class BandData:
     s_refl: np.ndarray  # reflected environment at the scene's reflectance [e-], window
     signal_true: np.ndarray  # the camera's noise-free signal (for diagnostics and the CRB), window
     tau_scale: float = 1.0  # the estimator's assumed tau_atm / the true one (sensitivity studies)
+    # a real array's radiometric calibration (its codes -> electrons; None: the ideal array's electrons)
+    radiometric: RadiometricCalibration | None = None
 
     def model(self, t_hits, eps: float, eps0: float) -> np.ndarray:
         """Electrons in the window for per-hit temperatures [K] and emissivity eps.
@@ -70,6 +76,75 @@ class BandData:
         return self.s_const + self.tau_scale * ((eps / eps0) * e + refl_factor(eps, eps0) * self.s_refl)
 
 
+def band_frames(image, detector, integration_time_s: float, seed: int, scenario, op: CameraOperator,
+                readout: CameraPreset | None = None, noisy: bool = True, frame=None) -> dict:
+    # size: one band's camera set-up (render, detector, time, seed, scenario, operator, readout) and the frame's kind
+    """One band's measured window: the camera's frame on the operator's window less the mean dark charge, its
+    noise variance and the pixels to use. The ideal array: the camera's noisy frame in electrons (or its noise-free
+    signal, or a given ``frame`` [e-] on the full FPA). A real array (``readout``, a camera preset with a NUC): its
+    raw codes with the NUC applied in floating point (as radiometric software treats a science camera's raw counts;
+    :mod:`mitsuba_ir.camera.radiometric` on why not its rounded output), converted to photo-electrons by the
+    array's radiometric calibration
+    (:func:`~mitsuba_ir.camera.radiometric.radiometric_calibration`: the NUC's views and a check view), the variance
+    the conversion leaves (residual fixed pattern, the calibration's noise, quantisation) added to the temporal
+    noise, its bad and defective pixels left out.
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+    detector : str
+        The detector.
+    integration_time_s : float
+        [s].
+    seed : int
+        The frame's seed (and the calibration's).
+    scenario : Scenario
+        The band's scenario (a preset's fields applied).
+    op : CameraOperator
+        The band's operator (its window and noise model).
+    readout : CameraPreset, optional
+        A real array's preset (its readout with a NUC).
+    noisy : bool
+        Noisy frames (else the noise-free signal; the ideal array only).
+    frame : ndarray, optional
+        A given frame [e-] (the ideal array only).
+
+    Returns
+    -------
+    dict
+        ``camera`` (the CameraResult), ``data`` [e-], ``var`` [e-^2], ``mask`` (bool), ``radiometric``
+        (RadiometricCalibration or None), on the window.
+    """
+    rs, cs = window_slices(op)
+    if readout is None:
+        cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=scenario)
+        dark = cam.header.dark_current_e_s * integration_time_s
+        raw = np.asarray(frame, float) if frame is not None else (cam.frame if noisy else cam.signal_e + dark)
+        d = raw[rs, cs] - dark
+        var = op.model.noise(np.maximum(d, 0.0))["total"] ** 2
+        return {"camera": cam, "data": d, "var": var, "mask": np.isfinite(d) & ~cam.saturated[rs, cs],
+                "radiometric": None}
+    if frame is not None or not noisy:
+        raise ValueError("a real array's retrieval simulates its own noisy frames in codes: no given or noise-free "
+                         "frames")
+    spec = readout.readout
+    if spec.nuc_temperatures_k is None:
+        raise ValueError(f"camera preset {readout.name}: a retrieval on its codes needs its NUC (nuc_temperatures_k)")
+    cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=scenario, readout=spec,
+                     output_level="dn")
+    model = CameraModel.for_image(image, detector, integration_time_s, scenario, readout=spec)
+    h = image.header
+    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
+    band = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
+    rc = radiometric_calibration(model, band, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
+    d = rc.to_electrons(cam.nuc.apply(cam.dn_raw)[rs, cs])  # the raw codes, the NUC in floating point
+    s = np.maximum(d, 0.0)
+    var = op.model.noise(s)["total"] ** 2 + rc.variance_e2(s)
+    mask = np.isfinite(d) & ~cam.saturated[rs, cs] & rc.good[rs, cs] & (cam.dn_raw[rs, cs] < model.digital.max_dn)
+    return {"camera": cam, "data": d, "var": var, "mask": mask, "radiometric": rc}
+
+
 @dataclass
 class TwoBandProblem:
     bands: list
@@ -84,7 +159,7 @@ class TwoBandProblem:
     def from_images(cls, mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S, seed: int = 0,
                     noisy: bool = True, scenario=None, n_sub: int = 2, margin: int = 8, defines=None,
                     frames=None, tau_scale: float = 1.0, path_scale: float = 1.0,
-                    scene_xmls=None) -> TwoBandProblem:
+                    scene_xmls=None, readouts: tuple | None = None) -> TwoBandProblem:
         # size: the fields of a two-band problem, each a documented choice of the retrieval (RetrievalOptions passes
         #       them)
         """Simulate the two cameras on the renders (seeded noisy frames, as ``mitsuba-ir retrieve``; or the
@@ -119,6 +194,9 @@ class TwoBandProblem:
             Scale of the path radiance in the model [1].
         scene_xmls : tuple of path-like, optional
             The renders' scenes (default: their headers').
+        readouts : tuple of CameraPreset, optional
+            (MWIR, LWIR) real arrays' camera presets: the frames in codes after their NUC, converted to electrons
+            (:func:`band_frames`); default the ideal arrays.
 
         Returns
         -------
@@ -127,16 +205,15 @@ class TwoBandProblem:
         sc = scenario or DEFAULT
         out = []
         for i, (img, det) in enumerate(((mwir_image, BAND_DETECTOR["mwir"]), (lwir_image, BAND_DETECTOR["lwir"]))):
-            cam = run_camera(img, det, integration_time_s, seed=seed + i, scenario=sc)
+            ro = readouts[i] if readouts is not None else None
+            sc_i = dataclasses.replace(sc, **ro.scenario) if ro is not None else sc
             g = TargetGeometry.from_image(img, scene_xml=scene_xmls[i] if scene_xmls else None, n_sub=n_sub,
                                           defines=defines)
-            op = CameraOperator(img, det, integration_time_s, sc, margin=margin)
+            op = CameraOperator(img, det, integration_time_s, sc_i, margin=margin)
+            fr = band_frames(img, det, integration_time_s, seed + i, sc_i, op, ro, noisy,
+                             frames[i] if frames is not None else None)
+            cam, d, var, mask = fr["camera"], fr["data"], fr["var"], fr["mask"]
             rs, cs = window_slices(op)
-            dark = cam.header.dark_current_e_s * integration_time_s
-            raw = (np.asarray(frames[i], float) if frames is not None else (cam.frame if noisy else cam.signal_e + dark))
-            d = raw[rs, cs] - dark
-            var = op.model.noise(np.maximum(d, 0.0))["total"] ** 2
-            mask = np.isfinite(d) & ~cam.saturated[rs, cs]
             cov = g.coverage()
             lp_t = np.asarray(img.header.path_radiance_target, float)
             s_const = op.s_bg + op(cov[None] * (path_scale * lp_t - op.bg)[:, None, None])
@@ -144,7 +221,7 @@ class TwoBandProblem:
             if "solar" in img.layers:  # the sun reflected: as fixed as the sky's reflection
                 refl = refl + crop_of(img, img.layers["solar"])
             out.append(BandData(img.header.band or det, img, g, op, d, var, mask, s_const,
-                                op(refl), cam.signal_e[rs, cs], float(tau_scale)))
+                                op(refl), cam.signal_e[rs, cs], float(tau_scale), fr["radiometric"]))
         g0 = out[0].geometry
         eps0 = float(np.median(g0.eps))
         if not 0.0 < eps0 <= 1.0:
@@ -152,7 +229,8 @@ class TwoBandProblem:
         if g0.spot_center is None:
             raise ValueError("the scene's temperature texture is not a gaussian_hotspot: no spot frame to fit in")
         return cls(out, eps0, float(integration_time_s), int(seed), bool(noisy or frames is not None),
-                   {"n_sub": n_sub, "margin": margin, "scene_xmls": scene_xmls, "defines": defines})
+                   {"n_sub": n_sub, "margin": margin, "scene_xmls": scene_xmls, "defines": defines,
+                    "readouts": readouts, "scenario": sc})
 
     def with_n_sub(self, n_sub: int) -> TwoBandProblem:
         """The same problem (frames, noise, operators) with the forward model's geometry traced at ``n_sub`` x
@@ -176,7 +254,7 @@ class TwoBandProblem:
         new.meta = {**self.meta, "n_sub": int(n_sub)}
         return new
 
-    def redraw(self, seed: int, scenario=None) -> TwoBandProblem:
+    def redraw(self, seed: int, scenario=None, fpn_seed_offset: int = 0) -> TwoBandProblem:
         """The same problem with new seeded noisy frames (geometry and operators reused).
 
         Parameters
@@ -185,22 +263,27 @@ class TwoBandProblem:
             The seed.
         scenario : Scenario, optional
             The scenario.
+        fpn_seed_offset : int
+            A real array's: another array of the same make, its fixed pattern's seed offset by this [1].
 
         Returns
         -------
         TwoBandProblem
         """
 
-        sc = scenario or DEFAULT
+        sc = scenario or self.meta.get("scenario") or DEFAULT
+        readouts = self.meta.get("readouts")
         new = copy.copy(self)
         new.bands = []
         for i, (b, det) in enumerate(zip(self.bands, (BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]))):
-            cam = run_camera(b.image, det, self.integration_time_s, seed=seed + i, scenario=sc)
-            rs, cs = window_slices(b.op)
-            d = cam.frame[rs, cs] - cam.header.dark_current_e_s * self.integration_time_s
-            var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
+            ro = readouts[i] if readouts is not None else None
+            if ro is not None and fpn_seed_offset:
+                ro = dataclasses.replace(ro, readout=dataclasses.replace(
+                    ro.readout, fpn_seed=ro.readout.fpn_seed + int(fpn_seed_offset)))
+            sc_i = dataclasses.replace(sc, **ro.scenario) if ro is not None else sc
+            fr = band_frames(b.image, det, self.integration_time_s, seed + i, sc_i, b.op, ro, True)
             nb = copy.copy(b)
-            nb.data, nb.var, nb.mask = d, var, np.isfinite(d) & ~cam.saturated[rs, cs]
+            nb.data, nb.var, nb.mask, nb.radiometric = fr["data"], fr["var"], fr["mask"], fr["radiometric"]
             new.bands.append(nb)
         new.seed, new.noisy = int(seed), True
         return new

@@ -13,6 +13,7 @@ from mitsuba_ir.analysis.inversion.problem import TwoBandProblem
 from mitsuba_ir.analysis.inversion.texels import InverseFit, choose_smoothness, fit_inverse, texel_index
 from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, stated_uncertainty
 from mitsuba_ir.analysis.retrieval import BandModel, axis_profile, fit_thesis
+from mitsuba_ir.config.readout import preset
 from mitsuba_ir.config.scenario import RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 
@@ -99,7 +100,10 @@ class RetrievalOptions:
     (default: one FPA pixel's footprint); ``scenario``: default :data:`mitsuba_ir.config.scenario.DEFAULT`;
     ``tau_scale``, ``path_scale``: the atmosphere the estimators assume, relative to the render's
     (:meth:`TwoBandProblem.from_images`); ``crb``: also the Cramer-Rao bound at the truth; ``scene_xmls``: the
-    renders' scene files where they are not the shipped ones."""
+    renders' scene files where they are not the shipped ones; ``presets``: (MWIR, LWIR) real arrays' camera preset
+    names (:data:`~mitsuba_ir.config.readout.PRESETS`, each with its NUC): the frames in codes after the NUC,
+    converted to electrons by the array's radiometric calibration, its residual fixed pattern and quantisation in
+    the stated 1-sigma (:func:`~mitsuba_ir.analysis.inversion.problem.band_frames`)."""
 
     seed: int = 0
     noisy: bool = True
@@ -111,6 +115,7 @@ class RetrievalOptions:
     path_scale: float = 1.0
     crb: bool = True
     scene_xmls: object = None
+    presets: tuple | None = None
 
 
 _METHOD_TEXT = {"parametric": "parametric Gaussian hot spot (6 parameters), noise-weighted least squares "
@@ -174,7 +179,8 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     P = TwoBandProblem.from_images(mwir_image, lwir_image, integration_time_s, o.seed, o.noisy, o.scenario,
                                    frames=o.frames, tau_scale=o.tau_scale, path_scale=o.path_scale,
-                                   scene_xmls=o.scene_xmls)
+                                   scene_xmls=o.scene_xmls,
+                                   readouts=tuple(preset(n) for n in o.presets) if o.presets else None)
     prof = axis_profile(mwir_image, scenario=o.scenario)
     if method == "parametric":
         P, fit, quad = converge_quadrature(P, fit_parametric(P, progress=progress), progress=progress)
@@ -211,7 +217,8 @@ def run(mwir_image, lwir_image, method: str = "parametric", integration_time_s: 
                                                    " the evidence chose" if o.smoothness_k is None else " given")),
           "emissivity": float(eps), "emissivity_uncertainty": float(eps_sig) if math.isfinite(eps_sig) else None,
           "thesis_peak_t_eff_k": float(np.nanmax(th)) if np.any(np.isfinite(th)) else None,
-          "seconds": float(fit.seconds), "saturated_pixels_dropped": _dropped(P)}
+          "seconds": float(fit.seconds), "saturated_pixels_dropped": _dropped(P),
+          "cameras": ",".join(o.presets) if o.presets else "ideal"}
     sm.update(_method_summary(method, fit, o))
     if truth is not None:
         sm.update(_truth_summary(P, tt, truth, peak, t_model, th, o))

@@ -15,7 +15,13 @@
   parameter by more than ``QUADRATURE_TOL`` of its camera sigma (:func:`converge_quadrature`); the term is that last
   move (the rule's error falls as h^(2 n_sub): the finer rule's is negligible beside it).
 
-The stated 1-sigma is the four in quadrature; the summary names each (``uncertainty_terms_k``).
+* **calibration** (a real array's frames in codes, :func:`~mitsuba_ir.analysis.inversion.problem.band_frames`):
+  the radiometric calibration's mean levels carry their views' averaged noise, an error common to every pixel of
+  the band, propagated through the fit's linear response (:func:`calibration_sigma`); the per-pixel part of what
+  the conversion leaves (the residual fixed pattern, the calibration's noise per pixel, quantisation) is in the
+  pixels' noise variance, so in the camera-noise term.
+
+The stated 1-sigma is the five in quadrature; the summary names each (``uncertainty_terms_k``).
 """
 from __future__ import annotations
 
@@ -32,7 +38,7 @@ QUADRATURE_TOL = 0.25
 CONVERGED_PARAMS = (0, 1, 2, 5)
 #: the finest quadrature tried (n_sub x n_sub per pixel inside the body)
 N_SUB_MAX = 16
-TERMS = ("camera_noise", "model_misfit", "render_monte_carlo", "quadrature")
+TERMS = ("camera_noise", "model_misfit", "render_monte_carlo", "quadrature", "calibration")
 
 
 def _sigma(fit) -> np.ndarray:
@@ -116,6 +122,37 @@ def render_noise_sigma(problem, fit) -> np.ndarray | None:
     return np.sqrt(var)
 
 
+def calibration_sigma(problem, fit) -> np.ndarray:
+    """(6,) 1-sigma of the parameters from a real array's radiometric calibration: the error of its three mean
+    levels (:attr:`~mitsuba_ir.camera.radiometric.RadiometricCalibration.level_sigma_dn`), common to every pixel of
+    the band, through the fit's linear response; zeros for the ideal array.
+
+    Parameters
+    ----------
+    problem : TwoBandProblem
+        The problem.
+    fit : ParametricFit
+        The fit.
+
+    Returns
+    -------
+    ndarray
+        [the parameters' units].
+    """
+    A = fit.cov @ fit.jac.T  # (6, n_used): d theta = -A r, r the whitened residuals
+    var = np.zeros(A.shape[0])
+    off = 0
+    for b in problem.bands:
+        n = int(np.count_nonzero(b.mask))
+        rc = getattr(b, "radiometric", None)
+        if rc is not None:
+            sens = rc.level_sensitivity(np.maximum(b.data[b.mask], 0.0)) / np.sqrt(b.var[b.mask])  # (3, n)
+            for j, sig in enumerate(rc.level_sigma_dn):
+                var += (A[:, off:off + n] @ sens[j] * sig) ** 2
+        off += n
+    return np.sqrt(var)
+
+
 def stated_uncertainty(problem, fit, quadrature: dict | None = None, render_noise: bool = True) -> dict:
     """The terms (see the module docstring) per parameter and their total: {"terms": {term: {param: sigma}},
     "total": {param: sigma}, "chi2_per_dof", "birge_factor", "render_monte_carlo_known"}.  ``render_noise`` False:
@@ -144,7 +181,7 @@ def stated_uncertainty(problem, fit, quadrature: dict | None = None, render_nois
     mc = render_noise_sigma(problem, fit) if render_noise else np.zeros_like(cam)
     quad = np.asarray(quadrature["term"], float) if quadrature is not None else np.zeros_like(cam)
     parts = {"camera_noise": cam, "model_misfit": misfit, "render_monte_carlo": mc if mc is not None else 0.0 * cam,
-             "quadrature": quad}
+             "quadrature": quad, "calibration": calibration_sigma(problem, fit)}
     total = np.sqrt(sum(p**2 for p in parts.values()))
     names = problem.law.params
     return {"terms": {k: dict(zip(names, map(float, v))) for k, v in parts.items()},

@@ -1,0 +1,232 @@
+"""A real array's codes back to photo-electrons, with the variance the conversion leaves: the radiometric calibration
+that lets the retrievals run on DN frames after the NUC.
+
+The NUC (:mod:`mitsuba_ir.camera.nuc`) maps every pixel onto the array's mean response C(S), S the photo-electrons
+of an ideal pixel. The two views' known signals S1, S2 (:func:`~mitsuba_ir.camera.nuc.flat_field_signal_e`) and
+mean codes <y1>, <y2> give its chord; a third uniform view (T3, the check view: a blackbody at the middle of the
+NUC's two in radiance-signal, averaged like them) gives its curvature, so that the mean response
+C(S) = a + b S + c S^2 -- exact for the array's quadratic non-linearity, whose pixel mean is quadratic in S -- is
+inverted per code (:meth:`RadiometricCalibration.to_electrons`) without the chord's bias.
+
+What it cannot remove is per pixel, and stated as a variance [e-^2] at each signal
+(:meth:`RadiometricCalibration.variance_e2`):
+
+* the residual fixed pattern: the two-point NUC leaves, per pixel, r_ij(S) = k_ij (S - S1)(S - S2) (the
+  non-linearity's spread; zero at the calibration points); the check view measures the spread of k, less its noise
+  (its own averaged frames' and the NUC lines' at S3): var r(S) = var_ij(C3) x [(S - S1)(S - S2) / ((S3 - S1)(S3 - S2))]^2;
+* the calibration's own noise: the NUC's gain and offset come from ``nuc_frames`` averaged noisy frames of each view,
+  so each pixel's line carries their noise: sigma1^2/n ((S2 - S)/(S2 - S1))^2 + sigma2^2/n ((S - S1)/(S2 - S1))^2
+  (sigma the views' temporal noise in codes, quantisation included);
+* quantisation: the raw code's rounding, 1/12 DN^2.
+
+The conversion takes the raw codes with the NUC applied in floating point, as radiometric software does with a
+science camera's raw counts and its calibration tables: the camera's own NUC-corrected output is rounded to integer
+codes again, and after the NUC every pixel of a uniform region sits at nearly the same code, so that second rounding
+does not average out over the array (a common-mode bias of up to 0.08 DN = 25 e- on the MWIR preset at 0.125 ms,
+varying with the signal).
+
+Each is converted to electrons by the response's slope dS/dC. The frame's own temporal noise (shot, dark, read) is
+the camera model's, added by the caller as for the ideal array.
+
+Units: electrons [e-], digital numbers [DN], kelvin [K].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mitsuba_ir.camera.nuc import NUC_SEED_OFFSET, NucTable, flat_field_signal_e, uniform_exposure, uniform_frames
+from mitsuba_ir.camera.readout import FixedPattern
+
+#: the check view's seed offset from the NUC's (its frames apart from both views')
+CHECK_SEED_OFFSET = 1_000_033
+
+
+@dataclass(frozen=True)
+class RadiometricCalibration:
+    """The mean response of a NUC-corrected array and what its conversion leaves.
+
+    Attributes
+    ----------
+    signals_e : tuple of float
+        (S1, S2, S3): the ideal pixel's photo-electrons at T1, T2 and the check view [e-].
+    levels_dn : tuple of float
+        The corrected codes' means over the good pixels at the three views [DN].
+    coefficients : tuple of float
+        (a, b, c) of C(S) = a + b S + c S^2 [DN, DN/e-, DN/e-^2].
+    residual_dn2 : float
+        The check view's spread of the corrected codes, less its noise (its own averaged frames' and the NUC lines'
+        at S3) [DN^2].
+    view_noise_dn2 : tuple of float
+        The temporal variance of one frame of each NUC view, quantisation included [DN^2].
+    nuc_frames : int
+        Frames averaged per view [1].
+    good : ndarray of bool
+        The pixels the conversion trusts (not bad, not defective).
+    check_temperature_k : float
+        The check view's blackbody [K].
+    level_sigma_dn : tuple of float
+        The 1-sigma of the three mean levels (their views' noise averaged over the frames and the good pixels): the
+        conversion's common-mode error, the same for every pixel [DN].
+    """
+
+    signals_e: tuple
+    levels_dn: tuple
+    coefficients: tuple
+    residual_dn2: float
+    view_noise_dn2: tuple
+    nuc_frames: int
+    good: np.ndarray
+    check_temperature_k: float
+    level_sigma_dn: tuple = (0.0, 0.0, 0.0)
+
+    def to_electrons(self, code_dn) -> np.ndarray:
+        """Photo-electrons of an ideal pixel for corrected codes: the root of C(S) = code next to the chord's.
+
+        Parameters
+        ----------
+        code_dn : ndarray
+            Corrected codes: the raw codes with the NUC applied, not rounded [DN].
+
+        Returns
+        -------
+        ndarray
+            [e-].
+        """
+        a, b, c = self.coefficients
+        y = np.asarray(code_dn, np.float64) - a
+        if c == 0.0:
+            return y / b
+        disc = np.maximum(b * b + 4.0 * c * y, 0.0)
+        return 2.0 * y / (b + np.sqrt(disc))  # the root continuous with y / b as c -> 0 (no cancellation)
+
+    def slope_e_per_dn(self, signal_e) -> np.ndarray:
+        """dS/dC at a signal: 1 / (b + 2 c S).
+
+        Parameters
+        ----------
+        signal_e : ndarray
+            [e-].
+
+        Returns
+        -------
+        ndarray
+            [e- DN-1].
+        """
+        a, b, c = self.coefficients
+        return 1.0 / (b + 2.0 * c * np.asarray(signal_e, np.float64))
+
+    def level_sensitivity(self, signal_e) -> np.ndarray:
+        """dS/dL_j at fixed code: how the converted signal moves per unit error of each mean level, -l_j(S) dS/dC
+        (l_j the Lagrange basis on S1, S2, S3).
+
+        Parameters
+        ----------
+        signal_e : ndarray
+            [e-].
+
+        Returns
+        -------
+        ndarray, shape (3, ...)
+            [e- DN-1].
+        """
+        s = np.asarray(signal_e, np.float64)
+        nodes = self.signals_e
+        basis = []
+        for j in range(3):
+            others = [nodes[k] for k in range(3) if k != j]
+            basis.append((s - others[0]) * (s - others[1]) / ((nodes[j] - others[0]) * (nodes[j] - others[1])))
+        return -np.stack(basis) * self.slope_e_per_dn(s)
+
+    def variance_e2(self, signal_e) -> np.ndarray:
+        """What the conversion leaves per pixel at a signal (module docstring): the residual fixed pattern, the
+        calibration's noise and the quantisation, in electrons squared.
+
+        Parameters
+        ----------
+        signal_e : ndarray
+            Photo-electrons [e-].
+
+        Returns
+        -------
+        ndarray
+            [e-^2].
+        """
+        s = np.asarray(signal_e, np.float64)
+        s1, s2, s3 = self.signals_e
+        shape = ((s - s1) * (s - s2) / ((s3 - s1) * (s3 - s2))) ** 2
+        w1, w2 = (s2 - s) / (s2 - s1), (s - s1) / (s2 - s1)
+        cal = (self.view_noise_dn2[0] * w1**2 + self.view_noise_dn2[1] * w2**2) / self.nuc_frames
+        dn2 = self.residual_dn2 * shape + cal + 1.0 / 12.0
+        return dn2 * self.slope_e_per_dn(s) ** 2
+
+
+def _view_noise_dn2(camera, signal_e: float) -> float:
+    """One frame's temporal variance at a uniform signal, in codes: the sense node's noise x K^2 + 1/12."""
+    k = camera.digital.dn_per_e
+    s, noise, dark = uniform_exposure(camera, signal_e, (1, 1))
+    shot = float(s[0, 0]) + dark
+    read = float(camera.read_sigma_e({n: v[0:1, 0:1] for n, v in noise.items()})[0, 0]) ** 2
+    return (shot + read) * k * k + 1.0 / 12.0
+
+
+def radiometric_calibration(camera, band_m: tuple, table: NucTable, shape: tuple, seed: int = 0,
+                            fp: FixedPattern | None = None, check_temperature_k: float | None = None
+                            ) -> RadiometricCalibration:
+    """The radiometric calibration of a NUC-corrected array from its NUC views and a check view.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        The camera (its readout with an ADC).
+    band_m : tuple of float
+        The band (lo, hi) [m].
+    table : NucTable
+        The array's NUC.
+    shape : tuple of int
+        The FPA's (rows, columns).
+    seed : int
+        The calibration's seed (as the NUC's).
+    fp : FixedPattern, optional
+        The fixed pattern (default: the camera's).
+    check_temperature_k : float, optional
+        The check view's blackbody [K] (default: where the ideal pixel's signal is midway between the NUC views').
+
+    Returns
+    -------
+    RadiometricCalibration
+    """
+    fp = fp if fp is not None else camera.fixed_pattern(shape)
+    s1, s2 = (flat_field_signal_e(camera, band_m, t) for t in (table.t1_k, table.t2_k))
+    t3 = check_temperature_k if check_temperature_k is not None else _midway_temperature(camera, band_m, table, s1, s2)
+    s3 = flat_field_signal_e(camera, band_m, t3)
+    n = int(camera.readout.nuc_frames)
+    y3 = uniform_frames(camera, s3, shape, n, int(seed) + NUC_SEED_OFFSET + CHECK_SEED_OFFSET, fp).mean(axis=0)
+    c3 = table.gain * y3 + table.offset_dn
+    good = ~(table.bad | fp.defective)
+    levels = (float(np.mean(table.level1_dn[good])), float(np.mean(table.level2_dn[good])), float(np.mean(c3[good])))
+    c, b, a = np.polyfit([s1, s2, s3], levels, 2)
+    views = (_view_noise_dn2(camera, s1), _view_noise_dn2(camera, s2))
+    # the check view's spread less what is noise in it: its own averaged frames and the NUC lines' noise at S3
+    w1, w2 = (s2 - s3) / (s2 - s1), (s3 - s1) / (s2 - s1)
+    noise3 = (_view_noise_dn2(camera, s3) + views[0] * w1**2 + views[1] * w2**2) / n
+    residual = max(float(np.var(c3[good])) - noise3, 0.0)
+    n_good = max(int(np.count_nonzero(good)), 1)
+    level_sigma = (float(np.sqrt(views[0] / (n * n_good))), float(np.sqrt(views[1] / (n * n_good))),
+                   float(np.sqrt(noise3 / n_good)))
+    return RadiometricCalibration((s1, s2, s3), levels, (float(a), float(b), float(c)), residual, views, n, good,
+                                  float(t3), level_sigma)
+
+
+def _midway_temperature(camera, band_m, table: NucTable, s1: float, s2: float) -> float:
+    """The blackbody temperature whose ideal signal is (S1 + S2) / 2 (bisection on the monotonic S(T))."""
+    lo, hi = sorted((table.t1_k, table.t2_k))
+    target = 0.5 * (s1 + s2)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if flat_field_signal_e(camera, band_m, mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

@@ -1,0 +1,65 @@
+"""A real array's codes back to electrons (camera/radiometric.py) on presets' arrays: the mean conversion unbiased
+where the NUC's chord is not, and the variance it states per pixel equal to the measured scatter of converted noisy
+frames about the truth, at temperatures the calibration never saw (inside and outside the NUC's two)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.camera import nuc as N
+from mitsuba_ir.camera.model import CameraModel
+from mitsuba_ir.camera.radiometric import radiometric_calibration
+from mitsuba_ir.config.readout import preset
+from mitsuba_ir.config.scenario import DEFAULT
+from tests._images import uniform_image
+
+SHAPE = (64, 64)
+
+
+def _camera(name, band, det, tau):
+    p = preset(name)
+    sc = dataclasses.replace(DEFAULT, **p.scenario)
+    cam = CameraModel.for_image(uniform_image(300.0, 1.0, band), det, tau, sc, readout=p.readout)
+    b = sc.bands[band]
+    return cam, (b.lo_m, b.hi_m)
+
+
+@pytest.fixture(scope="module", params=[("mwir_insb_14bit", "mwir", "insb", 1e-3, (280.0, 380.0, 450.0)),
+                                        ("lwir_mct_14bit", "lwir", "hgcdte", 1.25e-4, (280.0, 380.0))],
+                ids=["mwir", "lwir"])
+def calibrated(request):
+    name, band, det, tau, temps = request.param
+    cam, b = _camera(name, band, det, tau)
+    fp = cam.fixed_pattern(SHAPE)
+    table = N.two_point_nuc(cam, b, SHAPE, 0, fp)
+    return cam, b, fp, table, radiometric_calibration(cam, b, table, SHAPE, 0, fp), temps
+
+
+def test_the_mean_conversion_is_unbiased_where_the_chord_is_not(calibrated):
+    cam, b, fp, table, rc, temps = calibrated
+    for T in temps:
+        S = N.flat_field_signal_e(cam, b, T)
+        C = table.gain * N.flat_level_dn(cam, b, T, SHAPE, fp) + table.offset_dn
+        mean_code = float(C[rc.good].mean())
+        chord = rc.signals_e[0] + (mean_code - rc.levels_dn[0]) * (rc.signals_e[1] - rc.signals_e[0]) / (
+            rc.levels_dn[1] - rc.levels_dn[0])
+        err = float(rc.to_electrons(C)[rc.good].mean()) - S
+        # the chord's bias is the non-linearity's (0.1-0.5 % of S); the fit's is the levels' noise, extrapolated
+        assert abs(err) < max(0.25 * abs(chord - S), 1e-4 * S) and abs(err) < 6e-4 * S, (T, err, chord - S)
+        assert abs(err) < 4 * float(np.sqrt(np.sum((rc.level_sensitivity(S) * np.array(rc.level_sigma_dn)) ** 2)))
+
+
+def test_the_stated_variance_is_the_measured_scatter_of_converted_frames(calibrated):
+    cam, b, fp, table, rc, temps = calibrated
+    for T in temps:
+        S = N.flat_field_signal_e(cam, b, T)
+        raw = N.flat_frames(cam, b, T, SHAPE, 8, 991, fp)
+        err = rc.to_electrons(table.apply(raw))[:, rc.good] - S
+        stated = float(cam.noise(S)["total"]) ** 2 + float(rc.variance_e2(S))
+        # 8 x ~4000 pixels: the variance's own scatter ~1 %; the stated one within 6 %; without the fixed pattern's
+        # residual the scatter is not explained (a third larger at the hot end)
+        assert np.mean(err**2) == pytest.approx(stated, rel=0.06), T
+    temporal = float(cam.noise(S)["total"]) ** 2
+    assert np.mean(err**2) > 1.3 * temporal
