@@ -36,10 +36,14 @@ from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstima
 from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.model import SaturationWarning
 from mitsuba_ir.camera.noise import NOISE_NAMES
-from mitsuba_ir.camera.pipeline import run_camera
+from mitsuba_ir.camera.nuc import calibrated, replace_bad_pixels
+from mitsuba_ir.camera.pipeline import fpa_layout, run_camera
+from mitsuba_ir.camera.radiometric import radiometric_calibration
+from mitsuba_ir.camera.readout import FixedPattern
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.motion import Motion
+from mitsuba_ir.config.readout import preset
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.files import read_yaml
 from mitsuba_ir.io.jitter_psd import read_jitter_psd
@@ -56,14 +60,19 @@ CHECK_SEEDS, CHECK_SPP_FACTOR = 3, 4
 @dataclasses.dataclass
 class BandFrames:
     """One band's frames on its FPA window: the mean ``signal`` and its total ``noise`` (n, h, w) [e-, e- rms], the
-    noisy ``frame`` [e-] (the camera's, clipped at the full well), the dark charge ``dark_e`` [e-] in each, and the
-    ``saturated`` pixels (n, h, w)."""
+    noisy ``frame`` [e-] (the camera's, clipped at the full well; a real array's: its codes converted back to
+    electrons, plus the dark charge), the dark charge ``dark_e`` [e-] in each, and the ``saturated`` pixels
+    (n, h, w)."""
 
     signal: np.ndarray
     noise: np.ndarray
     frame: np.ndarray
     dark_e: float
     saturated: np.ndarray
+    # a real array's (spec.presets): the variance its codes' conversion leaves (n, h, w) [e-^2] (in ``noise``
+    # already) and the pixels it trusts (h, w); None for the ideal array
+    conversion_var: np.ndarray | None = None
+    good: np.ndarray | None = None
 
 
 @dataclasses.dataclass
@@ -153,6 +162,9 @@ class SequenceSpec:
     # or a jitter PSD (CSV: frequency_hz, psd_rad2_per_hz; relative to the spec's folder): the part slower than the
     # integration time moves the image from frame to frame (correlated), the faster part blurs every frame
     los_jitter_psd: str | None = None
+    # real cameras per band (camera presets with a NUC, e.g. {mwir: mwir_insb_14bit}): the frames in codes, the NUC
+    # applied, converted back to electrons by the array's radiometric calibration (mitsuba_ir.camera.radiometric)
+    presets: dict | None = None
 
     def validate(self) -> None:
         """Raise ValueError (one line, naming the field) for a spec that cannot run: ranges, the frames' count against
@@ -184,6 +196,15 @@ class SequenceSpec:
             if self.los_jitter_urad:
                 raise ValueError("sequence los_jitter_urad and los_jitter_psd: give one of them")
             self.motion()  # the file read and its PSD checked (ValueError naming what is wrong)
+        for band, name in (self.presets or {}).items():
+            if band not in self.bands:
+                raise ValueError(f"sequence presets names band {band!r}, not among the bands {list(self.bands)}")
+            try:
+                p = preset(name)
+            except ValueError as exc:
+                raise ValueError(f"sequence presets: {exc}") from None
+            if p.readout.adc_bits is None or p.readout.nuc_temperatures_k is None:
+                raise ValueError(f"sequence presets: {name} has no ADC and NUC (a real camera's preset)")
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
         for name in ("spp", "bins", "oversampling", "n_sub"):
@@ -341,6 +362,7 @@ def _spec_model():
         frame_exrs: StrictBool = d.frame_exrs
         los_jitter_urad: float = f("los_jitter_urad", ge=0)
         los_jitter_psd: str | None = d.los_jitter_psd
+        presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod
@@ -626,9 +648,11 @@ def fit_absorbed_power(res: SequenceResult, spec: SequenceSpec, scenario=None, b
         tex = frame_textures(heat, fk, sc, segments)
         return {band: frame_signals(b, tex, fk, res.los_shift_px) for band, b in bands.items()}
 
+    used = {bd: _used_pixels(frames[bd]) for bd in bands}
+
     def chi2(power):
         S = signals(power)
-        return float(sum(np.sum(((frames[bd].frame - frames[bd].dark_e - S[bd]) / frames[bd].noise) ** 2)
+        return float(sum(np.sum(((frames[bd].frame - frames[bd].dark_e - S[bd]) / frames[bd].noise)[used[bd]] ** 2)
                          for bd in bands))
 
     p0 = spec.power_w
@@ -637,8 +661,8 @@ def fit_absorbed_power(res: SequenceResult, spec: SequenceSpec, scenario=None, b
                           options={"xatol": 1e-5 * p0})
     h = 1e-3 * sol.x
     sp, sm = signals(sol.x + h), signals(sol.x - h)
-    fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd].noise) ** 2) for bd in bands)
-    n_px = sum(frames[bd].frame.size for bd in bands)
+    fisher = sum(np.sum(((sp[bd] - sm[bd]) / (2 * h) / frames[bd].noise)[used[bd]] ** 2) for bd in bands)
+    n_px = sum(int(np.count_nonzero(used[bd])) for bd in bands)
     sigma = float(1 / math.sqrt(fisher))
     # the joint estimate over time: the heating model's peak at the fitted power, its 1-sigma from the power's
     hat, fk = heat_frames(assumed, sc, sol.x)
@@ -758,7 +782,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     for ib, (band, b) in enumerate(bands.items()):
         b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
         S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad or spec.los_jitter_psd else None)
-        frames[band] = _noisy_frames(b.op.model, S, spec, ib)
+        frames[band] = _noisy_frames(b.op.model, S, spec, ib, b, band, sc)
         tick(1, f"frames {band}")
     thesis = _thesis_per_frame(frames, bands, spec, sc)
     cpu["frames"] = time.process_time() - t0
@@ -806,10 +830,15 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
     return bands, cfg.segments
 
 
-def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> BandFrames:
+def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSetup | None = None,
+                  band: str | None = None, sc=None) -> BandFrames:
+    # size: the band's camera, signals and spec, and where a real array's window lies (its set-up, band, scenario)
     """The band's frames through its camera ``cam`` (a :class:`~mitsuba_ir.camera.model.CameraModel`): per frame of
     the mean signals ``S`` (n, h, w) [e-], the camera's own noise (Poisson signal and dark charge, read noise, full
-    well) with an independent seed; saturation recorded per pixel."""
+    well) with an independent seed; saturation recorded per pixel. With a real array for the band
+    (``spec.presets``): :func:`_real_frames`."""
+    if spec.presets and band in spec.presets:
+        return _real_frames(cam, S, spec, ib, setup, band, sc or DEFAULT)
     nz = cam.noise(S)
     terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
              if k in NOISE_NAMES or k == "total"}
@@ -823,6 +852,47 @@ def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int) -> BandFrames
             fr.append(f_i)
             sat.append(s_i)
     return BandFrames(S, terms["total"], np.array(fr, float), dark, np.array(sat))
+
+
+def _used_pixels(f: BandFrames) -> np.ndarray:
+    """(n, h, w) the frames' pixels a fit uses: not saturated, and a real array's trusted ones."""
+    m = ~np.asarray(f.saturated, bool)
+    return m & f.good[None] if f.good is not None else m
+
+
+def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSetup, band: str, sc) -> BandFrames:
+    # size: the band's camera, signals and spec, its set-up, band and scenario
+    """A real array's frames on the band's window: its fixed pattern, NUC and radiometric calibration made on the
+    whole FPA (as for one camera frame), each frame's raw codes on the window corrected by the NUC in floating point
+    and converted back to photo-electrons (:mod:`mitsuba_ir.camera.radiometric`), the dark charge added back (the
+    ideal frames' convention); the conversion's variance in the noise, its bad and defective pixels recorded."""
+    p = preset(spec.presets[band])
+    real = dataclasses.replace(cam, readout=p.readout, scenario=dataclasses.replace(cam.scenario, **p.scenario))
+    h = setup.img.header
+    fpa = fpa_layout(setup.img.radiance.shape, h.oversampling)[2:]
+    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
+    band_m = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
+    fp = real.fixed_pattern(fpa)
+    table = calibrated(real, band_m, fpa, spec.seed, fp)
+    rc = radiometric_calibration(real, band_m, table, fpa, spec.seed, fp)
+    r0, r1, c0, c1 = setup.op.window
+    win = (slice(r0, r1), slice(c0, c1))
+    fp_w = FixedPattern(fp.gain[win], fp.offset_e[win], fp.beta[win], fp.dead[win], fp.hot[win])
+    gain, offset = table.gain[win], table.offset_dn[win]
+    nz = real.noise(S)
+    terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()
+             if k in NOISE_NAMES or k == "total"}
+    dark = float(nz["dark_current_e_s"]) * spec.integration_time_s
+    fr, sat = [], []
+    top = real.digital.max_dn
+    for i in range(len(S)):
+        dn, _, s_i = real.digital_frame(S[i], {k: v[i] for k, v in terms.items()}, dark,
+                                        (spec.seed * 1000003 + 7919 * (ib + 1) + i) % 2**32, fp_w)
+        fr.append(replace_bad_pixels(rc.to_electrons(gain * dn + offset), ~rc.good[win]) + dark)
+        sat.append(s_i | (dn >= top))
+    conv = rc.variance_e2(np.maximum(S, 0.0))
+    return BandFrames(S, np.sqrt(terms["total"] ** 2 + conv), np.array(fr, float), dark, np.array(sat), conv,
+                      rc.good[win])
 
 
 def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames: dict, textures: dict, frame_k,

@@ -141,8 +141,11 @@ def with_frame(problem, res: dict, i: int):
         f = res.frames[b.band]
         d = f.frame[i] - f.dark_e
         var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
+        mask = np.isfinite(d) & ~f.saturated[i]
+        if f.conversion_var is not None:  # a real array's: what its codes' conversion leaves, its trusted pixels
+            var, mask = var + f.conversion_var[i], mask & f.good
         nb = copy.copy(b)
-        nb.data, nb.var, nb.mask, nb.signal_true = d, var, np.isfinite(d) & ~f.saturated[i], f.signal[i]
+        nb.data, nb.var, nb.mask, nb.signal_true = d, var, mask, f.signal[i]
         new.bands.append(nb)
     new.seed = i
     return new

@@ -231,3 +231,29 @@ def test_line_of_sight_jitter_moves_the_image_on_the_fpa(run):
     sh = Q.los_shifts(spec, sc, b.img)
     want = 5e-6 * b.img.header.range_m / b.img.header.object_plane_pixel_m
     assert np.std(sh) == pytest.approx(want, rel=0.03) and abs(np.corrcoef(sh[:, 0], sh[:, 1])[0, 1]) < 0.05
+
+
+@pytest.mark.slow
+def test_a_real_arrays_frames_after_nuc_carry_their_stated_noise_and_give_the_power(run):
+    """The 14-bit presets' arrays on the sequence's frames (spec ``presets``): each frame's raw codes on the window,
+    the NUC applied, converted back to electrons; the pulls (frame - dark - signal) / noise over the trusted,
+    unsaturated pixels of both bands have mean 0 and unit scatter (the stated noise holds the residual fixed pattern
+    and the quantisation); the laser power fitted to those frames is the truth within 4 of its 1-sigma with a
+    reduced chi^2 near 1."""
+    import copy
+
+    _, res = run
+    spec = Q.load_spec({**SMALL, "presets": {"mwir": "mwir_insb_14bit", "lwir": "lwir_mct_14bit"}})
+    real = copy.copy(res)
+    real.frames = {}
+    for ib, (band, b) in enumerate(res.bands.items()):
+        f = Q._noisy_frames(b.op.model, res.frames[band].signal, spec, ib, b, band, None)
+        used = Q._used_pixels(f)
+        z = ((f.frame - f.dark_e - f.signal) / f.noise)[used]
+        assert abs(z.mean()) < 0.05 and np.std(z) == pytest.approx(1.0, abs=0.05), (band, z.mean(), np.std(z))
+        assert np.all(f.conversion_var > 0) and (~f.good).any() and np.all(np.isfinite(f.frame))
+        assert np.all(f.noise >= res.frames[band].noise * (1 - 1e-12) - 1e-9)
+        real.frames[band] = f
+    fit = Q.fit_absorbed_power(real, spec)
+    assert abs(fit.power_w - fit.true_power_w) < 4 * fit.power_sigma_w, fit
+    assert abs(fit.chi2_per_pixel - 1) < 0.1, fit

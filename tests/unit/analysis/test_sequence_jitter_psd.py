@@ -1,7 +1,7 @@
-"""A sequence's line-of-sight jitter from a PSD: the frames' offsets are the exposure averages of one record, with
-the variance of the PSD's between-frame part (camera/temporal.jitter_split) and the frame-to-frame correlation of
-its closed form, int S sinc^2(f tau) cos(2 pi f dt) df / int S sinc^2(f tau) df; the spec refuses a PSD beside a
-white rms and names a bad file."""
+"""A sequence's line-of-sight jitter from a PSD, and its real cameras: the frames' offsets are the exposure averages
+of one record, with the variance of the PSD's between-frame part (camera/temporal.jitter_split) and the
+frame-to-frame correlation of its closed form, int S sinc^2(f tau) cos(2 pi f dt) df / int S sinc^2(f tau) df; the
+spec refuses a PSD beside a white rms, names a bad file, and refuses a camera preset it cannot use."""
 from __future__ import annotations
 
 import types
@@ -56,3 +56,11 @@ def test_the_spec_refuses_a_psd_beside_a_white_rms_and_names_a_bad_file(psd, tmp
     (tmp_path / "sub" / "seq.yaml").write_text("los_jitter_psd: psd.csv\nframes: 10\n")
     spec = Q.load_spec(tmp_path / "sub" / "seq.yaml")
     assert spec.motion().jitter_psd_hz == (0.0, 150.0, 250.0)
+
+
+@pytest.mark.parametrize("presets, match", [({"mwir": "nosuch"}, "unknown camera preset"),
+                                            ({"mwir": "ideal"}, "no ADC and NUC"),
+                                            ({"lwir": "lwir_mct_14bit"}, "not among the bands")])
+def test_the_spec_refuses_a_preset_it_cannot_use(presets, match):
+    with pytest.raises(ValueError, match=match):
+        Q.load_spec({"bands": ["mwir"], "estimate_every": 0, "presets": presets})
