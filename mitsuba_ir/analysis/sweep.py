@@ -11,6 +11,8 @@ Spec (YAML or a dict)::
     integration_times_s: [1.25e-4, 1.0e-3]
     render: {spp: 8, bins: 4, oversampling: 2}   # per-pass samples, wavelength bins, render px per FPA px
     seed: 0
+    presets: {mwir: mwir_insb_14bit, lwir: lwir_mct_14bit}   # real cameras (optional); then the grid and base
+                                # may also hold their readout fields (READOUT_FIELDS: prnu_percent, adc_bits, ...)
 
 Each task regenerates the scene from its Scenario (:func:`mitsuba_ir.scene.builder.write_scene_files`: camera scale,
 pixel footprint, spot and named points follow the swept geometry), renders each band
@@ -30,6 +32,11 @@ each integration time and records the named pixels (hot spot, body, background; 
   ``atmosphere: fixed`` (or ``shipped``) keeps the shipped tables of the thesis' geometry for every task (the former behaviour:
   the path is 15.8 km at every range), for comparison; any other registered source
   (:mod:`mitsuba_ir.config.atmospheres`) gives each task its atmosphere the same way. The Dataset's ``atmosphere`` variable says which, per task.
+* Real cameras (``presets``: a camera preset with an ADC and a NUC per band): each task's camera is the preset with
+  the task's readout fields (a sweep over PRNU or ADC bits), and the Dataset gains per named pixel the NUC-corrected
+  code ``dn``, the noise its codes' conversion back to electrons leaves ``noise_conversion`` (the residual fixed
+  pattern, the calibration's noise, quantisation: :mod:`mitsuba_ir.camera.radiometric`) and the SNR with it,
+  ``snr_real``.
 """
 from __future__ import annotations
 
@@ -48,10 +55,12 @@ from pathlib import Path
 import numpy as np
 
 from mitsuba_ir import __version__
-from mitsuba_ir.camera.model import SaturationWarning
+from mitsuba_ir.camera.model import CameraModel, SaturationWarning
 from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.camera.pixels import named_pixels
+from mitsuba_ir.camera.radiometric import radiometric_calibration
 from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
+from mitsuba_ir.config.readout import preset
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import DEFAULT, FIELD_UNITS, Scenario
 from mitsuba_ir.config.scenario import check_values as check_scenario
@@ -94,6 +103,23 @@ class SweepSpec:
     render: RenderSettings
     seed: int
     atmosphere: str = "engagement"
+    presets: dict | None = None
+
+
+#: the readout fields a sweep's grid or base may set (with ``presets``), and their units
+READOUT_FIELDS = {"adc_bits": ("1", "ADC resolution [bits]"),
+                  "conversion_gain_uv_per_e": ("uV", "sense-node conversion gain per electron"),
+                  "adc_offset_dn": ("1", "the ADC's black level (digital numbers)"),
+                  "prnu_percent": ("percent", "photo-response non-uniformity (1 sigma)"),
+                  "dsnu_e": ("count", "dark-signal non-uniformity (1 sigma, electrons)"),
+                  "column_offset_e": ("count", "column offset spread (1 sigma, electrons)"),
+                  "row_offset_e": ("count", "row offset spread (1 sigma, electrons)"),
+                  "dead_pixel_rate": ("1", "fraction of dead pixels"),
+                  "hot_pixel_rate": ("1", "fraction of hot pixels"),
+                  "nonlinearity_percent": ("percent", "quadratic non-linearity at the full well"),
+                  "nonlinearity_spread_percent": ("percent", "pixel spread of the non-linearity (1 sigma)"),
+                  "fpn_seed": ("1", "the fixed pattern's seed (another array of the make)")}
+_INT_READOUT = ("adc_bits", "fpn_seed")
 
 
 def _scenario_fields() -> dict:
@@ -136,9 +162,30 @@ def load_spec(spec) -> SweepSpec:
             msg = f"{where}: {msg}, got {e.get('input')!r}"
         raise SweepError(f"sweep spec: {msg}") from None
     out = SweepSpec(m.grid, m.base, m.bands, m.integration_times_s, RenderSettings(**m.render.model_dump()), m.seed,
-                    m.atmosphere)
+                    m.atmosphere, dict(m.presets) if m.presets is not None else None)
+    _check_presets(out)
     check_values(out)
     return out
+
+
+def _check_presets(spec: SweepSpec) -> None:
+    """Real cameras: one registered preset with an ADC and a NUC per band, and readout fields only with them (one
+    line naming the problem)."""
+    readout = sorted(k for k in (*spec.grid, *spec.base) if k in READOUT_FIELDS)
+    if spec.presets is None:
+        if readout:
+            raise SweepError(f"sweep spec: readout field(s) {', '.join(readout)} need presets (a real camera per band, "
+                             "e.g. presets: {mwir: mwir_insb_14bit, lwir: lwir_mct_14bit})")
+        return
+    if set(spec.presets) != set(spec.bands):
+        raise SweepError(f"sweep spec: presets must name one camera per band {spec.bands}, got {sorted(spec.presets)}")
+    for band, name in spec.presets.items():
+        try:
+            p = preset(name)
+        except ValueError as exc:
+            raise SweepError(f"sweep spec: presets {band}: {exc}") from None
+        if p.readout.adc_bits is None or p.readout.nuc_temperatures_k is None:
+            raise SweepError(f"sweep spec: presets {band}: {name} has no ADC and NUC (a real camera's preset)")
 
 
 #: the most tasks one sweep may have (a bigger grid is refused at once: split it, or coarsen a dimension)
@@ -160,16 +207,18 @@ def check_values(spec: SweepSpec) -> None:
         sizes = " x ".join(f"{len(v)} {k}" for k, v in spec.grid.items())
         raise SweepError(f"sweep spec: grid of {n} tasks ({sizes}) is more than {MAX_TASKS}; split it into several "
                          "sweeps or use fewer values")
-    for name, v in spec.base.items():
+    for name, v in _split(spec.base)[0].items():
         try:
             check_scenario({name: v})
         except ValueError as exc:
             raise SweepError(f"sweep spec: base {exc}") from None
     for params in tasks(spec):
-        values = {**spec.base, **params}
+        values, readout = _split({**spec.base, **params})
         try:
             check_scenario(values)
             dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
+            for band in spec.presets or {}:
+                _task_readout(spec, band, readout)
         except ValueError as exc:
             where = ", ".join(f"{k}={v:g}" for k, v in params.items())
             raise SweepError(f"sweep spec: grid point ({where}): {exc}") from None
@@ -187,8 +236,9 @@ def _spec_model():
 
     def _names(d: dict) -> dict:
         for name in d:
-            if name not in fields:
-                raise ValueError(f"{name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}")
+            if name not in fields and name not in READOUT_FIELDS:
+                raise ValueError(f"{name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}; "
+                                 f"with presets, also the readout fields {', '.join(READOUT_FIELDS)}")
         return d
 
     class RenderSpec(BaseModel):
@@ -206,6 +256,7 @@ def _spec_model():
         render: RenderSpec = RenderSpec()
         seed: StrictInt = 0
         atmosphere: StrictStr = "engagement"  # a registered source (mitsuba_ir.config.atmospheres), as written
+        presets: dict[str, StrictStr] | None = None  # band -> a real camera's preset
 
         @field_validator("atmosphere")
         @classmethod
@@ -288,9 +339,11 @@ def task_key(params: dict, spec: SweepSpec) -> str:
     -------
     str
     """
-    blob = json.dumps({"params": params, "base": spec.base, "bands": spec.bands, "render": dataclasses.asdict(spec.render),
-                       "taus": spec.integration_times_s, "seed": spec.seed, "version": __version__,
-                       "atmosphere": spec.atmosphere}, sort_keys=True)
+    what = {"params": params, "base": spec.base, "bands": spec.bands, "render": dataclasses.asdict(spec.render),
+            "taus": spec.integration_times_s, "seed": spec.seed, "version": __version__, "atmosphere": spec.atmosphere}
+    if spec.presets is not None:  # (absent otherwise: the ideal cameras' keys as before)
+        what["presets"] = spec.presets
+    blob = json.dumps(what, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
@@ -340,13 +393,14 @@ def run_task(params: dict, spec: SweepSpec, cache_dir: str, threads: int | None 
             set_threads(threads)
 
         sc, atm = _task_scene(params, spec, work)
+        readout = _split({**spec.base, **params})[1]
         out = {"params": params, "key": key, "bands": {},
                "atmosphere": atm.source.split(" [runs")[0] if atm is not None else "shipped tables (thesis geometry)"}
         r = spec.render
         for band in spec.bands:
             img = render_scene(work / f"detec_{band}.xml", None, None, spp=r.spp, bins=r.bins,
                                seed=task_seed(key)).image
-            out["bands"][band] = _camera_rows(img, band, spec, sc, task_seed(key))
+            out["bands"][band] = _camera_rows(img, band, spec, sc, task_seed(key), readout)
         out["seconds"] = time.perf_counter() - t0
         bad = [k for k, v in _flat_numbers(out) if not math.isfinite(v)]
         if bad:
@@ -364,7 +418,7 @@ def _task_scene(params: dict, spec: SweepSpec, work: Path):
     """(scenario, atmosphere) of a task, its DETEC scenes written into ``work``: the spec's base values and the task's
     parameters on the default scenario (geometry made consistent), the atmosphere from the spec's source (None: the
     shipped tables, which the scene names; any other source's tables are written beside the scene)."""
-    values = {**spec.base, **params}
+    values = _split({**spec.base, **params})[0]
     sc = dataclasses.replace(DEFAULT, **{k: _cast(k, v) for k, v in values.items()}).with_consistent_geometry(values)
     r = spec.render
     source = canonical_atmosphere_source(spec.atmosphere)
@@ -374,14 +428,39 @@ def _task_scene(params: dict, spec: SweepSpec, work: Path):
     return sc, atm
 
 
-def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int) -> list:
+def _split(values: dict) -> tuple:
+    """(Scenario fields, readout fields) of a task's values."""
+    return ({k: v for k, v in values.items() if k not in READOUT_FIELDS},
+            {k: v for k, v in values.items() if k in READOUT_FIELDS})
+
+
+def _task_readout(spec: SweepSpec, band: str, readout: dict):
+    """(the band's preset, its readout with the task's readout fields): ValueError naming a bad value."""
+    p = preset(spec.presets[band])
+    return p, p.readout.with_values(**{k: (int(round(v)) if k in _INT_READOUT else float(v))
+                                       for k, v in readout.items()})
+
+
+def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int, readout: dict | None = None) -> list:
+    # size: one band's render, the spec, the task's scenario, seed and readout fields
     """Per integration time of the spec: the named pixels' SNR, signal, noise terms and saturation of one band's
-    render through the camera."""
+    render through the camera; with a real camera (``spec.presets``) also its NUC-corrected code, the noise of its
+    codes' conversion back to electrons and the SNR with it."""
+    real = None
+    if spec.presets is not None:
+        p, ro = _task_readout(spec, band, readout or {})
+        real = (ro, dataclasses.replace(sc, **{k: v for k, v in p.scenario.items()
+                                             if k not in spec.base and k not in spec.grid}))
     per_tau = []
     for tau in spec.integration_times_s:
         with warnings.catch_warnings():  # saturation is recorded per pixel in the Dataset instead
             warnings.simplefilter("ignore", SaturationWarning)
-            cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=seed)
+            if real is None:
+                cam = run_camera(img, DETECTOR[band], tau, scenario=sc, seed=seed)
+            else:
+                cam = run_camera(img, DETECTOR[band], tau, scenario=real[1], seed=seed, readout=real[0],
+                                 output_level="dn")
+                conv = np.sqrt(_conversion_variance(img, band, tau, real, cam, seed))
         pix = named_pixels(img, cam.header.alignment, scenario=sc)
         row = {}
         for name in PIXELS:
@@ -389,8 +468,23 @@ def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int) -> list:
             row[name] = {"snr": float(cam.snr[rr, cc]), "signal_e": float(cam.signal_e[rr, cc]),
                          **{f"noise_{k}": float(cam.noise[k][rr, cc]) for k in NOISE},
                          "saturated": bool(cam.saturated[rr, cc])}
+            if real is not None:
+                n_real = math.hypot(float(cam.noise["total"][rr, cc]), float(conv[rr, cc]))
+                row[name].update(dn=float(cam.dn[rr, cc]), noise_conversion=float(conv[rr, cc]),
+                                 snr_real=float(cam.signal_e[rr, cc]) / n_real)
         per_tau.append(row)
     return per_tau
+
+
+def _conversion_variance(img, band: str, tau: float, real: tuple, cam, seed: int) -> np.ndarray:
+    """The variance a real camera's codes' conversion back to electrons leaves at each pixel's signal [e-^2]
+    (:meth:`~mitsuba_ir.camera.radiometric.RadiometricCalibration.variance_e2`)."""
+    model = CameraModel.for_image(img, DETECTOR[band], tau, real[1], readout=real[0])
+    h = img.header
+    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
+    band_m = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
+    rc = radiometric_calibration(model, band_m, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
+    return rc.variance_e2(np.maximum(cam.signal_e, 0.0))
 
 
 def _cache_result(cache: Path, out: dict) -> dict:
@@ -472,7 +566,8 @@ def to_dataset(spec: SweepSpec, results: list[dict]):
     shape = tuple(len(spec.grid[n]) for n in names)
     nb, nt, npx = len(spec.bands), len(spec.integration_times_s), len(PIXELS)
     by_key = {r["key"]: r for r in results}
-    fields = ["snr", "signal_e", *[f"noise_{k}" for k in NOISE]]
+    fields = ["snr", "signal_e", *[f"noise_{k}" for k in NOISE]] + (["dn", "noise_conversion", "snr_real"]
+                                                                    if spec.presets is not None else [])
     arrs = {f: np.full(shape + (nb, nt, npx), np.nan) for f in fields}
     sat = np.zeros(shape + (nb, nt, npx), np.int8)
     err = np.full(shape, "", dtype=object)
@@ -497,15 +592,21 @@ def to_dataset(spec: SweepSpec, results: list[dict]):
                         arrs[f][idx + (ib, it, ip)] = v[f]
                     sat[idx + (ib, it, ip)] = int(v["saturated"])
     dims = (*names, "band", "integration_time", "pixel")
-    units = {"snr": "1", "signal_e": "count", **{f"noise_{k}": "count" for k in NOISE}}
+    units = {"snr": "1", "signal_e": "count", **{f"noise_{k}": "count" for k in NOISE}, "dn": "1",
+             "noise_conversion": "count", "snr_real": "1"}
     long = {"snr": "signal-to-noise ratio S / N_total (eq. 3.38)", "signal_e": "photo-electrons per FPA pixel",
-            **{f"noise_{k}": f"{k.replace('_', ' ')} noise (rms)" for k in NOISE}}
+            **{f"noise_{k}": f"{k.replace('_', ' ')} noise (rms)" for k in NOISE},
+            "dn": "the real camera's code after its NUC (digital numbers)",
+            "noise_conversion": "noise the codes' conversion back to electrons leaves (residual fixed pattern, "
+                                "calibration noise, quantisation; rms electrons)",
+            "snr_real": "signal-to-noise ratio with the conversion's noise"}
     data = {f: (dims, arrs[f], {"units": units[f], "long_name": long[f]}) for f in fields}
     data["saturated"] = (dims, sat, {"units": "1", "long_name": "mean charge reaches the full well (1) or not (0)"})
     data["error"] = (tuple(names), err.astype(str), {"long_name": "task error ('' = succeeded)"})
     data["task_seconds"] = (tuple(names), secs, {"units": "s", "long_name": "task wall time"})
     data["atmosphere"] = (tuple(names), atm.astype(str), {"long_name": "the task's atmosphere (LOWTRAN7 inputs)"})
-    coords = {n: (n, np.asarray(spec.grid[n]), {"units": FIELD_UNITS[n][0], "long_name": FIELD_UNITS[n][1]})
+    coords = {n: (n, np.asarray(spec.grid[n]), {"units": {**FIELD_UNITS, **READOUT_FIELDS}[n][0],
+                                                 "long_name": {**FIELD_UNITS, **READOUT_FIELDS}[n][1]})
               for n in names}
     coords["band"] = ("band", np.asarray(spec.bands), {"long_name": "spectral band (MWIR: InSb, LWIR: HgCdTe)"})
     coords["integration_time"] = ("integration_time", np.asarray(spec.integration_times_s),

@@ -326,7 +326,13 @@ def two_point_nuc(camera, band_m: tuple, shape: tuple, seed: int = 0, fp: FixedP
         s0 = int(seed) + NUC_SEED_OFFSET
         y1 = flat_frames(camera, band_m, t[0], shape, n, s0, fp).mean(axis=0)
         y2 = flat_frames(camera, band_m, t[1], shape, n, s0 + n, fp).mean(axis=0)
-    return NucTable(float(t[0]), float(t[1]), y1, y2, bad_pixels(y1, y2, camera.digital.max_dn))
+    bad = bad_pixels(y1, y2, camera.digital.max_dn)
+    if bad.mean() > 0.5:
+        top = camera.digital.max_dn
+        raise ValueError(f"NUC at {t[0]:g} K and {t[1]:g} K: {100 * bad.mean():.0f} % of the pixels are bad (the views' "
+                         f"median codes {np.median(y1):.0f} and {np.median(y2):.0f} of {top}): the views saturate the "
+                         "ADC or do not respond; choose NUC temperatures (or an ADC range and black level) that fit")
+    return NucTable(float(t[0]), float(t[1]), y1, y2, bad)
 
 
 _CALIBRATED: dict = {}

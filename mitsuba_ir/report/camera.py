@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from mitsuba_ir.io.camera_exr import write_camera_exr
 from mitsuba_ir.io.files import atomic_output
+from mitsuba_ir.report.figures import save_png, subplots
 from mitsuba_ir.report.preview import preview_png
 
 
@@ -47,3 +50,37 @@ def write_camera(res, out: Path, fmt: str = "exr", png: bool = True, title: str 
         paths.append(preview_png(maps, out.with_suffix(".png"), title))
     return paths
 
+
+
+def motion_figure(results: dict, path: Path, window: int = 24, title: str = "") -> Path:
+    """Frames of one scene through cameras whose line of sight moves differently, side by side round the hot spot
+    (the still frame's brightest pixel), each on the still frame's signal scale.
+
+    Parameters
+    ----------
+    results : dict of str to CameraResult
+        The panels' titles and results (the first: the still camera).
+    path : Path
+        The PNG.
+    window : int
+        Half the window's side [FPA px].
+    title : str
+        The title.
+
+    Returns
+    -------
+    Path
+    """
+    first = next(iter(results.values())).signal_e
+    r, c = np.unravel_index(int(np.argmax(first)), first.shape)
+    sl = (slice(max(r - window, 0), r + window), slice(max(c - window, 0), c + window))
+    lo, hi = float(np.percentile(first[sl], 1)), float(first[sl].max())
+    fig, axes = subplots(1, len(results), figsize=(3.6 * len(results), 3.8))
+    for ax, (name, res) in zip(np.atleast_1d(axes), results.items()):
+        im = ax.imshow(res.signal_e[sl], cmap="inferno", vmin=lo, vmax=hi, interpolation="nearest")
+        ax.set_title(name, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(im, ax=list(np.atleast_1d(axes)), fraction=0.02, label="signal [e-]")
+    fig.suptitle(title)
+    return save_png(fig, path)

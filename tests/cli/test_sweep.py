@@ -235,3 +235,41 @@ def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(seri
     p = subprocess.run([str(EXE), "sweep", str(spec_file), "-o", str(tmp_path / "x.nc"), "--compare-fixed"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "--compare-fixed" in p.stderr and not (tmp_path / "x.nc").exists()
+
+
+def test_a_sweep_over_a_real_cameras_adc_bits_records_its_quantisation(tmp_path):
+    """presets (a real camera per band) and a readout field in the grid: the Dataset gains the NUC-corrected code,
+    the noise of the codes' conversion back to electrons and the SNR with it (a black level of 64 DN in the base).
+    At 11 bits the conversion's noise at the sky is the quantisation's, LSB / sqrt(12) in electrons (the
+    calibration's own noise, averaged over 16 frames a view, adds a few per cent); at 14 bits the LSB is 8 x smaller
+    (still 305 e-: the preset's sky at 1 ms loses a third of its SNR to it). Readout fields without presets, and
+    presets without an ADC and a NUC, are refused."""
+    import dataclasses
+
+    from mitsuba_ir.camera.readout import Readout
+    from mitsuba_ir.config.readout import preset
+    from mitsuba_ir.config.scenario import DEFAULT
+
+    spec = S.load_spec({**SPEC, "grid": {"adc_bits": [11, 14]}, "base": {"adc_offset_dn": 64.0},
+                        "presets": {"mwir": "mwir_insb_14bit"}})
+    res = [S.run_task(p, spec, str(tmp_path)) for p in S.tasks(spec)]
+    assert all("error" not in r for r in res), res
+    ds = S.to_dataset(spec, res)
+    p = preset("mwir_insb_14bit")
+    fw = dataclasses.replace(DEFAULT, **p.scenario).full_well_e
+    sky = ds.sel(band="mwir", pixel="background").isel(integration_time=0)
+    for bits in (11, 14):
+        lsb_e = 1.0 / Readout(dataclasses.replace(p.readout, adc_bits=bits), fw).dn_per_e
+        conv = float(sky["noise_conversion"].sel(adc_bits=bits))
+        assert lsb_e / np.sqrt(12) <= conv < 1.1 * lsb_e / np.sqrt(12) * (1 if bits == 11 else 3), (bits, conv, lsb_e)
+        assert 0 <= float(sky["dn"].sel(adc_bits=bits)) <= 2**bits - 1
+    real, ideal = sky["snr_real"], sky["snr"]
+    assert float(real.sel(adc_bits=11)) < 0.5 * float(ideal.sel(adc_bits=11))
+    assert float(real.sel(adc_bits=11)) < float(real.sel(adc_bits=14)) < float(ideal.sel(adc_bits=14))
+    assert ds["adc_bits"].attrs["units"] == "1" and ds["noise_conversion"].attrs["units"] == "count"
+    with pytest.raises(S.SweepError, match="need presets"):
+        S.load_spec({**SPEC, "grid": {"prnu_percent": [0.0, 2.0]}})
+    with pytest.raises(S.SweepError, match="no ADC and NUC"):
+        S.load_spec({**SPEC, "grid": {"prnu_percent": [0.0, 2.0]}, "presets": {"mwir": "ideal"}})
+    with pytest.raises(S.SweepError, match="adc_bits"):
+        S.load_spec({**SPEC, "grid": {"adc_bits": [0, 14]}, "presets": {"mwir": "mwir_insb_14bit"}})
