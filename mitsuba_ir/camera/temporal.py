@@ -254,7 +254,8 @@ def shifted_rows(acc: np.ndarray, keep: np.ndarray, mx: int, pad: tuple, dx_m: f
     """The real image whose unnormalised DFT on the padded grid ``pad`` is ``acc`` (rows ``keep`` in FFT order,
     rfft columns 0..mx; zero elsewhere), evaluated on the render grid's first ``shape`` = (H, W) pixels with row y
     shifted by (sx_m[y], sy_m[y]) [m]: an exact band-limited evaluation (a DFT in y at the shifted positions, a phase
-    ramp and an inverse real FFT in x), the shift of a moving image I(x - s).
+    ramp and an inverse real FFT in x), the shift of a moving image I(x - s); rows shifted along x only (a rate
+    along the rows) take an inverse FFT in y instead of the DFT.
 
     Parameters
     ----------
@@ -284,13 +285,20 @@ def shifted_rows(acc: np.ndarray, keep: np.ndarray, mx: int, pad: tuple, dx_m: f
     H, W = shape
     py, px = pad
     ky = np.where(keep <= py // 2, keep, keep - py).astype(float)
-    y = np.arange(H) - np.asarray(sy_m, float) / dx_m  # the shifted rows' positions [render px]
-    ey = np.exp(2j * np.pi * np.outer(y, ky) / py) / py  # (H, n_ky)
+    along_rows = not np.any(sy_m)  # no shift down the columns: the rows themselves, by an inverse FFT in y
+    if not along_rows:
+        y = np.arange(H) - np.asarray(sy_m, float) / dx_m  # the shifted rows' positions [render px]
+        ey = np.exp(2j * np.pi * np.outer(y, ky) / py) / py  # (H, n_ky)
     kx = np.arange(mx + 1)
     ph = np.exp(-2j * np.pi * np.outer(np.asarray(sx_m, float) / dx_m, kx) / px)  # (H, mx + 1)
     out = np.empty((a.shape[0], H, W))
     for b in range(a.shape[0]):
-        rows = (ey @ a[b]) * ph  # (H, mx + 1): each row's x spectrum
+        if along_rows:
+            col = np.zeros((py, mx + 1), complex)
+            col[keep] = a[b]
+            rows = sfft.ifft(col, axis=0, workers=-1)[:H] * ph
+        else:
+            rows = (ey @ a[b]) * ph  # (H, mx + 1): each row's x spectrum
         full = np.zeros((H, px // 2 + 1), complex)
         full[:, :mx + 1] = rows
         out[b] = sfft.irfft(full, n=px, axis=1, workers=-1)[:, :W]

@@ -144,6 +144,17 @@ def test_a_rolling_shutter_shifts_each_row_as_the_still_camera_sees_the_moved_sc
     x = np.arange(rolled.shape[1])
     c = [float(((rolled[r] - bg) * x).sum() / (rolled[r] - bg).sum()) for r in (24, 40)]
     assert (c[1] - c[0]) / 16 == pytest.approx(rate * F * row_time / 25e-6, rel=0.02)
+    # a rate down the columns (the rows' positions shifted: the DFT at shifted positions), the same check on a
+    # bright square moved down by 2R - 63 render pixels
+    def square(down):
+        img = uniform_image(300.0, 1.0, "mwir", os_=2, n=n)
+        img.radiance[:, 54 + down:74 + down, 50:70] *= 50.0
+        return img
+
+    rolled_y = run_camera(square(0), "insb", tau, motion=Motion((0.0, rate), row_time_s=row_time)).signal_e
+    for r in (28, 31, 32, 35):
+        moved = run_camera(square(2 * r - 63), "insb", tau, motion=Motion((0.0, rate))).signal_e
+        assert np.abs(rolled_y[r] - moved[r]).max() < 1e-6 * float(np.ptp(rolled_y)), r
     # a line of sight at rest: the rolling rows' evaluation equals the still frame (the fold), to rounding
     still = run_camera(line(64), "insb", tau).signal_e
     tiny = run_camera(line(64), "insb", tau, motion=Motion((1e-15, 0.0), row_time_s=row_time)).signal_e
