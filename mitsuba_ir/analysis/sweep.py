@@ -224,6 +224,16 @@ def check_values(spec: SweepSpec) -> None:
             raise SweepError(f"sweep spec: grid point ({where}): {exc}") from None
 
 
+def _known_names(d: dict) -> dict:
+    """``d`` if each of its keys is a numeric Scenario field or a readout field, else ValueError naming the valid ones."""
+    fields = _scenario_fields()
+    for name in d:
+        if name not in fields and name not in READOUT_FIELDS:
+            raise ValueError(f"{name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}; "
+                             f"with presets, also the readout fields {', '.join(READOUT_FIELDS)}")
+    return d
+
+
 @functools.lru_cache(maxsize=1)
 def _spec_model():
     # size: the model's classes and validators in one place, built on first use (pydantic imported lazily)
@@ -232,14 +242,7 @@ def _spec_model():
     # lazy: pydantic loads only where it is used
     from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, field_validator
 
-    fields = _scenario_fields()
-
-    def _names(d: dict) -> dict:
-        for name in d:
-            if name not in fields and name not in READOUT_FIELDS:
-                raise ValueError(f"{name!r} is not a numeric Scenario field; valid: {', '.join(sorted(fields))}; "
-                                 f"with presets, also the readout fields {', '.join(READOUT_FIELDS)}")
-        return d
+    _names = _known_names
 
     class RenderSpec(BaseModel):
         model_config = ConfigDict(extra="forbid")

@@ -76,6 +76,10 @@ def fixed_pattern(spec: ReadoutSpec, shape: tuple) -> FixedPattern:
     beta = (spec.nonlinearity_percent + spec.nonlinearity_spread_percent * n_beta) / 100.0
     dead = u < spec.dead_pixel_rate
     hot = (u >= spec.dead_pixel_rate) & (u < spec.dead_pixel_rate + spec.hot_pixel_rate)
+    for r, c, kind in spec.defects:  # a measured defect map, on top of the rates
+        if not (r < h and c < w):
+            raise ValueError(f"readout defects: pixel ({r}, {c}) lies outside the {h} x {w} FPA")
+        dead[r, c], hot[r, c] = kind == "dead", kind == "hot"
     return FixedPattern(gain, offset, beta, dead, hot)
 
 

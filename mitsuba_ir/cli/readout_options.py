@@ -11,6 +11,7 @@ from mitsuba_ir.cli.app import CliError
 from mitsuba_ir.cli.choices import Agc, OutputLevel, Preset, value
 from mitsuba_ir.config.readout import parse_temperatures
 from mitsuba_ir.config.readout import preset as named
+from mitsuba_ir.io.defect_map import read_defect_map
 
 #: one definition of each option (typer reads an option's declaration; the commands share them)
 PRESET = typer.Option(Preset.ideal, "--preset", case_sensitive=False,
@@ -22,6 +23,8 @@ CONVERSION_GAIN = typer.Option(None, "--conversion-gain-uv-per-e", help="sense-n
 PRNU = typer.Option(None, "--prnu-percent", help="photo-response non-uniformity, the gain spread (1 sigma) [%]")
 DSNU = typer.Option(None, "--dsnu-e", help="dark-signal non-uniformity, the offset spread (1 sigma) [e-]")
 DEAD = typer.Option(None, "--dead-pixel-rate", help="fraction of pixels that do not respond, in [0, 1]")
+DEFECT_MAP = typer.Option(None, "--defect-map", help="a camera's defect map: CSV of row, col, kind (dead or hot; "
+                                                     "0-based FPA pixels), on top of the preset's rates")
 NUC = typer.Option(None, "--nuc", help="two-point non-uniformity correction at blackbody temperatures T1,T2 [K] "
                                        "(e.g. 290,500); 'none' to switch off a preset's")
 OUTPUT_LEVEL = typer.Option(OutputLevel.electrons, "--output-level", case_sensitive=False,
@@ -36,7 +39,7 @@ _OPTION = {"nuc_temperatures_k": "nuc"}
 
 
 def camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e, dead_pixel_rate, nuc,
-                   output_level) -> tuple:
+                   output_level, defect_map=None) -> tuple:
     # size: one parameter per shared readout option
     """The readout and scenario fields the options ask for.
 
@@ -58,6 +61,8 @@ def camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsn
         ``T1,T2`` [K] or ``none``.
     output_level : str or OutputLevel
         The frame's tap point.
+    defect_map : Path, optional
+        A CSV of listed defects (:mod:`mitsuba_ir.io.defect_map`).
 
     Returns
     -------
@@ -72,13 +77,27 @@ def camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsn
         spec = p.readout.with_values(adc_bits=adc_bits, conversion_gain_uv_per_e=conversion_gain_uv_per_e,
                                      prnu_percent=prnu_percent, dsnu_e=dsnu_e, dead_pixel_rate=dead_pixel_rate,
                                      nuc_temperatures_k=parse_temperatures(nuc) if nuc is not None and not off
-                                     else None)
+                                     else None,
+                                     defects=_defects(defect_map))
         if off:
             spec = dataclasses.replace(spec, nuc_temperatures_k=None)
     except ValueError as exc:  # a readout field's message names the option that sets it
         raise CliError(re.sub(r"^readout (\w+)", lambda m: "--" + _OPTION.get(m.group(1), m.group(1).replace("_", "-")),
                               str(exc))) from None
     level = value(output_level)
+    if spec.defects and spec.adc_bits is None:
+        raise CliError("--defect-map needs an ADC (its dead pixels read the black level): give --adc-bits or a "
+                       "camera --preset")
     if level in ("dn", "display") and spec.adc_bits is None:
         raise CliError(f"--output-level {level} needs an ADC: give --adc-bits or a camera --preset")
     return (None if spec.ideal else spec), dict(p.scenario)
+
+
+def _defects(path) -> tuple | None:
+    """The listed defects of ``--defect-map`` (None without one): CliError naming the file's problem."""
+    if path is None:
+        return None
+    try:
+        return read_defect_map(path)
+    except ValueError as exc:
+        raise CliError(f"--defect-map: {exc}") from None

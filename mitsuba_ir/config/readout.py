@@ -50,6 +50,9 @@ class ReadoutSpec:
         Fraction of pixels that read full scale whatever the scene [1], in [0, 1].
     fpn_seed : int
         The seed of the fixed pattern (one camera: the same maps in every frame and run).
+    defects : tuple of (int, int, str)
+        Listed defective pixels (row, column, ``dead`` or ``hot``; 0-based), on top of the rates' (a camera's
+        measured defect map: ``--defect-map``).
     nuc_temperatures_k : tuple of float, optional
         (T1, T2) [K] of the two uniform blackbody views of a two-point non-uniformity correction; None: no NUC.
     nuc_frames : int
@@ -71,6 +74,7 @@ class ReadoutSpec:
     dead_pixel_rate: float = 0.0
     hot_pixel_rate: float = 0.0
     fpn_seed: int = 1
+    defects: tuple = ()
     nuc_temperatures_k: tuple | None = None
     nuc_frames: int = 16
     source: str = "the thesis' ideal array"
@@ -87,7 +91,8 @@ class ReadoutSpec:
     def has_fixed_pattern(self) -> bool:
         """Any per-pixel flaw (gain, offset, non-linearity spread, defects)."""
         return any(getattr(self, n) for n in ("prnu_percent", "dsnu_e", "column_offset_e", "row_offset_e",
-                                              "dead_pixel_rate", "hot_pixel_rate", "nonlinearity_spread_percent"))
+                                              "dead_pixel_rate", "hot_pixel_rate", "nonlinearity_spread_percent",
+                                              "defects"))
 
     def with_values(self, **values) -> ReadoutSpec:
         """This spec with some fields replaced (None values keep this spec's).
@@ -118,11 +123,18 @@ class ReadoutSpec:
         out = {}
         for f in fields(self):
             v = getattr(self, f.name)
-            if v is None:
+            if v is None or f.name == "defects" and not v:
+                continue
+            if f.name == "defects":
+                out["defects_listed"] = float(len(v))
                 continue
             out[f.name] = ",".join(f"{x:g}" for x in v) if isinstance(v, tuple) else (v if isinstance(v, str)
                                                                                       else float(v))
         return out
+
+
+#: the kinds of a listed defect: no response (the black level), full scale whatever the scene
+DEFECT_KINDS = ("dead", "hot")
 
 
 def _finite_at_least(name: str, v, lo: float, unit: str) -> None:
@@ -168,6 +180,11 @@ def check_readout(spec: ReadoutSpec) -> None:
         raise ValueError("readout dead_pixel_rate + hot_pixel_rate must be at most 1")
     if isinstance(spec.fpn_seed, bool) or not isinstance(spec.fpn_seed, int) or spec.fpn_seed < 0:
         raise ValueError(f"readout fpn_seed must be an integer >= 0, got {spec.fpn_seed!r}")
+    for d in spec.defects:
+        if not (isinstance(d, tuple) and len(d) == 3 and all(isinstance(x, int) and not isinstance(x, bool) and x >= 0
+                                                              for x in d[:2]) and d[2] in DEFECT_KINDS):
+            raise ValueError(f"readout defects: each must be (row >= 0, column >= 0, one of {', '.join(DEFECT_KINDS)}), "
+                             f"got {d!r}")
     t = spec.nuc_temperatures_k
     if t is not None:
         if len(t) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)

@@ -92,3 +92,15 @@ def test_a_moving_line_of_sight_from_the_command_line_smears_and_says_so(scene, 
     # the motion moves signal about and keeps it: the hot spot's peak drops, the frame's total stays
     s0, s1 = ch0["signal_e"], ch["signal_e"]
     assert s1.max() < s0.max() and s1.sum() == pytest.approx(s0.sum(), rel=1e-4)
+
+
+def test_a_defect_map_from_the_command_line_lands_in_the_maps_and_the_header(scene, tmp_path):
+    from mitsuba_ir.io.camera_exr import fixed_pattern_path, read_camera_exr
+
+    d, p = scene
+    m = tmp_path / "defects.csv"
+    m.write_text("row,col,kind\n7,9,dead\n100,3,hot\n")
+    (ch, h), out, _ = _camera(d, p, "defects", "--preset", "mwir_insb_14bit", "--defect-map", m, "--output-level", "dn")
+    fpn, _ = read_camera_exr(fixed_pattern_path(out))
+    assert fpn["dead"][7, 9] == 1 and fpn["hot"][100, 3] == 1 and fpn["nuc.bad"][7, 9] == 1
+    assert "defects_listed=2" in h.readout and ch["dn_raw"][100, 3] == 2**14 - 1
