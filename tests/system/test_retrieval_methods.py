@@ -329,9 +329,11 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     s = json.loads((tmp_path / "p" / "summary.json").read_text())
     assert abs(s["peak_temperature_k"] - 800.0) < 2.0 and s["method_name"] == "parametric"
     assert s["crb_peak_temperature_k"] > 0 and s["thesis_rms_error_along_axis_k"] > 100
-    # the stated 1-sigma is its four named terms in quadrature; the render's Monte Carlo term is measured
+    # the stated 1-sigma is its five named terms in quadrature; the render's Monte Carlo term is measured; the ideal
+    # arrays have no radiometric calibration to be wrong
     terms = s["uncertainty_terms_k"]
-    assert set(terms) == {"camera_noise", "model_misfit", "render_monte_carlo", "quadrature"}
+    assert set(terms) == {"camera_noise", "model_misfit", "render_monte_carlo", "quadrature", "calibration"}
+    assert terms["calibration"] == 0.0 and s["cameras"] == "ideal"
     assert s["peak_temperature_uncertainty_k"] == pytest.approx(np.sqrt(sum(v * v for v in terms.values())), rel=1e-9)
     assert s["render_monte_carlo_measured"] and terms["render_monte_carlo"] > 0 and s["quadrature_converged"]
     import OpenEXR
