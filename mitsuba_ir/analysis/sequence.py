@@ -43,7 +43,7 @@ from mitsuba_ir.camera.readout import FixedPattern
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.motion import Motion
-from mitsuba_ir.config.readout import preset
+from mitsuba_ir.config.readout import preset, real_camera
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.files import read_yaml
 from mitsuba_ir.io.jitter_psd import read_jitter_psd
@@ -200,11 +200,9 @@ class SequenceSpec:
             if band not in self.bands:
                 raise ValueError(f"sequence presets names band {band!r}, not among the bands {list(self.bands)}")
             try:
-                p = preset(name)
+                real_camera(name)
             except ValueError as exc:
                 raise ValueError(f"sequence presets: {exc}") from None
-            if p.readout.adc_bits is None or p.readout.nuc_temperatures_k is None:
-                raise ValueError(f"sequence presets: {name} has no ADC and NUC (a real camera's preset)")
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
         for name in ("spp", "bins", "oversampling", "n_sub"):
@@ -870,8 +868,7 @@ def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSet
     real = dataclasses.replace(cam, readout=p.readout, scenario=dataclasses.replace(cam.scenario, **p.scenario))
     h = setup.img.header
     fpa = fpa_layout(setup.img.radiance.shape, h.oversampling)[2:]
-    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
-    band_m = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
+    band_m = h.band_m
     fp = real.fixed_pattern(fpa)
     table = calibrated(real, band_m, fpa, spec.seed, fp)
     rc = radiometric_calibration(real, band_m, table, fpa, spec.seed, fp)

@@ -60,7 +60,7 @@ from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.camera.radiometric import radiometric_calibration
 from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
-from mitsuba_ir.config.readout import preset
+from mitsuba_ir.config.readout import preset, real_camera
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import DEFAULT, FIELD_UNITS, Scenario
 from mitsuba_ir.config.scenario import check_values as check_scenario
@@ -181,11 +181,9 @@ def _check_presets(spec: SweepSpec) -> None:
         raise SweepError(f"sweep spec: presets must name one camera per band {spec.bands}, got {sorted(spec.presets)}")
     for band, name in spec.presets.items():
         try:
-            p = preset(name)
+            real_camera(name)
         except ValueError as exc:
             raise SweepError(f"sweep spec: presets {band}: {exc}") from None
-        if p.readout.adc_bits is None or p.readout.nuc_temperatures_k is None:
-            raise SweepError(f"sweep spec: presets {band}: {name} has no ADC and NUC (a real camera's preset)")
 
 
 #: the most tasks one sweep may have (a bigger grid is refused at once: split it, or coarsen a dimension)
@@ -483,10 +481,7 @@ def _conversion_variance(img, band: str, tau: float, real: tuple, cam, seed: int
     """The variance a real camera's codes' conversion back to electrons leaves at each pixel's signal [e-^2]
     (:meth:`~mitsuba_ir.camera.radiometric.RadiometricCalibration.variance_e2`)."""
     model = CameraModel.for_image(img, DETECTOR[band], tau, real[1], readout=real[0])
-    h = img.header
-    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
-    band_m = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
-    rc = radiometric_calibration(model, band_m, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
+    rc = radiometric_calibration(model, img.header.band_m, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
     return rc.variance_e2(np.maximum(cam.signal_e, 0.0))
 
 

@@ -697,10 +697,7 @@ def _real_array(cam: CameraModel, hdr: RenderHeader, S, noise: dict, dark_mean, 
     dn_raw, electrons, saturated = cam.digital_frame(S, noise, dark_mean, o.seed, fp)
     table, dn = None, dn_raw
     if cam.readout.nuc_temperatures_k is not None:
-        edges = np.asarray(hdr.bin_edges_nm, float) * 1e-9  # the render's band: its bins' span
-        band = (hdr.band_lo_m if hdr.band_lo_m is not None else edges[0],
-                hdr.band_hi_m if hdr.band_hi_m is not None else edges[-1])
-        table = calibrated(cam, band, S.shape, o.seed, fp)
+        table = calibrated(cam, hdr.band_m, S.shape, o.seed, fp)
         dn = np.clip(np.rint(table.apply(dn_raw)), 0, cam.digital.max_dn)
     return {"electrons": electrons, "saturated": saturated, "dn_raw": dn_raw, "dn": dn,
             "display": agc(dn, o.agc), "fixed_pattern": fp, "nuc": table}

@@ -16,7 +16,7 @@ from mitsuba_ir.cli.app import (
     progress_bar,
 )
 from mitsuba_ir.cli.choices import RetrievalMethod, value
-from mitsuba_ir.config.readout import PRESETS
+from mitsuba_ir.config.readout import real_camera
 from mitsuba_ir.config.scenario import BAND_DETECTOR, RETRIEVAL_INTEGRATION_TIME_S
 
 
@@ -86,10 +86,10 @@ def _presets(text: str | None, method: str, frames) -> tuple | None:
     if len(names) != 2 or not all(names):
         raise CliError(f"--presets must be two camera presets MWIR,LWIR, got {text!r}")
     for n in names:
-        if n not in PRESETS:
-            raise CliError(f"--presets: unknown camera preset {n!r}; choose among {', '.join(PRESETS)}")
-        if PRESETS[n].readout.nuc_temperatures_k is None or PRESETS[n].readout.adc_bits is None:
-            raise CliError(f"--presets: {n} has no ADC and NUC to retrieve through (a real camera's preset)")
+        try:
+            real_camera(n)
+        except ValueError as exc:
+            raise CliError(f"--presets: {exc}") from None
     if frames:
         raise CliError("--presets: not with --frames (it simulates the real cameras' frames)")
     if method == "thesis":

@@ -302,3 +302,27 @@ def preset(name: str) -> CameraPreset:
     if key not in PRESETS:
         raise ValueError(f"unknown camera preset {name!r}; choose one of {', '.join(PRESETS)}")
     return PRESETS[key]
+
+
+def real_camera(name: str) -> CameraPreset:
+    """A registered camera preset with an ADC and a NUC: the cameras whose codes a retrieval, a sequence or a sweep
+    converts back to electrons (:mod:`mitsuba_ir.camera.radiometric`).
+
+    Parameters
+    ----------
+    name : str
+        The preset's name.
+
+    Returns
+    -------
+    CameraPreset
+
+    Raises
+    ------
+    ValueError
+        An unknown name, or a preset without an ADC and a NUC (naming it).
+    """
+    p = preset(name)
+    if p.readout.adc_bits is None or p.readout.nuc_temperatures_k is None:
+        raise ValueError(f"{p.name} has no ADC and NUC (a real camera's preset)")
+    return p

@@ -86,6 +86,13 @@ class RenderHeader:
         return np.diff(np.asarray(self.bin_edges_nm, float))
 
     @property
+    def band_m(self) -> tuple:
+        """(lo, hi) [m]: the render's band, or its bins' span where the header names none."""
+        edges = np.asarray(self.bin_edges_nm, float) * 1e-9
+        return (float(self.band_lo_m if self.band_lo_m is not None else edges[0]),
+                float(self.band_hi_m if self.band_hi_m is not None else edges[-1]))
+
+    @property
     def defines_dict(self) -> dict:
         """The render's -D values as {name: string}."""
         return dict(kv.split("=", 1) for kv in str(self.defines or "").split(";") if "=" in kv)

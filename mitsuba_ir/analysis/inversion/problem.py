@@ -134,10 +134,7 @@ def band_frames(image, detector, integration_time_s: float, seed: int, scenario,
     cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=scenario, readout=spec,
                      output_level="dn")
     model = CameraModel.for_image(image, detector, integration_time_s, scenario, readout=spec)
-    h = image.header
-    edges = np.asarray(h.bin_edges_nm, float) * 1e-9
-    band = (h.band_lo_m if h.band_lo_m is not None else edges[0], h.band_hi_m if h.band_hi_m is not None else edges[-1])
-    rc = radiometric_calibration(model, band, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
+    rc = radiometric_calibration(model, image.header.band_m, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
     d = rc.to_electrons(cam.nuc.apply(cam.dn_raw)[rs, cs])  # the raw codes, the NUC in floating point
     s = np.maximum(d, 0.0)
     var = op.model.noise(s)["total"] ** 2 + rc.variance_e2(s)
