@@ -4,7 +4,6 @@ allowed -- the list a camera's characterisation or its maker's bad-pixel table g
 :attr:`~mitsuba_ir.config.readout.ReadoutSpec.defects`, validated there."""
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 COLUMNS = ("row", "col", "kind")
@@ -29,23 +28,18 @@ def read_defect_map(path) -> tuple:
         A missing file or column, a row or column that is not an integer >= 0, an unknown kind (naming the file and
         the line).
     """
+    from mitsuba_ir.io.files import read_csv_rows  # lazy: io.files loads NumPy, the command line's --help does not
+
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"defect map {p} does not exist")
     out = []
-    with p.open(newline="", errors="replace") as fh:  # a binary file: its garbage names no column
-        rows = csv.DictReader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
-        if rows.fieldnames is None or any(c not in rows.fieldnames for c in COLUMNS):
-            raise ValueError(f"defect map {p} needs the columns {', '.join(COLUMNS)}, got "
-                             f"{', '.join(rows.fieldnames or []) or 'none'}")
-        for i, row in enumerate(rows, start=2):
-            try:
-                r, c = int(row["row"]), int(row["col"])
-            except (TypeError, ValueError):
-                raise ValueError(f"defect map {p} line {i}: row and col must be integers") from None
-            kind = str(row["kind"]).strip().lower()
-            if r < 0 or c < 0 or kind not in ("dead", "hot"):
-                raise ValueError(f"defect map {p} line {i}: row, col >= 0 and kind dead or hot, got "
-                                 f"{row['row']}, {row['col']}, {row['kind']}")
-            out.append((r, c, kind))
+    for i, row in enumerate(read_csv_rows(p, COLUMNS, "defect map"), start=2):
+        try:
+            r, c = int(row["row"]), int(row["col"])
+        except (TypeError, ValueError):
+            raise ValueError(f"defect map {p} line {i}: row and col must be integers") from None
+        kind = str(row["kind"]).strip().lower()
+        if r < 0 or c < 0 or kind not in ("dead", "hot"):
+            raise ValueError(f"defect map {p} line {i}: row, col >= 0 and kind dead or hot, got "
+                             f"{row['row']}, {row['col']}, {row['kind']}")
+        out.append((r, c, kind))
     return tuple(out)

@@ -386,6 +386,36 @@ def write_netcdf(ds, path, what: str):
     return path
 
 
+def read_csv_rows(path, columns: tuple, what: str) -> list:
+    """The rows of a small CSV input file (a header row naming at least ``columns``; blank lines and ``#`` comments
+    skipped), as dicts; ValueError naming ``what`` and the file when it is missing or lacks a column (a binary file's
+    garbage names no column).
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+    columns : tuple of str
+        The columns it must have.
+    what : str
+        Its role, for the messages.
+
+    Returns
+    -------
+    list of dict
+        The data rows, in order (the first is the file's row 2 of the kept lines).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"{what} {p} does not exist")
+    with p.open(newline="", errors="replace") as fh:
+        rows = csv.DictReader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
+        if rows.fieldnames is None or any(c not in rows.fieldnames for c in columns):
+            raise ValueError(f"{what} {p} needs the columns {', '.join(columns)}, got "
+                             f"{', '.join(rows.fieldnames or []) or 'none'}")
+        return list(rows)
+
+
 def read_yaml(path, what: str, error=ValueError):
     """The parsed content of the YAML file ``path`` (a spec: ``what`` names it in the one-line errors), raising
     ``error`` when the file is missing or not valid YAML.

@@ -4,7 +4,6 @@ a :class:`~mitsuba_ir.config.motion.Motion`'s PSD, validated there (increasing f
 finite)."""
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 COLUMNS = ("frequency_hz", "psd_rad2_per_hz")
@@ -30,19 +29,14 @@ def read_jitter_psd(path) -> tuple:
     ValueError
         A missing file or column, a value that is not a number (naming the file and the row).
     """
+    from mitsuba_ir.io.files import read_csv_rows  # lazy: io.files loads NumPy, the command line's --help does not
+
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"jitter PSD file {p} does not exist")
-    with p.open(newline="", errors="replace") as fh:  # a binary file: its garbage names no column
-        rows = csv.DictReader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
-        if rows.fieldnames is None or any(c not in rows.fieldnames for c in COLUMNS):
-            raise ValueError(f"jitter PSD file {p} needs the columns {', '.join(COLUMNS)}, got "
-                             f"{', '.join(rows.fieldnames or []) or 'none'}")
-        f, s = [], []
-        for i, row in enumerate(rows, start=2):
-            try:
-                f.append(float(row[COLUMNS[0]]))
-                s.append(float(row[COLUMNS[1]]))
-            except (TypeError, ValueError):
-                raise ValueError(f"jitter PSD file {p} row {i}: not a number") from None
+    f, s = [], []
+    for i, row in enumerate(read_csv_rows(p, COLUMNS, "jitter PSD file"), start=2):
+        try:
+            f.append(float(row[COLUMNS[0]]))
+            s.append(float(row[COLUMNS[1]]))
+        except (TypeError, ValueError):
+            raise ValueError(f"jitter PSD file {p} row {i}: not a number") from None
     return tuple(f), tuple(s)
