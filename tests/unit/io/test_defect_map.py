@@ -33,6 +33,8 @@ def test_listed_defects_are_read_and_set_in_the_fixed_pattern(tmp_path):
     assert np.array_equal(base.dead[other], with_map.dead[other]) and np.array_equal(base.gain, with_map.gain)
     with pytest.raises(ValueError, match=r"pixel \(10, 2\) lies outside the 8 x 8 FPA"):
         fixed_pattern(spec, (8, 8))
+    with pytest.raises(ValueError, match=r"pixel \(8, 0\) lies outside the 8 x 9 FPA"):  # the first row past it
+        fixed_pattern(ReadoutSpec(adc_bits=14, defects=((8, 0, "dead"),)), (8, 9))
 
 
 def test_the_nuc_finds_the_listed_pixels_bad_and_replaces_them():
