@@ -19,6 +19,7 @@ Units: kelvin [K], electrons [e-], digital numbers [DN].
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,6 +125,59 @@ def uniform_frames(camera, signal_e: float, shape: tuple, n: int, seed: int, fp:
     fp = fp if fp is not None else camera.fixed_pattern(shape)
     s, noise, dark = uniform_exposure(camera, signal_e, shape)
     return np.stack([camera.digital_frame(s, noise, dark, seed + i, fp)[0] for i in range(int(n))])
+
+
+def averaged_frames(camera, signal_e: float, shape: tuple, n: int, seed: int, fp: FixedPattern | None = None,
+                    exact: bool = False) -> np.ndarray:
+    """The mean of ``n`` raw digital frames of a uniform exposure, as a calibration averages them.
+
+    Drawn from its moments: each frame's code is a rounded, clipped normal
+    (:meth:`~mitsuba_ir.camera.readout.Readout.frame_moments_dn`, exact Poisson moments through the non-linearity),
+    whose mean and variance :meth:`~mitsuba_ir.camera.readout.Readout.code_moments` gives; the average of ``n`` is
+    one normal draw per pixel with those moments (seed ``seed``). Dead and hot pixels read their constant codes;
+    a pixel whose charge reaches the full well has its ``n`` frames drawn one by one as the camera draws a frame
+    (seeds ``seed + 1`` ... ``seed + n``). So a view costs one draw per pixel instead of ``n`` Poisson and normal
+    draws, with the mean and variance of the frames' average per pixel (tested against ``exact=True``).
+
+    Parameters
+    ----------
+    camera : CameraModel
+        The camera (its readout with an ADC).
+    signal_e : float
+        Mean photo-electrons of an ideal pixel [e-].
+    shape : tuple of int
+        The FPA's (rows, columns).
+    n : int
+        Frames averaged [1].
+    seed : int
+        The view's seed (it uses ``seed`` ... ``seed + n``).
+    fp : FixedPattern, optional
+        The fixed pattern (default: the camera's).
+    exact : bool
+        Draw every pixel's ``n`` frames (:func:`uniform_frames`, seeds ``seed + 1`` ...).
+
+    Returns
+    -------
+    ndarray, shape (rows, columns)
+        [DN].
+    """
+    fp = fp if fp is not None else camera.fixed_pattern(shape)
+    if exact:
+        return uniform_frames(camera, signal_e, shape, n, seed + 1, fp).mean(axis=0)
+    s, noise, dark = uniform_exposure(camera, signal_e, shape)
+    ro = camera.digital
+    mean, sigma, normal = ro.frame_moments_dn(s, dark, camera.read_sigma_e(noise), fp)
+    out = np.empty(shape)
+    out[normal] = ro.averaged_dn(*ro.code_moments(mean[normal], sigma[normal]), n, np.random.default_rng(seed))
+    out[fp.dead] = np.clip(np.rint(ro.spec.adc_offset_dn), 0, ro.max_dn)
+    out[fp.hot] = ro.max_dn
+    full = ~normal & ~fp.defective
+    if full.any():
+        sub = FixedPattern(*(getattr(fp, f.name)[full] for f in dataclasses.fields(FixedPattern)))
+        nz = {k: v[full] for k, v in noise.items()}
+        out[full] = np.mean([camera.digital_frame(s[full], nz, dark, seed + 1 + i, sub)[0] for i in range(int(n))],
+                            axis=0)
+    return out
 
 
 def flat_frames(camera, band_m: tuple, temperature_k: float, shape: tuple, n: int, seed: int,
@@ -324,8 +378,8 @@ def two_point_nuc(camera, band_m: tuple, shape: tuple, seed: int = 0, fp: FixedP
         y1, y2 = (flat_level_dn(camera, band_m, tt, shape, fp) for tt in t)
     else:
         s0 = int(seed) + NUC_SEED_OFFSET
-        y1 = flat_frames(camera, band_m, t[0], shape, n, s0, fp).mean(axis=0)
-        y2 = flat_frames(camera, band_m, t[1], shape, n, s0 + n, fp).mean(axis=0)
+        y1, y2 = (averaged_frames(camera, flat_field_signal_e(camera, band_m, tt), shape, n, s0 + i * (n + 1), fp)
+                  for i, tt in enumerate(t))
     bad = bad_pixels(y1, y2, camera.digital.max_dn)
     if bad.mean() > 0.5:
         top = camera.digital.max_dn

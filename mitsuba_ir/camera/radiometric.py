@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mitsuba_ir.camera.nuc import NUC_SEED_OFFSET, NucTable, flat_field_signal_e, uniform_exposure, uniform_frames
+from mitsuba_ir.camera.nuc import NUC_SEED_OFFSET, NucTable, averaged_frames, flat_field_signal_e, uniform_exposure
 from mitsuba_ir.camera.readout import FixedPattern
 
 #: the check view's seed offset from the NUC's (its frames apart from both views')
@@ -202,7 +202,7 @@ def radiometric_calibration(camera, band_m: tuple, table: NucTable, shape: tuple
     t3 = check_temperature_k if check_temperature_k is not None else _midway_temperature(camera, band_m, table, s1, s2)
     s3 = flat_field_signal_e(camera, band_m, t3)
     n = int(camera.readout.nuc_frames)
-    y3 = uniform_frames(camera, s3, shape, n, int(seed) + NUC_SEED_OFFSET + CHECK_SEED_OFFSET, fp).mean(axis=0)
+    y3 = averaged_frames(camera, s3, shape, n, int(seed) + NUC_SEED_OFFSET + CHECK_SEED_OFFSET, fp)
     c3 = table.gain * y3 + table.offset_dn
     good = ~(table.bad | fp.defective)
     levels = (float(np.mean(table.level1_dn[good])), float(np.mean(table.level2_dn[good])), float(np.mean(c3[good])))

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import ndtr
 
 from mitsuba_ir.config.readout import ReadoutSpec
 
@@ -81,6 +82,84 @@ def fixed_pattern(spec: ReadoutSpec, shape: tuple) -> FixedPattern:
             raise ValueError(f"readout defects: pixel ({r}, {c}) lies outside the {h} x {w} FPA")
         dead[r, c], hot[r, c] = kind == "dead", kind == "hot"
     return FixedPattern(gain, offset, beta, dead, hot)
+
+
+#: the most (pixels x codes) :func:`clipped_code_moments` sums at once (its memory: a few arrays of this many floats)
+CODE_SUM_ELEMENTS = 2_000_000
+
+#: below this noise [DN] the rounding's Fourier series needs many terms: :meth:`Readout.code_moments` sums the codes
+FOURIER_MIN_SIGMA_DN = 0.2
+
+
+def rounded_normal_moments(mean, sigma):
+    """The mean and variance of rint(X), X ~ N(mean, sigma^2), from the sawtooth's Fourier series.
+
+    With e(x) = x - rint(x) = sum_k (-1)^(k+1) sin(2 pi k x) / (pi k), g_k = exp(-2 pi^2 k^2 sigma^2) and
+    Stein's lemma (E[X f(X)] = m E f + sigma^2 E f')::
+
+        E rint X   = m - sum_k (-1)^(k+1) g_k sin(2 pi k m) / (pi k)
+        E rint^2 X = m^2 + sigma^2 + 1/12 + sum_k (-1)^k g_k cos(2 pi k m) / (pi k)^2
+                     - 2 sum_k (-1)^(k+1) g_k (m sin(2 pi k m) + 2 pi k sigma^2 cos(2 pi k m)) / (pi k)
+
+    summed until g_k < 1e-13 (k <= 1.3 / sigma; for sigma >= 0.2 at most 7 terms).
+
+    Parameters
+    ----------
+    mean, sigma : ndarray
+        [DN] (sigma > 0).
+
+    Returns
+    -------
+    mean, variance : ndarray
+        [DN], [DN^2].
+    """
+    m, sd = np.asarray(mean, np.float64), np.asarray(sigma, np.float64)
+    frac = m - np.floor(m)  # the series' phases from the fractional part (exact for large codes)
+    bias, square, cross = np.zeros_like(m), np.zeros_like(m), np.zeros_like(m)
+    for k in range(1, int(np.ceil(1.3 / float(np.min(sd)))) + 1):
+        g = np.exp(-2.0 * np.pi**2 * k * k * sd * sd)
+        sn, cs = np.sin(2.0 * np.pi * k * frac), np.cos(2.0 * np.pi * k * frac)
+        sign = 1.0 if k % 2 else -1.0
+        bias += sign * g * sn / (np.pi * k)
+        square -= sign * g * cs / (np.pi * k) ** 2
+        cross += sign * g * (frac * sn + 2.0 * np.pi * k * sd * sd * cs) / (np.pi * k)
+    # moments of rint(X) - floor(m): the same variance, the mean shifted back
+    mu = frac - bias
+    var = frac * frac + sd * sd + 1.0 / 12.0 + square - 2.0 * cross - mu * mu
+    return np.floor(m) + mu, np.maximum(var, 0.0)
+
+
+def clipped_code_moments(mean, sigma, top: float):
+    """The mean and variance of clip(rint(X), 0, top), X ~ N(mean, sigma^2), summed over the codes within 8 sigma
+    (the ends taking the tails).
+
+    Parameters
+    ----------
+    mean, sigma : ndarray
+        [DN].
+    top : float
+        The top code [DN].
+
+    Returns
+    -------
+    mean, variance : ndarray
+        [DN], [DN^2].
+    """
+    m, sd = np.asarray(mean, np.float64).ravel(), np.maximum(np.asarray(sigma, np.float64).ravel(), 1e-12)
+    out_m, out_v = np.empty_like(m), np.empty_like(m)
+    width = int(np.ceil(16.0 * float(np.max(sd, initial=0.0)))) + 3
+    step = max(1, CODE_SUM_ELEMENTS // width)
+    for a in range(0, m.size, step):  # in blocks: width x pixels stays below CODE_SUM_ELEMENTS
+        mm, ss = m[a:a + step, None], sd[a:a + step, None]
+        lo = np.clip(np.floor(mm - 8.0 * ss), 0.0, top)
+        codes = np.minimum(lo + np.arange(width)[None, :], top)
+        # the cdf at each code's upper edge (the top code's: 1); a code's probability is the step below it
+        cdf = np.where(codes >= top, 1.0, ndtr((codes + 0.5 - mm) / ss))
+        p = np.diff(cdf, axis=1, prepend=np.where(lo <= 0.0, 0.0, ndtr((lo - 0.5 - mm) / ss)))
+        mu = np.sum(p * codes, axis=1)
+        out_m[a:a + step] = mu
+        out_v[a:a + step] = np.maximum(np.sum(p * codes * codes, axis=1) - mu * mu, 0.0)
+    return out_m.reshape(np.shape(mean)), out_v.reshape(np.shape(mean))
 
 
 @dataclass(frozen=True)
@@ -192,6 +271,98 @@ class Readout:
         dn = np.where(fp.hot, self.max_dn, dn)
         dn = np.clip(dn, 0, self.max_dn)
         return dn, dn >= self.max_dn
+
+    def frame_moments_dn(self, signal_e, dark_mean_e, read_sigma_e, fp: FixedPattern):
+        """A frame's code per pixel as a normal variable before the ADC rounds and clips it: its mean and spread, and
+        where that describes it.
+
+        The charge q ~ Poisson(mu), mu = g S + D, through e = q + c q^2 + o (c = beta / full well) has exactly
+        (Poisson moments up to the fourth)::
+
+            E e   = mu + c (mu^2 + mu) + o
+            Var e = mu + 2 c (2 mu^2 + mu) + c^2 (4 mu^3 + 6 mu^2 + mu)   (+ the read noise's variance)
+
+        and, its charge in thousands of electrons, is normal to a skewness below 1/sqrt(mu).
+
+        Parameters
+        ----------
+        signal_e : ndarray
+            Mean photo-electrons of an ideal pixel [e-].
+        dark_mean_e : float or ndarray
+            Mean dark charge [e-].
+        read_sigma_e : float or ndarray
+            Read noise [e- rms].
+        fp : FixedPattern
+            The camera's fixed pattern.
+
+        Returns
+        -------
+        mean_dn, sigma_dn : ndarray
+            The code's mean and standard deviation before rounding [DN].
+        normal : ndarray of bool
+            Pixels neither dead nor hot whose charge stays 6 sigma below the full well (the others' codes are a
+            constant or a clipped mixture).
+        """
+        mu = np.asarray(signal_e, np.float64) * fp.gain + dark_mean_e
+        c = fp.beta / self.full_well_e
+        mean_e = mu + c * (mu * mu + mu) + fp.offset_e
+        var_e = mu + 2.0 * c * (2.0 * mu * mu + mu) + c * c * (4.0 * mu**3 + 6.0 * mu * mu + mu) + \
+            np.asarray(read_sigma_e, np.float64) ** 2
+        k = self.dn_per_e
+        normal = (mu + 6.0 * np.sqrt(mu) < self.full_well_e) & ~fp.dead & ~fp.hot
+        return self.spec.adc_offset_dn + k * mean_e, k * np.sqrt(var_e), normal
+
+    def code_moments(self, mean_dn, sigma_dn):
+        """The mean and variance of the ADC's code clip(rint(X), 0, top) for a normal X ~ N(mean_dn, sigma_dn^2).
+
+        Three regimes, each exact for the normal X: where sigma >= 1 DN and the range's ends lie beyond 6 sigma the
+        rounding is dithered (its error uniform on (-1/2, 1/2) and uncorrelated with X to ~exp(-2 pi^2 sigma^2) <
+        3e-9 DN): X's mean and sigma^2 + 1/12; for 0.2 <= sigma < 1 the sawtooth's Fourier series
+        (:func:`rounded_normal_moments`); below 0.2 DN or with an end within reach the sum over the codes
+        (:func:`clipped_code_moments`).
+
+        Parameters
+        ----------
+        mean_dn, sigma_dn : ndarray
+            X's mean and standard deviation [DN].
+
+        Returns
+        -------
+        mean, variance : ndarray
+            [DN], [DN^2].
+        """
+        m, sd = np.broadcast_arrays(np.asarray(mean_dn, np.float64), np.asarray(sigma_dn, np.float64))
+        top = float(self.max_dn)
+        mean, var = m.copy(), sd * sd + 1.0 / 12.0
+        ends = (m - 6.0 * sd < 0.0) | (m + 6.0 * sd > top - 0.5)
+        summed = ends | (sd < FOURIER_MIN_SIGMA_DN)
+        fourier = ~summed & (sd < 1.0)
+        for mask, fn in ((fourier, rounded_normal_moments), (summed, lambda a, b: clipped_code_moments(a, b, top))):
+            if mask.any():
+                mean[mask], var[mask] = fn(m[mask], sd[mask])
+        return mean, var
+
+    def averaged_dn(self, code_mean, code_var, n: int, rng: np.random.Generator):
+        """The mean of ``n`` frames' codes drawn from its moments: code_mean + N(0, code_var / n), one normal draw
+        per pixel (:meth:`code_moments`; its mean and variance those of the average of ``n`` independent codes; its
+        shape normal where the codes' is a 1/n lattice).
+
+        Parameters
+        ----------
+        code_mean, code_var : ndarray
+            :meth:`code_moments` [DN], [DN^2].
+        n : int
+            Frames averaged [1].
+        rng : numpy.random.Generator
+            The draw's random numbers.
+
+        Returns
+        -------
+        ndarray
+            [DN].
+        """
+        sd = np.sqrt(np.asarray(code_var, np.float64) / int(n))
+        return np.clip(code_mean + sd * rng.standard_normal(np.shape(code_mean)), 0.0, float(self.max_dn))
 
     def expected_dn(self, signal_e, dark_mean_e, fp: FixedPattern):
         """The noise-free mean of a frame (no Poisson, no read noise, no quantisation rounding), clipped to the ADC's

@@ -14,7 +14,7 @@ import numpy as np
 from mitsuba_ir.io.files import atomic_output
 
 #: bump when the calibration's computation changes (old entries are then never read)
-NUC_CACHE_VERSION = 1
+NUC_CACHE_VERSION = 2
 
 #: the arrays of a stored calibration
 FIELDS = ("t1_k", "t2_k", "level1_dn", "level2_dn", "bad")

@@ -46,9 +46,13 @@ def test_the_mean_conversion_is_unbiased_where_the_chord_is_not(calibrated):
         chord = rc.signals_e[0] + (mean_code - rc.levels_dn[0]) * (rc.signals_e[1] - rc.signals_e[0]) / (
             rc.levels_dn[1] - rc.levels_dn[0])
         err = float(rc.to_electrons(C)[rc.good].mean()) - S
-        # the chord's bias is the non-linearity's (0.1-0.5 % of S); the fit's is the levels' noise, extrapolated
-        assert abs(err) < max(0.25 * abs(chord - S), 1e-4 * S) and abs(err) < 6e-4 * S, (T, err, chord - S)
-        assert abs(err) < 4 * float(np.sqrt(np.sum((rc.level_sensitivity(S) * np.array(rc.level_sigma_dn)) ** 2)))
+        # the fit's error is the levels' noise, extrapolated: within 4 of its stated sigmas (over 6 calibration
+        # seeds: |err| / sigma <= 2.0); the chord's bias is the non-linearity's (50-800 sigma in the MWIR preset,
+        # 1-3 sigma in the LWIR one): where it stands out of the noise the fit removes it
+        sigma = float(np.sqrt(np.sum((rc.level_sensitivity(S) * np.array(rc.level_sigma_dn)) ** 2)))
+        assert abs(err) < 4 * sigma and abs(err) < 6e-4 * S, (T, err, sigma)
+        if abs(chord - S) > 10 * sigma:
+            assert abs(err) < 0.05 * abs(chord - S), (T, err, chord - S)
 
 
 def test_the_stated_variance_is_the_measured_scatter_of_converted_frames(calibrated):
