@@ -24,6 +24,7 @@ Units: temperatures K, signals electrons per FPA pixel, wavelengths m.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -35,6 +36,8 @@ from scipy.optimize import brentq, least_squares
 from mitsuba_ir.camera.model import CameraModel, SaturationWarning
 from mitsuba_ir.camera.pipeline import fpa_sum, run_camera
 from mitsuba_ir.camera.pixels import film_to_fpa
+from mitsuba_ir.camera.radiometric import converted_frame
+from mitsuba_ir.config.readout import real_camera
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, RETRIEVAL_INTEGRATION_TIME_S
 from mitsuba_ir.physics.hotspot import hotspot_temperature
 from mitsuba_ir.physics.radiometry import planck
@@ -427,8 +430,30 @@ class ThesisRetrieval:
     at_search_bound: np.ndarray
 
 
+def _band_frame(image, detector: str, integration_time_s: float, seed: int, scenario, preset_name: str | None):
+    """One band's frame for the thesis' estimator [e-], the pixels it cannot use, and the band's scenario: the ideal
+    array's camera frame (saturated pixels unusable), or a real array's (``preset_name``: a camera preset with a NUC)
+    raw codes through its NUC in floating point and converted back to photo-electrons by its radiometric calibration
+    (:func:`~mitsuba_ir.camera.radiometric.converted_frame`; the mean dark charge added back, as the ideal frame
+    holds it), its bad, defective and saturated pixels unusable. Returns (the camera's result, the frame, the
+    unusable pixels, the band's scenario, the :class:`~mitsuba_ir.camera.radiometric.ConvertedFrame` or None)."""
+    if preset_name is None:
+        cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=scenario)
+        sat = cam.saturated if cam.saturated is not None else np.zeros(cam.frame.shape, bool)
+        return cam, cam.frame, np.asarray(sat, bool), scenario, None
+    p = real_camera(preset_name)
+    sc = dataclasses.replace(scenario or DEFAULT, **p.scenario)
+    cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=sc, readout=p.readout,
+                     output_level="dn")
+    model = CameraModel.for_image(image, detector, integration_time_s, sc, readout=p.readout)
+    conv = converted_frame(cam, model, image.header.band_m, seed)
+    dark = cam.header.dark_current_e_s * integration_time_s
+    return cam, conv.electrons + dark, ~conv.usable, sc, conv
+
+
 def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEGRATION_TIME_S, case: int = 3, seed: int = 0,
-             noisy: bool = True, scenario=None) -> dict:
+             noisy: bool = True, scenario=None, presets: tuple | None = None) -> dict:
+    # size: the two renders, the estimator's case and frames, and the cameras
     """The thesis' estimators along the missile axis of two rendered bands: simulate the camera (InSb MWIR,
     HgCdTe LWIR; the seeded noisy frame, or the noise-free signal), then per axis pixel the two-band (T_eff,
     eps') fit of ``case`` and the apparent temperatures of cases 1-3 (MWIR, LWIR, two-band).
@@ -449,38 +474,40 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEG
         Noisy frames.
     scenario : Scenario, optional
         The scenario.
+    presets : tuple of str, optional
+        (MWIR, LWIR) real arrays' camera presets (each with a NUC): the estimator on their codes after the NUC,
+        converted back to electrons (:func:`_band_frame`); their bad and defective pixels dropped like saturated
+        ones. None: the thesis' ideal arrays.
 
     Returns
     -------
     ThesisRetrieval
     """
     d_m, d_l = BAND_DETECTOR["mwir"], BAND_DETECTOR["lwir"]
-
-
+    if presets is not None and not noisy:
+        raise ValueError("a real array's retrieval simulates its own noisy frames in codes: no noise-free frames")
+    names = tuple(presets) if presets is not None else (None, None)
     with warnings.catch_warnings():  # saturated pixels are dropped and counted below (summary, the CLI's warning)
         warnings.simplefilter("ignore", SaturationWarning)
-        cm = run_camera(mwir_image, d_m, integration_time_s, seed=seed, scenario=scenario)
-        cl = run_camera(lwir_image, d_l, integration_time_s, seed=seed + 1, scenario=scenario)
-    mm = BandModel.from_image(mwir_image, d_m, integration_time_s, scenario)
-    ml = BandModel.from_image(lwir_image, d_l, integration_time_s, scenario)
+        (cm, f1, bad1, sc1, _), (cl, f2, bad2, sc2, _) = (
+            _band_frame(img, det, integration_time_s, sd, scenario, name)
+            for img, det, sd, name in ((mwir_image, d_m, seed, names[0]), (lwir_image, d_l, seed + 1, names[1])))
+    mm = BandModel.from_image(mwir_image, d_m, integration_time_s, sc1)
+    ml = BandModel.from_image(lwir_image, d_l, integration_time_s, sc2)
     prof = axis_profile(mwir_image, scenario=scenario)
     if not np.array_equal(prof["rows"], axis_profile(lwir_image, scenario=scenario)["rows"]):
         raise ValueError("the two renders' named points land on different FPA pixels: render both bands of one scene")
     r, c = prof["rows"], prof["cols"]
-    key = "frame" if noisy else "signal_e"
-    s1 = np.maximum(getattr(cm, key)[r, c], 1.0)
-    s2 = np.maximum(getattr(cl, key)[r, c], 1.0)
+    s1 = np.maximum((f1 if noisy else cm.signal_e)[r, c], 1.0)
+    s2 = np.maximum((f2 if noisy else cl.signal_e)[r, c], 1.0)
     # a pixel at the full well in either band says nothing of its temperature but "at least": dropped (NaN in the
-    # profile, an empty CSV cell), counted in the summary
-    sat = np.zeros(r.shape, bool)
-    for cam in (cm, cl):
-        if cam.saturated is not None:
-            sat |= np.asarray(cam.saturated)[r, c]
+    # profile, an empty CSV cell), counted in the summary; so is a real array's bad or defective pixel
+    sat = bad1[r, c] | bad2[r, c]
     i0 = int(np.argmin(np.abs(prof["z_m"])))
     if sat[i0]:
         raise ValueError(f"the peak pixel ({int(r[i0])}, {int(c[i0])}) reaches the full well at integration time "
-                         f"{integration_time_s:g} s: its temperature cannot be retrieved; use a shorter integration "
-                         "time")
+                         f"{integration_time_s:g} s (or is a real array's bad pixel): its temperature cannot be "
+                         "retrieved; use a shorter integration time")
     T, E = fit_thesis(s1, s2, mm, ml, case)
     T, E = np.where(sat, np.nan, T), np.where(sat, np.nan, E)
     at_bound = ~sat & ((T <= T_RANGE_K[0] * (1 + 1e-6)) | (T >= T_RANGE_K[1] * (1 - 1e-6)))
@@ -490,6 +517,7 @@ def retrieve(mwir_image, lwir_image, integration_time_s: float = RETRIEVAL_INTEG
         app[(k, "lwir")] = np.where(sat, np.nan, apparent_temperature(s2, ml, k))
         app[(k, "two-band")] = np.where(sat, np.nan, apparent_temperature((s1, s2), (mm, ml), k))
     summary = _thesis_summary(case, integration_time_s, noisy, seed, r, c, i0, T, E, prof, app, sat, at_bound)
+    summary["cameras"] = ",".join(presets) if presets is not None else "ideal"
     return ThesisRetrieval(prof["z_m"], prof["rows"], prof["cols"], prof["truth_k"], T, E, app, summary, at_bound)
 
 

@@ -34,6 +34,7 @@ from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstimates, estimate_frames
 from mitsuba_ir.camera import temporal
+from mitsuba_ir.camera.display import AGC_MODES
 from mitsuba_ir.camera.model import SaturationWarning
 from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.nuc import calibrated, replace_bad_pixels
@@ -158,6 +159,7 @@ class SequenceSpec:
     estimate_methods: tuple = ("parametric", "inverse")  # mitsuba_ir.analysis.sequence_estimates.ESTIMATE_METHODS
     texel_m: float | None = None  # the inverse method's texel size [m] (default: one FPA pixel's footprint)
     frame_exrs: bool = True  # an EXR per frame and band in frames/ (the camera EXR's channels on the window)
+    agc: str = "linear"  # the GIF's and MP4's display AGC, one scale for the sequence (camera.display.AGC_MODES)
     los_jitter_urad: float = 0.0  # rms line-of-sight jitter between frames, per axis [urad] (the image moves)
     # or a jitter PSD (CSV: frequency_hz, psd_rad2_per_hz; relative to the spec's folder): the part slower than the
     # integration time moves the image from frame to frame (correlated), the faster part blurs every frame
@@ -196,6 +198,8 @@ class SequenceSpec:
             if self.los_jitter_urad:
                 raise ValueError("sequence los_jitter_urad and los_jitter_psd: give one of them")
             self.motion()  # the file read and its PSD checked (ValueError naming what is wrong)
+        if self.agc not in AGC_MODES:
+            raise ValueError(f"sequence agc must be one of {list(AGC_MODES)}, got {self.agc!r}")
         for band, name in (self.presets or {}).items():
             if band not in self.bands:
                 raise ValueError(f"sequence presets names band {band!r}, not among the bands {list(self.bands)}")
@@ -358,6 +362,7 @@ def _spec_model():
         estimate_methods: list[Literal[tuple(ESTIMATE_METHODS)]] = list(d.estimate_methods)
         texel_m: float | None = f("texel_m", gt=0)
         frame_exrs: StrictBool = d.frame_exrs
+        agc: Literal[AGC_MODES] = d.agc
         los_jitter_urad: float = f("los_jitter_urad", ge=0)
         los_jitter_psd: str | None = d.los_jitter_psd
         presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets

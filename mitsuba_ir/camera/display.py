@@ -6,6 +6,8 @@ Units: the input's (DN or e-); the output 0..255 [display counts].
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 #: the AGC modes (``linear``: tail rejection; ``plateau``: plateau histogram equalisation)
@@ -97,3 +99,104 @@ def agc(frame, mode: str = "plateau", **kw) -> np.ndarray:
     if mode == "plateau":
         return agc_plateau(frame, **kw)
     raise ValueError(f"AGC mode must be one of {AGC_MODES}, got {mode!r}")
+
+
+@dataclass(frozen=True)
+class DisplayScale:
+    """One AGC mapping for a whole sequence, so that a hotter frame looks hotter: a monotone piecewise-linear map from
+    the frames' values to display counts and back (a colour bar's ticks).
+
+    Attributes
+    ----------
+    mode : str
+        One of :data:`AGC_MODES`.
+    values : ndarray
+        Increasing break points [the frames' unit].
+    levels : ndarray
+        Their display counts, increasing from 0 to 255 [display counts].
+    """
+
+    mode: str
+    values: np.ndarray
+    levels: np.ndarray
+
+    def apply(self, frame) -> np.ndarray:
+        """A frame's 8-bit display (non-finite values at the bottom).
+
+        Parameters
+        ----------
+        frame : ndarray
+            [the frames' unit].
+
+        Returns
+        -------
+        ndarray of uint8
+        """
+        x = np.asarray(frame, np.float64)
+        x = np.where(np.isfinite(x), x, self.values[0])
+        return np.rint(np.interp(x, self.values, self.levels)).astype(np.uint8)
+
+    def value_at(self, level) -> np.ndarray:
+        """The value shown at display count ``level`` (the inverse map; a colour bar's tick labels).
+
+        Parameters
+        ----------
+        level : float or ndarray
+            [display counts], in [0, 255].
+
+        Returns
+        -------
+        ndarray
+            [the frames' unit].
+        """
+        lv = np.asarray(self.levels, np.float64)
+        # a flat stretch (empty bins) kept by its two ends: a count above it is found between its last value and the
+        # next break point
+        keep = np.ones(lv.size, bool)
+        keep[1:-1] = (lv[1:-1] != lv[:-2]) | (lv[1:-1] != lv[2:])
+        return np.interp(np.asarray(level, np.float64), lv[keep], np.asarray(self.values, np.float64)[keep])
+
+
+def display_scale(cube, mode: str = "linear", tail_percent: float = 0.5, plateau: float | None = None,
+                  n_bins: int = 4096) -> DisplayScale:
+    """The AGC of :func:`agc_linear` (tail rejection) or :func:`agc_plateau` (plateau equalisation) computed over
+    every frame of ``cube`` together: one scale for the sequence.
+
+    Parameters
+    ----------
+    cube : ndarray
+        The frames [DN or e-].
+    mode : str
+        ``linear`` or ``plateau``.
+    tail_percent : float
+        ``linear``: share of the sequence's values clipped at each end [%], in [0, 50).
+    plateau : float, optional
+        ``plateau``: the cap on a histogram bin's count [pixels] (default: 1 % of one frame's pixels).
+    n_bins : int
+        ``plateau``: histogram bins over the sequence's range [1].
+
+    Returns
+    -------
+    DisplayScale
+    """
+    a = np.asarray(cube, np.float64)
+    fin = a[np.isfinite(a)]
+    if mode not in AGC_MODES:
+        raise ValueError(f"AGC mode must be one of {AGC_MODES}, got {mode!r}")
+    if not 0 <= tail_percent < 50:
+        raise ValueError(f"AGC tail must be in [0, 50) %, got {tail_percent}")
+    if fin.size == 0:
+        return DisplayScale(mode, np.array([0.0, 1.0]), np.array([0.0, 255.0]))
+    if mode == "linear":
+        lo, hi = (float(v) for v in np.percentile(fin, [tail_percent, 100 - tail_percent]))
+        return DisplayScale(mode, np.array([lo, hi if hi > lo else lo + 1.0]), np.array([0.0, 255.0]))
+    lo, hi = float(fin.min()), float(fin.max())
+    if hi <= lo:
+        return DisplayScale(mode, np.array([lo, lo + 1.0]), np.array([0.0, 255.0]))
+    counts, edges = np.histogram(fin, bins=int(n_bins), range=(lo, hi))
+    per_frame = a[0].size if a.ndim >= 3 else a.size
+    cap = plateau if plateau is not None else max(1.0, 0.01 * per_frame) * (fin.size / max(per_frame, 1))
+    if not cap > 0:
+        raise ValueError(f"AGC plateau must be > 0 pixels, got {plateau}")
+    cdf = np.concatenate([[0.0], np.cumsum(np.minimum(counts, cap))])
+    return DisplayScale(mode, edges, 255.0 * cdf / cdf[-1])

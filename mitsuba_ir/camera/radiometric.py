@@ -230,3 +230,53 @@ def _midway_temperature(camera, band_m, table: NucTable, s1: float, s2: float) -
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
+class ConvertedFrame:
+    """A real array's frame in photo-electrons on the whole FPA, and what the conversion knows about it.
+
+    Attributes
+    ----------
+    electrons : ndarray
+        The raw codes with the NUC applied in floating point, converted to photo-electrons of an ideal pixel (no dark
+        charge) [e-].
+    usable : ndarray of bool
+        Pixels to trust: good in the calibration (not bad, not defective), not saturated (full well or the top raw
+        code), finite.
+    radiometric : RadiometricCalibration
+        The conversion (its :meth:`~RadiometricCalibration.variance_e2` the variance it leaves).
+    """
+
+    electrons: np.ndarray
+    usable: np.ndarray
+    radiometric: RadiometricCalibration
+
+
+def converted_frame(result, camera, band_m: tuple, seed: int) -> ConvertedFrame:
+    """A real camera's output (:func:`~mitsuba_ir.camera.pipeline.run_camera` with a readout that has a NUC) back to
+    photo-electrons: its raw codes through the NUC in floating point (the module's note on why not its rounded
+    output), then :meth:`RadiometricCalibration.to_electrons` of the array's calibration (the NUC's views and a check
+    view, the same seed).
+
+    Parameters
+    ----------
+    result : CameraResult
+        The camera's output (its ``dn_raw``, ``nuc``, ``fixed_pattern``, ``saturated``).
+    camera : CameraModel
+        The same camera (its readout).
+    band_m : tuple of float
+        The band (lo, hi) [m].
+    seed : int
+        The frame's seed (the calibration's).
+
+    Returns
+    -------
+    ConvertedFrame
+    """
+    if result.nuc is None:
+        raise ValueError("a real array's codes back to electrons need its NUC (nuc_temperatures_k)")
+    rc = radiometric_calibration(camera, band_m, result.nuc, result.dn_raw.shape, seed, result.fixed_pattern)
+    e = rc.to_electrons(result.nuc.apply(result.dn_raw))
+    usable = np.isfinite(e) & ~np.asarray(result.saturated, bool) & rc.good & (result.dn_raw < camera.digital.max_dn)
+    return ConvertedFrame(e, usable, rc)

@@ -72,14 +72,14 @@ def retrieve(mwir: Path = typer.Argument(..., help="MWIR spectral EXR from `mits
     elif method == "thesis":
         if frames:
             raise CliError("--frames: not supported with --method thesis (it simulates its frames)")
-        _thesis(imgs, integration_time, case, seed, out)
+        _thesis(imgs, integration_time, case, seed, out, names)
     else:
         _inversion(imgs, method, integration_time, seed, frames, smoothness, texel, scenes, out, names)
 
 
 def _presets(text: str | None, method: str, frames) -> tuple | None:
     """The (MWIR, LWIR) camera presets of ``--presets``, checked: two registered real cameras with a NUC, not with
-    --frames or the thesis' method (which simulate the ideal arrays' frames)."""
+    --frames (the real cameras' frames are simulated from their codes)."""
     if text is None:
         return None
     names = tuple(n.strip().lower() for n in str(text).split(","))
@@ -92,8 +92,6 @@ def _presets(text: str | None, method: str, frames) -> tuple | None:
             raise CliError(f"--presets: {exc}") from None
     if frames:
         raise CliError("--presets: not with --frames (it simulates the real cameras' frames)")
-    if method == "thesis":
-        raise CliError("--presets: not with --method thesis (the thesis' estimator simulates the ideal arrays)")
     return names
 
 
@@ -129,17 +127,18 @@ def _check_scene(sc_path: Path, band: str, render: Path) -> None:
                        "give the MWIR scene first, then the LWIR one")
 
 
-def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path) -> None:
-    """The thesis' estimator: run, write, and say what its summary flags (saturation, the search's bounds)."""
+def _thesis(imgs, integration_time: float, case: int, seed: int, out: Path, presets: tuple | None = None) -> None:
+    """The thesis' estimator (on the ideal arrays or the real ``presets``): run, write, and say what its summary flags
+    (saturation, the search's bounds)."""
     from mitsuba_ir.analysis.retrieval import retrieve as run_retrieve  # lazy: loads NumPy only where it is used
     from mitsuba_ir.report.retrieval import write_thesis  # lazy: loads matplotlib only where it is used
 
-    res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed)
+    res = run_retrieve(*imgs, integration_time_s=integration_time, case=case, seed=seed, presets=presets)
     paths = write_thesis(res, out)
     sm = res.summary
     if sm["saturated_pixels_dropped"]:
-        log.warning("%d of %d axis pixels reach the full well and were dropped (summary.json: "
-                    "saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
+        log.warning("%d of %d axis pixels reach the full well (or are a real array's bad pixels) and were dropped "
+                    "(summary.json: saturated_pixels_dropped)", sm["saturated_pixels_dropped"], sm["axis_pixels"])
     if sm["peak_at_search_bound"]:
         log.warning("the peak pixel's estimate %.1f K is a bound of the search (%g-%g K), not a measurement: the "
                     "signal is too weak or inconsistent with the model (summary.json: peak_at_search_bound)",

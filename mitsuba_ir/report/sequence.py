@@ -1,14 +1,14 @@
 """What ``mitsuba-ir sequence`` writes: the cube as CF netCDF, the summary and check tables as CSV, an animated
-GIF per band (Pillow; the noisy frames on one fixed log colour scale, with a colour bar and the time stamp) and the
-peak temperature and hot-spot SNR against time."""
+GIF and an MP4 per band (the noisy frames through the display's AGC on one scale for the sequence; the GIF with a
+colour bar in the frames' unit and the time stamp) and the peak temperature and hot-spot SNR against time."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.camera.display import display_scale
 from mitsuba_ir.config.scenario import BAND_DETECTOR
 from mitsuba_ir.io.camera_exr import write_window_exr
 from mitsuba_ir.io.files import atomic_output, write_csv
@@ -51,8 +51,9 @@ def write_all(res, spec, out) -> list[Path]:
     if getattr(spec, "frame_exrs", False):
         files.append(write_frame_exrs(out / "frames", spec, times, frames, bands))
     for band, f in frames.items():
-        files.append(write_gif(out / f"frames_{band}.gif", f.frame, times, f"{band.upper()} camera frames [e-]"))
-        files.append(write_mp4(out / f"frames_{band}.mp4", f.frame))
+        files.append(write_gif(out / f"frames_{band}.gif", f.frame, times, f"{band.upper()} camera frames [e-]",
+                               spec.agc))
+        files.append(write_mp4(out / f"frames_{band}.mp4", f.frame, mode=spec.agc))
     files.append(figure(out / "T_peak.png", res))
     return files
 
@@ -235,20 +236,24 @@ def _estimate_variables(estimates) -> dict:
             for m in estimates.methods for key, suffix, units, name in _ESTIMATE_VARIABLES if key in estimates.method(m)}
 
 
-def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80) -> Path:
-    """An animated GIF of ``cube`` (n, h, w) on one log colour scale (the sequence's own range), ``scale`` x
-    nearest-neighbour, a colour bar with ticks and ``t = ... s`` on every frame.
+def write_gif(path: Path, cube, times, title: str, mode: str = "linear", scale: int = 6, ms: int = 80) -> Path:
+    """An animated GIF of ``cube`` (n, h, w) through the display's AGC on one scale for the whole sequence
+    (:func:`~mitsuba_ir.camera.display.display_scale`, as the MP4), a monotone colour map (cubehelix: its brightness
+    rises with the display count), ``scale`` x nearest-neighbour, a colour bar whose ticks read the frames' values
+    (the AGC's inverse) and ``t = ... s`` on every frame.
 
     Parameters
     ----------
     path : Path
         The GIF.
     cube : ndarray, shape (n, h, w)
-        The frames [e-].
+        The frames [e- or DN].
     times : ndarray
         Their times [s].
     title : str
-        The title.
+        The title (with the frames' unit).
+    mode : str
+        The AGC: ``linear`` (tail rejection) or ``plateau`` (plateau histogram equalisation).
     scale : int
         Magnification [1].
     ms : int
@@ -260,32 +265,27 @@ def write_gif(path: Path, cube, times, title: str, scale: int = 6, ms: int = 80)
     """
     from PIL import Image, ImageDraw, ImageFont  # lazy: Pillow loads only where it is used
 
-
     a = np.asarray(cube, float)
-    pos = a[a > 0]
-    vmax = float(pos.max()) if pos.size else 1.0
-    vmin = max(float(pos.min()) if pos.size else 1.0, vmax * 1e-4)
+    agc = display_scale(a, mode)
     lut = np.round(cubehelix(np.linspace(0.0, 1.0, 256), **CUBEHELIX) * 255).astype(np.uint8)
     font = ImageFont.load_default(size=12)
     h, w = a.shape[1] * scale, a.shape[2] * scale
     bar_w, label_w, pad, top = 14, 70, 10, 26
+    bar = np.repeat(lut[np.linspace(255, 0, h).round().astype(np.intp)][:, None, :], bar_w, axis=1)
+    ticks = [(lv, float(agc.value_at(lv))) for lv in (0, 64, 128, 191, 255)]
     imgs = []
     for i, fr in enumerate(a):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f = (np.log(np.maximum(fr, vmin)) - math.log(vmin)) / max(math.log(vmax / vmin), 1e-12)
-        rgb = lut[np.round(np.clip(f, 0, 1) * 255).astype(np.intp)]
-        big = np.repeat(np.repeat(rgb, scale, 0), scale, 1)
+        big = np.repeat(np.repeat(lut[agc.apply(fr)], scale, 0), scale, 1)
         canvas = Image.new("RGB", (pad * 3 + w + bar_w + label_w, top + h + pad), (255, 255, 255))
         d = ImageDraw.Draw(canvas)
-        d.text((pad, 6), f"{title}   t = {times[i]:.2f} s", fill=(0, 0, 0), font=font)
+        d.text((pad, 6), f"{title}   t = {times[i]:.2f} s   ({mode} AGC)", fill=(0, 0, 0), font=font)
         canvas.paste(Image.fromarray(np.ascontiguousarray(big), "RGB"), (pad, top))
         bx = pad * 2 + w
-        bar = np.repeat(lut[np.linspace(255, 0, h).astype(np.intp)][:, None, :], bar_w, axis=1)
         canvas.paste(Image.fromarray(np.ascontiguousarray(bar), "RGB"), (bx, top))
-        for t in np.linspace(0, 1, 5):
-            y = top + round((1 - t) * (h - 1))
+        for lv, value in ticks:
+            y = top + round((1 - lv / 255) * (h - 1))
             d.line((bx + bar_w, y, bx + bar_w + 4, y), fill=(0, 0, 0))
-            d.text((bx + bar_w + 6, y - 6), f"{vmin * (vmax / vmin) ** t:.3g}", fill=(0, 0, 0), font=font)
+            d.text((bx + bar_w + 6, y - 6), f"{value:.4g}", fill=(0, 0, 0), font=font)
         imgs.append(canvas.convert("P", palette=Image.ADAPTIVE, colors=255))
     with atomic_output(Path(path), ".gif") as tmp:
         imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=ms, loop=0)

@@ -194,6 +194,40 @@ def test_real_arrays_after_nuc_their_stated_sigma_is_the_scatter_over_arrays(ren
     assert 0 < u["calibration"]["peak_temperature_k"] < 0.5 * u["camera_noise"]["peak_temperature_k"], u
 
 
+def test_the_thesis_estimator_on_real_arrays_after_nuc_sees_what_the_ideal_arrays_see(renders):
+    """The thesis' two-band estimator on the 14-bit presets' codes (raw codes through the NUC in floating point,
+    back to electrons by the radiometric calibration): along the axis it differs from the ideal arrays' estimate on
+    the same seed by noise only -- a mean difference within 3 standard errors of 0, an rms like that between two
+    noise draws of the ideal arrays (measured 3.9 vs 3.6 K at 0.125 ms; the conversion's own variance the rest)."""
+    from mitsuba_ir.analysis.retrieval import retrieve
+
+    presets = ("mwir_insb_14bit", "lwir_mct_14bit")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ideal, other = (retrieve(renders["mwir"], renders["lwir"], TAU, seed=s) for s in (0, 10))
+        real = retrieve(renders["mwir"], renders["lwir"], TAU, seed=0, presets=presets)
+    assert real.summary["cameras"] == ",".join(presets) and ideal.summary["cameras"] == "ideal"
+    ok = np.isfinite(ideal.t_eff_k) & np.isfinite(real.t_eff_k) & np.isfinite(other.t_eff_k)
+    assert ok.sum() > 20
+    d, d0 = (real.t_eff_k - ideal.t_eff_k)[ok], (other.t_eff_k - ideal.t_eff_k)[ok]
+    rms, rms0 = float(np.sqrt(np.mean(d**2))), float(np.sqrt(np.mean(d0**2)))
+    assert abs(float(d.mean())) < 3 * rms / np.sqrt(d.size), (d.mean(), rms)
+    assert 0.7 < rms / rms0 < 1.5, (rms, rms0)
+    # what the estimator is given, per band and pixel: the converted frame less the camera's noise-free signal, in
+    # units of its stated noise (temporal + what the conversion leaves), over every usable pixel: unbiased to 0.02
+    # sigma, unit spread (a 1 % gain error in one band, below what one noisy estimate resolves, is 0.06 sigma here)
+    from mitsuba_ir.analysis.retrieval import _band_frame
+
+    for band, det, name in (("mwir", "insb", presets[0]), ("lwir", "hgcdte", presets[1])):
+        cam, f, bad, _, conv = _band_frame(renders[band], det, TAU, 0, None, name)
+        dark = cam.header.dark_current_e_s * TAU
+        var = cam.noise["total"] ** 2 + conv.radiometric.variance_e2(cam.signal_e)
+        z = ((f - dark - cam.signal_e) / np.sqrt(var))[~bad]
+        assert z.size > 0.99 * f.size and abs(float(z.mean())) < 0.02 and 0.9 < float(z.std()) < 1.1, (band, z.mean(),
+                                                                                                     z.std())
+        assert cam.fixed_pattern.defective.any() and bad[cam.fixed_pattern.defective].all()  # never a dead/hot one
+
+
 @pytest.mark.slow
 def test_inverse_jacobian_matches_finite_differences(problem):
     """The analytic Jacobian of the texel model (texel -> geometry -> camera -> whitened misfit) against central
@@ -343,6 +377,12 @@ def test_retrieve_cli_parametric_and_frames(renders, tmp_path):
     # pixel means (2 x 2 hits) of the 0.2 m spot on render pixels 3.3 cm across and 6.9 cm along the axis (61.6 deg
     # elevation) that meet at its centre: 300 K + 500 K x 0.981 = 790 K
     assert 785.0 < t.max() < 800.0 and np.all(np.isfinite(t))
+    # the thesis' estimator on the real cameras' codes after their NUC (the same failing estimator: > 100 K off)
+    p = run("retrieve", d / "mwir.exr", d / "lwir.exr", "--method", "thesis", "--presets",
+            "mwir_insb_14bit,lwir_mct_14bit", "-o", tmp_path / "th")
+    assert p.returncode == 0, p.stderr
+    s = json.loads((tmp_path / "th" / "summary.json").read_text())
+    assert s["cameras"] == "mwir_insb_14bit,lwir_mct_14bit" and s["rms_error_along_axis_k"] > 100
     for band, det in (("mwir", "insb"), ("lwir", "hgcdte")):
         p = run("-q", "camera", d / f"{band}.exr", "--detector", det, "--integration-time", TAU,
                 "-o", tmp_path / f"cam_{band}.exr")

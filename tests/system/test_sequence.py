@@ -76,7 +76,8 @@ def test_every_frame_has_its_own_noise_and_the_outputs_are_written(run):
 
 def test_bad_sequence_specs_name_the_problem(tmp_path):
     for spec, msg in (({"frames": 0}, "frames"), ({"nosuch": 1}, "unknown key"), ({"bands": ["uv"]}, "bands"),
-                      ({"dwell_s": -1.0}, "dwell_s"), ({"check_frames": [20], "frames": 5}, "check_frames")):
+                      ({"dwell_s": -1.0}, "dwell_s"), ({"check_frames": [20], "frames": 5}, "check_frames"),
+                      ({"agc": "gamma"}, "agc")):
         with pytest.raises(ValueError, match=msg):
             Q.load_spec(spec)
 

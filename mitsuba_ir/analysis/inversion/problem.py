@@ -14,7 +14,7 @@ from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotL
 from mitsuba_ir.analysis.retrieval import BandModel
 from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.pipeline import fpa_sum, run_camera
-from mitsuba_ir.camera.radiometric import RadiometricCalibration, radiometric_calibration
+from mitsuba_ir.camera.radiometric import RadiometricCalibration, converted_frame
 from mitsuba_ir.config.readout import CameraPreset
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, RETRIEVAL_INTEGRATION_TIME_S
 
@@ -134,12 +134,11 @@ def band_frames(image, detector, integration_time_s: float, seed: int, scenario,
     cam = run_camera(image, detector, integration_time_s, seed=seed, scenario=scenario, readout=spec,
                      output_level="dn")
     model = CameraModel.for_image(image, detector, integration_time_s, scenario, readout=spec)
-    rc = radiometric_calibration(model, image.header.band_m, cam.nuc, cam.dn.shape, seed, cam.fixed_pattern)
-    d = rc.to_electrons(cam.nuc.apply(cam.dn_raw)[rs, cs])  # the raw codes, the NUC in floating point
+    conv = converted_frame(cam, model, image.header.band_m, seed)
+    d = conv.electrons[rs, cs]
     s = np.maximum(d, 0.0)
-    var = op.model.noise(s)["total"] ** 2 + rc.variance_e2(s)
-    mask = np.isfinite(d) & ~cam.saturated[rs, cs] & rc.good[rs, cs] & (cam.dn_raw[rs, cs] < model.digital.max_dn)
-    return {"camera": cam, "data": d, "var": var, "mask": mask, "radiometric": rc}
+    var = op.model.noise(s)["total"] ** 2 + conv.radiometric.variance_e2(s)
+    return {"camera": cam, "data": d, "var": var, "mask": conv.usable[rs, cs], "radiometric": conv.radiometric}
 
 
 @dataclass

@@ -45,3 +45,37 @@ def test_bad_agc_settings_are_refused():
     with pytest.raises(ValueError, match="mode"):
         agc(_scene(), "gamma")
     assert agc(np.full((4, 4), 3.0)).max() == 0  # a flat frame: one grey
+
+
+def _sequence(n=6):
+    rng = np.random.default_rng(1)
+    cube = rng.normal(1000.0, 5.0, (n, 64, 64))
+    for i in range(n):
+        cube[i, 26:38, 26:38] = 1500.0 + 400.0 * i  # a small target heating up (3.5 % of the pixels)
+    return cube
+
+
+@pytest.mark.parametrize("mode", ["linear", "plateau"])
+def test_one_display_scale_for_a_sequence_is_monotone_and_inverts(mode):
+    """The sequence's AGC: one monotone map for every frame (a hotter frame's target is brighter, not each frame
+    stretched to 255), its inverse (the colour bar's labels) returning the value shown at each count."""
+    from mitsuba_ir.camera.display import display_scale
+
+    cube = _sequence()
+    sc = display_scale(cube, mode)
+    out = sc.apply(cube)
+    order = np.argsort(cube.ravel())
+    assert out.dtype == np.uint8 and np.all(np.diff(out.ravel()[order].astype(int)) >= 0)
+    target = [int(f[31, 31]) for f in out]
+    assert target == sorted(target) and target[0] < target[-2] < target[-1] == 255
+    lv = np.array([10.0, 64.0, 128.0, 191.0, 250.0])
+    back = np.interp(sc.value_at(lv), sc.values, sc.levels)  # value_at then the forward map: the count again
+    np.testing.assert_allclose(back, lv, atol=1e-9)
+    if mode == "linear":  # agc_linear with the sequence's percentiles as its limits
+        lo, hi = np.percentile(cube, [0.5, 99.5])
+        np.testing.assert_array_equal(out[2], agc_linear(cube[2], limits=(lo, hi)))
+    else:  # the plateau keeps the large background from taking the grey levels: the target's frames get more of
+        # them than plain equalisation (no cap) gives them
+        plain = display_scale(cube, mode, plateau=np.inf).apply(cube)
+        span = lambda d: int(d[-1, 31, 31]) - int(d[0, 31, 31])  # noqa: E731
+        assert span(out) > 2 * span(plain) > 0
