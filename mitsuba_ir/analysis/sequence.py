@@ -44,7 +44,7 @@ from mitsuba_ir.camera.readout import FixedPattern
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.motion import Motion
-from mitsuba_ir.config.readout import preset, real_camera
+from mitsuba_ir.config.readout import READOUT_FIELDS, preset, real_camera, with_readout_fields
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.files import read_yaml
 from mitsuba_ir.io.jitter_psd import read_jitter_psd
@@ -167,6 +167,23 @@ class SequenceSpec:
     # real cameras per band (camera presets with a NUC, e.g. {mwir: mwir_insb_14bit}): the frames in codes, the NUC
     # applied, converted back to electrons by the array's radiometric calibration (mitsuba_ir.camera.radiometric)
     presets: dict | None = None
+    # readout fields set on top of every band's preset (config.readout.READOUT_FIELDS: prnu_percent, adc_bits, ...)
+    readout: dict | None = None
+
+    def band_readout(self, band: str):
+        """The band's real camera: its preset (``presets``) with the spec's ``readout`` fields on top.
+
+        Parameters
+        ----------
+        band : str
+            A band of ``presets``.
+
+        Returns
+        -------
+        (CameraPreset, ReadoutSpec)
+        """
+        p = preset(self.presets[band])
+        return p, with_readout_fields(p.readout, dict(self.readout or {}))
 
     def validate(self) -> None:
         """Raise ValueError (one line, naming the field) for a spec that cannot run: ranges, the frames' count against
@@ -207,6 +224,13 @@ class SequenceSpec:
                 real_camera(name)
             except ValueError as exc:
                 raise ValueError(f"sequence presets: {exc}") from None
+            try:
+                self.band_readout(band)
+            except ValueError as exc:
+                raise ValueError(f"sequence readout ({band}: {name}): {exc}") from None
+        if self.readout and not self.presets:
+            raise ValueError("sequence readout sets a real camera's fields: it needs presets (a camera preset with a "
+                             "NUC per band, e.g. presets: {mwir: mwir_insb_14bit})")
         if self.texel_m is not None and not (math.isfinite(self.texel_m) and self.texel_m > 0):
             raise ValueError(f"sequence texel_m must be finite and > 0, got {self.texel_m!r}")
         for name in ("spp", "bins", "oversampling", "n_sub"):
@@ -366,6 +390,7 @@ def _spec_model():
         los_jitter_urad: float = f("los_jitter_urad", ge=0)
         los_jitter_psd: str | None = d.los_jitter_psd
         presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets
+        readout: dict[Literal[tuple(READOUT_FIELDS)], float] | None = d.readout
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod
@@ -869,8 +894,8 @@ def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSet
     whole FPA (as for one camera frame), each frame's raw codes on the window corrected by the NUC in floating point
     and converted back to photo-electrons (:mod:`mitsuba_ir.camera.radiometric`), the dark charge added back (the
     ideal frames' convention); the conversion's variance in the noise, its bad and defective pixels recorded."""
-    p = preset(spec.presets[band])
-    real = dataclasses.replace(cam, readout=p.readout, scenario=dataclasses.replace(cam.scenario, **p.scenario))
+    p, ro = spec.band_readout(band)
+    real = dataclasses.replace(cam, readout=ro, scenario=dataclasses.replace(cam.scenario, **p.scenario))
     h = setup.img.header
     fpa = fpa_layout(setup.img.radiance.shape, h.oversampling)[2:]
     band_m = h.band_m

@@ -60,7 +60,7 @@ from mitsuba_ir.camera.pipeline import run_camera
 from mitsuba_ir.camera.pixels import named_pixels
 from mitsuba_ir.camera.radiometric import radiometric_calibration
 from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
-from mitsuba_ir.config.readout import preset, real_camera
+from mitsuba_ir.config.readout import READOUT_FIELDS, preset, real_camera, with_readout_fields
 from mitsuba_ir.config.scenario import BAND_DETECTOR as DETECTOR
 from mitsuba_ir.config.scenario import DEFAULT, FIELD_UNITS, Scenario
 from mitsuba_ir.config.scenario import check_values as check_scenario
@@ -105,21 +105,6 @@ class SweepSpec:
     atmosphere: str = "engagement"
     presets: dict | None = None
 
-
-#: the readout fields a sweep's grid or base may set (with ``presets``), and their units
-READOUT_FIELDS = {"adc_bits": ("1", "ADC resolution [bits]"),
-                  "conversion_gain_uv_per_e": ("uV", "sense-node conversion gain per electron"),
-                  "adc_offset_dn": ("1", "the ADC's black level (digital numbers)"),
-                  "prnu_percent": ("percent", "photo-response non-uniformity (1 sigma)"),
-                  "dsnu_e": ("count", "dark-signal non-uniformity (1 sigma, electrons)"),
-                  "column_offset_e": ("count", "column offset spread (1 sigma, electrons)"),
-                  "row_offset_e": ("count", "row offset spread (1 sigma, electrons)"),
-                  "dead_pixel_rate": ("1", "fraction of dead pixels"),
-                  "hot_pixel_rate": ("1", "fraction of hot pixels"),
-                  "nonlinearity_percent": ("percent", "quadratic non-linearity at the full well"),
-                  "nonlinearity_spread_percent": ("percent", "pixel spread of the non-linearity (1 sigma)"),
-                  "fpn_seed": ("1", "the fixed pattern's seed (another array of the make)")}
-_INT_READOUT = ("adc_bits", "fpn_seed")
 
 
 def _scenario_fields() -> dict:
@@ -438,8 +423,7 @@ def _split(values: dict) -> tuple:
 def _task_readout(spec: SweepSpec, band: str, readout: dict):
     """(the band's preset, its readout with the task's readout fields): ValueError naming a bad value."""
     p = preset(spec.presets[band])
-    return p, p.readout.with_values(**{k: (int(round(v)) if k in _INT_READOUT else float(v))
-                                       for k, v in readout.items()})
+    return p, with_readout_fields(p.readout, readout)
 
 
 def _camera_rows(img, band: str, spec: SweepSpec, sc, seed: int, readout: dict | None = None) -> list:

@@ -15,8 +15,9 @@ What it cannot remove is per pixel, and stated as a variance [e-^2] at each sign
   non-linearity's spread; zero at the calibration points); the check view measures the spread of k, less its noise
   (its own averaged frames' and the NUC lines' at S3): var r(S) = var_ij(C3) x [(S - S1)(S - S2) / ((S3 - S1)(S3 - S2))]^2;
 * the calibration's own noise: the NUC's gain and offset come from ``nuc_frames`` averaged noisy frames of each view,
-  so each pixel's line carries their noise: sigma1^2/n ((S2 - S)/(S2 - S1))^2 + sigma2^2/n ((S - S1)/(S2 - S1))^2
-  (sigma the views' temporal noise in codes, quantisation included);
+  so each pixel's line carries their error: e1 ((S2 - S)/(S2 - S1))^2 + e2 ((S - S1)/(S2 - S1))^2, e the views'
+  per-pixel error variance (:func:`view_error_dn2`: (sigma^2 + 1/12)/n with sigma the frame's noise in codes, where
+  sigma >= 1 code; where less, the rounding's bias per pixel, which averaging does not remove, up to 1/12);
 * quantisation: the raw code's rounding, 1/12 DN^2.
 
 The conversion takes the raw codes with the NUC applied in floating point, as radiometric software does with a
@@ -58,8 +59,9 @@ class RadiometricCalibration:
     residual_dn2 : float
         The check view's spread of the corrected codes, less its noise (its own averaged frames' and the NUC lines'
         at S3) [DN^2].
-    view_noise_dn2 : tuple of float
-        The temporal variance of one frame of each NUC view, quantisation included [DN^2].
+    view_error_dn2 : tuple of float
+        Each NUC view's per-pixel error variance (its ``nuc_frames``-frame average about the noise-free code:
+        :func:`view_error_dn2`) [DN^2].
     nuc_frames : int
         Frames averaged per view [1].
     good : ndarray of bool
@@ -75,7 +77,7 @@ class RadiometricCalibration:
     levels_dn: tuple
     coefficients: tuple
     residual_dn2: float
-    view_noise_dn2: tuple
+    view_error_dn2: tuple
     nuc_frames: int
     good: np.ndarray
     check_temperature_k: float
@@ -157,18 +159,46 @@ class RadiometricCalibration:
         s1, s2, s3 = self.signals_e
         shape = ((s - s1) * (s - s2) / ((s3 - s1) * (s3 - s2))) ** 2
         w1, w2 = (s2 - s) / (s2 - s1), (s - s1) / (s2 - s1)
-        cal = (self.view_noise_dn2[0] * w1**2 + self.view_noise_dn2[1] * w2**2) / self.nuc_frames
+        cal = self.view_error_dn2[0] * w1**2 + self.view_error_dn2[1] * w2**2
         dn2 = self.residual_dn2 * shape + cal + 1.0 / 12.0
         return dn2 * self.slope_e_per_dn(s) ** 2
 
 
-def _view_noise_dn2(camera, signal_e: float) -> float:
-    """One frame's temporal variance at a uniform signal, in codes: the sense node's noise x K^2 + 1/12."""
-    k = camera.digital.dn_per_e
+#: points across one code at which :func:`view_error_dn2` averages the rounding's per-pixel bias
+CODE_PHASES = 64
+
+
+def view_error_dn2(camera, signal_e: float, n: int) -> float:
+    """The error variance of one pixel's ``n``-frame average of a uniform view about its noise-free code [DN^2]:
+    the rounding's bias squared plus the average's variance, both from the code's exact moments
+    (:meth:`~mitsuba_ir.camera.readout.Readout.code_moments` of the frame's normal code, sense-node noise x K),
+    averaged over where the pixel's mean falls within a code (the fixed pattern spreads the pixels over many
+    codes). With a noise of a code or more it is (sigma^2 + 1/12) / n; with less, the rounding no longer averages
+    out over the frames: a bias per pixel, fixed for the calibration, tending to 1/12 whatever ``n``.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        The camera (its readout with an ADC).
+    signal_e : float
+        Mean photo-electrons of an ideal pixel [e-].
+    n : int
+        Frames averaged [1].
+
+    Returns
+    -------
+    float
+        [DN^2].
+    """
+    ro = camera.digital
     s, noise, dark = uniform_exposure(camera, signal_e, (1, 1))
     shot = float(s[0, 0]) + dark
-    read = float(camera.read_sigma_e({n: v[0:1, 0:1] for n, v in noise.items()})[0, 0]) ** 2
-    return (shot + read) * k * k + 1.0 / 12.0
+    read = float(camera.read_sigma_e({k: v[0:1, 0:1] for k, v in noise.items()})[0, 0]) ** 2
+    sigma = np.sqrt(shot + read) * ro.dn_per_e
+    mid = np.floor(0.5 * ro.max_dn)  # a code far from the range's ends
+    m = mid + (np.arange(CODE_PHASES) + 0.5) / CODE_PHASES
+    mean, var = ro.code_moments(m, np.full_like(m, sigma))
+    return float(np.mean((mean - m) ** 2) + np.mean(var) / int(n))
 
 
 def radiometric_calibration(camera, band_m: tuple, table: NucTable, shape: tuple, seed: int = 0,
@@ -207,13 +237,13 @@ def radiometric_calibration(camera, band_m: tuple, table: NucTable, shape: tuple
     good = ~(table.bad | fp.defective)
     levels = (float(np.mean(table.level1_dn[good])), float(np.mean(table.level2_dn[good])), float(np.mean(c3[good])))
     c, b, a = np.polyfit([s1, s2, s3], levels, 2)
-    views = (_view_noise_dn2(camera, s1), _view_noise_dn2(camera, s2))
-    # the check view's spread less what is noise in it: its own averaged frames and the NUC lines' noise at S3
+    views = (view_error_dn2(camera, s1, n), view_error_dn2(camera, s2, n))
+    # the check view's spread less what is noise in it: its own averaged frames' error and the NUC lines' at S3
     w1, w2 = (s2 - s3) / (s2 - s1), (s3 - s1) / (s2 - s1)
-    noise3 = (_view_noise_dn2(camera, s3) + views[0] * w1**2 + views[1] * w2**2) / n
+    noise3 = view_error_dn2(camera, s3, n) + views[0] * w1**2 + views[1] * w2**2
     residual = max(float(np.var(c3[good])) - noise3, 0.0)
     n_good = max(int(np.count_nonzero(good)), 1)
-    level_sigma = (float(np.sqrt(views[0] / (n * n_good))), float(np.sqrt(views[1] / (n * n_good))),
+    level_sigma = (float(np.sqrt(views[0] / n_good)), float(np.sqrt(views[1] / n_good)),
                    float(np.sqrt(noise3 / n_good)))
     return RadiometricCalibration((s1, s2, s3), levels, (float(a), float(b), float(c)), residual, views, n, good,
                                   float(t3), level_sigma)

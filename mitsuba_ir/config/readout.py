@@ -304,6 +304,51 @@ def preset(name: str) -> CameraPreset:
     return PRESETS[key]
 
 
+#: the readout fields a sweep's grid or a sequence spec may set on top of a real camera's preset, with their CF
+#: units and long names
+READOUT_FIELDS = {"adc_bits": ("1", "ADC resolution [bits]"),
+                  "conversion_gain_uv_per_e": ("uV", "sense-node conversion gain per electron"),
+                  "adc_offset_dn": ("1", "the ADC's black level (digital numbers)"),
+                  "prnu_percent": ("percent", "photo-response non-uniformity (1 sigma)"),
+                  "dsnu_e": ("count", "dark-signal non-uniformity (1 sigma, electrons)"),
+                  "column_offset_e": ("count", "column offset spread (1 sigma, electrons)"),
+                  "row_offset_e": ("count", "row offset spread (1 sigma, electrons)"),
+                  "dead_pixel_rate": ("1", "fraction of dead pixels"),
+                  "hot_pixel_rate": ("1", "fraction of hot pixels"),
+                  "nonlinearity_percent": ("percent", "quadratic non-linearity at the full well"),
+                  "nonlinearity_spread_percent": ("percent", "pixel spread of the non-linearity (1 sigma)"),
+                  "fpn_seed": ("1", "the fixed pattern's seed (another array of the make)")}
+
+#: the integer ones among them (a spec's number rounded)
+INT_READOUT_FIELDS = ("adc_bits", "fpn_seed")
+
+
+def with_readout_fields(spec: ReadoutSpec, values: dict) -> ReadoutSpec:
+    """``spec`` with some of :data:`READOUT_FIELDS` replaced (a sweep task's or a sequence spec's values; the
+    integer fields rounded), validated as every ReadoutSpec is.
+
+    Parameters
+    ----------
+    spec : ReadoutSpec
+        The preset's readout.
+    values : dict
+        Field names (of :data:`READOUT_FIELDS`) and values.
+
+    Returns
+    -------
+    ReadoutSpec
+
+    Raises
+    ------
+    ValueError
+        A name not among :data:`READOUT_FIELDS`, or a bad value (naming it).
+    """
+    bad = sorted(set(values) - set(READOUT_FIELDS))
+    if bad:
+        raise ValueError(f"readout field(s) {', '.join(bad)} cannot be set here; these can: {', '.join(READOUT_FIELDS)}")
+    return spec.with_values(**{k: (int(round(v)) if k in INT_READOUT_FIELDS else float(v)) for k, v in values.items()})
+
+
 def real_camera(name: str) -> CameraPreset:
     """A registered camera preset with an ADC and a NUC: the cameras whose codes a retrieval, a sequence or a sweep
     converts back to electrons (:mod:`mitsuba_ir.camera.radiometric`).

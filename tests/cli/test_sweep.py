@@ -240,9 +240,11 @@ def test_a_range_sweep_recomputes_the_atmosphere_and_the_fixed_one_does_not(seri
 def test_a_sweep_over_a_real_cameras_adc_bits_records_its_quantisation(tmp_path):
     """presets (a real camera per band) and a readout field in the grid: the Dataset gains the NUC-corrected code,
     the noise of the codes' conversion back to electrons and the SNR with it (a black level of 64 DN in the base).
-    At 11 bits the conversion's noise at the sky is the quantisation's, LSB / sqrt(12) in electrons (the
-    calibration's own noise, averaged over 16 frames a view, adds a few per cent); at 14 bits the LSB is 8 x smaller
-    (still 305 e-: the preset's sky at 1 ms loses a third of its SNR to it). Readout fields without presets, and
+    At 11 bits the conversion's noise at the sky is the quantisation's, LSB / sqrt(12) in electrons, and at most
+    twice it: the sky's frames and the NUC's views have less than one code of noise, so each view's 16-frame average
+    keeps its rounding's bias per pixel (up to 1/12 LSB^2 a view, weighted by the NUC line at the sky's signal;
+    measured 1.68 x the frame's own variance); at 14 bits the LSB is 8 x smaller (still 305 e-: the preset's sky at
+    1 ms loses a third of its SNR to it). Readout fields without presets, and
     presets without an ADC and a NUC, are refused."""
     import dataclasses
 
@@ -261,7 +263,7 @@ def test_a_sweep_over_a_real_cameras_adc_bits_records_its_quantisation(tmp_path)
     for bits in (11, 14):
         lsb_e = 1.0 / Readout(dataclasses.replace(p.readout, adc_bits=bits), fw).dn_per_e
         conv = float(sky["noise_conversion"].sel(adc_bits=bits))
-        assert lsb_e / np.sqrt(12) <= conv < 1.1 * lsb_e / np.sqrt(12) * (1 if bits == 11 else 3), (bits, conv, lsb_e)
+        assert lsb_e / np.sqrt(12) <= conv < lsb_e / np.sqrt(12) * (2 if bits == 11 else 3), (bits, conv, lsb_e)
         assert 0 <= float(sky["dn"].sel(adc_bits=bits)) <= 2**bits - 1
     real, ideal = sky["snr_real"], sky["snr"]
     assert float(real.sel(adc_bits=11)) < 0.5 * float(ideal.sel(adc_bits=11))

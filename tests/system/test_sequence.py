@@ -1,5 +1,7 @@
 """Frame sequences of the laser-heated target (mitsuba_ir.analysis.sequence): the fast fixed-geometry frames
 against full renders of the same frame, independent seeded noise per frame, the outputs (CF netCDF, CSV, GIF)."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -258,3 +260,20 @@ def test_a_real_arrays_frames_after_nuc_carry_their_stated_noise_and_give_the_po
     fit = Q.fit_absorbed_power(real, spec)
     assert abs(fit.power_w - fit.true_power_w) < 4 * fit.power_sigma_w, fit
     assert abs(fit.chi2_per_pixel - 1) < 0.1, fit
+    # the spec's readout fields on top of the presets: a 12-bit ADC and 2 % dead pixels; the pulls still unit (the
+    # stated noise holds the coarser quantisation: the frames' noise is below one code, so the NUC views' rounding
+    # is a bias per pixel that averaging does not remove -- without it in the stated variance the pulls' scatter was
+    # 1.19), the dead pixels left out, and the conversion's variance grown by at least the frame's own quantisation
+    # 1/12 (LSB_12^2 - LSB_14^2) and at most twice it (the two views' share, each at most 1/12 LSB^2, weighted)
+    coarse = Q.load_spec({**SMALL, "presets": spec.presets, "readout": {"adc_bits": 12, "dead_pixel_rate": 0.02}})
+    b = res.bands["mwir"]
+    f12 = Q._noisy_frames(b.op.model, res.frames["mwir"].signal, coarse, 0, b, "mwir", None)
+    used = Q._used_pixels(f12)
+    z = ((f12.frame - f12.dark_e - f12.signal) / f12.noise)[used]
+    assert abs(z.mean()) < 0.05 and np.std(z) == pytest.approx(1.0, abs=0.05), (z.mean(), np.std(z))
+    assert 0.01 < float(np.mean(~f12.good)) < 0.05
+    p, ro = spec.band_readout("mwir")
+    m = b.op.model
+    k14 = dataclasses.replace(m, readout=ro, scenario=dataclasses.replace(m.scenario, **p.scenario)).digital.dn_per_e
+    grown = float(np.mean(f12.conversion_var - real.frames["mwir"].conversion_var))
+    assert 1.0 < grown / ((1 / 12) * ((4 / k14) ** 2 - (1 / k14) ** 2)) < 2.0, grown

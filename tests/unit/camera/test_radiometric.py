@@ -67,3 +67,32 @@ def test_the_stated_variance_is_the_measured_scatter_of_converted_frames(calibra
         assert np.mean(err**2) == pytest.approx(stated, rel=0.06), T
     temporal = float(cam.noise(S)["total"]) ** 2
     assert np.mean(err**2) > 1.3 * temporal
+
+
+@pytest.mark.parametrize("bits, signal_e", [(12, 1e4), (14, 1e6)])  # a noise of 0.1 and of 3.3 codes
+def test_a_view_s_stated_error_is_the_scatter_of_frame_averages_about_their_codes(bits, signal_e):
+    """view_error_dn2 against n frames drawn one by one: the variance over 4096 pixels (a 10 % PRNU spreading their
+    means over many codes) of each pixel's 4-frame average about its noise-free code. Below one code of noise the
+    rounding's bias per pixel dominates (~1/12, not (sigma^2 + 1/12) / n); above it, it averages out."""
+    from mitsuba_ir.camera.radiometric import view_error_dn2
+    from mitsuba_ir.config.readout import ReadoutSpec
+    from mitsuba_ir.io.header import RenderHeader
+
+    hdr = RenderHeader(oversampling=4.0, image_plane_pixel_m=6.25e-6, range_m=15794.0, bins=2, focal_length_m=6.0,
+                       bin_edges_nm=(3400.0, 3800.0, 4200.0), band_lo_m=3.4e-6, band_hi_m=4.2e-6)
+    sc = dataclasses.replace(DEFAULT, cte=1.0, full_well_e=5e6)
+    cam = CameraModel.for_header(hdr, "insb", 1e-3, sc, readout=ReadoutSpec(adc_bits=bits, adc_offset_dn=100.0,
+                                                                            prnu_percent=10.0))
+    shape, n = (64, 64), 4
+    fp = cam.fixed_pattern(shape)
+    avg = N.averaged_frames(cam, signal_e, shape, n, 3, fp, exact=True)
+    _, noise, dark = N.uniform_exposure(cam, signal_e, shape)
+    mean, sigma, _ = cam.digital.frame_moments_dn(np.full(shape, signal_e), dark, cam.read_sigma_e(noise), fp)
+    measured = float(np.mean((avg - mean) ** 2))
+    stated = view_error_dn2(cam, signal_e, n)
+    assert measured == pytest.approx(stated, rel=0.06), (measured, stated, float(sigma.mean()))
+    dithered = (float(np.mean(sigma**2)) + 1 / 12) / n
+    if sigma.mean() < 1:
+        assert stated > 1.5 * dithered  # what the old (sigma^2 + 1/12) / n missed
+    else:
+        assert stated == pytest.approx(dithered, rel=0.02)
