@@ -92,6 +92,7 @@ def _views(cam, signal_e, shape, n, reps, exact, fp):
     return np.stack([N.averaged_frames(cam, signal_e, shape, n, 100 * r, fp, exact=exact) for r in range(reps)])
 
 
+@pytest.mark.slow  # thousands of frames drawn one by one: make test, not the 90 s inner loop
 def test_a_view_drawn_from_its_moments_has_the_mean_and_variance_of_averaged_frames():
     """The calibration's averaged view (one draw per pixel from the exact Poisson-through-non-linearity moments and
     the dithered rounding's 1/12) against the mean of n frames drawn one by one, pixel by pixel over repeated views:
@@ -145,6 +146,7 @@ def test_defective_and_clipping_pixels_read_their_codes(full_scale):
         assert past.any() and np.allclose(fast[past], ro.max_dn, atol=1e-3)
 
 
+@pytest.mark.slow  # thousands of frames drawn one by one: make test, not the 90 s inner loop
 def test_a_view_whose_noise_is_below_one_code_carries_the_rounding_bias():
     """sigma = 0.26 DN a quarter code above an integer: the rounded codes' mean sits ~0.08 DN below the normal's
     mean (P(X > k + 1/2) - P(X < k - 1/2)); the view drawn from the summed moments carries it as the frame-by-frame
