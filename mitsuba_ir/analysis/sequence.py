@@ -40,7 +40,6 @@ from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.nuc import calibrated, replace_bad_pixels
 from mitsuba_ir.camera.pipeline import fpa_layout, run_camera
 from mitsuba_ir.camera.radiometric import radiometric_calibration
-from mitsuba_ir.camera.readout import FixedPattern
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.motion import Motion
@@ -904,7 +903,7 @@ def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSet
     rc = radiometric_calibration(real, band_m, table, fpa, spec.seed, fp)
     r0, r1, c0, c1 = setup.op.window
     win = (slice(r0, r1), slice(c0, c1))
-    fp_w = FixedPattern(fp.gain[win], fp.offset_e[win], fp.beta[win], fp.dead[win], fp.hot[win])
+    fp_w = fp.window(win)
     gain, offset = table.gain[win], table.offset_dn[win]
     nz = real.noise(S)
     terms = {k: np.broadcast_to(np.asarray(v, float), S.shape) for k, v in nz.items()

@@ -19,7 +19,6 @@ Units: kelvin [K], electrons [e-], digital numbers [DN].
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,7 +133,7 @@ def averaged_frames(camera, signal_e: float, shape: tuple, n: int, seed: int, fp
     Drawn from its moments: each frame's code is a rounded, clipped normal
     (:meth:`~mitsuba_ir.camera.readout.Readout.frame_moments_dn`, exact Poisson moments through the non-linearity),
     whose mean and variance :meth:`~mitsuba_ir.camera.readout.Readout.code_moments` gives; the average of ``n`` is
-    one normal draw per pixel with those moments (seed ``seed``). Dead and hot pixels read their constant codes;
+    one normal draw per pixel with those moments (seed ``seed``). Dead, hot and stuck pixels read their constant codes;
     a pixel whose charge reaches the full well has its ``n`` frames drawn one by one as the camera draws a frame
     (seeds ``seed + 1`` ... ``seed + n``). So a view costs one draw per pixel instead of ``n`` Poisson and normal
     draws, with the mean and variance of the frames' average per pixel (tested against ``exact=True``).
@@ -171,9 +170,10 @@ def averaged_frames(camera, signal_e: float, shape: tuple, n: int, seed: int, fp
     out[normal] = ro.averaged_dn(*ro.code_moments(mean[normal], sigma[normal]), n, np.random.default_rng(seed))
     out[fp.dead] = np.clip(np.rint(ro.spec.adc_offset_dn), 0, ro.max_dn)
     out[fp.hot] = ro.max_dn
+    out[fp.stuck] = fp.stuck_dn[fp.stuck]
     full = ~normal & ~fp.defective
     if full.any():
-        sub = FixedPattern(*(getattr(fp, f.name)[full] for f in dataclasses.fields(FixedPattern)))
+        sub = fp.window(full)
         nz = {k: v[full] for k, v in noise.items()}
         out[full] = np.mean([camera.digital_frame(s[full], nz, dark, seed + 1 + i, sub)[0] for i in range(int(n))],
                             axis=0)

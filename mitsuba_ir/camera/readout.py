@@ -6,7 +6,8 @@ A frame of a real array (:meth:`Readout.expose`, then :meth:`Readout.digitize`):
     e_ij     = charge (1 + beta_ij charge / full well) + o_ij + n     non-linearity, offsets (DSNU, column, row), read
     DN_ij    = clip(rint(offset_DN + K e_ij), 0, 2^bits - 1)         the ADC; K = conversion gain / LSB [DN/e-]
 
-with dead pixels reading the black level and hot pixels full scale. ``g``, ``beta``, ``o`` and the defect maps are the
+with dead pixels reading the black level, hot pixels full scale and stuck pixels each its own code whatever the scene.
+``g``, ``beta``, ``o`` and the defect maps are the
 camera's fixed pattern (:func:`fixed_pattern`): seeded by the spec's ``fpn_seed``, the same in every frame and
 run, drawn in a fixed order so that changing one spread leaves the other maps as they were. With every flaw off the
 charge is drawn exactly as :meth:`mitsuba_ir.camera.model.CameraModel.frame` draws it (the same seed, the same
@@ -16,7 +17,7 @@ Units: electrons [e-], digital numbers [DN].
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy.special import ndtr
@@ -36,8 +37,10 @@ class FixedPattern:
         Electronic offset per pixel (DSNU + column + row) [e-].
     beta : ndarray
         Quadratic non-linearity at the full well per pixel [1].
-    dead, hot : ndarray of bool
-        Defective pixels.
+    dead, hot, stuck : ndarray of bool
+        Defective pixels: no response (the black level), full scale, one code whatever the scene.
+    stuck_dn : ndarray
+        A stuck pixel's code (0 elsewhere) [DN].
     """
 
     gain: np.ndarray
@@ -45,11 +48,27 @@ class FixedPattern:
     beta: np.ndarray
     dead: np.ndarray
     hot: np.ndarray
+    stuck: np.ndarray
+    stuck_dn: np.ndarray
 
     @property
     def defective(self) -> np.ndarray:
-        """Dead or hot."""
-        return self.dead | self.hot
+        """Dead, hot or stuck."""
+        return self.dead | self.hot | self.stuck
+
+    def window(self, where) -> FixedPattern:
+        """The pattern of a window or a subset of the pixels (every map indexed alike).
+
+        Parameters
+        ----------
+        where : tuple of slice or ndarray of bool
+            The index.
+
+        Returns
+        -------
+        FixedPattern
+        """
+        return FixedPattern(*(getattr(self, f.name)[where] for f in fields(self)))
 
 
 def fixed_pattern(spec: ReadoutSpec, shape: tuple) -> FixedPattern:
@@ -72,16 +91,19 @@ def fixed_pattern(spec: ReadoutSpec, shape: tuple) -> FixedPattern:
     n_gain, n_off = rng.standard_normal((h, w)), rng.standard_normal((h, w))
     n_col, n_row = rng.standard_normal(w), rng.standard_normal(h)
     n_beta, u = rng.standard_normal((h, w)), rng.random((h, w))
+    u_code = rng.random((h, w))  # drawn after the others: the stuck pixels' codes leave the earlier maps as they were
     gain = np.maximum(1.0 + spec.prnu_percent / 100.0 * n_gain, 0.0)
     offset = spec.dsnu_e * n_off + spec.column_offset_e * n_col[None, :] + spec.row_offset_e * n_row[:, None]
     beta = (spec.nonlinearity_percent + spec.nonlinearity_spread_percent * n_beta) / 100.0
-    dead = u < spec.dead_pixel_rate
-    hot = (u >= spec.dead_pixel_rate) & (u < spec.dead_pixel_rate + spec.hot_pixel_rate)
+    d, hh = spec.dead_pixel_rate, spec.dead_pixel_rate + spec.hot_pixel_rate
+    dead, hot, stuck = u < d, (u >= d) & (u < hh), (u >= hh) & (u < hh + spec.stuck_pixel_rate)
     for r, c, kind in spec.defects:  # a measured defect map, on top of the rates
         if not (r < h and c < w):
             raise ValueError(f"readout defects: pixel ({r}, {c}) lies outside the {h} x {w} FPA")
-        dead[r, c], hot[r, c] = kind == "dead", kind == "hot"
-    return FixedPattern(gain, offset, beta, dead, hot)
+        dead[r, c], hot[r, c], stuck[r, c] = kind == "dead", kind == "hot", kind == "stuck"
+    levels = 2 ** spec.adc_bits if spec.adc_bits is not None else 1
+    stuck_dn = np.where(stuck, np.minimum(np.floor(u_code * levels), levels - 1), 0.0)
+    return FixedPattern(gain, offset, beta, dead, hot, stuck, stuck_dn)
 
 
 #: the most (pixels x codes) :func:`clipped_code_moments` sums at once (its memory: a few arrays of this many floats)
@@ -250,7 +272,8 @@ class Readout:
         return self.electrons_out(np.minimum(charge, self.full_well_e), fp) + noise, saturated
 
     def digitize(self, electrons, fp: FixedPattern):
-        """The ADC: digital numbers of the sense-node signal, dead pixels at the black level, hot ones at full scale.
+        """The ADC: digital numbers of the sense-node signal, dead pixels at the black level, hot ones at full scale,
+        stuck ones at their code.
 
         Parameters
         ----------
@@ -269,6 +292,7 @@ class Readout:
         dn = np.rint(self.spec.adc_offset_dn + self.dn_per_e * np.asarray(electrons, np.float64))
         dn = np.where(fp.dead, np.rint(self.spec.adc_offset_dn), dn)
         dn = np.where(fp.hot, self.max_dn, dn)
+        dn = np.where(fp.stuck, fp.stuck_dn, dn)
         dn = np.clip(dn, 0, self.max_dn)
         return dn, dn >= self.max_dn
 
@@ -300,8 +324,8 @@ class Readout:
         mean_dn, sigma_dn : ndarray
             The code's mean and standard deviation before rounding [DN].
         normal : ndarray of bool
-            Pixels neither dead nor hot whose charge stays 6 sigma below the full well (the others' codes are a
-            constant or a clipped mixture).
+            Pixels not defective (dead, hot, stuck) whose charge stays 6 sigma below the full well (the others'
+            codes are a constant or a clipped mixture).
         """
         mu = np.asarray(signal_e, np.float64) * fp.gain + dark_mean_e
         c = fp.beta / self.full_well_e
@@ -309,7 +333,7 @@ class Readout:
         var_e = mu + 2.0 * c * (2.0 * mu * mu + mu) + c * c * (4.0 * mu**3 + 6.0 * mu * mu + mu) + \
             np.asarray(read_sigma_e, np.float64) ** 2
         k = self.dn_per_e
-        normal = (mu + 6.0 * np.sqrt(mu) < self.full_well_e) & ~fp.dead & ~fp.hot
+        normal = (mu + 6.0 * np.sqrt(mu) < self.full_well_e) & ~fp.defective
         return self.spec.adc_offset_dn + k * mean_e, k * np.sqrt(var_e), normal
 
     def code_moments(self, mean_dn, sigma_dn):
@@ -386,4 +410,5 @@ class Readout:
         dn = self.spec.adc_offset_dn + self.dn_per_e * self.electrons_out(q, fp)
         dn = np.where(fp.dead, self.spec.adc_offset_dn, dn)
         dn = np.where(fp.hot, self.max_dn, dn)
+        dn = np.where(fp.stuck, fp.stuck_dn, dn)
         return np.clip(dn, 0, self.max_dn)

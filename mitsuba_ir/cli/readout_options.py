@@ -23,8 +23,8 @@ CONVERSION_GAIN = typer.Option(None, "--conversion-gain-uv-per-e", help="sense-n
 PRNU = typer.Option(None, "--prnu-percent", help="photo-response non-uniformity, the gain spread (1 sigma) [%]")
 DSNU = typer.Option(None, "--dsnu-e", help="dark-signal non-uniformity, the offset spread (1 sigma) [e-]")
 DEAD = typer.Option(None, "--dead-pixel-rate", help="fraction of pixels that do not respond, in [0, 1]")
-DEFECT_MAP = typer.Option(None, "--defect-map", help="a camera's defect map: CSV of row, col, kind (dead or hot; "
-                                                     "0-based FPA pixels), on top of the preset's rates")
+DEFECT_MAP = typer.Option(None, "--defect-map", help="a camera's defect map: CSV of row, col, kind (dead, hot or "
+                                                     "stuck; 0-based FPA pixels), on top of the preset's rates")
 NUC = typer.Option(None, "--nuc", help="two-point non-uniformity correction at blackbody temperatures T1,T2 [K] "
                                        "(e.g. 290,500); 'none' to switch off a preset's")
 OUTPUT_LEVEL = typer.Option(OutputLevel.electrons, "--output-level", case_sensitive=False,

@@ -48,11 +48,14 @@ class ReadoutSpec:
         Fraction of pixels that do not respond (read the black level) [1], in [0, 1].
     hot_pixel_rate : float
         Fraction of pixels that read full scale whatever the scene [1], in [0, 1].
+    stuck_pixel_rate : float
+        Fraction of pixels stuck at one code whatever the scene (each its own, drawn uniformly over the ADC's
+        range from the fixed pattern's seed) [1], in [0, 1].
     fpn_seed : int
         The seed of the fixed pattern (one camera: the same maps in every frame and run).
     defects : tuple of (int, int, str)
-        Listed defective pixels (row, column, ``dead`` or ``hot``; 0-based), on top of the rates' (a camera's
-        measured defect map: ``--defect-map``).
+        Listed defective pixels (row, column, ``dead``, ``hot`` or ``stuck``; 0-based), on top of the rates' (a
+        camera's measured defect map: ``--defect-map``).
     nuc_temperatures_k : tuple of float, optional
         (T1, T2) [K] of the two uniform blackbody views of a two-point non-uniformity correction; None: no NUC.
     nuc_frames : int
@@ -73,6 +76,7 @@ class ReadoutSpec:
     row_offset_e: float = 0.0
     dead_pixel_rate: float = 0.0
     hot_pixel_rate: float = 0.0
+    stuck_pixel_rate: float = 0.0
     fpn_seed: int = 1
     defects: tuple = ()
     nuc_temperatures_k: tuple | None = None
@@ -91,8 +95,8 @@ class ReadoutSpec:
     def has_fixed_pattern(self) -> bool:
         """Any per-pixel flaw (gain, offset, non-linearity spread, defects)."""
         return any(getattr(self, n) for n in ("prnu_percent", "dsnu_e", "column_offset_e", "row_offset_e",
-                                              "dead_pixel_rate", "hot_pixel_rate", "nonlinearity_spread_percent",
-                                              "defects"))
+                                              "dead_pixel_rate", "hot_pixel_rate", "stuck_pixel_rate",
+                                              "nonlinearity_spread_percent", "defects"))
 
     def with_values(self, **values) -> ReadoutSpec:
         """This spec with some fields replaced (None values keep this spec's).
@@ -133,8 +137,9 @@ class ReadoutSpec:
         return out
 
 
-#: the kinds of a listed defect: no response (the black level), full scale whatever the scene
-DEFECT_KINDS = ("dead", "hot")
+#: the kinds of a listed defect: no response (the black level), full scale whatever the scene, one code whatever the
+#: scene (the pixel's own, drawn from the fixed pattern's seed)
+DEFECT_KINDS = ("dead", "hot", "stuck")
 
 
 def _finite_at_least(name: str, v, lo: float, unit: str) -> None:
@@ -171,13 +176,13 @@ def check_readout(spec: ReadoutSpec) -> None:
         _finite_at_least(name, getattr(spec, name), 0.0, unit)
     if spec.prnu_percent >= 50:
         raise ValueError(f"readout prnu_percent must be < 50 %, got {spec.prnu_percent}")
-    for name in ("dead_pixel_rate", "hot_pixel_rate"):
+    for name in ("dead_pixel_rate", "hot_pixel_rate", "stuck_pixel_rate"):
         v = getattr(spec, name)
         _finite_at_least(name, v, 0.0, "")
         if v > 1:
             raise ValueError(f"readout {name} must be in [0, 1], got {v}")
-    if spec.dead_pixel_rate + spec.hot_pixel_rate > 1:
-        raise ValueError("readout dead_pixel_rate + hot_pixel_rate must be at most 1")
+    if spec.dead_pixel_rate + spec.hot_pixel_rate + spec.stuck_pixel_rate > 1:
+        raise ValueError("readout dead_pixel_rate + hot_pixel_rate + stuck_pixel_rate must be at most 1")
     if isinstance(spec.fpn_seed, bool) or not isinstance(spec.fpn_seed, int) or spec.fpn_seed < 0:
         raise ValueError(f"readout fpn_seed must be an integer >= 0, got {spec.fpn_seed!r}")
     for d in spec.defects:
@@ -315,6 +320,7 @@ READOUT_FIELDS = {"adc_bits": ("1", "ADC resolution [bits]"),
                   "row_offset_e": ("count", "row offset spread (1 sigma, electrons)"),
                   "dead_pixel_rate": ("1", "fraction of dead pixels"),
                   "hot_pixel_rate": ("1", "fraction of hot pixels"),
+                  "stuck_pixel_rate": ("1", "fraction of pixels stuck at one code"),
                   "nonlinearity_percent": ("percent", "quadratic non-linearity at the full well"),
                   "nonlinearity_spread_percent": ("percent", "pixel spread of the non-linearity (1 sigma)"),
                   "fpn_seed": ("1", "the fixed pattern's seed (another array of the make)")}

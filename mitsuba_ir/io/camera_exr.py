@@ -89,8 +89,9 @@ def fixed_pattern_path(out: Path) -> Path:
 
 
 def fixed_pattern_channels(res) -> dict:
-    """The fixed pattern's maps (``gain`` [1], ``offset_e`` [e-], ``beta`` [1], ``dead``, ``hot`` [0/1]) and the
-    NUC's (``nuc.gain`` [1], ``nuc.offset_dn`` [DN], ``nuc.bad`` [0/1]) where there is one.
+    """The fixed pattern's maps (``gain`` [1], ``offset_e`` [e-], ``beta`` [1], ``dead``, ``hot``, ``stuck`` [0/1],
+    ``stuck_dn`` [DN]) and the NUC's (``nuc.gain`` [1], ``nuc.offset_dn`` [DN], ``nuc.bad`` [0/1]) where there is
+    one.
 
     Parameters
     ----------
@@ -104,7 +105,7 @@ def fixed_pattern_channels(res) -> dict:
     """
     fp = res.fixed_pattern
     ch = {"gain": fp.gain, "offset_e": fp.offset_e, "beta": fp.beta, "dead": fp.dead.astype(np.float32),
-          "hot": fp.hot.astype(np.float32)}
+          "hot": fp.hot.astype(np.float32), "stuck": fp.stuck.astype(np.float32), "stuck_dn": fp.stuck_dn}
     if res.nuc is not None:
         ch.update({"nuc.gain": res.nuc.gain, "nuc.offset_dn": res.nuc.offset_dn,
                    "nuc.bad": res.nuc.bad.astype(np.float32)})

@@ -1,10 +1,13 @@
 """A camera's defect map from a CSV file: columns ``row``, ``col`` (0-based FPA indices) and ``kind`` (``dead``: no
-response, reads the black level; ``hot``: full scale whatever the scene), a header row naming them, ``#`` comments
+response, reads the black level; ``hot``: full scale whatever the scene; ``stuck``: one code whatever the scene, the
+pixel's own from the fixed pattern's seed), a header row naming them, ``#`` comments
 allowed -- the list a camera's characterisation or its maker's bad-pixel table gives. Read into
 :attr:`~mitsuba_ir.config.readout.ReadoutSpec.defects`, validated there."""
 from __future__ import annotations
 
 from pathlib import Path
+
+from mitsuba_ir.config.readout import DEFECT_KINDS
 
 COLUMNS = ("row", "col", "kind")
 
@@ -38,8 +41,8 @@ def read_defect_map(path) -> tuple:
         except (TypeError, ValueError):
             raise ValueError(f"defect map {p} line {i}: row and col must be integers") from None
         kind = str(row["kind"]).strip().lower()
-        if r < 0 or c < 0 or kind not in ("dead", "hot"):
-            raise ValueError(f"defect map {p} line {i}: row, col >= 0 and kind dead or hot, got "
+        if r < 0 or c < 0 or kind not in DEFECT_KINDS:
+            raise ValueError(f"defect map {p} line {i}: row, col >= 0 and kind {', '.join(DEFECT_KINDS)}, got "
                              f"{row['row']}, {row['col']}, {row['kind']}")
         out.append((r, c, kind))
     return tuple(out)

@@ -64,6 +64,37 @@ def test_clipping_defects_and_the_saturation_flag():
     assert 0.02 < fp.dead.mean() < 0.08 and 0.02 < fp.hot.mean() < 0.08 and not (fp.dead & fp.hot).any()
 
 
+def test_stuck_pixels_read_their_own_code_whatever_the_scene_and_leave_the_other_maps():
+    """A stuck pixel reads one code of its own at every signal (two frames of different scenes: the same code; the
+    codes spread over the ADC's range); adding stuck pixels leaves the dead and hot maps and every spread as they
+    were (their codes are drawn after the other maps); the NUC finds every stuck pixel bad; a listed one is stuck."""
+    from mitsuba_ir.camera import nuc as N
+
+    base = dict(adc_bits=12, adc_offset_dn=50.0, dead_pixel_rate=0.02, hot_pixel_rate=0.02, prnu_percent=1.0,
+                nuc_temperatures_k=(290.0, 330.0))
+    cam = _camera(**base, stuck_pixel_rate=0.05)
+    fp = cam.fixed_pattern((64, 64))
+    fp0 = _camera(**base).fixed_pattern((64, 64))
+    assert 0.03 < fp.stuck.mean() < 0.07 and not (fp.stuck & (fp.dead | fp.hot)).any()
+    for name in ("gain", "offset_e", "beta", "dead", "hot"):
+        np.testing.assert_array_equal(getattr(fp, name), getattr(fp0, name))
+    assert not fp0.stuck.any() and fp.defective.sum() == fp0.defective.sum() + fp.stuck.sum()
+    frames = []
+    for level in (1e4, 1e6):  # two scenes, 100 x apart
+        s = np.full((64, 64), level)
+        noise = {k: np.asarray(v) * np.ones(s.shape) for k, v in cam.noise(s).items() if k != "dark_current_e_s"}
+        frames.append(cam.digital_frame(s, noise, 0.0, 7, fp)[0])
+    np.testing.assert_array_equal(frames[0][fp.stuck], frames[1][fp.stuck])
+    np.testing.assert_array_equal(frames[0][fp.stuck], fp.stuck_dn[fp.stuck])
+    codes = fp.stuck_dn[fp.stuck]
+    assert codes.min() >= 0 and codes.max() <= 4095 and np.std(codes) > 0.2 * 4096 / np.sqrt(12) * 4  # spread
+    assert np.all(frames[1][~fp.defective] > frames[0][~fp.defective])  # the others respond
+    table = N.two_point_nuc(cam, (3.4e-6, 4.2e-6), (64, 64), fp=fp)
+    assert table.bad[fp.stuck].all()
+    listed = fixed_pattern(ReadoutSpec(adc_bits=12, defects=((3, 4, "stuck"),)), (16, 16))
+    assert listed.stuck[3, 4] and int(listed.stuck.sum()) == 1 and not listed.dead[3, 4]
+
+
 def test_fixed_pattern_is_seeded_and_each_map_independent_of_the_others_spreads():
     a = fixed_pattern(ReadoutSpec(prnu_percent=2.0, dsnu_e=100.0, fpn_seed=4), (128, 128))
     b = fixed_pattern(ReadoutSpec(prnu_percent=2.0, dsnu_e=100.0, fpn_seed=4), (128, 128))
@@ -92,7 +123,8 @@ def test_the_nonlinearity_is_quadratic_in_the_charge():
     (dict(dead_pixel_rate=1.5), "dead_pixel_rate"), (dict(conversion_gain_uv_per_e=0.0), "conversion_gain"),
     (dict(adc_bits=14, nuc_temperatures_k=(300.0, 300.0)), "must differ"),
     (dict(nuc_temperatures_k=(290.0, 330.0)), "needs an ADC"), (dict(adc_bits=8, adc_offset_dn=300.0), "offset"),
-    (dict(hot_pixel_rate=0.6, dead_pixel_rate=0.6), "at most 1"),
+    (dict(hot_pixel_rate=0.6, dead_pixel_rate=0.6), "at most 1"), (dict(stuck_pixel_rate=-0.1), "stuck_pixel_rate"),
+    (dict(stuck_pixel_rate=0.5, dead_pixel_rate=0.6), "at most 1"),
 ])
 def test_bad_readout_values_are_refused_naming_the_field(bad, match):
     with pytest.raises(ValueError, match=match):

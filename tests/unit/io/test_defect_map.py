@@ -53,7 +53,7 @@ def test_the_nuc_finds_the_listed_pixels_bad_and_replaces_them():
 
 @pytest.mark.parametrize("text, match", [(None, "does not exist"), ("r,c,k\n1,2,dead\n", "needs the columns"),
                                          ("row,col,kind\n1.5,2,dead\n", "line 2: row and col must be integers"),
-                                         ("row,col,kind\n1,2,stuck\n", "kind dead or hot"),
+                                         ("row,col,kind\n1,2,broken\n", "kind dead, hot, stuck"),
                                          ("row,col,kind\n-1,2,dead\n", "row, col >= 0")])
 def test_a_bad_defect_map_is_refused_by_name(tmp_path, text, match):
     p = tmp_path / "d.csv"
@@ -62,4 +62,4 @@ def test_a_bad_defect_map_is_refused_by_name(tmp_path, text, match):
     with pytest.raises(ValueError, match=match):
         read_defect_map(p)
     with pytest.raises(ValueError, match="readout defects"):
-        ReadoutSpec(adc_bits=14, defects=((1, 2, "stuck"),))
+        ReadoutSpec(adc_bits=14, defects=((1, 2, "broken"),))
