@@ -148,7 +148,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
            preset: Preset = R.PRESET, adc_bits: int | None = R.ADC_BITS,
            conversion_gain_uv_per_e: float | None = R.CONVERSION_GAIN, prnu_percent: float | None = R.PRNU,
            dsnu_e: float | None = R.DSNU, dead_pixel_rate: float | None = R.DEAD, nuc: str | None = R.NUC,
-           defect_map: Path | None = R.DEFECT_MAP,
+           defect_map: Path | None = R.DEFECT_MAP, readout_fields: str | None = R.READOUT,
            output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC, los_rate_urad_s: str | None = MO.LOS_RATE,
            jitter_psd: Path | None = MO.JITTER_PSD, row_time_us: float | None = MO.ROW_TIME) -> None:
     # size: a typer command: one parameter per command-line option
@@ -157,7 +157,7 @@ def camera(exr: Path = typer.Argument(..., help="at-aperture spectral EXR from `
     (--los-rate-urad-s, --jitter-psd, --row-time-us) its smear, jitter blur and rolling shutter."""
     fmt = value(fmt)
     readout, fields = R.camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e,
-                                       dead_pixel_rate, nuc, output_level, defect_map)
+                                       dead_pixel_rate, nuc, output_level, defect_map, readout_fields)
     motion = MO.camera_motion(los_rate_urad_s, jitter_psd, row_time_us)
     res, pix = run_camera_cli(exr, value(detector), integration_time, out, value(alignment), thesis_pixel_mtf, seed,
                               full_well, fmt, allow_band_mismatch, png=png, readout=readout, scenario_fields=fields,

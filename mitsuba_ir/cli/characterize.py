@@ -27,6 +27,7 @@ def characterize(out: Path = typer.Option(..., "-o", "--output", help="output fo
                  adc_bits: int | None = R.ADC_BITS, conversion_gain_uv_per_e: float | None = R.CONVERSION_GAIN,
                  prnu_percent: float | None = R.PRNU, dsnu_e: float | None = R.DSNU,
                  dead_pixel_rate: float | None = R.DEAD, nuc: str | None = R.NUC,
+                 readout_fields: str | None = R.READOUT,
                  full_well: float | None = typer.Option(None, help="full-well capacity [e-] (default: the preset's)"),
                  netd_temperature: float = typer.Option(300.0, help="blackbody temperature of the NETD [K]"),
                  seed: int = typer.Option(0, help="seed of the simulated frames")) -> None:
@@ -38,7 +39,7 @@ def characterize(out: Path = typer.Option(..., "-o", "--output", help="output fo
     from mitsuba_ir.report.characterize import write_characterization  # lazy: loads NumPy; --help does not
 
     readout, fields = R.camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e,
-                                       dead_pixel_rate, nuc, "dn")
+                                       dead_pixel_rate, nuc, "dn", None, readout_fields)
     if not (math.isfinite(integration_time) and integration_time > 0):
         raise CliError(f"--integration-time must be finite and > 0 s, got {integration_time}")
     for name, v in (("--full-well", full_well), ("--netd-temperature", netd_temperature)):

@@ -44,7 +44,8 @@ def _real_array(kw) -> bool:
         return False
     return camera_readout(kw["preset"], kw.get("adc_bits"), kw.get("conversion_gain_uv_per_e"), kw.get("prnu_percent"),
                           kw.get("dsnu_e"), kw.get("dead_pixel_rate"), kw.get("nuc"),
-                          kw.get("output_level", "electrons"), kw.get("defect_map"))[0] is not None
+                          kw.get("output_level", "electrons"), kw.get("defect_map"),
+                          kw.get("readout_fields"))[0] is not None
 
 
 def camera_outputs(plan: OutputPlan, out: Path, fmt: str, png: bool, fpn: bool = False) -> OutputPlan:

@@ -55,7 +55,7 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
              preset: Preset = R.PRESET, adc_bits: int | None = R.ADC_BITS,
              conversion_gain_uv_per_e: float | None = R.CONVERSION_GAIN, prnu_percent: float | None = R.PRNU,
              dsnu_e: float | None = R.DSNU, dead_pixel_rate: float | None = R.DEAD, nuc: str | None = R.NUC,
-             defect_map: Path | None = R.DEFECT_MAP,
+             defect_map: Path | None = R.DEFECT_MAP, readout_fields: str | None = R.READOUT,
              output_level: OutputLevel = R.OUTPUT_LEVEL, agc: Agc = R.AGC,
              los_rate_urad_s: str | None = MO.LOS_RATE, jitter_psd: Path | None = MO.JITTER_PSD,
              row_time_us: float | None = MO.ROW_TIME) -> None:
@@ -77,7 +77,7 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
         raise CliError(str(exc)) from None
     inputs = [scene_path] + ([mesh] if mesh is not None else [])
     readout, fields = R.camera_readout(preset, adc_bits, conversion_gain_uv_per_e, prnu_percent, dsnu_e,
-                                       dead_pixel_rate, nuc, output_level, defect_map)
+                                       dead_pixel_rate, nuc, output_level, defect_map, readout_fields)
     motion = MO.camera_motion(los_rate_urad_s, jitter_psd, row_time_us)
     sc = check_camera_options(inputs, integration_time, out, full_well, fmt, png, readout, fields)  # before the render
     if save_render is not None and save_render.resolve() == out.resolve():

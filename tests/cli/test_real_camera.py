@@ -104,3 +104,31 @@ def test_a_defect_map_from_the_command_line_lands_in_the_maps_and_the_header(sce
     fpn, _ = read_camera_exr(fixed_pattern_path(out))
     assert fpn["dead"][7, 9] == 1 and fpn["hot"][100, 3] == 1 and fpn["nuc.bad"][7, 9] == 1
     assert "defects_listed=2" in h.readout and ch["dn_raw"][100, 3] == 2**14 - 1
+
+
+def test_more_readout_fields_from_the_command_line_and_their_refusals(scene, tmp_path):
+    """--readout FIELD=VALUE,...: stuck and hot pixels and a column offset on top of the preset -- in the maps at
+    their rates (each stuck pixel at its own code in the raw frame), in the header; a malformed item, an unknown
+    field, a bad value or a field given twice is one line, exit 2, nothing written."""
+    from mitsuba_ir.io.camera_exr import fixed_pattern_path, read_camera_exr
+
+    d, p = scene
+    (ch, h), out, _ = _camera(d, p, "more", "--preset", "mwir_insb_14bit", "--output-level", "dn", "--readout",
+                              "stuck_pixel_rate=0.01,hot_pixel_rate=0.002,column_offset_e=5e4")
+    fpn, _ = read_camera_exr(fixed_pattern_path(out))
+    stuck = fpn["stuck"] == 1
+    assert 0.006 < stuck.mean() < 0.014 and 0.001 < (fpn["hot"] == 1).mean() < 0.004
+    np.testing.assert_array_equal(ch["dn_raw"][stuck], fpn["stuck_dn"][stuck])
+    assert np.all(fpn["nuc.bad"][stuck] == 1)
+    col = fpn["offset_e"] - np.median(fpn["offset_e"], axis=0)  # the column offsets: one per column, ~5e4 e-
+    assert np.std(np.median(fpn["offset_e"], axis=0)) > 2e4 and np.std(col) < 0.5 * 5e4
+    assert "stuck_pixel_rate=0.01" in h.readout and "column_offset_e=50000" in h.readout
+    for bad, msg in (("prnu_percent", "FIELD=VALUE"), ("nosuch=1", "is not a readout field"),
+                     ("adc_bits=12.5", "must be an integer"), ("stuck_pixel_rate=2", "stuck_pixel_rate must be in"),
+                     ("prnu_percent=nan", "prnu_percent must be a finite")):
+        o = tmp_path / "bad.exr"
+        r = run_cli("-q", "camera", p, "-o", o, "--preset", "mwir_insb_14bit", "--readout", bad)
+        assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, (bad, r.stderr)
+        assert not o.exists()
+    r = run_cli("-q", "camera", p, "-o", tmp_path / "b.exr", "--adc-bits", "12", "--readout", "adc_bits=10")
+    assert r.returncode == 2 and "give it once" in r.stderr
