@@ -9,12 +9,10 @@ import math
 import re
 import sys
 import time
-from importlib.metadata import version
 
 import typer
 from rich.console import Console
 from rich.logging import RichHandler
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from mitsuba_ir.cli.choices import LogLevel, value
 from mitsuba_ir.kernel.runtime import set_threads
@@ -33,6 +31,8 @@ err_console = Console(stderr=True, width=None if Console(stderr=True).is_termina
 
 def _version(value: bool) -> None:
     if value:
+        from importlib.metadata import version  # lazy: 35 ms of start-up that only --version needs
+
         typer.echo(f"mitsuba-ir {version('mitsuba-ir')}")
         raise typer.Exit()
 
@@ -210,5 +210,8 @@ def progress_bar():
     stays clean; the bar is transient, so an error after it started is still the only line on stderr."""
     if not STATE["quiet"] and not err_console.is_terminal:
         return LogProgress()
+    # lazy: rich.progress is 20 ms of every start-up (--help included) that only a bar on a terminal needs
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     console=err_console, transient=True, disable=STATE["quiet"])

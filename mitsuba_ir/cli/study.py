@@ -4,7 +4,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.progress import TimeRemainingColumn
 from rich.table import Table
 
 from mitsuba_ir.cli import plans
@@ -34,6 +33,8 @@ def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="ou
         film, spp, bins = 512, spp or 8, 4
     if out.exists() and not out.is_dir():
         raise CliError(f"output {out} exists and is not a folder")
+
+    from rich.progress import TimeRemainingColumn  # lazy: loaded when the command runs, not for --help
 
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())

@@ -7,7 +7,6 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 import typer
-from rich.progress import TimeRemainingColumn
 
 from mitsuba_ir.cli import plans
 from mitsuba_ir.cli.app import (
@@ -56,6 +55,8 @@ def sweep(spec: Path = typer.Argument(..., help="sweep spec (YAML): grid of Scen
     if compare_fixed and sp.atmosphere == "fixed":
         raise CliError("--compare-fixed compares with the engagement's atmosphere: the spec already says "
                        "atmosphere: fixed")
+    from rich.progress import TimeRemainingColumn  # lazy: loaded when the command runs, not for --help
+
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("sweep", total=len(tasks(sp)))
