@@ -70,11 +70,14 @@ def _commands(i: Path, o: Path) -> dict:
                                 ("--dead-pixel-rate", "1.5"), ("--nuc", "300,300"), ("--output-level", "dn"),
                                 ("--los-rate-urad-s", "nan,0"), ("--los-rate-urad-s", "5"), ("--row-time-us", "-1"),
                                 ("--jitter-psd", i / "no_such_psd.csv"), ("--jitter-psd", u),
-                                ("--defect-map", i / "no_such_defects.csv"), ("--defect-map", u)],
+                                ("--defect-map", i / "no_such_defects.csv"), ("--defect-map", u),
+                                ("--readout", "nosuch=1"), ("--readout", "stuck_pixel_rate=2"),
+                                ("--readout", "prnu_percent")],
                        same=lambda: ["camera", u, "-o", u]),
         "simulate": _row(["simulate", "detec_mwir", "-o", o / "s.exr", "--bins", "1", "--spp", "1"], (), o / "s.exr",
                          numbers=[("--integration-time", "nan"), ("--integration-time", "0"),
-                                  ("--los-rate-urad-s", "1,inf"), ("--row-time-us", "nan")],
+                                  ("--los-rate-urad-s", "1,inf"), ("--row-time-us", "nan"),
+                                  ("--readout", "prnu_percent=nan")],
                          same=lambda: ["simulate", "detec_mwir", "-o", o / "s.exr", "--save-render",
                                        o / "s_irradiance.exr"]),
         "study": _row(["study", "--quick", "-o", o / "st"], (), o / "st", True, numbers=[("--spp", "0")]),
@@ -102,7 +105,8 @@ def _commands(i: Path, o: Path) -> dict:
         "demo": _row(["demo", "--quick", "--out-dir", o / "d"], (), o / "d", True, numbers=[("--bins", "0")]),
         "characterize": _row(["characterize", "--preset", "mwir_insb_14bit", "-o", o / "ch"], (), o / "ch", True,
                              numbers=[("--integration-time", "nan"), ("--adc-bits", "0"), ("--prnu-percent", "-2"),
-                                      ("--nuc", "290"), ("--dead-pixel-rate", "-0.1"), ("--full-well", "0")]),
+                                      ("--nuc", "290"), ("--dead-pixel-rate", "-0.1"), ("--full-well", "0"),
+                                      ("--readout", "adc_bits=12.5")]),
     }
 
 
