@@ -11,6 +11,7 @@ import pytest
 
 from mitsuba_ir.analysis import forward as F
 from mitsuba_ir.analysis import inversion as I
+from mitsuba_ir.analysis.inversion import texels as TX
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.scene.shipped import HERE as SHIPPED
@@ -237,11 +238,11 @@ def test_inverse_jacobian_matches_finite_differences(problem):
     ops = I.texel_operator(problem, grid)
     truth = I.texel_truth(problem, grid, I.truth_theta(problem))
     # the texel map against the per-hit path: hits take their texel's temperature
-    for b, (G, rest, idx) in zip(problem.bands, ops):
+    for b, op in zip(problem.bands, ops):
         bp = b.geometry.planck
-        t_hit = np.where(idx >= 0, truth[np.maximum(idx, 0)], 333.0)
+        t_hit = np.where(op.index >= 0, truth[np.maximum(op.index, 0)], 333.0)
         direct = b.op(b.geometry.emission(t_hit)).ravel()
-        via = np.einsum("kqn,kn->q", G, bp(truth)) + rest.T @ bp(np.array([333.0]))[:, 0]
+        via = op.apply(bp(truth)) + op.rest.T @ bp(np.array([333.0]))[:, 0]
         np.testing.assert_allclose(via, direct, rtol=1e-6, atol=1e-6 * np.abs(direct).max())
     base = I.fit_inverse(problem, grid=grid, ops=ops, start=(truth, 300.0, 0.5), max_iter=0, jacobian=True)
     r0, J = base.residuals, base.jacobian
@@ -271,14 +272,18 @@ def test_inverse_jacobian_matches_finite_differences(problem):
         # node averages two pieces, whose slopes differ by up to 2.5e-4 in the LWIR (ln B is less linear in 1/T there)
         np.testing.assert_allclose(J[:, j], fd, rtol=5e-4, atol=1e-6 * np.abs(fd).max() + 1e-9)
     assert r0.shape[0] == J.shape[0]
-    # the normal equations from the Gram blocks of the texel map (how the fit iterates) against J^T J of the whole
-    # Jacobian: the posterior sigmas and the evidence agree
+    # the normal equations the fit assembles (per band J_u^T J_u of the texel modes, the cross terms, the sparse
+    # prior) against J^T J of the whole Jacobian: the posterior sigmas and the evidence agree
     st = (truth * 1.05, 310.0, 0.48)
-    via_j = I.fit_inverse(problem, grid=grid, ops=ops, start=st, max_iter=0)
-    via_gram = I.fit_inverse(problem, grid=grid, ops=ops, start=st, max_iter=0, gram=I.texel_gram(problem, ops))
-    np.testing.assert_allclose(via_gram.sigma_texel_k, via_j.sigma_texel_k, rtol=1e-7)
-    assert via_gram.sigma_emissivity == pytest.approx(via_j.sigma_emissivity, rel=1e-7)
-    assert via_gram.log_evidence == pytest.approx(via_j.log_evidence, abs=1e-6)
+    fit = I.fit_inverse(problem, grid=grid, ops=ops, start=st, max_iter=0, jacobian=True)
+    H = fit.jacobian.T @ fit.jacobian
+    cov = np.linalg.inv(H)
+    np.testing.assert_allclose(fit.sigma_texel_k, fit.t_texel_k * np.sqrt(np.diag(cov)[:n]), rtol=1e-7)
+    assert fit.sigma_emissivity == pytest.approx(np.sqrt(cov[n + 1, n + 1]), rel=1e-7)
+    logdet = np.linalg.slogdet(H)[1]
+    pr = TX._prior_rank(n, *TX._neighbour_pairs(grid))
+    expect = -0.5 * fit.chi2 - 0.5 * logdet + np.sum(np.log(fit.t_texel_k)) - pr * np.log(fit.smoothness_k)
+    assert fit.log_evidence == pytest.approx(expect, abs=1e-6)
 
 
 @pytest.mark.slow

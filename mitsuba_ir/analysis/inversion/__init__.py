@@ -55,7 +55,7 @@ from mitsuba_ir.analysis.inversion.texels import (
                                                   apparent_field,
                                                   choose_smoothness,
                                                   fit_inverse,
-                                                  texel_gram,
+                                                  TexelOperator,
                                                   texel_grid,
                                                   texel_index,
                                                   texel_operator,
@@ -66,5 +66,5 @@ from mitsuba_ir.analysis.inversion.uncertainty import converge_quadrature, rende
 
 __all__ = ["InversionResult", "TwoBandProblem", "BandData", "refl_factor", "fit_parametric", "fisher_information", "cramer_rao",
            "truth_theta", "Coverage", "coverage", "pooled", "converge_quadrature", "render_noise_sigma", "stated_uncertainty", "PARAMS", "BOUNDS", "TexelGrid", "texel_grid", "texel_operator", "texel_index", "fit_inverse",
-           "texel_start", "texel_truth", "choose_smoothness", "texel_gram", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
+           "texel_start", "texel_truth", "choose_smoothness", "TexelOperator", "apparent_field", "AD_PARAMS", "ad_misfit", "fpa_psf", "fit_deconvolve",
            "METHODS", "RetrievalOptions", "ParametricFit", "InverseFit", "DeconvolutionFit", "profile_model", "hit_temperatures", "run"]

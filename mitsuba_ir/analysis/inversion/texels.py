@@ -16,6 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from mitsuba_ir.analysis.forward import TargetGeometry
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem, refl_factor
+from mitsuba_ir.analysis.inversion.texel_modes import MODE_TOLERANCE_SIGMA, TexelOperator, band_operator
 
 
 @dataclass
@@ -112,10 +113,11 @@ def texel_index(problem, grid: TexelGrid, g: TargetGeometry) -> np.ndarray:
     return np.array([lut.get((a_, b_), -1) if m else -1 for a_, b_, m in zip(iz, ip, inr)], int)
 
 
-def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
-    """Per band: (G (K, n_window, n_texel), rest (K, n_window)) electrons per unit (tau B)_k in each texel, resp.
-    in the rest of the body, at the scene's emissivity -- the exact linear map of the forward model for
-    piecewise-constant temperatures (gathered from the camera operator's kernel).
+def texel_operator(problem: TwoBandProblem, grid: TexelGrid, tol_sigma: float = MODE_TOLERANCE_SIGMA) -> list:
+    """Per band the exact linear map of the forward model for piecewise-constant temperatures, electrons per unit
+    (tau B)_k in each texel and in the rest of the body at the scene's emissivity, in spectral modes
+    (:mod:`~mitsuba_ir.analysis.inversion.texel_modes`: the fewest whose truncation error on probe fields is at most
+    ``tol_sigma`` of the noise).
 
     Parameters
     ----------
@@ -123,35 +125,16 @@ def texel_operator(problem: TwoBandProblem, grid: TexelGrid, chunk: int = 2048):
         The problem.
     grid : TexelGrid
         The texels.
-    chunk : int
-        Hits per block [1].
+    tol_sigma : float
+        The modes' truncation error allowed [noise sigma].
 
     Returns
     -------
-    list of tuple
-        Per band (G, rest) [e- per (W m-2 sr-1 nm-1)].
+    list of TexelOperator
+        Per band.
     """
-    out = []
-    for b in problem.bands:
-        g, op = b.geometry, b.op
-        idx = texel_index(problem, grid, g)
-        x0, y0, w, h = g.crop
-        K = g.eps.shape[0]
-        npx = h * w
-        rest = op.per_bin(g.pixel_mean(g.eps * (idx < 0)[None, :])).reshape(K, -1)
-        inr = idx >= 0
-        pix_used = np.unique(g.pixel[inr])
-        pos = np.full(npx, -1)
-        pos[pix_used] = np.arange(len(pix_used))
-        G = np.zeros((K, int(np.prod(op.shape)), len(grid.keys)))
-        for k in range(K):
-            A = sp.csr_matrix((g.eps[k, inr] * g.weight[inr], (pos[g.pixel[inr]], idx[inr])), shape=(len(pix_used), len(grid.keys)))
-            for s0 in range(0, len(pix_used), chunk):
-                px = pix_used[s0:s0 + chunk]
-                P = op.point_matrix(k, px // w, px % w)  # (n_window, chunk)
-                G[k] += (A[s0:s0 + chunk].T @ P.T).T
-        out.append((G, rest, idx))
-    return out
+    return [band_operator(b, texel_index(problem, grid, b.geometry), len(grid.keys), tol_sigma)
+            for b in problem.bands]
 
 
 @dataclass
@@ -223,7 +206,7 @@ class InverseFit:
 
 def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(-1.5, 3.5),
                 smoothness_k: float = 40.0, max_iter: int = 40, progress=None, grid: TexelGrid | None = None,
-                ops=None, start=None, jacobian: bool = False, gram=None) -> InverseFit:
+                ops=None, start=None, jacobian: bool = False) -> InverseFit:
     # size: the inverse method's own options (texels, prior, iterations, warm starts, precomputed operators)
     """Non-parametric retrieval: texel temperatures T = exp(u), the rest of the body's temperature and eps, by
     damped Gauss-Newton on the noise-weighted misfit plus a prior (T_i - T_j) / smoothness_k ~ N(0, 1) over
@@ -251,8 +234,6 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
         Start temperatures [K].
     jacobian : bool
         Keep the Jacobian.
-    gram : list, optional
-        Given Gram blocks.
 
     Returns
     -------
@@ -269,9 +250,7 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
         u_rest, eps = math.log(max(x0[1], 100.0)), float(x0[5])
     else:
         u, u_rest, eps = np.log(np.asarray(start[0], float)), math.log(float(start[1])), float(start[2])
-    if gram is None and max_iter > 0:
-        gram = texel_gram(problem, ops)  # (without iterations the normal equations come from J itself)
-    misfit = _TexelMisfit(problem, ops, gram, len(grid.keys), *_neighbour_pairs(grid), smoothness_k)
+    misfit = _TexelMisfit(problem, ops, len(grid.keys), *_neighbour_pairs(grid), smoothness_k)
     u, u_rest, eps, it, cost, r, H = _damped_gauss_newton(misfit, u, u_rest, eps, max_iter, progress)
     if jacobian:
         r, H, _, J = misfit(u, u_rest, eps, True, full=True)
@@ -292,26 +271,31 @@ def _neighbour_pairs(grid: TexelGrid) -> tuple[np.ndarray, np.ndarray]:
 
 class _TexelMisfit:
     """The inverse method's whitened residuals (data, then prior) as a function of (u = log T per texel, log T of the
-    rest, eps), and their normal equations: from the precomputed Gram blocks of the texel map (no m x n Jacobian
-    per iteration) or, without them, from the Jacobian itself."""
+    rest, eps), and their normal equations: per band the whitened texel Jacobian (window pixels x texels, from the
+    spectral modes of :class:`TexelOperator`) and its symmetric rank update J^T J; with ``full`` the whole Jacobian
+    too."""
 
-    def __init__(self, problem: TwoBandProblem, ops, gram, n: int, pi, pj, smoothness_k: float):
-        self.problem, self.ops, self.gram, self.n, self.pi, self.pj = problem, ops, gram, n, pi, pj
+    def __init__(self, problem: TwoBandProblem, ops, n: int, pi, pj, smoothness_k: float):
+        self.problem, self.ops, self.n, self.pi, self.pj = problem, ops, n, pi, pj
         self.smoothness_k = smoothness_k
         self.planck = [b.geometry.planck for b in problem.bands]
         self.eps0 = problem.eps0
         self.ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
+        self.wfull = []  # per window pixel: the whitening weight, 0 outside the mask
+        for b, w in zip(problem.bands, self.ws):
+            wf = np.zeros(b.mask.size)
+            wf[b.mask.ravel()] = w
+            self.wfull.append(wf)
 
     def __call__(self, u, u_rest, eps, jac=False, full=False):
         """Residuals ``r``; with ``jac`` (r, H = J^T J, g = J^T r, J or None); with ``full`` J always."""
         n = self.n
         T, Tr = np.exp(u), math.exp(u_rest)
-        full = full or self.gram is None  # without the Gram blocks: the normal equations from J itself
         res, cols = [], []
         H = np.zeros((n + 2, n + 2))
         gv = np.zeros(n + 2)
-        for bi, (b, (G, rest, _)) in enumerate(zip(self.problem.bands, self.ops)):
-            rb, col = self._band(bi, b, G, rest, T, Tr, eps, jac, full, H, gv)
+        for bi, (b, op) in enumerate(zip(self.problem.bands, self.ops)):
+            rb, col = self._band(bi, b, op, T, Tr, eps, jac, full, H, gv)
             res.append(rb)
             if col is not None:
                 cols.append(col)
@@ -319,51 +303,46 @@ class _TexelMisfit:
         r = np.concatenate(res + [pr])
         if not jac:
             return r
-
         rows = np.arange(len(self.pi))
         Jp = sps.csr_matrix((np.concatenate([T[self.pi], -T[self.pj]]) / self.smoothness_k,
                              (np.tile(rows, 2), np.concatenate([self.pi, self.pj]))), shape=(len(self.pi), n + 2))
-        if self.gram is None:  # the normal equations from the whole Jacobian
-            J = np.vstack(cols + [Jp.toarray()])
-            return r, J.T @ J, J.T @ r, J
         H += (Jp.T @ Jp).toarray()
         gv += Jp.T @ pr
         return r, H, gv, (np.vstack(cols + [Jp.toarray()]) if full else None)
 
-    def _band(self, bi, b, G, rest, T, Tr, eps, jac, full, H, gv):
+    def _band(self, bi, b, op: TexelOperator, T, Tr, eps, jac, full, H, gv):
         # size: one band's model, residuals and its share of the normal equations (accumulated into H, gv)
-        """One band's whitened residuals and (``full``) its Jacobian columns; with ``jac`` and the Gram blocks its
-        share of H and g, added in place."""
+        """One band's whitened residuals and (``full``) its Jacobian columns; with ``jac`` its share of H and g,
+        added in place."""
         n, eps0, ws = self.n, self.eps0, self.ws[bi]
         B, dB = self.planck[bi](T, derivative=True)  # (K, n)
         Br, dBr = self.planck[bi](np.array([Tr]), derivative=True)
-        em = np.matmul(G, B[:, :, None])[..., 0].sum(0) + rest.T @ Br[:, 0]
         ts = b.tau_scale
+        a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
+        if jac:  # the model and the whitened texel Jacobian (q, n; rows outside the mask 0) in one pass
+            em, Ju = op.apply_and_jacobian(B, a, self.wfull[bi])
+        else:
+            em = op.apply(B)
+        em = em + op.rest.T @ Br[:, 0]
         m = b.s_const.ravel() + ts * ((eps / eps0) * em + refl_factor(eps, eps0) * b.s_refl.ravel())
         msk = b.mask.ravel()
         rb = (m - b.data.ravel())[msk] * ws
         if not jac:
             return rb, None
-        a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
-        Jr = ts * (eps / eps0) * (rest.T @ (dBr[:, 0] * Tr))[msk] * ws
+        Jr = ts * (eps / eps0) * (op.rest.T @ (dBr[:, 0] * Tr))[msk] * ws
         Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws
-        if self.gram is not None:
-            Gw, M = self.gram[bi]
-            V = np.column_stack([Jr, Je, rb])  # (qm, 3)
-            GtV = np.matmul(Gw.transpose(0, 2, 1), V)  # (K, n, 3)
-            for k in range(len(a)):
-                for m_ in range(len(a)):
-                    H[:n, :n] += a[k][:, None] * M[k, m_] * a[m_][None, :]
-            cross = (a[:, :, None] * GtV).sum(0)  # (n, 3): J_u^T [Jr, Je, r]
-            H[:n, n:] += cross[:, :2]
-            H[n:, :n] += cross[:, :2].T
-            H[n:, n:] += V[:, :2].T @ V[:, :2]
-            gv[:n] += cross[:, 2]
-            gv[n:] += V[:, :2].T @ rb
+        V = np.zeros((len(msk), 3))
+        V[msk] = np.column_stack([Jr, Je, rb])
+        cross = Ju.T @ V  # (n, 3): J_u^T [Jr, Je, r]
+        H[:n, :n] += Ju.T @ Ju
+        H[:n, n:] += cross[:, :2]
+        H[n:, :n] += cross[:, :2].T
+        H[n:, n:] += V[:, :2].T @ V[:, :2]
+        gv[:n] += cross[:, 2]
+        gv[n:] += V[:, :2].T @ V[:, 2]
         if not full:
             return rb, None
-        Ju = np.einsum("kqn,kn->qn", G, a)
-        return rb, np.column_stack([Ju[msk] * ws[:, None], Jr, Je])
+        return rb, np.column_stack([Ju[msk], Jr, Je])
 
 
 def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, progress):
@@ -420,38 +399,6 @@ def _posterior(misfit: _TexelMisfit, u, u_rest, cost: float, r, H) -> dict:
             "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))), "chi2_data": float(np.sum(r[:nd] ** 2)),
             "n_data": nd, "peak_texel": ip, "peak_temperature_k": float(T[ip]), "peak_sigma_k": float(sig_T[ip]),
             "log_evidence": float(log_ev)}
-
-
-def texel_gram(problem: TwoBandProblem, ops) -> list:
-    """Per band (Gw (K, q_used, n), M (K, K, n, n)): the texel map's rows of the used pixels whitened by the noise
-    sigma, and its Gram blocks M[k, l] = Gw[k]^T Gw[l]; :func:`fit_inverse`'s normal equations for any temperatures
-    then cost O(K^2 n^2), not O(q n^2) per iteration. Valid while the data's weights and mask stay.
-
-    Parameters
-    ----------
-    problem : TwoBandProblem
-        The problem.
-    ops : list
-        :func:`texel_operator`.
-
-    Returns
-    -------
-    list of tuple
-        Per band (Gw, M) [1].
-    """
-    out = []
-    for b, (G, _, _) in zip(problem.bands, ops):
-        msk = b.mask.ravel()
-        Gw = G[:, msk, :] * (1.0 / np.sqrt(b.var[b.mask]))[None, :, None]
-        K = len(Gw)
-        M = np.empty((K, K, Gw.shape[2], Gw.shape[2]))
-        for k in range(K):
-            for m in range(k, K):
-                M[k, m] = Gw[k].T @ Gw[m]
-                if m != k:
-                    M[m, k] = M[k, m].T
-        out.append((Gw, M))
-    return out
 
 
 def _prior_rank(n: int, pi, pj) -> int:
@@ -511,11 +458,10 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
         raise ValueError(f"smoothness bounds must satisfy 0 < lo < hi, got {bounds_k}")
     grid = grid or texel_grid(problem, texel_m, z_range)
     ops = ops or texel_operator(problem, grid)
-    gram = texel_gram(problem, ops)  # the data's weights stay: one Gram for every smoothness
     fits, last = {}, [start]
 
     def neg(logs):
-        f = fit_inverse(problem, grid=grid, ops=ops, smoothness_k=math.exp(logs), start=last[0], gram=gram,
+        f = fit_inverse(problem, grid=grid, ops=ops, smoothness_k=math.exp(logs), start=last[0],
                         max_iter=max_iter)
         fits[logs] = f
         last[0] = (f.t_texel_k, f.t_rest_k, f.emissivity)

@@ -1,0 +1,218 @@
+"""The texel map of one band in spectral modes: the camera's per-bin kernels c_k h_k (:class:`CameraOperator`)
+differ across a band's bins only by the PSF's slow change with wavelength, so the K per-bin texel maps
+G_k (window pixel x texel) are, to the noise's precision, a few modes: G_k = sum_j U_kj Phi_j with U (K, p)
+orthonormal (the kernels' own singular vectors) and Phi_j = sum_k U_kj G_k. The model's electrons for texel
+temperatures T are sum_j Phi_j (U^T B(T))_j; the modes kept are the fewest whose truncation error on probe
+temperature fields is at most ``tol_sigma`` of the noise in every window pixel (the data's variance plus the probe's
+own shot noise, sigma^2 = var + S_probe in electrons; measured against the exact per-hit path, the render's own
+forward model). Each mode is gathered once from its combined kernel over the used
+crop pixels (one strided window per pixel phase, no index arithmetic per element), not K times.
+
+A dense (K, q, n) map and its (K, K, n, n) Gram blocks were 17 GB on the default renders (issue 35); the modes
+are p arrays (q, n) float32 with p ~ 6-8 (0.4-0.5 GB for both bands).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.lib.stride_tricks import sliding_window_view
+
+#: the modes' truncation error allowed on the probe fields, in units of each window pixel's noise sqrt(var + S) [1]
+MODE_TOLERANCE_SIGMA = 1e-3
+#: probe temperatures [K]: uniform fields, and random texel fields log-uniform over the range
+PROBE_RANGE_K = (250.0, 2500.0)
+_PROBE_REST_K = 300.0
+
+
+@dataclass
+class TexelOperator:
+    """One band's linear map from texel (tau B)_k to window electrons, in spectral modes.
+
+    Attributes
+    ----------
+    modes : tuple of p ndarray, shape (q, n), float32
+        Phi_j: electrons per window pixel (row-major over the window) per unit mode coefficient
+        [e- per (W m-2 sr-1 nm-1)].
+    basis : ndarray, shape (K, p)
+        U: orthonormal spectral vectors [1]; a texel's coefficients are U^T B(T).
+    rest : ndarray, shape (K, q)
+        Electrons per unit (tau B)_k of the rest of the body (exact, per bin) [e- per (W m-2 sr-1 nm-1)].
+    index : ndarray of int, shape (Ns,)
+        Each hit's texel (-1: the rest of the body).
+    error_sigma : float
+        The kept modes' largest truncation error on the probe fields over the noise, sqrt(var + S_probe) [1].
+    """
+
+    modes: np.ndarray
+    basis: np.ndarray
+    rest: np.ndarray
+    index: np.ndarray
+    error_sigma: float
+
+    @property
+    def n_modes(self) -> int:
+        """Modes kept [1]."""
+        return len(self.modes)
+
+    def coefficients(self, b_k) -> np.ndarray:
+        """(p, n) mode coefficients U^T b of per-bin values ``b_k`` (K, n) [unit of b_k]."""
+        return self.basis.T @ np.asarray(b_k, float)
+
+    def apply(self, b_k) -> np.ndarray:
+        """(q,) electrons from per-bin texel values ``b_k`` (K, n) [W m-2 sr-1 nm-1] (the rest not included)."""
+        c = self.coefficients(b_k)
+        out = np.zeros(self.modes[0].shape[0])
+        for j in range(self.n_modes):
+            out += self.modes[j].astype(float) @ c[j]
+        return out
+
+    def apply_and_jacobian(self, b_k, a_k, row_weight=None) -> tuple:
+        """:meth:`apply` of ``b_k`` and (q, n) float64 sum_k G_k diag(a_k) for per-bin texel slopes ``a_k``
+        (K, n), each row multiplied by ``row_weight`` (q,) where given (one pass over the modes)."""
+        cb, ca = self.coefficients(b_k), self.coefficients(a_k)
+        em = np.zeros(self.modes[0].shape[0])
+        jac = np.zeros(self.modes[0].shape)
+        for j in range(self.n_modes):
+            x = self.modes[j].astype(float)
+            em += x @ cb[j]
+            x *= ca[j][None, :]
+            jac += x
+        if row_weight is not None:
+            jac *= np.asarray(row_weight, float)[:, None]
+        return em, jac
+
+
+def spectral_basis(op) -> np.ndarray:
+    """(K, K) orthonormal spectral vectors of a camera operator's per-bin kernels c_k h_k, by decreasing singular
+    value (the eigenvectors of their K x K Gram).
+
+    Parameters
+    ----------
+    op : CameraOperator
+        The band's operator.
+
+    Returns
+    -------
+    ndarray, shape (K, K)
+        [1].
+    """
+    C = op.hbox.reshape(op.K, -1) * op.c[:, None]
+    ev, U = np.linalg.eigh(C @ C.T)
+    return U[:, np.argsort(ev)[::-1]]
+
+
+class PixelPhases:
+    """Crop pixels grouped by their phase (offset modulo the oversampling) in a camera operator's kernel, so that
+    the window's columns of every pixel of a group are one strided window of one contiguous copy of the kernel
+    (:meth:`CameraOperator.point_matrix`'s columns for any combined kernel, without index arithmetic per element).
+    ``order``: the pixels' permutation that makes each group contiguous; ``groups``: (ry, rx, start, stop, sy, sx)
+    per group, its kernel phase, its range in ``order`` and each pixel's window origin in the phase's kernel."""
+
+    def __init__(self, op, rows, cols):
+        r0, c0, os_ = op.window[0], op.window[2], op.os
+        ty = op.shift - (op.crop[1] + np.asarray(rows)) - op._d0[0]  # kernel row of window row r: r * os + ty
+        tx = op.shift - (op.crop[0] + np.asarray(cols)) - op._d0[1]
+        phase = (ty % os_) * os_ + tx % os_
+        self.order = np.argsort(phase, kind="stable")
+        self.op = op
+        self.groups = []
+        start = 0
+        for ph in range(os_ * os_):
+            sel = self.order[start:start + int(np.sum(phase == ph))]
+            if sel.size:
+                ry, rx = divmod(ph, os_)
+                self.groups.append((ry, rx, start, start + sel.size, r0 + (ty[sel] - ry) // os_,
+                                    c0 + (tx[sel] - rx) // os_))
+            start += sel.size
+
+    def blocks(self, kernel: np.ndarray, chunk: int = 2048):
+        """Yield (start, stop, columns (stop - start, q)) over ``order`` for a combined kernel shaped like
+        ``op.hbox[k]`` [e- per (W m-2 sr-1 nm-1)], ``c_k`` included."""
+        r0, r1, c0, c1 = self.op.window
+        os_ = self.op.os
+        for ry, rx, start, stop, sy, sx in self.groups:
+            win = sliding_window_view(np.ascontiguousarray(kernel[ry::os_, rx::os_]), (r1 - r0, c1 - c0))
+            for s0 in range(0, stop - start, chunk):
+                s1 = min(s0 + chunk, stop - start)
+                yield start + s0, start + s1, win[sy[s0:s1], sx[s0:s1]].reshape(s1 - s0, -1)
+
+
+def _emissivity_factors(eps: np.ndarray, rtol: float = 1e-12):
+    """eps (K, Ns) = E (K, r) @ e (r, Ns) with r the emissivity's spectral rank (1 for a grey body)."""
+    u, s, vt = np.linalg.svd(eps, full_matrices=False)
+    r = max(1, int(np.sum(s > rtol * s[0])))
+    return u[:, :r] * s[:r], vt[:r]
+
+
+def band_operator(b, index: np.ndarray, n_texels: int, tol_sigma: float = MODE_TOLERANCE_SIGMA,
+                  chunk: int = 2048, seed: int = 0) -> TexelOperator:
+    # size: the band, its hits' texels, and the modes' tolerance, block size and probes' seed
+    """One band's texel map in spectral modes (see the module docstring).
+
+    Parameters
+    ----------
+    b : BandData
+        The band (geometry, camera operator, noise variance).
+    index : ndarray of int, shape (Ns,)
+        Each hit's texel (-1: rest of the body).
+    n_texels : int
+        Texels [1].
+    tol_sigma : float
+        Truncation error allowed on the probe fields [noise sigma].
+    chunk : int
+        Crop pixels per block [1].
+    seed : int
+        The random probe fields' seed.
+
+    Returns
+    -------
+    TexelOperator
+    """
+    g, op = b.geometry, b.op
+    K = g.eps.shape[0]
+    w = g.crop[2]
+    rest = op.per_bin(g.pixel_mean(g.eps * (index < 0)[None, :])).reshape(K, -1)
+    inr = index >= 0
+    pix_used, pos = np.unique(g.pixel[inr], return_inverse=True)
+    phases = PixelPhases(op, pix_used // w, pix_used % w)
+    rank = np.empty(len(pix_used), int)
+    rank[phases.order] = np.arange(len(pix_used))
+    E, e = _emissivity_factors(g.eps[:, inr])
+    A = [sp.csc_matrix((e[m] * g.weight[inr], (index[inr], rank[pos])), shape=(n_texels, len(pix_used)))
+         for m in range(len(e))]  # (n, n_pix) per emissivity factor, pixels in the phases' order
+    U = spectral_basis(op)
+    kern = op.hbox * op.c[:, None, None]
+    sigma = np.sqrt(np.asarray(b.var, float).ravel())
+    msk = np.asarray(b.mask, bool).ravel() & np.isfinite(sigma) & (sigma > 0)
+    probes = _probe_fields(g, index, n_texels, seed)
+    b_rest = rest.T @ g.planck(np.array([_PROBE_REST_K]))[:, 0]
+    exact = np.stack([op(g.emission(t)).ravel() - b_rest for t in probes["hit"]], axis=1)  # (q, n_probes)
+    noise = np.sqrt(sigma[msk, None] ** 2 + np.abs(exact + b_rest[:, None])[msk])
+    b_probe = np.stack([g.planck(t) for t in probes["texel"]], axis=2)  # (K, n, n_probes)
+    approx = np.zeros_like(exact)
+    modes, err = [], np.inf
+    for j in range(K):
+        phi = np.zeros((n_texels, op.shape[0] * op.shape[1]))
+        for m in range(len(A)):
+            for s0, s1, cols in phases.blocks(np.tensordot(U[:, j] * E[:, m], kern, axes=1)):
+                phi += A[m][:, s0:s1] @ cols
+        modes.append(np.ascontiguousarray(phi.T, np.float32))
+        del phi
+        approx += modes[-1].astype(float) @ np.tensordot(U[:, j], b_probe, axes=1)
+        err = float(np.max(np.abs(approx - exact)[msk] / noise))
+        if err <= tol_sigma:
+            break
+    return TexelOperator(tuple(modes), U[:, :len(modes)], rest, index, err)
+
+
+def _probe_fields(g, index: np.ndarray, n_texels: int, seed: int) -> dict:
+    """Probe temperature fields: uniform at five temperatures over PROBE_RANGE_K and three random texel fields
+    log-uniform over it; per field the texels' (n,) and the hits' (Ns,) temperatures (the rest of the body at
+    300 K, exact on both paths)."""
+    lo, hi = PROBE_RANGE_K
+    rng = np.random.default_rng(seed)
+    fields = [np.full(n_texels, t) for t in np.geomspace(lo, hi, 5)]
+    fields += [np.exp(rng.uniform(np.log(lo), np.log(hi), n_texels)) for _ in range(3)]
+    return {"texel": fields, "hit": [np.where(index >= 0, f[np.maximum(index, 0)], _PROBE_REST_K) for f in fields]}
