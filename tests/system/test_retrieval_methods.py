@@ -530,3 +530,49 @@ def test_render_noise_term_is_the_propagated_pixel_variance(problem):
     mc = np.std(np.array(draws), axis=0)
     for i in (0, 5):
         assert mc[i] == pytest.approx(exact[i], rel=0.12), (i, mc[i], exact[i])
+
+
+def test_texel_modes_gather_the_operator_and_state_their_truncation(problem):
+    """The texel map in spectral modes (issue 35: a dense (K, q, n) map and its Gram blocks were 17 GB on the
+    default renders): the phase-grouped gather of a kernel equals CameraOperator.point_matrix (an independent index
+    computation) to 1e-12; the modes kept are the fewest that meet the tolerance on the probe fields, and on fields
+    they were not chosen on (another seed's random texels, the true spot) the truncation error stays within twice
+    the stated one, at a loose tolerance (fewer modes than bins) as at the default."""
+    from mitsuba_ir.analysis.inversion import texel_modes as TM
+
+    b = problem.bands[0]
+    op, g = b.op, b.geometry
+    rng = np.random.default_rng(5)
+    pix = np.unique(rng.choice(g.pixel, 300))
+    w = g.crop[2]
+    ph = TM.PixelPhases(op, pix // w, pix % w)
+    for k in (0, op.K - 1):
+        cols = np.empty((len(pix), op.shape[0] * op.shape[1]))
+        for s0, s1, blk in ph.blocks(op.hbox[k] * op.c[k], chunk=37):
+            cols[ph.order[s0:s1]] = blk
+        ref = op.point_matrix(k, pix // w, pix % w).T
+        np.testing.assert_allclose(cols, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    grid = I.texel_grid(problem, z_range=(-0.6, 0.6))
+    idx = I.texel_index(problem, grid, g)
+    n = len(grid.keys)
+    truth = I.texel_truth(problem, grid, I.truth_theta(problem))
+    fields = [truth] + [np.exp(rng.uniform(np.log(250.0), np.log(2500.0), n)) for _ in range(3)]
+    sigma = np.sqrt(b.var.ravel())
+    for tol in (0.05, TM.MODE_TOLERANCE_SIGMA):
+        top = TM.band_operator(b, idx, n, tol_sigma=tol)
+        assert top.error_sigma <= tol and all(m.dtype == np.float32 for m in top.modes)
+        if tol > 1e-2:
+            assert top.n_modes < op.K  # a real truncation
+            fewer = TM.TexelOperator(top.modes[:-1], top.basis[:, :-1], top.rest, idx, np.nan)
+        for t in fields:
+            t_hit = np.where(idx >= 0, t[np.maximum(idx, 0)], 300.0)
+            exact = op(g.emission(t_hit)).ravel() - top.rest.T @ g.planck(np.array([300.0]))[:, 0]
+            noise = np.sqrt(sigma ** 2 + np.abs(op(g.emission(t_hit)).ravel()))
+            assert np.max(np.abs(top.apply(g.planck(t)) - exact) / noise) <= 2 * tol
+        if tol > 1e-2:  # one mode fewer misses the tolerance on the probes: the count is the fewest
+            probes = TM._probe_fields(g, idx, n, 0)
+            worst = max(np.max(np.abs(fewer.apply(g.planck(t)) - (op(g.emission(th)).ravel()
+                                                                  - top.rest.T @ g.planck(np.array([300.0]))[:, 0]))
+                               / np.sqrt(sigma ** 2 + np.abs(op(g.emission(th)).ravel())))
+                        for t, th in zip(probes["texel"], probes["hit"]))
+            assert worst > tol

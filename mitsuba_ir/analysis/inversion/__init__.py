@@ -42,20 +42,20 @@ from mitsuba_ir.analysis.inversion.parametric import (
 )
 from mitsuba_ir.analysis.inversion.problem import PARAMS, BandData, TwoBandProblem, refl_factor
 from mitsuba_ir.analysis.inversion.run import (
-    METHODS,
-    InversionResult,
-    RetrievalOptions,
-    hit_temperatures,
-    profile_model,
-    run,
+                                                  METHODS,
+                                                  InversionResult,
+                                                  RetrievalOptions,
+                                                  hit_temperatures,
+                                                  profile_model,
+                                                  run,
 )
 from mitsuba_ir.analysis.inversion.texels import (
                                                   InverseFit,
                                                   TexelGrid,
+                                                  TexelOperator,
                                                   apparent_field,
                                                   choose_smoothness,
                                                   fit_inverse,
-                                                  TexelOperator,
                                                   texel_grid,
                                                   texel_index,
                                                   texel_operator,

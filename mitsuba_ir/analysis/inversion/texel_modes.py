@@ -57,11 +57,33 @@ class TexelOperator:
         return len(self.modes)
 
     def coefficients(self, b_k) -> np.ndarray:
-        """(p, n) mode coefficients U^T b of per-bin values ``b_k`` (K, n) [unit of b_k]."""
+        """(p, n) mode coefficients U^T b of per-bin values.
+
+        Parameters
+        ----------
+        b_k : ndarray, shape (K, n)
+            Per-bin texel values [any unit].
+
+        Returns
+        -------
+        ndarray, shape (p, n)
+            [unit of b_k].
+        """
         return self.basis.T @ np.asarray(b_k, float)
 
     def apply(self, b_k) -> np.ndarray:
-        """(q,) electrons from per-bin texel values ``b_k`` (K, n) [W m-2 sr-1 nm-1] (the rest not included)."""
+        """(q,) electrons from per-bin texel values (the rest of the body not included).
+
+        Parameters
+        ----------
+        b_k : ndarray, shape (K, n)
+            Per-bin texel (tau B)_k [W m-2 sr-1 nm-1].
+
+        Returns
+        -------
+        ndarray, shape (q,)
+            [e-].
+        """
         c = self.coefficients(b_k)
         out = np.zeros(self.modes[0].shape[0])
         for j in range(self.n_modes):
@@ -69,8 +91,24 @@ class TexelOperator:
         return out
 
     def apply_and_jacobian(self, b_k, a_k, row_weight=None) -> tuple:
-        """:meth:`apply` of ``b_k`` and (q, n) float64 sum_k G_k diag(a_k) for per-bin texel slopes ``a_k``
-        (K, n), each row multiplied by ``row_weight`` (q,) where given (one pass over the modes)."""
+        """:meth:`apply` of ``b_k`` and sum_k G_k diag(a_k), in one pass over the modes.
+
+        Parameters
+        ----------
+        b_k : ndarray, shape (K, n)
+            Per-bin texel (tau B)_k [W m-2 sr-1 nm-1].
+        a_k : ndarray, shape (K, n)
+            Per-bin texel slopes [W m-2 sr-1 nm-1 per unit of the parameter].
+        row_weight : ndarray, shape (q,), optional
+            Each window pixel's weight (the whitening) [1/e-].
+
+        Returns
+        -------
+        em : ndarray, shape (q,)
+            [e-].
+        jac : ndarray, shape (q, n), float64
+            [e- per unit of the parameter, times row_weight].
+        """
         cb, ca = self.coefficients(b_k), self.coefficients(a_k)
         em = np.zeros(self.modes[0].shape[0])
         jac = np.zeros(self.modes[0].shape)
@@ -128,8 +166,20 @@ class PixelPhases:
             start += sel.size
 
     def blocks(self, kernel: np.ndarray, chunk: int = 2048):
-        """Yield (start, stop, columns (stop - start, q)) over ``order`` for a combined kernel shaped like
-        ``op.hbox[k]`` [e- per (W m-2 sr-1 nm-1)], ``c_k`` included."""
+        """The window's columns of the pixels, group by group in blocks.
+
+        Parameters
+        ----------
+        kernel : ndarray, shape op.hbox.shape[1:]
+            A combined kernel, ``c_k`` included [e- per (W m-2 sr-1 nm-1)].
+        chunk : int
+            Pixels per block [1].
+
+        Yields
+        ------
+        tuple
+            (start, stop, columns (stop - start, q)) over ``order``.
+        """
         r0, r1, c0, c1 = self.op.window
         os_ = self.op.os
         for ry, rx, start, stop, sy, sx in self.groups:
