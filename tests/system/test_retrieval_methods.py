@@ -533,7 +533,7 @@ def test_render_noise_term_is_the_propagated_pixel_variance(problem):
 
 
 def test_texel_modes_gather_the_operator_and_state_their_truncation(problem):
-    """The texel map in spectral modes (issue 35: a dense (K, q, n) map and its Gram blocks were 17 GB on the
+    """The texel map in spectral modes (a dense (K, q, n) map and its Gram blocks were 17 GB on the
     default renders): the phase-grouped gather of a kernel equals CameraOperator.point_matrix (an independent index
     computation) to 1e-12; the modes kept are the fewest that meet the tolerance on the probe fields, and on fields
     they were not chosen on (another seed's random texels, the true spot) the truncation error stays within twice

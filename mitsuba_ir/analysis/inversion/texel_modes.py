@@ -8,7 +8,7 @@ own shot noise, sigma^2 = var + S_probe in electrons; measured against the exact
 forward model). Each mode is gathered once from its combined kernel over the used
 crop pixels (one strided window per pixel phase, no index arithmetic per element), not K times.
 
-A dense (K, q, n) map and its (K, K, n, n) Gram blocks were 17 GB on the default renders (issue 35); the modes
+A dense (K, q, n) map and its (K, K, n, n) Gram blocks were 17 GB on the default renders; the modes
 are p arrays (q, n) float32 with p ~ 6-8 (0.4-0.5 GB for both bands).
 """
 from __future__ import annotations
