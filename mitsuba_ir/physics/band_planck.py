@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from mitsuba_ir.physics.bins import Bins
-from mitsuba_ir.physics.radiometry import planck
+from mitsuba_ir.physics.radiometry import _C1L, _C2, planck
 
 #: temperature range [K] of the default table
 T_TABLE_K = (20.0, 6000.0)
@@ -60,9 +60,22 @@ class BandPlanck:
         self.u = np.linspace(1.0 / self.t_range_k[1], 1.0 / self.t_range_k[0], int(n_table))  # 1/T [1/K]
         # (K, n) per nm, in blocks of nodes: the full (n_fine, n) Planck grid of a 16-bin band on 20000 nodes was
         # 0.66 GB an array and its temporaries 4.6 GB of peak memory
+        # B(lambda, T) = (c1 / lambda^5) / (exp(c2 / (lambda T)) - 1): the prefactor folded into q, the exponent an
+        # outer product in 1/T, computed in place (a few passes a block instead of planck()'s checks and broadcasts;
+        # exp - 1 rather than expm1, twice as fast: c2 / (lambda T) >= 0.17 up to 14 um at 6000 K, where the
+        # difference loses < 1e-15; equal to planck() to rounding at the nodes, tested)
+        if np.any(fine <= 0) or not np.all(np.isfinite(fine)):
+            raise ValueError("band Planck table: quadrature wavelengths must be finite and > 0 m")
+        qp = q * (_C1L / fine ** 5)[None, :] * 1e-9
+        a = _C2 / fine
         tb = np.empty((len(q), len(self.u)))
-        for j in range(0, len(self.u), _BLOCK):
-            tb[:, j:j + _BLOCK] = q @ planck(fine[:, None], 1.0 / self.u[None, j:j + _BLOCK]) * 1e-9
+        with np.errstate(over="ignore"):  # exp(x) overflows where B < 1e-300 of its peak: 1 / inf = 0, as planck()
+            for j in range(0, len(self.u), _BLOCK):
+                x = np.outer(a, self.u[j:j + _BLOCK])
+                np.exp(x, out=x)
+                x -= 1.0
+                np.reciprocal(x, out=x)
+                tb[:, j:j + _BLOCK] = qp @ x
         self.lnb = np.log(np.maximum(tb, 1e-300))
         self.k = len(q)
         self._q, self._fine = q, fine

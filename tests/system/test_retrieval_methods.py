@@ -57,6 +57,15 @@ def test_band_planck_table_against_quadrature():
         np.testing.assert_allclose(bp(np.array([t]))[:, 0], ref, rtol=1e-6)
     with pytest.raises(ValueError, match="temperature outside"):
         bp(np.array([np.nan]))
+    # at the table's own nodes the build equals planck()'s quadrature to rounding, the LWIR and a short band where
+    # exp overflows at the coldest nodes (B < 1e-300 of its peak: 0, as planck() returns, and no warning)
+    for band in (bp, F.BandPlanck(8e-6, 12e-6, 4), F.BandPlanck(0.9e-6, 1.1e-6, 2)):
+        tn = 1.0 / band.u[[0, 1, 777, 10000, len(band.u) - 2, len(band.u) - 1]]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            got = band(tn)
+            ref = band.direct(tn)
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=2e-300)  # (the table floors ln B at 1e-300)
 
 
 def test_geometry_rebuilds_the_renders_own_scene(mi_spectral, tmp_path):
