@@ -24,6 +24,7 @@ MODE_TOLERANCE_SIGMA = 1e-3
 #: probe temperatures [K]: uniform fields, and random texel fields log-uniform over the range
 PROBE_RANGE_K = (250.0, 2500.0)
 _PROBE_REST_K = 300.0
+_ROWS = 512  # window rows per block of the float64 products
 
 
 @dataclass
@@ -85,9 +86,11 @@ class TexelOperator:
             [e-].
         """
         c = self.coefficients(b_k)
-        out = np.zeros(self.modes[0].shape[0])
-        for j in range(self.n_modes):
-            out += self.modes[j].astype(float) @ c[j]
+        q = self.modes[0].shape[0]
+        out = np.zeros(q)
+        for r0 in range(0, q, _ROWS):
+            for j in range(self.n_modes):
+                out[r0:r0 + _ROWS] += self.modes[j][r0:r0 + _ROWS].astype(float) @ c[j]
         return out
 
     def apply_and_jacobian(self, b_k, a_k, row_weight=None) -> tuple:
@@ -110,13 +113,16 @@ class TexelOperator:
             [e- per unit of the parameter, times row_weight].
         """
         cb, ca = self.coefficients(b_k), self.coefficients(a_k)
-        em = np.zeros(self.modes[0].shape[0])
+        q = self.modes[0].shape[0]
+        em = np.zeros(q)
         jac = np.zeros(self.modes[0].shape)
-        for j in range(self.n_modes):
-            x = self.modes[j].astype(float)
-            em += x @ cb[j]
-            x *= ca[j][None, :]
-            jac += x
+        for r0 in range(0, q, _ROWS):  # in row blocks: the float64 copies of the modes stay small
+            r1 = min(r0 + _ROWS, q)
+            for j in range(self.n_modes):
+                x = self.modes[j][r0:r1].astype(float)
+                em[r0:r1] += x @ cb[j]
+                x *= ca[j][None, :]
+                jac[r0:r1] += x
         if row_weight is not None:
             jac *= np.asarray(row_weight, float)[:, None]
         return em, jac

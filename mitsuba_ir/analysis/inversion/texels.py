@@ -281,6 +281,7 @@ class _TexelMisfit:
         self.planck = [b.geometry.planck for b in problem.bands]
         self.eps0 = problem.eps0
         self.ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
+        self.single = False  # J_u^T J_u in float32 (the iterations' steps) or float64 (the posterior's)
         self.wfull = []  # per window pixel: the whitening weight, 0 outside the mask
         for b, w in zip(problem.bands, self.ws):
             wf = np.zeros(b.mask.size)
@@ -334,7 +335,11 @@ class _TexelMisfit:
         V = np.zeros((len(msk), 3))
         V[msk] = np.column_stack([Jr, Je, rb])
         cross = Ju.T @ V  # (n, 3): J_u^T [Jr, Je, r]
-        H[:n, :n] += Ju.T @ Ju
+        if self.single:  # the n^2 q product at half the cost; a step's accuracy is the gradient's, not H's
+            J32 = Ju.astype(np.float32)
+            H[:n, :n] += J32.T @ J32
+        else:
+            H[:n, :n] += Ju.T @ Ju
         H[:n, n:] += cross[:, :2]
         H[n:, :n] += cross[:, :2].T
         H[n:, n:] += V[:, :2].T @ V[:, :2]
@@ -347,10 +352,13 @@ class _TexelMisfit:
 
 def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, progress):
     """Levenberg-Marquardt on ``misfit`` from (u, u_rest, eps): at most a factor e^0.5 per iteration in T, eps in
-    [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. Returns (u, u_rest, eps,
-    iterations, cost, residuals, H)."""
+    [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. The iterations' normal equations
+    in float32 (half the cost of J_u^T J_u; a damping that fails to make them positive definite counts as a
+    rejected step), the returned H in float64 at the final point. Returns (u, u_rest, eps, iterations, cost,
+    residuals, H)."""
     n = misfit.n
     lam = 1e-3
+    misfit.single = True
     r, H, gvec, _ = misfit(u, u_rest, eps, True)
     cost = float(r @ r)
     it = 0
@@ -358,7 +366,13 @@ def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, pr
     for it in range(1, max_iter + 1):
         while True:
             Hd = H + lam * np.diag(np.diag(H) + 1e-12)
-            step = -sla.solve(Hd, gvec, assume_a="pos")
+            try:
+                step = -sla.solve(Hd, gvec, assume_a="pos")
+            except (np.linalg.LinAlgError, ValueError):  # not positive definite in float32: damp more
+                lam *= 10
+                if lam > 1e8:
+                    break
+                continue
             step[:n + 1] = np.clip(step[:n + 1], -0.5, 0.5)  # at most a factor e^0.5 per iteration in T
             nu, nr, ne = u + step[:n], u_rest + step[n], float(np.clip(eps + step[n + 1], 0.01, 1.0))
             r_new = misfit(nu, nr, ne)
@@ -379,7 +393,9 @@ def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, pr
         cost = c_new
         if rel < 1e-7:
             break
-    return u, u_rest, eps, it, cost, r, H
+    misfit.single = False
+    r, H, _, _ = misfit(u, u_rest, eps, True)
+    return u, u_rest, eps, it, float(r @ r), r, H
 
 
 def _posterior(misfit: _TexelMisfit, u, u_rest, cost: float, r, H) -> dict:
