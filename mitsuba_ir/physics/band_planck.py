@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from mitsuba_ir.physics.bins import Bins
-from mitsuba_ir.physics.radiometry import _C1L, _C2, planck
+from mitsuba_ir.physics.radiometry import K_B, C, H, planck
 
 #: temperature range [K] of the default table
 T_TABLE_K = (20.0, 6000.0)
@@ -66,8 +66,8 @@ class BandPlanck:
         # difference loses < 1e-15; equal to planck() to rounding at the nodes, tested)
         if np.any(fine <= 0) or not np.all(np.isfinite(fine)):
             raise ValueError("band Planck table: quadrature wavelengths must be finite and > 0 m")
-        qp = q * (_C1L / fine ** 5)[None, :] * 1e-9
-        a = _C2 / fine
+        qp = q * (2.0 * H * C ** 2 / fine ** 5)[None, :] * 1e-9  # c1 / lambda^5 per nm
+        a = H * C / (K_B * fine)  # c2 / lambda
         tb = np.empty((len(q), len(self.u)))
         with np.errstate(over="ignore"):  # exp(x) overflows where B < 1e-300 of its peak: 1 / inf = 0, as planck()
             for j in range(0, len(self.u), _BLOCK):
