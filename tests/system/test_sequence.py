@@ -26,7 +26,9 @@ def test_fast_frames_agree_with_full_renders_within_their_monte_carlo_error(run)
     """The last frame (3 s, peak ~580 K) made by the fixed-geometry forward map against 3 full renders at 4x the
     samples through the camera: the hot-spot pixel within 4 combined standard errors (the checks' mean and the one
     render the fast path reuses) + 0.2 % and within 5 %; the bright pixels' rms difference within 4 rms standard errors;
-    and the frames cost far less than the renders (<= 10 % of the one render per band)."""
+    and a frame costs far less than a render: one fast frame of both bands <= 10 % of the render stage of one band
+    (per frame, so that the bound does not depend on how many frames the spec asks for; a full render per frame
+    would cost >= 100 %)."""
     _, res = run
     assert len(res.checks) == 2
     for c in res.checks:
@@ -34,7 +36,8 @@ def test_fast_frames_agree_with_full_renders_within_their_monte_carlo_error(run)
         # 16 fixed sub-samples per pixel; measured 0.11 % in the LWIR, where the Monte Carlo error is 0.03 %)
         assert abs(c["hot_fast_e"] - c["hot_full_e"]) <= 4 * c["hot_full_se_e"] + 2e-3 * c["hot_full_e"], c
         assert abs(c["hot_rel_diff"]) < 0.05 and c["bright_rms_rel_diff"] <= 4 * c["bright_rms_rel_se"] + 2e-3, c
-    assert res.cpu_s["frames"] <= 0.1 * res.cpu_s["render"], res.cpu_s
+    n_frames, n_bands = len(res.times_s), len(res.frames)
+    assert res.cpu_s["frames"] / n_frames <= 0.1 * res.cpu_s["render"] / n_bands, res.cpu_s
     pk = res.peak_temperature_k
     assert np.all(np.diff(pk) > 0) and 450 < pk[-1] < 800
 
