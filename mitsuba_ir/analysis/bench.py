@@ -43,7 +43,8 @@ TAU_S = CAMERA_INTEGRATION_TIME_S
 
 @dataclass(frozen=True)
 class Config:
-    """One route configuration. ``camera``: "crop" (default path) or "full" (full-frame NumPy path)."""
+    """One route configuration. ``closed_form``: the diffuse and specular layers in closed form where they hold;
+    ``camera``: "crop" (default path) or "full" (full-frame NumPy path)."""
 
     spp: int = 16
     bins: int = 16
@@ -55,15 +56,16 @@ class Config:
 
     @property
     def label(self) -> str:
-        how = "+".join([x for x, on in (("closed-form diffuse", self.closed_form), ("allocate", self.allocate)) if on]) \
+        how = "+".join([x for x, on in (("closed-form layers", self.closed_form), ("allocate", self.allocate)) if on]) \
             or "uniform"
         return (f"spp {self.spp}, {self.bins} bins, film {self.film}, {how}"
                 + (", full-frame camera" if self.camera == "full" else "")
                 + (f", {self.sampler} sampler" if self.sampler != "multijitter" else ""))
 
 
-#: the defaults the commands use (render: closed-form diffuse where it holds, no pilot allocation, the multi-jittered
-#: sampler at 9 spp (3 x 3 strata); camera: crop path), chosen from this bench's front (docs/benchmarks.md)
+#: the defaults the commands use (render: the closed-form diffuse and specular layers where they hold, no pilot
+#: allocation, the multi-jittered sampler at 9 spp (3 x 3 strata); camera: crop path), chosen from this bench's front
+#: (docs/benchmarks.md)
 DEFAULT_CONFIG = Config(spp=9, bins=16, film=1024, allocate=False, closed_form=True)
 #: the earlier default route (scene default 64 spp, every pass rendered uniformly, independent sampler)
 BEFORE = Config(spp=64, bins=16, film=1024, allocate=False, closed_form=False, sampler="independent")
@@ -238,7 +240,8 @@ def run_route(band: str, cfg: Config, seed: int = 0):
     xml = resolve(f"detec_{band}")
     t0 = _cpu()
     res = render_mod.render_scene(xml, None, {"film_size": cfg.film}, spp=cfg.spp, bins=cfg.bins, seed=seed,
-                                  allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form, sampler=cfg.sampler)
+                                  allocate=cfg.allocate, closed_form_diffuse=cfg.closed_form,
+                                  closed_form_specular=cfg.closed_form, sampler=cfg.sampler)
     t1 = _cpu()
     cam = run_camera(res.image, DETECTOR[band], TAU_S, full_frame=cfg.camera == "full")
     return cam.signal_e, t1 - t0, _cpu() - t1, res
@@ -406,7 +409,7 @@ def rows_from_csv(path) -> list[Row]:
     for r in csv.DictReader(open(path)):
         cfg = None if r["camera"] == "thesis" else Config(
             spp=int(r["spp"]), bins=int(r["bins"]), film=int(r["film"]), allocate=bool(int(r["allocate"])),
-            closed_form=bool(int(r["closed_form_diffuse"])), camera=r["camera"], sampler=r["sampler"])
+            closed_form=bool(int(r["closed_forms"])), camera=r["camera"], sampler=r["sampler"])
         out.append(Row(r["band"], r["configuration"], float(r["cpu_render_s"]), float(r["cpu_camera_s"]),
                        {"hot spot": float(r["err_hot_spot"]), "body": float(r["err_body"]),
                         "background": float(r["err_background"])}, cfg))

@@ -193,7 +193,7 @@ def run_demo(out_dir, spp: int | None = None, bins: int = 16, quick: bool = Fals
     for band in DEMO_BANDS:
         label = f"render {band.upper()}"
         renders[band] = render_scene(scene_path(f"detec_{band}.xml"), out / f"detec_{band}.exr", defines, spp=spp,
-                                     bins=bins, closed_form_diffuse=True,
+                                     bins=bins, closed_form_diffuse=True, closed_form_specular=True,
                                      progress=(lambda n, d, lab=label: progress(n, f"{lab}: {d}")) if progress else None)
     cameras = []
     for band, det in BAND_DETECTOR.items():

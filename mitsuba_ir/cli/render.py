@@ -30,14 +30,15 @@ def check_defines(scene: Path, defines: dict) -> None:
 
 
 def run_render(scene: Path, out: Path, defines: dict, variant=None, spp=None, bins=16, mesh=None, label=None,
-               allocate: bool = False, closed_form_diffuse: bool = False):
+               allocate: bool = False, closed_form_diffuse: bool = False, closed_form_specular: bool = False):
     # size: one parameter per `render` option
     """Render one scene with a progress bar; returns the RenderResult."""
     from mitsuba_ir.render.core import render_scene  # lazy: loads NumPy; --help does not
 
     with render_session(scene, out, defines, bins, mesh, label) as (scene_path, defs, progress):
         res = render_scene(scene_path, out, defs, variant=variant, spp=spp, bins=bins, allocate=allocate,
-                           closed_form_diffuse=closed_form_diffuse, progress=progress)
+                           closed_form_diffuse=closed_form_diffuse, closed_form_specular=closed_form_specular,
+                           progress=progress)
     compiled_notice(res)
     return res
 
@@ -103,10 +104,14 @@ def render(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or a 
            allocate: bool = typer.Option(False, help="split the samples between the passes by a pilot estimate of "
                                          "their variance per unit cost (same nominal cost; docs/benchmarks.md)"),
            closed_form_diffuse: bool = typer.Option(True, help="the diffuse layer in closed form where it holds (convex "
-                                                    "target, banded_sky, b = 0): no Monte Carlo noise, no pass")) -> None:
+                                                    "target, banded_sky, b = 0): no Monte Carlo noise, no pass"),
+           closed_form_specular: bool = typer.Option(True, help="the specular layer from a table of the BSDF's lobe "
+                                                     "over the sky where it holds (convex target, banded_sky "
+                                                     "interpolating its profiles, constant emissivity): no pass per "
+                                                     "bin")) -> None:
     # size: a typer command: one parameter per command-line option
     """Render a scene to at-aperture spectral radiance, W/(m^2 sr nm), as a spectral EXR."""
     res = run_render(scene, out, parse_defines(define), variant, spp, bins, mesh, allocate=allocate,
-                     closed_form_diffuse=closed_form_diffuse)
+                     closed_form_diffuse=closed_form_diffuse, closed_form_specular=closed_form_specular)
     console.print(f"wrote {res.path}  ({res.info.band}, {bins} bins, {res.info.film_size}^2 px, "
                   f"passes {', '.join(res.passes)}; skipped {res.skipped or 'none'}; {res.seconds['total']:.1f} s)")

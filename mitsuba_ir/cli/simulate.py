@@ -83,7 +83,7 @@ def simulate(scene: Path = typer.Argument(..., help="Mitsuba XML scene file, or 
     if save_render is not None and save_render.resolve() == out.resolve():
         raise CliError(f"--save-render {save_render} is the camera's output")
     sim = _run(scene, scene_path, save_render, defines, bins, mesh, detector, integration_time,
-               RenderOptions(variant=variant, spp=spp, bins=bins, closed_form_diffuse=True),
+               RenderOptions(variant=variant, spp=spp, bins=bins, closed_form_diffuse=True, closed_form_specular=True),
                CameraOptions(alignment=alignment, seed=seed, scenario=sc, readout=readout,
                              output_level=value(output_level), agc=value(agc), motion=motion))
     cam = sim.camera

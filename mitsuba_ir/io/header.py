@@ -53,6 +53,7 @@ class RenderHeader:
     variant: str | None = field(default=None, metadata=_f("variant"))
     pass_spp: str | None = field(default=None, metadata=_f("passSpp"))
     diffuse_layer: str | None = field(default=None, metadata=_f("diffuseLayer"))
+    specular_layer: str | None = field(default=None, metadata=_f("specularLayer"))
     tau_atm: tuple | None = field(default=None, metadata=_f("tauAtm"))  # per bin, dimensionless
     # per bin [W/(m^2 sr nm)]: along the path to the target, and to space behind it
     path_radiance_target: tuple | None = field(default=None, metadata=_f("pathRadianceTarget_W_m-2_sr-1_nm-1"))

@@ -1,23 +1,22 @@
 """The NUC tables of the simulated cameras, kept as a camera keeps its calibration: computed once per camera
 (readout, detector, optics, scenario, integration time, band, FPA, seed) and reused by later frames and runs, in
-this process and on disk (``$MITSUBA_IR_CACHE/nuc`` or ``~/.cache/mitsuba-ir/nuc``; an unreadable entry is named,
-removed and computed again; a read-only cache is bypassed)."""
+this process and on disk (:mod:`mitsuba_ir.io.array_cache` ``nuc``: ``$MITSUBA_IR_CACHE/nuc`` or
+``~/.cache/mitsuba-ir/nuc``; an unreadable entry is named, removed and computed again; a read-only cache is
+bypassed)."""
 from __future__ import annotations
 
-import hashlib
-import os
-import warnings
 from pathlib import Path
 
-import numpy as np
-
-from mitsuba_ir.io.files import atomic_output
+from mitsuba_ir.io import array_cache
 
 #: bump when the calibration's computation changes (old entries are then never read)
 NUC_CACHE_VERSION = 2
 
 #: the arrays of a stored calibration
 FIELDS = ("t1_k", "t2_k", "level1_dn", "level2_dn", "bad")
+
+#: the cache's folder name
+NAME = "nuc"
 
 
 def nuc_cache_dir() -> Path:
@@ -27,8 +26,7 @@ def nuc_cache_dir() -> Path:
     -------
     Path
     """
-    base = os.environ.get("MITSUBA_IR_CACHE")
-    return (Path(base) if base else Path.home() / ".cache" / "mitsuba-ir") / "nuc"
+    return array_cache.cache_dir(NAME)
 
 
 def nuc_key(*parts) -> str:
@@ -43,8 +41,7 @@ def nuc_key(*parts) -> str:
     -------
     str
     """
-    text = repr((NUC_CACHE_VERSION, *parts))
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
+    return array_cache.cache_key(NUC_CACHE_VERSION, *parts)
 
 
 def load(key: str) -> dict | None:
@@ -60,19 +57,7 @@ def load(key: str) -> dict | None:
     dict or None
         Temperatures [K], levels [DN], the bad-pixel mask.
     """
-    path = nuc_cache_dir() / f"{key}.npz"
-    if not path.is_file():
-        return None
-    try:
-        with np.load(path) as z:
-            out = {k: np.array(z[k]) for k in FIELDS}
-        if not all(np.all(np.isfinite(out[k])) for k in ("t1_k", "t2_k", "level1_dn", "level2_dn")):
-            raise ValueError("non-finite values")
-        return out
-    except Exception as exc:  # a truncated or corrupt entry: named, removed, computed again
-        warnings.warn(f"NUC cache entry {path} is unreadable ({exc}); computing it again", stacklevel=2)
-        path.unlink(missing_ok=True)
-        return None
+    return array_cache.load(NAME, key, FIELDS, finite=("t1_k", "t2_k", "level1_dn", "level2_dn"))
 
 
 def store(key: str, arrays: dict) -> None:
@@ -85,10 +70,4 @@ def store(key: str, arrays: dict) -> None:
     arrays : dict of str to ndarray
         :data:`FIELDS` [K, DN, bool].
     """
-    path = nuc_cache_dir() / f"{key}.npz"
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_output(path, ".npz") as tmp, open(tmp, "wb") as f:
-            np.savez(f, **{k: np.asarray(arrays[k]) for k in FIELDS})
-    except OSError as exc:
-        warnings.warn(f"NUC cache {path.parent} is not writable ({exc.strerror or exc}); not kept", stacklevel=2)
+    array_cache.store(NAME, key, {k: arrays[k] for k in FIELDS})

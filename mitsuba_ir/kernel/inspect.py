@@ -275,7 +275,8 @@ def _trace(mi, scene, sensor, fx, fy, size):
                                                     mi.Float(host_array(np.ravel(fy) / size))), mi.Point2f(0.5, 0.5))
     si = scene.ray_intersect(ray)
     valid = si.is_valid()
-    dr.eval(valid, si.p, si.n)  # one kernel for the three: each read back alone re-traced every ray (0.3 s each)
+    # one kernel for what the closed-form layers read: each read back alone re-traced every ray (0.3 s each)
+    dr.eval(valid, si.p, si.n, si.wi, si.sh_frame)
     return si, np.asarray(valid, bool)
 
 
@@ -457,6 +458,25 @@ def sr_diffuse(bsdf) -> tuple:
     from mitsuba_ir.kernel.drutil import const_value, scalar  # lazy: drutil imports Dr.Jit (after kernel.runtime)
 
     return scalar(bsdf.m_b), const_value(bsdf.m_rho_d)
+
+
+def sr_parameters(bsdf) -> dict:
+    """What a table of a ``sandford_robertson`` BSDF's specular lobe depends on: ``b``, ``e`` [1], ``cutoff``,
+    ``delta`` (a mirror, e below the plugin's threshold) and ``eps``, ``rho_d`` where they are constants (else None).
+
+    Parameters
+    ----------
+    bsdf : mitsuba.BSDF
+        A ``sandford_robertson`` BSDF.
+
+    Returns
+    -------
+    dict
+    """
+    from mitsuba_ir.kernel.drutil import const_value, scalar  # lazy: drutil imports Dr.Jit (after kernel.runtime)
+
+    return {"b": scalar(bsdf.m_b), "e": scalar(bsdf.m_e), "cutoff": bool(bsdf.m_cutoff), "delta": bool(bsdf.m_delta),
+            "eps": const_value(bsdf.m_eps), "rho_d": const_value(bsdf.m_rho_d)}
 
 
 def hotspot_truth(mi, emitter) -> dict | None:

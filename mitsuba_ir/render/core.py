@@ -49,7 +49,7 @@ from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.interrupt import SIGNALS
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.io.spectral_exr import SpectralImage
-from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns
+from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns, trace_crop
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import (
@@ -64,6 +64,7 @@ from mitsuba_ir.kernel.sensors import (
 from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import DEFAULT_BINS, Bins
 from mitsuba_ir.render import diffuse as diffuse_mod
+from mitsuba_ir.render import specular as specular_mod
 from mitsuba_ir.scene.info import SceneError, SceneInfo, check_overrides, scene_info
 
 
@@ -172,7 +173,10 @@ class RenderOptions:
     passes' samples by a pilot estimate of each pass's contribution to the relative pixel variance per unit cost
     (:func:`allocate_spp`) at the cost of ``spp`` for every pass; ``closed_form_diffuse``: the diffuse layer from
     :mod:`mitsuba_ir.render.diffuse` instead of a rendered pass where it holds (single convex mesh, banded_sky,
-    b = 0, constant rho_d; else the pass is rendered and the header says why); ``sampler``: Mitsuba's sampler of
+    b = 0, constant rho_d; else the pass is rendered and the header says why); ``closed_form_specular``: the specular
+    layer from the lobe table of :mod:`mitsuba_ir.render.specular` where it holds (single convex mesh, banded_sky
+    interpolating its profiles, constant eps and rho_d, a glossy lobe; else the pass is rendered and the header says
+    why); ``sampler``: Mitsuba's sampler of
     every pass (:data:`mitsuba_ir.kernel.sensors.SAMPLER`, the correlated multi-jittered one, by default)."""
 
     variant: str | None = None
@@ -183,6 +187,7 @@ class RenderOptions:
     max_depth: int | None = None
     allocate: bool = False
     closed_form_diffuse: bool = False
+    closed_form_specular: bool = False
     sampler: str = SAMPLER
 
     def validate(self) -> None:
@@ -392,20 +397,12 @@ def _pilot_allocation(fr: _Frame, plan, crop, alpha_c, spp: int) -> dict:
 
 def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, tick):
     """Render (or compute in closed form) the target's layers in ``crop``: returns ({pass: (K, h, w) radiance per
-    nm}, passes done, {pass: why skipped}, {pass: spp}, how the diffuse layer was made)."""
+    nm}, passes done, {pass: why skipped}, {pass: spp}, {layer: how it was made} of the layers with a closed form)."""
     B = fr.B
     depth = int(opts.max_depth if opts.max_depth is not None else info.max_depth)
     plan = _plan(fr, depth)
-    out, passes, skipped, variances = {}, ["coverage"], {}, {}
-    diffuse_how = "rendered"
-    if opts.closed_form_diffuse and plan[1][2]:
-        why_not = diffuse_mod.applicable(fr.mi, fr.scene)
-        if why_not is None:
-            out["diffuse"] = diffuse_mod.diffuse_layer(fr.mi, fr.scene, probe, crop, fr.size, B, fr.tau_grid)
-            plan[1] = ("diffuse", plan[1][1], False, "closed form")
-            diffuse_how = "closed form (mitsuba_ir.render.diffuse)"
-        else:
-            diffuse_how = f"rendered (closed form not applicable: {why_not})"
+    out, how = _closed_forms(fr, opts, plan, probe, crop)
+    passes, skipped, variances = ["coverage"], {}, {}
     pass_spp = {name: sampler_spp(info.spp, fr.sampler) for name, _, run, _ in plan if run}
     if opts.allocate and len(pass_spp) > 1:
         pass_spp = _pilot_allocation(fr, plan, crop, alpha_c, info.spp)
@@ -438,7 +435,36 @@ def _render_passes(fr: _Frame, info, opts: RenderOptions, probe, crop, alpha_c, 
         if var is not None:
             variances[name] = var
         passes.append(name)
-    return out, passes, skipped, pass_spp, diffuse_how, variances
+    return out, passes, skipped, pass_spp, how, variances
+
+
+#: the layers that have a closed form: (layer, its index in _plan, the module with applicable() and <layer>_layer())
+CLOSED_FORMS = (("diffuse", 1, diffuse_mod), ("specular", 2, specular_mod))
+
+
+def _closed_forms(fr: _Frame, opts: RenderOptions, plan, probe, crop) -> tuple:
+    """({layer: (K, h, w)} the layers computed in closed form, {layer: how it was made}); ``plan``'s entries of the
+    computed layers are marked not to run.  The crop's rays are traced once for all of them."""
+    want = {"diffuse": opts.closed_form_diffuse, "specular": opts.closed_form_specular}
+    out, how, traced = {}, {name: "rendered" for name, _, _ in CLOSED_FORMS}, None
+    for name, i, mod in CLOSED_FORMS:
+        if not (want[name] and plan[i][2]):
+            continue
+        why_not = mod.applicable(fr.mi, fr.scene)
+        if why_not is not None:
+            how[name] = f"rendered (closed form not applicable: {why_not})"
+            continue
+        if traced is None:
+            traced = trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS)
+        out[name] = getattr(mod, f"{name}_layer")(fr.mi, fr.scene, probe, crop, fr.size, fr.B, fr.tau_grid,
+                                                  traced=traced)
+        plan[i] = (name, plan[i][1], False, "closed form")
+        how[name] = f"closed form (mitsuba_ir.render.{name})"
+    return out, how
+
+
+#: rays per pixel and axis of the closed-form layers (inside the body; the outline gets the finer net)
+CLOSED_FORM_SUBPIXELS = 8
 
 
 #: independent renders of the emission pass (each at the pass's spp) whose scatter measures its pixels' variance
@@ -507,14 +533,14 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
     cov_probe = fr.launch(probe, cov_int, 1, fr.seed)
     margin = int(max(2, math.ceil(2 * info.oversampling)))
     crop = _crop_window(cov_probe, margin, size)
-    layers_c, passes, skipped, pass_spp, diffuse_how, alpha_c, variances = {}, [], {}, {}, "none", None, {}
+    layers_c, passes, skipped, pass_spp, how, alpha_c, variances = {}, [], {}, {}, {}, None, {}
     if crop is not None:
         cs = fr.sensor(crop, W[0], info.spp)
         alpha_c = np.clip(fr.launch(cs, cov_int, sampler_spp(max(4 * info.spp, 64), fr.sampler), fr.seed + 1) /
                           (np.trapezoid(W[0], fr.grid_nm)), 0.0, 1.0)
         tick("coverage")
-        layers_c, passes, skipped, pass_spp, diffuse_how, variances = _render_passes(fr, info, opts, probe, crop,
-                                                                                    alpha_c, tick)
+        layers_c, passes, skipped, pass_spp, how, variances = _render_passes(fr, info, opts, probe, crop, alpha_c,
+                                                                             tick)
     else:
         skipped["all"] = "target not in the field of view"
     t_render = time.perf_counter()
@@ -546,7 +572,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
         object_plane_pixel_m=float(info.pixel_pitch_m / info.focal_length_m * info.range_m / info.oversampling),
         spp=int(info.spp), variant=mi.variant(),
         pass_spp=",".join(f"{n}={v * (VARIANCE_RENDERS if n == 'emission' else 1)}" for n, v in pass_spp.items()),
-        diffuse_layer=diffuse_how,
+        diffuse_layer=how.get("diffuse", "none"), specular_layer=how.get("specular", "none"),
         tau_atm=tuple(tau_b), path_radiance_target=tuple(lp_t), path_radiance_space=tuple(lp_s),
         atmosphere=_portable(atmosphere.source), scene=str(xml_path.name), solar_irradiance=e_sun, sun=sun_text,
         # the -D values of this render (spp aside), so that later stages can rebuild its scene (retrieval)

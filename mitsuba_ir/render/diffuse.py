@@ -98,7 +98,8 @@ def sky_profiles(mi, env, wavelengths_nm) -> tuple:
     return z, v.reshape(zz.shape)
 
 
-def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8) -> np.ndarray:
+def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8, traced=None) -> np.ndarray:
+    # size: the crop, its film, the bins and transmission, the rays per pixel, and the rays when already traced
     """(K, h, w) the diffuse layer on ``crop`` (x0, y0, w, h) of a ``size``^2 film for ``bins``
     (:class:`mitsuba_ir.physics.bins.Bins`) with the transmission ``tau_grid`` on ``bins.grid_m``; ``n_sub`` x ``n_sub``
     rays per pixel inside the body, the outline's pixels by the finer net of :func:`trace_crop` (the grid alone rounds
@@ -123,6 +124,8 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
         Transmittance on ``bins.grid_m`` [1].
     n_sub : int
         Rays per pixel and axis [1].
+    traced : TracedCrop, optional
+        The crop's rays, already traced (:func:`mitsuba_ir.kernel.inspect.trace_crop` with ``n_sub``).
 
     Returns
     -------
@@ -131,7 +134,7 @@ def diffuse_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8)
     """
     from mitsuba_ir.kernel.inspect import sr_diffuse, trace_crop  # lazy: loads NumPy only where it is used
 
-    tr = trace_crop(mi, scene, sensor, crop, size, n_sub)
+    tr = traced if traced is not None else trace_crop(mi, scene, sensor, crop, size, n_sub)
     hit_pix, nrm = tr.pixel, tr.n
     x0, y0, w, h = crop
     fine, q = bins.quadrature(tau_grid)  # (K, n_fine): the render's film weights

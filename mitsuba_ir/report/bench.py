@@ -31,7 +31,7 @@ def write_outputs(rows_in: list[Row], meta: dict, out_dir) -> list:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     base = {b: next(r for r in rows_in if r.band == b and r.config is None) for b in {r.band for r in rows_in}}
-    header = ["band", "configuration", "spp", "bins", "film", "closed_form_diffuse", "allocate", "sampler", "camera",
+    header = ["band", "configuration", "spp", "bins", "film", "closed_forms", "allocate", "sampler", "camera",
               "cpu_render_s", "cpu_camera_s", "cpu_total_s", "ratio_to_baseline",
               "err_hot_spot", "err_body", "err_background", "default"]
     rows = []

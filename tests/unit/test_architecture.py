@@ -347,12 +347,16 @@ def test_one_csv_writer():
     assert hits == []
 
 
+#: the kernel's modules of Dr.Jit code (imported lazily, after kernel.runtime has located libLLVM)
+DRJIT_MODULES = ("drutil.py", "lobe_quadrature.py")
+
+
 def test_no_module_imports_mitsuba_or_drjit_at_import():
     """Every module of the package imports at its top (their dependencies in plain sight), and none of them loads
     Mitsuba or Dr.Jit doing so: kernel.runtime locates libLLVM on first use, before Dr.Jit loads (the plugins and
-    kernel.drutil, which are Dr.Jit code, are imported by the kernel after that)."""
+    kernel.drutil and kernel.lobe_quadrature, which are Dr.Jit code, are imported by the kernel after that)."""
     mods = [".".join(p.relative_to(ROOT).with_suffix("").parts).replace(".__init__", "") for p in _sources()
-            if "plugins" not in p.parts and "examples" not in p.parts and p.name != "drutil.py"]
+            if "plugins" not in p.parts and "examples" not in p.parts and p.name not in DRJIT_MODULES]
     code = ("import importlib, sys\n"
             f"for m in {mods!r}:\n"
             "    importlib.import_module(m)\n"
