@@ -26,6 +26,7 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -270,6 +271,24 @@ def pareto(points) -> list[int]:
 
 #: the commands a user runs, timed as whole processes by :func:`processes` (CPU s of the child: user + system)
 PROCESS_ROUTES = ("render + camera", "simulate", "simulate --no-png", "thesis method (python -m)")
+#: the route of the independent script of the thesis' method (timed when it is there: :func:`independent_script`)
+INDEPENDENT_ROUTE = "independent thesis-method script"
+
+
+def independent_script() -> tuple | None:
+    """(script, atmosphere folder) of the independent NumPy script of the thesis' method that users compare with
+    (``$MITSUBA_IR_THESIS_SCRIPT``, else ``../shared/benchmarks/thesis_numpy.py`` beside the checkout, its LOWTRAN7
+    tables in ``../atmosphere`` beside it), or None where it is not there (it is not part of the package).
+
+    Returns
+    -------
+    tuple of Path, or None
+    """
+    env = os.environ.get("MITSUBA_IR_THESIS_SCRIPT")
+    script = Path(env) if env else Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / \
+        "thesis_numpy.py"
+    atm = script.parent.parent / "atmosphere"
+    return (script, atm) if script.is_file() and atm.is_dir() else None
 
 
 def _child_cpu(cmd: list, cwd) -> float:
@@ -285,8 +304,9 @@ def _child_cpu(cmd: list, cwd) -> float:
 def processes(band: str, film: int, bins: int, repeat: int = 2) -> dict:
     """{route: best-of-``repeat`` CPU seconds as whole processes}: ``mitsuba-ir render`` then ``camera`` (the
     defaults, tau 1 ms), ``simulate`` with and without its PNG, and the thesis' method in NumPy as its own process
-    (``python -m mitsuba_ir.analysis.baseline``), one after the other on this machine, warm kernel cache (a first,
-    untimed render fills it).
+    (``python -m mitsuba_ir.analysis.baseline``), and the independent script of the same method where it is there
+    (:func:`independent_script`), one after the other on this machine, warm kernel cache (a first, untimed render
+    fills it).
 
     Parameters
     ----------
@@ -317,6 +337,10 @@ def processes(band: str, film: int, bins: int, repeat: int = 2) -> dict:
                  "simulate --no-png": _child_cpu(exe + ["simulate", scene, "-o", "n.exr", "--no-png", *film_d], tmp),
                  "thesis method (python -m)": _child_cpu([sys.executable, "-m", "mitsuba_ir.analysis.baseline",
                                                           band, str(film), str(bins)], tmp)}
+            ind = independent_script()
+            if ind is not None:
+                t[INDEPENDENT_ROUTE] = _child_cpu([sys.executable, str(ind[0]), str(ind[1]), band, str(bins),
+                                                   str(film)], tmp)
             best = {k: min(v, best.get(k, v)) for k, v in t.items()}
     return best
 
@@ -377,20 +401,24 @@ def run_bench(quick: bool = False, bands=None, progress=None, whole_process: boo
     return rows, meta
 
 
-def process_table(meta: dict) -> list[list[str]]:
-    """Rows for the console table of the whole-process timings: band, route, CPU s, ratio to the thesis' method.
+def process_table(meta: dict, digits: int = 2) -> list[list[str]]:
+    """Rows of the whole-process timings: band, route, CPU s, ratio to the thesis' method as the project's own
+    process, ratio to the independent script (empty where it was not timed).
 
     Parameters
     ----------
     meta : dict
         :func:`run_bench`'s meta.
+    digits : int
+        Decimals [1].
 
     Returns
     -------
     list of list of str
     """
-    return [[b, k, f"{v:.2f}", f"{v / t[PROCESS_ROUTES[-1]]:.2f}"] for b, t in meta.get("processes", {}).items()
-            for k, v in t.items()]
+    return [[b, k, f"{v:.{digits}f}", f"{v / t[PROCESS_ROUTES[-1]]:.{digits}f}",
+             f"{v / t[INDEPENDENT_ROUTE]:.{digits}f}" if INDEPENDENT_ROUTE in t else ""]
+            for b, t in meta.get("processes", {}).items() for k, v in t.items()]
 
 
 def rows_from_csv(path) -> list[Row]:

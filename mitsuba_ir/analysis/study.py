@@ -234,7 +234,7 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    tag = f"{band}_{geometry}{'_eps1' if geometry == 'flat' else ''}_spp{spp or 'scene'}_bins{bins}_fs{film_size or 'scene'}_seed{seed}"
+    tag = f"{band}_{geometry}{'_eps1' if geometry == 'flat' else ''}_spp{spp or 'scene'}_bins{bins}_fs{film_size or 'scene'}_seed{seed}_cf"
     exr = workdir / f"render_{tag}.exr"
     t0 = time.perf_counter()
     if exr.is_file():
@@ -248,7 +248,7 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
             {"rho_spec": BASE_RHO[0], "rho_diff": BASE_RHO[1]}
         if film_size:
             ov["film_size"] = int(film_size)
-        res = render_scene(xml, exr, ov, spp=spp, bins=bins, seed=seed,
+        res = render_scene(xml, exr, ov, spp=spp, bins=bins, seed=seed, **STUDY_RENDER,
                            progress=(lambda n, d: progress(n, f"{band} {geometry}: {d}")) if progress else None)
         img = res.image
 
@@ -366,8 +366,7 @@ class Study:
 
     def __init__(self, workdir, sc: Scenario = DEFAULT, spp=None, bins: int = 16, film_size=None,
                  alignment: str = "edge_center", progress=None):
-        # 64 spp unless given: the study's accuracy (docs/benchmarks.md) was measured there; the scenes' own default
-        # (9, with the CLI's closed-form diffuse layer) is tuned for single renders
+        # STUDY_SPP unless given, with the closed-form layers (STUDY_RENDER): the single render's default route
         spp = STUDY_SPP if spp is None else spp
         self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
         self.alignment, self.progress = alignment, progress
@@ -842,8 +841,11 @@ def table_415(res: ModeResult) -> list[dict]:
     return rows
 
 
-#: samples per pixel per pass of the study's renders (all passes rendered, uniform)
-STUDY_SPP = 64
+#: samples per pixel per pass of the study's renders: the single render's accuracy-matched default (9 spp with the
+#: closed-form diffuse and specular layers, docs/benchmarks.md); 64 (every pass rendered) before
+STUDY_SPP = 9
+#: how the study renders (and its full simulations in :func:`verify`): the closed-form layers where they hold
+STUDY_RENDER = {"closed_form_diffuse": True, "closed_form_specular": True}
 
 
 @dataclass
@@ -966,7 +968,8 @@ def verify(study: Study, configs, bands=STUDY_BANDS, taus=None) -> list[dict]:
             ov = {"rho_spec": rs, "rho_diff": rd}
             if study.film_size:
                 ov["film_size"] = int(study.film_size)
-            img = render_scene(scene_path(f"detec_{band}.xml"), None, ov, spp=study.spp, bins=study.bins).image
+            img = render_scene(scene_path(f"detec_{band}.xml"), None, ov, spp=study.spp, bins=study.bins,
+                               **STUDY_RENDER).image
             res_lin = study.evaluate(ThesisSwitches(), configs=[(rs, rd)], taus=taus, bands=((band, det),),
                                      maps_at=(rs, rd))
             for tau in taus:

@@ -59,7 +59,7 @@ def bench(out_dir: Path = typer.Option(Path("bench"), "-o", "--output", help="fo
     console.print(t)
     if meta.get("processes"):
         t = Table(title="whole processes: CPU seconds (user + system), best of 2, warm kernel cache")
-        for col in ("band", "route", "CPU [s]", "x thesis method (process)"):
+        for col in ("band", "route", "CPU [s]", "x thesis method (process)", "x independent script"):
             t.add_column(col)
         for r in process_table(meta):
             t.add_row(*r)

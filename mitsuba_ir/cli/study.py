@@ -21,7 +21,8 @@ from mitsuba_ir.cli.app import (
 def study(out: Path = typer.Option(Path("out/study"), "-o", "--output", help="output folder"),
           thesis: bool = typer.Option(False, "--thesis", help="all of the thesis' stated assumptions on "
                                       "(flat target, tau_atm 0.64/0.54, eq. 3.24 weights, pixel MTF, Table 4.1 cutoffs)"),
-          spp: int | None = typer.Option(None, min=1, help="samples per pixel per pass (default 64, every pass rendered)"),
+          spp: int | None = typer.Option(None, min=1, help="samples per pixel per pass (default 9, with the diffuse "
+                                         "and specular layers in closed form where they hold)"),
           bins: int = typer.Option(16, min=1, help="wavelength bins per band"),
           quick: bool = typer.Option(False, help="smoke run: oversampling 2, 8 spp, 4 bins")) -> None:
     """The thesis' 264-configuration SNR study (Tables 4.3-4.15) with the factor ledger and report.html."""

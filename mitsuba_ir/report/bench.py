@@ -6,7 +6,7 @@ from pathlib import Path
 
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from mitsuba_ir.analysis.bench import BEFORE, CLASSES, DEFAULT_CONFIG, PROCESS_ROUTES, Row, pareto
+from mitsuba_ir.analysis.bench import BEFORE, CLASSES, DEFAULT_CONFIG, Row, pareto, process_table
 from mitsuba_ir.io.files import write_csv, write_json
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.report.figures import save_png, subplots
@@ -46,9 +46,9 @@ def write_outputs(rows_in: list[Row], meta: dict, out_dir) -> list:
     paths.append(write_json(out_dir / "bench.json", {**meta, "provenance": provenance()}, indent=2))
     paths.append(plot(rows_in, base, out_dir / "bench.png"))
     if meta.get("processes"):
-        paths.append(write_csv(out_dir / "bench_processes.csv", ["band", "route", "cpu_s", "ratio_to_thesis_method_process"],
-                               [[b, k, f"{v:.3f}", f"{v / t[PROCESS_ROUTES[-1]]:.3f}"]
-                                for b, t in meta["processes"].items() for k, v in t.items()]))
+        paths.append(write_csv(out_dir / "bench_processes.csv", ["band", "route", "cpu_s", "ratio_to_thesis_method_process",
+                                                                 "ratio_to_independent_script"],
+                               process_table(meta, digits=3)))
     return paths
 
 

@@ -89,7 +89,15 @@ def test_bench_quick_runs_and_writes_its_files(tmp_path):
     # the commands as whole processes beside the thesis' method as a process: every route timed, and one process
     # (simulate) costs less than two (render, then camera reading the EXR back)
     proc = {r["route"]: r for r in csv.DictReader((out / "bench_processes.csv").open())}
-    assert set(proc) == {"render + camera", "simulate", "simulate --no-png", "thesis method (python -m)"}
+    from mitsuba_ir.analysis.bench import INDEPENDENT_ROUTE, independent_script
+
+    # the independent script of the thesis' method (outside the package) is timed where it is there
+    indep = {INDEPENDENT_ROUTE} if independent_script() else set()
+    assert set(proc) == {"render + camera", "simulate", "simulate --no-png", "thesis method (python -m)"} | indep
+    for k in indep:
+        assert float(proc[k]["ratio_to_independent_script"]) == 1.0
+        assert float(proc["simulate"]["ratio_to_independent_script"]) == pytest.approx(
+            float(proc["simulate"]["cpu_s"]) / float(proc[k]["cpu_s"]), rel=2e-3)
     cpu = {k: float(r["cpu_s"]) for k, r in proc.items()}
     assert all(v > 0.1 for v in cpu.values()) and float(proc["thesis method (python -m)"]["ratio_to_thesis_method_process"]) == 1.0
     assert cpu["simulate"] < cpu["render + camera"]
