@@ -40,7 +40,7 @@ def main(bands):
                   int(min(nz[1].max() + m + 1, 1024) - max(nz[1].min() - m, 0)),
                   int(min(nz[0].max() + m + 1, 1024) - max(nz[0].min() - m, 0)))
         ref, _ = B.reference(band, 32, 1024, window)
-        print(f"| band | specular layer | seed | render CPU [s] | error hot spot | error body | error background |")
+        print("| band | specular layer | seed | render CPU [s] | error hot spot | error body | error background |")
         for seed in (0, 1, 2):
             for spec in (False, True):
                 sig, cpu = _route(band, spec, seed)
