@@ -26,8 +26,10 @@ from mitsuba_ir.kernel.runtime import dr as _drjit
 from mitsuba_ir.physics.analytic import irradiance
 
 
-def applicable(mi, scene) -> str | None:
-    """None when the closed form holds for ``scene``, else why not (one phrase).
+def sky_and_body(mi, scene) -> str | None:
+    """What both closed-form layers need (this one and :mod:`mitsuba_ir.render.specular`): None when the scene's
+    environment is an unrotated ``banded_sky`` interpolating its profiles around one convex mesh with a
+    ``sandford_robertson`` BSDF, else why not (one phrase).
 
     Parameters
     ----------
@@ -50,10 +52,29 @@ def applicable(mi, scene) -> str | None:
         return "banded_sky is rotated"
     if not single_convex(mi, scene):
         return "not a single convex mesh"
-    bsdf = scene.shapes()[0].bsdf()
-    if not is_plugin(bsdf, "sandford_robertson"):
+    if not is_plugin(scene.shapes()[0].bsdf(), "sandford_robertson"):
         return "the BSDF is not sandford_robertson"
-    b, rho_d = sr_diffuse(bsdf)
+    return None
+
+
+def applicable(mi, scene) -> str | None:
+    """None when the closed form holds for ``scene``, else why not (one phrase).
+
+    Parameters
+    ----------
+    mi : module
+        Mitsuba.
+    scene : mitsuba.Scene
+        The scene.
+
+    Returns
+    -------
+    str or None
+    """
+    why = sky_and_body(mi, scene)
+    if why is not None:
+        return why
+    b, rho_d = sr_diffuse(scene.shapes()[0].bsdf())
     if b != 0.0:
         return "b > 0 (the diffuse lobe is not Lambertian)"
     if rho_d is None:

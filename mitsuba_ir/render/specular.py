@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mitsuba_ir.io import array_cache
-from mitsuba_ir.kernel.inspect import banded_sky_layout, is_plugin, single_convex, sr_parameters
+from mitsuba_ir.kernel.inspect import banded_sky_layout, sr_parameters
+from mitsuba_ir.render.diffuse import sky_and_body, sky_profiles
 
 #: bump when the table's grid or quadrature changes (old cache entries are then never read)
 TABLE_VERSION = 3
@@ -63,21 +64,11 @@ def applicable(mi, scene) -> str | None:
     -------
     str or None
     """
-    env = scene.environment()
-    if env is None or not is_plugin(env, "banded_sky"):
-        return "the environment is not banded_sky"
-    sky = banded_sky_layout(env)
-    if not sky["interpolate"]:
-        return "banded_sky without interpolate"
-    if not np.allclose(sky["to_world"], np.eye(4)):
-        return "banded_sky is rotated"
-    if not single_convex(mi, scene):
-        return "not a single convex mesh"
-    shape = scene.shapes()[0]
-    bsdf = shape.bsdf()
-    if not is_plugin(bsdf, "sandford_robertson"):
-        return "the BSDF is not sandford_robertson"
-    par = sr_parameters(bsdf)
+    why = sky_and_body(mi, scene)
+    if why is not None:
+        return why
+    env, shape = scene.environment(), scene.shapes()[0]
+    par = sr_parameters(shape.bsdf())
     if par["delta"]:
         return "a mirror (delta) lobe"
     if par["eps"] is None or par["rho_d"] is None:
@@ -298,7 +289,6 @@ def specular_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8
     """
     from mitsuba_ir.kernel.inspect import trace_crop  # lazy: loads NumPy only where it is used
     from mitsuba_ir.kernel.lobe_quadrature import hit_weights  # lazy: the Dr.Jit kernel only where it is needed
-    from mitsuba_ir.render.diffuse import sky_profiles  # lazy: the diffuse layer's sky reader
 
     tr = traced if traced is not None else trace_crop(mi, scene, sensor, crop, size, n_sub)
     x0, y0, w, h = crop
