@@ -43,7 +43,7 @@ from mitsuba_ir.camera.fftconv import rfft_frequencies
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.noise import NOISE_NAMES
-from mitsuba_ir.camera.pipeline import background_radiance, fpa_sum, run_camera
+from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, fpa_sum, run_camera
 from mitsuba_ir.camera.pixels import NamedPixel, named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 from mitsuba_ir.io import lowtran7
@@ -285,11 +285,70 @@ def _blur_rates(br: BandRender, camera, alignment: str, mtf: np.ndarray, pix: np
         buf = np.empty_like(spec) if buf is None else buf
         for v, m in m32.items():
             np.multiply(spec, m, out=buf)
-            Eb = sfft.irfft2(buf, s=pad, axes=(1, 2), workers=-1)[:, :H, :W]
             # pixel sums of os^2 float32 values (1e-7), then the uniform part (os^2 render pixels each)
-            out[v][name] = fpa_sum(Eb, os_, alignment).astype(np.float64) + \
+            out[v][name] = blurred_fpa_sum(buf, pad, (H, W), os_, alignment).astype(np.float64) + \
                 (geo * q * bg * round(os_) ** 2)[:, None, None]
     return out
+
+
+def blurred_fpa_sum(spec, pad: tuple, shape: tuple, oversampling: float, alignment: str) -> np.ndarray:
+    """``fpa_sum(irfft2(spec, s=pad)[:, :H, :W], oversampling, alignment)`` with the FPA's sum along the rows
+    taken in the spectrum: the os rows of an FPA pixel summed and every os-th kept is, on the periodic grid of
+    ``pad``, the spectrum times sum_a exp(2 pi i u a / Py) (and the grid's shift) folded os times, so the inverse
+    transform along the rows has Py / os points and the one along the columns runs over nh rows instead of H
+    (exact: the same periodic convolution; needs Py divisible by os, else the plain route).
+
+    Parameters
+    ----------
+    spec : ndarray, shape (K, Py, Px // 2 + 1)
+        The blurred image's rfft2 [unit x px^2].
+    pad : tuple of int
+        (Py, Px) [px].
+    shape : tuple of int
+        The render's (H, W) [px].
+    oversampling : float
+        Render pixels per FPA pixel [1].
+    alignment : str
+        As in :func:`mitsuba_ir.camera.pipeline.fpa_layout`.
+
+    Returns
+    -------
+    ndarray, shape (K, nh, nw)
+        Per FPA pixel [unit of the image].
+    """
+    os_, shift, nh, nw = fpa_layout(shape, oversampling, alignment)
+    Py, Px = pad
+    if Py % os_:
+        return fpa_sum(sfft.irfft2(spec, s=pad, axes=(1, 2), workers=-1)[:, :shape[0], :shape[1]], oversampling,
+                       alignment)
+    u = np.arange(Py)
+    taps = np.exp(2j * np.pi * np.outer(np.arange(os_) + shift, u) / Py).sum(axis=0) / os_
+    folded = (spec * taps.astype(spec.dtype)[None, :, None]).reshape(spec.shape[0], os_, Py // os_, -1).sum(axis=1)
+    rows = sfft.ifft(folded, axis=1, workers=-1)[:, :nh]
+    cols = sfft.irfft(rows, n=Px, axis=2, workers=-1)[:, :, shift:shift + nw * os_]
+    return cols.reshape(cols.shape[0], nh, nw, os_).sum(axis=-1)
+
+
+def fold_padding(pad: tuple, oversampling: float) -> tuple:
+    """``pad`` with its rows raised to the next fast FFT length divisible by the oversampling (for
+    :func:`blurred_fpa_sum`; a larger periodic grid only moves the wrapped copies further away).
+
+    Parameters
+    ----------
+    pad : tuple of int
+        (Py, Px) [px].
+    oversampling : float
+        [1].
+
+    Returns
+    -------
+    tuple of int
+    """
+    os_ = max(int(round(oversampling)), 1)
+    py = int(pad[0])
+    while py % os_ or sfft.next_fast_len(py, real=True) != py:
+        py += 1
+    return py, int(pad[1])
 
 
 @dataclass
@@ -415,7 +474,7 @@ class Study:
             br = self.render(band, geometry)
             h = br.image.header
             K, H, W = br.image.radiance.shape
-            pad = _support_padding(br.image)
+            pad = fold_padding(_support_padding(br.image), h.oversampling)
             mkey = (band, pad, h.image_plane_pixel_m)
             cam = CameraModel.for_header(h, BAND_DETECTOR[band], scenario=self.sc, optics=self.optics)
             if mkey not in self._mtf:  # one MTF stack per band serves both geometries (a still line of sight:

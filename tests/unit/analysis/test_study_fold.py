@@ -1,0 +1,31 @@
+"""The study's FPA sums taken in the spectrum (analysis.study.blurred_fpa_sum) against the spatial route they replace
+(irfft2, crop, fpa_sum): the same numbers for both alignments and a grid that the oversampling does not divide."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.fft as sfft
+
+from mitsuba_ir.analysis.study import blurred_fpa_sum, fold_padding
+from mitsuba_ir.camera.pipeline import fpa_sum
+
+
+@pytest.mark.parametrize("alignment", ["edge_center", "det_center"])
+@pytest.mark.parametrize("pad", [(112, 90), (110, 90)])
+def test_the_folded_fpa_sum_is_the_spatial_one(alignment, pad):
+    rng = np.random.default_rng(3)
+    H, W, os_ = 64, 48, 4
+    img = rng.random((3, H, W)).astype(np.float32)
+    spec = sfft.rfft2(img, s=pad, axes=(1, 2))
+    fy, fx = np.meshgrid(np.fft.fftfreq(pad[0]), np.fft.rfftfreq(pad[1]), indexing="ij")
+    spec = spec * np.exp(-40.0 * (fx**2 + fy**2)).astype(np.float32)[None]  # a blur
+    want = fpa_sum(sfft.irfft2(spec, s=pad, axes=(1, 2))[:, :H, :W], os_, alignment)
+    got = blurred_fpa_sum(spec, pad, (H, W), os_, alignment)
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=2e-6 * np.abs(want).max())
+
+
+def test_fold_padding_is_fast_and_divisible():
+    for py in (1000, 1610, 1701, 2047):
+        p = fold_padding((py, 77), 4)
+        assert p[1] == 77 and p[0] >= py and p[0] % 4 == 0 and sfft.next_fast_len(p[0], real=True) == p[0]
