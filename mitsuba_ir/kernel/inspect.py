@@ -268,15 +268,16 @@ def subpixel_net(n_points: int, shift) -> np.ndarray:
     return np.mod(pts + np.asarray(shift, float)[None, :], 1.0)
 
 
-def _trace(mi, scene, sensor, fx, fy, size):
+def _trace(mi, scene, sensor, fx, fy, size, frames: bool = False):
     import drjit as dr  # lazy: Dr.Jit/Mitsuba load after kernel.runtime locates libLLVM
 
     ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(mi.Float(host_array(np.ravel(fx) / size)),
                                                     mi.Float(host_array(np.ravel(fy) / size))), mi.Point2f(0.5, 0.5))
     si = scene.ray_intersect(ray)
     valid = si.is_valid()
-    # one kernel for what the closed-form layers read: each read back alone re-traced every ray (0.3 s each)
-    dr.eval(valid, si.p, si.n, si.wi, si.sh_frame)
+    # one kernel for what the callers read (each read back alone re-traced every ray, 0.3 s each); the view
+    # directions and shading frames (12 floats a ray) only for those that ask
+    dr.eval(valid, si.p, si.n, *((si.wi, si.sh_frame) if frames else ()))
     return si, np.asarray(valid, bool)
 
 
@@ -298,7 +299,7 @@ def _outline(pix, hit, shape, per_pixel, labels=None) -> np.ndarray:
 
 
 def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int = REFINE_POINTS, split=None,
-               seed: int = 0, rule: str = "gauss") -> TracedCrop:
+               seed: int = 0, rule: str = "gauss", frames: bool = False) -> TracedCrop:
     # size: the crop, its film, the two quadratures and the step the caller knows of (each a documented choice)
     """Rays of ``sensor`` (a ``size``^2 film) through the pixels of ``crop`` (x0, y0, w, h), intersected with
     ``scene``: the n_sub x n_sub product Gauss-Legendre rule (exact for polynomials of degree 2 n_sub - 1 along each
@@ -332,6 +333,8 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
         The net's shift seed.
     rule : {"gauss", "midpoint"}
         The rule inside the body.
+    frames : bool
+        Also evaluate ``si.wi`` and ``si.sh_frame`` with the hits (the specular layer reads them).
 
     Returns
     -------
@@ -351,7 +354,7 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
     fx, fy = x0 + jj // n_sub + node[jj % n_sub], y0 + ii // n_sub + node[ii % n_sub]
     pix = (ii // n_sub) * w + jj // n_sub
     weight = wt[jj % n_sub] * wt[ii % n_sub]
-    si, hit = _trace(mi, scene, sensor, fx, fy, size)
+    si, hit = _trace(mi, scene, sensor, fx, fy, size, frames)
     outline = np.zeros(npx, bool)
     if refine:
         labels = None
@@ -370,7 +373,7 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
         fy = np.concatenate([fy[keep], y0 + rp // w + net[:, 1]])
         pix = np.concatenate([pix[keep], rp])
         weight = np.concatenate([weight[keep], np.full(len(rp), 1.0 / refine)])
-        si, hit = _trace(mi, scene, sensor, fx, fy, size)
+        si, hit = _trace(mi, scene, sensor, fx, fy, size, frames)
     p = np.asarray(si.p, float).T[hit]
     nrm = np.asarray(si.n, float).T[hit]
     return TracedCrop(pix[hit], p, nrm, si, hit, weight[hit], int(outline.sum()))
@@ -455,9 +458,8 @@ def sr_diffuse(bsdf) -> tuple:
     tuple
         (b [1], rho_d [1] or None).
     """
-    from mitsuba_ir.kernel.drutil import const_value, scalar  # lazy: drutil imports Dr.Jit (after kernel.runtime)
-
-    return scalar(bsdf.m_b), const_value(bsdf.m_rho_d)
+    p = sr_parameters(bsdf)
+    return p["b"], p["rho_d"]
 
 
 def sr_parameters(bsdf) -> dict:

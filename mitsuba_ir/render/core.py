@@ -446,16 +446,20 @@ def _closed_forms(fr: _Frame, opts: RenderOptions, plan, probe, crop) -> tuple:
     """({layer: (K, h, w)} the layers computed in closed form, {layer: how it was made}); ``plan``'s entries of the
     computed layers are marked not to run.  The crop's rays are traced once for all of them."""
     want = {"diffuse": opts.closed_form_diffuse, "specular": opts.closed_form_specular}
-    out, how, traced = {}, {name: "rendered" for name, _, _ in CLOSED_FORMS}, None
+    out, how, use = {}, {name: "rendered" for name, _, _ in CLOSED_FORMS}, []
     for name, i, mod in CLOSED_FORMS:
         if not (want[name] and plan[i][2]):
             continue
         why_not = mod.applicable(fr.mi, fr.scene)
         if why_not is not None:
             how[name] = f"rendered (closed form not applicable: {why_not})"
-            continue
-        if traced is None:
-            traced = trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS)
+        else:
+            use.append((name, i, mod))
+    if not use:
+        return out, how
+    traced = trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS,
+                        frames=any(name == "specular" for name, _, _ in use))
+    for name, i, mod in use:
         out[name] = getattr(mod, f"{name}_layer")(fr.mi, fr.scene, probe, crop, fr.size, fr.B, fr.tau_grid,
                                                   traced=traced)
         plan[i] = (name, plan[i][1], False, "closed form")

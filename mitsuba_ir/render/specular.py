@@ -280,7 +280,7 @@ def specular_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8
     n_sub : int
         Rays per pixel and axis [1].
     traced : TracedCrop, optional
-        The crop's rays, already traced.
+        The crop's rays, already traced (with ``frames=True``, else the frames are traced again).
 
     Returns
     -------
@@ -290,7 +290,7 @@ def specular_layer(mi, scene, sensor, crop, size, bins, tau_grid, n_sub: int = 8
     from mitsuba_ir.kernel.inspect import trace_crop  # lazy: loads NumPy only where it is used
     from mitsuba_ir.kernel.lobe_quadrature import hit_weights  # lazy: the Dr.Jit kernel only where it is needed
 
-    tr = traced if traced is not None else trace_crop(mi, scene, sensor, crop, size, n_sub)
+    tr = traced if traced is not None else trace_crop(mi, scene, sensor, crop, size, n_sub, frames=True)
     x0, y0, w, h = crop
     env = scene.environment()
     pz = banded_sky_layout(env)["profile_zenith_deg"]
