@@ -3,7 +3,9 @@ progress and messages on stderr) and what every command shares (one-line errors,
 progress bars)."""
 from __future__ import annotations
 
+import difflib
 import functools
+import importlib
 import logging
 import math
 import re
@@ -13,12 +15,97 @@ import time
 import typer
 from rich.console import Console
 from rich.logging import RichHandler
+from typer._click.exceptions import UsageError
+from typer._click.utils import make_default_short_help
+from typer.core import TyperGroup
 
 from mitsuba_ir.cli.choices import LogLevel, value
 from mitsuba_ir.kernel.runtime import set_threads
 
+#: the commands, in the order `mitsuba-ir --help` lists them, with the one line it shows for each (their short
+#: help). Each is the module ``mitsuba_ir.cli.<name>``, which registers the command with the app when imported:
+#: the root command imports a command's module only when that command runs or shows its help, so that
+#: ``mitsuba-ir --help`` loads none of them (tests/cli/test_help.py holds this table to the registered commands).
+COMMANDS = {
+    "camera": "Camera model on a render: MTFs, FPA, QE, noise, SNR.",
+    "demo": "Run the main job on the default scenario (Table 4.1).",
+    "render": "Render a scene to spectral radiance as a spectral EXR.",
+    "simulate": "Render and put through the camera in one process.",
+    "characterize": "EMVA 1288 characterisation of the simulated camera.",
+    "study": "The thesis' 264-configuration SNR study and report.",
+    "retrieve": "Hot-spot temperature and emissivity from two bands.",
+    "scenes": "List the shipped scenes; optionally copy them out.",
+    "examples": "List the shipped examples; optionally copy them out.",
+    "sweep": "Parameter sweep on Dask, results as an xarray Dataset.",
+    "atmosphere": "Path transmittance and radiances from LOWTRAN7.",
+    "bench": "Accuracy against CPU time of the routes and defaults.",
+    "heat": "Laser heating of the missile's skin over time.",
+    "sequence": "Frames of the heated skin through the camera, retrieved.",
+}
+
+
+def command_name(info) -> str:
+    """A registered command's name (typer's CommandInfo: its name, else its function's)."""
+    return info.name or info.callback.__name__
+
+
+def load_commands() -> None:
+    """Import every command's module (each registers its command with the app), as the eager CLI did."""
+    for name in COMMANDS:
+        importlib.import_module(f"mitsuba_ir.cli.{name}")
+
+
+class _Summary:
+    """A command's line in the root help without its module: what click's listing asks of a command."""
+
+    hidden = False
+
+    def __init__(self, text: str):
+        self.text = text
+
+    def get_short_help_str(self, limit: int = 45) -> str:
+        return make_default_short_help(self.text, limit)
+
+
+class LazyGroup(TyperGroup):
+    """The root command: the commands of :data:`COMMANDS`, each built from its module when it is resolved (to run,
+    or for its own help); the root's help lists them from the table."""
+
+    def list_commands(self, ctx) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx, name: str):
+        if name not in self.commands and name in COMMANDS:
+            import typer.main as typer_main  # lazy: typer's command builder, needed once a command is resolved
+
+            importlib.import_module(f"mitsuba_ir.cli.{name}")
+            info = next(c for c in app.registered_commands if command_name(c) == name)
+            self.add_command(typer_main.get_command_from_info(
+                info, pretty_exceptions_short=app.pretty_exceptions_short, rich_markup_mode=app.rich_markup_mode),
+                name)
+        cmd = super().get_command(ctx, name)
+        if cmd is not None and name in COMMANDS:
+            cmd.short_help = COMMANDS[name]
+        return cmd
+
+    def resolve_command(self, ctx, args):
+        try:
+            return self._click_resolve_command(ctx, args)
+        except UsageError as e:  # a mistyped command: the close names from the table (typer's from those built)
+            matches = difflib.get_close_matches(args[0], list(COMMANDS)) if args else []
+            if matches:
+                e.message = f"{e.message.rstrip('.')}. Did you mean {', '.join(repr(m) for m in matches)}?"
+            raise
+
+    def format_commands(self, ctx, formatter) -> None:
+        rows = [(n, self.commands[n] if n in self.commands else _Summary(COMMANDS[n])) for n in self.list_commands(ctx)]
+        limit = formatter.width - 6 - max(len(n) for n, _ in rows)
+        with formatter.section("Commands"):
+            formatter.write_dl([(n, c.get_short_help_str(limit)) for n, c in rows])
+
+
 # rich_markup_mode=None: help texts are plain text, so units in brackets ("tau [s]", "[e-]") show as written
-app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None, cls=LazyGroup,
                   help="mitsuba-ir: spectral infrared camera simulator on Mitsuba 3.")
 
 

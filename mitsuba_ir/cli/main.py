@@ -13,28 +13,12 @@ import warnings
 
 import typer
 
-from mitsuba_ir.cli.app import CliError, app, log
+from mitsuba_ir.cli.app import COMMANDS, CliError, app, log
 from mitsuba_ir.io import interrupt as _interrupt
 from mitsuba_ir.io.provenance import set_command
 from mitsuba_ir.kernel.llvm import LibLLVMNotFoundError  # (the standard library only)
 
-# the commands register with the app when their modules are imported, in the order `mitsuba-ir --help` lists them
-# isort: off
-from mitsuba_ir.cli import demo  # noqa: F401, E402
-from mitsuba_ir.cli import render  # noqa: F401, E402
-from mitsuba_ir.cli import camera  # noqa: F401, E402
-from mitsuba_ir.cli import simulate  # noqa: F401, E402
-from mitsuba_ir.cli import characterize  # noqa: F401, E402
-from mitsuba_ir.cli import study  # noqa: F401, E402
-from mitsuba_ir.cli import retrieve  # noqa: F401, E402
-from mitsuba_ir.cli import scenes  # noqa: F401, E402
-from mitsuba_ir.cli import examples  # noqa: F401, E402
-from mitsuba_ir.cli import sweep  # noqa: F401, E402
-from mitsuba_ir.cli import atmosphere  # noqa: F401, E402
-from mitsuba_ir.cli import bench  # noqa: F401, E402
-from mitsuba_ir.cli import heat  # noqa: F401, E402
-from mitsuba_ir.cli import sequence  # noqa: F401, E402
-# isort: on
+# the commands: their modules load when one runs or shows its help (cli.app.COMMANDS), not for --help
 
 
 #: the global options: flags, and options that take a value
@@ -97,8 +81,7 @@ def main() -> None:
     try:
         import typer.main as typer_main  # lazy: loaded when the command runs, not for --help
 
-        commands = {c.name or c.callback.__name__ for c in app.registered_commands}
-        rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], commands), prog_name="mitsuba-ir",
+        rv = typer_main.get_command(app)(args=hoist_global_options(sys.argv[1:], COMMANDS), prog_name="mitsuba-ir",
                                          standalone_mode=False)
     except KeyboardInterrupt as exc:
         raise _stopped(exc) from None

@@ -164,8 +164,9 @@ def _case_argv(case: str, row: dict, i: Path, o: Path):
 
 def test_every_command_has_a_row_and_a_plan(tmp_path):
     """Every command of the app is in the table and declares its output plan (the contract decorator)."""
-    from mitsuba_ir.cli.main import app
+    from mitsuba_ir.cli.app import app, load_commands
 
+    load_commands()
     names = {c.name or c.callback.__name__ for c in app.registered_commands}
     (tmp_path / "i").mkdir()
     assert names == set(_commands(tmp_path / "i", tmp_path / "o"))

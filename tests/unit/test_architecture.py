@@ -367,9 +367,10 @@ def test_no_module_imports_mitsuba_or_drjit_at_import():
 
 
 def test_the_command_line_loads_its_commands_without_numpy():
-    """``mitsuba-ir --help`` imports the app and every command module (their options and defaults) but no NumPy,
-    SciPy, Mitsuba or Dr.Jit: a command's library loads when it runs (--help in ~0.25 CPU s on the 2-core machine)."""
-    p = _fresh_python("import sys, mitsuba_ir.cli.main; "
+    """``mitsuba-ir --help`` imports the app (its command modules load when one is resolved, tests/cli/test_help.py)
+    and no NumPy, SciPy, Mitsuba or Dr.Jit; a command module loads none of them either (a command's library loads
+    when it runs)."""
+    p = _fresh_python("import sys, mitsuba_ir.cli.main, mitsuba_ir.cli.app as A; A.load_commands(); "
                       "print(sorted(m for m in ('numpy', 'scipy', 'mitsuba', 'drjit', 'matplotlib') if m in sys.modules))")
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]"
