@@ -11,7 +11,6 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse as sps
-from scipy.optimize import minimize_scalar
 from scipy.sparse.csgraph import connected_components
 
 from mitsuba_ir.analysis.forward import TargetGeometry
@@ -169,6 +168,9 @@ class InverseFit:
         The prior's scale [K].
     log_evidence : float
         log p(data | smoothness) [1].
+    evidence_slope, prior_gamma : float
+        d log_evidence / d ln(smoothness) at this fit [1] (:func:`evidence_slope`) = the prior's chi^2 minus
+        ``prior_gamma``, MacKay's number of directions the prior rather than the data determines [1].
     residuals, jacobian : ndarray, optional
         The whitened residuals [1] and their Jacobian [1] (with ``jacobian=True``).
     smoothness_search : list of tuple, optional
@@ -193,6 +195,8 @@ class InverseFit:
     peak_sigma_k: float
     smoothness_k: float
     log_evidence: float
+    evidence_slope: float = math.nan
+    prior_gamma: float = math.nan
     residuals: np.ndarray | None = None
     jacobian: np.ndarray | None = None
     smoothness_search: list | None = None
@@ -230,8 +234,8 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
         Given texels.
     ops : list, optional
         Given operators.
-    start : ndarray, optional
-        Start temperatures [K].
+    start : tuple, optional
+        (texel temperatures [K], the rest of the body [K], emissivity [1]); default :func:`data_start`.
     jacobian : bool
         Keep the Jacobian.
 
@@ -244,12 +248,8 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
         raise ValueError(f"smoothness must be finite and > 0 K, got {smoothness_k}")
     grid = grid or texel_grid(problem, texel_m, z_range)
     ops = ops or texel_operator(problem, grid)
-    if start is None:
-        x0 = problem.initial_guess()
-        u = np.log(texel_start(problem, grid, x0[1], x0[5]))
-        u_rest, eps = math.log(max(x0[1], 100.0)), float(x0[5])
-    else:
-        u, u_rest, eps = np.log(np.asarray(start[0], float)), math.log(float(start[1])), float(start[2])
+    start = data_start(problem, grid) if start is None else start
+    u, u_rest, eps = np.log(np.asarray(start[0], float)), math.log(float(start[1])), float(start[2])
     misfit = _TexelMisfit(problem, ops, len(grid.keys), *_neighbour_pairs(grid), smoothness_k)
     u, u_rest, eps, it, cost, r, H = _damped_gauss_newton(misfit, u, u_rest, eps, max_iter, progress)
     if jacobian:
@@ -258,7 +258,27 @@ def fit_inverse(problem: TwoBandProblem, texel_m: float | None = None, z_range=(
     return InverseFit(grid, p["t_texel_k"], p["sigma_texel_k"], p["t_rest_k"], eps, p["sigma_emissivity"], cost,
                       p["chi2_data"], p["n_data"], it, time.perf_counter() - t0, p["peak_texel"],
                       p["peak_temperature_k"], p["peak_sigma_k"], smoothness_k, p["log_evidence"],
-                      *((r, J) if jacobian else ()))
+                      p["evidence_slope"], p["prior_gamma"], *((r, J) if jacobian else ()))
+
+
+def data_start(problem: TwoBandProblem, grid: TexelGrid) -> tuple:
+    """The data-driven start of :func:`fit_inverse`: (texel temperatures [K] from :func:`texel_start`, the rest of
+    the body [K], emissivity [1]) from the problem's initial guess.
+
+    Parameters
+    ----------
+    problem : TwoBandProblem
+        The problem.
+    grid : TexelGrid
+        The texels.
+
+    Returns
+    -------
+    tuple
+        (ndarray [K], float [K], float [1]).
+    """
+    x0 = problem.initial_guess()
+    return texel_start(problem, grid, x0[1], x0[5]), max(x0[1], 100.0), float(x0[5])
 
 
 def _neighbour_pairs(grid: TexelGrid) -> tuple[np.ndarray, np.ndarray]:
@@ -406,15 +426,59 @@ def _posterior(misfit: _TexelMisfit, u, u_rest, cost: float, r, H) -> dict:
     cov = np.linalg.inv(H)
     T = np.exp(u)
     _, logdet = np.linalg.slogdet(H)
-    log_ev = (-0.5 * cost - 0.5 * logdet + float(np.sum(u))
-              - _prior_rank(n, misfit.pi, misfit.pj) * math.log(misfit.smoothness_k))
+    rank = _prior_rank(n, misfit.pi, misfit.pj)
+    log_ev = -0.5 * cost - 0.5 * logdet + float(np.sum(u)) - rank * math.log(misfit.smoothness_k)
     sig_T = T * np.sqrt(np.clip(np.diag(cov)[:n], 0, None))
     ip = int(np.argmax(T))
     nd = sum(int(b.mask.sum()) for b in misfit.problem.bands)
     return {"t_texel_k": T, "sigma_texel_k": sig_T, "t_rest_k": math.exp(u_rest),
             "sigma_emissivity": float(math.sqrt(max(cov[n + 1, n + 1], 0.0))), "chi2_data": float(np.sum(r[:nd] ** 2)),
             "n_data": nd, "peak_texel": ip, "peak_temperature_k": float(T[ip]), "peak_sigma_k": float(sig_T[ip]),
-            "log_evidence": float(log_ev)}
+            "log_evidence": float(log_ev),
+            **dict(zip(("evidence_slope", "prior_gamma"),
+                       evidence_slope(T, cov, misfit.pi, misfit.pj, misfit.smoothness_k, rank)))}
+
+
+def evidence_slope(T, cov, pi, pj, smoothness_k: float, rank: int) -> tuple[float, float]:
+    """d log p(data | s) / d ln s at a fit's optimum (s = smoothness_k [K]) of the Laplace evidence
+    -cost/2 - ln det H / 2 + sum u - rank ln s:
+
+        slope = chi^2_prior - gamma,   gamma = rank - tr(H^-1 J_p^T J_p),
+
+    MacKay's gamma, the number of directions the prior rather than the data determines. The cost's total derivative
+    is its explicit one at the optimum (the prior's chi^2 ||T_i - T_j||^2 / s^2 is -2 x its derivative), and H's
+    prior part J_p^T J_p scales as s^-2. The optimum's shift with s drops out where the model is linear in T: H =
+    D G D with D = diag(T) and G the normal matrix in T, so ln det H = ln det G + 2 sum u and the evidence is
+    -cost/2 - ln det G / 2 - rank ln s, whose slope with G held is the above (tests/unit/analysis/
+    test_evidence_search.py: exact to 1e-6 on a problem linear in T; the Planck function's curvature in T is what
+    it neglects here). J_p's rows are (T_i e_i - T_j e_j) / s in u.
+
+    Parameters
+    ----------
+    T : ndarray
+        The texels' temperatures at the optimum [K].
+    cov : ndarray
+        H^-1 over (u = ln T, u_rest, eps) [1].
+    pi, pj : ndarray
+        The prior's neighbour pairs, texel indices [1].
+    smoothness_k : float
+        The prior's scale s [K].
+    rank : int
+        The prior's rank [1].
+
+    Returns
+    -------
+    tuple of float
+        (slope [1], gamma [1]).
+    """
+    if len(pi) == 0:
+        return float(-rank), float(rank)
+    s2 = smoothness_k ** 2
+    chi2_p = float(np.sum((T[pi] - T[pj]) ** 2)) / s2
+    d = np.diag(cov)
+    tr = float(np.sum(T[pi] ** 2 * d[pi] + T[pj] ** 2 * d[pj] - 2 * T[pi] * T[pj] * cov[pi, pj])) / s2
+    gamma = rank - tr
+    return chi2_p - gamma, gamma
 
 
 def _prior_rank(n: int, pi, pj) -> int:
@@ -435,8 +499,10 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
                       progress=None) -> dict:
     # size: fit_inverse's own options passed through, and the search's range, tolerance and iterations
     """:func:`fit_inverse` at the smoothness [K] the data choose: the maximum of the evidence p(data | smoothness)
-    (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), by a bounded
-    scalar search in log smoothness over ``bounds_k`` to ``xatol`` (each fit warm-started from the last). Returns
+    (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), found from
+    the evidence's slope in log smoothness (:func:`search_log_smoothness`: MacKay's update, then secant steps;
+    two to four fits where the old bounded search made seven to nine) within ``bounds_k`` to ``xatol`` (a fit
+    near an earlier one starts from its optimum). Returns
     that fit, with "smoothness_k" the chosen value and "smoothness_search" [(smoothness_k, log_evidence)]. Its
     texels' 1-sigma is the posterior at the chosen smoothness (it holds the data's noise; the smoothness' own
     uncertainty is not added).
@@ -453,12 +519,12 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
         Given texels.
     ops : list, optional
         Given operators.
-    start : ndarray, optional
-        [K].
+    start : tuple, optional
+        As :func:`fit_inverse`'s [K, K, 1].
     bounds_k : tuple of float
         The search range [K].
     xatol : float
-        Tolerance [K].
+        The search's tolerance in ln(smoothness) [1] (0.1: 10 %).
     max_iter : int
         [1].
     progress : callable, optional
@@ -474,22 +540,81 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
         raise ValueError(f"smoothness bounds must satisfy 0 < lo < hi, got {bounds_k}")
     grid = grid or texel_grid(problem, texel_m, z_range)
     ops = ops or texel_operator(problem, grid)
-    fits, last = {}, [start]
+    xlo, xhi = math.log(lo), math.log(hi)
+    done = {}
+    start = data_start(problem, grid) if start is None else start  # (once: 5 s on the default renders)
 
-    def neg(logs):
-        f = fit_inverse(problem, grid=grid, ops=ops, smoothness_k=math.exp(logs), start=last[0],
-                        max_iter=max_iter)
-        fits[logs] = f
-        last[0] = (f.t_texel_k, f.t_rest_k, f.emissivity)
-        if progress is not None:
-            progress(len(fits))
-        return -f.log_evidence
+    def fit_at(x):
+        # warm-started from the nearest earlier fit within SMOOTHNESS_WARM_START (a start from a much smoother or
+        # rougher optimum crawled: s = 20 -> 89.6 K took 100 iterations where the data-driven start takes 37)
+        near = min(done, key=lambda k: abs(k - x), default=None)
+        st = start if near is None or abs(near - x) > SMOOTHNESS_WARM_START else done[near]
+        f = fit_inverse(problem, grid=grid, ops=ops, smoothness_k=math.exp(x), start=st, max_iter=max_iter)
+        done[x] = (f.t_texel_k, f.t_rest_k, f.emissivity)
+        return f
 
-    sol = minimize_scalar(neg, bounds=(math.log(lo), math.log(hi)), method="bounded", options={"xatol": xatol})
+    fits, at_bound = search_log_smoothness(fit_at, math.log(SMOOTHNESS_START_K), xlo, xhi, xatol, progress)
     best = min(fits, key=lambda k: -fits[k].log_evidence)
     return dataclasses.replace(
         fits[best], smoothness_search=sorted((math.exp(k), f.log_evidence) for k, f in fits.items()),
-        smoothness_at_bound=bool(min(abs(sol.x - math.log(lo)), abs(sol.x - math.log(hi))) < 2 * xatol))
+        smoothness_at_bound=bool(at_bound or min(abs(best - xlo), abs(best - xhi)) < 2 * xatol))
+
+
+#: the first smoothness [K] of choose_smoothness' search, and the most fits it makes
+SMOOTHNESS_START_K = 20.0
+SMOOTHNESS_MAX_FITS = 12
+#: the largest step of the search in ln(smoothness) [1] (a factor ~4.5), and the largest distance from an earlier
+#: fit that it starts from that fit's optimum [1]
+SMOOTHNESS_MAX_STEP = 1.5
+SMOOTHNESS_WARM_START = 0.5
+
+
+def search_log_smoothness(fit_at, x0: float, xlo: float, xhi: float, xatol: float = 0.1, progress=None,
+                          max_fits: int = SMOOTHNESS_MAX_FITS) -> tuple[dict, bool]:
+    """The evidence's maximum over x = ln(smoothness) in [xlo, xhi] from ``x0``: ``fit_at(x)`` returns a fit with
+    ``log_evidence``, ``evidence_slope`` (d log_evidence / dx) and ``prior_gamma``; each next x from
+    :func:`_next_log_smoothness` (clipped to the range), stopping when the step is below ``xatol`` [1] or after
+    ``max_fits`` fits.
+
+    Parameters
+    ----------
+    fit_at : callable
+        ``fit_at(x)`` -> a fit at smoothness e^x [K].
+    x0, xlo, xhi : float
+        The first x and the range [1].
+    xatol : float
+        The tolerance in x [1].
+    progress : callable, optional
+        ``progress(fits so far)``.
+    max_fits : int
+        The most fits [1].
+
+    Returns
+    -------
+    tuple
+        ({x: fit}, whether it stopped against a bound); the caller takes the fit of the largest evidence.
+    """
+    fits, x = {}, min(max(x0, xlo), xhi)
+    for _ in range(max_fits):
+        f = fits[x] = fit_at(x)
+        if progress is not None:
+            progress(len(fits))
+        x_new = min(max(_next_log_smoothness(x, f), xlo), xhi)
+        if abs(x_new - x) < xatol:
+            return fits, x in (xlo, xhi) and x_new == x
+        x = x_new
+    return fits, False
+
+
+def _next_log_smoothness(x: float, fit: InverseFit) -> float:
+    """The next ln(smoothness) of the evidence search from the fit at ``x``: MacKay's fixed-point update s^2 <- s^2
+    chi^2_prior / gamma (the slope chi^2_prior - gamma is zero at the maximum; the step has the slope's sign), at
+    most SMOOTHNESS_MAX_STEP. (A secant step on the slopes, tried as well, took more fits from most starts on
+    tests/unit/analysis/test_evidence_search.py's problem: 4-7 where this takes 2-4.)"""
+    g, gamma = fit.evidence_slope, fit.prior_gamma
+    chi2_p = g + gamma
+    step = 0.5 * math.log(chi2_p / gamma) if chi2_p > 0 and gamma > 0 else math.copysign(SMOOTHNESS_MAX_STEP, g)
+    return x + float(np.clip(step, -SMOOTHNESS_MAX_STEP, SMOOTHNESS_MAX_STEP))
 
 
 def apparent_field(problem: TwoBandProblem, eps: float, band: int = 0, t_grid=None) -> np.ndarray:
