@@ -1,6 +1,8 @@
 """LOWTRAN7 run by the project (mitsuba_ir.io.lowtran7; its deck and output format in mitsuba_ir.physics.lowtran7): the shipped tables reproduced from the inputs their
 README states, physical limits of the transmittance and path radiance, and the card deck's fixed columns."""
 import csv
+import os
+import shutil
 from importlib.resources import files
 
 import numpy as np
@@ -48,6 +50,42 @@ def test_card_deck_columns_follow_lowtrans_formats():
                      (dict(dv_cm=1.0), "dv_cm"), (dict(iemsct=2, iparm=1), "iday")):
         with pytest.raises(ValueError, match=msg):
             L.Deck(**bad).cards()
+
+
+def test_the_deck_accepts_exactly_lowtrans_documented_values():
+    """The aerosol models LOWTRAN7's manual lists (IHAZE 0-6 and 8-10; 7 is the user's own profile, which the
+    project's deck does not write) and only those; a day of the year 1..366 with IPARM 1 (day 0 then refused), any
+    0..366 with IPARM 2 (0: the mean Sun-Earth distance)."""
+    for ihaze in (0, 1, 2, 3, 4, 5, 6, 8, 9, 10):
+        L.Deck(ihaze=ihaze).validate()
+    for ihaze in (-1, 7, 11):
+        with pytest.raises(ValueError, match="aerosol"):
+            L.Deck(ihaze=ihaze).validate()
+    for iday in (1, 195, 366):
+        L.Deck(iemsct=2, iparm=1, iday=iday).validate()
+    for iday in (0, 366):
+        L.Deck(iemsct=2, iparm=2, iday=iday).validate()
+    for iparm, iday in ((1, 0), (1, 367), (2, -1), (2, 367)):
+        with pytest.raises(ValueError, match="iday"):
+            L.Deck(iemsct=2, iparm=iparm, iday=iday).validate()
+
+
+@needs_lowtran
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("gfortran") is None, reason="no gfortran")
+def test_a_fresh_build_is_whole_and_runs_as_the_cached_one(tmp_path, monkeypatch):
+    """Building LOWTRAN7 where none is (as on a new machine; the suite otherwise uses the cached build): the
+    program appears at once under its name, no temporary is left beside it, and it gives the cached build's
+    numbers for the thesis' engagement to the last printed digit."""
+    deck = L.Deck(h1_km=0.0, h2_km=13.9, angle_deg=28.2, ihaze=4, vis_km=23.0)
+    cached = L.run(deck)
+    exe = tmp_path / "bin" / "mirlt7"
+    monkeypatch.setattr(L, "executable", lambda: exe)
+    assert L.build() == exe and os.access(exe, os.X_OK)
+    assert [p.name for p in exe.parent.iterdir()] == ["mirlt7"]
+    fresh = L.run(deck)
+    for k, v in cached.items():
+        np.testing.assert_array_equal(np.asarray(fresh[k]), np.asarray(v), err_msg=k)
 
 
 @needs_lowtran

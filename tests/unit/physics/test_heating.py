@@ -162,3 +162,64 @@ def test_a_heating_run_becomes_the_missiles_texture_where_the_beam_hit(tmp_path,
     assert math.hypot(x + 0.5 - fx, y + 0.5 - fy) <= 1.5
 
 
+
+
+def test_lengths_times_and_the_beam_refuse_zero():
+    """Every length, time and the beam's radius must be > 0 (zero is refused, naming it); a beam of 0 W is allowed
+    (the skin cools)."""
+    for make, name in ((lambda: H.ShellGrid.cylinder(0.0, 0.3, 1e-2), "radius_m"),
+                       (lambda: H.ShellGrid.cylinder(0.1, 0.0, 1e-2), "length_m"),
+                       (lambda: H.ShellGrid.cylinder(0.1, 0.3, 0.0), "spacing_m"),
+                       (lambda: H.ShellGrid.plate(0.0, 1e-2), "size_m"),
+                       (lambda: H.ShellGrid.plate(0.3, 0.0), "spacing_m")):
+        with pytest.raises(ValueError, match=name):
+            make()
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    for args, name in (((H.Beam(P, W), 0.0, 0.1), "dwell_s"), ((H.Beam(P, W), 1.0, 0.0), "dt_s"),
+                       ((H.Beam(P, 0.0), 1.0, 0.1), "radius_m")):
+        with pytest.raises(ValueError, match=name):
+            H.solve(g, NO_LOSS, *args, alpha=ALPHA)
+    cold = H.solve(g, H.Skin(material=AL, thickness_m=D, emissivity=0.5), H.Beam(0.0, W), 1.0, 0.5, alpha=ALPHA,
+                   t0_k=400.0)
+    assert cold.peak_temperature_k[-1] < 400.0 and np.all(cold.ledger["absorbed_j"] == 0)
+
+
+def test_backward_euler_takes_the_source_at_each_steps_mid_time():
+    """Backward Euler samples the beam at the middle of each step (the midpoint rule in time: second order for a
+    smooth source): with the beam on from 0.349 s to 0.751 s and 0.1 s steps, it is on in the steps whose mid-times
+    0.35 ... 0.75 fall in that window -- five steps, 0.5 s of absorbed power, where sampling at 0.45 or 0.55 of the
+    step would count four (the step ends at 0.4 ... 0.8 also count four); Crank-Nicolson averages the step's ends."""
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    beam = H.Beam(P, W, on_s=0.349, off_s=0.751)
+    be = H.solve(g, NO_LOSS, beam, 1.0, 0.1, alpha=ALPHA, theta=1.0)
+    on = be.ledger["absorbed_j"] > 0
+    assert np.flatnonzero(on).tolist() == [3, 4, 5, 6, 7]
+    per_step = be.ledger["absorbed_j"][on]
+    assert np.allclose(per_step, per_step[0], rtol=1e-12)
+    assert be.ledger["absorbed_j"].sum() == pytest.approx(5 * 0.1 * per_step[0] / 0.1, rel=1e-12)
+    cn = H.solve(g, NO_LOSS, beam, 1.0, 0.1, alpha=ALPHA, theta=0.5)  # on at the ends 0.4 ... 0.7: half at 0.3-0.4, 0.7-0.8
+    assert cn.ledger["absorbed_j"].sum() == pytest.approx(4 * per_step[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("spacing_m", [2e-2, 1.5e-2])  # a texel just before the seam (31 cells), just after (42)
+def test_the_texture_is_periodic_across_the_seam(spacing_m):
+    """A frame of a cylinder run onto the mesh's texture: around the cylinder the columns interpolate the grid's
+    cells periodically (numpy's interp with period 2 pi as the independent route), the texels between the grid's
+    last and first cells across the back (phi = +-pi) included; along the axis the stretch's rows as they are."""
+    from mitsuba_ir.physics import mesh_uv as UV
+
+    g = H.ShellGrid.cylinder(0.1, 0.3, spacing_m)
+    rng = np.random.default_rng(5)
+    T = 300.0 + 100.0 * rng.random((g.ny, g.nx))
+    res = H.HeatResult(g, np.array([0.0]), T[None])
+    length, height, segments = 0.3, 0.15, 200
+    tex = H.texture(res, 0, length, height, segments, rows=g.ny)
+    phi = UV.azimuth_from_facing(UV.texel_centres(g.nx), segments)  # one texture column per grid cell around
+    x = (phi + math.pi) % (2 * math.pi) - math.pi
+    xs = g.x_m / g.radius_m
+    across = np.array([np.interp(x, xs, row, period=2 * math.pi) for row in T])  # (ny, nx)
+    seam = (x > xs[-1]) | (x < xs[0])
+    assert seam.sum() >= 1  # a texel lies across the seam
+    y = UV.texel_centres(g.ny) * length - height
+    want = np.stack([np.interp(y, g.y_m, across[:, j]) for j in range(g.nx)], axis=1)
+    np.testing.assert_allclose(tex, want, rtol=1e-6)
