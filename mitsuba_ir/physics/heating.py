@@ -321,7 +321,7 @@ class HeatResult:
 
     def energy_residual(self) -> np.ndarray:
         """Per step: (absorbed - stored - lost - conducted out) / the largest of those four terms in the step
-        (dimensionless; 0 for a step in which nothing moves).
+        (dimensionless; 0 for a step in which nothing moves; NaN where a term is not finite, never 0).
 
         Returns
         -------
@@ -332,7 +332,7 @@ class HeatResult:
         terms = [np.abs(L[k]) for k in ("absorbed_j", "stored_j", "lost_j", "conducted_out_j")]
         ref = np.maximum.reduce(terms)
         num = L["absorbed_j"] - L["stored_j"] - L["lost_j"] - L["conducted_out_j"]
-        return np.divide(num, ref, out=np.zeros_like(num), where=ref > 0)
+        return np.divide(num, ref, out=np.zeros_like(num), where=ref != 0)  # (a NaN term: NaN, not 0)
 
 
 def absorptivity(skin_eps: float, b: float, cos_t) -> np.ndarray:

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import tomllib
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
@@ -392,3 +393,11 @@ def test_every_function_local_import_says_why():
                 if "lazy" not in here:
                     bad.append(f"{p.relative_to(ROOT)}:{node.lineno}")
     assert bad == []
+
+
+def test_the_mutation_run_names_files_that_exist():
+    """`make mutation`'s configuration (pyproject.toml [tool.mutmut]) mutates modules and runs test files that exist:
+    its test paths once went stale when the tests moved into tiers, and the run then tested nothing."""
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    missing = [p for p in cfg["only_mutate"] + cfg["pytest_add_cli_args_test_selection"] if not (ROOT / p).is_file()]
+    assert missing == []

@@ -3,6 +3,7 @@ without losses (the Green's function integrated over time), the steady state wit
 transform), energy conservation at every step, the orders of convergence in space and time, stability at any
 step, and Kirchhoff's absorptivity."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -223,3 +224,207 @@ def test_the_texture_is_periodic_across_the_seam(spacing_m):
     y = UV.texel_centres(g.ny) * length - height
     want = np.stack([np.interp(y, g.y_m, across[:, j]) for j in range(g.nx)], axis=1)
     np.testing.assert_allclose(tex, want, rtol=1e-6)
+    assert tex.dtype == np.float32  # (the temperature_map's texel type)
+    # a mesh longer than the computed stretch: beyond it the stretch's end rows (insulated ends), or outside_k
+    long_m, rows = 0.6, 30
+    y = UV.texel_centres(rows) * long_m - 0.3
+    assert y.min() < g.y_m.min() and y.max() > g.y_m.max()
+    for outside in (None, 290.0):
+        tex = H.texture(res, 0, long_m, 0.3, segments, rows=rows, outside_k=outside)
+        lo = across[0] if outside is None else np.full(g.nx, outside)
+        hi = across[-1] if outside is None else np.full(g.nx, outside)
+        want = np.stack([np.interp(y, g.y_m, across[:, j], left=lo[j], right=hi[j]) for j in range(g.nx)], axis=1)
+        np.testing.assert_allclose(tex, want, rtol=1e-6)
+
+
+def test_skin_validation_names_each_parameter_at_its_bounds():
+    """Each of the skin's parameters accepted at the edge of its physical range and refused just past it (or at a
+    non-finite value), the message naming the parameter and the value given."""
+    import dataclasses
+
+    mat = H.SkinMaterial("low", 0.5, 0.5, 0.5, "a test material: k, rho, c of 0.5 are physical")
+    base = dict(material=AL, thickness_m=D, emissivity=0.5)
+    H.Skin(**{**base, "material": mat}).validate()  # below 1 in every material constant: fine
+    ok = [dict(thickness_m=1e-6), dict(emissivity=0.0), dict(emissivity=1.0), dict(h_w_m2_k=0.0),
+          dict(environment_k=0.0), dict(air_k=0.0), *[dict(radiating_faces=f) for f in (0, 1, 2)],
+          *[dict(convecting_faces=f) for f in (0, 1, 2)]]
+    for kw in ok:
+        H.Skin(**{**base, **kw}).validate()
+    bad = [("thickness_m", 0.0), ("thickness_m", math.inf), ("emissivity", -0.01), ("emissivity", 1.01),
+           ("emissivity", math.nan), ("h_w_m2_k", -1.0), ("environment_k", -1.0), ("air_k", -1.0),
+           ("air_k", math.nan), ("radiating_faces", 3), ("convecting_faces", 3), ("convecting_faces", -1)]
+    for name, v in bad:
+        with pytest.raises(ValueError, match=rf"^skin {name} = {re.escape(repr(v))} is out of range$"):
+            H.Skin(**{**base, name: v}).validate()
+    for name in ("conductivity_w_m_k", "density_kg_m3", "heat_capacity_j_kg_k"):
+        for v in (0.0, math.nan):
+            with pytest.raises(ValueError, match=rf"^skin {name} = {re.escape(repr(v))} is out of range$"):
+                H.Skin(**{**base, "material": dataclasses.replace(AL, **{name: v})}).validate()
+
+
+def test_conduction_operator_has_the_discrete_cosine_modes():
+    """The conduction operator's eigenvectors in closed form: on the cylinder (periodic around) cos(2 pi m i / nx)
+    with eigenvalue -k d (dy/dx) (2 - 2 cos(2 pi m / nx)) across, on the plate (insulated edges) cos(pi m (i + 1/2)
+    / n) with -k d (dy/dx) (2 - 2 cos(pi m / n)); along the axis (insulated ends) the plate's modes in j."""
+    kd = AL.conductivity_w_m_k * D
+    for g, m_x, m_y in ((H.ShellGrid.cylinder(0.1, 0.2, 2e-2), 3, 2), (H.ShellGrid.plate(0.2, 2e-2), 3, 2)):
+        i, j = np.arange(g.nx), np.arange(g.ny)
+        if g.periodic:
+            vx, lx = np.cos(2 * math.pi * m_x * i / g.nx), 2 - 2 * math.cos(2 * math.pi * m_x / g.nx)
+        else:
+            vx, lx = np.cos(math.pi * m_x * (i + 0.5) / g.nx), 2 - 2 * math.cos(math.pi * m_x / g.nx)
+        vy, ly = np.cos(math.pi * m_y * (j + 0.5) / g.ny), 2 - 2 * math.cos(math.pi * m_y / g.ny)
+        v = np.outer(vy, vx).ravel()
+        want = -kd * (g.dy / g.dx * lx + g.dx / g.dy * ly) * v
+        np.testing.assert_allclose(g.laplacian(kd) @ v, want, atol=1e-9 * np.abs(want).max())
+        assert g.laplacian(kd).shape == (g.nx * g.ny, g.nx * g.ny)
+
+
+def test_a_uniform_radiating_skin_follows_the_backward_euler_ode():
+    """No beam, a uniform shell: every cell follows C (T1 - T0) / dt = -(faces eps sigma (T1^4 - T_env^4) + faces h
+    (T1 - T_air)), each step's root found independently (brentq) to 1e-12; at T = T_env = T_air nothing moves."""
+    from scipy.optimize import brentq
+
+    st = H.MATERIALS["steel-4130"]  # (its solidus, 1705 K, above the start)
+    skin = H.Skin(material=st, thickness_m=D, emissivity=0.8, radiating_faces=2, h_w_m2_k=15.0, convecting_faces=1,
+                  environment_k=250.0, air_k=280.0)
+    g = H.ShellGrid.plate(0.1, 2e-2)
+    res = H.solve(g, skin, H.Beam(0.0, W), 40.0, 10.0, alpha=ALPHA, theta=1.0, t0_k=1500.0)
+    c = st.density_kg_m3 * st.heat_capacity_j_kg_k * D
+    t, want = 1500.0, [1500.0]
+    for _ in range(4):
+        def f(t1, t0=t):
+            return c * (t1 - t0) / 10.0 + 2 * 0.8 * H.SIGMA * (t1 ** 4 - 250.0 ** 4) + 15.0 * (t1 - 280.0)
+        t = brentq(f, 1.0, 1500.0, xtol=1e-12)
+        want.append(t)
+    np.testing.assert_allclose(res.T.reshape(len(res.times_s), -1), np.repeat(np.array(want)[:, None], g.nx * g.ny,
+                                                                              axis=1), rtol=1e-9)
+    np.testing.assert_allclose(res.times_s, [0.0, 10.0, 20.0, 30.0, 40.0])
+    still = H.Skin(material=AL, thickness_m=D, emissivity=0.8, h_w_m2_k=15.0, environment_k=280.0, air_k=280.0)
+    eq = H.solve(g, still, H.Beam(0.0, W), 10.0, 5.0, alpha=ALPHA, t0_k=280.0)
+    assert np.max(np.abs(eq.T - 280.0)) < 1e-9
+
+
+def test_the_ledger_saves_and_seeds():
+    """NaN in the ledger is never a zero residual; one step when the dwell is one step; every save_every-th step
+    and the last saved; the jitter's draws follow the seed (the same seed the same field, another another); the
+    absorptivity field returned; the solidus passed on (a run above it warns and says so)."""
+    r = H.HeatResult(H.ShellGrid.plate(0.1, 2e-2), np.array([0.0, 1.0]), np.zeros((2, 5, 5)),
+                     {"absorbed_j": np.array([1.0]), "stored_j": np.array([np.nan]), "lost_j": np.array([0.0]),
+                      "conducted_out_j": np.array([0.0])})
+    assert np.isnan(r.energy_residual()[0])
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    one = H.solve(g, NO_LOSS, H.Beam(P, W), 0.1, 0.1, alpha=ALPHA)
+    assert one.times_s.tolist() == [0.0, 0.1] and len(one.ledger["absorbed_j"]) == 1
+    every3 = H.solve(g, NO_LOSS, H.Beam(P, W), 1.0, 0.1, alpha=ALPHA, save_every=3)
+    np.testing.assert_allclose(every3.times_s, [0.0, 0.3, 0.6, 0.9, 1.0])
+    default = H.solve(g, NO_LOSS, H.Beam(P, W), 0.3, 0.1, alpha=ALPHA)
+    np.testing.assert_allclose(default.times_s, [0.0, 0.1, 0.2, 0.3])
+    jb = H.Beam(P, W, jitter_m=0.01)
+    a, b, c = (H.solve(g, NO_LOSS, jb, 0.5, 0.1, alpha=ALPHA, seed=s).T[-1] for s in (4, 4, 5))
+    assert np.array_equal(a, b) and not np.allclose(a, c)
+    np.testing.assert_allclose(one.absorptivity, ALPHA)
+    hot = H.Skin(material=AL, thickness_m=D, emissivity=0.0, radiating_faces=0)
+    with pytest.warns(H.MeltingWarning, match="solidus"):
+        melt = H.solve(g, hot, H.Beam(50e3, W), 1.0, 0.1, alpha=ALPHA)
+    assert melt.solidus_k == AL.solidus_k and melt.above_solidus[-1] and not melt.above_solidus[0]
+
+
+def test_crank_nicolson_starts_from_the_beam_at_time_zero():
+    """Crank-Nicolson averages the source at each step's ends, the first step's start at t = 0: a beam on over
+    [0, 0.45) s in 0.1 s steps absorbs 4.5 steps' worth (the step 0.4-0.5 half)."""
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    full = H.solve(g, NO_LOSS, H.Beam(P, W), 0.1, 0.1, alpha=ALPHA, theta=0.5).ledger["absorbed_j"][0]
+    cn = H.solve(g, NO_LOSS, H.Beam(P, W, off_s=0.45), 1.0, 0.1, alpha=ALPHA, theta=0.5)
+    assert cn.ledger["absorbed_j"].sum() == pytest.approx(4.5 * full, rel=1e-12)
+
+
+def test_the_beam_and_its_jitter_axes():
+    """The beam's direction need not be a unit vector; a pointing shift moves the spot as an offset does; the
+    jitter axes are orthonormal and across the beam for any direction (near the axis too)."""
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    pts, nrm = g.positions()
+    centre = np.zeros(3)
+    unit = H.Beam(P, W, direction=(0.0, 1.0, 0.0)).irradiance(pts, nrm, centre)
+    cyl = H.ShellGrid.cylinder(0.1, 0.2, 1e-2)  # (points off the beam's normal plane: along-axis distances count)
+    cp, cn = cyl.positions()
+    d = (0.0, math.cos(0.5), math.sin(0.5))
+    want = H.Beam(P, W, direction=d).irradiance(cp, cn, np.array([0.0, -0.1, 0.0]))
+    assert want.max() > 0.5 * 2 * P / (math.pi * W ** 2)
+    np.testing.assert_allclose(H.Beam(P, W, direction=tuple(3 * np.array(d))).irradiance(cp, cn, np.array([0.0, -0.1, 0.0])),
+                               want, rtol=1e-12)
+    off = H.Beam(P, W, offset_m=(0.03, 0.0, 0.02)).irradiance(pts, nrm, centre)
+    np.testing.assert_allclose(H.Beam(P, W).irradiance(pts, nrm, centre, shift=(0.03, 0.0, 0.02)), off)
+    np.testing.assert_allclose(H.Beam(P, W, offset_m=(0.03, 0.0, 0.02)).irradiance(pts, nrm, np.array([-0.03, 0, -0.02])),
+                               unit, atol=1e-12 * unit.max())
+    for d in ((0, 1, 0), (0, 2, 0.3), (0.1, 0.2, 5.0), (0, 0, -1), (1, 1, 1)):
+        b = np.asarray(d, float) / np.linalg.norm(d)
+        e1, e2 = H._across_beam(d)
+        m = np.array([e1, e2, b])
+        np.testing.assert_allclose(m @ m.T, np.eye(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("incidence_deg", [0.0, 60.0])
+def test_a_plate_that_catches_the_whole_beam_absorbs_alpha_p_at_any_incidence(incidence_deg):
+    """The footprint stretches as 1/cos(theta) while the irradiance falls as cos(theta): a plate much larger than the
+    spot absorbs alpha P per second at any incidence (to the grid's quadrature of the Gaussian, 1e-6), the hottest
+    cell at the aim point, the plate's centre."""
+    th = math.radians(incidence_deg)
+    g = H.ShellGrid.plate(0.8, 1e-2)
+    res = H.solve(g, NO_LOSS, H.Beam(P, W, direction=(0.0, math.cos(th), math.sin(th))), 0.2, 0.1, alpha=ALPHA)
+    np.testing.assert_allclose(res.ledger["absorbed_j"] / 0.1, ALPHA * P, rtol=1e-6)
+    i, j = np.unravel_index(np.argmax(res.T[-1]), res.T[-1].shape)
+    assert abs(g.y_m[i]) <= g.dy and abs(g.x_m[j]) <= g.dx
+
+
+def test_kirchhoffs_absorptivity_by_default_and_the_beams_refusals():
+    """Without alpha the absorptivity is Kirchhoff's from the emissivity with a specular-free lobe (b = 0) by
+    default; alpha = 1 is allowed; a beam with power on a skin that absorbs nothing is refused, a 0 W one runs; the
+    scheme's theta outside [0.5, 1] and a shell thicker than a tenth of the cylinder's radius are refused, each
+    message starting with the parameter's name."""
+    from mitsuba_ir.physics import sandford_robertson as sr
+
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.4, radiating_faces=0)
+    res = H.solve(g, skin, H.Beam(P, W), 0.1, 0.1)
+    np.testing.assert_allclose(res.absorptivity, 0.4 / sr.G(0.0), rtol=1e-12)
+    H.solve(g, skin, H.Beam(P, W), 0.1, 0.1, alpha=1.0)
+    black = H.Skin(material=AL, thickness_m=D, emissivity=0.0, radiating_faces=0)
+    H.solve(g, black, H.Beam(0.0, W), 0.1, 0.1)
+    for p in (0.5, P):
+        with pytest.raises(ValueError, match="^absorptivity is 0 everywhere"):
+            H.solve(g, black, H.Beam(p, W), 0.1, 0.1)
+    with pytest.raises(ValueError, match="^theta must be in"):
+        H.solve(g, skin, H.Beam(P, W), 0.1, 0.1, theta=1.5)
+    for name, args in (("dwell_s", (H.Beam(P, W), -1.0, 0.1)), ("dt_s", (H.Beam(P, W), 1.0, -0.1)),
+                       ("power_w", (H.Beam(-1.0, W), 1.0, 0.1)), ("radius_m", (H.Beam(P, -W), 1.0, 0.1))):
+        with pytest.raises(ValueError, match=f"^{name} must be finite"):
+            H.solve(g, skin, *args)
+    cyl = H.ShellGrid.cylinder(0.1, 0.3, 1e-2)
+    H.solve(cyl, H.Skin(material=AL, thickness_m=0.009, emissivity=0.4), H.Beam(P, W), 0.1, 0.1)
+    with pytest.raises(ValueError, match="thick"):
+        H.solve(cyl, H.Skin(material=AL, thickness_m=0.011, emissivity=0.4), H.Beam(P, W), 0.1, 0.1)
+
+
+def test_grids_jitter_melting_and_closed_forms_keep_their_promises():
+    """The cylinder's cells tile its circumference (nx dx = 2 pi R, nx the nearest whole number of cells); the
+    jitter (1 cm on a 5 cm spot, a 30 cm plate) moves the spot, not the power (the absorbed energy within 1 %);
+    the melting warning names the first saved time above the solidus; a ledger of zeros has residual 0; the steady
+    closed form is continuous at the centre and at 1 m and returns one value per radius."""
+    c = H.ShellGrid.cylinder(0.5, 0.3, 1e-2)
+    assert c.nx == round(2 * math.pi * 0.5 / 1e-2) and c.nx * c.dx == pytest.approx(2 * math.pi * 0.5, rel=1e-12)
+    g = H.ShellGrid.plate(0.3, 1e-2)
+    still = H.solve(g, NO_LOSS, H.Beam(P, W), 1.0, 0.1, alpha=ALPHA).ledger["absorbed_j"].sum()
+    jit = H.solve(g, NO_LOSS, H.Beam(P, W, jitter_m=0.01), 1.0, 0.1, alpha=ALPHA, seed=2).ledger["absorbed_j"].sum()
+    assert jit == pytest.approx(still, rel=0.01) and jit != still
+    with pytest.warns(H.MeltingWarning) as w:
+        melt = H.solve(g, NO_LOSS, H.Beam(30e3, W), 1.0, 0.1, alpha=ALPHA)
+    first = float(melt.times_s[np.argmax(melt.above_solidus)])
+    assert first > 0.1 and f"from t = {first:g} s" in str(w[0].message) and str(w[0].message).endswith("there")
+    zero = H.HeatResult(g, np.array([0.0, 1.0]), np.zeros((2, g.ny, g.nx)),
+                        {k: np.zeros(3) for k in ("absorbed_j", "stored_j", "lost_j", "conducted_out_j")})
+    assert np.array_equal(zero.energy_residual(), np.zeros(3))
+    r = np.array([0.0, 1e-7, 0.02, 1.0 - 1e-7, 1.0])
+    v = H.plate_steady_rise(r, 100.0, W, AL.conductivity_w_m_k * D, 20.0)
+    assert v.shape == (5,) and v[0] == pytest.approx(v[1], rel=1e-5) and v[4] == pytest.approx(v[3], rel=1e-4, abs=1e-9)
+    assert v[0] > v[2] > 0
