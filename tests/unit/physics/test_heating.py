@@ -388,6 +388,12 @@ def test_kirchhoffs_absorptivity_by_default_and_the_beams_refusals():
     skin = H.Skin(material=AL, thickness_m=D, emissivity=0.4, radiating_faces=0)
     res = H.solve(g, skin, H.Beam(P, W), 0.1, 0.1)
     np.testing.assert_allclose(res.absorptivity, 0.4 / sr.G(0.0), rtol=1e-12)
+    d = (0.0, math.cos(0.7), math.sin(0.7))  # with a lobe (b = 0.1), cell by cell at each cell's incidence
+    lobe = H.solve(g, skin, H.Beam(P, W, direction=d), 0.1, 0.1, sr_b=0.1)
+    _, nrm = g.positions()
+    assert lobe.absorptivity.shape == (g.ny, g.nx)
+    np.testing.assert_allclose(lobe.absorptivity, H.absorptivity(0.4, 0.1, H.Beam(P, W, direction=d).cos_incidence(nrm)),
+                               rtol=1e-12)
     H.solve(g, skin, H.Beam(P, W), 0.1, 0.1, alpha=1.0)
     black = H.Skin(material=AL, thickness_m=D, emissivity=0.0, radiating_faces=0)
     H.solve(g, black, H.Beam(0.0, W), 0.1, 0.1)
@@ -402,8 +408,11 @@ def test_kirchhoffs_absorptivity_by_default_and_the_beams_refusals():
             H.solve(g, skin, *args)
     cyl = H.ShellGrid.cylinder(0.1, 0.3, 1e-2)
     H.solve(cyl, H.Skin(material=AL, thickness_m=0.009, emissivity=0.4), H.Beam(P, W), 0.1, 0.1)
-    with pytest.raises(ValueError, match="thick"):
+    with pytest.raises(ValueError, match=r"thick.*radius / 10 = 0\.01 m"):
         H.solve(cyl, H.Skin(material=AL, thickness_m=0.011, emissivity=0.4), H.Beam(P, W), 0.1, 0.1)
+    H.solve(H.ShellGrid.plate(0.3, 0.02), skin, H.Beam(P, W), 0.1, 0.1)  # cell 2 cm <= half the 5 cm radius
+    with pytest.raises(ValueError, match="spacing"):
+        H.solve(H.ShellGrid.plate(0.3, 0.03), skin, H.Beam(P, W), 0.1, 0.1)
 
 
 def test_grids_jitter_melting_and_closed_forms_keep_their_promises():
