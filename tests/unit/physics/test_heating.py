@@ -364,14 +364,15 @@ def test_the_beam_and_its_jitter_axes():
         np.testing.assert_allclose(m @ m.T, np.eye(3), atol=1e-12)
 
 
-@pytest.mark.parametrize("incidence_deg", [0.0, 60.0])
-def test_a_plate_that_catches_the_whole_beam_absorbs_alpha_p_at_any_incidence(incidence_deg):
+@pytest.mark.parametrize("incidence_deg,plane", [(0.0, "yz"), (60.0, "yz"), (60.0, "xy")])
+def test_a_plate_that_catches_the_whole_beam_absorbs_alpha_p_at_any_incidence(incidence_deg, plane):
     """The footprint stretches as 1/cos(theta) while the irradiance falls as cos(theta): a plate much larger than the
     spot absorbs alpha P per second at any incidence (to the grid's quadrature of the Gaussian, 1e-6), the hottest
     cell at the aim point, the plate's centre."""
     th = math.radians(incidence_deg)
     g = H.ShellGrid.plate(0.8, 1e-2)
-    res = H.solve(g, NO_LOSS, H.Beam(P, W, direction=(0.0, math.cos(th), math.sin(th))), 0.2, 0.1, alpha=ALPHA)
+    d = (0.0, math.cos(th), math.sin(th)) if plane == "yz" else (math.sin(th), math.cos(th), 0.0)
+    res = H.solve(g, NO_LOSS, H.Beam(P, W, direction=d), 0.2, 0.1, alpha=ALPHA)
     np.testing.assert_allclose(res.ledger["absorbed_j"] / 0.1, ALPHA * P, rtol=1e-6)
     i, j = np.unravel_index(np.argmax(res.T[-1]), res.T[-1].shape)
     assert abs(g.y_m[i]) <= g.dy and abs(g.x_m[j]) <= g.dx
@@ -411,7 +412,7 @@ def test_kirchhoffs_absorptivity_by_default_and_the_beams_refusals():
     with pytest.raises(ValueError, match=r"thick.*radius / 10 = 0\.01 m"):
         H.solve(cyl, H.Skin(material=AL, thickness_m=0.011, emissivity=0.4), H.Beam(P, W), 0.1, 0.1)
     H.solve(H.ShellGrid.plate(0.3, 0.02), skin, H.Beam(P, W), 0.1, 0.1)  # cell 2 cm <= half the 5 cm radius
-    with pytest.raises(ValueError, match="spacing"):
+    with pytest.raises(ValueError, match=r"spacing_m must be <= radius / 2 = 0\.025 m"):
         H.solve(H.ShellGrid.plate(0.3, 0.03), skin, H.Beam(P, W), 0.1, 0.1)
 
 
