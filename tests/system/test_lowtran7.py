@@ -70,6 +70,61 @@ def test_the_deck_accepts_exactly_lowtrans_documented_values():
             L.Deck(iemsct=2, iparm=iparm, iday=iday).validate()
 
 
+def test_the_decks_bounds_each_accepted_at_its_ends_and_refused_past_them():
+    """Every card value the deck checks: accepted at the ends of LOWTRAN7's range, refused just past them (the
+    message naming the value)."""
+    ok = [dict(iemsct=0), dict(iemsct=3, iday=1), dict(iph=0), dict(iph=2), dict(sun_zenith_deg=0.0),
+          dict(sun_zenith_deg=180.0), dict(relative_azimuth_deg=-180.0), dict(relative_azimuth_deg=180.0),
+          dict(model=1), dict(model=6), dict(h1_km=0.0, h2_km=100.0), dict(h1_km=100.0, h2_km=0.0),
+          dict(v1_cm=1e-3, v2_cm=50000.0), dict(dv_cm=5.0), dict(angle_deg=0.0), dict(angle_deg=180.0),
+          dict(range_km=0.0), dict(vis_km=0.0), dict(itype=1), dict(itype=3)]
+    for kw in ok:
+        L.Deck(**kw).validate()
+    bad = [(dict(iemsct=-1), "iemsct"), (dict(iph=1), "iph"), (dict(sun_zenith_deg=180.5), "sun_zenith"),
+           (dict(sun_zenith_deg=-0.5), "sun_zenith"), (dict(relative_azimuth_deg=-180.5), "relative_azimuth"),
+           (dict(relative_azimuth_deg=180.5), "relative_azimuth"), (dict(model=0), "model"), (dict(model=7), "model"),
+           (dict(h1_km=100.5), "altitudes"), (dict(h2_km=100.5), "altitudes"), (dict(h1_km=-0.5), "altitudes"),
+           (dict(v1_cm=0.0), "v1_cm"), (dict(v1_cm=3340.0), "v1_cm"), (dict(v2_cm=50000.5), "v1_cm"),
+           (dict(dv_cm=4.9), "dv_cm"), (dict(itype=4), "itype"), (dict(vis_km=-1.0), "vis_km"),
+           (dict(range_km=-1.0), "range_km"), (dict(iparm=3), "iparm")]
+    for kw, what in bad:
+        with pytest.raises(ValueError, match=what):
+            L.Deck(**kw).validate()
+
+
+def test_the_card_images_are_the_manuals_formats_field_by_field():
+    """The whole TAPE5 of three decks against the LOWTRAN7 manual's card formats, every field written here from its
+    FORMAT (card 1: MODEL ITYPE IEMSCT IMULT M1-M6 MDEF IM NOPRNT, TBOUND SALB; card 2: IHAZE ISEASN IVULCN ICSTL
+    ICLD IVSA, VIS WSS WHH RAINRT GNDALT; card 3: H1 H2 ANGLE RANGE BETA RO LEN; 3A1: IPARM IPH IDAY ISOURC; 3A2:
+    PARM1-4 TIME PSIPO ANGLEM G; the alternate card 3 of IEMSCT 3: H1 H2 ANGLE IDAY 5X RO ISOURC ANGLEM; card 4: V1
+    V2 DV; card 5: IRPT): the unused fields 0, where LOWTRAN reads their defaults."""
+    def i5(*v):
+        return "".join(f"{x:5d}" for x in v)
+
+    def f10(*v):
+        return "".join(f"{x:10.3f}" for x in v)
+
+    thermal = L.Deck(h1_km=0.0, h2_km=13.9, angle_deg=28.2, range_km=0.0, ihaze=4, vis_km=23.0, model=2, iemsct=1)
+    want = [i5(2, 2, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0) + f"{0.0:8.3f}{0.0:7.2f}",
+            i5(4, 0, 0, 0, 0, 0) + f10(23.0, 0.0, 0.0, 0.0, 0.0),
+            f10(0.0, 13.9, 28.2, 0.0, 0.0, 0.0) + i5(0),
+            f10(760.0, 3340.0, 20.0), i5(0)]
+    assert thermal.cards() == "\n".join(want) + "\n"
+    solar = L.Deck(h1_km=13.9, angle_deg=151.8, iemsct=2, iparm=2, iph=2, iday=195, sun_zenith_deg=19.854,
+                   relative_azimuth_deg=-86.728, tbound_k=290.0, salb=0.1)
+    want = [i5(2, 2, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0) + f"{290.0:8.3f}{0.1:7.2f}",
+            i5(4, 0, 0, 0, 0, 0) + f10(23.0, 0.0, 0.0, 0.0, 0.0),
+            f10(13.9, 0.0, 151.8, 0.0, 0.0, 0.0) + i5(0),
+            i5(2, 2, 195, 0), f10(-86.728, 19.854, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            f10(760.0, 3340.0, 20.0), i5(0)]
+    assert solar.cards() == "\n".join(want) + "\n"
+    placed = L.Deck(iemsct=2, iparm=1, iday=195, latitude_deg=34.733, longitude_west_deg=120.567, time_utc_h=19.0,
+                    path_azimuth_deg=40.0)
+    assert placed.cards().splitlines()[4] == f10(34.733, 120.567, 0.0, 0.0, 19.0, 40.0, 0.0, 0.0)
+    direct = L.Deck(iemsct=3, h1_km=13.9, angle_deg=19.854, iday=195)
+    assert direct.cards().splitlines()[2] == f10(13.9, 0.0, 19.854) + i5(195) + " " * 5 + f10(0.0) + i5(0) + f10(0.0)
+
+
 @needs_lowtran
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gfortran") is None, reason="no gfortran")
@@ -275,6 +330,12 @@ def test_no_sun_below_the_horizon_and_solar_scattering_adds_to_the_thermal_path(
     assert not np.any(night["solar_path_radiance"])
     clear = thermal["transmittance"] > 0.3
     assert np.all(day["solar_path_radiance"][clear] > 0)
+    # its size: in daylight the scattered sun outshines the path's thermal emission at the band's short end (< 3.6
+    # um), and stays far below the sun's own radiance scale E_TOA / pi (a thin scattering path)
+    short = clear & (thermal["wavelength_m"] < 3.6e-6)
+    assert np.max(day["solar_path_radiance"][short] / thermal["path_radiance"][short]) > 1.0
+    toa = e[60.0]["solar_irradiance_toa"]
+    assert np.all(day["solar_path_radiance"][clear] < 0.1 * toa[clear] / np.pi)
 
 
 @needs_lowtran
