@@ -52,7 +52,12 @@ def command_name(info) -> str:
 def load_commands() -> None:
     """Import every command's module (each registers its command with the app), as the eager CLI did."""
     for name in COMMANDS:
-        importlib.import_module(f"mitsuba_ir.cli.{name}")
+        _load(name)
+
+
+def _load(name: str) -> None:
+    """Import the command's module (it registers the command with the app)."""
+    importlib.import_module(f"mitsuba_ir.cli.{name}")
 
 
 class _Summary:
@@ -78,7 +83,7 @@ class LazyGroup(TyperGroup):
         if name not in self.commands and name in COMMANDS:
             import typer.main as typer_main  # lazy: typer's command builder, needed once a command is resolved
 
-            importlib.import_module(f"mitsuba_ir.cli.{name}")
+            _load(name)
             info = next(c for c in app.registered_commands if command_name(c) == name)
             self.add_command(typer_main.get_command_from_info(
                 info, pretty_exceptions_short=app.pretty_exceptions_short, rich_markup_mode=app.rich_markup_mode),
@@ -98,10 +103,10 @@ class LazyGroup(TyperGroup):
             raise
 
     def format_commands(self, ctx, formatter) -> None:
-        rows = [(n, self.commands[n] if n in self.commands else _Summary(COMMANDS[n])) for n in self.list_commands(ctx)]
-        limit = formatter.width - 6 - max(len(n) for n, _ in rows)
+        names = self.list_commands(ctx)  # (a built command's short help is the table's too: get_command)
+        limit = formatter.width - 6 - max(len(n) for n in names)
         with formatter.section("Commands"):
-            formatter.write_dl([(n, c.get_short_help_str(limit)) for n, c in rows])
+            formatter.write_dl([(n, _Summary(COMMANDS[n]).get_short_help_str(limit)) for n in names])
 
 
 # rich_markup_mode=None: help texts are plain text, so units in brackets ("tau [s]", "[e-]") show as written

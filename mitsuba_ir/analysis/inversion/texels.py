@@ -500,7 +500,7 @@ def choose_smoothness(problem: TwoBandProblem, texel_m: float | None = None, z_r
     # size: fit_inverse's own options passed through, and the search's range, tolerance and iterations
     """:func:`fit_inverse` at the smoothness [K] the data choose: the maximum of the evidence p(data | smoothness)
     (type-II maximum likelihood; the Laplace approximation at each fit's optimum, ``log_evidence``), found from
-    the evidence's slope in log smoothness (:func:`search_log_smoothness`: MacKay's update, then secant steps;
+    the evidence's slope in log smoothness (:func:`search_log_smoothness`: MacKay's fixed-point update;
     two to four fits where the old bounded search made seven to nine) within ``bounds_k`` to ``xatol`` (a fit
     near an earlier one starts from its optimum). Returns
     that fit, with "smoothness_k" the chosen value and "smoothness_search" [(smoothness_k, log_evidence)]. Its
