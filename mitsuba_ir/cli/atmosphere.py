@@ -43,9 +43,11 @@ def sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no
         raise CliError(str(exc)) from None
 
 
-def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m) -> float:
-    """The line of sight's zenith angle at the observer [deg]: ``--zenith-deg``, or from ``--range-m`` (spherical
-    Earth, no refraction), or 90 - ``--elevation-deg``; default the thesis' 28.2 deg."""
+def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m) -> dict:
+    """The line of sight: ``{"zenith_deg": z}`` from ``--zenith-deg`` (apparent, at the observer) or 90 -
+    ``--elevation-deg``, or ``{"range_m": r}`` from ``--range-m`` (the engagement then looks along the refracted ray
+    that reaches the target at that range; a range no straight line spans refused here, before any run); default
+    the thesis' zenith 28.2 deg."""
     from mitsuba_ir.physics import atmosphere as am  # lazy: loaded when the command runs, not for --help
 
     given = [x is not None for x in (zenith_deg, range_m, elevation_deg)]
@@ -53,12 +55,13 @@ def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m,
         raise CliError("give one of --zenith-deg, --range-m and --elevation-deg")
     if range_m is not None:
         try:
-            return am.line_of_sight_zenith_deg(observer_altitude_m, target_altitude_m, range_m)
+            am.line_of_sight_zenith_deg(observer_altitude_m, target_altitude_m, range_m)
         except am.AtmosphereError as exc:
             raise CliError(str(exc)) from None
+        return {"range_m": range_m}
     if elevation_deg is not None:
-        return 90.0 - elevation_deg
-    return 28.2 if zenith_deg is None else zenith_deg
+        return {"zenith_deg": 90.0 - elevation_deg}
+    return {"zenith_deg": 28.2 if zenith_deg is None else zenith_deg}
 
 
 @app.command()
@@ -69,7 +72,7 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
                zenith_deg: float = typer.Option(None, min=0.0, max=89.99, help="line of sight at the observer, "
                                                 "from its zenith [deg] (default 28.2, the thesis')"),
                range_m: float = typer.Option(None, min=1.0, help="slant range to the target [m] (sets the zenith "
-                                             "angle: spherical Earth)"),
+                                             "angle: spherical Earth, the refracted ray that reaches the target)"),
                elevation_deg: float = typer.Option(None, min=0.01, max=90.0, help="line of sight above the "
                                                    "horizon [deg]"),
                los_azimuth_deg: float = typer.Option(40.0, help="line of sight's azimuth, east of north [deg]"),
@@ -96,22 +99,28 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     The defaults are the thesis' stated engagement and conditions (section 4.1: July 14, 2007, noon PDT,
     Vandenberg AFB, maritime 23 km): with --no-sun they reproduce the shipped tables."""
     from mitsuba_ir.io import atmosphere_nc, lowtran7  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.physics.atmosphere import AtmosphereError  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.atmosphere import figure  # lazy: loads matplotlib only where it is used
 
     _check_options(out, observer_altitude_m, target_altitude_m, scene_dir)
-    zen = zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m)
+    los = zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m)
     sun = sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year)
-    inputs = dict(observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
-                  zenith_deg=zen, model=value(model), aerosol=value(aerosol), visibility_m=visibility_m,
+    inputs = dict(observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m, **los,
+                  model=value(model), aerosol=value(aerosol), visibility_m=visibility_m,
                   los_azimuth_deg=los_azimuth_deg)
     with err_console.status("LOWTRAN7: the engagement's paths"):
-        atm = lowtran7.engagement(None, **inputs, sun=sun)
+        try:
+            atm = lowtran7.engagement(None, **inputs, sun=sun)
+        except AtmosphereError as exc:  # no line of sight reaches the target at that range
+            raise CliError(str(exc)) from None
     atmosphere_nc.write(atm, out, **inputs, sun=sun.source if sun is not None else "none")
     figure(atm, out.with_suffix(".png"), atm.source.split(" [runs")[0])
     _print_summary(atm, sun)
+    for note in (n for n in atm.notes if n.startswith("line of sight")):
+        console.print(note)
     console.print(f"wrote {out}, {out.with_suffix('.png')}")
     if scene_dir is not None:
-        paths = write_engagement_scenes(scene_dir, atm, observer_altitude_m, target_altitude_m, zen, los_azimuth_deg)
+        paths = write_engagement_scenes(scene_dir, atm, observer_altitude_m, target_altitude_m, los, los_azimuth_deg)
         console.print(f"wrote {', '.join(str(q) for q in paths if q.suffix == '.xml')} (sun: "
                       f"{'yes' if atm.sunlit else 'no, ' + ('night' if sun is not None else '--no-sun')})")
 
@@ -159,16 +168,20 @@ def _check_scene_dir(directory) -> None:
 
 
 def write_engagement_scenes(directory: Path, atm, observer_altitude_m: float, target_altitude_m: float,
-                            zenith_deg: float, los_azimuth_deg: float) -> list:
-    """The DETEC scenes (Table 4.1's target and camera) seen along this line of sight: the ground range follows
-    from the altitudes and the zenith angle, the slant range from both; the scene keeps ``atm``'s tables and sun."""
+                            los: dict, los_azimuth_deg: float) -> list:
+    """The DETEC scenes (Table 4.1's target and camera) seen along this line of sight (``los``: ``zenith_deg`` or
+    ``range_m``, as :func:`zenith_from_options`): the ground range follows from the altitudes and the zenith angle
+    or the range (the scene's flat geometry), the slant range from both; the scene keeps ``atm``'s tables and
+    sun."""
     import dataclasses  # lazy: loaded when the command runs, not for --help
     import math  # lazy: loaded when the command runs, not for --help
 
     from mitsuba_ir.config.scenario import DEFAULT  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.scene.builder import DetecConfig, write_scene_files  # lazy: loads NumPy only where it is used
 
-    ground = (target_altitude_m - observer_altitude_m) * math.tan(math.radians(zenith_deg))
+    dh = target_altitude_m - observer_altitude_m
+    ground = math.sqrt(los["range_m"] ** 2 - dh * dh) if "range_m" in los else dh * math.tan(math.radians(
+        los["zenith_deg"]))
     sc = dataclasses.replace(DEFAULT, observer_altitude_m=observer_altitude_m, target_altitude_m=target_altitude_m,
                              ground_range_m=ground, los_azimuth_deg=los_azimuth_deg
                              ).with_consistent_geometry({"ground_range_m"})  # the slant range follows

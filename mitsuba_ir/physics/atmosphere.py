@@ -636,6 +636,77 @@ def line_of_sight_zenith_deg(observer_altitude_m: float, target_altitude_m: floa
     return math.degrees(math.acos(c))
 
 
+#: how far [deg] refraction may raise a line of sight above the straight line to its target: more than the whole
+#: atmosphere's bending of a horizontal ray (about 0.6 deg; Bomford, Geodesy, 4th ed., 1980, sec. 3.08)
+MAX_REFRACTION_DEG = 1.0
+#: how far [deg] below the straight line LOWTRAN's own ray may have to start where its single-precision trace of a
+#: steep short path falls short of the straight line (measured: 4 m in 5 km at 5 deg)
+TRACE_SLACK_DEG = 0.1
+#: the refracted ray's end within this of the target's range [m] (LOWTRAN prints its ranges to 1 m)
+RANGE_TOLERANCE_M = 1.0
+
+
+def refracted_zenith_deg(observer_altitude_m: float, target_altitude_m: float, range_m: float, traced_range_m) -> float:
+    """The apparent zenith angle [deg] at the observer of the refracted ray that reaches ``target_altitude_m``
+    [m] ``range_m`` [m] away: the root of ``traced_range_m(zenith) - range_m``, where ``traced_range_m(zenith)`` is
+    the length [m] of the ray traced from the observer at that zenith angle up to the target's altitude (LOWTRAN7's
+    own ray trace, ITYPE 2 case 2A). Refraction bends the ray toward the ground, so the ray must start above the
+    straight line (:func:`line_of_sight_zenith_deg`): the root lies between that line's zenith angle and
+    :data:`MAX_REFRACTION_DEG` above it (or within :data:`TRACE_SLACK_DEG` below it, where LOWTRAN's
+    single-precision trace of a steep short path comes out shorter than the straight line). (LOWTRAN's own cases 2C and 2D, a path given by its ends, compute the
+    Earth-centred angle in single precision and stop within 5e-3 deg of it: 4 % off at 5 km.)
+
+    Parameters
+    ----------
+    observer_altitude_m, target_altitude_m : float
+        Altitudes [m].
+    range_m : float
+        The target's range [m].
+    traced_range_m : callable
+        zenith [deg] -> the traced ray's length to the target's altitude [m].
+
+    Returns
+    -------
+    float
+        The apparent zenith angle [deg].
+    """
+    straight = line_of_sight_zenith_deg(observer_altitude_m, target_altitude_m, range_m)
+    lo, hi = max(0.0, straight - MAX_REFRACTION_DEG), straight
+
+    def miss(z):
+        return traced_range_m(round(z, 7)) - range_m
+
+    f_lo, f_hi = miss(lo), miss(hi)
+    if abs(f_hi) <= RANGE_TOLERANCE_M:
+        return straight
+    if f_hi < 0:  # LOWTRAN's single-precision trace of a steeper path falls short of the chord (0.1 % at 5 km, 5 deg)
+        lo, f_lo = hi, f_hi
+        hi = straight + min(TRACE_SLACK_DEG, (90.0 - straight) / 2)
+        f_hi = miss(hi)
+    if not f_lo < 0 < f_hi:
+        raise AtmosphereError(f"no refracted ray from {observer_altitude_m:g} m reaches {target_altitude_m:g} m at "
+                              f"{range_m:g} m (traced {f_lo + range_m:.0f} m at zenith {lo:.4f} deg and "
+                              f"{f_hi + range_m:.0f} m at {straight:.4f} deg)")
+    side = 0
+    for _ in range(60):  # the Illinois method: regula falsi halving the weight of an end kept twice running
+        z = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f = miss(z)
+        if abs(f) <= RANGE_TOLERANCE_M or hi - lo < 1e-7:
+            break
+        if f < 0:
+            lo, f_lo = z, f
+            f_hi = f_hi / 2 if side == -1 else f_hi
+            side = -1
+        else:
+            hi, f_hi = z, f
+            f_lo = f_lo / 2 if side == 1 else f_lo
+            side = 1
+    if abs(f) > RANGE_TOLERANCE_M:
+        raise AtmosphereError(f"the refracted ray to {target_altitude_m:g} m at {range_m:g} m ends "
+                              f"{f:+.0f} m from it")
+    return round(z, 7)
+
+
 def _trapezoid_weights(x) -> np.ndarray:
     """Weights of the trapezoid rule's mean over the nodes ``x`` (one node: weight 1)."""
     a = np.asarray(x, float)
@@ -651,17 +722,20 @@ def _wrap180(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 13.9e3, zenith_deg: float = 28.2,
+def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 13.9e3, zenith_deg: float | None = None,
                    model: str = "midlatitude-summer", aerosol: str = "maritime", visibility_m: float = 23e3,
                    sun=None, los_azimuth_deg: float = 40.0,
                    incident_zeniths_deg: tuple = INCIDENT_ZENITHS_DEG, specular_zenith_deg: float | None = 28.4,
-                   wavenumber_cm: tuple = (760.0, 3340.0, 20.0), *, run) -> Atmosphere:
+                   wavenumber_cm: tuple = (760.0, 3340.0, 20.0), *, range_m: float | None = None,
+                   run) -> Atmosphere:
     # size: one parameter per input of the engagement and of LOWTRAN's deck
     """The atmosphere of an engagement from LOWTRAN7 runs (``run``: a :class:`~mitsuba_ir.physics.lowtran7.Deck` ->
     its SI arrays and a ``key``; :func:`mitsuba_ir.io.lowtran7.engagement` passes the project's cached runs):
     the observer -> target path (transmittance and path radiance) for an observer at ``observer_altitude_m`` [m]
     looking ``zenith_deg`` [deg] from its zenith (azimuth ``los_azimuth_deg``, east of north) at a target at
-    ``target_altitude_m`` [m], the observer -> space path along the same line of sight, and the radiance arriving
+    ``target_altitude_m`` [m] -- or, given ``range_m`` instead, at a target that far away, seen along the refracted
+    ray that reaches it (:func:`refracted_zenith_deg`: LOWTRAN traces the ray it is given, so a zenith angle
+    computed without refraction sends a grazing path past the target) -- the observer -> space path along the same line of sight, and the radiance arriving
     at the target from ``incident_zeniths_deg`` (sky above 90 deg, atmosphere + ground below). ``model``: a key of
     :data:`MODELS`; ``aerosol``: a key of :data:`AEROSOLS` with ``visibility_m`` [m] (0: the aerosol model's own).
 
@@ -682,8 +756,9 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
     ----------
     observer_altitude_m, target_altitude_m : float
         Altitudes [m].
-    zenith_deg : float
-        The line of sight's zenith angle at the observer [deg].
+    zenith_deg : float, optional
+        The line of sight's (apparent) zenith angle at the observer [deg]; default the thesis' 28.2 unless
+        ``range_m`` is given.
     model : str
         LOWTRAN7's model atmosphere (a key of its model table).
     aerosol : str
@@ -700,6 +775,8 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
         The mirror direction's zenith [deg].
     wavenumber_cm : tuple of float
         LOWTRAN7's spectral range and step (start, end, step) [cm^-1].
+    range_m : float, optional
+        The slant range to the target [m], instead of ``zenith_deg``.
     run : callable
         ``run(deck) -> (SI arrays, key)``: the LOWTRAN7 runs.
 
@@ -707,12 +784,21 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
     -------
     Atmosphere
     """
-    _check_engagement(observer_altitude_m, target_altitude_m, zenith_deg, model, aerosol, visibility_m,
-                      los_azimuth_deg)
+    if zenith_deg is not None and range_m is not None:
+        raise AtmosphereError("give the zenith angle or the range of the engagement, not both")
+    zenith_deg = 28.2 if zenith_deg is None and range_m is None else zenith_deg
+    _check_engagement(observer_altitude_m, target_altitude_m, 0.0 if zenith_deg is None else zenith_deg, model,
+                      aerosol, visibility_m, los_azimuth_deg)
     v1, v2, dv = wavenumber_cm
     common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
                   else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
     h0, h1 = observer_altitude_m / 1e3, target_altitude_m / 1e3
+    geometry = ""
+    if range_m is not None:
+        zenith_deg = refracted_zenith_deg(observer_altitude_m, target_altitude_m, range_m,
+                                          lambda z: 1e3 * float(run(Deck(itype=2, iemsct=0, h1_km=h0, h2_km=h1,
+                                                                         angle_deg=z, **common))["range_km"]))
+        geometry = f", range {range_m:g} m"
 
     def path(az_rel, **kw):  # thermal (IEMSCT 1) or thermal + solar scattering (IEMSCT 2) along one path
         if sun is None:
@@ -730,9 +816,13 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
     if sun is not None:
         solar, notes, key = _solar_parts(run, common, sun, h1, target_altitude_m, lam, tgt, spc, inc_solar)
         keys += [key] if key else []
+    if range_m is not None:
+        notes.append(f"line of sight: the refracted ray reaching the target {range_m:g} m away, apparent zenith "
+                     f"{zenith_deg:.4f} deg at the observer (the straight line's "
+                     f"{line_of_sight_zenith_deg(observer_altitude_m, target_altitude_m, range_m):.4f} deg)")
     source = (f"lowtran7 {model}, aerosol {aerosol}"
               + (f" {visibility_m / 1e3:g} km" if aerosol != "none" else "")
-              + f", observer {observer_altitude_m:g} m, target {target_altitude_m:g} m, zenith {zenith_deg:g} deg"
+              + f", observer {observer_altitude_m:g} m, target {target_altitude_m:g} m{geometry}, zenith {zenith_deg:g} deg"
               + (f", sun zenith {sun.zenith_deg:.3f} azimuth {sun.azimuth_deg:.3f} deg (line of sight "
                  f"{los_azimuth_deg:g}) day {sun.day_of_year}" if sun is not None else ", no sun")
               + f" [runs {','.join(keys)}]")

@@ -13,6 +13,7 @@ every path, both aerosol settings, within 5e-7 (``tests/system/test_lowtran7.py`
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,7 +114,7 @@ class Deck:
             c3 = _reals(self.h1_km, self.h2_km, self.angle_deg) + _ints(self.iday) + " " * 5 + _reals(0.0) + \
                 _ints(0) + _reals(0.0)
             return "\n".join([c1, c2, c3, c4, _ints(0)]) + "\n"
-        c3 = [_reals(self.h1_km, self.h2_km, self.angle_deg, self.range_km, 0.0, 0.0) + _ints(0)]
+        c3 = [_fine_reals(self.h1_km, self.h2_km, self.angle_deg, self.range_km) + _reals(0.0, 0.0) + _ints(0)]
         if self.iemsct == 2:  # card 3A1 IPARM IPH IDAY ISOURC (4I5), card 3A2 PARM1..4 TIME PSIPO ANGLEM G (8F10.3)
             if self.iparm == 2:
                 parms = (self.relative_azimuth_deg, self.sun_zenith_deg, 0.0, 0.0, 0.0, 0.0)
@@ -133,10 +134,25 @@ def _reals(*v) -> str:
     return "".join(f"{float(x):10.3f}" for x in v)
 
 
+def _fine_reals(*v) -> str:
+    """Fields of an F10.3 format holding more decimals where a value needs them: Fortran's formatted READ takes an
+    explicit decimal point over the format's 3 decimals. A value that 3 decimals hold exactly is written as F10.3;
+    any other with as many decimals as 10 columns hold (a grazing path's zenith angle to 1e-7 deg, its heights to
+    0.1 mm: with 3 decimals, 1e-3 deg of zenith moves a 5 km grazing path's end by 20 %)."""
+    out = []
+    for x in map(float, v):
+        s = f"{x:10.3f}"
+        if float(s) != x:
+            s = next(t for t in (f"{x:10.{d}f}" for d in range(8, 2, -1)) if len(t) <= 10)
+        out.append(s)
+    return "".join(out)
+
+
 def parse_output(table, listing: str, deck: Deck) -> dict:
     """The driver's output ``table`` (rows: wavenumber [cm^-1], wavelength [um], transmittance, SUMVV, TSOLIL, SOLIL,
     SUMSSR in LOWTRAN's W/(cm^2 sr um)) and its TAPE6 ``listing`` of one ``deck``, as SI arrays in increasing
-    wavelength: ``wavelength_m``, ``wavenumber_cm`` (LOWTRAN's grid), ``transmittance``, ``path_radiance``
+    wavelength: ``range_km`` (the length of the path LOWTRAN traced, refraction included, from its listing's summary
+    of the geometry; a horizontal path's own), ``wavelength_m``, ``wavenumber_cm`` (LOWTRAN's grid), ``transmittance``, ``path_radiance``
     [W m^-2 sr^-1 m^-1] (thermal: SUMVV; zero when ``iemsct`` = 0), ``solar_path_radiance`` [W m^-2 sr^-1 m^-1]
     (solar single scattering SUMSSR; ``iemsct`` 2, else zero), ``solar_irradiance`` [W m^-2 m^-1] (``iemsct`` 3: the
     direct solar irradiance at H1 on a surface facing the sun, TSOLIL; zero when the path to the sun meets the Earth:
@@ -167,7 +183,7 @@ def parse_output(table, listing: str, deck: Deck) -> dict:
     # LOWTRAN traces a path to the sun below H1's horizon into the ground and reports a transmitted irradiance
     # anyway: its own listing says so ("... INTERSECTS THE EARTH"), and then no sunlight reaches H1
     visible = solar and "INTERSECTS THE EARTH" not in listing
-    out = {"wavenumber_cm": a[:, 0], "wavelength_m": lam_m, "transmittance": a[:, 2],
+    out = {"range_km": np.asarray(_traced_range_km(listing, deck)), "wavenumber_cm": a[:, 0], "wavelength_m": lam_m, "transmittance": a[:, 2],
            "path_radiance": a[:, 3] * PER_CM2_UM if deck.iemsct in (1, 2) else zero,
            "solar_path_radiance": a[:, 6] * PER_CM2_UM if deck.iemsct == 2 else zero,
            "solar_irradiance": a[:, 4] * PER_CM2_UM if visible else zero,
@@ -177,3 +193,15 @@ def parse_output(table, listing: str, deck: Deck) -> dict:
         if k not in ("listing", "sun_visible") and not np.all(np.isfinite(v)):
             raise Lowtran7Error(f"LOWTRAN7 returned non-finite {k} for the deck {text.splitlines()}")
     return out
+
+
+def _traced_range_km(listing: str, deck: Deck) -> float:
+    """The RANGE [km] of the listing's SUMMARY OF THE GEOMETRY CALCULATION; a horizontal path's (ITYPE 1) is the
+    deck's. Raises :class:`Lowtran7Error` where a slant path's listing has none."""
+    if deck.itype == 1:
+        return float(deck.range_km)
+    i = listing.rfind("SUMMARY OF THE GEOMETRY CALCULATION")
+    m = re.search(r"RANGE\s*=\s*([-+0-9.Ee]+)\s*KM", listing[i:]) if i >= 0 else None
+    if m is None:
+        raise Lowtran7Error(f"LOWTRAN7's listing has no geometry summary (RANGE) for the deck {deck.cards().splitlines()}")
+    return float(m.group(1))

@@ -39,6 +39,12 @@ def test_card_deck_columns_follow_lowtrans_formats():
     assert [float(c[3][i:i + 10]) for i in (0, 10, 20)] == [760.0, 3340.0, 20.0]
     fine = L.Deck(h1_km=0.125, h2_km=13.875, angle_deg=28.125, range_km=15.768).cards().splitlines()[2]
     assert [float(fine[i:i + 10]) for i in (0, 10, 20, 30)] == [0.125, 13.875, 28.125, 15.768]  # F10.3: 3 decimals
+    assert fine[:40] == "".join(f"{x:10.3f}" for x in (0.125, 13.875, 28.125, 15.768))
+    # a geometry 3 decimals cannot hold keeps its decimals within the 10 columns (an explicit point: Fortran reads
+    # them over F10.3's 3): a grazing zenith to 1e-7 deg, a height to 0.1 mm
+    finer = L.Deck(h1_km=0.0, h2_km=0.00283461, angle_deg=89.98623456, range_km=123.4567891).cards().splitlines()[2]
+    assert [finer[i:i + 10] for i in (0, 10, 20, 30)] == ["     0.000", "0.00283461", "89.9862346", "123.456789"]
+    assert len(finer) == 65
     # solar scattering: cards 3A1 (IPARM IPH IDAY ISOURC) and 3A2 (PARM1 = relative azimuth, PARM2 = sun zenith)
     c = L.Deck(iemsct=2, sun_zenith_deg=19.854, relative_azimuth_deg=-86.728, iday=195).cards().splitlines()
     assert len(c) == 7 and [int(c[3][i:i + 5]) for i in (0, 5, 10, 15)] == [2, 2, 195, 0]
@@ -189,6 +195,67 @@ def test_horizontal_paths_obey_the_physical_limits():
     np.testing.assert_allclose(runs[-1]["path_radiance"][opaque], B[opaque], rtol=0.01)
     aerosol = L.run(L.Deck(itype=1, h1_km=0.0, range_km=8.0, ihaze=4, vis_km=23.0))["transmittance"]
     assert np.all(aerosol <= taus[4] + 1e-6) and np.mean(taus[4] - aerosol) > 0.05  # maritime haze: less light
+
+
+def _on_the_line(h0_m, range_m, elevation_deg):
+    """The altitude [m] of the point ``range_m`` along the straight line leaving ``h0_m`` at ``elevation_deg``
+    (spherical Earth, the law of cosines): the target of a near-horizontal engagement."""
+    from mitsuba_ir.physics.atmosphere import EARTH_RADIUS_M as RE
+    r0 = RE + h0_m
+    return float(np.sqrt(r0 ** 2 + range_m ** 2 + 2 * r0 * range_m * np.sin(np.radians(elevation_deg))) - RE)
+
+
+def _band_means(lam, values):
+    return [float(np.mean(np.interp(np.linspace(lo, hi, 801), lam, values))) for lo, hi in ((3.4e-6, 4.2e-6),
+                                                                                           (8.5e-6, 12e-6))]
+
+
+@needs_lowtran
+def test_a_grazing_engagement_given_its_range_is_the_horizontal_path(tmp_path):
+    """A target 5 km away, 0.01 deg above the observer's horizon (2.83 m up): given its range, the engagement looks
+    along the refracted ray that reaches it, and its band transmittance is that of the 5 km horizontal path at the
+    mean altitude within 0.5 %, its path radiance within 1 % (the altitude changes by 2.8 m: an independent LOWTRAN
+    geometry, ITYPE 1; measured 0.05 % / 0.33 % and 0.64 % / 0.10 %, MWIR / LWIR). The straight line's zenith angle given as the apparent one (what ``--range-m`` did before)
+    sends LOWTRAN's refracted ray 5.575 km and the transmittance comes out >= 5 % low in both bands."""
+    from mitsuba_ir.physics import atmosphere as am
+    h1 = _on_the_line(0.0, 5e3, 0.01)
+    run = lambda d: L.cached_run(d, tmp_path)  # noqa: E731
+    got = am.for_engagement(target_altitude_m=h1, range_m=5e3, run=run)
+    flat = L.run(L.Deck(itype=1, h1_km=h1 / 2e3, range_km=5.0, iemsct=1))
+    lam = flat["wavelength_m"]
+    for q, ref, tol in ((got.tau, flat["transmittance"], 5e-3), (got.path_target, flat["path_radiance"], 1e-2)):
+        np.testing.assert_allclose(_band_means(got.wavelength_m, q), _band_means(lam, ref), rtol=tol)
+    straight = am.line_of_sight_zenith_deg(0.0, h1, 5e3)
+    old = am.for_engagement(target_altitude_m=h1, zenith_deg=straight, run=run)
+    assert all(o < 0.95 * r for o, r in zip(_band_means(old.wavelength_m, old.tau), _band_means(lam, flat["transmittance"])))
+    assert any(n.startswith("line of sight: the refracted ray reaching the target 5000 m") for n in got.notes)
+
+
+@needs_lowtran
+@pytest.mark.parametrize("h0_m", [0.0, 3000.0])
+def test_the_refracted_line_of_sight_ends_at_the_target_range(tmp_path, h0_m):
+    """From grazing (0.01 deg) to 5 deg above the horizon, 5 to 40 km: LOWTRAN's ray traced from the solved apparent
+    zenith angle ends at the target's altitude within 1 m of its range; it leaves above the straight line (refraction
+    bends it down; or up to 0.02 deg below it where LOWTRAN's single-precision trace of a short steep path falls
+    short of the chord), by no more than the whole atmosphere's bending of a horizontal ray (0.6 deg), and by less
+    than 0.05 deg once the path is 5 deg up. The straight line's zenith traced as the apparent one overshoots a
+    grazing 5 km path by more than 5 %."""
+    from mitsuba_ir.physics import atmosphere as am
+
+    def traced(z):
+        return 1e3 * float(L.cached_run(L.Deck(itype=2, iemsct=0, h1_km=h0_m / 1e3, h2_km=h1 / 1e3, angle_deg=z),
+                                        tmp_path)["range_km"])
+    for range_m in (5e3, 20e3, 40e3):
+        for el in (0.01, 0.1, 1.0, 5.0):
+            h1 = _on_the_line(h0_m, range_m, el)
+            z = am.refracted_zenith_deg(h0_m, h1, range_m, traced)
+            straight = am.line_of_sight_zenith_deg(h0_m, h1, range_m)
+            assert abs(traced(z) - range_m) <= 1.0, (range_m, el)
+            assert -0.02 <= straight - z <= 0.6, (range_m, el, straight - z)
+            if el >= 5.0:
+                assert straight - z < 0.05
+    h1 = _on_the_line(h0_m, 5e3, 0.01)
+    assert traced(am.line_of_sight_zenith_deg(h0_m, h1, 5e3)) > 1.05 * 5e3
 
 
 def test_without_a_build_the_error_says_what_to_run(tmp_path, monkeypatch):
