@@ -46,6 +46,7 @@ nav:
   - Physics: physics.md
   - The atmosphere and the sun: atmosphere.md
   - Laser heating and sequences: heating.md
+  - A moving engagement: moving.md
   - A real camera: real_camera.md
   - Plugins, errata, limits: plugins.md
   - Retrieval study: retrieval.md

@@ -12,6 +12,7 @@ from mitsuba_ir.cli.app import (
     console,
     contract,
     err_console,
+    progress_bar,
 )
 from mitsuba_ir.cli.choices import Aerosol, Model, value
 
@@ -67,8 +68,9 @@ def zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m,
 @app.command()
 @contract(plans.atmosphere)
 def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netCDF (also writes OUT.png)"),
-               observer_altitude_m: float = typer.Option(0.0, min=0.0, help="observer altitude [m]"),
-               target_altitude_m: float = typer.Option(13.9e3, min=0.0, max=100e3, help="target altitude [m]"),
+               observer_altitude_m: float = typer.Option(None, min=0.0, help="observer altitude [m] (default 0)"),
+               target_altitude_m: float = typer.Option(None, min=0.0, max=100e3, help="target altitude [m] "
+                                                       "(default 13900, the thesis')"),
                zenith_deg: float = typer.Option(None, min=0.0, max=89.99, help="line of sight at the observer, "
                                                 "from its zenith [deg] (default 28.2, the thesis')"),
                range_m: float = typer.Option(None, min=1.0, help="slant range to the target [m] (sets the zenith "
@@ -92,7 +94,13 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
                                                   "(0: the aerosol model's own)"),
                scene_dir: Path = typer.Option(None, help="also write the DETEC scenes of this engagement here "
                                               "(detec_mwir.xml, detec_lwir.xml with this atmosphere and, in "
-                                              "daylight, its sun) for render/simulate")) -> None:
+                                              "daylight, its sun) for render/simulate"),
+               trajectory: Path = typer.Option(None, help="a moving engagement (YAML: range_m, aspect_deg, "
+                                               "target_altitude_m as [start, end] with duration_s, or file: a CSV "
+                                               "of positions; docs/moving.md): LOWTRAN7 for every frame's path, "
+                                               "OUT.nc on a time axis with the geometry per frame"),
+               frames: int = typer.Option(100, min=1, max=10000, help="with --trajectory: the frames, equal steps "
+                                          "ending at the trajectory's end")) -> None:
     # size: a typer command: one parameter per command-line option
     """Transmittance and path radiances of the observer -> target and observer -> space paths, the radiance
     arriving at the target from six zenith angles and the direct sun there, from LOWTRAN7 run by the project.
@@ -102,6 +110,14 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
     from mitsuba_ir.physics.atmosphere import AtmosphereError  # lazy: loaded when the command runs, not for --help
     from mitsuba_ir.report.atmosphere import figure  # lazy: loads matplotlib only where it is used
 
+    if trajectory is not None:
+        return _track(out, trajectory, frames, dict(zenith_deg=zenith_deg, range_m=range_m, elevation_deg=elevation_deg,
+                                                    observer_altitude_m=observer_altitude_m,
+                                                    target_altitude_m=target_altitude_m, scene_dir=scene_dir),
+                      sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year),
+                      dict(model=value(model), aerosol=value(aerosol), visibility_m=visibility_m))
+    observer_altitude_m = 0.0 if observer_altitude_m is None else observer_altitude_m
+    target_altitude_m = 13.9e3 if target_altitude_m is None else target_altitude_m
     _check_options(out, observer_altitude_m, target_altitude_m, scene_dir)
     los = zenith_from_options(zenith_deg, range_m, elevation_deg, observer_altitude_m, target_altitude_m)
     sun = sun_from_options(datetime_iso, lat, lon, sun_zenith_deg, sun_azimuth_deg, no_sun, day_of_year)
@@ -123,6 +139,58 @@ def atmosphere(out: Path = typer.Option(..., "-o", "--output", help="output netC
         paths = write_engagement_scenes(scene_dir, atm, observer_altitude_m, target_altitude_m, los, los_azimuth_deg)
         console.print(f"wrote {', '.join(str(q) for q in paths if q.suffix == '.xml')} (sun: "
                       f"{'yes' if atm.sunlit else 'no, ' + ('night' if sun is not None else '--no-sun')})")
+
+
+def _track(out: Path, trajectory: Path, frames: int, geometry_options: dict, sun, conditions: dict) -> None:
+    """``--trajectory``: the trajectory read and checked (and the options it replaces refused) before any run, then
+    LOWTRAN7 for every frame's path with a progress bar; OUT.nc (:mod:`mitsuba_ir.io.track`) and OUT.png."""
+    import dataclasses  # lazy: loaded when the command runs, not for --help
+    import os  # lazy: loaded when the command runs, not for --help
+
+    import numpy as np  # lazy: the command modules load for --help without NumPy
+
+    from mitsuba_ir.config.scenario import BANDS, DEFAULT  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.io import lowtran7, track  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.io.trajectory import load_trajectory  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.physics.atmosphere import AtmosphereError  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.physics.trajectory import TrajectoryError  # lazy: loaded when the command runs, not for --help
+    from mitsuba_ir.report.atmosphere import track_figure  # lazy: loads matplotlib only where it is used
+
+    given = [f"--{k.replace('_', '-')}" for k, v in geometry_options.items() if v is not None]
+    if given:
+        raise CliError(f"--trajectory sets the geometry of every frame: drop {', '.join(given)}")
+    if out.suffix.lower() != ".nc":
+        raise CliError(f"output must end in .nc, got {out}")
+    sc = dataclasses.replace(DEFAULT, model_atmosphere=conditions["model"], aerosol=conditions["aerosol"],
+                             visibility_m=conditions["visibility_m"])
+    try:
+        tr = load_trajectory(trajectory, sc)
+    except TrajectoryError as exc:
+        raise CliError(f"--trajectory: {exc}") from None
+    t0, t1 = float(tr.time_s[0]), float(tr.time_s[-1])
+    times = t0 + (t1 - t0) * np.arange(1, frames + 1) / frames if t1 > t0 else np.full(frames, t0)
+    geometry = tr.geometry(times, sun)
+    ok, why = lowtran7.available()
+    if not ok:
+        raise CliError(why)
+    cpu = sum(os.times()[:4])  # this process and its LOWTRAN7 runs
+    try:
+        with progress_bar() as prog:
+            task = prog.add_task("LOWTRAN7: every frame's path", total=frames)
+            atms = track.frame_atmospheres(geometry, sc, sun, progress=lambda i: prog.update(task, completed=i + 1))
+    except AtmosphereError as exc:  # a frame's target that no refracted ray reaches
+        raise CliError(str(exc)) from None
+    track.write(geometry, atms, out, tr.source)
+    track_figure(geometry, atms, out.with_suffix(".png"), tr.source)
+    tau = {b: [track.band_mean(a, "tau", band) for a in (atms[0], atms[-1])] for b, band in BANDS.items()}
+    console.print(f"{frames} frames over {times[0]:g}..{times[-1]:g} s: range {geometry.range_m[0]:.0f} -> "
+                  f"{geometry.range_m[-1]:.0f} m, elevation {geometry.elevation_deg[0]:.2f} -> "
+                  f"{geometry.elevation_deg[-1]:.2f} deg, aspect {geometry.aspect_deg[0]:.1f} -> "
+                  f"{geometry.aspect_deg[-1]:.1f} deg")
+    console.print("band-mean transmittance: " + ", ".join(f"{a:.3f} -> {b:.3f} ({name})" for name, (a, b) in
+                                                           tau.items())
+                  + f"; {sum(os.times()[:4]) - cpu:.1f} CPU s for the frames' paths")
+    console.print(f"wrote {out}, {out.with_suffix('.png')}")
 
 
 def _check_options(out: Path, observer_altitude_m: float, target_altitude_m: float, scene_dir) -> None:

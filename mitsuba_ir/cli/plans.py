@@ -109,7 +109,7 @@ def heat(kw) -> OutputPlan:
 
 
 def atmosphere(kw) -> OutputPlan:
-    plan = _netcdf_and_figure("atmosphere", kw["out"])
+    plan = _netcdf_and_figure("atmosphere", kw["out"]).input(kw.get("trajectory"), "--trajectory")
     if kw.get("scene_dir") is not None:
         plan.folder(kw["scene_dir"], "--scene-dir", files=("detec_mwir.xml", "detec_lwir.xml"))
     return plan

@@ -440,6 +440,8 @@ def read_yaml(path, what: str, error=ValueError):
         raise error(f"{what} {p} does not exist")
     try:
         return yaml.safe_load(p.read_text())
+    except UnicodeDecodeError:
+        raise error(f"{what} {p}: not a text file (UTF-8), so not YAML") from None
     except yaml.YAMLError as exc:
         raise error(f"{what} {p}: not valid YAML ({str(exc).splitlines()[0]})") from None
 

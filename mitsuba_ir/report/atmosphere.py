@@ -55,3 +55,54 @@ def figure(atm, path: Path, title: str = "") -> Path:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return save_png(fig, Path(path))
+
+
+def track_figure(geometry, atmospheres: list, path: Path, title: str = "") -> Path:
+    """Three panels against time [s]: the engagement's range [km] (and its elevation and aspect [deg] on a second
+    axis); the band-mean observer -> target transmittance per band; the band-mean target path radiance per band
+    [W/(m^2 sr um)].
+
+    Parameters
+    ----------
+    geometry : EngagementGeometry
+        The frames' geometry.
+    atmospheres : list of Atmosphere
+        One per frame.
+    path : Path
+        The PNG.
+    title : str
+        Its title.
+
+    Returns
+    -------
+    Path
+    """
+    from mitsuba_ir.config.scenario import BANDS  # lazy: the band limits only where the figure is drawn
+
+    t = np.asarray(geometry.time_s)
+    fig, ax = subplots(1, 3, figsize=(16, 4.2))
+    ax[0].plot(t, np.asarray(geometry.range_m) / 1e3, "k-", label="range")
+    ax[0].set_ylabel("range [km]")
+    twin = ax[0].twinx()
+    twin.plot(t, geometry.elevation_deg, "C0--", label="elevation")
+    twin.plot(t, geometry.aspect_deg, "C1:", label="aspect")
+    twin.set_ylabel("angle [deg]")
+    twin.legend(fontsize=8, loc="best")
+    ax[0].set_title("geometry: range (solid, left axis)")
+    fig.subplots_adjust(wspace=0.45)
+    for b in BANDS.values():
+        lam = np.linspace(b.lo_m, b.hi_m, 801)
+        ax[1].plot(t, [float(np.mean(np.interp(lam, a.wavelength_m, a.tau))) for a in atmospheres],
+                   label=f"{b.name.upper()} {b.lo_m * 1e6:g}-{b.hi_m * 1e6:g} um")
+        ax[2].plot(t, [float(np.mean(np.interp(lam, a.wavelength_m, a.path_target))) * 1e-6 for a in atmospheres],
+                   label=b.name.upper())
+    ax[1].set_ylabel("band-mean transmittance")
+    ax[1].legend(fontsize=8)
+    ax[1].set_title("observer -> target")
+    ax[2].set_ylabel("band-mean path radiance [W/(m^2 sr um)]")
+    ax[2].legend(fontsize=8)
+    for a in ax:
+        a.set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return save_png(fig, path)

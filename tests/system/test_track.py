@@ -1,0 +1,94 @@
+"""The atmosphere of every frame of a moving engagement (mitsuba_ir.io.track, ``atmosphere --trajectory``): each
+frame's own LOWTRAN7 paths (a still engagement runs once and is the direct run), the transmittance falling as a
+target recedes along a fixed line of sight, the track's CF netCDF with the geometry per frame on ``time``, and the
+command's refusals."""
+import subprocess
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.config.scenario import BANDS, DEFAULT
+from mitsuba_ir.io import lowtran7 as L
+from mitsuba_ir.io import track
+from mitsuba_ir.physics.trajectory import Trajectory
+
+OK, WHY = L.available()
+pytestmark = pytest.mark.skipif(not OK, reason=f"LOWTRAN7: {WHY}")
+
+
+def test_a_still_engagement_runs_once_and_is_the_direct_run(tmp_path, monkeypatch):
+    """Every frame of a still trajectory shares one atmosphere, and it is the engagement's own (range given) to
+    the last digit."""
+    calls = []
+    real = track.engagement
+    monkeypatch.setattr(track, "engagement", lambda *a, **k: calls.append(k) or real(*a, **k))
+    tr = Trajectory.linear(0.0, range_m=DEFAULT.slant_range_m, aspect_deg=DEFAULT.elevation_deg,
+                           target_altitude_m=DEFAULT.target_altitude_m, los_azimuth_deg=DEFAULT.los_azimuth_deg)
+    atms = track.frame_atmospheres(tr.geometry(np.linspace(0, 1, 5)), DEFAULT, cache=tmp_path)
+    assert len(calls) == 1 and all(a is atms[0] for a in atms)
+    direct = L.engagement(tmp_path, observer_altitude_m=0.0, target_altitude_m=DEFAULT.target_altitude_m,
+                          range_m=round(DEFAULT.slant_range_m, 3))
+    np.testing.assert_array_equal(atms[0].tau, direct.tau)
+    np.testing.assert_array_equal(atms[0].path_target, direct.path_target)
+
+
+def test_a_receding_target_loses_transmittance_frame_by_frame(tmp_path):
+    """A target receding along a fixed line of sight (10 deg up, 10 -> 30 km): each frame's band transmittance
+    falls and its path radiance rises with the range (a longer path through the same air, frame by frame); each
+    frame is the direct engagement run at its range (checked at three frames); the track's netCDF carries the
+    geometry per frame on ``time`` and the band means of each frame, CF-clean and finite."""
+    import xarray as xr
+
+    from tests._cf import cf_problems
+    s = np.sin(np.radians(10.0))
+    tr = Trajectory.linear(20.0, range_m=(10e3, 30e3), target_altitude_m=(10e3 * s, 30e3 * s), aspect_deg=10.0)
+    g = tr.geometry(np.linspace(2.0, 20.0, 10))
+    atms = track.frame_atmospheres(g, DEFAULT, cache=tmp_path)
+    for b in BANDS.values():
+        tau = [track.band_mean(a, "tau", b) for a in atms]
+        path = [track.band_mean(a, "path_target", b) for a in atms]
+        assert np.all(np.diff(tau) < 0) and np.all(np.diff(path) > 0), b.name
+    for i in (0, 4, 9):
+        direct = L.engagement(tmp_path, observer_altitude_m=0.0, target_altitude_m=round(g.target_altitude_m[i], 4),
+                              range_m=round(g.range_m[i], 3))
+        np.testing.assert_array_equal(atms[i].tau, direct.tau)
+    out = track.write(g, atms, tmp_path / "t.nc", tr.source)
+    ds = xr.open_dataset(out)
+    assert cf_problems(ds) == []
+    for name in ("range_m", "elevation_deg", "aspect_deg", "los_azimuth_deg", "target_altitude_m"):
+        assert ds[name].dims == ("time",)
+        np.testing.assert_allclose(ds[name].values, getattr(g, name), rtol=1e-12)
+    np.testing.assert_allclose(ds["elevation_deg"].values, 10.0, atol=1e-6)
+    np.testing.assert_allclose(ds["transmittance"].values[4], atms[4].tau)
+    np.testing.assert_allclose(ds["transmittance_mwir"].values, [track.band_mean(a, "tau", BANDS["mwir"])
+                                                                for a in atms])
+    assert all(np.all(np.isfinite(ds[v].values)) for v in ds.data_vars) and ds.attrs["trajectory"] == tr.source
+
+
+@pytest.mark.slow
+def test_atmosphere_trajectory_command_writes_the_track_and_refuses_what_it_replaces(tmp_path):
+    """``atmosphere --trajectory T.yaml --frames 6``: the track's netCDF and figure; the geometry options it
+    replaces, a spec's unknown key and a missing CSV each refused in one line (exit 2) with nothing written."""
+    import xarray as xr
+
+    from tests._cli import EXE as exe
+    spec = tmp_path / "t.yaml"
+    spec.write_text("range_m: [20000, 12000]\ntarget_altitude_m: [3000, 4000]\naspect_deg: [30, 50]\nduration_s: 12\n")
+    p = subprocess.run([str(exe), "atmosphere", "--trajectory", str(spec), "--frames", "6", "--no-sun", "-o",
+                        str(tmp_path / "t.nc")], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "6 frames over 2..12 s: range 18667 -> 12000 m" in p.stdout.replace("\n", " ")
+    ds = xr.open_dataset(tmp_path / "t.nc")
+    assert ds.sizes["time"] == 6 and (tmp_path / "t.png").stat().st_size > 10_000
+    np.testing.assert_allclose(ds["aspect_deg"].values, 30 + 20 * np.arange(1, 7) / 6, atol=1e-4)
+    (tmp_path / "bad.yaml").write_text("range_m: [20000, 12000]\nduration: 12\n")
+    (tmp_path / "nofile.yaml").write_text("file: nothere.csv\n")
+    for extra, needle in ((["--trajectory", str(spec), "--range-m", "9000"], "drop --range-m"),
+                          (["--trajectory", str(spec), "--target-altitude-m", "5000"], "drop --target-altitude-m"),
+                          (["--trajectory", str(tmp_path / "bad.yaml")], "unknown key 'duration'"),
+                          (["--trajectory", str(tmp_path / "nofile.yaml")], "does not exist")):
+        p = subprocess.run([str(exe), "atmosphere", "-o", str(tmp_path / "x.nc"), "--no-sun", *extra],
+                           capture_output=True, text=True, timeout=120)
+        lines = p.stderr.strip().splitlines()
+        assert p.returncode == 2 and len(lines) == 1 and needle in lines[0], (extra, p.stderr)
+        assert not (tmp_path / "x.nc").exists() and not (tmp_path / "x.png").exists()
