@@ -678,7 +678,7 @@ def refracted_zenith_deg(observer_altitude_m: float, target_altitude_m: float, r
 
     f_lo, f_hi = miss(lo), miss(hi)
     if abs(f_hi) <= RANGE_TOLERANCE_M:
-        return straight
+        return round(straight, 7)
     if f_hi < 0:  # LOWTRAN's single-precision trace of a steeper path falls short of the chord (0.1 % at 5 km, 5 deg)
         lo, f_lo = hi, f_hi
         hi = straight + min(TRACE_SLACK_DEG, (90.0 - straight) / 2)

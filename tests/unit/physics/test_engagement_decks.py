@@ -100,10 +100,19 @@ def test_with_a_sun_every_path_carries_its_relative_azimuth_and_the_sky_is_the_t
                                    "azimuth 10.00 deg, day 195); direct sun at the target (IEMSCT 3)")
     assert not atm.notes[0].endswith("none")
     assert atm.notes[1] == f"incident profiles: azimuthal means over {len(am.SKY_AZIMUTHS_DEG)} relative azimuths"
-    for sun_az, los, rel in ((100.0, 40.0, 60.0), (10.0, 200.0, 170.0), (200.0, 10.0, -170.0)):
+    assert atm.notes[0] == ("thermal radiance + solar single scattering (IEMSCT 2; sun at zenith 30.00 deg, azimuth "
+                            "10.00 deg, day 195); direct sun at the target (IEMSCT 3)")
+    for sun_az, los, rel in ((100.0, 40.0, 60.0), (10.0, 200.0, 170.0), (200.0, 10.0, -170.0), (100.12345, 40.0, 60.123)):
         r = Recorder()
         am.for_engagement(sun=SunPosition(30.0, sun_az, 195), los_azimuth_deg=los, run=r)
         assert r.decks[0].relative_azimuth_deg == rel and r.decks[1].relative_azimuth_deg == rel
+    r = Recorder()  # the thesis' line of sight (40 deg east of north) by default, and every path in its atmosphere
+    am.for_engagement(sun=SunPosition(30.0, 100.0, 195), run=r, model="subarctic-winter", aerosol="urban",
+                      visibility_m=7e3, observer_altitude_m=250.0)
+    assert r.decks[0].relative_azimuth_deg == 60.0
+    assert {(d.model, d.ihaze, d.vis_km, d.v1_cm) for d in r.decks} == {(5, 5, 7.0, 760.0)}
+    assert r.decks[0].h1_km == 0.25 and r.decks[-1] == Deck(iemsct=3, h1_km=13.9, angle_deg=30.0, iday=195,
+                                                            **_common(model=5, ihaze=5, vis_km=7.0))
 
 
 def test_a_sun_below_the_targets_horizon_sends_no_direct_sun():
@@ -131,23 +140,25 @@ def test_an_engagement_given_its_range_traces_the_refracted_ray_first():
     def run(deck):  # a ray bent by 0.2 deg: it reaches the target when it leaves 0.2 deg above the straight line
         r = rec(deck)
         if deck.iemsct == 0:
-            r["range_km"] = 1e-3 * _straight_range(0.0, 5e3, deck.angle_deg + 0.2)
+            r["range_km"] = 1e-3 * _straight_range(1e3 * deck.h1_km, 1e3 * deck.h2_km, deck.angle_deg + 0.2)
         return r
-    atm = am.for_engagement(target_altitude_m=5e3, range_m=20e3, run=run, model="tropical",
-                            wavenumber_cm=(900.0, 3000.0, 10.0))
-    straight = am.line_of_sight_zenith_deg(0.0, 5e3, 20e3)
+    atm = am.for_engagement(observer_altitude_m=400.0, target_altitude_m=5e3, range_m=20e3, run=run,
+                            model="tropical", wavenumber_cm=(900.0, 3000.0, 10.0))
+    straight = am.line_of_sight_zenith_deg(400.0, 5e3, 20e3)
     traces = [d for d in rec.decks if d.iemsct == 0]
     assert 3 <= len(traces) and rec.decks[:len(traces)] == traces
     c = _common(model=1, v1_cm=900.0, v2_cm=3000.0, dv_cm=10.0)
-    assert all(d == Deck(itype=2, iemsct=0, h1_km=0.0, h2_km=5.0, angle_deg=d.angle_deg, **c) for d in traces)
+    assert all(d == Deck(itype=2, iemsct=0, h1_km=0.4, h2_km=5.0, angle_deg=d.angle_deg, **c) for d in traces)
     tgt = rec.decks[len(traces)]
     assert tgt.itype == 2 and tgt.iemsct == 1 and tgt.angle_deg == pytest.approx(straight - 0.2, abs=2e-4)
     assert rec.decks[len(traces) + 1].angle_deg == tgt.angle_deg
-    assert f"target 5000 m, range 20000 m, zenith {tgt.angle_deg:g} deg, no sun" in atm.source
+    assert f"observer 400 m, target 5000 m, range 20000 m, zenith {tgt.angle_deg:g} deg, no sun" in atm.source
     assert atm.notes[-1] == (f"line of sight: the refracted ray reaching the target 20000 m away, apparent zenith "
                              f"{tgt.angle_deg:.4f} deg at the observer (the straight line's {straight:.4f} deg)")
-    with pytest.raises(am.AtmosphereError, match="not both"):
+    with pytest.raises(am.AtmosphereError, match="^give the zenith angle or the range of the engagement, not both$"):
         am.for_engagement(zenith_deg=30.0, range_m=20e3, run=rec)
+    with pytest.raises(am.AtmosphereError, match=r"^zenith_deg must be in \[0, 90\)"):
+        am.for_engagement(zenith_deg=95.0, run=rec)
 
 
 def _straight_range(h0, h1, zenith_deg):
@@ -170,6 +181,7 @@ def test_the_line_of_sight_at_its_exact_ends():
     horizontal plane (r1^2 = r0^2 + s^2: a 3-4-5 triangle of integers, exact in binary) and any beyond it are
     refused, as are a range shorter than the height difference, a range <= 0 and a non-finite one."""
     assert am.line_of_sight_zenith_deg(0.0, 1000.0, 1000.0) == 0.0
+    assert _straight_range(0.0, 0.25, am.line_of_sight_zenith_deg(0.0, 0.25, 0.5)) == pytest.approx(0.5, rel=1e-6)
     k = (am.EARTH_RADIUS_M + 2.0) / 3
     assert k == int(k)
     r1 = 5 * k
@@ -203,12 +215,15 @@ class Ray:
 
     def __call__(self, z):
         self.n += 1
+        if self.h0 == 0.0 and z > 90.0:
+            raise RuntimeError(f"LOWTRAN7 refuses a ray from the ground at zenith {z} > 90 deg")
         return _straight_range(self.h0, self.h1, z + self.bend)
 
 
 @pytest.mark.parametrize("h0, h1, s, bend, most", [(0.0, 2.8346, 5e3, 0.0038, 8), (0.0, 195.4, 4e4, 0.13, 8),
                                                    (3e3, 3205.9, 2e4, 0.02, 8), (0.0, 5e3, 2e4, 0.4, 9),
-                                                   (3e3, 3437.7, 5e3, -0.01, 6)])
+                                                   (3e3, 3437.7, 5e3, -0.01, 6), (0.0, 2.8346, 5e3, -0.0005, 8),
+                                                   (0.0, 9e4, 90010.0, 0.3, 8)])
 def test_the_refracted_zenith_is_found_in_a_few_traces(h0, h1, s, bend, most):
     """Against rays of known bending (grazing to 14 deg up; a negative bending is LOWTRAN's single-precision trace
     falling short of the chord): the solved zenith's ray ends within 1 m of the range, the angle is the straight
@@ -225,8 +240,12 @@ def test_the_refracted_zenith_is_found_in_a_few_traces(h0, h1, s, bend, most):
 
 def test_the_refracted_zenith_of_a_straight_ray_is_the_straight_line_and_an_unreachable_target_is_named():
     ray = Ray(0.0, 5e3, 0.0)
-    assert am.refracted_zenith_deg(0.0, 5e3, 2e4, ray) == am.line_of_sight_zenith_deg(0.0, 5e3, 2e4) and ray.n == 2
-    with pytest.raises(am.AtmosphereError, match=r"no refracted ray from 0 m reaches 5000 m at 20000 m \(traced"):
+    assert am.refracted_zenith_deg(0.0, 5e3, 2e4, ray) == round(am.line_of_sight_zenith_deg(0.0, 5e3, 2e4), 7)
+    assert ray.n == 2
+    straight = am.line_of_sight_zenith_deg(0.0, 5e3, 2e4)
+    with pytest.raises(am.AtmosphereError, match=rf"^no refracted ray from 0 m reaches 5000 m at 20000 m \(traced "
+                                                 rf"1000000000 m at zenith {straight - 1:.4f} deg and 1000000000 m at "
+                                                 rf"{straight:.4f} deg\)$"):
         am.refracted_zenith_deg(0.0, 5e3, 2e4, lambda z: 1e9)
     with pytest.raises(am.AtmosphereError, match="no refracted ray"):
         am.refracted_zenith_deg(0.0, 5e3, 2e4, lambda z: 10.0)
@@ -280,3 +299,19 @@ def test_the_trapezoid_weights_and_the_azimuth_wrap():
     assert am._trapezoid_weights([0, 1]).dtype == float
     for a, want in ((0.0, 0.0), (190.0, -170.0), (-190.0, 170.0), (540.0, -180.0), (359.5, -0.5), (90.0, 90.0)):
         assert am._wrap180(a) == pytest.approx(want, abs=1e-12)
+
+
+@pytest.mark.parametrize("shape", ["convex", "concave"])
+def test_the_illinois_solve_halves_whichever_end_it_keeps(shape):
+    """A traced range convex in the zenith keeps the regula falsi's one end, a concave one the other: the Illinois
+    method halves the kept end's weight either way and finds the root within 1 m in at most 9 traces (plain regula
+    falsi: 40 and more)."""
+    n = [0]
+    z0 = am.line_of_sight_zenith_deg(0.0, 5e3, 2e4) - 0.3
+
+    def traced(z):
+        n[0] += 1
+        x = (z - z0) * 3.0
+        return 2e4 + 1e4 * (math.expm1(x) if shape == "convex" else -math.expm1(-x))
+    z = am.refracted_zenith_deg(0.0, 5e3, 2e4, traced)
+    assert abs(traced(z) - 2e4) <= 1.0 and n[0] - 1 <= 9
