@@ -703,7 +703,7 @@ def refracted_zenith_deg(observer_altitude_m: float, target_altitude_m: float, r
             side = 1
     if abs(f) > RANGE_TOLERANCE_M:
         raise AtmosphereError(f"the refracted ray to {target_altitude_m:g} m at {range_m:g} m ends "
-                              f"{f:+.0f} m from it")
+                              f"{f:+.1f} m from it")
     return round(z, 7)
 
 

@@ -315,3 +315,17 @@ def test_the_illinois_solve_halves_whichever_end_it_keeps(shape):
         return 2e4 + 1e4 * (math.expm1(x) if shape == "convex" else -math.expm1(-x))
     z = am.refracted_zenith_deg(0.0, 5e3, 2e4, traced)
     assert abs(traced(z) - 2e4) <= 1.0 and n[0] - 1 <= 9
+
+
+def test_a_trace_that_never_lands_within_a_metre_stops_when_the_bracket_closes():
+    """LOWTRAN prints its ranges to 1 m; a trace quantised coarser (5 m steps) never ends within 1 m of the range:
+    the solve stops once the bracket is below 1e-7 deg (about 25 traces from a 1 deg bracket), not at its 60-step
+    cap, and says how far the ray ends from the target."""
+    n = [0]
+
+    def traced(z):
+        n[0] += 1
+        return 5.0 * math.floor(_straight_range(0.0, 5e3, z + 0.1) / 5.0) + 2.5
+    with pytest.raises(am.AtmosphereError, match=r"^the refracted ray to 5000 m at 20001.3 m ends [+-][1-2]\.\d m from it$"):
+        am.refracted_zenith_deg(0.0, 5e3, 20001.3, traced)
+    assert n[0] <= 40
