@@ -727,7 +727,7 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
                    sun=None, los_azimuth_deg: float = 40.0,
                    incident_zeniths_deg: tuple = INCIDENT_ZENITHS_DEG, specular_zenith_deg: float | None = 28.4,
                    wavenumber_cm: tuple = (760.0, 3340.0, 20.0), *, range_m: float | None = None,
-                   run) -> Atmosphere:
+                   sky: dict | None = None, run) -> Atmosphere:
     # size: one parameter per input of the engagement and of LOWTRAN's deck
     """The atmosphere of an engagement from LOWTRAN7 runs (``run``: a :class:`~mitsuba_ir.physics.lowtran7.Deck` ->
     its SI arrays and a ``key``; :func:`mitsuba_ir.io.lowtran7.engagement` passes the project's cached runs):
@@ -777,6 +777,10 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
         LOWTRAN7's spectral range and step (start, end, step) [cm^-1].
     range_m : float, optional
         The slant range to the target [m], instead of ``zenith_deg``.
+    sky : dict, optional
+        The radiance arriving at the target and the direct sun there, :func:`sky_at_target`'s (or an
+        interpolation of two of them: :mod:`mitsuba_ir.io.track`) for this target altitude, sun and atmosphere;
+        default computed here.
     run : callable
         ``run(deck) -> (SI arrays, key)``: the LOWTRAN7 runs.
 
@@ -800,22 +804,18 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
                                                                          angle_deg=z, **common))["range_km"]))
         geometry = f", range {range_m:g} m"
 
-    def path(az_rel, **kw):  # thermal (IEMSCT 1) or thermal + solar scattering (IEMSCT 2) along one path
-        if sun is None:
-            return run(Deck(iemsct=1, **kw, **common))
-        return run(Deck(iemsct=2, sun_zenith_deg=float(sun.zenith_deg),
-                        relative_azimuth_deg=round(_wrap180(az_rel), 3), iday=int(sun.day_of_year), **kw, **common))
-
+    path = _path_runner(run, common, sun)
     az_sun = float(sun.azimuth_deg) if sun is not None else 0.0
     tgt = path(az_sun - los_azimuth_deg, itype=2, h1_km=h0, h2_km=h1, angle_deg=zenith_deg)
     spc = path(az_sun - los_azimuth_deg, itype=3, h1_km=h0, angle_deg=zenith_deg)
     lam = tgt["wavelength_m"]
-    inc, inc_solar, keys = _incident_profiles(path, lam, h1, incident_zeniths_deg, sun is not None)
-    keys = [tgt["key"], spc["key"], *keys]
+    if sky is None:
+        sky = _sky(path, run, common, sun, target_altitude_m, incident_zeniths_deg, lam)
+    inc, inc_solar, keys = sky["incident"], sky["solar_incident"], [tgt["key"], spc["key"], *sky["keys"]]
     solar, notes = {}, ["thermal radiance only: no solar term (IEMSCT 1)"]
     if sun is not None:
-        solar, notes, key = _solar_parts(run, common, sun, h1, target_altitude_m, lam, tgt, spc, inc_solar)
-        keys += [key] if key else []
+        solar, notes = _solar_parts(sun, lam, tgt, spc, inc_solar, sky["solar_irradiance"])
+    notes += list(sky.get("notes", ()))
     if range_m is not None:
         notes.append(f"line of sight: the refracted ray reaching the target {range_m:g} m away, apparent zenith "
                      f"{zenith_deg:.4f} deg at the observer (the straight line's "
@@ -870,20 +870,81 @@ def _incident_profiles(path, lam, h1_km: float, zeniths_deg, sunlit: bool):
     return inc, inc_solar, keys
 
 
-def _solar_parts(run, common: dict, sun, h1_km: float, target_altitude_m: float, lam, tgt, spc, inc_solar):
-    # size: the solar parts of an engagement, each an input (the runs, the sun, the paths already run)
-    """(the Atmosphere's solar fields, the notes, the direct-sun run's key or None): the scattered sunlight of each
-    path kept apart, and the direct solar irradiance at the target (IEMSCT 3; none below its horizon)."""
-    direct = run(Deck(iemsct=3, h1_km=h1_km, angle_deg=float(sun.zenith_deg), iday=int(sun.day_of_year), **common)) \
-        if sun.zenith_deg < horizon_zenith_deg(target_altitude_m) else None
-    e_sun = np.zeros(len(lam)) if direct is None else np.interp(lam, direct["wavelength_m"], direct["solar_irradiance"])
+def _solar_parts(sun, lam, tgt, spc, inc_solar, e_sun):
+    """(the Atmosphere's solar fields, the notes): the scattered sunlight of each path kept apart, and the direct solar
+    irradiance at the target ``e_sun`` (None below its horizon: zero)."""
+    lit = e_sun is not None
     solar = dict(solar_path_target=tgt["solar_path_radiance"],
                  solar_path_space=np.interp(lam, spc["wavelength_m"], spc["solar_path_radiance"]),
-                 solar_incident=np.array(inc_solar), solar_irradiance=e_sun, sun=sun)
+                 solar_incident=np.array(inc_solar), solar_irradiance=e_sun if lit else np.zeros(len(lam)), sun=sun)
     notes = [f"thermal radiance + solar single scattering (IEMSCT 2; sun at zenith {sun.zenith_deg:.2f} deg, "
              f"azimuth {sun.azimuth_deg:.2f} deg, day {sun.day_of_year}); direct sun at the target (IEMSCT 3)"
-             + ("" if direct is not None else ": below the target's horizon, none"),
+             + ("" if lit else ": below the target's horizon, none"),
              f"incident profiles: azimuthal means over {len(SKY_AZIMUTHS_DEG)} relative azimuths"]
-    return solar, notes, direct["key"] if direct is not None else None
+    return solar, notes
+
+
+def _path_runner(run, common: dict, sun):
+    """``path(relative azimuth, **deck fields)``: one path thermal (IEMSCT 1) or, with a sun, thermal + solar
+    scattering (IEMSCT 2, the sun's zenith, its azimuth relative to the path wrapped to [-180, 180), the day)."""
+    def path(az_rel, **kw):
+        if sun is None:
+            return run(Deck(iemsct=1, **kw, **common))
+        return run(Deck(iemsct=2, sun_zenith_deg=float(sun.zenith_deg),
+                        relative_azimuth_deg=round(_wrap180(az_rel), 3), iday=int(sun.day_of_year), **kw, **common))
+    return path
+
+
+def _sky(path, run, common: dict, sun, target_altitude_m: float, zeniths_deg, lam) -> dict:
+    """The radiance arriving at the target from ``zeniths_deg`` (total and solar part, on ``lam``), the direct solar
+    irradiance there (IEMSCT 3; None without a sun or below the target's horizon) and the runs' keys."""
+    h1 = target_altitude_m / 1e3
+    inc, inc_solar, keys = _incident_profiles(path, lam, h1, zeniths_deg, sun is not None)
+    e_sun = None
+    if sun is not None and sun.zenith_deg < horizon_zenith_deg(target_altitude_m):
+        direct = run(Deck(iemsct=3, h1_km=h1, angle_deg=float(sun.zenith_deg), iday=int(sun.day_of_year), **common))
+        e_sun = np.interp(lam, direct["wavelength_m"], direct["solar_irradiance"])
+        keys = [*keys, direct["key"]]
+    return {"incident": np.array(inc), "solar_incident": np.array(inc_solar), "solar_irradiance": e_sun, "keys": keys}
+
+
+def sky_at_target(target_altitude_m: float, model: str = "midlatitude-summer", aerosol: str = "maritime",
+                  visibility_m: float = 23e3, sun=None, incident_zeniths_deg: tuple = INCIDENT_ZENITHS_DEG,
+                  wavenumber_cm: tuple = (760.0, 3340.0, 20.0), *, run) -> dict:
+    """What arrives at a target at ``target_altitude_m`` [m] whatever the line of sight: the radiance from each of
+    ``incident_zeniths_deg`` (``incident``, its solar part ``solar_incident``: (zeniths, wavelengths)
+    [W m-2 sr-1 m-1], azimuthal means where the sun scatters), the direct solar irradiance on a surface facing the
+    sun (``solar_irradiance`` [W m-2 m-1]; None without a sun or below the target's horizon), on LOWTRAN's
+    ``wavelength_m``, and the runs' ``keys``. :func:`for_engagement` takes it as ``sky``.
+
+    Parameters
+    ----------
+    target_altitude_m : float
+        [m].
+    model, aerosol : str
+        As :func:`for_engagement`.
+    visibility_m : float
+        [m].
+    sun : SunPosition, optional
+        The sun.
+    incident_zeniths_deg : tuple of float
+        [deg].
+    wavenumber_cm : tuple of float
+        [cm^-1].
+    run : callable
+        ``run(deck)``: the LOWTRAN7 runs.
+
+    Returns
+    -------
+    dict
+    """
+    _check_engagement(0.0, target_altitude_m, 0.0, model, aerosol, visibility_m, 0.0)
+    v1, v2, dv = wavenumber_cm
+    common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
+                  else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
+    path = _path_runner(run, common, sun)
+    probe = path(0.0, itype=3, h1_km=target_altitude_m / 1e3, angle_deg=float(incident_zeniths_deg[0]))
+    lam = probe["wavelength_m"]
+    return _sky(path, run, common, sun, target_altitude_m, incident_zeniths_deg, lam) | {"wavelength_m": lam}
 
 

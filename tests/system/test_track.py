@@ -92,3 +92,41 @@ def test_atmosphere_trajectory_command_writes_the_track_and_refuses_what_it_repl
         lines = p.stderr.strip().splitlines()
         assert p.returncode == 2 and len(lines) == 1 and needle in lines[0], (extra, p.stderr)
         assert not (tmp_path / "x.nc").exists() and not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("sunlit", [False, True])
+def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(tmp_path, sunlit):
+    """The sky at the target interpolated on the altitude grid, at altitudes the grid was not chosen on (0.6 to
+    12.9 km, the tropopause's fast-changing horizontal sky included): every zenith angle's radiance and the direct
+    sun, averaged over each of a band's 16 bins, within 0.5 % of LOWTRAN run at that altitude, with at most 40 sky
+    runs for the six (nodes and midpoints); with no tolerance left the grid runs the altitude itself (equal to the
+    direct run)."""
+    from mitsuba_ir.physics.atmosphere import sky_at_target
+    from mitsuba_ir.physics.sun import thesis_noon
+    sun = thesis_noon() if sunlit else None
+    grid = track.SkyGrid(DEFAULT, sun, tmp_path)
+    for h in (612.5, 2345.6, 8765.4, 11777.0, 11911.0, 12940.0):
+        got = grid.at(h)
+        ref = sky_at_target(h, sun=sun, run=lambda d: L.cached_run(d, tmp_path))
+        lam = ref["wavelength_m"]
+        pairs = list(zip(got["incident"], ref["incident"]))
+        if sunlit:
+            pairs.append((got["solar_irradiance"], ref["solar_irradiance"]))
+        for a, b in pairs:
+            for band in BANDS.values():  # each band's 16 bins (the default render's), the issue's 0.5 %
+                edges = np.linspace(band.lo_m, band.hi_m, 17)
+                for lo, hi in zip(edges[:-1], edges[1:]):
+                    x = np.linspace(lo, hi, 101)
+                    r = np.mean(np.interp(x, lam, b))
+                    assert abs(np.mean(np.interp(x, lam, a)) - r) <= 0.005 * r, (h, band.name, lo)
+        assert got["notes"] and got["notes"][0].startswith("sky at the target: linear between LOWTRAN runs at")
+    assert grid.worst <= 0.005 and len(grid._runs) <= 40
+    strict = track.SkyGrid(DEFAULT, sun, tmp_path)
+    track.SKY_TOLERANCE, keep = 0.0, track.SKY_TOLERANCE
+    try:
+        got = strict.at(2345.6)
+    finally:
+        track.SKY_TOLERANCE = keep
+    ref = sky_at_target(2345.6, sun=sun, run=lambda d: L.cached_run(d, tmp_path))
+    np.testing.assert_array_equal(got["incident"], ref["incident"])
+    assert got["notes"] == ()
