@@ -258,7 +258,8 @@ class Trajectory:
 
     def at(self, t) -> tuple:
         """(observer (M, 3), target (M, 3), axis (M, 3), their velocities (M, 3) x 2) at times ``t`` [s]: linear
-        interpolation between the samples (the velocity that of the segment; the last segment's at its end).
+        interpolation between the samples (the velocity that of the segment; at a sample the next segment's, at
+        the last sample the last segment's).
         Raises TrajectoryError for a time outside the samples.
 
         Parameters

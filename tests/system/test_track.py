@@ -43,13 +43,13 @@ def test_a_receding_target_loses_transmittance_frame_by_frame(tmp_path):
     s = np.sin(np.radians(10.0))
     tr = Trajectory.linear(20.0, range_m=(10e3, 30e3), target_altitude_m=(10e3 * s, 30e3 * s), aspect_deg=10.0)
     g = tr.geometry(np.linspace(2.0, 20.0, 10))
-    atms = track.frame_atmospheres(g, DEFAULT, cache=tmp_path)
+    atms = track.frame_atmospheres(g, DEFAULT)
     for b in BANDS.values():
         tau = [track.band_mean(a, "tau", b) for a in atms]
         path = [track.band_mean(a, "path_target", b) for a in atms]
         assert np.all(np.diff(tau) < 0) and np.all(np.diff(path) > 0), b.name
     for i in (0, 4, 9):
-        direct = L.engagement(tmp_path, observer_altitude_m=0.0, target_altitude_m=round(g.target_altitude_m[i], 4),
+        direct = L.engagement(None, observer_altitude_m=0.0, target_altitude_m=round(g.target_altitude_m[i], 4),
                               range_m=round(g.range_m[i], 3))
         np.testing.assert_array_equal(atms[i].tau, direct.tau)
     out = track.write(g, atms, tmp_path / "t.nc", tr.source)
@@ -95,7 +95,7 @@ def test_atmosphere_trajectory_command_writes_the_track_and_refuses_what_it_repl
 
 
 @pytest.mark.parametrize("sunlit", [False, True])
-def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(tmp_path, sunlit):
+def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(sunlit):
     """The sky at the target interpolated on the altitude grid, at altitudes the grid was not chosen on (0.6 to
     12.9 km, the tropopause's fast-changing horizontal sky included): every zenith angle's radiance and the direct
     sun, averaged over each of a band's 16 bins, within 0.5 % of LOWTRAN run at that altitude, with at most 40 sky
@@ -104,10 +104,10 @@ def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(tmp_path, sunli
     from mitsuba_ir.physics.atmosphere import sky_at_target
     from mitsuba_ir.physics.sun import thesis_noon
     sun = thesis_noon() if sunlit else None
-    grid = track.SkyGrid(DEFAULT, sun, tmp_path)
+    grid = track.SkyGrid(DEFAULT, sun)  # LOWTRAN's own run cache: the runs are the same every time
     for h in (612.5, 2345.6, 8765.4, 11777.0, 11911.0, 12940.0):
         got = grid.at(h)
-        ref = sky_at_target(h, sun=sun, run=lambda d: L.cached_run(d, tmp_path))
+        ref = sky_at_target(h, sun=sun, run=L.cached_run)
         lam = ref["wavelength_m"]
         pairs = list(zip(got["incident"], ref["incident"]))
         if sunlit:
@@ -121,12 +121,12 @@ def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(tmp_path, sunli
                     assert abs(np.mean(np.interp(x, lam, a)) - r) <= 0.005 * r, (h, band.name, lo)
         assert got["notes"] and got["notes"][0].startswith("sky at the target: linear between LOWTRAN runs at")
     assert grid.worst <= 0.005 and len(grid._runs) <= 40
-    strict = track.SkyGrid(DEFAULT, sun, tmp_path)
+    strict = track.SkyGrid(DEFAULT, sun)
     track.SKY_TOLERANCE, keep = 0.0, track.SKY_TOLERANCE
     try:
         got = strict.at(2345.6)
     finally:
         track.SKY_TOLERANCE = keep
-    ref = sky_at_target(2345.6, sun=sun, run=lambda d: L.cached_run(d, tmp_path))
+    ref = sky_at_target(2345.6, sun=sun, run=L.cached_run)
     np.testing.assert_array_equal(got["incident"], ref["incident"])
     assert got["notes"] == ()

@@ -180,3 +180,159 @@ def test_the_csv_round_trips_and_its_bad_rows_are_named(tmp_path):
     (tmp_path / "k.yaml").write_text("file: t.csv\nextra: 1\n")
     with pytest.raises(TrajectoryError, match=r"k\.yaml: file takes no other key"):
         load_trajectory(tmp_path / "k.yaml")
+
+
+def _cols(n=2, **kw):
+    base = {"time_s": np.arange(float(n)), "observer_east_m": np.zeros(n), "observer_north_m": np.zeros(n),
+            "observer_up_m": np.zeros(n), "target_east_m": np.full(n, 1e3), "target_north_m": np.full(n, 1e3),
+            "target_up_m": np.full(n, 5e3), "target_heading_deg": np.zeros(n), "target_pitch_deg": np.full(n, 90.0)}
+    return base | {k: np.asarray(v, float) for k, v in kw.items()}
+
+
+def test_the_samples_are_held_as_arrays_and_the_axis_as_unit_vectors():
+    """Lists in, (N,) and (N, 3) float arrays held; the axis normalised (an axis of 2 or of (0, 3, 4) is a unit
+    vector), a vanishing one refused; interpolated between two axes still a unit vector; the velocity at an interior
+    sample the next segment's; the default source of samples empty."""
+    tr = Trajectory([0, 1], [0, 0, 0, 0, 0, 0], [[1e3, 0, 5e3], [1e3, 2e3, 6e3]], [[0, 0, 2], [0, 3, 4]])
+    assert tr.time_s.dtype == float and tr.time_s.shape == (2,)
+    assert tr.observer_m.shape == (2, 3) and tr.target_m.shape == (2, 3) and tr.target_m.dtype == float
+    np.testing.assert_allclose(tr.axis, [[0, 0, 1], [0, 0.6, 0.8]])
+    _, _, ax, _, _ = tr.at([0.5])
+    np.testing.assert_allclose(np.linalg.norm(ax, axis=1), 1.0)
+    np.testing.assert_allclose(ax[0], np.array([0, 0.3, 0.9]) / np.hypot(0.3, 0.9))
+    with pytest.raises(TrajectoryError, match=r"^trajectory: the target axis must be a non-zero vector$"):
+        Trajectory([0], [0, 0, 0], [1e3, 0, 5e3], [0, 0, 5e-10])
+    three = Trajectory.from_samples(_cols(3, target_north_m=[1e3, 2e3, 6e3]))
+    assert three.source == ""
+    _, _, _, _, vt = three.at([1.0, 2.0])
+    np.testing.assert_allclose(vt[:, 1], [4e3, 4e3])  # at t = 1 the second segment's; at the end the last's
+    _, _, _, _, vt0 = three.at([0.0])
+    np.testing.assert_allclose(vt0[:, 1], [1e3])
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(time_s=[0.0, float("nan")]), "trajectory: time_s holds a non-finite value (NaN or inf)"),
+    (dict(observer_east_m=[0.0, float("inf")]), "trajectory: observer position holds a non-finite value (NaN or inf)"),
+    (dict(target_up_m=[5e3, float("nan")]), "trajectory: target position holds a non-finite value (NaN or inf)"),
+    (dict(target_pitch_deg=[float("nan"), 0.0]), "trajectory: target axis holds a non-finite value (NaN or inf)"),
+    (dict(time_s=[1.0, 0.0]), "trajectory: time_s must be strictly increasing"),
+    (dict(target_up_m=[5e3, 0.0], observer_up_m=[0.0, 0.0]), "trajectory: the target must be above the observer (the "
+     "scene looks up at it); at t = 1 s it is at 0 m, the observer at 0 m"),
+    (dict(target_up_m=[5e3, 5e3], observer_up_m=[0.0, 5e3]), "trajectory: the target must be above the observer (the "
+     "scene looks up at it); at t = 1 s it is at 5000 m, the observer at 5000 m"),
+    (dict(observer_up_m=[-1.0, 0.0]), "trajectory: altitudes must be within 0..100 km"),
+    (dict(target_up_m=[5e3, 100e3 + 0.5]), "trajectory: altitudes must be within 0..100 km"),
+    (dict(target_pitch_deg=[90.5, 0.0]), "trajectory: target_pitch_deg must be within -90..90"),
+])
+def test_each_bad_sample_is_its_own_exact_message(kw, message):
+    with pytest.raises(TrajectoryError) as e:
+        Trajectory.from_samples(_cols(**kw))
+    assert str(e.value) == message
+
+
+@pytest.mark.parametrize("obs, tgt", [((500.0, 0.0), (500.0, 0.0)), ((0.0, 500.0), (0.0, 500.0)),
+                                      ((300.0, -200.0), (300.0, -200.0))])
+def test_a_target_straight_above_the_observer_is_refused_and_one_half_a_metre_off_is_not(obs, tgt):
+    kw = dict(observer_east_m=[obs[0]] * 2, observer_north_m=[obs[1]] * 2, target_east_m=[tgt[0]] * 2,
+              target_north_m=[tgt[1]] * 2)
+    with pytest.raises(TrajectoryError) as e:
+        Trajectory.from_samples(_cols(**kw))
+    assert str(e.value) == "trajectory: the target is straight above the observer (no line-of-sight azimuth)"
+    g = Trajectory.from_samples(_cols(**(kw | dict(target_east_m=[tgt[0] + 0.5] * 2)))).geometry([0.5])
+    assert g.los_azimuth_deg[0] == pytest.approx(90.0) and g.target_altitude_m[0] == 5e3
+    assert Trajectory.from_samples(_cols(target_up_m=[100e3] * 2)).target_m[0, 2] == 100e3
+
+
+def test_a_frame_just_past_the_ends_within_the_clocks_tolerance_is_kept():
+    """A frame within 1e-9 of the span (relative to the last time, at least 1e-9 s) past either end is the end's;
+    farther, refused with the span and the frame in the message."""
+    tr = Trajectory.from_samples(_cols(3, time_s=[0.0, 1.0, 1000.0], target_north_m=[1e3, 2e3, 3e3]))
+    obs, tgt, _, _, _ = tr.at([1000.0 + 5e-7, -5e-7])
+    np.testing.assert_allclose(tgt[:, 1], [3e3 + 5e-7 * 1e3 / 999, 1e3 - 5e-7 * 1e3], rtol=0, atol=1e-9)
+    with pytest.raises(TrajectoryError) as e:
+        tr.at([1001.0])
+    assert str(e.value) == "trajectory covers 0..1000 s; a frame at 1001..1001 s lies outside it"
+    short = Trajectory.from_samples(_cols(2, time_s=[0.0, 0.5]))
+    short.at([0.5 + 0.9e-9])
+    with pytest.raises(TrajectoryError, match="outside"):
+        short.at([0.5 + 1.5e-9])
+
+
+def test_an_observer_and_a_target_flying_together_keep_their_line_of_sight():
+    """Both at 250 m/s east: range and line of sight fixed (the relative velocity is what counts)."""
+    t = np.array([0.0, 10.0])
+    g = Trajectory.from_samples(_cols(2, time_s=t, observer_east_m=250 * t, target_east_m=1e3 + 250 * t)).geometry([5.0])
+    assert g.range_rate_m_s[0] == pytest.approx(0.0, abs=1e-9) and g.los_rate_rad_s[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_linear_forms_defaults_refusals_and_source():
+    tr = Trajectory.linear(10.0, range_m=(20e3, 10e3), aspect_deg=30.0, target_altitude_m=5e3, observer_altitude_m=500.0)
+    np.testing.assert_allclose(tr.observer_m[0], [0.0, 0.0, 500.0])
+    assert tr.geometry([0.0]).los_azimuth_deg[0] == pytest.approx(40.0)
+    assert tr.source == ("linear over 10 s: range 20000 -> 10000 m, aspect 30 -> 30 deg, target altitude 5000 -> 5000 m, "
+                         "observer 500 m, line of sight azimuth 40 deg")
+    assert Trajectory.linear(1.0, range_m=2e4, aspect_deg=3.0, target_altitude_m=5e3, source="mine").source == "mine"
+    ok = Trajectory.linear(0.0, range_m=2e4, aspect_deg=3.0, target_altitude_m=500.5, observer_altitude_m=500.0)
+    assert ok.target_m[0, 2] == 500.5
+    for kw, message in (
+            (dict(range_m=None), "trajectory range_m: give one value or [start, end], got None"),
+            (dict(range_m=[1e4, 2e4, 3e4]), "trajectory range_m: give one value or [start, end], got [10000.0, 20000.0, "
+                                            "30000.0]"),
+            (dict(duration_s=float("inf")), "trajectory duration must be finite and >= 0 s, got inf"),
+            (dict(duration_s=-1.0), "trajectory duration must be finite and >= 0 s, got -1.0"),
+            (dict(aspect_deg=(90.5, 10.0)), "trajectory aspect_deg must be within 0..90, got [90.5, 10]"),
+            (dict(aspect_deg=(10.0, 90.5)), "trajectory aspect_deg must be within 0..90, got [10, 90.5]"),
+            (dict(target_altitude_m=500.0), "trajectory: the target (500 m) must stay above the observer (500 m)"),
+            (dict(range_m=4500.0), "trajectory range_m must exceed the height difference at every time (range [4500, "
+                                   "4500] m, target 5000..5000 m, observer 500 m)"),
+            (dict(duration_s=0.0, range_m=(2e4, 1e4)), "trajectory: a changing range, aspect or altitude needs a "
+                                                        "duration > 0 s")):
+        call = dict(duration_s=10.0, range_m=2e4, aspect_deg=30.0, target_altitude_m=5e3, observer_altitude_m=500.0)
+        call |= kw
+        with pytest.raises(TrajectoryError) as e:
+            Trajectory.linear(call.pop("duration_s"), **call)
+        assert str(e.value) == message, kw
+
+
+def test_the_spec_passes_every_key_and_the_callers_duration(tmp_path, monkeypatch):
+    """Each key of the linear form reaches the trajectory (the target's altitude, the observer's, the azimuth), the
+    caller's duration stands in for a missing one, a file is relative to the spec's folder or else to the working
+    folder; a bool or a word where a number belongs, and unknown keys, are named exactly."""
+    import dataclasses
+    tr = trajectory_from_spec({"range_m": [3e4, 2e4], "target_altitude_m": [3e3, 6e3], "observer_altitude_m": 200.0,
+                               "los_azimuth_deg": 123.0}, DEFAULT, duration_s=10.0)
+    g = tr.geometry([10.0])
+    assert g.target_altitude_m[0] == pytest.approx(6e3) and g.observer_altitude_m[0] == 200.0
+    assert g.los_azimuth_deg[0] == pytest.approx(123.0) and tr.time_s[-1] == 10.0
+    for bad, message in (({"observer_altitude_m": True, "duration_s": 1}, "trajectory observer_altitude_m: must be a finite number, got "
+                                                         "True"),
+                         ({"los_azimuth_deg": "north", "duration_s": 1}, "trajectory los_azimuth_deg: must be a finite number, got "
+                                                        "'north'"),
+                         ({"speed": 3}, "trajectory: unknown key 'speed'; valid: range_m, aspect_deg, target_altitude_m, "
+                                        "observer_altitude_m, los_azimuth_deg, duration_s, file"),
+                         ({"file": "t.csv", "range_m": 1, "aspect_deg": 2}, "trajectory: file takes no other key, got "
+                                                                             "aspect_deg, range_m"),
+                         ({"range_m": [3e4, 2e4]}, "trajectory: duration_s is needed (the time over which the values "
+                                                   "go from start to end)")):
+        with pytest.raises(TrajectoryError) as e:
+            trajectory_from_spec(bad, DEFAULT)
+        assert str(e.value) == message
+    cols = ",".join(CSV_COLUMNS) + "\n0,0,0,0,1000,1000,5000,0,90\n1,0,0,0,1000,2000,5000,0,90\n"
+    (tmp_path / "here.csv").write_text(cols)
+    monkeypatch.chdir(tmp_path)
+    assert trajectory_from_spec({"file": "here.csv"}).source == "samples of here.csv"
+    sc = dataclasses.replace(DEFAULT, ground_range_m=3e3, target_altitude_m=4e3).with_consistent_geometry(
+        {"ground_range_m"})
+    (tmp_path / "d.yaml").write_text("aspect_deg: [10, 20]\n")
+    tr = load_trajectory(tmp_path / "d.yaml", sc, duration_s=7.0)
+    assert tr.time_s[-1] == 7.0 and tr.geometry([0.0]).range_m[0] == pytest.approx(5e3)
+    with pytest.raises(TrajectoryError) as e:
+        load_trajectory(tmp_path / "none.yaml")
+    assert str(e.value) == f"trajectory spec {tmp_path / 'none.yaml'} does not exist"
+    (tmp_path / "self.yaml").write_text("file: self.yaml\n")
+    with pytest.raises(TrajectoryError) as e:
+        load_trajectory(tmp_path / "self.yaml")
+    assert str(e.value).startswith(f"trajectory file {tmp_path / 'self.yaml'} needs the columns time_s, ")
+    with pytest.raises(TrajectoryError) as e:
+        read_trajectory_csv(tmp_path / "none.csv")
+    assert str(e.value) == f"trajectory file {tmp_path / 'none.csv'} does not exist"
