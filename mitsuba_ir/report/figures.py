@@ -1,11 +1,9 @@
 """Figures without pyplot: a matplotlib ``Figure`` on its own Agg canvas (no global state, no backend switch, no
-``matplotlib.use``), written atomically as PNG."""
+``matplotlib.use``), written atomically as PNG. matplotlib is imported when the first figure is made, not with
+this module: a command that writes no figure (``camera --no-png``) does not pay its ~0.9 CPU s of import."""
 from __future__ import annotations
 
 from pathlib import Path
-
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from mitsuba_ir.io.files import atomic_output
 
@@ -27,6 +25,10 @@ def subplots(*args, figsize=None, **kw):
     fig : matplotlib.figure.Figure
     axes : Axes or array of Axes
     """
+    # lazy: matplotlib only where a figure is made
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig, fig.subplots(*args, **kw)
