@@ -130,3 +130,48 @@ def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(sunlit):
     ref = sky_at_target(2345.6, sun=sun, run=L.cached_run)
     np.testing.assert_array_equal(got["incident"], ref["incident"])
     assert got["notes"] == ()
+
+
+def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path):
+    """Two frames in a non-default atmosphere (tropical, rural 5 km), with a sun, from an observer 500.5 m up on a
+    fractional line-of-sight azimuth: each frame's lines of sight are the engagement's own direct run with those
+    conditions (to the last digit, its runs in the given cache); the sky from the grid names its nodes around the
+    target's altitude; without the grid, the sky too is the direct run's. The dataset's attributes and names."""
+    import dataclasses
+
+    import xarray as xr
+
+    from mitsuba_ir.physics.sun import SunPosition
+    sc = dataclasses.replace(DEFAULT, model_atmosphere="tropical", aerosol="rural", visibility_m=5e3)
+    sun = SunPosition(35.0, 150.0, 200)
+    tr = Trajectory.linear(4.0, range_m=(20e3, 18e3), aspect_deg=(30.0, 35.0), target_altitude_m=(4321.0, 4390.0),
+                           observer_altitude_m=500.5, los_azimuth_deg=40.1234)
+    g = tr.geometry([2.0, 4.0])
+    atms = track.frame_atmospheres(g, sc, sun, cache=tmp_path)
+    flat = track.frame_atmospheres(g, sc, sun, cache=tmp_path, sky_grid=False)
+    assert len(list(tmp_path.glob("*.npz"))) > 20
+    for i, (a, b) in enumerate(zip(atms, flat)):
+        d = L.engagement(tmp_path, observer_altitude_m=500.5, target_altitude_m=round(g.target_altitude_m[i], 4),
+                         range_m=round(g.range_m[i], 3), los_azimuth_deg=40.123, model="tropical", aerosol="rural",
+                         visibility_m=5e3, sun=sun)
+        np.testing.assert_array_equal(a.tau, d.tau)
+        np.testing.assert_array_equal(a.path_target, d.path_target)
+        np.testing.assert_array_equal(b.incident, d.incident)
+        assert "observer 500.5 m" in a.source and "(line of sight 40.123) day 200" in a.source
+        assert "lowtran7 tropical, aerosol rural 5 km" in a.source
+        node = [n for n in a.notes if n.startswith("sky at the target: linear between LOWTRAN runs at ")]
+        lo, hi = (float(x) for x in node[0].split(" runs at ")[1].split(" m ")[0].split(" and "))
+        assert lo <= g.target_altitude_m[i] <= hi and hi - lo <= 200.0
+        assert not any(n.startswith("sky at the target") for n in b.notes)
+    ds = track.to_dataset(g, atms)
+    assert ds.attrs["trajectory"] == "" and ds.attrs["title"] == ("mitsuba-ir engagement track: LOWTRAN7 for every "
+                                                                  "frame's path")
+    assert ds.attrs["atmosphere_sources"] == f"{atms[0].source} | {atms[1].source}"
+    assert ds["time"].attrs == {"units": "s", "long_name": "time since the engagement's start", "axis": "T"}
+    assert ds["transmittance_mwir"].attrs["long_name"] == "observer -> target transmittance, mean over 3.4-4.2 um"
+    assert ds["path_radiance_target_lwir"].attrs["long_name"] == "path radiance observer -> target, mean over 8.5-12 um"
+    assert not [v for v in ds.data_vars if v.startswith("solar_path")] and ds["range_m"].attrs["units"] == "m"
+    np.testing.assert_array_equal(ds["sky_radiance"].values[1], atms[1].incident)
+    with pytest.raises(ValueError, match="one atmosphere per frame: 1 for 2 frames"):
+        track.to_dataset(g, atms[:1])
+    assert isinstance(ds, xr.Dataset)
