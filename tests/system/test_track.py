@@ -132,7 +132,7 @@ def test_the_sky_grid_holds_the_direct_runs_within_its_tolerance(sunlit):
     assert got["notes"] == ()
 
 
-def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path):
+def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path, monkeypatch):
     """Two frames in a non-default atmosphere (tropical, rural 5 km), with a sun, from an observer 500.5 m up on a
     fractional line-of-sight azimuth: each frame's lines of sight are the engagement's own direct run with those
     conditions (to the last digit, its runs in the given cache); the sky from the grid names its nodes around the
@@ -147,9 +147,17 @@ def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path):
     tr = Trajectory.linear(4.0, range_m=(20e3, 18e3), aspect_deg=(30.0, 35.0), target_altitude_m=(4321.0, 4390.0),
                            observer_altitude_m=500.5, los_azimuth_deg=40.1234)
     g = tr.geometry([2.0, 4.0])
+    caches = []
+    real = L.cached_run
+
+    def spy(deck, cache=None):
+        caches.append(cache)
+        return real(deck, cache)
+    monkeypatch.setattr(L, "cached_run", spy)
+    monkeypatch.setattr(track, "cached_run", spy)
     atms = track.frame_atmospheres(g, sc, sun, cache=tmp_path)
     flat = track.frame_atmospheres(g, sc, sun, cache=tmp_path, sky_grid=False)
-    assert len(list(tmp_path.glob("*.npz"))) > 20
+    assert len(caches) > 20 and set(caches) == {tmp_path}  # every run, the sky grid's too, in the given cache
     for i, (a, b) in enumerate(zip(atms, flat)):
         d = L.engagement(tmp_path, observer_altitude_m=500.5, target_altitude_m=round(g.target_altitude_m[i], 4),
                          range_m=round(g.range_m[i], 3), los_azimuth_deg=40.123, model="tropical", aerosol="rural",
@@ -157,13 +165,21 @@ def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path):
         np.testing.assert_array_equal(a.tau, d.tau)
         np.testing.assert_array_equal(a.path_target, d.path_target)
         np.testing.assert_array_equal(b.incident, d.incident)
+        np.testing.assert_array_equal(b.solar_irradiance, d.solar_irradiance)
+        for band in BANDS.values():  # the grid's sky and sun, band means within 0.5 % of the direct run's
+            want = track._mean_over(d.wavelength_m, d.solar_irradiance, band)
+            assert want > 0 and track._mean_over(a.wavelength_m, a.solar_irradiance, band) == pytest.approx(want,
+                                                                                                          rel=5e-3)
+            for j in range(len(d.incident)):
+                want = track._mean_over(d.wavelength_m, d.incident[j], band)
+                assert track._mean_over(a.wavelength_m, a.incident[j], band) == pytest.approx(want, rel=5e-3)
         assert "observer 500.5 m" in a.source and "(line of sight 40.123) day 200" in a.source
         assert "lowtran7 tropical, aerosol rural 5 km" in a.source
         node = [n for n in a.notes if n.startswith("sky at the target: linear between LOWTRAN runs at ")]
         lo, hi = (float(x) for x in node[0].split(" runs at ")[1].split(" m ")[0].split(" and "))
         assert lo <= g.target_altitude_m[i] <= hi and hi - lo <= 200.0
         assert not any(n.startswith("sky at the target") for n in b.notes)
-    ds = track.to_dataset(g, atms)
+    ds = xr.open_dataset(track.write(g, atms, tmp_path / "c.nc"))
     assert ds.attrs["trajectory"] == "" and ds.attrs["title"] == ("mitsuba-ir engagement track: LOWTRAN7 for every "
                                                                   "frame's path")
     assert ds.attrs["atmosphere_sources"] == f"{atms[0].source} | {atms[1].source}"

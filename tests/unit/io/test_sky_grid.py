@@ -66,7 +66,9 @@ def test_a_curved_sky_halves_the_interval_until_its_midpoint_agrees(sky, curvatu
 def test_below_the_finest_step_the_altitude_is_run_itself_in_a_bounded_number_of_runs(sky):
     s = sky(lambda h: 100.0 * (1 + 1.0 * math.sin(h / 3.0) ** 2))  # no interval of 25 m is linear
     got = track.SkyGrid(DEFAULT, None).at(4321.0)
-    assert got["notes"] == () and s.calls[-1] == 4321.0 and len(s.calls) <= 4 * 3 + 1
+    # the nodes and midpoints of 200, 100, 50 and 25 m (4200 4400 4300, 4350, 4325, 4312.5: the ends shared), then
+    # the altitude itself: not one level finer
+    assert got["notes"] == () and s.calls == [4200.0, 4400.0, 4300.0, 4350.0, 4325.0, 4312.5, 4321.0]
     np.testing.assert_allclose(got["incident"], Sky(s.incident)(4321.0, *[None] * 4)["incident"])
 
 

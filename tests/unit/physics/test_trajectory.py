@@ -336,3 +336,12 @@ def test_the_spec_passes_every_key_and_the_callers_duration(tmp_path, monkeypatc
     with pytest.raises(TrajectoryError) as e:
         read_trajectory_csv(tmp_path / "none.csv")
     assert str(e.value) == f"trajectory file {tmp_path / 'none.csv'} does not exist"
+
+
+def test_samples_missing_a_column_are_named():
+    cols = _cols()
+    del cols["target_pitch_deg"], cols["observer_up_m"]
+    with pytest.raises(TrajectoryError) as e:
+        Trajectory.from_samples(cols)
+    assert str(e.value) == ("trajectory: missing column(s) observer_up_m, target_pitch_deg (need "
+                            + ", ".join(CSV_COLUMNS) + ")")
