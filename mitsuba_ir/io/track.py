@@ -128,10 +128,6 @@ class SkyGrid:
         return self.run(h) | {"notes": ()}
 
 
-def _mean_over(lam, values, band) -> float:
-    return float(np.mean(np.interp(np.linspace(band.lo_m, band.hi_m, 801), lam, values)))
-
-
 #: the spectral bins the sky grid's check averages over: each band cut in this many (the default render's bins)
 SKY_CHECK_BINS = 16
 

@@ -13,6 +13,11 @@ from mitsuba_ir.io import track
 from mitsuba_ir.physics.trajectory import Trajectory
 
 OK, WHY = L.available()
+
+
+def _mean_over(lam, values, band):
+    """The mean of spectral ``values`` on ``lam`` over ``band`` (801 points, linear interpolation)."""
+    return float(np.mean(np.interp(np.linspace(band.lo_m, band.hi_m, 801), lam, values)))
 pytestmark = pytest.mark.skipif(not OK, reason=f"LOWTRAN7: {WHY}")
 
 
@@ -167,12 +172,12 @@ def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path, monkeypat
         np.testing.assert_array_equal(b.incident, d.incident)
         np.testing.assert_array_equal(b.solar_irradiance, d.solar_irradiance)
         for band in BANDS.values():  # the grid's sky and sun, band means within 0.5 % of the direct run's
-            want = track._mean_over(d.wavelength_m, d.solar_irradiance, band)
-            assert want > 0 and track._mean_over(a.wavelength_m, a.solar_irradiance, band) == pytest.approx(want,
+            want = _mean_over(d.wavelength_m, d.solar_irradiance, band)
+            assert want > 0 and _mean_over(a.wavelength_m, a.solar_irradiance, band) == pytest.approx(want,
                                                                                                           rel=5e-3)
             for j in range(len(d.incident)):
-                want = track._mean_over(d.wavelength_m, d.incident[j], band)
-                assert track._mean_over(a.wavelength_m, a.incident[j], band) == pytest.approx(want, rel=5e-3)
+                want = _mean_over(d.wavelength_m, d.incident[j], band)
+                assert _mean_over(a.wavelength_m, a.incident[j], band) == pytest.approx(want, rel=5e-3)
         assert "observer 500.5 m" in a.source and "(line of sight 40.123) day 200" in a.source
         assert "lowtran7 tropical, aerosol rural 5 km" in a.source
         node = [n for n in a.notes if n.startswith("sky at the target: linear between LOWTRAN runs at ")]
@@ -188,6 +193,7 @@ def test_every_frame_is_the_engagement_of_its_own_conditions(tmp_path, monkeypat
     assert ds["path_radiance_target_lwir"].attrs["long_name"] == "path radiance observer -> target, mean over 8.5-12 um"
     assert not [v for v in ds.data_vars if v.startswith("solar_path")] and ds["range_m"].attrs["units"] == "m"
     np.testing.assert_array_equal(ds["sky_radiance"].values[1], atms[1].incident)
+    assert track.to_dataset(g, atms).attrs["trajectory"] == ""
     with pytest.raises(ValueError, match="one atmosphere per frame: 1 for 2 frames"):
         track.to_dataset(g, atms[:1])
     assert isinstance(ds, xr.Dataset)
