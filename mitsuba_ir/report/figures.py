@@ -25,9 +25,8 @@ def subplots(*args, figsize=None, **kw):
     fig : matplotlib.figure.Figure
     axes : Axes or array of Axes
     """
-    # lazy: matplotlib only where a figure is made
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only where a figure is made
+    from matplotlib.figure import Figure  # lazy: matplotlib only where a figure is made
 
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
