@@ -793,9 +793,7 @@ def for_engagement(observer_altitude_m: float = 0.0, target_altitude_m: float = 
     zenith_deg = 28.2 if zenith_deg is None and range_m is None else zenith_deg
     _check_engagement(observer_altitude_m, target_altitude_m, 0.0 if zenith_deg is None else zenith_deg, model,
                       aerosol, visibility_m, los_azimuth_deg)
-    v1, v2, dv = wavenumber_cm
-    common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
-                  else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
+    common = _deck_conditions(model, aerosol, visibility_m, wavenumber_cm)
     h0, h1 = observer_altitude_m / 1e3, target_altitude_m / 1e3
     geometry = ""
     if range_m is not None:
@@ -884,6 +882,14 @@ def _solar_parts(sun, lam, tgt, spc, inc_solar, e_sun):
     return solar, notes
 
 
+def _deck_conditions(model: str, aerosol: str, visibility_m: float, wavenumber_cm) -> dict:
+    """The Deck fields every path of an engagement shares: LOWTRAN's MODEL and IHAZE, VIS [km] (0 without an
+    aerosol), V1 V2 DV [cm^-1]."""
+    v1, v2, dv = wavenumber_cm
+    return dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
+                else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
+
+
 def _path_runner(run, common: dict, sun):
     """``path(relative azimuth, **deck fields)``: one path thermal (IEMSCT 1) or, with a sun, thermal + solar
     scattering (IEMSCT 2, the sun's zenith, its azimuth relative to the path wrapped to [-180, 180), the day)."""
@@ -939,9 +945,7 @@ def sky_at_target(target_altitude_m: float, model: str = "midlatitude-summer", a
     dict
     """
     _check_engagement(0.0, target_altitude_m, 0.0, model, aerosol, visibility_m, 0.0)
-    v1, v2, dv = wavenumber_cm
-    common = dict(model=MODELS[model], ihaze=AEROSOLS[aerosol], vis_km=float(visibility_m) / 1e3 if aerosol != "none"
-                  else 0.0, v1_cm=v1, v2_cm=v2, dv_cm=dv)
+    common = _deck_conditions(model, aerosol, visibility_m, wavenumber_cm)
     path = _path_runner(run, common, sun)
     probe = path(0.0, itype=3, h1_km=target_altitude_m / 1e3, angle_deg=float(incident_zeniths_deg[0]))
     lam = probe["wavelength_m"]
