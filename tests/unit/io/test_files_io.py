@@ -3,6 +3,7 @@ bad key named; the CSV's exact bytes and rows read back; the small CSV reader's 
 import json
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -89,3 +90,31 @@ def test_listing_takes_the_prefix_and_its_hidden_temporaries_and_never_follows_l
     assert {p.relative_to(tmp_path).as_posix() for p in F.listing(tmp_path)} >= {"other/b.txt", "run_link"}
     assert "run_link/b.txt" not in {p.relative_to(tmp_path).as_posix() for p in F.listing(tmp_path)}
     assert F.listing(tmp_path / "missing") == set()
+
+
+def test_an_unwritable_folder_is_named_with_its_role_and_the_oss_reason(tmp_path):
+    """/proc refuses a new file even to root (os.access says yes there): the probe gives the OS's own words, and the
+    message names the folder's role once ("output folder", "--scene-dir folder"), the folder and that reason; a
+    folder that would be made inside a file names the file; the probe leaves nothing behind where it can write."""
+    from mitsuba_ir.io.files import OutputError, check_folder_writable, probe_writable
+    assert probe_writable(Path("/proc")) == "No such file or directory"
+    for what, label in (("output", "output folder"), ("--scene-dir folder", "--scene-dir folder")):
+        with pytest.raises(OutputError) as e:
+            check_folder_writable(Path("/proc/x"), what)
+        assert str(e.value) == f"{label} /proc is not writable (creating a file there: No such file or directory)"
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(OutputError) as e:
+        check_folder_writable(tmp_path / "f" / "sub", "sequence")
+    assert str(e.value) == f"sequence folder {tmp_path / 'f' / 'sub'} cannot be made: {tmp_path / 'f'} is a file, not a folder"
+    assert probe_writable(tmp_path) is None and sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_an_output_path_is_checked_by_its_folder_and_named_as_output_by_default(tmp_path):
+    from mitsuba_ir.io.files import OutputError, check_writable
+    assert check_writable(tmp_path / "new" / "a.nc") == tmp_path / "new" / "a.nc" and not (tmp_path / "new").exists()
+    with pytest.raises(OutputError) as e:
+        check_writable(tmp_path)
+    assert str(e.value) == f"output {tmp_path} is a folder, not a file"
+    with pytest.raises(OutputError) as e:
+        check_writable("/proc/a.nc")
+    assert str(e.value) == "output folder /proc is not writable (creating a file there: No such file or directory)"
