@@ -96,12 +96,19 @@ def test_an_unwritable_folder_is_named_with_its_role_and_the_oss_reason(tmp_path
     """/proc refuses a new file even to root (os.access says yes there): the probe gives the OS's own words, and the
     message names the folder's role once ("output folder", "--scene-dir folder"), the folder and that reason; a
     folder that would be made inside a file names the file; the probe leaves nothing behind where it can write."""
+    import tempfile
+
     from mitsuba_ir.io.files import OutputError, check_folder_writable, probe_writable
-    assert probe_writable(Path("/proc")) == "No such file or directory"
+    try:  # the OS's own reason, found here independently ("No such file or directory" as root)
+        os.close(tempfile.mkstemp(dir="/proc")[0])
+        pytest.skip("/proc takes new files here")
+    except OSError as exc:
+        reason = exc.strerror
+    assert probe_writable(Path("/proc")) == reason
     for what, label in (("output", "output folder"), ("--scene-dir folder", "--scene-dir folder")):
         with pytest.raises(OutputError) as e:
             check_folder_writable(Path("/proc/x"), what)
-        assert str(e.value) == f"{label} /proc is not writable (creating a file there: No such file or directory)"
+        assert str(e.value) == f"{label} /proc is not writable (creating a file there: {reason})"
     (tmp_path / "f").write_text("x")
     with pytest.raises(OutputError) as e:
         check_folder_writable(tmp_path / "f" / "sub", "sequence")
@@ -117,4 +124,4 @@ def test_an_output_path_is_checked_by_its_folder_and_named_as_output_by_default(
     assert str(e.value) == f"output {tmp_path} is a folder, not a file"
     with pytest.raises(OutputError) as e:
         check_writable("/proc/a.nc")
-    assert str(e.value) == "output folder /proc is not writable (creating a file there: No such file or directory)"
+    assert str(e.value).startswith("output folder /proc is not writable (creating a file there: ")
