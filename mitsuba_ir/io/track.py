@@ -47,7 +47,7 @@ class SkyGrid:
 
     def __init__(self, scenario: Scenario, sun, cache: Path | None = None, step_m: float = SKY_STEP_M):
         self.scenario, self.sun, self.cache, self.step_m = scenario, sun, cache, float(step_m)
-        self._runs, self._checked = {}, {}
+        self._runs, self._checked, self._weights = {}, {}, {}
         self.worst = 0.0  # the largest midpoint miss of an interval used [1]
 
     def run(self, altitude_m: float) -> dict:
@@ -78,7 +78,11 @@ class SkyGrid:
             if len(set(lit)) > 1:
                 self._checked[a, b] = math.inf
             else:
-                W = _bin_means(sm["wavelength_m"])
+                lam = sm["wavelength_m"]
+                key = (len(lam), float(lam[0]), float(lam[-1]))
+                if key not in self._weights:  # every run of one grid has LOWTRAN's one wavelength grid
+                    self._weights[key] = _bin_means(lam)
+                W = self._weights[key]
                 keys = ("incident", "solar_irradiance") if lit[0] else ("incident",)
                 worst = 0.0
                 for k in keys:

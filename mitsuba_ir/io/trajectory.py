@@ -48,19 +48,17 @@ def read_trajectory_csv(path) -> Trajectory:
     cols = {c: [] for c in CSV_COLUMNS}
     try:
         rows = read_csv_rows(p, CSV_COLUMNS, "trajectory file")
-        for i, row in enumerate(rows, start=2):
-            for c in CSV_COLUMNS:
-                try:
-                    v = float(row[c])
-                except (TypeError, ValueError):
-                    raise TrajectoryError(f"trajectory file {p} row {i}: {c} is not a number") from None
-                if not math.isfinite(v):
-                    raise TrajectoryError(f"trajectory file {p} row {i}: {c} is not finite ({row[c]})")
-                cols[c].append(v)
-    except TrajectoryError:
-        raise
-    except ValueError as exc:
+    except ValueError as exc:  # missing, or a column missing
         raise TrajectoryError(str(exc)) from None
+    for i, row in enumerate(rows, start=2):
+        for c in CSV_COLUMNS:
+            try:
+                v = float(row[c])
+            except (TypeError, ValueError):
+                raise TrajectoryError(f"trajectory file {p} row {i}: {c} is not a number") from None
+            if not math.isfinite(v):
+                raise TrajectoryError(f"trajectory file {p} row {i}: {c} is not finite ({row[c]})")
+            cols[c].append(v)
     if not cols["time_s"]:
         raise TrajectoryError(f"trajectory file {p}: no samples")
     try:

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.config.scenario import BANDS
+from mitsuba_ir.io.track import band_mean
 from mitsuba_ir.report.figures import save_png, subplots
 
 
@@ -77,7 +79,6 @@ def track_figure(geometry, atmospheres: list, path: Path, title: str = "") -> Pa
     -------
     Path
     """
-    from mitsuba_ir.config.scenario import BANDS  # lazy: the band limits only where the figure is drawn
 
     t = np.asarray(geometry.time_s)
     fig, ax = subplots(1, 3, figsize=(16, 4.2))
@@ -91,10 +92,9 @@ def track_figure(geometry, atmospheres: list, path: Path, title: str = "") -> Pa
     ax[0].set_title("geometry: range (solid, left axis)")
     fig.subplots_adjust(wspace=0.45)
     for b in BANDS.values():
-        lam = np.linspace(b.lo_m, b.hi_m, 801)
-        ax[1].plot(t, [float(np.mean(np.interp(lam, a.wavelength_m, a.tau))) for a in atmospheres],
+        ax[1].plot(t, [band_mean(a, "tau", b) for a in atmospheres],
                    label=f"{b.name.upper()} {b.lo_m * 1e6:g}-{b.hi_m * 1e6:g} um")
-        ax[2].plot(t, [float(np.mean(np.interp(lam, a.wavelength_m, a.path_target))) * 1e-6 for a in atmospheres],
+        ax[2].plot(t, [band_mean(a, "path_target", b) * 1e-6 for a in atmospheres],
                    label=b.name.upper())
     ax[1].set_ylabel("band-mean transmittance")
     ax[1].legend(fontsize=8)
