@@ -585,3 +585,22 @@ def test_texel_modes_gather_the_operator_and_state_their_truncation(problem):
                                / np.sqrt(sigma ** 2 + np.abs(op(g.emission(th)).ravel())))
                         for t, th in zip(probes["texel"], probes["hit"]))
             assert worst > tol
+
+
+def test_the_iterations_normal_equations_from_the_mode_grams(problem):
+    """The Levenberg-Marquardt iterations' normal equations (J_u^T J_u from the leading modes' Grams, no q n^2
+    product per iteration) against the exact ones the posterior uses, at the data-driven start on the reduced
+    renders: the gradient and the cross terms equal (1e-9: the optimum is the exact misfit's), the texel block
+    within 1e-3 of its Frobenius norm (4e-4 MWIR / 3e-5 LWIR measured on the whole grid)."""
+    grid = I.texel_grid(problem, z_range=(-0.6, 0.6))
+    ops = I.texel_operator(problem, grid)
+    n = len(grid.keys)
+    t, tr, eps = TX.data_start(problem, grid)
+    mis = TX._TexelMisfit(problem, ops, n, *TX._neighbour_pairs(grid), 60.0)
+    _, H_exact, g_exact, _ = mis(np.log(t), np.log(tr), eps, True)
+    mis.approximate = True
+    _, H_gram, g_gram, _ = mis(np.log(t), np.log(tr), eps, True)
+    np.testing.assert_allclose(g_gram, g_exact, rtol=1e-9, atol=1e-9 * np.abs(g_exact).max())
+    np.testing.assert_allclose(H_gram[:, n:], H_exact[:, n:], rtol=1e-9, atol=1e-9 * np.abs(H_exact[:, n:]).max())
+    rel = np.linalg.norm(H_gram[:n, :n] - H_exact[:n, :n]) / np.linalg.norm(H_exact[:n, :n])
+    assert rel < 1e-3

@@ -13,7 +13,7 @@ are p arrays (q, n) float32 with p ~ 6-8 (0.4-0.5 GB for both bands).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -25,6 +25,10 @@ MODE_TOLERANCE_SIGMA = 1e-3
 PROBE_RANGE_K = (250.0, 2500.0)
 _PROBE_REST_K = 300.0
 _ROWS = 512  # window rows per block of the float64 products
+#: the leading modes whose whitened Grams Phi_j^T W^2 Phi_l approximate J_u^T J_u in the iterations (the rest of the
+#: modes' share of it, measured at the data-driven start: 4e-4 / 3e-5 of its Frobenius norm, MWIR / LWIR, on the
+#: tests' reduced scene; 1.5e-2 with one mode)
+GRAM_MODES = 2
 
 
 @dataclass
@@ -51,11 +55,24 @@ class TexelOperator:
     rest: np.ndarray
     index: np.ndarray
     error_sigma: float
+    _grams: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_modes(self) -> int:
         """Modes kept [1]."""
         return len(self.modes)
+
+    def _rows64(self):
+        """(j, r0, r1, the float64 copy of mode j's rows r0:r1) over the row blocks and the modes, in one reused
+        buffer (a fresh float64 array per block cost as much as the products: page faults of 8 MB each)."""
+        q, n = self.modes[0].shape
+        buf = np.empty((min(_ROWS, q), n))
+        for r0 in range(0, q, _ROWS):
+            r1 = min(r0 + _ROWS, q)
+            x = buf[:r1 - r0]
+            for j in range(self.n_modes):
+                np.copyto(x, self.modes[j][r0:r1])
+                yield j, r0, r1, x
 
     def coefficients(self, b_k) -> np.ndarray:
         """(p, n) mode coefficients U^T b of per-bin values.
@@ -86,12 +103,85 @@ class TexelOperator:
             [e-].
         """
         c = self.coefficients(b_k)
-        q = self.modes[0].shape[0]
-        out = np.zeros(q)
-        for r0 in range(0, q, _ROWS):
-            for j in range(self.n_modes):
-                out[r0:r0 + _ROWS] += self.modes[j][r0:r0 + _ROWS].astype(float) @ c[j]
+        out = np.zeros(self.modes[0].shape[0])
+        for j, r0, r1, x in self._rows64():
+            out[r0:r1] += x @ c[j]
         return out
+
+    def transpose_apply(self, y) -> np.ndarray:
+        """(p, n, m) Phi_j^T y for every mode j, in float64.
+
+        Parameters
+        ----------
+        y : ndarray, shape (q, m)
+            Per window pixel [any unit].
+
+        Returns
+        -------
+        ndarray, shape (p, n, m)
+            [e- per (W m-2 sr-1 nm-1) times the unit of y].
+        """
+        y = np.asarray(y, float)
+        out = np.zeros((self.n_modes, self.modes[0].shape[1], y.shape[1]))
+        for j, r0, r1, x in self._rows64():
+            out[j] += x.T @ y[r0:r1]
+        return out
+
+    def grams(self, row_weight, n_modes: int = GRAM_MODES) -> dict:
+        """{(j, l): Phi_j^T W^2 Phi_l (n, n) float32} for j <= l < ``n_modes`` (the leading modes), W = diag(row
+        weights): J_u^T J_u of the whitened texel Jacobian is sum_jl diag(c_j) G_jl diag(c_l) with c = U^T a
+        (:meth:`gram_hessian`). Kept on the operator for the same weights (one product of q n^2 per pair, once per
+        retrieval instead of once per iteration).
+
+        Parameters
+        ----------
+        row_weight : ndarray, shape (q,)
+            Each window pixel's weight (the whitening) [1/e-].
+        n_modes : int
+            The leading modes [1].
+
+        Returns
+        -------
+        dict
+            [e-^2 per (W m-2 sr-1 nm-1)^2 times the weights' unit squared].
+        """
+        w = np.ascontiguousarray(row_weight, np.float32)
+        p = min(int(n_modes), self.n_modes)
+        key = (p, w.tobytes())
+        if key not in self._grams:
+            self._grams.clear()
+            x = [self.modes[j] * w[:, None] for j in range(p)]
+            self._grams[key] = {(j, k): x[j].T @ x[k] for j in range(p) for k in range(j, p)}
+        return self._grams[key]
+
+    def gram_hessian(self, a_k, row_weight, n_modes: int = GRAM_MODES) -> np.ndarray:
+        """J_u^T J_u of the whitened texel Jacobian sum_k G_k diag(a_k) from the leading modes' Grams
+        (:meth:`grams`): sum_jl diag(c_j) G_jl diag(c_l), c = U^T a; exact with every mode, the neglected modes'
+        share (measured) otherwise.
+
+        Parameters
+        ----------
+        a_k : ndarray, shape (K, n)
+            Per-bin texel slopes [W m-2 sr-1 nm-1 per unit of the parameter].
+        row_weight : ndarray, shape (q,)
+            The whitening [1/e-].
+        n_modes : int
+            The leading modes [1].
+
+        Returns
+        -------
+        ndarray, shape (n, n), float64
+            [1 per unit of the parameter squared, for weights in 1/e-].
+        """
+        c = self.coefficients(a_k).astype(np.float32)
+        h = np.zeros((c.shape[1], c.shape[1]), np.float32)
+        for (j, k), g in self.grams(row_weight, n_modes).items():
+            t = g * c[j][:, None]
+            t *= c[k][None, :]
+            h += t
+            if j != k:
+                h += t.T
+        return h.astype(float)
 
     def apply_and_jacobian(self, b_k, a_k, row_weight=None) -> tuple:
         """:meth:`apply` of ``b_k`` and sum_k G_k diag(a_k), in one pass over the modes.
@@ -113,16 +203,12 @@ class TexelOperator:
             [e- per unit of the parameter, times row_weight].
         """
         cb, ca = self.coefficients(b_k), self.coefficients(a_k)
-        q = self.modes[0].shape[0]
-        em = np.zeros(q)
+        em = np.zeros(self.modes[0].shape[0])
         jac = np.zeros(self.modes[0].shape)
-        for r0 in range(0, q, _ROWS):  # in row blocks: the float64 copies of the modes stay small
-            r1 = min(r0 + _ROWS, q)
-            for j in range(self.n_modes):
-                x = self.modes[j][r0:r1].astype(float)
-                em[r0:r1] += x @ cb[j]
-                x *= ca[j][None, :]
-                jac[r0:r1] += x
+        for j, r0, r1, x in self._rows64():  # in row blocks: the float64 copies of the modes stay small
+            em[r0:r1] += x @ cb[j]
+            x *= ca[j][None, :]
+            jac[r0:r1] += x
         if row_weight is not None:
             jac *= np.asarray(row_weight, float)[:, None]
         return em, jac

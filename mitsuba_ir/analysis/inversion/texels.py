@@ -301,7 +301,7 @@ class _TexelMisfit:
         self.planck = [b.geometry.planck for b in problem.bands]
         self.eps0 = problem.eps0
         self.ws = [1.0 / np.sqrt(b.var[b.mask]) for b in problem.bands]
-        self.single = False  # J_u^T J_u in float32 (the iterations' steps) or float64 (the posterior's)
+        self.approximate = False  # J_u^T J_u from the leading modes' Grams (the iterations) or exact (the posterior)
         self.wfull = []  # per window pixel: the whitening weight, 0 outside the mask
         for b, w in zip(problem.bands, self.ws):
             wf = np.zeros(b.mask.size)
@@ -340,7 +340,8 @@ class _TexelMisfit:
         Br, dBr = self.planck[bi](np.array([Tr]), derivative=True)
         ts = b.tau_scale
         a = ts * (eps / eps0) * dB * T[None, :]  # (K, n): d model / d u_n = sum_k G[k, :, n] a[k, n]
-        if jac:  # the model and the whitened texel Jacobian (q, n; rows outside the mask 0) in one pass
+        exact = jac and (full or not self.approximate)
+        if exact:  # the model and the whitened texel Jacobian (q, n; rows outside the mask 0) in one pass
             em, Ju = op.apply_and_jacobian(B, a, self.wfull[bi])
         else:
             em = op.apply(B)
@@ -354,12 +355,13 @@ class _TexelMisfit:
         Je = ts * (em / eps0 - (b.s_refl.ravel() / (1 - eps0) if eps0 < 1.0 else 0.0))[msk] * ws
         V = np.zeros((len(msk), 3))
         V[msk] = np.column_stack([Jr, Je, rb])
-        cross = Ju.T @ V  # (n, 3): J_u^T [Jr, Je, r]
-        if self.single:  # the n^2 q product at half the cost; a step's accuracy is the gradient's, not H's
-            J32 = Ju.astype(np.float32)
-            H[:n, :n] += J32.T @ J32
-        else:
+        if exact:
+            cross = Ju.T @ V  # (n, 3): J_u^T [Jr, Je, r]
             H[:n, :n] += Ju.T @ Ju
+        else:  # J_u = W sum_j Phi_j diag(c_j): J_u^T V = sum_j diag(c_j) Phi_j^T W V, exact; J_u^T J_u from the Grams
+            ca = op.coefficients(a)
+            cross = np.einsum("jn,jnm->nm", ca, op.transpose_apply(self.wfull[bi][:, None] * V))
+            H[:n, :n] += op.gram_hessian(a, self.wfull[bi])
         H[:n, n:] += cross[:, :2]
         H[n:, :n] += cross[:, :2].T
         H[n:, n:] += V[:, :2].T @ V[:, :2]
@@ -372,13 +374,14 @@ class _TexelMisfit:
 
 def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, progress):
     """Levenberg-Marquardt on ``misfit`` from (u, u_rest, eps): at most a factor e^0.5 per iteration in T, eps in
-    [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. The iterations' normal equations
-    in float32 (half the cost of J_u^T J_u; a damping that fails to make them positive definite counts as a
-    rejected step), the returned H in float64 at the final point. Returns (u, u_rest, eps, iterations, cost,
+    [0.01, 1]; stops when the cost falls by < 1e-7 relative or no step lowers it. The iterations' J_u^T J_u from the
+    leading modes' Grams (:meth:`TexelOperator.gram_hessian`: no q n^2 product per iteration; the gradient exact; a
+    damping that fails to make the normal equations positive definite counts as a rejected step), the returned H
+    exact (float64) at the final point. Returns (u, u_rest, eps, iterations, cost,
     residuals, H)."""
     n = misfit.n
     lam = 1e-3
-    misfit.single = True
+    misfit.approximate = True
     r, H, gvec, _ = misfit(u, u_rest, eps, True)
     cost = float(r @ r)
     it = 0
@@ -413,7 +416,7 @@ def _damped_gauss_newton(misfit: _TexelMisfit, u, u_rest, eps, max_iter: int, pr
         cost = c_new
         if rel < 1e-7:
             break
-    misfit.single = False
+    misfit.approximate = False
     r, H, _, _ = misfit(u, u_rest, eps, True)
     return u, u_rest, eps, it, float(r @ r), r, H
 
