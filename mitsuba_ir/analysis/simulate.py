@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mitsuba_ir.camera.pipeline import CameraOptions, CameraResult, run_camera
-from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S
+from mitsuba_ir.camera.pipeline import CameraOptions, CameraResult, default_detector, run_camera
+from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S
 from mitsuba_ir.render.core import RenderOptions, RenderResult, render_scene
 
 
@@ -15,25 +15,6 @@ class Simulation:
 
     render: RenderResult
     camera: CameraResult
-
-
-def default_detector(image) -> str:
-    """The detector of the render's band (:data:`mitsuba_ir.config.scenario.BAND_DETECTOR`); ValueError for a band
-    without one.
-
-    Parameters
-    ----------
-    image : SpectralImage
-        The render.
-
-    Returns
-    -------
-    str
-    """
-    band = image.header.band or ""
-    if band not in BAND_DETECTOR:
-        raise ValueError(f"header band {band!r} has no default detector; name one")
-    return BAND_DETECTOR[band]
 
 
 def simulate(scene_xml, detector: str | None = None, integration_time_s: float = CAMERA_INTEGRATION_TIME_S,

@@ -42,7 +42,7 @@ from mitsuba_ir.camera.signal import image_gain, signal_weight
 from mitsuba_ir.config.motion import Motion
 from mitsuba_ir.config.optics import Optics
 from mitsuba_ir.config.readout import OUTPUT_LEVELS, ReadoutSpec
-from mitsuba_ir.config.scenario import CAMERA_INTEGRATION_TIME_S, DEFAULT
+from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
 from mitsuba_ir.io.header import CameraHeader, RenderHeader
 from mitsuba_ir.io.optional import require
 from mitsuba_ir.io.provenance import cf_attributes
@@ -618,6 +618,25 @@ def _checked_input(image, det, integration_time_s: float, allow_band_mismatch: b
     if not np.isfinite(integration_time_s):
         raise ValueError(f"integration time must be finite, got {integration_time_s}")
     return hdr
+
+
+def default_detector(image) -> str:
+    """The detector of the render's band (:data:`mitsuba_ir.config.scenario.BAND_DETECTOR`); ValueError for a band
+    without one.
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+
+    Returns
+    -------
+    str
+    """
+    band = image.header.band or ""
+    if band not in BAND_DETECTOR:
+        raise ValueError(f"header band {band!r} has no default detector; name one")
+    return BAND_DETECTOR[band]
 
 
 def run_camera(image, detector="insb", integration_time_s: float = CAMERA_INTEGRATION_TIME_S,

@@ -67,9 +67,8 @@ def run_camera_cli(exr: Path, detector: str | None, tau: float, out: Path, align
     OUT.exr and OUT_irradiance.exr (``fmt`` = ``exr``) or OUT.nc (netCDF of :meth:`CameraResult.to_xarray`), and
     OUT.png unless ``png`` is false; ``scenario``: what :func:`check_camera_options` returned when the caller ran
     the checks already (``simulate``, before its render); returns (result, pixels)."""
-    from mitsuba_ir.analysis.simulate import default_detector  # lazy: loads NumPy; --help does not
     from mitsuba_ir.camera.model import SaturationWarning  # lazy: loads NumPy; --help does not
-    from mitsuba_ir.camera.pipeline import run_camera  # lazy: loads NumPy; --help does not
+    from mitsuba_ir.camera.pipeline import default_detector, run_camera  # lazy: loads NumPy; --help does not
     from mitsuba_ir.camera.pixels import named_pixels  # lazy: loads NumPy; --help does not
     from mitsuba_ir.io.spectral_exr import read  # lazy: loads NumPy; --help does not
     from mitsuba_ir.report.camera import write_camera  # lazy: loads NumPy; --help does not

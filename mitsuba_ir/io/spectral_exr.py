@@ -10,6 +10,15 @@ written with the ``OpenEXR`` package, which keeps channel names whole
 :class:`SpectralImage` holds wavelengths in **metres** (SI); names carry nm.
 Writing goes to a temporary file that is renamed at the end, so a failure never
 leaves a half-written EXR.
+
+A file with layers beyond the radiance has two parts (OpenEXR multi-part): part 0,
+``radiance``, holds the ``S0`` channels, the other channels (``A``) and the header,
+on the whole frame, as a single-part file would (``mi.Bitmap``, OpenImageIO and
+colour-science read part 0); part 1, ``layers``, holds the layers on the smallest
+rectangle (its ``dataWindow``) outside which every one of them is exactly zero (the
+target's contributions: 2 % of a default frame, whose ZIP write and read of zeros
+were three quarters of the file's cost). :func:`read` puts them back on the whole
+frame, zero outside; it reads single-part files of either kind as well.
 """
 from __future__ import annotations
 
@@ -33,6 +42,8 @@ RADIANCE_UNITS = "W.m^-2.sr^-1.nm^-1 (spectral radiance per nm of wavelength; th
 #: reader; mi.Bitmap and others drop OpenEXR's floatvector type) and reassembled by :func:`read`
 _INDEX_RE = re.compile(r"^(?P<name>.+)\.(?P<i>\d+)$")
 _CH_RE = re.compile(r"^(?:(?P<layer>.+)\.)?S0\.(?P<int>\d+),(?P<frac>\d+)nm$")
+#: the parts' names of a file with layers (module docstring)
+RADIANCE_PART, LAYERS_PART = "radiance", "layers"
 
 
 class SpectralExrError(ValueError):
@@ -76,6 +87,22 @@ def parse_channel(name: str):
     return m.group("layer"), float(f"{m.group('int')}.{m.group('frac')}") * 1e-9
 
 
+@dataclass(frozen=True)
+class _Window:
+    """A channel of a later part: its ``pixels`` on rows and columns of a frame of ``shape``, zero elsewhere."""
+
+    pixels: np.ndarray
+    rows: slice
+    cols: slice
+    shape: tuple
+
+    def full(self) -> np.ndarray:
+        """The channel on the whole frame (H, W) float32."""
+        a = np.zeros(self.shape, np.float32)
+        a[self.rows, self.cols] = self.pixels
+        return a
+
+
 class _Layers(MutableMapping):
     """{layer name: (K, H, W) float32 cube}, each cube stacked from its channels on first access (the camera
     needs S0 and the emission layer of the five a render writes: a 64 MB copy saved per layer not read)."""
@@ -86,7 +113,13 @@ class _Layers(MutableMapping):
     def __getitem__(self, name):
         v = self._parts[name]
         if isinstance(v, list):
-            v = self._parts[name] = np.stack(v)
+            if all(isinstance(c, _Window) for c in v):  # a layers part's channels: one zero cube, the windows filled
+                cube = np.zeros((len(v),) + v[0].shape, np.float32)
+                for k, c in enumerate(v):
+                    cube[k, c.rows, c.cols] = c.pixels
+            else:
+                cube = np.stack([c.full() if isinstance(c, _Window) else c for c in v])
+            v = self._parts[name] = cube
         return v
 
     def __setitem__(self, name, cube):
@@ -210,9 +243,47 @@ class SpectralImage:
                 hdr[k] = v
         for n, ch in chans.items():
             require_finite(f"{path}: channel {n}", ch)
+        layered = {n: ch for n, ch in chans.items() if (parse_channel(n) or (None,))[0]}
         with atomic_output(path, ".exr") as tmp:
-            OpenEXR.File(hdr, chans).write(str(tmp))
+            if not layered:
+                OpenEXR.File(hdr, chans).write(str(tmp))
+            else:
+                (y0, y1), (x0, x1) = support(layered.values())
+                lh = {"compression": hdr["compression"], "type": OpenEXR.scanlineimage,
+                      "dataWindow": (np.array([x0, y0], np.int32), np.array([x1 - 1, y1 - 1], np.int32)),
+                      "displayWindow": (np.array([0, 0], np.int32),
+                                        np.array([chans[next(iter(chans))].shape[1] - 1,
+                                                  chans[next(iter(chans))].shape[0] - 1], np.int32)),
+                      "mitsubaIR.layersPart": "the layers on their support; zero outside this dataWindow"}
+                OpenEXR.File([
+                    OpenEXR.Part(hdr, {n: ch for n, ch in chans.items() if n not in layered}, RADIANCE_PART),
+                    OpenEXR.Part(lh, {n: np.ascontiguousarray(ch[y0:y1, x0:x1]) for n, ch in layered.items()},
+                                 LAYERS_PART)]).write(str(tmp))
         return path
+
+
+def support(images) -> tuple:
+    """((y0, y1), (x0, x1)): the smallest rectangle outside which every image is exactly zero (a 1 x 1 one at the
+    origin for all-zero images).
+
+    Parameters
+    ----------
+    images : iterable of ndarray, shape (H, W)
+        Images of one size [any unit].
+
+    Returns
+    -------
+    tuple of tuple of int
+        Rows and columns, half-open [px].
+    """
+    nz = None
+    for im in images:
+        m = np.asarray(im) != 0
+        nz = m if nz is None else nz | m
+    rows, cols = np.flatnonzero(nz.any(axis=1)), np.flatnonzero(nz.any(axis=0))
+    if rows.size == 0:
+        return (0, 1), (0, 1)
+    return (int(rows[0]), int(rows[-1]) + 1), (int(cols[0]), int(cols[-1]) + 1)
 
 
 def read(path) -> SpectralImage:
@@ -241,13 +312,13 @@ def read(path) -> SpectralImage:
         raise SpectralExrError(f"{path}: no spectralLayoutVersion attribute; not a spectral EXR")
     by_layer: dict = {}
     extra = {}
-    for name, ch in f.channels().items():
+    for name, pixels in _channels(f, path).items():
         p = parse_channel(name)
         if p is None:
-            extra[name] = np.asarray(ch.pixels, np.float32)
+            extra[name] = pixels.full() if isinstance(pixels, _Window) else pixels
             continue
         layer, lam = p
-        by_layer.setdefault(layer or "", {})[lam] = np.asarray(ch.pixels, np.float32)
+        by_layer.setdefault(layer or "", {})[lam] = pixels
     if "" not in by_layer:
         raise SpectralExrError(f"{path}: no S0.<wavelength>nm channels")
     lams = np.array(sorted(by_layer[""]))
@@ -256,7 +327,7 @@ def read(path) -> SpectralImage:
         if sorted(d) != list(lams):
             raise SpectralExrError(f"{path}: layer {lname!r} has different wavelengths from S0")
         layers[lname] = [d[l] for l in lams]
-    skip = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+    skip = {"channels", "chunkCount", "compression", "dataWindow", "displayWindow", "lineOrder", "name", "pixelAspectRatio",
             "screenWindowCenter", "screenWindowWidth", "type"}
     attrs, vectors = {}, {}
     for k, v in hdr.items():
@@ -274,3 +345,20 @@ def read(path) -> SpectralImage:
             raise SpectralExrError(f"{path}: header array {name} has elements {sorted(d)}, need 0..{len(d) - 1}")
         attrs[name] = [d[i] for i in range(len(d))]
     return SpectralImage(lams, _Layers(layers), extra, attrs)
+
+
+def _channels(f, path) -> dict:
+    """{name: float32 (H, W) pixels} over every part of an open OpenEXR file, a later part's channels as
+    :class:`_Window` on part 0's frame at their dataWindow (zero outside it)."""
+    parts = list(f.parts)
+    lo0, hi0 = (np.asarray(v, int) for v in parts[0].header["dataWindow"])
+    shape = (int(hi0[1] - lo0[1] + 1), int(hi0[0] - lo0[0] + 1))
+    out = {n: np.asarray(c.pixels, np.float32) for n, c in parts[0].channels.items()}
+    for part in parts[1:]:
+        lo, hi = (np.asarray(v, int) for v in part.header["dataWindow"])
+        (x0, y0), (x1, y1) = lo - lo0, hi - lo0 + 1
+        if x0 < 0 or y0 < 0 or y1 > shape[0] or x1 > shape[1]:
+            raise SpectralExrError(f"{path}: part {part.name()!r} has a dataWindow outside the radiance's frame")
+        for n, c in part.channels.items():
+            out[n] = _Window(np.asarray(c.pixels, np.float32), slice(y0, y1), slice(x0, x1), shape)
+    return out

@@ -6,7 +6,6 @@ import importlib
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_dilation
 
 from mitsuba_ir.kernel.hostmem import host_array
 
@@ -284,6 +283,8 @@ def _trace(mi, scene, sensor, fx, fy, size, frames: bool = False):
 def _outline(pix, hit, shape, per_pixel, labels=None) -> np.ndarray:
     """(npx,) the pixels whose 3 x 3 neighbourhood of pixels holds both a hit and a miss or, among the hits, both
     values of ``labels`` (a step between two pixels is caught even where the grid missed the sliver of it)."""
+    from scipy.ndimage import binary_dilation  # lazy: scipy.ndimage costs ~55 ms to import, which `camera` paid
+
     npx = shape[0] * shape[1]
     n_hit = np.bincount(pix[hit], minlength=npx)
     near = np.ones((3, 3), bool)

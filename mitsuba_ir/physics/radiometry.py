@@ -19,7 +19,6 @@ import math
 
 import numpy as np
 from scipy import constants as _c
-from scipy import optimize as _opt
 from scipy import special as _sp
 
 __all__ = [
@@ -454,6 +453,8 @@ def _solve_scalar(fun, target, lo=_T_BRACKET[0], hi=_T_BRACKET[1]):
     """Root of fun(T) = target for monotone increasing fun, in log-space."""
     def g(logt):
         return math.log(max(float(fun(math.exp(logt))), 1e-300)) - math.log(target)
+    from scipy import optimize as _opt  # lazy: ~0.1 s to import, which every command's start paid
+
     r = _opt.brentq(g, math.log(lo), math.log(hi), xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500)
     return math.exp(r)
 
@@ -545,6 +546,8 @@ def color_temperature(radiance_ratio, wavelength1_m, wavelength2_m, emissivity_r
         # log of L(l1,T)/L(l2,T) computed stably
         x1, x2 = _C2 / (l1 * t), _C2 / (l2 * t)
         return 5 * math.log(l2 / l1) + _log_expm1(x2) - _log_expm1(x1)
+
+    from scipy import optimize as _opt  # lazy: ~0.1 s to import, which every command's start paid
 
     for i, v in enumerate(flat):
         if not v > 0:

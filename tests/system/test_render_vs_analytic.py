@@ -395,8 +395,14 @@ def test_exr_header_follows_the_layout_and_travels_to_other_readers(small_mwir_r
     # provenance: the software, when, where and the sampler; the command line without local paths
     assert hdr.software.startswith("mitsuba-ir ") and hdr.created_utc.endswith("+00:00") and hdr.sampler == "multijitter"
     assert hdr.host_cpu and hdr.command and "/tmp/" not in hdr.command and "/work/" not in hdr.command
-    meta = mi.Bitmap(str(out)).metadata()
+    bmp = mi.Bitmap(str(out))  # part 0 of the two: the radiance (and A), the header
+    meta = bmp.metadata()
     assert meta["mitsubaIR.tauAtm.1"] == pytest.approx(img.attrs["mitsubaIR.tauAtm"][1], rel=1e-6)
+    assert bmp.channel_count() == hdr.bins + 1
+    assert [p.name() for p in OpenEXR.File(str(out)).parts] == ["radiance", "layers"]
+    names = [c.name for c in bmp.struct_()]
+    for k, lam in enumerate(img.wavelength_m):
+        np.testing.assert_array_equal(np.array(bmp)[..., names.index(channel_name(lam))], img.radiance[k])
 
 
 def test_colour_science_reads_our_spectral_exr_identically(tmp_path):

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from mitsuba_ir.camera.constants import HC_EV_M
 
@@ -71,6 +70,8 @@ def x_for_cutoff(cutoff_m: float, temperature_k: float) -> float:
         The Cd fraction [1].
     """
     eg = HC_EV_M / cutoff_m
+    from scipy.optimize import brentq  # lazy: scipy.optimize costs ~0.1 s to import; every camera start paid it
+
     return float(brentq(lambda x: hsc_bandgap_ev(x, temperature_k) - eg, 0.15, 0.6, xtol=1e-12))
 
 
