@@ -90,7 +90,8 @@ class ThesisTrack:
 class BandSetup:
     """One band's render and its fixed geometry: the render ``img``, the target geometry ``g``, the camera operator
     ``op``, the target's fixed radiance above the background ``f0``, the constant and reflected signals, the scene
-    ``xml``; ``fast``: the fast frames' texture lookup (set when the frames are made)."""
+    ``xml``; ``fast``: the fast frames' texture lookup (set when the frames are made); ``refl``: the reflected part
+    of ``f0`` on the crop (the registered retrieval moves it with the frame)."""
 
     img: object
     g: object
@@ -100,6 +101,7 @@ class BandSetup:
     s_refl: np.ndarray
     xml: Path
     fast: dict | None = None
+    refl: np.ndarray | None = None  # the reflected environment and sun on the crop [W m-2 sr-1 nm-1] (in f0)
 
 
 @dataclasses.dataclass
@@ -163,6 +165,9 @@ class SequenceSpec:
     # or a jitter PSD (CSV: frequency_hz, psd_rad2_per_hz; relative to the spec's folder): the part slower than the
     # integration time moves the image from frame to frame (correlated), the faster part blurs every frame
     los_jitter_psd: str | None = None
+    # with jitter: the per-frame parametric retrievals fit each frame's line-of-sight offset too (registered);
+    # false: they assume the render's line of sight
+    register_frames: bool = True
     # real cameras per band (camera presets with a NUC, e.g. {mwir: mwir_insb_14bit}): the frames in codes, the NUC
     # applied, converted back to electrons by the array's radiometric calibration (mitsuba_ir.camera.radiometric)
     presets: dict | None = None
@@ -388,6 +393,7 @@ def _spec_model():
         agc: Literal[AGC_MODES] = d.agc
         los_jitter_urad: float = f("los_jitter_urad", ge=0)
         los_jitter_psd: str | None = d.los_jitter_psd
+        register_frames: StrictBool = d.register_frames
         presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets
         readout: dict[Literal[tuple(READOUT_FIELDS)], float] | None = d.readout
 
@@ -852,7 +858,7 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
         if "solar" in img.layers:
             refl = refl + crop_of(img, img.layers["solar"])
         f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
-        bands[band] = BandSetup(img, g, op, f0, s_const, op(refl), xml)
+        bands[band] = BandSetup(img, g, op, f0, s_const, op(refl), xml, refl=refl)
         tick(1, f"render {band}")
     return bands, cfg.segments
 

@@ -7,6 +7,14 @@ constant and reflected parts) and each frame only swaps its data and noise varia
 parametric fit of a frame starts from the previous frame's estimate; the texel map of the inverse method is built
 once and reused.
 
+With line-of-sight jitter (the image moves on the focal plane from frame to frame) the parametric fit of a frame
+is **registered**: the frame's offset (rows, columns) is two more parameters of the same least-squares fit, shared by
+both bands (one line of sight), the model moved by the camera operator's phase ramp exactly as the frames are
+(:class:`RegisteredProblem`), started from the offset of whole FPA pixels that best explains the frame at the
+start's spot; the fitted offsets are in the outputs. Without it (``register_frames: false``) the
+fit assumes the render's line of sight and the offsets bias it. The inverse method is not registered (its texel map is built once for the render's line of
+sight).
+
 The heated spot is not a Gaussian (conduction and the beam's obliquity shape it): the parametric method fits the
 heated-spot law (:data:`mitsuba_ir.analysis.inversion.spots.HEATED`: two widths and the flanks' shape besides the
 Gaussian's six parameters), its 1-sigma the camera noise inflated by the misfit where chi^2/dof > 1
@@ -26,14 +34,100 @@ import time
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.parametric import BOUNDS, fit_parametric
-from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem
-from mitsuba_ir.analysis.inversion.spots import HEATED
+from mitsuba_ir.analysis.inversion.problem import BandData, TwoBandProblem, refl_factor
+from mitsuba_ir.analysis.inversion.spots import HEATED, SpotLaw
 from mitsuba_ir.analysis.inversion.texels import choose_smoothness, texel_deficit, texel_grid, texel_operator
 from mitsuba_ir.analysis.inversion.uncertainty import stated_uncertainty
 from mitsuba_ir.config.scenario import DEFAULT
 from mitsuba_ir.scene.builder import named_points
 
 ESTIMATE_METHODS = ("parametric", "inverse")
+#: the registered fit's two extra parameters: the frame's line-of-sight offset along FPA rows and columns [render px]
+REGISTRATION_PARAMS = ("los_row_px", "los_col_px")
+#: the registered fit's offsets stay within +- this many FPA pixels (the start's search covers them) [FPA px]
+REGISTRATION_LIMIT_FPA_PX = 4
+
+
+def registered_law(law: SpotLaw, oversampling: float) -> SpotLaw:
+    """``law`` with the frame's line-of-sight offset (:data:`REGISTRATION_PARAMS`, render pixels) appended: bounds
+    +- :data:`REGISTRATION_LIMIT_FPA_PX` FPA pixels, x_scale a quarter of an FPA pixel, Fisher steps 1e-3 render px.
+
+    Parameters
+    ----------
+    law : SpotLaw
+        The spot law.
+    oversampling : float
+        Render pixels per FPA pixel [1].
+
+    Returns
+    -------
+    SpotLaw
+    """
+    lim = float(REGISTRATION_LIMIT_FPA_PX) * float(oversampling)
+    lo, hi = law.bounds
+    return SpotLaw(f"{law.name}+los", law.params + REGISTRATION_PARAMS, (list(lo) + [-lim, -lim], list(hi) + [lim, lim]),
+                   tuple(law.x_scale) + (0.25 * oversampling,) * 2, tuple(law.steps) + (1e-3, 1e-3))
+
+
+@dataclasses.dataclass
+class RegisteredProblem(TwoBandProblem):
+    """A frame's two-band problem whose model is moved on the focal plane by the last two parameters (the line of
+    sight's offset [render px], the same in both bands): per band S = S_bg + O_shift[P + tau ((eps / eps0) E(T) +
+    r(eps) R)] (P the target's path-radiance excess and R its reflections on the crop, ``fields``: (S_bg, P, R) per
+    band), which at zero offset is :meth:`BandData.model` and at the frame's offset is how the sequence made it."""
+
+    fields: tuple = ()
+
+    def residuals(self, theta) -> np.ndarray:
+        """Noise-whitened residuals over both bands' used pixels; ``theta``: the spot law's parameters, then the
+        offset (rows, cols) [render px].
+
+        Parameters
+        ----------
+        theta : ndarray
+            [SI: K, m, 1 per parameter; render px].
+
+        Returns
+        -------
+        ndarray
+            [1].
+        """
+        theta = np.asarray(theta, float)
+        shift = (float(theta[-2]), float(theta[-1]))
+        eps = float(theta[5])
+        r = []
+        for b, (s_bg, p_f, r_f) in zip(self.bands, self.fields):
+            e = b.geometry.emission(self.hotspot_temperature(b.geometry, theta))
+            field = p_f + b.tau_scale * ((eps / self.eps0) * e + refl_factor(eps, self.eps0) * r_f)
+            m = s_bg + b.op(field, shift_px=shift)
+            r.append(((m - b.data) / np.sqrt(b.var))[b.mask])
+        return np.concatenate(r)
+
+    def coarse_offset(self, theta, oversampling: float) -> tuple:
+        """The whole-FPA-pixel offset within +- :data:`REGISTRATION_LIMIT_FPA_PX` whose model at the spot ``theta``
+        (the law's parameters) explains the frame best (least chi^2) [render px]: the registered fit's start.
+
+        Parameters
+        ----------
+        theta : ndarray
+            The law's parameters [SI: K, m, 1 per parameter].
+        oversampling : float
+            Render pixels per FPA pixel [1].
+
+        Returns
+        -------
+        tuple of float
+            (rows, cols) [render px].
+        """
+        n = int(REGISTRATION_LIMIT_FPA_PX)
+        best, arg = np.inf, (0.0, 0.0)
+        for dr in range(-n, n + 1):
+            for dc in range(-n, n + 1):
+                sh = (dr * float(oversampling), dc * float(oversampling))
+                c = float(np.sum(self.residuals(np.concatenate([theta, sh])) ** 2))
+                if c < best:
+                    best, arg = c, sh
+        return arg
 
 
 @dataclasses.dataclass
@@ -51,7 +145,8 @@ class FrameEstimates:
     parametric, inverse : dict of str to list, optional
         Each method's columns, one value per estimated frame: ``peak_temperature_k``, ``peak_sigma_k`` [K],
         ``emissivity``, ``emissivity_sigma`` [1], and the method's own (the parametric fit's ``chi2_per_dof``,
-        ``sigma_m`` [m] ...; the inverse method's ``smoothness_k`` [K], ``chi2_data_per_pixel``,
+        ``sigma_m`` [m] ...; registered, the fitted line-of-sight offset ``los_row_fpa_px``, ``los_col_fpa_px`` [FPA
+        px]; the inverse method's ``smoothness_k`` [K], ``chi2_data_per_pixel``,
         ``resolution_deficit_k`` [K] with both methods, and its ``texel_m`` [m]); None where the method did not run.
     """
 
@@ -84,7 +179,7 @@ class FrameEstimates:
         return [m for m in ESTIMATE_METHODS if getattr(self, m)]
 
 
-def sequence_problem(res, scenario=None):
+def sequence_problem(res, scenario=None, registered: bool = False):
     """A :class:`~mitsuba_ir.analysis.inversion.problem.TwoBandProblem` on the sequence's renders (both bands, MWIR
     first), with the first frame as its data. The spot frame is the beam's aim point: the side wall facing the
     observer at the hot-spot height (:func:`mitsuba_ir.scene.builder.named_points`), normal -Y.
@@ -95,6 +190,8 @@ def sequence_problem(res, scenario=None):
         The sequence's set-up.
     scenario : Scenario, optional
         The scenario.
+    registered : bool
+        A :class:`RegisteredProblem` (the frame's line-of-sight offset two more parameters).
 
     Returns
     -------
@@ -113,8 +210,14 @@ def sequence_problem(res, scenario=None):
         out.append(BandData(band, b.img, g, b.op, np.zeros(b.op.shape), np.ones(b.op.shape),
                             np.ones(b.op.shape, bool), b.s_const, b.s_refl, f.signal[0]))
     eps0 = float(np.median(out[0].geometry.eps))
-    P = TwoBandProblem(out, eps0, float(res.integration_time_s), 0, True, {"n_sub": out[0].geometry.n_sub},
-                       law=HEATED)
+    args = (out, eps0, float(res.integration_time_s), 0, True, {"n_sub": out[0].geometry.n_sub})
+    if registered:
+        fields = tuple((bands[band].op.s_bg, bands[band].f0 - bands[band].refl, bands[band].refl)
+                       for band in ("mwir", "lwir"))
+        os_ = float(bands["mwir"].img.header.oversampling)
+        P = RegisteredProblem(*args, law=registered_law(HEATED, os_), fields=fields)
+    else:
+        P = TwoBandProblem(*args, law=HEATED)
     return with_frame(P, res, 0)
 
 
@@ -183,7 +286,9 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
     thetas = None
     if "parametric" in methods:
         t0 = time.process_time()
-        out.parametric, thetas = _parametric_rows(P0, res, idx, tick)
+        register = res.los_shift_px is not None and spec.register_frames
+        out.parametric, thetas = _parametric_rows(sequence_problem(res, scenario, True) if register else P0, res, idx,
+                                                  tick)
         out.cpu_s["parametric"] = time.process_time() - t0
     if "inverse" in methods:
         t0 = time.process_time()
@@ -199,24 +304,33 @@ def _columns(rows: list) -> dict:
 def _parametric_rows(P0, res, idx, tick) -> tuple:
     """(the parametric method's columns, each frame's parameters in the law's order)."""
     rows, prev, thetas = [], None, []
+    reg = isinstance(P0, RegisteredProblem)
+    os_ = float(P0.bands[0].image.header.oversampling)
+    n_law = len(P0.law.params) - (len(REGISTRATION_PARAMS) if reg else 0)
     for i in idx:
         P = with_frame(P0, res, i)
         # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
         # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
-        x0 = prev
+        x0 = None if prev is None else prev[:n_law]
         if x0 is None:
             x0 = P.initial_guess()
             x0[3] = x0[4] = 0.0
+        if reg:  # the frame's own offset, not the previous frame's (the jitter is independent per frame)
+            x0 = np.concatenate([x0, P.coarse_offset(x0, os_)])
         fit = fit_parametric(P, x0=x0)
         ok = fit.success and fit.x[0] > fit.x[1] + 1.0 and fit.x[0] > BOUNDS[0][0] + 1.0
         prev = fit.x if ok else None
         th, sg = fit.theta, stated_uncertainty(P, fit, None, render_noise=False)["total"]
-        thetas.append([th[k] for k in P.law.params])
+        thetas.append([th[k] for k in P.law.params[:n_law]])
         rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
                      "peak_camera_sigma_k": fit.sigma["peak_temperature_k"],
                      "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
                      "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
                      "chi2_per_dof": fit.chi2_per_dof})
+        if reg:  # the fitted line-of-sight offset [FPA px] (no 1-sigma stated: the camera noise's, 1e-3 FPA px,
+            # is below the spot law's own misfit, measured 2e-3; docs/heating.md)
+            for k, ax in zip(REGISTRATION_PARAMS, ("row", "col")):
+                rows[-1][f"los_{ax}_fpa_px"] = th[k] / os_
         tick(1, f"parametric fit, frame {i}")
     return _columns(rows), thetas
 

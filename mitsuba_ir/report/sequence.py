@@ -58,6 +58,10 @@ def write_all(res, spec, out) -> list[Path]:
     return files
 
 
+#: a registered retrieval's fitted line-of-sight offset [FPA px] (mitsuba_ir.analysis.sequence_estimates)
+_LOS_KEYS = ("los_row_fpa_px", "los_col_fpa_px")
+
+
 def _estimate_rows(peak_k, est):
     """estimates.csv: one row per estimated frame: the truth and each method's peak, 1-sigma, error / sigma, eps."""
     cols = ["frame", "time_s", "peak_temperature_k"]
@@ -67,6 +71,7 @@ def _estimate_rows(peak_k, est):
         cols += ["inverse_smoothness_k"] if m == "inverse" else ["parametric_chi2_per_dof"]
         if m == "inverse" and "resolution_deficit_k" in est.method(m):
             cols += ["inverse_resolution_deficit_k"]
+        cols += [f"{m}_{k}" for k in _LOS_KEYS if k in est.method(m)]
     rows = []
     for j, i in enumerate(est.frames):
         row = [int(i), float(est.time_s[j]), float(peak_k[i])]
@@ -78,6 +83,7 @@ def _estimate_rows(peak_k, est):
             row += [float(e["smoothness_k"][j])] if m == "inverse" else [float(e["chi2_per_dof"][j])]
             if m == "inverse" and "resolution_deficit_k" in e:
                 row += [float(e["resolution_deficit_k"][j])]
+            row += [float(e[k][j]) for k in _LOS_KEYS if k in e]
         rows.append(row)
     return cols, rows
 
@@ -226,6 +232,10 @@ _ESTIMATE_VARIABLES = (
     ("emissivity", "emissivity", "1", "{m} retrieval's emissivity"),
     ("resolution_deficit_k", "resolution_deficit_k", "K", "bound on how far the {m} method's hottest texel lies below "
      "the point peak, for the spot the parametric fit found (texel_deficit)"),
+    ("los_row_fpa_px", "los_offset_row_px", "1", "{m} retrieval's fitted line-of-sight offset along FPA rows "
+     "[FPA pixels] (registered)"),
+    ("los_col_fpa_px", "los_offset_col_px", "1", "{m} retrieval's fitted line-of-sight offset along FPA columns "
+     "[FPA pixels] (registered)"),
 )
 
 

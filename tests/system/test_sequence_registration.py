@@ -1,0 +1,82 @@
+"""Registered per-frame retrievals of a sequence with line-of-sight jitter (mitsuba_ir.analysis.sequence_estimates):
+the frame's offset on the focal plane is fitted with the spot; the offsets come out as drawn, the peaks as the
+heating model's, where the unregistered fit (the render's line of sight assumed) fails."""
+import csv
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.analysis import sequence as Q
+from mitsuba_ir.analysis import sequence_estimates as E
+from mitsuba_ir.report.sequence import write_all
+
+JITTER = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp=2, bins=2, oversampling=1,
+              check_frames=(-1,), estimate_every=5, los_jitter_urad=5.0, estimate_methods=["parametric"])
+
+
+@pytest.fixture(scope="module")
+def jittered(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sequence_jitter")
+    spec = Q.load_spec(JITTER)
+    res = Q.run_sequence(spec, out)
+    res.files = write_all(res, spec, out)
+    return out, spec, res
+
+
+@pytest.mark.slow
+def test_the_registered_model_at_zero_offset_is_the_unregistered_one(jittered):
+    """S_bg + O[P + tau((eps/eps0) E + r R)] at offset 0 equals S_const + tau((eps/eps0) O[E] + r O[R]) (the camera
+    operator is linear), for a spot other than the truth and an emissivity other than the scene's."""
+    _, _, res = jittered
+    reg, plain = E.sequence_problem(res, registered=True), E.sequence_problem(res)
+    theta = plain.initial_guess()
+    theta[0], theta[5] = 700.0, 0.45
+    r0 = plain.residuals(theta)
+    np.testing.assert_allclose(reg.residuals(np.concatenate([theta, [0.0, 0.0]])), r0, rtol=1e-9,
+                               atol=1e-9 * np.abs(r0).max())
+    assert reg.law.params[-2:] == E.REGISTRATION_PARAMS and len(reg.law.bounds[0]) == len(reg.law.params)
+    # a whole FPA pixel of offset moves the model by one pixel (oversampling 1 here: render px = FPA px)
+    moved = reg.residuals(np.concatenate([theta, [1.0, 0.0]]))
+    assert np.sum(moved ** 2) != pytest.approx(np.sum(r0 ** 2), rel=1e-3)
+
+
+@pytest.mark.slow
+def test_registered_retrievals_find_the_offsets_and_the_peak_where_unregistered_fail(jittered):
+    """Frames 5 and 10 (1.5 and 3 s) with 5 urad rms of jitter (1.3 FPA pixels at the default engagement): the
+    fitted offsets within 0.01 FPA pixel of the drawn ones (measured <= 3e-3), the peaks within 2.5 % and 3 of their
+    stated 1-sigma, chi^2 / dof ~1; the same frames fitted on the render's line of sight (register_frames false)
+    do not fit (chi^2 / dof 12 and 2.7, the second frame's offset a third of a pixel); the offsets in estimates.csv
+    and sequence.nc."""
+    import xarray as xr
+
+    out, spec, res = jittered
+    e = res.estimates
+    assert e.frames == [4, 9]
+    os_ = float(res.bands["mwir"].img.header.oversampling)
+    truth = res.peak_temperature_k[e.frames]
+    p = e.parametric
+    for j, i in enumerate(e.frames):
+        drawn = np.asarray(res.los_shift_px[i], float) / os_
+        assert np.hypot(*drawn) > 0.3  # a real offset (this seed's)
+        assert abs(p["los_row_fpa_px"][j] - drawn[0]) < 0.01 and abs(p["los_col_fpa_px"][j] - drawn[1]) < 0.01, (
+            p["los_row_fpa_px"][j], p["los_col_fpa_px"][j], drawn)
+    err = np.array(p["peak_temperature_k"]) - truth
+    assert np.all(np.abs(err) < 0.025 * truth) and np.all(np.abs(err) <= 3 * np.array(p["peak_sigma_k"])), (
+        err, p["peak_sigma_k"])
+    assert all(0.9 < c < 1.1 for c in p["chi2_per_dof"]), p["chi2_per_dof"]
+    plain = E.estimate_frames(res, dataclasses.replace(spec, register_frames=False), ["parametric"]).parametric
+    assert "los_row_fpa_px" not in plain
+    assert all(c > 2 for c in plain["chi2_per_dof"]), plain["chi2_per_dof"]
+    rows = list(csv.DictReader(open(out / "estimates.csv")))
+    np.testing.assert_allclose([float(r["parametric_los_row_fpa_px"]) for r in rows], p["los_row_fpa_px"], rtol=1e-8)
+    ds = xr.open_dataset(out / "sequence.nc")
+    np.testing.assert_allclose(ds["parametric_los_offset_col_px"].values, p["los_col_fpa_px"], rtol=1e-12)
+    assert ds["parametric_los_offset_col_px"].attrs["units"] == "1"
+
+
+def test_register_frames_is_a_boolean_of_the_spec():
+    with pytest.raises(ValueError, match="register_frames"):
+        Q.load_spec({"register_frames": "sometimes"})
+    assert Q.load_spec({"register_frames": False}).register_frames is False
+    assert Q.SequenceSpec().register_frames is True
