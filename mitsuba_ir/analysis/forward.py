@@ -231,11 +231,19 @@ class CameraOperator:
     window (see the module docstring).  ``window``: (r0, r1, c0, c1) FPA rows/cols (half-open); default: every
     FPA pixel the crop touches, grown by ``margin`` pixels; ``motion``: the line of sight's motion during a frame
     (:class:`~mitsuba_ir.config.motion.Motion`: its smear and within-exposure jitter in the camera's MTF; a rolling
-    shutter, whose kernel changes from row to row, is refused)."""
+    shutter, whose kernel changes from row to row, is refused); ``shift_px`` (rows, cols): the scene moved on the
+    focal plane by that many render pixels, in the kernel itself (its PSF's spectrum times the phase ramp: a
+    line-of-sight offset for every use of the operator, the texel maps included; :meth:`shifted`);
+    ``kernel_margin_px``: the kernel's offsets grown by that many render pixels each way, so that
+    :meth:`__call__`'s ``shift_px`` up to it is the scene moved (without it the moved image misses the kernel's tail
+    beyond the unmoved pairs: 0.3 % at the window's edge for 3 pixels, measured)."""
 
     def __init__(self, image, detector, integration_time_s: float, scenario=None, window=None, margin: int = 8,
-                 alignment: str = "edge_center", motion=None):
-        # size: the camera's set-up (render, detector, integration time, scenario, motion) and the window's
+                 alignment: str = "edge_center", motion=None, shift_px=None, kernel_margin_px: int = 0):
+        # size: the camera's set-up (render, detector, integration time, scenario, motion), the window's, an offset
+        self._args = dict(image=image, detector=detector, integration_time_s=integration_time_s, scenario=scenario,
+                          margin=margin, alignment=alignment, motion=motion, kernel_margin_px=kernel_margin_px)
+        self.shift_px = None if shift_px is None else (float(shift_px[0]), float(shift_px[1]))
         if motion is not None and motion.rolling:
             raise ValueError("the forward operator models a global shutter (one kernel for every row); a rolling "
                              "shutter is modelled by the camera command")
@@ -267,9 +275,14 @@ class CameraOperator:
         kx = np.fft.rfftfreq(pad[1])[None, :]
         by = sum(np.exp(2j * np.pi * ky * a_) for a_ in range(os_))
         bx = sum(np.exp(2j * np.pi * kx * a_) for a_ in range(os_))
+        if self.shift_px is not None:  # the scene moved by (dy, dx): the kernel h(d - delta)
+            by = by * np.exp(-2j * np.pi * ky * self.shift_px[0])
+            bx = bx * np.exp(-2j * np.pi * kx * self.shift_px[1])
         # output rows u = r os + shift (r in r0..r1-1), input rows y0..y0+ch-1: offsets d = u - y
         dy0, dy1 = r0 * os_ + shift - (y0 + ch - 1), (r1 - 1) * os_ + shift - y0
         dx0, dx1 = c0 * os_ + shift - (x0 + cw - 1), (c1 - 1) * os_ + shift - x0
+        m = int(kernel_margin_px)  # the kernel's offsets grown so that a phase-ramp shift of up to m stays exact
+        dy0, dy1, dx0, dx1 = dy0 - m, dy1 + m, dx0 - m, dx1 + m
         self._d0 = (dy0, dx0)
         self._shape_full = (ch + dy1 - dy0, cw + dx1 - dx0)
         self._fshape = (sfft.next_fast_len(self._shape_full[0], real=True),
@@ -286,6 +299,21 @@ class CameraOperator:
         # indices of the window pixels in the full linear convolution
         self._ry = (np.arange(r0, r1) * os_ + shift) - y0 - dy0
         self._rx = (np.arange(c0, c1) * os_ + shift) - x0 - dx0
+
+    def shifted(self, shift_px) -> CameraOperator:
+        """This operator (same image, camera and window) with the scene moved by ``shift_px`` (rows, cols) [render
+        px] in its kernel.
+
+        Parameters
+        ----------
+        shift_px : tuple of float
+            (rows, cols) [render px].
+
+        Returns
+        -------
+        CameraOperator
+        """
+        return CameraOperator(**self._args, window=self.window, shift_px=shift_px)
 
     @property
     def shape(self) -> tuple:

@@ -12,8 +12,9 @@ is **registered**: the frame's offset (rows, columns) is two more parameters of 
 both bands (one line of sight), the model moved by the camera operator's phase ramp exactly as the frames are
 (:class:`RegisteredProblem`), started from the offset of whole FPA pixels that best explains the frame at the
 start's spot; the fitted offsets are in the outputs. Without it (``register_frames: false``) the
-fit assumes the render's line of sight and the offsets bias it. The inverse method is not registered (its texel map is built once for the render's line of
-sight).
+fit assumes the render's line of sight and the offsets bias it. The inverse method is registered with the parametric fit's offsets: each frame's texel map is
+built for the camera operator with the offset in its kernel (:func:`shifted_problem`; once for the render's line of
+sight without jitter).
 
 The heated spot is not a Gaussian (conduction and the beam's obliquity shape it): the parametric method fits the
 heated-spot law (:data:`mitsuba_ir.analysis.inversion.spots.HEATED`: two widths and the flanks' shape besides the
@@ -292,9 +293,45 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
         out.cpu_s["parametric"] = time.process_time() - t0
     if "inverse" in methods:
         t0 = time.process_time()
-        out.inverse = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick)
+        offsets = None
+        if res.los_shift_px is not None and spec.register_frames:  # each frame's offset: the registered parametric fit's
+            par = out.parametric if out.parametric is not None else \
+                _parametric_rows(sequence_problem(res, scenario, True), res, idx, tick)[0]
+            os_ = float(res.bands["mwir"].img.header.oversampling)
+            offsets = [(r * os_, c * os_) for r, c in zip(par["los_row_fpa_px"], par["los_col_fpa_px"])]
+        out.inverse = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick,
+                                    offsets)
         out.cpu_s["inverse"] = time.process_time() - t0
     return out
+
+
+def shifted_problem(problem, res, shift_px):
+    """``problem`` (a sequence's, :func:`sequence_problem`) with every band's camera operator moved by ``shift_px``
+    (rows, cols) [render px] in its kernel (:meth:`~mitsuba_ir.analysis.forward.CameraOperator.shifted`) and its
+    constant and reflected parts moved with it: the problem of a frame seen with that line-of-sight offset.
+
+    Parameters
+    ----------
+    problem : TwoBandProblem
+        The sequence's problem.
+    res : SequenceResult
+        The sequence.
+    shift_px : tuple of float
+        (rows, cols) [render px].
+
+    Returns
+    -------
+    TwoBandProblem
+    """
+    new = copy.copy(problem)
+    new.bands = []
+    for b in problem.bands:
+        setup = res.bands[b.band]
+        op = b.op.shifted(shift_px)
+        nb = copy.copy(b)
+        nb.op, nb.s_const, nb.s_refl = op, op.s_bg + op(setup.f0 - setup.refl), op(setup.refl)
+        new.bands.append(nb)
+    return new
 
 
 def _columns(rows: list) -> dict:
@@ -335,16 +372,23 @@ def _parametric_rows(P0, res, idx, tick) -> tuple:
     return _columns(rows), thetas
 
 
-def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick) -> dict:
+def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick, offsets=None) -> dict:
+    # size: the problem, the sequence and its spec, the frames, and what the parametric fits found (spot, offsets)
     """The inverse method's columns (texels on the heated stretch, the smoothness by the evidence, warm-started from
-    the previous frame); with the parametric fits' ``thetas``, the texels' resolution bound per frame."""
+    the previous frame); with the parametric fits' ``thetas``, the texels' resolution bound per frame; with
+    ``offsets`` (per frame, (rows, cols) [render px]) each frame registered: its texel map built for the shifted
+    operator (:func:`shifted_problem`)."""
     half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
     grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
-    ops = texel_operator(P0, grid)
+    ops = texel_operator(P0, grid) if offsets is None else None
     rows, start = [], None
     for j, i in enumerate(idx):
-        P = with_frame(P0, res, i)
-        fit = choose_smoothness(P, grid=grid, ops=ops, start=start)
+        if offsets is None:
+            P, ops_i = with_frame(P0, res, i), ops
+        else:
+            P = with_frame(shifted_problem(P0, res, offsets[j]), res, i)
+            ops_i = texel_operator(P, grid)
+        fit = choose_smoothness(P, grid=grid, ops=ops_i, start=start)
         start = (fit.t_texel_k, fit.t_rest_k, fit.emissivity)
         rows.append({"peak_temperature_k": fit.peak_temperature_k, "peak_sigma_k": fit.peak_sigma_k,
                      "emissivity": fit.emissivity, "emissivity_sigma": fit.sigma_emissivity,

@@ -12,7 +12,7 @@ from mitsuba_ir.analysis import sequence_estimates as E
 from mitsuba_ir.report.sequence import write_all
 
 JITTER = dict(frames=10, dwell_s=3.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, spp=2, bins=2, oversampling=1,
-              check_frames=(-1,), estimate_every=5, los_jitter_urad=5.0, estimate_methods=["parametric"])
+              check_frames=(-1,), estimate_every=5, los_jitter_urad=5.0)
 
 
 @pytest.fixture(scope="module")
@@ -80,3 +80,35 @@ def test_register_frames_is_a_boolean_of_the_spec():
         Q.load_spec({"register_frames": "sometimes"})
     assert Q.load_spec({"register_frames": False}).register_frames is False
     assert Q.SequenceSpec().register_frames is True
+
+
+@pytest.mark.slow
+def test_the_shifted_operator_moves_the_scene_as_the_frames_phase_ramp(jittered):
+    """CameraOperator.shifted (the offset in the kernel, which the texel maps inherit) against the operator's own
+    phase ramp on its output (how the frames were made; the sequence's kernels reach the frames' largest offset
+    further, ``kernel_margin_px``: without it the moved frames missed the kernel's tail, 0.3 % at the window's edge):
+    a whole-pixel offset to 1e-12, fractional ones to 1e-5 of the peak (1e-3 of its shot noise)."""
+    _, _, res = jittered
+    b = res.bands["mwir"]
+    x = b.f0 + b.g.emission(np.full(len(b.g.p), 600.0))
+    for d in ((2.0, -3.0), (0.5, 0.0), (1.3, -2.7)):
+        a, c = b.op(x, shift_px=d), b.op.shifted(d)(x)
+        tol = 1e-12 if float(d[0]).is_integer() and float(d[1]).is_integer() else 1e-5
+        np.testing.assert_allclose(c, a, rtol=0, atol=tol * np.abs(a).max())
+    assert b.op.shifted((0.0, 0.0)).window == b.op.window
+
+
+@pytest.mark.slow
+def test_the_registered_inverse_method_follows_the_moving_frames(jittered):
+    """The inverse method with each frame's texel map built for its fitted offset: the peaks within 3 of their
+    1-sigma (unregistered, frame 5 misses by 49 K at 1.2 sigma of a 41 K sigma: the jitter blurs the texels' view)."""
+    _, spec, res = jittered
+    e = res.estimates
+    assert e.methods == ["parametric", "inverse"]
+    truth = res.peak_temperature_k[e.frames]
+    inv = e.inverse
+    err = np.array(inv["peak_temperature_k"]) - truth
+    assert np.all(np.abs(err) <= 3 * np.array(inv["peak_sigma_k"])), (err, inv["peak_sigma_k"])
+    assert abs(err[0]) < 0.02 * truth[0], err
+    plain = E.estimate_frames(res, dataclasses.replace(spec, register_frames=False), ["inverse"]).inverse
+    assert abs(plain["peak_temperature_k"][0] - truth[0]) > 2 * abs(err[0]) + 10.0, (plain["peak_temperature_k"], err)
