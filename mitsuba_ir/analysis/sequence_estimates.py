@@ -239,19 +239,28 @@ def with_frame(problem, res: dict, i: int):
     -------
     TwoBandProblem
     """
-    new = copy.copy(problem)
-    new.bands = []
-    for b in problem.bands:
+    def frame_band(b, nb):
         f = res.frames[b.band]
         d = f.frame[i] - f.dark_e
         var = b.op.model.noise(np.maximum(d, 0.0))["total"] ** 2
         mask = np.isfinite(d) & ~f.saturated[i]
         if f.conversion_var is not None:  # a real array's: what its codes' conversion leaves, its trusted pixels
             var, mask = var + f.conversion_var[i], mask & f.good
-        nb = copy.copy(b)
         nb.data, nb.var, nb.mask, nb.signal_true = d, var, mask, f.signal[i]
-        new.bands.append(nb)
+
+    new = _per_band(problem, frame_band)
     new.seed = i
+    return new
+
+
+def _per_band(problem, change):
+    """A shallow copy of ``problem`` whose bands are copies that ``change(band, its copy)`` has set."""
+    new = copy.copy(problem)
+    new.bands = []
+    for b in problem.bands:
+        nb = copy.copy(b)
+        change(b, nb)
+        new.bands.append(nb)
     return new
 
 
@@ -323,15 +332,11 @@ def shifted_problem(problem, res, shift_px):
     -------
     TwoBandProblem
     """
-    new = copy.copy(problem)
-    new.bands = []
-    for b in problem.bands:
-        setup = res.bands[b.band]
-        op = b.op.shifted(shift_px)
-        nb = copy.copy(b)
+    def move(b, nb):
+        setup, op = res.bands[b.band], b.op.shifted(shift_px)
         nb.op, nb.s_const, nb.s_refl = op, op.s_bg + op(setup.f0 - setup.refl), op(setup.refl)
-        new.bands.append(nb)
-    return new
+
+    return _per_band(problem, move)
 
 
 def _columns(rows: list) -> dict:
