@@ -31,6 +31,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import time
+import warnings
 
 import numpy as np
 
@@ -297,6 +298,12 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
     if "parametric" in methods:
         t0 = time.process_time()
         register = res.los_shift_px is not None and spec.register_frames
+        reach = float(np.max(np.abs(res.los_shift_px))) / float(res.bands["mwir"].img.header.oversampling) \
+            if register else 0.0
+        if reach > REGISTRATION_LIMIT_FPA_PX:  # the simulated offsets, which the retrieval does not use
+            warnings.warn(f"the frames' line-of-sight offsets reach {reach:.1f} FPA pixels, beyond the registered "
+                          f"retrieval's +-{REGISTRATION_LIMIT_FPA_PX} FPA pixel search: those frames' retrievals are "
+                          "not trustworthy", RuntimeWarning, stacklevel=2)
         out.parametric, thetas = _parametric_rows(sequence_problem(res, scenario, True) if register else P0, res, idx,
                                                   tick)
         out.cpu_s["parametric"] = time.process_time() - t0

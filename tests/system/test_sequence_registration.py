@@ -112,3 +112,13 @@ def test_the_registered_inverse_method_follows_the_moving_frames(jittered):
     assert abs(err[0]) < 0.02 * truth[0], err
     plain = E.estimate_frames(res, dataclasses.replace(spec, register_frames=False), ["inverse"]).inverse
     assert abs(plain["peak_temperature_k"][0] - truth[0]) > 2 * abs(err[0]) + 10.0, (plain["peak_temperature_k"], err)
+
+
+@pytest.mark.slow
+def test_offsets_beyond_the_registrations_search_are_warned_of(jittered):
+    """Offsets beyond +- REGISTRATION_LIMIT_FPA_PX: one RuntimeWarning naming how far they reach (the frames are the
+    simulator's; a retrieval there would start outside its search)."""
+    _, spec, res = jittered
+    far = dataclasses.replace(res, los_shift_px=np.asarray(res.los_shift_px) * 0 + 6.0)
+    with pytest.warns(RuntimeWarning, match=r"reach 6.0 FPA pixels, beyond the registered retrieval's \+-4"):
+        E.estimate_frames(far, dataclasses.replace(spec, estimate_every=10), ["parametric"])
