@@ -82,6 +82,7 @@ def test_grams_are_kept_for_the_same_weights_and_rebuilt_for_others():
     g1 = op.grams(w)
     assert op.grams(w.copy()) is g1  # the same weights: no second product
     assert sorted(g1) == [(0, 0), (0, 1), (1, 1)]
+    assert all(g.dtype == np.float32 and g.shape == (40, 40) for g in g1.values())  # n^2 float32 each (memory)
     w2 = w.copy()
     w2[3] *= 2
     g2 = op.grams(w2)
