@@ -131,11 +131,60 @@ class _Layers(MutableMapping):
     def __iter__(self):
         return iter(self._parts)
 
+    def windows(self, name):
+        """The layer's channels as :class:`_Window` (K of them) while it has not been stacked, else None."""
+        v = self._parts[name]
+        return v if isinstance(v, list) and v and all(isinstance(c, _Window) for c in v) else None
+
     def __len__(self):
         return len(self._parts)
 
     def __repr__(self):
         return f"_Layers({list(self._parts)})"
+
+
+def windowed_layer(cube, rows: slice, cols: slice, shape) -> list:
+    """A layer that is zero outside a window: the (K, h, w) ``cube`` on ``rows``, ``cols`` of a frame of ``shape``
+    (H, W), for :func:`lazy_layers`: it becomes a (K, H, W) cube when first read, and :meth:`SpectralImage.write`
+    writes it on its window without scanning a whole frame of zeros.
+
+    Parameters
+    ----------
+    cube : ndarray, shape (K, h, w)
+        The layer on the window [its unit].
+    rows, cols : slice
+        The window in the frame [px].
+    shape : tuple of int
+        The frame (H, W) [px].
+
+    Returns
+    -------
+    list
+        K windowed channels.
+    """
+    shape = tuple(int(v) for v in shape)
+    rows, cols = slice(*rows.indices(shape[0])[:2]), slice(*cols.indices(shape[1])[:2])
+    cube = np.asarray(cube, np.float32)
+    if cube.ndim != 3 or cube.shape[1:] != (rows.stop - rows.start, cols.stop - cols.start):
+        raise SpectralExrError(f"a windowed layer of shape {cube.shape} does not fill rows {rows.start}:{rows.stop}, "
+                               f"columns {cols.start}:{cols.stop} of a {shape[0]} x {shape[1]} frame")
+    return [_Window(c, rows, cols, shape) for c in cube]
+
+
+def lazy_layers(layers: dict) -> MutableMapping:
+    """``SpectralImage.layers`` from {name: (K, H, W) cube or :func:`windowed_layer`}, each stacked on first read.
+
+    Parameters
+    ----------
+    layers : dict
+        The layers.
+
+    Returns
+    -------
+    MutableMapping
+        {name: (K, H, W) float32 cube} [the layers' units].
+    """
+    return _Layers(layers)
 
 
 @dataclass
@@ -198,7 +247,7 @@ class SpectralImage:
 
     def write(self, path) -> Path:
         """Write this image as a spectral EXR (ZIP, float32 channels; the header's attributes, every value finite),
-        atomically.
+        atomically: one part, or two with layers (the module docstring).
 
         Parameters
         ----------
@@ -212,16 +261,42 @@ class SpectralImage:
         OpenEXR = openexr()
 
         path = Path(path)
+        chans, wins = self._channels()
+        hdr = self._exr_header(OpenEXR, path)
+        for n, ch in chans.items():
+            require_finite(f"{path}: channel {n}", ch)
+        for n, w in wins.items():
+            require_finite(f"{path}: channel {n}", w.pixels)
+        layered = {n: ch for n, ch in chans.items() if (parse_channel(n) or (None,))[0]}
+        with atomic_output(path, ".exr") as tmp:
+            if not layered and not wins:
+                OpenEXR.File(hdr, chans).write(str(tmp))
+            else:
+                _write_two_parts(OpenEXR, tmp, hdr, chans, layered, wins)
+        return path
+
+    def _channels(self) -> tuple:
+        """({name: whole-frame (H, W) float32 channel}, {name: :class:`_Window` of a layer kept on its window})."""
         K = len(self.wavelength_m)
-        chans = {}
-        for lname, cube in self.layers.items():
-            cube = np.asarray(cube, np.float32)
+        chans, wins = {}, {}
+        for lname in self.layers:
+            win = self.layers.windows(lname) if lname and isinstance(self.layers, _Layers) else None
+            if win is not None:  # zero outside its window: its channels as they are, no frame of zeros scanned
+                if len(win) != K:
+                    raise SpectralExrError(f"layer {lname!r} has {len(win)} bins, need {K}")
+                wins.update({channel_name(lam, lname): win[k] for k, lam in enumerate(self.wavelength_m)})
+                continue
+            cube = np.asarray(self.layers[lname], np.float32)
             if cube.shape[0] != K:
                 raise SpectralExrError(f"layer {lname!r} has {cube.shape[0]} bins, need {K}")
             for k, lam in enumerate(self.wavelength_m):
                 chans[channel_name(lam, lname or None)] = np.ascontiguousarray(cube[k])
         for n, img in self.extra.items():
             chans[n] = np.ascontiguousarray(np.asarray(img, np.float32))
+        return chans, wins
+
+    def _exr_header(self, OpenEXR, path: Path) -> dict:
+        """Part 0's header: the layout's attributes and ours, each value finite (per-bin arrays as indexed scalars)."""
         hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
                "spectralLayoutVersion": "1.0", "emissiveUnits": EMISSIVE_UNITS,
                "mitsubaIR.radianceUnits": RADIANCE_UNITS}
@@ -241,25 +316,34 @@ class SpectralImage:
                 hdr[k] = float(v)
             else:
                 hdr[k] = v
-        for n, ch in chans.items():
-            require_finite(f"{path}: channel {n}", ch)
-        layered = {n: ch for n, ch in chans.items() if (parse_channel(n) or (None,))[0]}
-        with atomic_output(path, ".exr") as tmp:
-            if not layered:
-                OpenEXR.File(hdr, chans).write(str(tmp))
-            else:
-                (y0, y1), (x0, x1) = support(layered.values())
-                lh = {"compression": hdr["compression"], "type": OpenEXR.scanlineimage,
-                      "dataWindow": (np.array([x0, y0], np.int32), np.array([x1 - 1, y1 - 1], np.int32)),
-                      "displayWindow": (np.array([0, 0], np.int32),
-                                        np.array([chans[next(iter(chans))].shape[1] - 1,
-                                                  chans[next(iter(chans))].shape[0] - 1], np.int32)),
-                      "mitsubaIR.layersPart": "the layers on their support; zero outside this dataWindow"}
-                OpenEXR.File([
-                    OpenEXR.Part(hdr, {n: ch for n, ch in chans.items() if n not in layered}, RADIANCE_PART),
-                    OpenEXR.Part(lh, {n: np.ascontiguousarray(ch[y0:y1, x0:x1]) for n, ch in layered.items()},
-                                 LAYERS_PART)]).write(str(tmp))
-        return path
+        return hdr
+
+
+def _write_two_parts(OpenEXR, tmp, hdr: dict, chans: dict, layered: dict, wins: dict) -> None:
+    """Part 0 (``radiance``: the whole-frame channels that are not a layer's, the header) and part 1 (``layers``: the
+    layers' channels on the rectangle holding their support and their windows) to ``tmp``."""
+    frame = next(iter(chans.values())).shape  # the radiance's (H, W): part 0 holds S0 always
+    (y0, y1), (x0, x1) = _union(support(layered.values()) if layered else None,
+                                [((w.rows.start, w.rows.stop), (w.cols.start, w.cols.stop)) for w in wins.values()])
+    if y1 <= y0 or x1 <= x0:  # empty windows (no target in view): one zero pixel
+        (y0, y1), (x0, x1) = (0, 1), (0, 1)
+    part = {n: np.ascontiguousarray(ch[y0:y1, x0:x1]) for n, ch in layered.items()}
+    for n, w in wins.items():  # the windows on the part's rectangle
+        a = np.zeros((y1 - y0, x1 - x0), np.float32)
+        a[w.rows.start - y0:w.rows.stop - y0, w.cols.start - x0:w.cols.stop - x0] = w.pixels
+        part[n] = a
+    lh = {"compression": hdr["compression"], "type": OpenEXR.scanlineimage,
+          "dataWindow": (np.array([x0, y0], np.int32), np.array([x1 - 1, y1 - 1], np.int32)),
+          "displayWindow": (np.array([0, 0], np.int32), np.array([frame[1] - 1, frame[0] - 1], np.int32)),
+          "mitsubaIR.layersPart": "the layers on their support; zero outside this dataWindow"}
+    OpenEXR.File([OpenEXR.Part(hdr, {n: ch for n, ch in chans.items() if n not in layered}, RADIANCE_PART),
+                  OpenEXR.Part(lh, part, LAYERS_PART)]).write(str(tmp))
+
+
+def _union(rect, rects) -> tuple:
+    """((y0, y1), (x0, x1)): the smallest rectangle holding ``rect`` (or None) and every one of ``rects``."""
+    rs = ([rect] if rect is not None else []) + list(rects)
+    return ((min(r[0][0] for r in rs), max(r[0][1] for r in rs)), (min(r[1][0] for r in rs), max(r[1][1] for r in rs)))
 
 
 def support(images) -> tuple:

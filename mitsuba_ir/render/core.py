@@ -48,7 +48,7 @@ from mitsuba_ir.io.atmospheres import atmosphere_for
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.interrupt import SIGNALS
 from mitsuba_ir.io.provenance import provenance
-from mitsuba_ir.io.spectral_exr import SpectralImage
+from mitsuba_ir.io.spectral_exr import SpectralImage, lazy_layers, windowed_layer
 from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns, trace_crop
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
@@ -477,7 +477,8 @@ VARIANCE_RENDERS = 2
 
 def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s, variances=None):
     # size: the film, its crop and every layer and term of the composite, each needed once
-    """(total (K, N, N), {layer: (K, N, N)}, alpha (N, N)) float32 on the full film: S0 = the target layers +
+    """(total (K, N, N), {layer: (K, N, N), kept on the crop (:func:`~mitsuba_ir.io.spectral_exr.windowed_layer`)},
+    alpha (N, N)) float32 on the full film: S0 = the target layers +
     alpha L_path,target + (1 - alpha) L_path,space, computed in float64 inside the crop (outside it the target
     layers are 0 and the radiance is the space path radiance: the same numbers, 2 CPU s less at 1024^2).
     ``variances`` ({"emission": (K, h, w)} on the crop, the Monte Carlo variance of the emission layer's pixels):
@@ -488,22 +489,22 @@ def _composite(B: Bins, size: int, crop, alpha_c, layers_c: dict, lp_t, lp_s, va
     if "emission" in variances:
         names = names + ("emission_variance",)
         layers_c = {**layers_c, "emission_variance": variances["emission"]}
-    layers = {n: np.zeros((B.k, size, size), np.float32) for n in names}
     total = np.empty((B.k, size, size), np.float32)
     total[:] = lp_s.astype(np.float32)[:, None, None]
+    x0, y0, w, h = crop if crop is not None else (0, 0, 0, 0)
+    rows, cols = slice(y0, y0 + h), slice(x0, x0 + w)
+    # the target layers are zero outside the crop: kept on it (a whole frame each when first read)
+    layers = {n: windowed_layer(np.zeros((B.k, h, w), np.float32) if layers_c.get(n) is None else layers_c[n],
+                                rows, cols, (size, size)) for n in names}
     if crop is not None:
-        x0, y0, w, h = crop
-        win = (slice(None), slice(y0, y0 + h), slice(x0, x0 + w))
-        alpha[win[1:]] = alpha_c
+        alpha[rows, cols] = alpha_c
         a64 = np.asarray(alpha_c, np.float64)[None]
         tot = a64 * lp_t[:, None, None] + (1 - a64) * lp_s[:, None, None]
         for n in names:
             c = layers_c.get(n)
-            if c is not None:
-                layers[n][win] = c
-                if n != "emission_variance":
-                    tot = tot + c
-        total[win] = tot
+            if c is not None and n != "emission_variance":
+                tot = tot + c
+        total[:, rows, cols] = tot
     return total, layers, alpha
 
 
@@ -588,7 +589,7 @@ def _render_scene(xml_path: Path, out_path, overrides, opts: RenderOptions, prog
         passes=",".join(passes), crop=tuple(crop) if crop else (0, 0, 0, 0),
         hotspot_film_px=named.get("hotspot_film_px"), body_film_px=named.get("body_film_px"),
         body_meaning=named.get("body_meaning"), sampler=opts.sampler, **_provenance_fields())
-    img = SpectralImage(B.centers_m, {"": total, **layers}, {"A": alpha}, header.to_attrs())
+    img = SpectralImage(B.centers_m, lazy_layers({"": total, **layers}), {"A": alpha}, header.to_attrs())
     path = img.write(out_path) if out_path is not None else None
     t_end = time.perf_counter()
     return RenderResult(path, img, info, {"load": t_load - t_start, "render": t_render - t_load,

@@ -95,3 +95,33 @@ def test_a_layers_part_beyond_the_frame_is_refused(tmp_path):
     OpenEXR.File([OpenEXR.Part(h0, c0, "radiance"), OpenEXR.Part(h1, c1, "layers")]).write(str(tmp_path / "b.exr"))
     with pytest.raises(S.SpectralExrError, match="b.exr: part 'layers' has a dataWindow outside the radiance's frame"):
         S.read(tmp_path / "b.exr")
+
+
+def test_a_windowed_layer_reads_as_its_whole_frame_and_is_written_on_its_window(tmp_path):
+    """windowed_layer + lazy_layers (how the renderer keeps its target layers): the layer read is the whole frame,
+    zero outside the window; written, part 1's dataWindow is the windows' union (no frame of zeros scanned: an
+    all-zero layer's window counts) and the file reads
+    back bit for bit; empty windows write one zero pixel; a cube that does not fill its window is refused."""
+    rng = np.random.default_rng(7)
+    rad = rng.random((3, 30, 40)).astype(np.float32)
+    crop = rng.random((3, 5, 9)).astype(np.float32)
+    layers = S.lazy_layers({"": rad, "emission": S.windowed_layer(crop, slice(10, 15), slice(20, 29), (30, 40)),
+                            "diffuse": S.windowed_layer(np.zeros((3, 7, 11)), slice(8, 15), slice(18, 29), (30, 40))})
+    img = S.SpectralImage(LAM, layers, {}, {})
+    full = np.zeros((3, 30, 40), np.float32)
+    full[:, 10:15, 20:29] = crop
+    p = img.write(tmp_path / "w.exr")  # before any layer is read: written from the windows
+    assert img.layers.windows("emission") is not None
+    lo, hi = (np.asarray(v) for v in OpenEXR.File(str(p)).parts[1].header["dataWindow"])
+    assert lo.tolist() == [18, 8] and hi.tolist() == [28, 14]  # the windows' union (a scan would find 20, 10)
+    np.testing.assert_array_equal(img.layers["emission"], full)
+    assert img.layers.windows("emission") is None  # stacked now
+    back = S.read(p)
+    np.testing.assert_array_equal(back.layers["emission"], full)
+    np.testing.assert_array_equal(back.layers["diffuse"], 0.0)
+    np.testing.assert_array_equal(back.radiance, rad)
+    empty = S.lazy_layers({"": rad, "solar": S.windowed_layer(np.zeros((3, 0, 0)), slice(0, 0), slice(0, 0), (30, 40))})
+    q = S.SpectralImage(LAM, empty, {}, {}).write(tmp_path / "e.exr")
+    np.testing.assert_array_equal(S.read(q).layers["solar"], 0.0)
+    with pytest.raises(S.SpectralExrError, match=r"does not fill rows 10:15, columns 20:29 of a 30 x 40 frame"):
+        S.windowed_layer(crop[:, :4], slice(10, 15), slice(20, 29), (30, 40))
