@@ -6,6 +6,7 @@ from types import SimpleNamespace
 import drjit as dr
 import numpy as np
 
+from mitsuba_ir.io import array_cache
 from mitsuba_ir.kernel.hostmem import host_array
 from mitsuba_ir.physics import sandford_robertson as sr
 
@@ -150,6 +151,37 @@ class _LazyDR:
 
 
 SR_DR = _LazyDR()
+
+
+#: the lobe tables' cache (io.array_cache): its version, raised when physics.sandford_robertson's tables change
+SR_TABLE_CACHE, SR_TABLE_VERSION = "sr_lobe", 1
+
+
+def sr_lobe_table(b: float, e: float, cutoff: bool) -> np.ndarray:
+    """The [NX, 4] float32 lobe table (:meth:`mitsuba_ir.physics.sandford_robertson.LobeTables.packed`) of (b, e) at
+    the plugins' float32 precision, read from the on-disk cache or computed once and stored there (0.15 CPU s a
+    table, which every render paid for each plugin that holds one).
+
+    Parameters
+    ----------
+    b, e : float
+        The Sandford-Robertson grazing and lobe-width parameters [1].
+    cutoff : bool
+        The albedos with the A.14 cut-off.
+
+    Returns
+    -------
+    ndarray, shape (NX, 4)
+        float32 q1, q2, A1, A2 [1].
+    """
+    b32, e32 = float(np.float32(b)), float(np.float32(e))
+    key = array_cache.cache_key(SR_TABLE_VERSION, sr.NX, b32, e32, bool(cutoff))
+    hit = array_cache.load(SR_TABLE_CACHE, key, ("table",), finite=("table",))
+    if hit is not None and hit["table"].shape == (sr.NX, 4):
+        return np.asarray(hit["table"], np.float32)
+    table = sr.lobe_tables(b32, e32).packed(bool(cutoff))
+    array_cache.store(SR_TABLE_CACHE, key, {"table": table})
+    return table
 
 
 def sr_device_table(arr):

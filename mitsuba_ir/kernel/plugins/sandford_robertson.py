@@ -61,7 +61,16 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from mitsuba_ir.kernel.drutil import SR_DR, const_value, emissivity_texture, max_value, opaque, scalar, sr_device_table
+from mitsuba_ir.kernel.drutil import (
+    SR_DR,
+    const_value,
+    emissivity_texture,
+    max_value,
+    opaque,
+    scalar,
+    sr_device_table,
+    sr_lobe_table,
+)
 from mitsuba_ir.physics import sandford_robertson as sr
 
 _xp = SR_DR
@@ -97,7 +106,7 @@ class SandfordRobertsonBSDF(mi.BSDF):
         self.m_Gb = opaque(mi.Float(self.G_b))
         # tables of the reciprocal lobe (q1, q2, albedos A1, A2), [NX, 4] stored flat
         self.m_table = sr_device_table(np.zeros((sr.NX, 4)) if self.m_delta
-                                       else sr.lobe_tables(b, e).packed(self.m_cutoff))
+                                       else sr_lobe_table(b, e, self.m_cutoff))
         flags = mi.BSDFFlags.FrontSide
         comps = []
         if self.m_has_diffuse:

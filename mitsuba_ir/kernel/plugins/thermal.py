@@ -49,7 +49,7 @@ import mitsuba as mi
 import numpy as np
 from scipy import constants as _c
 
-from mitsuba_ir.kernel.drutil import SR_DR, emissivity_texture, opaque, scalar, sr_device_table
+from mitsuba_ir.kernel.drutil import SR_DR, emissivity_texture, opaque, scalar, sr_device_table, sr_lobe_table
 from mitsuba_ir.physics import sandford_robertson as sr
 
 _xp = SR_DR
@@ -113,7 +113,7 @@ class ThermalEmitter(mi.Emitter):
         sr.validate(0.0, 0.0, b, self.m_e)  # ranges of b, e; eps + rho_d <= G(b) when used standalone
         self.m_standalone_checked = False
         self.m_table = sr_device_table(np.zeros((sr.NX, 4)) if self.m_delta
-                                       else sr.lobe_tables(b, self.m_e).packed(self.m_cutoff))
+                                       else sr_lobe_table(b, self.m_e, self.m_cutoff))
         opaque(self.m_b)
         if self.m_t_const is not None:
             opaque(self.m_t_const)
