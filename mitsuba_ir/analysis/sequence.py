@@ -845,7 +845,7 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
     write_scene_files(work, cfg)
     np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
                                          outside_k=sc.body_temperature_k))
-    bands, reach = {}, None
+    bands, reach = {}, 0 if not (spec.los_jitter_urad or spec.los_jitter_psd) else None
     for band in spec.bands:
         xml = work / f"detec_{band}.xml"
         img = render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image
@@ -853,7 +853,7 @@ def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict,
             reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
         g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
         op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, motion=spec.motion(),
-                            kernel_margin_px=reach if spec.los_jitter_urad or spec.los_jitter_psd else 0)
+                            kernel_margin_px=reach)
         cov = g.coverage()
         lp_t = np.asarray(img.header.path_radiance_target, float)
         s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])

@@ -295,25 +295,24 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
     out = FrameEstimates(idx, [float(res.times_s[i]) for i in idx], {})
     tick = progress or (lambda a, d: None)
     thetas = None
+    register = res.los_shift_px is not None and spec.register_frames
+    os_ = float(res.bands["mwir"].img.header.oversampling)
+    reach = float(np.max(np.abs(res.los_shift_px))) / os_ if register else 0.0
+    if reach > REGISTRATION_LIMIT_FPA_PX:  # the simulated offsets, which the retrieval does not use
+        warnings.warn(f"the frames' line-of-sight offsets reach {reach:.1f} FPA pixels, beyond the registered "
+                      f"retrieval's +-{REGISTRATION_LIMIT_FPA_PX} FPA pixel search: those frames' retrievals are "
+                      "not trustworthy", RuntimeWarning, stacklevel=2)
     if "parametric" in methods:
         t0 = time.process_time()
-        register = res.los_shift_px is not None and spec.register_frames
-        reach = float(np.max(np.abs(res.los_shift_px))) / float(res.bands["mwir"].img.header.oversampling) \
-            if register else 0.0
-        if reach > REGISTRATION_LIMIT_FPA_PX:  # the simulated offsets, which the retrieval does not use
-            warnings.warn(f"the frames' line-of-sight offsets reach {reach:.1f} FPA pixels, beyond the registered "
-                          f"retrieval's +-{REGISTRATION_LIMIT_FPA_PX} FPA pixel search: those frames' retrievals are "
-                          "not trustworthy", RuntimeWarning, stacklevel=2)
         out.parametric, thetas = _parametric_rows(sequence_problem(res, scenario, True) if register else P0, res, idx,
                                                   tick)
         out.cpu_s["parametric"] = time.process_time() - t0
     if "inverse" in methods:
         t0 = time.process_time()
         offsets = None
-        if res.los_shift_px is not None and spec.register_frames:  # each frame's offset: the registered parametric fit's
+        if register:  # each frame's offset: the registered parametric fit's (made here if the method did not run)
             par = out.parametric if out.parametric is not None else \
                 _parametric_rows(sequence_problem(res, scenario, True), res, idx, tick)[0]
-            os_ = float(res.bands["mwir"].img.header.oversampling)
             offsets = [(r * os_, c * os_) for r, c in zip(par["los_row_fpa_px"], par["los_col_fpa_px"])]
         out.inverse = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick,
                                     offsets)

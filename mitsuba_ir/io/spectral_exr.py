@@ -396,7 +396,7 @@ def read(path) -> SpectralImage:
         raise SpectralExrError(f"{path}: no spectralLayoutVersion attribute; not a spectral EXR")
     by_layer: dict = {}
     extra = {}
-    for name, pixels in _channels(f, path).items():
+    for name, pixels in _part_channels(f, path).items():
         p = parse_channel(name)
         if p is None:
             extra[name] = pixels.full() if isinstance(pixels, _Window) else pixels
@@ -431,7 +431,7 @@ def read(path) -> SpectralImage:
     return SpectralImage(lams, _Layers(layers), extra, attrs)
 
 
-def _channels(f, path) -> dict:
+def _part_channels(f, path) -> dict:
     """{name: float32 (H, W) pixels} over every part of an open OpenEXR file, a later part's channels as
     :class:`_Window` on part 0's frame at their dataWindow (zero outside it)."""
     parts = list(f.parts)
