@@ -39,11 +39,18 @@ import scipy.fft as sfft
 from scipy.optimize import brentq
 
 from mitsuba_ir.camera import mtf as M
-from mitsuba_ir.camera.fftconv import rfft_frequencies
 from mitsuba_ir.camera.fftconv import support_padding as _support_padding
 from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.noise import NOISE_NAMES
-from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout, fpa_sum, run_camera
+from mitsuba_ir.camera.pipeline import (
+    background_radiance,
+    fpa_layout,
+    fpa_sum,
+    kept_band,
+    pruned_spectrum,
+    run_camera,
+    source_window,
+)
 from mitsuba_ir.camera.pixels import NamedPixel, named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, THESIS_TAU_ATM, Scenario, ThesisSwitches
 from mitsuba_ir.io import lowtran7
@@ -131,11 +138,36 @@ class BandRender:
     units: dict  # component -> (K, H, W) float32 radiance per unit eps / rho_d / rho_s; "path" as is
     background: np.ndarray  # (K,) uniform radiance removed before blurring
     seconds: float = 0.0
+    #: component -> (K,) radiance per unit coverage: the components that are ``coverage[name][k] * A`` (+ the
+    #: background for "path"), blurred as one image of A (:func:`coverage_coefficients`)
+    coverage: dict = field(default_factory=dict)
+
+    def at(self, name: str, row: int, col: int) -> np.ndarray:
+        """One component's per-unit radiance at a render pixel, whether a layer of its own or a coverage
+        component (the path with its background).
+
+        Parameters
+        ----------
+        name : {"path", "emission", "diffuse", "specular"}
+            The component.
+        row, col : int
+            The render pixel [px].
+
+        Returns
+        -------
+        ndarray, shape (K,)
+            [W m-2 sr-1 nm-1].
+        """
+        if name in self.units:
+            return np.asarray(self.units[name][:, row, col], np.float64)
+        a = float(self.image.extra["A"][row, col])
+        return self.coverage[name] * a + (self.background if name == "path" else 0.0)
 
 
 def unit_components(image, base_rho=BASE_RHO) -> dict:
-    """Split a render made at ``base_rho`` into per-unit components (see module docstring); a
-    reflection component whose reflectivity is 0 in the render is left out.
+    """Split a render made at ``base_rho`` into per-unit layers (see module docstring); a reflection component
+    whose reflectivity is 0 in the render is left out, and the path, ``A L_p,target + (1 - A) L_p,space``, is not a
+    layer (:func:`coverage_coefficients`).
 
     Parameters
     ----------
@@ -151,14 +183,9 @@ def unit_components(image, base_rho=BASE_RHO) -> dict:
     """
     rs, rd = base_rho
     eps = 1.0 - rs - rd
-    h = image.header
-    A = np.asarray(image.extra["A"], np.float64)
-    lp_t = np.asarray(h.path_radiance_target, np.float64)
-    lp_s = np.asarray(h.path_radiance_space, np.float64)
     L = image.layers
     f32 = np.float32  # the layers' own precision (the EXR is float32); halves memory traffic
-    out = {"path": (A[None] * lp_t[:, None, None] + (1 - A[None]) * lp_s[:, None, None]).astype(f32),
-           "emission": np.asarray(L["emission"], f32) / f32(eps)}
+    out = {"emission": np.asarray(L["emission"], f32) / f32(eps)}
     if rd > 0:
         out["diffuse"] = np.asarray(L["diffuse"], f32) / f32(rd)
     if rs > 0:
@@ -186,6 +213,27 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
     dict of str to ndarray
         [W m-2 sr-1 nm-1].
     """
+    e, l_ = flat_reflection_coefficients(image, sc)
+    A = np.asarray(image.extra["A"], np.float32)[None]
+    return {"diffuse": e.astype(np.float32)[:, None, None] * A, "specular": l_.astype(np.float32)[:, None, None] * A}
+
+
+def flat_reflection_coefficients(image, sc: Scenario = DEFAULT) -> tuple[np.ndarray, np.ndarray]:
+    """The flat plane's reflected radiance per unit coverage, rho_d and rho_s (:func:`flat_reflection_units` is
+    these times the coverage A).
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The flat target's render.
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    diffuse, specular : ndarray, shape (K,)
+        [W m-2 sr-1 nm-1].
+    """
     h = image.header
     atm = atm_mod.default()
     zi = list(atm.incident_zenith_deg)
@@ -196,8 +244,34 @@ def flat_reflection_units(image, sc: Scenario = DEFAULT) -> dict:
     tau = atm.transmittance
     e = B.mean(lambda lam: atm_mod.per_nm(analytic.irradiance(PROFILE_ZENITH_DEG, prof(lam), n_zen) * tau(lam)) / math.pi)
     l_ = B.mean(lambda lam: atm_mod.per_nm(analytic.profile_at(mirror, PROFILE_ZENITH_DEG, prof(lam))[0] * tau(lam)))
-    A = np.asarray(image.extra["A"], np.float32)[None]
-    return {"diffuse": e.astype(np.float32)[:, None, None] * A, "specular": l_.astype(np.float32)[:, None, None] * A}
+    return np.asarray(e, np.float64), np.asarray(l_, np.float64)
+
+
+def coverage_coefficients(image, geometry: str, sc: Scenario = DEFAULT) -> dict:
+    """The components that are a per-bin radiance times the pixel's coverage A (plus, for the path, the uniform
+    background): the path, ``A L_p,target + (1 - A) L_p,space`` = L_p,space + A (L_p,target - L_p,space); on the
+    flat plane also its closed-form reflections (:func:`flat_reflection_coefficients`).  The camera is linear, so
+    such a component's blurred FPA rates are its coefficient times those of A: one image blurred for all of them.
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+    geometry : {"cylinder", "flat"}
+        The target.
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Per bin [W m-2 sr-1 nm-1 per unit coverage].
+    """
+    h = image.header
+    out = {"path": np.asarray(h.path_radiance_target, np.float64) - np.asarray(h.path_radiance_space, np.float64)}
+    if geometry == "flat":
+        out["diffuse"], out["specular"] = flat_reflection_coefficients(image, sc)
+    return out
 
 
 def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT, spp=None, bins=16,
@@ -252,55 +326,70 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
                            progress=(lambda n, d: progress(n, f"{band} {geometry}: {d}")) if progress else None)
         img = res.image
 
-    if geometry == "flat":
-        units = {**unit_components(img, (0.0, 0.0)), **flat_reflection_units(img, sc)}
-    else:
-        units = unit_components(img)
-    return BandRender(band, geometry, img, units, background_radiance(img), time.perf_counter() - t0)
+    # the flat plane's reflections are in closed form, coefficients of its coverage (flat_reflection_units)
+    cov = coverage_coefficients(img, geometry, sc)
+    units = unit_components(img, (0.0, 0.0) if geometry == "flat" else BASE_RHO)
+    return BandRender(band, geometry, img, units, background_radiance(img), time.perf_counter() - t0, cov)
 
 
 # --------------------------------------------------------------------------- camera on components
-def _blur_rates(br: BandRender, camera, alignment: str, mtf: np.ndarray, pix: np.ndarray, pad: tuple) -> dict:
-    """{pixel_mtf: {component: (K, nh, nw) photons/s per FPA pixel per bin}} (eqs. 3.14-3.32, before QE),
-    for pixel_mtf False and True (the thesis' MTF_det x MTF_samp, ``pix``) from one forward FFT per
-    component.  ``mtf``: (K, Py, Px//2+1) from :func:`radial_mtf_stack`.  float32 FFTs: 2e-7 of the
-    image peak (measured against float64), 5x faster."""
-
+def _blur_rates(br: BandRender, camera, alignment: str, pad: tuple) -> dict:
+    """{pixel_mtf: {component: (K, nh, nw) photons/s per FPA pixel per bin}} (eqs. 3.14-3.32, before QE), for
+    pixel_mtf False and True (the thesis' MTF_det x MTF_samp), on the camera's own route
+    (:func:`~mitsuba_ir.camera.pipeline.fpa_signal_crop`): the optics pass nothing above 1/(lambda_min F#), so each
+    component's padded spectrum is needed only on that band (:func:`~mitsuba_ir.camera.pipeline.kept_band`), from
+    the FFTs of its bounding box (:func:`~mitsuba_ir.camera.pipeline.pruned_spectrum`); the FPA sums from the band
+    (:func:`blurred_fpa_sum`).  One bin at a time; the coverage's components (:attr:`BandRender.coverage`) as their
+    coefficients times the blurred A.  float32 FFTs: 2e-7 of the image peak (measured against float64)."""
     img = br.image
     lam = np.asarray(img.wavelength_m, float)
     h = img.header
-    dlam = h.bin_widths_nm
-    dx = h.image_plane_pixel_m
     os_ = h.oversampling
     K, H, W = img.radiance.shape
-    geo = camera.image_gain(lam)
-    q = camera.photon_rate(lam, dlam, dx)  # photons/s per (W/(m^2 nm)) per render pixel
-    m32 = {False: mtf.astype(np.float32), True: (mtf * pix[None]).astype(np.float32)}
-    out = {False: {}, True: {}}
-    buf = None
-    for name, L in br.units.items():
-        bg = br.background if name == "path" else np.zeros(K)
-        E = (L - bg.astype(np.float32)[:, None, None]) * (geo * q).astype(np.float32)[:, None, None]
-        spec = sfft.rfft2(E, s=pad, axes=(1, 2), workers=-1)
-        buf = np.empty_like(spec) if buf is None else buf
-        for v, m in m32.items():
-            np.multiply(spec, m, out=buf)
-            # pixel sums of os^2 float32 values (1e-7), then the uniform part (os^2 render pixels each)
-            out[v][name] = blurred_fpa_sum(buf, pad, (H, W), os_, alignment).astype(np.float64) + \
-                (geo * q * bg * round(os_) ** 2)[:, None, None]
+    _, _, nh, nw = fpa_layout((H, W), os_, alignment)
+    gq = camera.image_gain(lam) * camera.photon_rate(lam, h.bin_widths_nm, h.image_plane_pixel_m)
+    ky, my, mx, fx, fy = kept_band(pad, h.image_plane_pixel_m, 1.0 / (float(lam.min()) * camera.optics.f_number))
+    mtf = camera.mtf(lam, fx, fy)  # (K, len(ky), mx + 1): the optics' band only
+    pix = M.detector_mtf(fx, fy, h.fpa_pixel_pitch_m) * M.sampling_mtf(fx, fy, h.fpa_pixel_pitch_m)
+    out = {v: {name: np.zeros((K, nh, nw)) for name in (*br.coverage, *br.units)} for v in (False, True)}
+
+    def fpa(spec):  # one bin's kept band -> its FPA sums (os^2 float32 values each: 1e-7)
+        return blurred_fpa_sum(spec[None], pad, (H, W), os_, alignment, rows=ky)[0]
+
+    boxes = {name: source_window(L != 0) for name, L in br.units.items()}
+    A = np.asarray(img.extra["A"], np.float32)
+    (y0, y1, x0, x1) = source_window(A[None] != 0)
+    spec_a = pruned_spectrum(A[y0:y1, x0:x1], y0, x0, pad, my, mx) if br.coverage and y1 > y0 else None
+    for k in range(K):
+        g = np.float32(gq[k])
+        m32 = {False: mtf[k].astype(np.float32), True: (mtf[k] * pix).astype(np.float32)}
+        for name, (y0, y1, x0, x1) in boxes.items():
+            if y1 > y0:
+                spec = pruned_spectrum(br.units[name][k, y0:y1, x0:x1] * g, y0, x0, pad, my, mx)
+                for v, m in m32.items():
+                    out[v][name][k] = fpa(spec * m)
+        if spec_a is not None:  # the coverage's components: coefficient x the blurred A
+            for v, m in m32.items():
+                a = fpa(spec_a * (m * g)).astype(np.float64)
+                for name, c in br.coverage.items():
+                    out[v][name][k] = c[k] * a
+        for v in out:  # the uniform part (os^2 render pixels each)
+            out[v]["path"][k] += gq[k] * float(br.background[k]) * round(os_) ** 2
     return out
 
 
-def blurred_fpa_sum(spec, pad: tuple, shape: tuple, oversampling: float, alignment: str) -> np.ndarray:
+def blurred_fpa_sum(spec, pad: tuple, shape: tuple, oversampling: float, alignment: str, rows=None) -> np.ndarray:
     """``fpa_sum(irfft2(spec, s=pad)[:, :H, :W], oversampling, alignment)`` with the FPA's sum along the rows
     taken in the spectrum: the os rows of an FPA pixel summed and every os-th kept is, on the periodic grid of
     ``pad``, the spectrum times sum_a exp(2 pi i u a / Py) (and the grid's shift) folded os times, so the inverse
     transform along the rows has Py / os points and the one along the columns runs over nh rows instead of H
-    (exact: the same periodic convolution; needs Py divisible by os, else the plain route).
+    (exact: the same periodic convolution; needs Py divisible by os, else the plain route).  With ``rows``, ``spec``
+    is a band of the spectrum (:func:`~mitsuba_ir.camera.pipeline.kept_band`): those rows and its first columns,
+    zero elsewhere.
 
     Parameters
     ----------
-    spec : ndarray, shape (K, Py, Px // 2 + 1)
+    spec : ndarray, shape (K, Py, Px // 2 + 1), or (K, len(rows), n) with ``rows``
         The blurred image's rfft2 [unit x px^2].
     pad : tuple of int
         (Py, Px) [px].
@@ -310,6 +399,8 @@ def blurred_fpa_sum(spec, pad: tuple, shape: tuple, oversampling: float, alignme
         Render pixels per FPA pixel [1].
     alignment : str
         As in :func:`mitsuba_ir.camera.pipeline.fpa_layout`.
+    rows : ndarray of int, optional
+        The rows of the spectrum ``spec`` holds (FFT order), the rest zero.
 
     Returns
     -------
@@ -318,14 +409,18 @@ def blurred_fpa_sum(spec, pad: tuple, shape: tuple, oversampling: float, alignme
     """
     os_, shift, nh, nw = fpa_layout(shape, oversampling, alignment)
     Py, Px = pad
+    if rows is not None:  # the band back on the padded grid's rows (its columns beyond n are zeros to irfft)
+        full = np.zeros((spec.shape[0], Py, spec.shape[2]), spec.dtype)
+        full[:, rows] = spec
+        spec = full
     if Py % os_:
         return fpa_sum(sfft.irfft2(spec, s=pad, axes=(1, 2), workers=-1)[:, :shape[0], :shape[1]], oversampling,
                        alignment)
     u = np.arange(Py)
     taps = np.exp(2j * np.pi * np.outer(np.arange(os_) + shift, u) / Py).sum(axis=0) / os_
     folded = (spec * taps.astype(spec.dtype)[None, :, None]).reshape(spec.shape[0], os_, Py // os_, -1).sum(axis=1)
-    rows = sfft.ifft(folded, axis=1, workers=-1)[:, :nh]
-    cols = sfft.irfft(rows, n=Px, axis=2, workers=-1)[:, :, shift:shift + nw * os_]
+    rows_ = sfft.ifft(folded, axis=1, workers=-1)[:, :nh]
+    cols = sfft.irfft(rows_, n=Px, axis=2, workers=-1)[:, :, shift:shift + nw * os_]
     return cols.reshape(cols.shape[0], nh, nw, os_).sum(axis=-1)
 
 
@@ -429,7 +524,7 @@ class Study:
         spp = STUDY_SPP if spp is None else spp
         self.workdir, self.sc, self.spp, self.bins, self.film_size = Path(workdir), sc, spp, bins, film_size
         self.alignment, self.progress = alignment, progress
-        self._renders, self._rates, self._mtf, self._solar = {}, {}, {}, {}
+        self._renders, self._rates, self._solar, self._lighting, self._pixels = {}, {}, {}, {}, {}
         self.optics = sc.optics()
 
     def render(self, band, geometry) -> BandRender:
@@ -473,16 +568,9 @@ class Study:
         if key not in self._rates:
             br = self.render(band, geometry)
             h = br.image.header
-            K, H, W = br.image.radiance.shape
             pad = fold_padding(_support_padding(br.image), h.oversampling)
-            mkey = (band, pad, h.image_plane_pixel_m)
             cam = CameraModel.for_header(h, BAND_DETECTOR[band], scenario=self.sc, optics=self.optics)
-            if mkey not in self._mtf:  # one MTF stack per band serves both geometries (a still line of sight:
-                fx, fy = rfft_frequencies(pad, mkey[2])  # the MTF does not depend on the integration time)
-                pitch = h.fpa_pixel_pitch_m
-                self._mtf[mkey] = (cam.mtf(br.image.wavelength_m, fx, fy),
-                                   M.detector_mtf(fx, fy, pitch) * M.sampling_mtf(fx, fy, pitch))
-            self._rates[key] = _blur_rates(br, cam, self.alignment, *self._mtf[mkey], pad)
+            self._rates[key] = _blur_rates(br, cam, self.alignment, pad)
             if self.progress:
                 self.progress(1, f"{band} {geometry}: camera")
         return self._rates[key][pixel_mtf]
@@ -528,6 +616,12 @@ class Study:
         diffuse, specular : ndarray
             Per bin [1].
         """
+        key = (band, geometry, bool(thesis_weights))
+        if key not in self._lighting:  # every evaluation of a mode asks (the path diagnostic's root finds ~30 times)
+            self._lighting[key] = self._lighting_factors(band, geometry, thesis_weights)
+        return self._lighting[key]
+
+    def _lighting_factors(self, band, geometry, thesis_weights: bool) -> tuple[np.ndarray, np.ndarray]:
         atm = atm_mod.default()
         b = self.sc.bands[band]
         B = Bins(b.lo_m, b.hi_m, self.bins)
@@ -629,7 +723,9 @@ class Study:
             comp["diffuse"] = np.tensordot(eta * fd, R["diffuse"], axes=1)
             comp["specular"] = np.tensordot(eta * fs, R["specular"], axes=1)
             ts = self.tau_scale(band) if sw.thesis_tau_atm else 1.0
-            pix = named_pixels(br.image, self.alignment, self.sc)
+            if (band, geometry) not in self._pixels:
+                self._pixels[(band, geometry)] = named_pixels(br.image, self.alignment, self.sc)
+            pix = dict(self._pixels[(band, geometry)])  # the background pixel below is the mode's own
             if not sw.flat_target:  # our geometry: the background pixel is chosen by the system PSF
                 pix["background"] = psf_background(pix, comp, self.sc)
             pix_all[band] = pix

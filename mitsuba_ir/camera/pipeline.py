@@ -373,10 +373,27 @@ def source_window(e: np.ndarray) -> tuple:
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
 
 
-def _pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: int) -> np.ndarray:
+def pruned_spectrum(x: np.ndarray, y0: int, x0: int, pad: tuple, my: int, mx: int) -> np.ndarray:
     """Unnormalised DFT, on the (Py, Px) zero-padded frame, of a (h, w) block placed at (y0, x0), at the rfft
     frequencies |m_y| <= my (FFT order: rows 0..my, then Py-my..Py-1) and 0 <= m_x <= mx: the full-frame rfft2
-    restricted to the band the MTF passes, from FFTs of the block's own rows and of only the kept columns."""
+    restricted to the band the MTF passes, from FFTs of the block's own rows and of only the kept columns.
+
+    Parameters
+    ----------
+    x : ndarray, shape (h, w)
+        The block [any unit].
+    y0, x0 : int
+        Its place in the frame [px].
+    pad : tuple of int
+        The padded grid (Py, Px) [px].
+    my, mx : int
+        The kept band's half-height and width (:func:`kept_band`) [1].
+
+    Returns
+    -------
+    ndarray, shape (rows of the band, mx + 1)
+        The spectrum [unit x px^2].
+    """
     h, w = x.shape
     row = sfft.rfft(x, n=pad[1], axis=1, workers=-1)[:, :mx + 1]
     row *= np.exp(-2j * np.pi * np.arange(mx + 1) * x0 / pad[1]).astype(row.dtype)[None]
@@ -392,9 +409,9 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
     """The camera's NumPy path restricted to where the image differs from its uniform background: the model of
     :func:`fpa_signal_fast` (the same zero-padded periodic convolution: the same numbers to float32 rounding) in
     frequency space, where the work is. The optics pass nothing above nu_c = 1/(lambda_min F#) [cycles/m], so the
-    padded spectrum is needed only for |nu| <= nu_c (:func:`_kept_band`), and the source (image minus the per-bin
+    padded spectrum is needed only for |nu| <= nu_c (:func:`kept_band`), and the source (image minus the per-bin
     background, which a blur leaves uniform) only on its bounding box. Per bin: FFTs of the box's rows, then of
-    the kept columns (:func:`_pruned_spectrum`); the bins weighted (QE, lambda/(h c), bin widths) and summed in
+    the kept columns (:func:`pruned_spectrum`); the bins weighted (QE, lambda/(h c), bin widths) and summed in
     frequency space; the FPA integration a product and a fold of the os^2 aliases (:func:`_fpa_fold`).
 
     Returns (signal electrons per FPA pixel, photon flux per FPA pixel [photons/s] (band), band-integrated
@@ -445,13 +462,13 @@ def fpa_signal_crop(image, camera: CameraModel, alignment: str = "edge_center", 
         return (np.full((nh, nw), S_bg * integration_time_s), np.full((nh, nw), P_bg),
                 np.full((H, W), I_bg) if irradiance else None)
     # the band the optics pass (all of it if the cutoff lies beyond the render grid's Nyquist frequency)
-    ky, my, mx, fx, fy = _kept_band(pad, dx, 1.0 / (float(lam.min()) * optics.f_number))
+    ky, my, mx, fx, fy = kept_band(pad, dx, 1.0 / (float(lam.min()) * optics.f_number))
     mtf = _band_mtf(lam, fx, fy, camera, pixel_m if thesis_pixel_mtf else None)
     acc_s = np.zeros(fx.shape, np.complex128)
     acc_p = np.zeros(fx.shape, np.complex128)
     acc_i = np.zeros(fx.shape, np.complex128) if irradiance else None
     for k in range(K):  # one bin at a time: memory ~ the kept band of one bin
-        spec = _pruned_spectrum(e_all[k] * np.float32(geo[k]), y0, x0, pad, my, mx) * mtf[k]
+        spec = pruned_spectrum(e_all[k] * np.float32(geo[k]), y0, x0, pad, my, mx) * mtf[k]
         acc_s += w_sig[k] * spec
         acc_p += w_ph[k] * spec
         if irradiance:
@@ -518,10 +535,28 @@ def _band_mtf(lam, fx, fy, camera: CameraModel, thesis_pixel_m: float | None):
     return mtf
 
 
-def _kept_band(pad: tuple, dx: float, nu_c: float):
+def kept_band(pad: tuple, dx: float, nu_c: float):
     """The frequencies the optics pass on the padded grid ``pad`` of pixel ``dx`` [m] with cutoff ``nu_c``
-    [cycles/m]: (kept row indices ky, their half-width my, the columns 0..mx of the real FFT, fx, fy [cycles/m] on
-    that band); all of it where the cutoff lies beyond the grid's Nyquist frequency."""
+    [cycles/m]: all of it where the cutoff lies beyond the grid's Nyquist frequency.
+
+    Parameters
+    ----------
+    pad : tuple of int
+        (Py, Px) [px].
+    dx : float
+        The grid's pixel [m].
+    nu_c : float
+        The optics' cutoff [cycles/m].
+
+    Returns
+    -------
+    ky : ndarray of int
+        The kept rows' indices in FFT order.
+    my, mx : int
+        The band's half-height and its columns 0..mx of the real FFT [1].
+    fx, fy : ndarray, shape (len(ky), mx + 1)
+        Their frequencies [cycles/m].
+    """
     my = min(pad[0] // 2, int(np.ceil(nu_c * pad[0] * dx)) + 1)
     mx = min(pad[1] // 2, int(np.ceil(nu_c * pad[1] * dx)) + 1)
     ky = np.r_[0:my + 1, pad[0] - my:pad[0]] if 2 * my + 1 < pad[0] else np.arange(pad[0])

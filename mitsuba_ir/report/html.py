@@ -96,7 +96,11 @@ def _table_maps(res, pixel: str, out: Path) -> Path:
             ax.set_xlabel("rho_spec")
             ax.set_ylabel("rho_diff")
             fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
-    fig.tight_layout()
+    # fixed margins (inches) for the grid's fixed labels: tight_layout measured every text by drawing the figure
+    # once more, 40 % of the figure's cost
+    height = 3.2 * len(tabs)
+    fig.subplots_adjust(left=0.06, right=0.95, bottom=0.55 / height, top=1 - 0.3 / height, wspace=0.45,
+                        hspace=0.75 / 3.2 * 1.2)
     return _save(fig, out / f"fig_tables_{pixel.replace(' ', '_')}.png")
 
 
@@ -132,11 +136,10 @@ def _spectra(st, res, out: Path) -> Path:
         x, y = br.image.header.hotspot_film_px
         iy, ix = int(y), int(x)
         lam = br.image.wavelength_m * 1e6
-        u = br.units
         fd, fs = st.lighting_factors(band, geometry, res.switches.band_weights)
         ts = st.tau_scale(band) if res.switches.thesis_tau_atm else 1.0
         for name, w in (("emission", 0.5 * ts), ("diffuse", 0.3 * ts * fd), ("specular", 0.2 * ts * fs), ("path", 1.0)):
-            ax.semilogy(lam, w * u[name][:, iy, ix] * 1e3, "o-", ms=3, label=f"{name}" + ("" if name == "path" else " (x tau_atm)"))
+            ax.semilogy(lam, w * br.at(name, iy, ix) * 1e3, "o-", ms=3, label=f"{name}" + ("" if name == "path" else " (x tau_atm)"))
         ax.set_xlabel("wavelength [um]")
         ax.set_ylabel("at-aperture radiance [W/(m^2 sr um)]")
         ax.set_title(f"{band.upper()} hot spot, rho_s 0.2, rho_d 0.3 (cf. figs. 4.10-4.11)", fontsize=9)

@@ -399,3 +399,50 @@ def test_background_pixel_is_chosen_by_the_system_psf(study):
     th = study.evaluate(ThesisSwitches.all(), configs=[(0.0, 0.0)], taus=(1e-3,))
     mw = next(r for r in th.rows if r["band"] == "mwir" and r["pixel"] == "background")
     assert (mw["row"], mw["col"]) == (91, 91) and 0.03 < mw["target_light_fraction"] < 0.15
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("geometry", ["cylinder", "flat"])
+def test_blurred_components_match_the_whole_frame_route(study, geometry):
+    """The study's FPA rates (the optics' band of each bounding box's spectrum; the path and the flat plane's
+    reflections as coefficients times the blurred coverage) against an independent route: each component written
+    out as a whole (K, H, W) image -- the path as A L_p,target + (1 - A) L_p,space -- transformed on the whole
+    padded grid in float64 with the MTF evaluated there in closed form, summed to FPA pixels in space."""
+    import scipy.fft as sfft
+
+    from mitsuba_ir.analysis.study import _support_padding, flat_reflection_units, fold_padding
+    from mitsuba_ir.camera import mtf as M
+    from mitsuba_ir.camera.fftconv import rfft_frequencies
+    from mitsuba_ir.camera.model import CameraModel
+    from mitsuba_ir.camera.pipeline import fpa_sum
+
+    band, det = "lwir", "hgcdte"
+    br = study.render(band, geometry)
+    img, h = br.image, br.image.header
+    K, H, W = img.radiance.shape
+    pad = fold_padding(_support_padding(img), h.oversampling)
+    cam = CameraModel.for_header(h, det, scenario=study.sc, optics=study.optics)
+    lam = np.asarray(img.wavelength_m, float)
+    gq = cam.image_gain(lam) * cam.photon_rate(lam, h.bin_widths_nm, h.image_plane_pixel_m)
+    fx, fy = rfft_frequencies(pad, h.image_plane_pixel_m)
+    pix = M.detector_mtf(fx, fy, h.fpa_pixel_pitch_m) * M.sampling_mtf(fx, fy, h.fpa_pixel_pitch_m)
+    A = np.asarray(img.extra["A"], np.float64)
+    lp_t, lp_s = np.asarray(h.path_radiance_target), np.asarray(h.path_radiance_space)
+    names = ["path", "emission", "diffuse", "specular"]
+    refl = flat_reflection_units(img, study.sc) if geometry == "flat" else br.units
+    for k in (0, K - 1):
+        otf = M.system_mtf(lam[k], fx, fy, study.optics)
+        whole = {"path": A * lp_t[k] + (1 - A) * lp_s[k],
+                 "emission": np.asarray(br.units["emission"][k], np.float64),
+                 "diffuse": np.asarray(refl["diffuse"][k], np.float64),
+                 "specular": np.asarray(refl["specular"][k], np.float64)}
+        for v in (False, True):
+            got = study.rates(band, geometry, v)
+            for name in names:
+                e = (whole[name] - (lp_s[k] if name == "path" else 0.0)) * gq[k]
+                blurred = sfft.irfft2(sfft.rfft2(e, s=pad) * otf * (pix if v else 1.0), s=pad)[:H, :W]
+                want = fpa_sum(blurred, h.oversampling, study.alignment)
+                uniform = gq[k] * lp_s[k] * round(h.oversampling) ** 2 if name == "path" else 0.0
+                # the blurred part against its own peak (the path's uniform part would hide its errors)
+                np.testing.assert_allclose(got[name][k] - uniform, want, rtol=0, atol=2e-5 * np.abs(want).max(),
+                                           err_msg=f"{geometry} {name} bin {k} pixel_mtf {v}")

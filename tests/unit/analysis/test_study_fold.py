@@ -29,3 +29,26 @@ def test_fold_padding_is_fast_and_divisible():
     for py in (1000, 1610, 1701, 2047):
         p = fold_padding((py, 77), 4)
         assert p[1] == 77 and p[0] >= py and p[0] % 4 == 0 and sfft.next_fast_len(p[0], real=True) == p[0]
+
+
+@pytest.mark.parametrize("alignment", ["edge_center", "det_center"])
+@pytest.mark.parametrize("pad", [(112, 90), (110, 90)])
+def test_the_fpa_sum_from_a_band_of_the_spectrum_is_the_spatial_one(alignment, pad):
+    """A spectrum that is zero beyond a band (the optics' cutoff): its kept rows and first columns alone give the
+    FPA sums of the whole blurred image (the camera's band, ``kept_band``)."""
+    from mitsuba_ir.camera.pipeline import kept_band
+
+    rng = np.random.default_rng(5)
+    H, W, os_ = 64, 48, 4
+    img = rng.random((2, H, W)).astype(np.float32)
+    dx = 1.0
+    ky, my, mx, fx, fy = kept_band(pad, dx, 0.21)  # cycles per pixel: well inside Nyquist
+    full = sfft.rfft2(img, s=pad, axes=(1, 2))
+    gy, gx = np.meshgrid(np.fft.fftfreq(pad[0], dx), np.fft.rfftfreq(pad[1], dx), indexing="ij")
+    otf = np.clip(1.0 - np.hypot(gx, gy) / 0.21, 0.0, None).astype(np.float32)  # zero beyond the cutoff
+    spec = full * otf[None]
+    assert np.abs(spec[:, :, mx + 1:]).max() == 0 and np.abs(np.delete(spec, ky, axis=1)).max() == 0
+    want = fpa_sum(sfft.irfft2(spec, s=pad, axes=(1, 2))[:, :H, :W], os_, alignment)
+    got = blurred_fpa_sum(spec[:, ky, :mx + 1], pad, (H, W), os_, alignment, rows=ky)
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=2e-6 * np.abs(want).max())
