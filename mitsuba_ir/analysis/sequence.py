@@ -33,6 +33,15 @@ from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of,
 from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstimates, estimate_frames
+from mitsuba_ir.analysis.sequence_geometry import (
+    GEOMETRY_TOLERANCE_DEG,
+    GEOMETRY_TOLERANCE_PX,
+    GeometryBlocks,
+    block_scenario,
+    engagement_geometry,
+    frame_coordinates,
+    geometry_blocks,
+)
 from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.display import AGC_MODES
 from mitsuba_ir.camera.model import SaturationWarning
@@ -40,11 +49,13 @@ from mitsuba_ir.camera.noise import NOISE_NAMES
 from mitsuba_ir.camera.nuc import calibrated, replace_bad_pixels
 from mitsuba_ir.camera.pipeline import fpa_layout, run_camera
 from mitsuba_ir.camera.radiometric import radiometric_calibration
+from mitsuba_ir.config.atmospheres import canonical_atmosphere_source
 from mitsuba_ir.config.heating import HEAT_DEFAULTS as HEAT
 from mitsuba_ir.config.heating import HeatSpec
 from mitsuba_ir.config.motion import Motion
 from mitsuba_ir.config.readout import READOUT_FIELDS, preset, real_camera, with_readout_fields
 from mitsuba_ir.config.scenario import BAND_DETECTOR, CAMERA_INTEGRATION_TIME_S, DEFAULT
+from mitsuba_ir.io.atmospheres import atmosphere_for
 from mitsuba_ir.io.files import read_yaml
 from mitsuba_ir.io.jitter_psd import read_jitter_psd
 from mitsuba_ir.physics import heating as H
@@ -126,6 +137,13 @@ class SequenceResult:
     thesis: ThesisTrack | None = None
     estimates: FrameEstimates | None = None
     files: list = dataclasses.field(default_factory=list)
+    # a moving sequence's (spec.trajectory): each frame's engagement, the geometry blocks and each block's set-ups
+    # ({band: BandSetup}; ``bands`` is the first block's); None and [bands] when still
+    geometry: object = None
+    blocks: GeometryBlocks | None = None
+    block_bands: list = dataclasses.field(default_factory=list)
+    # each frame's engagement (sequence_geometry.FRAME_COORDS: range, elevation, aspect, ...), still or moving
+    frame_geometry: dict = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,6 +191,16 @@ class SequenceSpec:
     presets: dict | None = None
     # readout fields set on top of every band's preset (config.readout.READOUT_FIELDS: prnu_percent, adc_bits, ...)
     readout: dict | None = None
+    # the engagement's motion (mitsuba_ir.io.trajectory: range_m, aspect_deg, target_altitude_m as [start, end] over
+    # the dwell, or file: a CSV of samples relative to the spec's folder); None: still, the scenario's engagement
+    trajectory: dict | None = None
+    # with a trajectory: each geometry block's atmosphere source (mitsuba_ir.config.atmospheres: engagement = LOWTRAN7
+    # on the block's own path; shipped = the fixed tables of the scenario's engagement at every range)
+    atmosphere: str = "engagement"
+    # with a trajectory: a geometry block's largest change of the target image's length [FPA px] and of the elevation
+    # [deg] (mitsuba_ir.analysis.sequence_geometry)
+    geometry_tolerance_px: float = GEOMETRY_TOLERANCE_PX
+    geometry_tolerance_deg: float = GEOMETRY_TOLERANCE_DEG
 
     def band_readout(self, band: str):
         """The band's real camera: its preset (``presets``) with the spec's ``readout`` fields on top.
@@ -244,6 +272,15 @@ class SequenceSpec:
         if self.absorptivity is None and not resolved(self.heat_spec()).emissivity > 0:
             raise ValueError("sequence emissivity 0 with no absorptivity: Kirchhoff's laser absorptivity would be 0 "
                              "(the beam deposits nothing); give absorptivity or an emissivity > 0")
+        for name in ("geometry_tolerance_px", "geometry_tolerance_deg"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"sequence {name} must be finite and > 0, got {v!r}")
+        try:
+            canonical_atmosphere_source(self.atmosphere)
+        except ValueError as exc:
+            raise ValueError(f"sequence atmosphere: {exc}") from None
+        engagement_geometry(self, DEFAULT)  # the trajectory read and checked (ValueError naming what is wrong)
         steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
         H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
                                self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame),
@@ -340,8 +377,13 @@ def load_spec(spec) -> SequenceSpec:
     for k in ("bands", "check_frames", "estimate_methods"):
         if k in kw:
             kw[k] = tuple(kw[k])
-    if kw.get("los_jitter_psd") is not None and where != "sequence spec":  # relative to the spec file's folder
-        kw["los_jitter_psd"] = str(Path(where.removeprefix("sequence spec ")).parent / kw["los_jitter_psd"])
+    folder = None if where == "sequence spec" else Path(where.removeprefix("sequence spec ")).parent
+    if kw.get("los_jitter_psd") is not None and folder is not None:  # relative to the spec file's folder
+        kw["los_jitter_psd"] = str(folder / kw["los_jitter_psd"])
+    traj = kw.get("trajectory")
+    if folder is not None and isinstance(traj, dict) and isinstance(traj.get("file"), str) and \
+            not Path(traj["file"]).is_absolute():
+        kw["trajectory"] = {**traj, "file": str(folder / traj["file"])}
     s = SequenceSpec(**kw)
     try:
         s.validate()
@@ -396,6 +438,10 @@ def _spec_model():
         register_frames: StrictBool = d.register_frames
         presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets
         readout: dict[Literal[tuple(READOUT_FIELDS)], float] | None = d.readout
+        trajectory: dict | None = d.trajectory
+        atmosphere: str = d.atmosphere
+        geometry_tolerance_px: float = f("geometry_tolerance_px", gt=0)
+        geometry_tolerance_deg: float = f("geometry_tolerance_deg", gt=0)
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod
@@ -438,25 +484,28 @@ def texture_coordinates(points, length_m: float, spot_height_m: float, segments:
     return UV.texel_coordinates(*UV.uv_of_points(points, length_m, spot_height_m, segments), shape)
 
 
-def _thesis_per_frame(frames: dict, bands: dict, spec, sc) -> ThesisTrack | None:
+def _thesis_per_frame(frames: dict, setups: list, block_of, spec, scenarios: list) -> ThesisTrack | None:
     """The thesis' two-band estimator (eq. 4.4, case 3) on every noisy frame at the MWIR hot-spot pixel (the same
-    FPA pixel in both bands), or None without both bands."""
+    FPA pixel in both bands; each frame with its geometry block's band models), or None without both bands."""
     if set(frames) != {"mwir", "lwir"}:
         return
 
     fm, fl = frames["mwir"], frames["lwir"]
-    r0m, _, c0m, _ = bands["mwir"].op.window
-    r0l, r1l, c0l, c1l = bands["lwir"].op.window
+    r0m, _, c0m, _ = setups[0]["mwir"].op.window
+    r0l, r1l, c0l, c1l = setups[0]["lwir"].op.window
     hr, hc = np.unravel_index(np.argmax(fm.signal[-1]), fm.signal[-1].shape)
     R, C = r0m + hr, c0m + hc  # FPA pixel
     if not (r0l <= R < r1l and c0l <= C < c1l):
         return
-    mm = BandModel.from_image(bands["mwir"].img, BAND_DETECTOR["mwir"], spec.integration_time_s, sc)
-    ml = BandModel.from_image(bands["lwir"].img, BAND_DETECTOR["lwir"], spec.integration_time_s, sc)
     s1 = np.maximum(fm.frame[:, hr, hc], 1.0)
     s2 = np.maximum(fl.frame[:, R - r0l, C - c0l], 1.0)
-    T, E = fit_thesis(s1, s2, mm, ml, 3)
-    return ThesisTrack(int(R), int(C), np.asarray(T, float), np.asarray(E, float))
+    T, E = np.empty(len(s1)), np.empty(len(s1))
+    for j, (setup, sc) in enumerate(zip(setups, scenarios)):
+        idx = np.flatnonzero(block_of == j)
+        mm = BandModel.from_image(setup["mwir"].img, BAND_DETECTOR["mwir"], spec.integration_time_s, sc)
+        ml = BandModel.from_image(setup["lwir"].img, BAND_DETECTOR["lwir"], spec.integration_time_s, sc)
+        T[idx], E[idx] = (np.asarray(x, float) for x in fit_thesis(s1[idx], s2[idx], mm, ml, 3))
+    return ThesisTrack(int(R), int(C), T, E)
 
 
 def heat_frames(spec: SequenceSpec, sc, power_w: float | None = None):
@@ -550,15 +599,36 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
     ndarray, shape (n_frames, h, w)
         [e-].
     """
+    out = [b.op.s_bg + b.op(field, shift_px=None if shifts is None else shifts[j])
+           for j, field in enumerate(frame_fields(b, textures, frame_k))]
+    return np.maximum(np.array(out), 0.0)
+
+
+def frame_fields(b: dict, textures: dict, frame_k):
+    """Each frame's radiance above the background on the band's render crop, (K, h, w) [W m-2 sr-1 nm-1]: the
+    target's fixed part (path-radiance excess, reflections), its emission at the start, and the change of the
+    heated hits' emission at the frame's texture (what :func:`frame_signals` puts through the camera).
+
+    Parameters
+    ----------
+    b : BandSetup
+        The band's set-up (its ``fast`` map set).
+    textures : dict of int to ndarray
+        [K].
+    frame_k : sequence of int
+        Saved indices.
+
+    Yields
+    ------
+    ndarray, shape (K, h, w)
+        [W m-2 sr-1 nm-1].
+    """
     g, fm = b.g, b.fast
     x0, y0, w, h = g.crop
-    out = []
-    for j, k in enumerate(frame_k):
+    for k in frame_k:
         d = fm["eps"] * (g.planck(UV.bilinear(textures[k], *fm["rc"])) - fm["b0"]) * fm["w"]
         de = np.stack([np.bincount(fm["pix"], weights=d[i], minlength=h * w) for i in range(len(d))])
-        field = b.f0 + fm["e0"] + de.reshape(-1, h, w)
-        out.append(b.op.s_bg + b.op(field, shift_px=None if shifts is None else shifts[j]))
-    return np.maximum(np.array(out), 0.0)
+        yield b.f0 + fm["e0"] + de.reshape(-1, h, w)
 
 
 def los_shifts(spec, sc, image) -> np.ndarray:
@@ -804,33 +874,46 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     tick(1, "heating")
     cpu["heat"] = time.process_time() - t0
 
-    t0 = time.process_time()  # 2. one render per band: the skin at the start temperature
-    bands, segments = _render_bands(spec, sc, work, heat, tick)
+    t0 = time.process_time()  # 2. one render per band and geometry block: the skin at the start temperature
+    geom = engagement_geometry(spec, sc)
+    blocks = None if geom is None else geometry_blocks(geom, sc, spec.geometry_tolerance_px,
+                                                       spec.geometry_tolerance_deg, spec.estimated_frames())
+    setups, scenarios, segments = _render_blocks(spec, sc, work, heat, tick, geom, blocks)
+    bands = setups[0]
+    block_of = np.zeros(int(spec.frames), int) if blocks is None else blocks.block
     cpu["render"] = time.process_time() - t0
 
     t0 = time.process_time()  # 3. the frames (each frame's texture, as a full render would read it)
     textures = frame_textures(heat, frame_k, sc, segments)
+    moved = bool(spec.los_jitter_urad or spec.los_jitter_psd)
     shifts = los_shifts(spec, sc, next(iter(bands.values())).img)  # one line of sight for both bands
     frames = {}
-    for ib, (band, b) in enumerate(bands.items()):
-        b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
-        S = frame_signals(b, textures, frame_k, shifts if spec.los_jitter_urad or spec.los_jitter_psd else None)
-        frames[band] = _noisy_frames(b.op.model, S, spec, ib, b, band, sc)
+    for ib, band in enumerate(bands):
+        S = None
+        for j, setup in enumerate(setups):  # each block's frames from its own render (one FPA window for all)
+            b = setup[band]
+            b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
+            idx = np.flatnonzero(block_of == j)
+            Sj = frame_signals(b, textures, [frame_k[i] for i in idx], shifts[idx] if moved else None)
+            S = np.empty((int(spec.frames), *Sj.shape[1:])) if S is None else S
+            S[idx] = Sj
+        frames[band] = _noisy_frames(bands[band].op.model, S, spec, ib, bands[band], band, sc)
         tick(1, f"frames {band}")
-    thesis = _thesis_per_frame(frames, bands, spec, sc)
+    thesis = _thesis_per_frame(frames, setups, block_of, spec, scenarios)
     cpu["frames"] = time.process_time() - t0
 
     t0 = time.process_time()  # 4. full renders of some frames through the camera: the fast frames' check
-    checks = _full_render_checks(spec, sc, work, bands, frames, textures, frame_k, tick)
+    checks = _full_render_checks(spec, scenarios, setups, block_of, frames, textures, frame_k, tick)
     cpu["checks"] = time.process_time() - t0
 
     res = SequenceResult(spec.frame_times(), heat.peak_temperature_k[frame_k], frames, bands, checks, cpu, heat,
-                         segments, float(spec.integration_time_s), shifts if spec.los_jitter_urad or spec.los_jitter_psd else None, thesis)
+                         segments, float(spec.integration_time_s), shifts if moved else None, thesis,
+                         geometry=geom, blocks=blocks, block_bands=setups,
+                         frame_geometry=frame_coordinates(geom, sc, int(spec.frames)))
     if spec.estimated_frames():  # 5. per-frame retrievals (parametric, inverse) on every estimate_every-th frame
-
         t0 = time.process_time()
         try:
-            res.estimates = estimate_frames(res, spec, spec.estimate_methods, sc, tick)
+            res.estimates = _block_estimates(res, spec, scenarios, block_of, tick)
         except (ValueError, np.linalg.LinAlgError) as exc:  # the frames and checks are still written
             warnings.warn(f"per-frame retrievals failed ({str(exc).splitlines()[0]}); the sequence is written without "
                           "them", RuntimeWarning, stacklevel=2)
@@ -838,32 +921,133 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     return res
 
 
-def _render_bands(spec: SequenceSpec, sc, work: Path, heat, tick) -> tuple[dict, int]:
-    """({band: its :class:`BandSetup`}, the mesh's segments): one render per band with the skin at the start
-    temperature."""
-    cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy")
+def n_steps(spec: SequenceSpec, scenario=None) -> int:
+    """The progress steps of :func:`run_sequence`: heating, a render per band and geometry block, the frames per
+    band, the checked frames, the retrievals.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    scenario : Scenario, optional
+        The scenario.
+
+    Returns
+    -------
+    int
+    """
+    sc = scenario or DEFAULT
+    geom = engagement_geometry(spec, sc)
+    n_blocks = 1 if geom is None else len(geometry_blocks(geom, sc, spec.geometry_tolerance_px,
+                                                           spec.geometry_tolerance_deg, spec.estimated_frames()))
+    return (1 + (n_blocks + 1) * len(spec.bands) + len({int(i) % spec.frames for i in spec.check_frames})
+            + len(spec.estimated_frames()) * len(spec.estimate_methods))
+
+
+def _block_estimates(res: SequenceResult, spec: SequenceSpec, scenarios: list, block_of, tick) -> FrameEstimates:
+    """The per-frame retrievals, each estimated frame on its own geometry block's render (the estimated frames are
+    the blocks' references), merged in frame order."""
+    idx = spec.estimated_frames()
+    parts = []
+    for j, setup in enumerate(res.block_bands):
+        mine = [i for i in idx if block_of[i] == j]
+        if mine:
+            view = dataclasses.replace(res, bands=setup)
+            parts.append(estimate_frames(view, spec, spec.estimate_methods, scenarios[j], tick, frames=mine))
+    return parts[0] if len(parts) == 1 else merge_estimates(parts)
+
+
+def merge_estimates(parts: list) -> FrameEstimates:
+    """One :class:`FrameEstimates` of several (disjoint frames), in frame order; CPU times summed.
+
+    Parameters
+    ----------
+    parts : list of FrameEstimates
+        The parts.
+
+    Returns
+    -------
+    FrameEstimates
+    """
+    frames = [i for p in parts for i in p.frames]
+    order = np.argsort(frames, kind="stable")
+    out = FrameEstimates([frames[k] for k in order], [[t for p in parts for t in p.time_s][k] for k in order], {})
+    for p in parts:
+        for m, v in p.cpu_s.items():
+            out.cpu_s[m] = out.cpu_s.get(m, 0.0) + v
+    for m in ESTIMATE_METHODS:
+        cols = [getattr(p, m) for p in parts]
+        if all(c is not None for c in cols):
+            merged = {}
+            for key in cols[0]:
+                vals = [x for c in cols for x in (c[key] if isinstance(c[key], (list, tuple, np.ndarray)) else [c[key]])]
+                merged[key] = [vals[k] for k in order] if len(vals) == len(frames) else cols[0][key]
+            setattr(out, m, merged)
+    return out
+
+
+def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks) -> tuple[list, list, int]:
+    """([{band: its :class:`BandSetup`} per geometry block], [each block's scenario], the mesh's segments): one render
+    per band and block with the skin at the start temperature; still (``geom`` None): one block, the scenario's
+    engagement and atmosphere. A moving sequence's blocks share one FPA window per band (the union of their own)."""
+    if geom is None:
+        scenarios, atmospheres, dirs = [sc], [None], [work]
+    else:
+        source = canonical_atmosphere_source(spec.atmosphere)
+        scenarios = [block_scenario(geom, int(r), sc) for r in blocks.reference]
+        atmospheres = [None if source == "shipped" else atmosphere_for(source, s) for s in scenarios]
+        dirs = [work / f"block_{j:03d}" for j in range(len(scenarios))]
+    renders, segments = [], 0
+    for s, atm, d in zip(scenarios, atmospheres, dirs):
+        d.mkdir(parents=True, exist_ok=True)
+        r, segments = _render_images(spec, s, d, heat, atm, tick)
+        renders.append(r)
+    reach = 0
+    if spec.los_jitter_urad or spec.los_jitter_psd:  # the frames' largest offset [render px]: the kernels reach it
+        img = next(iter(renders[0].values()))[0]
+        reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
+    setups = [{band: _band_setup(img, xml, band, spec, s, reach) for band, (img, xml) in r.items()}
+              for r, s in zip(renders, scenarios)]
+    if len(setups) > 1:  # one window per band for every block: the union of the blocks' own
+        for band in setups[0]:
+            w = [st[band].op.window for st in setups]
+            union = (min(x[0] for x in w), max(x[1] for x in w), min(x[2] for x in w), max(x[3] for x in w))
+            for st, s in zip(setups, scenarios):
+                if st[band].op.window != union:
+                    st[band] = _band_setup(st[band].img, st[band].xml, band, spec, s, reach, union)
+    return setups, scenarios, segments
+
+
+def _render_images(spec: SequenceSpec, sc, work: Path, heat, atmosphere, tick) -> tuple[dict, int]:
+    """({band: (its render, its scene)}, the mesh's segments) in ``work``: the skin at the start temperature."""
+    cfg = DetecConfig(scenario=sc, oversampling=spec.oversampling, spp=spec.spp, skin_temperature_file="skin.npy",
+                      **({} if atmosphere is None else {"atmosphere": atmosphere,
+                                                        "los_azimuth_deg": sc.los_azimuth_deg}))
     write_scene_files(work, cfg)
     np.save(work / "skin.npy", H.texture(heat, 0, sc.target_length_m, sc.hotspot_height_m, cfg.segments,
                                          outside_k=sc.body_temperature_k))
-    bands, reach = {}, 0 if not (spec.los_jitter_urad or spec.los_jitter_psd) else None
+    out = {}
     for band in spec.bands:
         xml = work / f"detec_{band}.xml"
-        img = render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image
-        if reach is None:  # the frames' largest line-of-sight offset [render px]: the kernels reach that far more
-            reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
-        g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
-        op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, motion=spec.motion(),
-                            kernel_margin_px=reach)
-        cov = g.coverage()
-        lp_t = np.asarray(img.header.path_radiance_target, float)
-        s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
-        refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
-        if "solar" in img.layers:
-            refl = refl + crop_of(img, img.layers["solar"])
-        f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
-        bands[band] = BandSetup(img, g, op, f0, s_const, op(refl), xml, refl=refl)
+        out[band] = (render_scene(xml, None, None, spp=spec.spp, bins=spec.bins, seed=spec.seed).image, xml)
         tick(1, f"render {band}")
-    return bands, cfg.segments
+    return out, cfg.segments
+
+
+def _band_setup(img, xml: Path, band: str, spec: SequenceSpec, sc, reach: int, window=None) -> BandSetup:
+    """One band's :class:`BandSetup` of its render: the target geometry, the camera operator (on ``window``, default
+    its own), the fixed radiance above the background and the constant and reflected signals."""
+    g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
+    op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, window=window, motion=spec.motion(),
+                        kernel_margin_px=reach)
+    cov = g.coverage()
+    lp_t = np.asarray(img.header.path_radiance_target, float)
+    s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
+    refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
+    if "solar" in img.layers:
+        refl = refl + crop_of(img, img.layers["solar"])
+    f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
+    return BandSetup(img, g, op, f0, s_const, op(refl), xml, refl=refl)
 
 
 def _noisy_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSetup | None = None,
@@ -930,16 +1114,18 @@ def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSet
                       rc.good[win])
 
 
-def _full_render_checks(spec: SequenceSpec, sc, work: Path, bands: dict, frames: dict, textures: dict, frame_k,
-                        tick) -> list:
-    """Full renders of ``spec.check_frames`` through the camera, CHECK_SEEDS seeds at CHECK_SPP_FACTOR x the spp:
-    per frame and band, the fast frame's hot pixel and bright pixels against the renders' mean and its standard
-    error (the Monte Carlo error)."""
+def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block_of, frames: dict, textures: dict,
+                        frame_k, tick) -> list:
+    # size: the spec, each geometry block's scenario and set-ups, the frames and their textures
+    """Full renders of ``spec.check_frames`` through the camera (each frame's geometry block's scene), CHECK_SEEDS
+    seeds at CHECK_SPP_FACTOR x the spp: per frame and band, the fast frame's hot pixel and bright pixels against the
+    renders' mean and its standard error (the Monte Carlo error)."""
     times = spec.frame_times()
     checks = []
     for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
         k = frame_k[i]
-        np.save(work / f"skin_{i}.npy", textures[k])
+        bands, sc = setups[int(block_of[i])], scenarios[int(block_of[i])]
+        np.save(bands[next(iter(bands))].xml.parent / f"skin_{i}.npy", textures[k])
         for band, b in bands.items():
             rs, cs = window_slices(b.op)
             full = []

@@ -265,7 +265,7 @@ def _per_band(problem, change):
     return new
 
 
-def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress=None) -> FrameEstimates:
+def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress=None, frames=None) -> FrameEstimates:
     """Peak temperature [K], emissivity and their 1-sigma per chosen frame (``spec.estimate_every``: every n-th frame
     and the last) by each of ``methods``; with both methods the inverse method's ``resolution_deficit_k`` (:func:`~mitsuba_ir.analysis.inversion.texels.texel_deficit` of the spot the
     parametric fit found).
@@ -282,6 +282,8 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
         The scenario.
     progress : callable, optional
         ``progress(advance, description)``.
+    frames : sequence of int, optional
+        The frames (default ``spec.estimated_frames()``).
 
     Returns
     -------
@@ -290,7 +292,7 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
     bad = [m for m in methods if m not in ESTIMATE_METHODS]
     if bad:
         raise ValueError(f"per-frame methods must be among {ESTIMATE_METHODS}, got {bad}")
-    idx = spec.estimated_frames()
+    idx = spec.estimated_frames() if frames is None else [int(i) for i in frames]
     P0 = sequence_problem(res, scenario)
     out = FrameEstimates(idx, [float(res.times_s[i]) for i in idx], {})
     tick = progress or (lambda a, d: None)

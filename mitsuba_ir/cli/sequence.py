@@ -39,8 +39,7 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
         sp = Q.load_spec(spec) if spec is not None else Q.SequenceSpec()
     except (ValueError, TypeError) as exc:
         raise CliError(str(exc).splitlines()[0]) from None
-    n = (1 + 2 * len(sp.bands) + len({int(i) % sp.frames for i in sp.check_frames})
-         + len(sp.estimated_frames()) * len(sp.estimate_methods))
+    n = Q.n_steps(sp)
     with progress_bar() as prog:
         prog.columns = (*prog.columns, TimeRemainingColumn())
         task = prog.add_task("sequence", total=n)

@@ -205,7 +205,8 @@ class CameraHeader:
     a real array's: the ``output_level`` of the ``frame`` channel, the ADC's bits and system gain [DN/e-], every
     readout parameter as ``name=value;...`` text, the NUC's temperatures [K] and its bad pixels; a moving line of
     sight's ``motion`` as ``name=value;...`` text, its smear on the focal plane ``smear_m`` [m] and within-exposure
-    jitter ``jitter_within_rad`` [rad])."""
+    jitter ``jitter_within_rad`` [rad]; a moving sequence's frame: its engagement ``range_m`` [m], ``elevation_deg`` and
+    ``aspect_deg`` [deg] and the ``geometry_block`` whose render it is)."""
 
     band: str
     detector: str
@@ -232,6 +233,10 @@ class CameraHeader:
     motion: str | None = None
     smear_m: float | None = None
     jitter_within_rad: float | None = None
+    range_m: float | None = None
+    elevation_deg: float | None = None
+    aspect_deg: float | None = None
+    geometry_block: int | None = None
 
     def as_dict(self) -> dict:
         """The fields that are set, by name (the camera result's attributes in an xarray Dataset).

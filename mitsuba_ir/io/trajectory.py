@@ -4,8 +4,8 @@ of samples.
 The spec is one of two forms (every key checked: an unknown key, a wrong type, NaN or inf is one line naming it):
 
 - linear in time: any of ``range_m: [start, end]``, ``aspect_deg: [start, end]``, ``target_altitude_m: [start, end]``
-  (each also a single value: constant; an omitted one is the scenario's: its slant range, its elevation as the
-  aspect of the vertical missile, its target altitude), with ``observer_altitude_m`` and ``los_azimuth_deg``
+  (each also a single value: constant; an omitted one is the scenario's: its slant range, its target altitude; an
+  omitted aspect is the vertical missile's, the elevation at every time), with ``observer_altitude_m`` and ``los_azimuth_deg``
   (default the scenario's) and ``duration_s`` (where the caller has none: a sequence's is its dwell);
 - sampled: ``file: PATH.csv`` (relative to the spec's folder), the columns of
   :data:`mitsuba_ir.physics.trajectory.CSV_COLUMNS` with a header row (``#`` comments allowed): time [s], the
@@ -132,7 +132,7 @@ def trajectory_from_spec(spec, scenario: Scenario = DEFAULT, duration_s: float |
     if dur < 0:
         raise TrajectoryError(f"trajectory duration_s must be >= 0, got {dur:g}")
     return Trajectory.linear(dur, range_m=given.get("range_m", sc.slant_range_m),
-                             aspect_deg=given.get("aspect_deg", sc.elevation_deg),
+                             aspect_deg=given.get("aspect_deg"),  # omitted: the vertical missile's
                              target_altitude_m=given.get("target_altitude_m", sc.target_altitude_m),
                              observer_altitude_m=_number(spec, "observer_altitude_m", sc.observer_altitude_m),
                              los_azimuth_deg=_number(spec, "los_azimuth_deg", sc.los_azimuth_deg))

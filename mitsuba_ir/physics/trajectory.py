@@ -172,7 +172,7 @@ class Trajectory:
         duration_s : float
             [s] (> 0; 0 only when nothing changes).
         range_m, aspect_deg, target_altitude_m : float or (float, float)
-            [m], [deg], [m].
+            [m], [deg], [m]; ``aspect_deg`` None: the missile vertical (its aspect the elevation at every time).
         observer_altitude_m : float
             [m].
         los_azimuth_deg : float
@@ -185,7 +185,9 @@ class Trajectory:
         Trajectory
         """
         pairs = {}
-        for name, v in (("range_m", range_m), ("aspect_deg", aspect_deg), ("target_altitude_m", target_altitude_m)):
+        vertical = aspect_deg is None  # the missile stands vertical: its aspect is the elevation at every time
+        for name, v in (("range_m", range_m), ("aspect_deg", 0.0 if vertical else aspect_deg),
+                        ("target_altitude_m", target_altitude_m)):
             a = np.atleast_1d(np.asarray(v, float)) if v is not None else None
             if a is None or a.size not in (1, 2):
                 raise TrajectoryError(f"trajectory {name}: give one value or [start, end], got {v!r}")
@@ -224,7 +226,10 @@ class Trajectory:
         perp = -np.sin(el)[:, None] * hvec[None, :] + np.cos(el)[:, None] * np.array([0.0, 0.0, 1.0])[None, :]
         a = np.radians(asp)[:, None]
         axis = np.sin(a) * los + np.cos(a) * perp  # axis . los = sin(aspect); at aspect = el: vertical
-        src = source or (f"linear over {duration_s:g} s: range {r0:g} -> {r1:g} m, aspect {a0:g} -> {a1:g} deg, "
+        if vertical:
+            axis = np.tile([0.0, 0.0, 1.0], (len(t), 1))
+        aspect = "vertical (the elevation)" if vertical else f"{a0:g} -> {a1:g} deg"
+        src = source or (f"linear over {duration_s:g} s: range {r0:g} -> {r1:g} m, aspect {aspect}, "
                          f"target altitude {h0:g} -> {h1:g} m, observer {observer_altitude_m:g} m, line of sight "
                          f"azimuth {los_azimuth_deg:g} deg")
         return cls(t, obs, tgt, axis, src)

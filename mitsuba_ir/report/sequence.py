@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mitsuba_ir.analysis.sequence_geometry import FRAME_COORDS
 from mitsuba_ir.camera.display import display_scale
 from mitsuba_ir.config.scenario import BAND_DETECTOR
 from mitsuba_ir.io.camera_exr import write_window_exr
@@ -49,7 +50,7 @@ def write_all(res, spec, out) -> list[Path]:
     if estimates and estimates.frames:
         files.append(_table(out / "estimates.csv", *_estimate_rows(peak_k, estimates)))
     if getattr(spec, "frame_exrs", False):
-        files.append(write_frame_exrs(out / "frames", spec, times, frames, bands))
+        files.append(write_frame_exrs(out / "frames", spec, times, frames, bands, res))
     for band, f in frames.items():
         files.append(write_gif(out / f"frames_{band}.gif", f.frame, times, f"{band.upper()} camera frames [e-]",
                                spec.agc))
@@ -111,7 +112,7 @@ def _summary(times, peak_k, frames, th):
     return cols, rows
 
 
-def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Path:
+def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict, res=None) -> Path:
     """``folder/<band>_<frame:04d>.exr`` for every frame: the camera EXR's channels on the sequence's FPA window
     (``signal_e``, ``frame`` [e-], ``noise.total`` [e-], ``snr``, ``saturated``) and its header (band, detector,
     integration time [s], the frame's time [s], the window's first FPA row and column, 0-based). Returns the folder.
@@ -128,19 +129,28 @@ def write_frame_exrs(folder: Path, spec, times, frames: dict, bands: dict) -> Pa
         Per band, the frames (n, h, w) [e-].
     bands : dict
         Per band, its :class:`~mitsuba_ir.analysis.sequence.BandFrames`.
+    res : SequenceResult, optional
+        A moving sequence's: each frame's engagement (range, elevation, aspect) and geometry block in its header.
 
     Returns
     -------
     Path
         ``folder``.
     """
+    geo = {}
+    if res is not None and res.geometry is not None:
+        g = res.geometry
+        geo = {i: {"range_m": float(g.range_m[i]), "elevation_deg": float(g.elevation_deg[i]),
+                   "aspect_deg": float(g.aspect_deg[i]), "geometry_block": int(res.blocks.block[i])}
+               for i in range(len(times))}
+
     def write(tmp):  # the frames as one set: an earlier run's frames (more of them, another band) do not stay
-        _write_frames(tmp, spec, times, frames, bands, BAND_DETECTOR, write_window_exr)
+        _write_frames(tmp, spec, times, frames, bands, BAND_DETECTOR, write_window_exr, geo)
 
     return replace_folder(Path(folder), write)
 
 
-def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_window_exr) -> None:
+def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_window_exr, geo=None) -> None:
     for band, f in frames.items():
         r0, _, c0, _ = bands[band].op.window
         for i, t in enumerate(times):
@@ -148,7 +158,8 @@ def _write_frames(folder, spec, times, frames, bands, BAND_DETECTOR, write_windo
                   "snr": f.signal[i] / f.noise[i], "saturated": f.saturated[i].astype(np.float32)}
             hdr = CameraHeader(band=band, detector=BAND_DETECTOR[band], integration_time_s=float(spec.integration_time_s),
                                time_s=float(t), frame_index=i, window_row0=int(r0), window_col0=int(c0),
-                               units="signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1")
+                               units="signal_e, frame, noise.total: electrons per FPA pixel; snr, saturated: 1",
+                               **(geo or {}).get(i, {}))
             write_window_exr(folder / f"{band}_{i:04d}.exr", ch, hdr)
 
 
@@ -192,6 +203,14 @@ def write_netcdf(path: Path, spec, res) -> Path:
                               "solidus_k": float(solidus)})
     coords = {"time": ("time", np.asarray(times, float), {"units": "s", "long_name": "time since the laser came on",
                                                           "axis": "T", "standard_name": "time"})}
+    # the engagement's geometry per frame (still: the scenario's at every frame), coordinates on time
+    for name, v in res.frame_geometry.items():
+        units, long_name = FRAME_COORDS[name]
+        coords[name] = ("time", v, {"units": units, "long_name": long_name})
+    if res.blocks is not None:
+        data["geometry_block"] = ("time", np.asarray(res.blocks.block, np.int32),
+                                  {"units": "1", "long_name": "the geometry block whose render made the frame",
+                                   "reference_frames": np.asarray(res.blocks.reference, np.int32)})
     th = res.thesis
     if th is not None:
         data["thesis_t_eff_k"] = ("time", th.t_eff_k, {"units": "K", "long_name": "the thesis' two-band estimate "

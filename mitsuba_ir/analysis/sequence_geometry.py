@@ -1,0 +1,204 @@
+"""A moving sequence's geometry: each frame's engagement from the spec's ``trajectory:``, and the frames grouped into
+geometry blocks that share one render per band (issue 36, steps 1 and 2).
+
+A block is a set of frames whose target image differs from the block's reference frame by at most
+``geometry_tolerance_px`` FPA pixels in length (the image scales as 1/range: the missile's length in pixels is
+L / (IFOV R)) and whose line of sight's elevation differs by at most ``geometry_tolerance_deg`` (the scene's missile
+stands vertical, so its aspect is that elevation). Each block is rendered once per band at its reference frame's
+engagement (range, altitudes, line-of-sight azimuth; the atmosphere of that path from the spec's ``atmosphere``
+source), and every frame of the block is that render's fixed-geometry forward map at the frame's temperatures. The
+estimated frames are references themselves, so a retrieval's model is its frame's own render.
+
+Units: SI (m, s); angles in degrees where named ``_deg``; image sizes in FPA pixels.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from mitsuba_ir.io.trajectory import trajectory_from_spec
+from mitsuba_ir.physics.trajectory import EngagementGeometry, TrajectoryError
+
+#: the largest change of the target image's length [FPA px] and of the elevation [deg] within a geometry block
+GEOMETRY_TOLERANCE_PX = 0.25
+GEOMETRY_TOLERANCE_DEG = 0.25
+
+
+@dataclasses.dataclass(frozen=True)
+class GeometryBlocks:
+    """Frames grouped into geometry blocks: ``reference[b]`` the frame whose engagement block ``b`` renders,
+    ``block[i]`` the block of frame ``i``."""
+
+    reference: np.ndarray
+    block: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.reference)
+
+    def frames(self, b: int) -> np.ndarray:
+        """The frames of block ``b`` (indices, increasing).
+
+        Parameters
+        ----------
+        b : int
+            The block.
+
+        Returns
+        -------
+        ndarray of int
+        """
+        return np.flatnonzero(self.block == b)
+
+
+def engagement_geometry(spec, sc, base_dir: Path | None = None) -> EngagementGeometry | None:
+    """Each frame's engagement (:class:`~mitsuba_ir.physics.trajectory.EngagementGeometry` at the frame times) from
+    the spec's ``trajectory`` (the linear form's duration the dwell), or None without one. Raises ValueError (one
+    line naming the key) for a trajectory that cannot be used, or one whose missile is not vertical.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The linear form's defaults.
+    base_dir : Path, optional
+        A trajectory file's folder.
+
+    Returns
+    -------
+    EngagementGeometry or None
+    """
+    if spec.trajectory is None:
+        return None
+    try:
+        tr = trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s), base_dir=base_dir)
+        g = tr.geometry(spec.frame_times())
+    except TrajectoryError as exc:  # "trajectory ..." as the spec's key names it
+        msg = str(exc)
+        raise ValueError(f"sequence trajectory{msg.removeprefix('trajectory') if msg.startswith('trajectory') else ': ' + msg}") from None
+    off = np.abs(g.aspect_deg - g.elevation_deg)
+    if np.any(off > spec.geometry_tolerance_deg):
+        i = int(np.argmax(off))
+        raise ValueError(f"sequence trajectory: the scene's missile stands vertical, so its aspect is the line of "
+                         f"sight's elevation; at t = {g.time_s[i]:g} s the trajectory's aspect is "
+                         f"{g.aspect_deg[i]:.3f} deg and its elevation {g.elevation_deg[i]:.3f} deg (more than "
+                         f"geometry_tolerance_deg {spec.geometry_tolerance_deg:g} apart)")
+    return g
+
+
+def image_length_px(range_m, sc) -> np.ndarray:
+    """The target's length in FPA pixels at ``range_m`` [m] (unforeshortened: L / (IFOV R)).
+
+    Parameters
+    ----------
+    range_m : array_like
+        [m].
+    sc : Scenario
+        The target and the camera.
+
+    Returns
+    -------
+    ndarray
+        [FPA px].
+    """
+    return float(sc.target_length_m) / (float(sc.ifov_rad) * np.asarray(range_m, float))
+
+
+def geometry_blocks(geom: EngagementGeometry, sc, tolerance_px: float = GEOMETRY_TOLERANCE_PX,
+                    tolerance_deg: float = GEOMETRY_TOLERANCE_DEG, references=()) -> GeometryBlocks:
+    """The frames' geometry blocks: ``references`` (e.g. the estimated frames) are blocks' references; every frame
+    joins the nearest reference in time whose image length and elevation are within the tolerances of its own, and
+    a frame that has none becomes a reference (in time order).
+
+    Parameters
+    ----------
+    geom : EngagementGeometry
+        The frames' engagement.
+    sc : Scenario
+        The target and the camera (:func:`image_length_px`).
+    tolerance_px : float
+        [FPA px].
+    tolerance_deg : float
+        [deg].
+    references : sequence of int
+        Frames that must be references.
+
+    Returns
+    -------
+    GeometryBlocks
+    """
+    n = len(geom)
+    length = image_length_px(geom.range_m, sc)
+    el = np.asarray(geom.elevation_deg, float)
+    refs = {int(i) % n for i in references}
+
+    def near(i, r):
+        return abs(length[i] - length[r]) <= tolerance_px and abs(el[i] - el[r]) <= tolerance_deg
+
+    for i in range(n):  # in time order: a frame no reference is near becomes one
+        if not any(near(i, r) for r in refs):
+            refs.add(i)
+    refs = sorted(refs)
+    block = np.array([refs.index(min((r for r in refs if near(i, r)), key=lambda r: (abs(r - i), r)))
+                      for i in range(n)])
+    return GeometryBlocks(np.array(refs), block)
+
+
+def block_scenario(geom: EngagementGeometry, i: int, sc):
+    """The scenario of frame ``i``'s engagement: its range, altitudes and line-of-sight azimuth on ``sc``.
+
+    Parameters
+    ----------
+    geom : EngagementGeometry
+        The frames' engagement.
+    i : int
+        The frame.
+    sc : Scenario
+        The rest of the scenario.
+
+    Returns
+    -------
+    Scenario
+    """
+    return dataclasses.replace(sc, target_distance_m=float(geom.range_m[i]),
+                               ground_range_m=float(geom.ground_range_m[i]),
+                               target_altitude_m=float(geom.target_altitude_m[i]),
+                               observer_altitude_m=float(geom.observer_altitude_m[i]),
+                               los_azimuth_deg=float(geom.los_azimuth_deg[i]))
+
+
+#: the per-frame geometry the sequence's netCDF carries as coordinates on ``time`` (name -> (units, long name))
+FRAME_COORDS = {
+    "range_m": ("m", "observer-to-target range"),
+    "elevation_deg": ("degree", "line of sight's elevation"),
+    "aspect_deg": ("degree", "target aspect (0 broadside)"),
+    "los_azimuth_deg": ("degree", "line of sight's azimuth, east of north"),
+    "target_altitude_m": ("m", "target altitude"),
+    "observer_altitude_m": ("m", "observer altitude"),
+}
+
+
+def frame_coordinates(geom: EngagementGeometry | None, sc, n: int) -> dict:
+    """{name: (n,) values} of :data:`FRAME_COORDS` per frame (a still sequence: the scenario's at every frame).
+
+    Parameters
+    ----------
+    geom : EngagementGeometry or None
+        The frames' engagement.
+    sc : Scenario
+        The still engagement.
+    n : int
+        Frames [1].
+
+    Returns
+    -------
+    dict of str to ndarray
+    """
+    if geom is None:
+        still = {"range_m": sc.target_distance_m, "elevation_deg": sc.elevation_deg, "aspect_deg": sc.elevation_deg,
+                 "los_azimuth_deg": sc.los_azimuth_deg, "target_altitude_m": sc.target_altitude_m,
+                 "observer_altitude_m": sc.observer_altitude_m}
+        return {k: np.full(n, float(v)) for k, v in still.items()}
+    return {k: np.asarray(getattr(geom, k), float) for k in FRAME_COORDS}

@@ -1,0 +1,78 @@
+"""A moving sequence's geometry (mitsuba_ir.analysis.sequence_geometry): the frames' engagement from the spec's
+trajectory, the geometry blocks' tolerance, the spec's checks of a trajectory."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mitsuba_ir.analysis import sequence as Q
+from mitsuba_ir.analysis.sequence_geometry import (
+    block_scenario,
+    engagement_geometry,
+    frame_coordinates,
+    geometry_blocks,
+    image_length_px,
+)
+from mitsuba_ir.config.scenario import DEFAULT
+
+SMALL = dict(frames=40, dwell_s=4.0, dt_s=0.1, spacing_m=0.02, length_m=0.6, estimate_every=0, check_frames=[])
+
+
+def test_the_image_length_is_the_target_over_the_ifov_and_range():
+    """L / (IFOV R): the 11.5 m missile at the thesis' 15794 m through 25 um pixels at f = 6 m is 174.8 pixels."""
+    assert image_length_px(15794.0, DEFAULT) == pytest.approx(11.5 * 6.0 / (25e-6 * 15794.0), rel=1e-12)
+    assert image_length_px(2 * 15794.0, DEFAULT) == pytest.approx(0.5 * image_length_px(15794.0, DEFAULT))
+
+
+def test_every_frame_lies_within_the_tolerance_of_its_blocks_reference():
+    """A receding and climbing target (range 15 -> 18 km, altitude 13.2 -> 15.84 km: the elevation constant): every
+    frame's image length within the tolerance of its block's reference, the references among the frames, the given
+    references kept, the blocks covering a 29 px change in about 29 / (2 x 0.25) blocks."""
+    spec = Q.load_spec({**SMALL, "frames": 400, "trajectory": {"range_m": [15e3, 18e3],
+                                                                "target_altitude_m": [13.2e3, 15.84e3]}})
+    g = engagement_geometry(spec, DEFAULT)
+    assert np.ptp(g.elevation_deg) < 1e-6 and np.allclose(g.aspect_deg, g.elevation_deg, atol=1e-9)
+    L = image_length_px(g.range_m, DEFAULT)
+    for tol in (0.25, 1.0):
+        b = geometry_blocks(g, DEFAULT, tol, 0.25, references=[7, 399])
+        assert {7, 399} <= set(b.reference.tolist())
+        assert np.all(np.abs(L - L[b.reference[b.block]]) <= tol + 1e-12)
+        assert np.all(b.reference[b.block[b.reference]] == b.reference)  # a reference is in its own block
+        span = np.ptp(L)  # 0.074 px per frame
+        assert span / (2 * tol) - 1 <= len(b) <= span / tol + 3, (len(b), span)
+    still = geometry_blocks(engagement_geometry(Q.load_spec({**SMALL, "trajectory": {"range_m": 15794.0}}), DEFAULT),
+                            DEFAULT)
+    assert len(still) == 1 and np.all(still.block == 0)
+
+
+def test_a_blocks_scenario_is_its_reference_frames_engagement():
+    spec = Q.load_spec({**SMALL, "trajectory": {"range_m": [15e3, 18e3], "target_altitude_m": [13.2e3, 15.84e3]}})
+    g = engagement_geometry(spec, DEFAULT)
+    s = block_scenario(g, 10, DEFAULT)
+    assert s.target_distance_m == pytest.approx(g.range_m[10]) and s.slant_range_m == pytest.approx(g.range_m[10])
+    assert s.elevation_deg == pytest.approx(g.elevation_deg[10], abs=1e-9)
+    c = frame_coordinates(g, DEFAULT, len(g))
+    assert np.array_equal(c["range_m"], g.range_m) and c["aspect_deg"].shape == (40,)
+    still = frame_coordinates(None, DEFAULT, 3)
+    assert np.all(still["range_m"] == DEFAULT.target_distance_m)
+    assert np.all(still["elevation_deg"] == pytest.approx(DEFAULT.elevation_deg))
+
+
+@pytest.mark.parametrize("traj, needle", [
+    ({"range_m": [15e3, 18e3], "aspect_deg": 10.0}, "missile stands vertical"),
+    ({"range_m": [15e3, 18e3], "speed": 3}, "unknown key 'speed'"),
+    ({"range_m": [15e3, float("nan")]}, "not finite"),
+    ({"file": "/nonexistent/track.csv"}, "track.csv"),
+])
+def test_a_trajectory_that_cannot_run_is_one_line_naming_it(traj, needle):
+    with pytest.raises(ValueError) as e:
+        Q.load_spec({**SMALL, "trajectory": traj})
+    msg = str(e.value)
+    assert needle in msg and "\n" not in msg and "trajectory" in msg, msg
+
+
+def test_the_spec_refuses_a_bad_atmosphere_source_and_tolerance():
+    with pytest.raises(ValueError, match="atmosphere"):
+        Q.load_spec({**SMALL, "atmosphere": "modtran"})
+    with pytest.raises(ValueError, match="geometry_tolerance_px"):
+        Q.load_spec({**SMALL, "geometry_tolerance_px": 0})
