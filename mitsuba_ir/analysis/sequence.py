@@ -272,6 +272,14 @@ class SequenceSpec:
         if self.absorptivity is None and not resolved(self.heat_spec()).emissivity > 0:
             raise ValueError("sequence emissivity 0 with no absorptivity: Kirchhoff's laser absorptivity would be 0 "
                              "(the beam deposits nothing); give absorptivity or an emissivity > 0")
+        self._check_motion()
+        steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
+        H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
+                               self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame),
+                               self.thickness_m)
+
+    def _check_motion(self) -> None:
+        """The moving engagement's keys: the tolerances, the atmosphere source, the trajectory (read and checked)."""
         for name in ("geometry_tolerance_px", "geometry_tolerance_deg"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -280,11 +288,7 @@ class SequenceSpec:
             canonical_atmosphere_source(self.atmosphere)
         except ValueError as exc:
             raise ValueError(f"sequence atmosphere: {exc}") from None
-        engagement_geometry(self, DEFAULT)  # the trajectory read and checked (ValueError naming what is wrong)
-        steps_per_frame = max(1, round(self.dwell_s / self.frames / self.dt_s))
-        H.check_discretisation(H.ShellGrid.cylinder(DEFAULT.target_radius_m, self.length_m, self.spacing_m),
-                               self.beam_radius_m, self.dwell_s, self.dwell_s / (self.frames * steps_per_frame),
-                               self.thickness_m)
+        engagement_geometry(self, DEFAULT)  # ValueError naming what is wrong
 
     def heat_spec(self) -> HeatSpec:
         """The heating set-up of this sequence (its HeatSpec fields; the time step as given: :func:`heat_frames`
@@ -438,10 +442,6 @@ def _spec_model():
         register_frames: StrictBool = d.register_frames
         presets: dict[Literal[tuple(BAND_DETECTOR)], str] | None = d.presets
         readout: dict[Literal[tuple(READOUT_FIELDS)], float] | None = d.readout
-        trajectory: dict | None = d.trajectory
-        atmosphere: str = d.atmosphere
-        geometry_tolerance_px: float = f("geometry_tolerance_px", gt=0)
-        geometry_tolerance_deg: float = f("geometry_tolerance_deg", gt=0)
 
         @field_validator("bands", "check_frames", "estimate_methods", mode="before")
         @classmethod
@@ -455,7 +455,16 @@ def _spec_model():
                 raise ValueError("repeats an entry")
             return v
 
-    return Spec
+    from pydantic import create_model  # lazy: as above
+
+    return create_model("SequenceSpecModel", __base__=Spec, **_motion_fields(d, f))
+
+
+def _motion_fields(d: SequenceSpec, f) -> dict:
+    """The moving engagement's fields of the spec's model: name -> (type, default or field with its limits)."""
+    return {"trajectory": (dict | None, d.trajectory), "atmosphere": (str, d.atmosphere),
+            "geometry_tolerance_px": (float, f("geometry_tolerance_px", gt=0)),
+            "geometry_tolerance_deg": (float, f("geometry_tolerance_deg", gt=0))}
 
 
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
@@ -980,8 +989,13 @@ def merge_estimates(parts: list) -> FrameEstimates:
         if all(c is not None for c in cols):
             merged = {}
             for key in cols[0]:
-                vals = [x for c in cols for x in (c[key] if isinstance(c[key], (list, tuple, np.ndarray)) else [c[key]])]
-                merged[key] = [vals[k] for k in order] if len(vals) == len(frames) else cols[0][key]
+                per_frame = all(isinstance(c[key], (list, tuple, np.ndarray)) and len(c[key]) == len(p.frames)
+                                for c, p in zip(cols, parts))
+                same = not per_frame and all(np.array_equal(c[key], cols[0][key]) for c in cols)
+                # a column, or a value of the run that is the same for all; one that is not (the texels' size
+                # at each block's range) becomes a column, each frame its block's
+                vals = [x for c, p in zip(cols, parts) for x in (c[key] if per_frame else [c[key]] * len(p.frames))]
+                merged[key] = cols[0][key] if same else [vals[k] for k in order]
             setattr(out, m, merged)
     return out
 

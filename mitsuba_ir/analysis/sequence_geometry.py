@@ -1,5 +1,5 @@
 """A moving sequence's geometry: each frame's engagement from the spec's ``trajectory:``, and the frames grouped into
-geometry blocks that share one render per band (issue 36, steps 1 and 2).
+geometry blocks that share one render per band.
 
 A block is a set of frames whose target image differs from the block's reference frame by at most
 ``geometry_tolerance_px`` FPA pixels in length (the image scales as 1/range: the missile's length in pixels is

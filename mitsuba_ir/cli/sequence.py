@@ -100,9 +100,15 @@ def _print_summary(res, sp) -> None:
     """The sequence's lines: the peak's rise and the stages' CPU seconds, the last estimated frame's retrievals, the
     full-render checks."""
     cpu = res.cpu_s
+    renders = "one render per band" if res.blocks is None else \
+        f"one render per band in each of {len(res.blocks)} geometry blocks"
     console.print(f"{sp.frames} frames x {len(sp.bands)} band(s): peak {res.peak_temperature_k[0]:.0f} -> "
-                  f"{res.peak_temperature_k[-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, one render per band "
+                  f"{res.peak_temperature_k[-1]:.0f} K; CPU s: heating {cpu['heat']:.1f}, {renders} "
                   f"{cpu['render']:.1f}, all frames {cpu['frames']:.2f}, full-render checks {cpu['checks']:.1f}")
+    if res.geometry is not None:
+        g = res.geometry
+        console.print(f"engagement: range {g.range_m[0]:.0f} -> {g.range_m[-1]:.0f} m, elevation "
+                      f"{g.elevation_deg[0]:.2f} -> {g.elevation_deg[-1]:.2f} deg ({sp.atmosphere} atmosphere per block)")
     est = res.estimates
     if est and est.frames:
         i = est.frames[-1]
@@ -112,7 +118,8 @@ def _print_summary(res, sp) -> None:
                       f" (truth {res.peak_temperature_k[i]:.1f} K; estimates.csv has every estimated frame)")
         inv = est.inverse or {}
         if inv.get("resolution_deficit_k") and inv["resolution_deficit_k"][-1] > inv["peak_sigma_k"][-1]:
-            console.print(f"note: the spot is narrower than the inverse method's {100 * inv['texel_m']:.1f}-cm texels: "
+            texel = inv["texel_m"][-1] if isinstance(inv["texel_m"], list) else inv["texel_m"]  # per frame when moving
+            console.print(f"note: the spot is narrower than the inverse method's {100 * texel:.1f}-cm texels: "
                           f"its hottest texel may read up to {inv['resolution_deficit_k'][-1]:.0f} K below the point "
                           "peak, beyond its 1-sigma (the parametric method resolves it; docs/heating.md)")
     for c in res.checks:

@@ -76,3 +76,19 @@ def test_the_spec_refuses_a_bad_atmosphere_source_and_tolerance():
         Q.load_spec({**SMALL, "atmosphere": "modtran"})
     with pytest.raises(ValueError, match="geometry_tolerance_px"):
         Q.load_spec({**SMALL, "geometry_tolerance_px": 0})
+
+
+def test_estimates_of_several_blocks_merge_in_frame_order():
+    """Columns interleaved by frame; a value of the run the blocks share stays one value, one they do not (the
+    texels' size at each block's range) becomes a column, each frame its block's; CPU times add."""
+    from mitsuba_ir.analysis.sequence_estimates import FrameEstimates
+
+    a = FrameEstimates([1, 5], [0.2, 1.0], {"inverse": 2.0}, None,
+                       {"peak_temperature_k": [500.0, 600.0], "texel_m": 0.06, "method": "texels"})
+    b = FrameEstimates([3], [0.6], {"inverse": 1.0}, None,
+                       {"peak_temperature_k": [550.0], "texel_m": 0.07, "method": "texels"})
+    m = Q.merge_estimates([a, b])
+    assert m.frames == [1, 3, 5] and m.time_s == [0.2, 0.6, 1.0] and m.cpu_s == {"inverse": 3.0}
+    assert m.inverse["peak_temperature_k"] == [500.0, 550.0, 600.0]
+    assert m.inverse["texel_m"] == [0.06, 0.07, 0.06] and m.inverse["method"] == "texels"
+    assert m.parametric is None
