@@ -145,6 +145,11 @@ class SequenceResult:
     # each frame's engagement (sequence_geometry.FRAME_COORDS: range, elevation, aspect, ...), still or moving
     frame_geometry: dict = dataclasses.field(default_factory=dict)
 
+    @property
+    def block_of(self) -> np.ndarray:
+        """Each frame's geometry block (zeros when still)."""
+        return np.zeros(len(self.times_s), int) if self.blocks is None else np.asarray(self.blocks.block)
+
 
 @dataclasses.dataclass(frozen=True)
 class SequenceSpec:
@@ -613,6 +618,41 @@ def frame_signals(b: dict, textures: dict, frame_k, shifts=None) -> np.ndarray:
     return np.maximum(np.array(out), 0.0)
 
 
+def sequence_signals(setups: list, block_of, band: str, textures: dict, frame_k, shifts=None) -> np.ndarray:
+    """(n_frames, h, w) mean photo-electrons of one band's frames, each from its geometry block's render
+    (:func:`frame_signals`; one block when still).
+
+    Parameters
+    ----------
+    setups : list of dict
+        Each block's {band: BandSetup}.
+    block_of : ndarray of int
+        Each frame's block.
+    band : str
+        The band.
+    textures : dict of int to ndarray
+        [K].
+    frame_k : sequence of int
+        Each frame's saved index.
+    shifts : ndarray, optional
+        Line-of-sight offsets per frame [render px].
+
+    Returns
+    -------
+    ndarray, shape (n_frames, h, w)
+        [e-].
+    """
+    block_of = np.asarray(block_of)
+    out = None
+    for j, setup in enumerate(setups):
+        idx = np.flatnonzero(block_of == j)
+        if len(idx):
+            Sj = frame_signals(setup[band], textures, [frame_k[i] for i in idx], None if shifts is None else shifts[idx])
+            out = np.empty((len(block_of), *Sj.shape[1:])) if out is None else out
+            out[idx] = Sj
+    return out
+
+
 def frame_fields(b: dict, textures: dict, frame_k):
     """Each frame's radiance above the background on the band's render crop, (K, h, w) [W m-2 sr-1 nm-1]: the
     target's fixed part (path-radiance excess, reflections), its emission at the start, and the change of the
@@ -758,7 +798,8 @@ def fit_absorbed_power(res: SequenceResult, spec: SequenceSpec, scenario=None, b
         n_eval[0] += 1
         heat, fk = heat_frames(assumed, sc, power)
         tex = frame_textures(heat, fk, sc, segments)
-        return {band: frame_signals(b, tex, fk, res.los_shift_px) for band, b in bands.items()}
+        return {band: sequence_signals(res.block_bands or [bands], res.block_of, band, tex, fk, res.los_shift_px)
+                for band in bands}
 
     used = {bd: _used_pixels(frames[bd]) for bd in bands}
 
@@ -898,14 +939,9 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     shifts = los_shifts(spec, sc, next(iter(bands.values())).img)  # one line of sight for both bands
     frames = {}
     for ib, band in enumerate(bands):
-        S = None
-        for j, setup in enumerate(setups):  # each block's frames from its own render (one FPA window for all)
-            b = setup[band]
-            b.fast = _fast_map(b, spec, sc, segments, textures[frame_k[0]].shape)
-            idx = np.flatnonzero(block_of == j)
-            Sj = frame_signals(b, textures, [frame_k[i] for i in idx], shifts[idx] if moved else None)
-            S = np.empty((int(spec.frames), *Sj.shape[1:])) if S is None else S
-            S[idx] = Sj
+        for setup in setups:
+            setup[band].fast = _fast_map(setup[band], spec, sc, segments, textures[frame_k[0]].shape)
+        S = sequence_signals(setups, block_of, band, textures, frame_k, shifts if moved else None)
         frames[band] = _noisy_frames(bands[band].op.model, S, spec, ib, bands[band], band, sc)
         tick(1, f"frames {band}")
     thesis = _thesis_per_frame(frames, setups, block_of, spec, scenarios)

@@ -110,3 +110,18 @@ def test_each_frame_is_its_own_blocks_forward_map(receding):
             other = Q.frame_signals(res.block_bands[1 - j][band], tex, [frame_k[j]])[0]
             np.testing.assert_allclose(res.frames[band].signal[j], own, rtol=1e-12)
             assert np.max(np.abs(other - own)) > 1e-2 * np.max(own - np.median(own))
+
+
+@pytest.mark.slow
+def test_the_power_fit_over_a_moving_sequence_uses_each_frames_block(tmp_path):
+    """The joint power fit on a receding sequence (8 frames, 15.8 -> 17.8 km, a block per frame): the spec's power
+    within 4 sigma and 5 %, chi^2 per pixel ~1 (the fit's model of every frame its own block's; with the first
+    block's for all, the receding frames' smaller image misfits by far)."""
+    spec = Q.load_spec({**SMALL, "frames": 8, "frame_exrs": False,
+                        "trajectory": {"range_m": [R0, 1.125 * R0], "target_altitude_m": [H0, 1.125 * H0]}})
+    res = Q.run_sequence(spec, tmp_path)
+    assert len(res.blocks) > 1
+    fit = Q.fit_absorbed_power(res, spec)
+    assert abs(fit.power_w / fit.true_power_w - 1) < 0.05, fit
+    assert abs(fit.power_w - fit.true_power_w) < 4 * fit.power_sigma_w, fit
+    assert abs(fit.chi2_per_pixel - 1) < 0.1, fit
