@@ -345,3 +345,18 @@ def test_samples_missing_a_column_are_named():
         Trajectory.from_samples(cols)
     assert str(e.value) == ("trajectory: missing column(s) observer_up_m, target_pitch_deg (need "
                             + ", ".join(CSV_COLUMNS) + ")")
+
+
+def test_an_omitted_aspect_is_the_vertical_missiles_at_every_time():
+    """aspect_deg None (a spec that omits it): the axis vertical, so the aspect is the elevation at every time while
+    the range and altitude change (a constant aspect would tilt the missile as the elevation moved)."""
+    tr = Trajectory.linear(10.0, range_m=(15e3, 25e3), aspect_deg=None, target_altitude_m=(13e3, 14e3))
+    g = tr.geometry(np.linspace(0.0, 10.0, 11))
+    assert np.ptp(g.elevation_deg) > 10.0
+    np.testing.assert_allclose(g.aspect_deg, g.elevation_deg, atol=1e-9)
+    np.testing.assert_allclose(tr.axis, np.tile([0.0, 0.0, 1.0], (len(tr.time_s), 1)), atol=0)
+    assert "vertical" in tr.source
+    from mitsuba_ir.io.trajectory import trajectory_from_spec
+
+    g2 = trajectory_from_spec({"range_m": [15e3, 25e3], "duration_s": 10.0}).geometry([0.0, 10.0])
+    np.testing.assert_allclose(g2.aspect_deg, g2.elevation_deg, atol=1e-9)
