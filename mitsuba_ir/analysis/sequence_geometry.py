@@ -14,7 +14,6 @@ Units: SI (m, s); angles in degrees where named ``_deg``; image sizes in FPA pix
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 
@@ -52,7 +51,7 @@ class GeometryBlocks:
         return np.flatnonzero(self.block == b)
 
 
-def engagement_geometry(spec, sc, base_dir: Path | None = None) -> EngagementGeometry | None:
+def engagement_geometry(spec, sc) -> EngagementGeometry | None:
     """Each frame's engagement (:class:`~mitsuba_ir.physics.trajectory.EngagementGeometry` at the frame times) from
     the spec's ``trajectory`` (the linear form's duration the dwell), or None without one. Raises ValueError (one
     line naming the key) for a trajectory that cannot be used, or one whose missile is not vertical.
@@ -62,9 +61,7 @@ def engagement_geometry(spec, sc, base_dir: Path | None = None) -> EngagementGeo
     spec : SequenceSpec
         The sequence.
     sc : Scenario
-        The linear form's defaults.
-    base_dir : Path, optional
-        A trajectory file's folder.
+        The linear form's defaults (a ``file`` is as :func:`~mitsuba_ir.analysis.sequence.load_spec` resolved it).
 
     Returns
     -------
@@ -73,7 +70,7 @@ def engagement_geometry(spec, sc, base_dir: Path | None = None) -> EngagementGeo
     if spec.trajectory is None:
         return None
     try:
-        tr = trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s), base_dir=base_dir)
+        tr = trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s))
         g = tr.geometry(spec.frame_times())
     except TrajectoryError as exc:  # "trajectory ..." as the spec's key names it
         msg = str(exc)

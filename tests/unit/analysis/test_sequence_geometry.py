@@ -54,12 +54,49 @@ def test_a_blocks_scenario_is_its_reference_frames_engagement():
     c = frame_coordinates(g, DEFAULT, len(g))
     assert np.array_equal(c["range_m"], g.range_m) and c["aspect_deg"].shape == (40,)
     still = frame_coordinates(None, DEFAULT, 3)
-    assert np.all(still["range_m"] == DEFAULT.target_distance_m)
-    assert np.all(still["elevation_deg"] == pytest.approx(DEFAULT.elevation_deg))
+    want = {"range_m": DEFAULT.target_distance_m, "elevation_deg": DEFAULT.elevation_deg,
+            "aspect_deg": DEFAULT.elevation_deg, "los_azimuth_deg": DEFAULT.los_azimuth_deg,
+            "target_altitude_m": DEFAULT.target_altitude_m, "observer_altitude_m": DEFAULT.observer_altitude_m}
+    assert set(still) == set(want) == set(c)
+    for k, v in want.items():
+        assert still[k].shape == (3,) and np.all(still[k] == pytest.approx(v)), k
+
+
+def test_a_non_default_scenario_and_engagement_carry_into_the_blocks():
+    """The linear form's defaults are the given scenario's (an observer at 2 km); a block's scenario carries the
+    frame's line-of-sight azimuth and observer altitude."""
+    import dataclasses
+
+    sc = dataclasses.replace(DEFAULT, observer_altitude_m=2000.0, los_azimuth_deg=70.0)
+    spec = Q.load_spec({**SMALL, "trajectory": {"range_m": [15e3, 18e3], "target_altitude_m": [13.2e3, 15.84e3]}})
+    g = engagement_geometry(spec, sc)
+    assert np.all(g.observer_altitude_m == 2000.0) and np.allclose(g.los_azimuth_deg, 70.0)
+    s = block_scenario(g, 5, sc)
+    assert s.observer_altitude_m == 2000.0 and s.los_azimuth_deg == pytest.approx(70.0)
+    assert s.elevation_deg == pytest.approx(g.elevation_deg[5], abs=1e-9)
+
+
+def test_a_frame_joins_the_nearest_reference_in_time_and_the_tolerance_is_inclusive():
+    spec = Q.load_spec({**SMALL, "frames": 400, "trajectory": {"range_m": [15e3, 18e3],
+                                                                "target_altitude_m": [13.2e3, 15.84e3]}})
+    g = engagement_geometry(spec, DEFAULT)
+    b = geometry_blocks(g, DEFAULT, 100.0, 1.0, references=[0, 399])  # every frame near both references
+    assert list(b.reference) == [0, 399]
+    assert np.all(b.block[:199] == 0) and np.all(b.block[201:] == 1) and b.block[200] == 1
+    L = image_length_px(g.range_m, DEFAULT)
+    exact = float(abs(L[10] - L[0]))  # the tolerance at most: a frame exactly at it is no new reference
+    assert 10 not in geometry_blocks(g, DEFAULT, exact, 1.0, references=[0]).reference
+    assert 10 in geometry_blocks(g, DEFAULT, 0.999 * exact, 1.0, references=[0]).reference
+    climb = Q.load_spec({**SMALL, "trajectory": {"range_m": 20e3, "target_altitude_m": [12e3, 13e3]}})
+    gc = engagement_geometry(climb, DEFAULT)
+    d = float(abs(gc.elevation_deg[10] - gc.elevation_deg[0]))
+    assert 10 not in geometry_blocks(gc, DEFAULT, 100.0, d, references=[0]).reference
+    assert 10 in geometry_blocks(gc, DEFAULT, 100.0, 0.999 * d, references=[0]).reference
 
 
 @pytest.mark.parametrize("traj, needle", [
     ({"range_m": [15e3, 18e3], "aspect_deg": 10.0}, "missile stands vertical"),
+    ({"aspect_deg": [61.6, 80.0]}, "at t = 4 s the trajectory's aspect is 80.000 deg"),  # the worst frame named
     ({"range_m": [15e3, 18e3], "speed": 3}, "unknown key 'speed'"),
     ({"range_m": [15e3, float("nan")]}, "not finite"),
     ({"file": "/nonexistent/track.csv"}, "track.csv"),
@@ -68,7 +105,8 @@ def test_a_trajectory_that_cannot_run_is_one_line_naming_it(traj, needle):
     with pytest.raises(ValueError) as e:
         Q.load_spec({**SMALL, "trajectory": traj})
     msg = str(e.value)
-    assert needle in msg and "\n" not in msg and "trajectory" in msg, msg
+    assert needle in msg and "\n" not in msg and msg.startswith("sequence spec: trajectory") and \
+        "trajectory trajectory" not in msg and "trajectory: trajectory" not in msg, msg
 
 
 def test_the_spec_refuses_a_bad_atmosphere_source_and_tolerance():
