@@ -72,9 +72,8 @@ def engagement_geometry(spec, sc) -> EngagementGeometry | None:
     try:
         tr = trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s))
         g = tr.geometry(spec.frame_times())
-    except TrajectoryError as exc:  # "trajectory ..." as the spec's key names it
-        msg = str(exc)
-        raise ValueError(f"sequence trajectory{msg.removeprefix('trajectory') if msg.startswith('trajectory') else ': ' + msg}") from None
+    except TrajectoryError as exc:  # its messages begin with "trajectory", the spec's key
+        raise ValueError(f"sequence {exc}") from None
     off = np.abs(g.aspect_deg - g.elevation_deg)
     if np.any(off > spec.geometry_tolerance_deg):
         i = int(np.argmax(off))

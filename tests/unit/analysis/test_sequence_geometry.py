@@ -71,7 +71,7 @@ def test_a_non_default_scenario_and_engagement_carry_into_the_blocks():
     spec = Q.load_spec({**SMALL, "trajectory": {"range_m": [15e3, 18e3], "target_altitude_m": [13.2e3, 15.84e3]}})
     g = engagement_geometry(spec, sc)
     assert np.all(g.observer_altitude_m == 2000.0) and np.allclose(g.los_azimuth_deg, 70.0)
-    s = block_scenario(g, 5, sc)
+    s = block_scenario(g, 5, DEFAULT)  # the frame's engagement, whatever the scenario it is put on
     assert s.observer_altitude_m == 2000.0 and s.los_azimuth_deg == pytest.approx(70.0)
     assert s.elevation_deg == pytest.approx(g.elevation_deg[5], abs=1e-9)
 
@@ -94,19 +94,19 @@ def test_a_frame_joins_the_nearest_reference_in_time_and_the_tolerance_is_inclus
     assert 10 in geometry_blocks(gc, DEFAULT, 100.0, 0.999 * d, references=[0]).reference
 
 
-@pytest.mark.parametrize("traj, needle", [
-    ({"range_m": [15e3, 18e3], "aspect_deg": 10.0}, "missile stands vertical"),
-    ({"aspect_deg": [61.6, 80.0]}, "at t = 4 s the trajectory's aspect is 80.000 deg"),  # the worst frame named
-    ({"range_m": [15e3, 18e3], "speed": 3}, "unknown key 'speed'"),
-    ({"range_m": [15e3, float("nan")]}, "not finite"),
-    ({"file": "/nonexistent/track.csv"}, "track.csv"),
+@pytest.mark.parametrize("traj, start, needle", [
+    ({"range_m": [15e3, 18e3], "aspect_deg": 10.0}, "trajectory: the scene's", "missile stands vertical"),
+    ({"aspect_deg": [61.6, 80.0]}, "trajectory: the scene's",
+     "at t = 4 s the trajectory's aspect is 80.000 deg"),  # the worst frame named
+    ({"range_m": [15e3, 18e3], "speed": 3}, "trajectory: unknown key", "'speed'"),
+    ({"range_m": [15e3, float("nan")]}, "trajectory range_m: not finite", "nan"),
+    ({"file": "/nonexistent/track.csv"}, "trajectory file /nonexistent/track.csv", "does not exist"),
 ])
-def test_a_trajectory_that_cannot_run_is_one_line_naming_it(traj, needle):
+def test_a_trajectory_that_cannot_run_is_one_line_naming_it(traj, start, needle):
     with pytest.raises(ValueError) as e:
         Q.load_spec({**SMALL, "trajectory": traj})
     msg = str(e.value)
-    assert needle in msg and "\n" not in msg and msg.startswith("sequence spec: trajectory") and \
-        "trajectory trajectory" not in msg and "trajectory: trajectory" not in msg, msg
+    assert msg.startswith("sequence spec: " + start) and needle in msg and "\n" not in msg, msg
 
 
 def test_the_spec_refuses_a_bad_atmosphere_source_and_tolerance():
