@@ -130,3 +130,14 @@ def test_estimates_of_several_blocks_merge_in_frame_order():
     assert m.inverse["peak_temperature_k"] == [500.0, 550.0, 600.0]
     assert m.inverse["texel_m"] == [0.06, 0.07, 0.06] and m.inverse["method"] == "texels"
     assert m.parametric is None
+
+
+def test_the_aspect_tolerance_is_inclusive():
+    """A tilted missile (aspect 61.6 -> 62 deg while the elevation stays): refused beyond the tolerance, accepted at
+    exactly its largest difference."""
+    traj = {"aspect_deg": [61.6, 62.0]}
+    g = engagement_geometry(Q.load_spec({**SMALL, "trajectory": traj, "geometry_tolerance_deg": 5.0}), DEFAULT)
+    worst = float(np.max(np.abs(g.aspect_deg - g.elevation_deg)))
+    assert Q.load_spec({**SMALL, "trajectory": traj, "geometry_tolerance_deg": worst}).trajectory == traj
+    with pytest.raises(ValueError, match="missile stands vertical"):
+        Q.load_spec({**SMALL, "trajectory": traj, "geometry_tolerance_deg": 0.999 * worst})
