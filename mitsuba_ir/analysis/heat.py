@@ -54,10 +54,11 @@ def skin_material(spec: HeatSpec) -> H.SkinMaterial:
                                citation=mat.citation + "; set here: " + ", ".join(f"{k} {v:g}" for k, v in over.items()))
 
 
-def heat_setup(spec: HeatSpec, sc: Scenario = DEFAULT, power_w: float | None = None):
+def heat_setup(spec: HeatSpec, sc: Scenario = DEFAULT, power_w: float | None = None, elevation=None):
     """(grid, skin, beam) of the heating model: the scenario's cylinder (``spec.length_m`` of it about the spot, cells
     of ``spec.spacing_m``), the skin, the beam from the observer's direction (``power_w`` [W] instead of the spec's,
-    for a power fit). ValueError naming a bad input.
+    for a power fit; ``elevation``: the observer's, default the scenario's, or ``(times [s], elevations [deg])`` of a
+    moving engagement, the beam swept with it). ValueError naming a bad input.
 
     Parameters
     ----------
@@ -67,6 +68,8 @@ def heat_setup(spec: HeatSpec, sc: Scenario = DEFAULT, power_w: float | None = N
         The scenario.
     power_w : float, optional
         Laser power [W] instead of the spec's.
+    elevation : float or tuple, optional
+        [deg], or (times [s], elevations [deg]).
 
     Returns
     -------
@@ -77,14 +80,18 @@ def heat_setup(spec: HeatSpec, sc: Scenario = DEFAULT, power_w: float | None = N
     skin = H.Skin(material=skin_material(s), thickness_m=s.thickness_m, emissivity=s.emissivity,
                   radiating_faces=1 if s.losses else 0, h_w_m2_k=s.h_w_m2_k if s.losses else 0.0,
                   environment_k=s.environment_k, air_k=s.air_k)
-    beam = H.Beam(s.power_w if power_w is None else power_w, s.beam_radius_m,
-                  direction=tuple(-observer_dir(sc.elevation_deg)), jitter_m=s.jitter_m)  # from the camera
+    el = sc.elevation_deg if elevation is None else elevation
+    swept = isinstance(el, tuple)
+    beam = H.Beam(s.power_w if power_w is None else power_w, s.beam_radius_m,  # from the camera
+                  direction=tuple(-observer_dir(float(el[1][0] if swept else el))), jitter_m=s.jitter_m,
+                  sweep=(tuple(float(t) for t in el[0]), tuple(tuple(-observer_dir(float(e))) for e in el[1]))
+                  if swept else None)
     grid = H.ShellGrid.cylinder(sc.target_radius_m, s.length_m, s.spacing_m)
     return grid, skin, beam
 
 
 def run_heat(spec: HeatSpec, sc: Scenario = DEFAULT, save_every: int | None = None, power_w: float | None = None,
-             progress=None) -> H.HeatResult:
+             progress=None, elevation=None) -> H.HeatResult:
     """Run the heating model of ``spec`` from the air's temperature: ``spec.dwell_s`` in steps of ``spec.dt_s``, a
     frame kept every ``save_every`` steps (default: about 100 frames) and the last; ``progress(step, n_steps)``.
 
@@ -100,12 +107,14 @@ def run_heat(spec: HeatSpec, sc: Scenario = DEFAULT, save_every: int | None = No
         Laser power [W].
     progress : callable, optional
         ``progress(step, n_steps)``.
+    elevation : float or tuple, optional
+        The observer's elevation [deg] or (times [s], elevations [deg]) (:func:`heat_setup`).
 
     Returns
     -------
     HeatResult
     """
-    grid, skin, beam = heat_setup(spec, sc, power_w)
+    grid, skin, beam = heat_setup(spec, sc, power_w, elevation)
     n_steps = max(1, round(spec.dwell_s / spec.dt_s))
     return H.solve(grid, skin, beam, spec.dwell_s, spec.dt_s, alpha=spec.absorptivity, sr_b=0.0, t0_k=skin.air_k,
                    theta=0.5 if spec.crank_nicolson else 1.0,

@@ -41,6 +41,7 @@ from mitsuba_ir.analysis.sequence_geometry import (
     engagement_geometry,
     frame_coordinates,
     geometry_blocks,
+    spec_trajectory,
 )
 from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.display import AGC_MODES
@@ -294,6 +295,7 @@ class SequenceSpec:
         except ValueError as exc:
             raise ValueError(f"sequence atmosphere: {exc}") from None
         engagement_geometry(self, DEFAULT)  # ValueError naming what is wrong
+        beam_elevation(self, DEFAULT)  # the laser's direction over the whole dwell
 
     def heat_spec(self) -> HeatSpec:
         """The heating set-up of this sequence (its HeatSpec fields; the time step as given: :func:`heat_frames`
@@ -552,8 +554,39 @@ def _heat_frames(spec: SequenceSpec, sc, power_w: float | None):
         raise ValueError(f"sequence material must be one of {', '.join(H.MATERIALS)}, got {spec.material!r}")
     steps_per_frame = max(1, round(spec.dwell_s / spec.frames / spec.dt_s))  # the time step aligned with the frames
     hs = dataclasses.replace(spec.heat_spec(), dt_s=spec.dwell_s / (spec.frames * steps_per_frame))
-    heat = run_heat(hs, sc, save_every=steps_per_frame, power_w=power_w)
+    heat = run_heat(hs, sc, save_every=steps_per_frame, power_w=power_w, elevation=beam_elevation(spec, sc))
     return heat, [int(np.argmin(np.abs(heat.times_s - t))) for t in spec.frame_times()]
+
+
+#: samples of a moving engagement's elevation over the dwell for the laser's direction (linear between them)
+BEAM_SAMPLES = 129
+
+
+def beam_elevation(spec: SequenceSpec, sc):
+    """The laser's elevation (it rides with the camera) over the dwell: None still (the scenario's), one value where
+    the trajectory's elevation does not change, else ``(times [s], elevations [deg])`` at :data:`BEAM_SAMPLES` times.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    None, float or tuple
+    """
+    tr = spec_trajectory(spec, sc)
+    if tr is None:
+        return None
+    t = np.linspace(0.0, float(spec.dwell_s), BEAM_SAMPLES)
+    try:
+        el = tr.geometry(t).elevation_deg
+    except ValueError as exc:  # a TrajectoryError: the samples do not reach t = 0
+        raise ValueError(f"sequence {exc} (the laser heats from t = 0: the trajectory must cover the whole dwell)") \
+            from None
+    return float(el[0]) if np.ptp(el) == 0 else (tuple(t), tuple(float(e) for e in el))
 
 
 def frame_textures(heat, frame_k, sc, segments: int) -> dict:

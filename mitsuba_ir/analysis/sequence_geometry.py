@@ -18,7 +18,7 @@ import dataclasses
 import numpy as np
 
 from mitsuba_ir.io.trajectory import trajectory_from_spec
-from mitsuba_ir.physics.trajectory import EngagementGeometry, TrajectoryError
+from mitsuba_ir.physics.trajectory import EngagementGeometry, Trajectory, TrajectoryError
 
 #: the largest change of the target image's length [FPA px] and of the elevation [deg] within a geometry block
 GEOMETRY_TOLERANCE_PX = 0.25
@@ -67,10 +67,10 @@ def engagement_geometry(spec, sc) -> EngagementGeometry | None:
     -------
     EngagementGeometry or None
     """
-    if spec.trajectory is None:
+    tr = spec_trajectory(spec, sc)
+    if tr is None:
         return None
     try:
-        tr = trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s))
         g = tr.geometry(spec.frame_times())
     except TrajectoryError as exc:  # its messages begin with "trajectory", the spec's key
         raise ValueError(f"sequence {exc}") from None
@@ -82,6 +82,29 @@ def engagement_geometry(spec, sc) -> EngagementGeometry | None:
                          f"{g.aspect_deg[i]:.3f} deg and its elevation {g.elevation_deg[i]:.3f} deg (more than "
                          f"geometry_tolerance_deg {spec.geometry_tolerance_deg:g} apart)")
     return g
+
+
+def spec_trajectory(spec, sc) -> Trajectory | None:
+    """The spec's :class:`~mitsuba_ir.physics.trajectory.Trajectory` (the linear form over the dwell), None without
+    one; ValueError naming the key.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The linear form's defaults.
+
+    Returns
+    -------
+    Trajectory or None
+    """
+    if spec.trajectory is None:
+        return None
+    try:
+        return trajectory_from_spec(spec.trajectory, sc, duration_s=float(spec.dwell_s))
+    except TrajectoryError as exc:  # its messages begin with "trajectory", the spec's key
+        raise ValueError(f"sequence {exc}") from None
 
 
 def image_length_px(range_m, sc) -> np.ndarray:

@@ -24,6 +24,7 @@ Units: SI throughout (m, s, K, W, kg, J); temperatures in kelvin.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -212,7 +213,9 @@ class ShellGrid:
 class Beam:
     """The laser: ``power_w`` [W], 1/e^2 radius ``radius_m`` [m] at the target, propagation ``direction`` (unit, the
     scene's frame), aimed at the spot centre + ``offset_m`` (3-vector [m]), ``jitter_m`` rms pointing jitter per axis
-    across the beam [m] (one draw per step, seeded), on from ``on_s`` to ``off_s`` [s]."""
+    across the beam [m] (one draw per step, seeded), on from ``on_s`` to ``off_s`` [s]; ``sweep``: a direction that
+    changes with time (a moving engagement), ``(times [s], directions)``, interpolated linearly and normalised between
+    its samples and held beyond them (:meth:`at`), instead of ``direction``."""
 
     power_w: float
     radius_m: float
@@ -221,6 +224,25 @@ class Beam:
     jitter_m: float = 0.0
     on_s: float = 0.0
     off_s: float = math.inf
+    sweep: tuple | None = None
+
+    def at(self, t: float) -> Beam:
+        """This beam at time ``t`` [s]: its swept direction then (itself without a sweep).
+
+        Parameters
+        ----------
+        t : float
+            [s].
+
+        Returns
+        -------
+        Beam
+        """
+        if self.sweep is None:
+            return self
+        ts, ds = (np.asarray(x, float) for x in self.sweep)
+        d = np.array([np.interp(t, ts, ds[:, i]) for i in range(3)])
+        return dataclasses.replace(self, direction=tuple(d / np.linalg.norm(d)), sweep=None)
 
     def irradiance(self, points, normals, centre, shift=(0.0, 0.0, 0.0)) -> np.ndarray:
         """I cos(theta) [W m^-2] on surface elements at ``points`` (..., 3) with outward ``normals``; the beam axis
@@ -437,16 +459,20 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     L = grid.laplacian(m.conductivity_w_m_k * skin.thickness_m)
     pts, nrm = grid.positions()
     centre = np.array([0.0, -(grid.radius_m or 0.0), 0.0])  # the spot centre: on the line facing the observer
-    cos_t = beam.cos_incidence(nrm)
+    cos_t = beam.at(0.0).cos_incidence(nrm)
     a = _absorptivity_field(skin, beam, cos_t, alpha, sr_b)
     a_flat = a.ravel()
     rng = np.random.default_rng(seed)
-    e1, e2 = _across_beam(beam.direction)
+    e1, e2 = _across_beam(beam.at(0.0).direction)
     steady = {}  # without jitter the beam's absorbed power per cell is one array while it is on
 
     def source(t, shift):
         if not beam.on_s <= t < beam.off_s:
             return np.zeros(n_cells)
+        if beam.sweep is not None:  # the direction of this time: its incidence, absorptivity and footprint
+            b = beam.at(t)
+            a_t = _absorptivity_field(skin, b, b.cos_incidence(nrm), alpha, sr_b).ravel()
+            return a_t * b.irradiance(pts, nrm, centre, shift).ravel() * A
         if beam.jitter_m > 0:
             return a_flat * beam.irradiance(pts, nrm, centre, shift).ravel() * A
         if "on" not in steady:
@@ -473,6 +499,8 @@ def solve(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: float, 
     lu = splinalg.splu(J0)
     for n in range(n_steps):
         t1 = (n + 1) * dt
+        if beam.sweep is not None and beam.jitter_m > 0:  # the jitter across the beam of this step
+            e1, e2 = _across_beam(beam.at(t1 - 0.5 * dt if theta == 1.0 else t1).direction)
         shift = (rng.normal(0, beam.jitter_m) * e1 + rng.normal(0, beam.jitter_m) * e2) if beam.jitter_m > 0 \
             else shift0
         s_new = source(t1 - 0.5 * dt if theta == 1.0 else t1, shift)  # backward Euler: the step's mid-time
@@ -508,6 +536,11 @@ def _check_run(grid: ShellGrid, skin: Skin, beam: Beam, dwell_s: float, dt_s: fl
             raise ValueError(f"{name} must be finite and > 0, got {v}")
     if not 0.5 <= theta <= 1.0:
         raise ValueError(f"theta must be in [0.5, 1] (0.5 Crank-Nicolson, 1 backward Euler), got {theta}")
+    if beam.sweep is not None:
+        ts, ds = (np.asarray(x, float) for x in beam.sweep)
+        if ts.ndim != 1 or ds.shape != (len(ts), 3) or not (np.all(np.isfinite(ts)) and np.all(np.isfinite(ds))) \
+                or np.any(np.diff(ts) <= 0) or np.any(np.linalg.norm(ds, axis=1) == 0):
+            raise ValueError("beam sweep must be (increasing finite times, one finite non-zero direction each)")
     check_discretisation(grid, beam.radius_m, dwell_s, dt_s, skin.thickness_m)
 
 

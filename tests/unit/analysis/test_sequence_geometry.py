@@ -141,3 +141,29 @@ def test_the_aspect_tolerance_is_inclusive():
     assert Q.load_spec({**SMALL, "trajectory": traj, "geometry_tolerance_deg": worst}).trajectory == traj
     with pytest.raises(ValueError, match="missile stands vertical"):
         Q.load_spec({**SMALL, "trajectory": traj, "geometry_tolerance_deg": 0.999 * worst})
+
+
+def test_the_laser_follows_the_trajectorys_elevation():
+    """Still: the scenario's elevation (None); a trajectory at one elevation other than the scenario's: that
+    elevation, and the heating run is the one of a scenario at it; a climbing one: the elevation at 129 times over
+    the dwell, the heating differing from a fixed beam's."""
+    import dataclasses
+    import math
+
+    from mitsuba_ir.analysis.heat import run_heat
+
+    assert Q.beam_elevation(Q.load_spec(SMALL), DEFAULT) is None
+    flat = Q.load_spec({**SMALL, "power_w": 15e3, "trajectory": {"range_m": 20e3}})  # the scenario altitude: 44 deg
+    el = Q.beam_elevation(flat, DEFAULT)
+    assert el == pytest.approx(math.degrees(math.asin(DEFAULT.target_altitude_m / 20e3)), abs=1e-9)
+    at = dataclasses.replace(DEFAULT, target_distance_m=20e3).with_consistent_geometry({"target_distance_m"})
+    a, _ = Q.heat_frames(flat, DEFAULT)
+    b, _ = Q.heat_frames(Q.load_spec({**SMALL, "power_w": 15e3}), at)
+    np.testing.assert_allclose(a.T, b.T, rtol=0, atol=1e-9)
+    climb = Q.load_spec({**SMALL, "power_w": 15e3, "trajectory": {"range_m": 20e3, "target_altitude_m": [10e3, 16e3]}})
+    ts, els = Q.beam_elevation(climb, DEFAULT)
+    assert len(ts) == Q.BEAM_SAMPLES and ts[0] == 0.0 and ts[-1] == SMALL["dwell_s"] and els[-1] > els[0] + 15
+    swept, _ = Q.heat_frames(climb, DEFAULT)
+    hs = dataclasses.replace(climb.heat_spec(), dt_s=swept.times_s[1] - swept.times_s[0])
+    fixed = run_heat(hs, DEFAULT, save_every=1, elevation=els[0])
+    assert swept.peak_temperature_k[-1] != pytest.approx(fixed.peak_temperature_k[-1], rel=1e-3)

@@ -438,3 +438,42 @@ def test_grids_jitter_melting_and_closed_forms_keep_their_promises():
     v = H.plate_steady_rise(r, 100.0, W, AL.conductivity_w_m_k * D, 20.0)
     assert v.shape == (5,) and v[0] == pytest.approx(v[1], rel=1e-5) and v[4] == pytest.approx(v[3], rel=1e-4, abs=1e-9)
     assert v[0] > v[2] > 0
+
+
+def _towards(el_deg):
+    """The beam's propagation from an observer at elevation ``el_deg`` (the scene's -Y half) to the target."""
+    e = math.radians(el_deg)
+    return (0.0, math.cos(e), math.sin(e))
+
+
+def test_a_swept_beam_deposits_at_each_step_what_a_fixed_beam_along_that_steps_direction_does():
+    """A beam whose elevation sweeps 30 -> 75 deg over the dwell (a moving engagement): each step's absorbed energy
+    (Crank-Nicolson: the mean of the step's ends) equals that of fixed beams along the directions at the step's two
+    ends, with Kirchhoff's absorptivity at each incidence (to 1e-12); a sweep that stays put is the fixed beam bit for
+    bit; and the sweep matters (the absorbed power falls by > 10 % as the incidence steepens)."""
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.8, h_w_m2_k=10.0, environment_k=250.0, air_k=280.0)
+    g = H.ShellGrid.cylinder(0.5, 0.3, 1e-2)
+    times = (0.0, 0.4, 1.0)
+    sweep = (times, tuple(_towards(e) for e in (30.0, 50.0, 75.0)))
+    res = H.solve(g, skin, H.Beam(10e3, W, sweep=sweep), 1.0, 0.05, sr_b=0.05, theta=0.5, t0_k=300.0)
+    pts, nrm = g.positions()
+    centre = np.array([0.0, -g.radius_m, 0.0])
+
+    def power(t):  # a fixed beam along the sweep's direction at t
+        d = np.array([np.interp(t, times, [v[i] for v in sweep[1]]) for i in range(3)])
+        b = H.Beam(10e3, W, direction=tuple(d / np.linalg.norm(d)))
+        a = H.absorptivity(skin.emissivity, 0.05, b.cos_incidence(nrm))
+        return float(np.sum(a * b.irradiance(pts, nrm, centre)) * g.cell_area_m2)
+
+    dt = 0.05
+    for n in (0, 7, 8, 12, 19):
+        want = dt * 0.5 * (power(n * dt) + power((n + 1) * dt))
+        assert res.ledger["absorbed_j"][n] == pytest.approx(want, rel=1e-12), n
+    assert res.ledger["absorbed_j"][-1] < 0.9 * res.ledger["absorbed_j"][0]
+    assert np.max(np.abs(res.energy_residual())) < 1e-6
+    fixed = H.solve(g, skin, H.Beam(10e3, W, direction=_towards(40.0)), 1.0, 0.05, sr_b=0.05, theta=0.5, t0_k=300.0)
+    held = H.solve(g, skin, H.Beam(10e3, W, sweep=((0.0, 1.0), (_towards(40.0),) * 2)), 1.0, 0.05, sr_b=0.05,
+                   theta=0.5, t0_k=300.0)
+    assert np.array_equal(fixed.T, held.T)
+    with pytest.raises(ValueError, match="beam sweep"):
+        H.solve(g, skin, H.Beam(10e3, W, sweep=((0.0, 0.0), (_towards(40.0),) * 2)), 1.0, 0.05)
