@@ -475,5 +475,14 @@ def test_a_swept_beam_deposits_at_each_step_what_a_fixed_beam_along_that_steps_d
     held = H.solve(g, skin, H.Beam(10e3, W, sweep=((0.0, 1.0), (_towards(40.0),) * 2)), 1.0, 0.05, sr_b=0.05,
                    theta=0.5, t0_k=300.0)
     assert np.array_equal(fixed.T, held.T)
-    with pytest.raises(ValueError, match="beam sweep"):
-        H.solve(g, skin, H.Beam(10e3, W, sweep=((0.0, 0.0), (_towards(40.0),) * 2)), 1.0, 0.05)
+    at = H.Beam(10e3, W, sweep=sweep).at(0.7)
+    assert at.sweep is None and at.direction == pytest.approx(at.at(0.1).direction)  # a fixed beam
+    d40 = _towards(40.0)
+    for bad in (((0.0, 0.0), (d40,) * 2),  # times not increasing
+                ((0.0, 1.0), ((0.0, 1.0),) * 2),  # not 3-vectors
+                ((0.0, 1.0), (d40,)),  # a direction short
+                ((0.0, float("nan")), (d40,) * 2), ((0.0, 1.0), (d40, (0.0, float("inf"), 0.0))),  # not finite
+                ((0.0, 1.0), (d40, (0.0, 0.0, 0.0))),  # zero
+                (((0.0, 1.0),), (d40,))):  # times not one-dimensional
+        with pytest.raises(ValueError, match=r"^beam sweep must be \(increasing finite times"):
+            H.solve(g, skin, H.Beam(10e3, W, sweep=bad), 1.0, 0.05)
