@@ -486,3 +486,39 @@ def test_a_swept_beam_deposits_at_each_step_what_a_fixed_beam_along_that_steps_d
                 (((0.0, 1.0),), (d40,))):  # times not one-dimensional
         with pytest.raises(ValueError, match=r"^beam sweep must be \(increasing finite times"):
             H.solve(g, skin, H.Beam(10e3, W, sweep=bad), 1.0, 0.05)
+
+
+def test_a_swept_jittering_beam_moves_across_each_steps_own_beam_and_a_given_alpha_holds():
+    """With jitter, each step's pointing offset is drawn across that step's beam (the seeded draws replayed here:
+    two normals per step on the step's own across-beam axes); each step's deposit equals the fixed beams' along its
+    ends' directions with those offsets (to 1e-12). A given absorptivity holds at every incidence; the run's
+    absorptivity field is the one at t = 0."""
+    skin = H.Skin(material=AL, thickness_m=D, emissivity=0.8, h_w_m2_k=10.0, environment_k=250.0, air_k=280.0)
+    g = H.ShellGrid.cylinder(0.5, 0.3, 1e-2)
+    times, els = (0.0, 1.0), (30.0, 80.0)
+    sweep = (times, tuple(_towards(e) for e in els))
+    beam = H.Beam(10e3, W, sweep=sweep, jitter_m=0.02)
+    dt, seed = 0.05, 11
+    res = H.solve(g, skin, beam, 1.0, dt, sr_b=0.05, theta=0.5, t0_k=300.0, seed=seed)
+    pts, nrm = g.positions()
+    centre = np.array([0.0, -g.radius_m, 0.0])
+
+    def power(t, shift, alpha=None):
+        b = beam.at(t)
+        a = H.absorptivity(skin.emissivity, 0.05, b.cos_incidence(nrm)) if alpha is None else alpha
+        return float(np.sum(a * b.irradiance(pts, nrm, centre, shift)) * g.cell_area_m2)
+
+    rng = np.random.default_rng(seed)
+    shifts = [np.zeros(3)]
+    for n in range(20):
+        e1, e2 = H._across_beam(beam.at((n + 1) * dt).direction)
+        shifts.append(rng.normal(0, 0.02) * e1 + rng.normal(0, 0.02) * e2)
+    for n in range(20):
+        want = dt * 0.5 * (power(n * dt, shifts[n]) + power((n + 1) * dt, shifts[n + 1]))
+        assert res.ledger["absorbed_j"][n] == pytest.approx(want, rel=1e-12), n
+    np.testing.assert_allclose(res.absorptivity, H.absorptivity(0.8, 0.05, beam.at(0.0).cos_incidence(nrm))
+                               .reshape(res.absorptivity.shape), rtol=1e-14)
+    given = H.solve(g, skin, H.Beam(10e3, W, sweep=sweep), 1.0, dt, alpha=0.5, theta=0.5, t0_k=300.0)
+    for n in (0, 10, 19):
+        want = dt * 0.5 * (power(n * dt, 0.0, 0.5) + power((n + 1) * dt, 0.0, 0.5))
+        assert given.ledger["absorbed_j"][n] == pytest.approx(want, rel=1e-12), n
