@@ -493,4 +493,47 @@ def crop_of(image, cube) -> np.ndarray:
     return np.asarray(cube)[..., y0:y0 + h, x0:x0 + w]
 
 
-__all__ = ["BandPlanck", "TargetGeometry", "CameraOperator", "crop_of", "window_slices"]
+def crop_layer(image, name: str) -> np.ndarray:
+    """(K, h, w) the render's crop of its layer ``name``, read from the layer's windows where the image keeps them
+    (no whole (K, H, W) frame made and kept: a sequence holds a render per band and geometry block).
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+    name : str
+        The layer.
+
+    Returns
+    -------
+    ndarray, shape (K, h, w)
+        [W m-2 sr-1 nm-1].
+    """
+    layers = image.layers
+    if not hasattr(layers, "region"):
+        return crop_of(image, layers[name])
+    x0, y0, w, h = _crop(image.header)
+    return layers.region(name, slice(y0, y0 + h), slice(x0, x0 + w))
+
+
+def reflected_on_crop(image) -> np.ndarray:
+    """(K, h, w) float64 the render's reflected environment (diffuse, specular and, where rendered, solar layers) on
+    its crop [W m-2 sr-1 nm-1]: the target's fixed radiance besides its emission and the path.
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+
+    Returns
+    -------
+    ndarray, shape (K, h, w)
+    """
+    out = crop_layer(image, "diffuse").astype(float) + crop_layer(image, "specular")
+    if "solar" in image.layers:
+        out = out + crop_layer(image, "solar")
+    return out
+
+
+__all__ = ["BandPlanck", "TargetGeometry", "CameraOperator", "crop_layer", "crop_of", "reflected_on_crop",
+           "window_slices"]

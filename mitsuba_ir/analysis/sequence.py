@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, reflected_on_crop, window_slices
 from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstimates, estimate_frames
@@ -1126,9 +1126,7 @@ def _band_setup(img, xml: Path, band: str, spec: SequenceSpec, sc, reach: int, w
     cov = g.coverage()
     lp_t = np.asarray(img.header.path_radiance_target, float)
     s_const = op.s_bg + op(cov[None] * (lp_t - op.bg)[:, None, None])
-    refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
-    if "solar" in img.layers:
-        refl = refl + crop_of(img, img.layers["solar"])
+    refl = reflected_on_crop(img)
     f0 = cov[None] * (lp_t - op.bg)[:, None, None] + refl  # the target's fixed radiance above the background
     return BandSetup(img, g, op, f0, s_const, op(refl), xml, refl=refl)
 

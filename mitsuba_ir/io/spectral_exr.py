@@ -131,6 +131,33 @@ class _Layers(MutableMapping):
     def __iter__(self):
         return iter(self._parts)
 
+    def region(self, name, rows: slice, cols: slice) -> np.ndarray:
+        """(K, h, w) float32 of layer ``name`` on ``rows``, ``cols`` (slices with a start and a stop): from its
+        windows while it has not been stacked (no whole frame made and kept), else from the cube.
+
+        Parameters
+        ----------
+        name : str
+            The layer.
+        rows, cols : slice
+            The region [px].
+
+        Returns
+        -------
+        ndarray, shape (K, h, w)
+        """
+        win = self.windows(name)
+        if win is None:
+            return np.asarray(self[name])[:, rows, cols]
+        out = np.zeros((len(win), rows.stop - rows.start, cols.stop - cols.start), np.float32)
+        for k, c in enumerate(win):
+            r0, r1 = max(rows.start, c.rows.start), min(rows.stop, c.rows.stop)
+            c0, c1 = max(cols.start, c.cols.start), min(cols.stop, c.cols.stop)
+            if r1 > r0 and c1 > c0:
+                out[k, r0 - rows.start:r1 - rows.start, c0 - cols.start:c1 - cols.start] = \
+                    c.pixels[r0 - c.rows.start:r1 - c.rows.start, c0 - c.cols.start:c1 - c.cols.start]
+        return out
+
     def windows(self, name):
         """The layer's channels as :class:`_Window` (K of them) while it has not been stacked, else None."""
         v = self._parts[name]

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
-from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, crop_of, window_slices
+from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, reflected_on_crop, window_slices
 from mitsuba_ir.analysis.inversion.spots import GAUSSIAN, GAUSSIAN_PARAMS, SpotLaw
 from mitsuba_ir.analysis.retrieval import BandModel
 from mitsuba_ir.camera.model import CameraModel
@@ -213,9 +213,7 @@ class TwoBandProblem:
             cov = g.coverage()
             lp_t = np.asarray(img.header.path_radiance_target, float)
             s_const = op.s_bg + op(cov[None] * (path_scale * lp_t - op.bg)[:, None, None])
-            refl = crop_of(img, img.layers["diffuse"]).astype(float) + crop_of(img, img.layers["specular"])
-            if "solar" in img.layers:  # the sun reflected: as fixed as the sky's reflection
-                refl = refl + crop_of(img, img.layers["solar"])
+            refl = reflected_on_crop(img)  # the sun reflected (where rendered) as fixed as the sky's reflection
             out.append(BandData(img.header.band or det, img, g, op, d, var, mask, s_const,
                                 op(refl), cam.signal_e[rs, cs], float(tau_scale), fr["radiometric"]))
         g0 = out[0].geometry

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mitsuba_ir.analysis.forward import crop_of
+from mitsuba_ir.analysis.forward import crop_layer
 from mitsuba_ir.analysis.inversion.parametric import fit_parametric
 
 #: a refinement of the quadrature that moves every parameter by at most this fraction of its camera-noise sigma ends
@@ -111,7 +111,7 @@ def render_noise_sigma(problem, fit) -> np.ndarray | None:
     for b in problem.bands:
         if "emission_variance" not in b.image.layers:
             return None
-        v = np.maximum(crop_of(b.image, b.image.layers["emission_variance"]).astype(float), 0.0)  # (K, h, w)
+        v = np.maximum(crop_layer(b.image, "emission_variance").astype(float), 0.0)  # (K, h, w)
         n = int(np.count_nonzero(b.mask))
         for i in range(A.shape[0]):
             y = np.zeros(b.data.shape)

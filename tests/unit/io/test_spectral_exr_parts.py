@@ -125,3 +125,21 @@ def test_a_windowed_layer_reads_as_its_whole_frame_and_is_written_on_its_window(
     np.testing.assert_array_equal(S.read(q).layers["solar"], 0.0)
     with pytest.raises(S.SpectralExrError, match=r"does not fill rows 10:15, columns 20:29 of a 30 x 40 frame"):
         S.windowed_layer(crop[:, :4], slice(10, 15), slice(20, 29), (30, 40))
+
+
+def test_a_region_of_a_windowed_layer_is_the_whole_frames_slice_and_stacks_nothing():
+    """_Layers.region: any rectangle (inside, overlapping, beyond or off the window) equals the stacked frame's slice,
+    and the layer stays in its windows (no whole frame made and kept); a stacked or a plain cube gives its slice."""
+    rng = np.random.default_rng(11)
+    crop = rng.random((3, 5, 9)).astype(np.float32)
+    layers = S.lazy_layers({"emission": S.windowed_layer(crop, slice(10, 15), slice(20, 29), (30, 40)),
+                            "plain": rng.random((3, 30, 40)).astype(np.float32)})
+    full = np.zeros((3, 30, 40), np.float32)
+    full[:, 10:15, 20:29] = crop
+    for rows, cols in ((slice(10, 15), slice(20, 29)), (slice(8, 17), slice(18, 31)), (slice(12, 14), slice(22, 25)),
+                       (slice(0, 11), slice(0, 21)), (slice(0, 5), slice(0, 5)), (slice(14, 30), slice(28, 40))):
+        np.testing.assert_array_equal(layers.region("emission", rows, cols), full[:, rows, cols])
+        np.testing.assert_array_equal(layers.region("plain", rows, cols), layers["plain"][:, rows, cols])
+    assert layers.windows("emission") is not None
+    layers["emission"]  # stacked: the region from the cube now
+    np.testing.assert_array_equal(layers.region("emission", slice(8, 17), slice(18, 31)), full[:, 8:17, 18:31])
