@@ -36,6 +36,7 @@ from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstima
 from mitsuba_ir.analysis.sequence_geometry import (
     GEOMETRY_TOLERANCE_DEG,
     GEOMETRY_TOLERANCE_PX,
+    MAX_GEOMETRY_BLOCKS,
     GeometryBlocks,
     block_scenario,
     engagement_geometry,
@@ -294,8 +295,14 @@ class SequenceSpec:
             canonical_atmosphere_source(self.atmosphere)
         except ValueError as exc:
             raise ValueError(f"sequence atmosphere: {exc}") from None
-        engagement_geometry(self, DEFAULT)  # ValueError naming what is wrong
+        g = engagement_geometry(self, DEFAULT)  # ValueError naming what is wrong
         beam_elevation(self, DEFAULT)  # the laser's direction over the whole dwell
+        n = 0 if g is None else len(geometry_blocks(g, DEFAULT, self.geometry_tolerance_px,
+                                                    self.geometry_tolerance_deg, self.estimated_frames()))
+        if n > MAX_GEOMETRY_BLOCKS:
+            raise ValueError(f"sequence trajectory: {n} geometry blocks (a render per band each, ~35 MB a band held); "
+                             f"at most {MAX_GEOMETRY_BLOCKS}: raise geometry_tolerance_px (now "
+                             f"{self.geometry_tolerance_px:g}) or geometry_tolerance_deg, or take fewer frames")
 
     def heat_spec(self) -> HeatSpec:
         """The heating set-up of this sequence (its HeatSpec fields; the time step as given: :func:`heat_frames`

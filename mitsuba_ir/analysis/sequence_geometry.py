@@ -23,6 +23,9 @@ from mitsuba_ir.physics.trajectory import EngagementGeometry, Trajectory, Trajec
 #: the largest change of the target image's length [FPA px] and of the elevation [deg] within a geometry block
 GEOMETRY_TOLERANCE_PX = 0.25
 GEOMETRY_TOLERANCE_DEG = 0.25
+#: the most geometry blocks a sequence may have: each holds a render and its set-up per band, ~35 MB a band at the
+#: sequence's defaults (2.07 GB for 30 blocks of two bands, docs/benchmarks.md), and costs ~1.5 CPU s a band to make
+MAX_GEOMETRY_BLOCKS = 64
 
 
 @dataclasses.dataclass(frozen=True)

@@ -28,7 +28,7 @@ def test_every_frame_lies_within_the_tolerance_of_its_blocks_reference():
     """A receding and climbing target (range 15 -> 18 km, altitude 13.2 -> 15.84 km: the elevation constant): every
     frame's image length within the tolerance of its block's reference, the references among the frames, the given
     references kept, the blocks covering a 29 px change in about 29 / (2 x 0.25) blocks."""
-    spec = Q.load_spec({**SMALL, "frames": 400, "trajectory": {"range_m": [15e3, 18e3],
+    spec = Q.load_spec({**SMALL, "frames": 400, "geometry_tolerance_px": 10.0, "trajectory": {"range_m": [15e3, 18e3],
                                                                 "target_altitude_m": [13.2e3, 15.84e3]}})
     g = engagement_geometry(spec, DEFAULT)
     assert np.ptp(g.elevation_deg) < 1e-6 and np.allclose(g.aspect_deg, g.elevation_deg, atol=1e-9)
@@ -77,7 +77,7 @@ def test_a_non_default_scenario_and_engagement_carry_into_the_blocks():
 
 
 def test_a_frame_joins_the_nearest_reference_in_time_and_the_tolerance_is_inclusive():
-    spec = Q.load_spec({**SMALL, "frames": 400, "trajectory": {"range_m": [15e3, 18e3],
+    spec = Q.load_spec({**SMALL, "frames": 400, "geometry_tolerance_px": 10.0, "trajectory": {"range_m": [15e3, 18e3],
                                                                 "target_altitude_m": [13.2e3, 15.84e3]}})
     g = engagement_geometry(spec, DEFAULT)
     b = geometry_blocks(g, DEFAULT, 100.0, 1.0, references=[0, 399])  # every frame near both references
@@ -167,3 +167,17 @@ def test_the_laser_follows_the_trajectorys_elevation():
     hs = dataclasses.replace(climb.heat_spec(), dt_s=swept.times_s[1] - swept.times_s[0])
     fixed = run_heat(hs, DEFAULT, save_every=1, elevation=els[0])
     assert swept.peak_temperature_k[-1] != pytest.approx(fixed.peak_temperature_k[-1], rel=1e-3)
+
+
+def test_an_engagement_that_needs_too_many_blocks_is_refused_before_any_work():
+    """40 -> 15 km over 100 frames changes the image by 115 px: a block per frame at 0.25 px, beyond the limit
+    (each block holds a render per band); a 5 px tolerance takes it in fewer blocks."""
+    from mitsuba_ir.analysis.sequence_geometry import MAX_GEOMETRY_BLOCKS
+
+    closing = {**SMALL, "frames": 100, "trajectory": {"range_m": [40e3, 15e3], "target_altitude_m": [35e3, 13.2e3]}}
+    with pytest.raises(ValueError) as e:
+        Q.load_spec(closing)
+    assert f"at most {MAX_GEOMETRY_BLOCKS}" in str(e.value) and "100 geometry blocks" in str(e.value), str(e.value)
+    ok = Q.load_spec({**closing, "geometry_tolerance_px": 5.0})
+    n = len(geometry_blocks(engagement_geometry(ok, DEFAULT), DEFAULT, 5.0, 0.25))
+    assert 10 <= n <= MAX_GEOMETRY_BLOCKS
