@@ -137,8 +137,11 @@ def test_a_region_of_a_windowed_layer_is_the_whole_frames_slice_and_stacks_nothi
     full = np.zeros((3, 30, 40), np.float32)
     full[:, 10:15, 20:29] = crop
     for rows, cols in ((slice(10, 15), slice(20, 29)), (slice(8, 17), slice(18, 31)), (slice(12, 14), slice(22, 25)),
-                       (slice(0, 11), slice(0, 21)), (slice(0, 5), slice(0, 5)), (slice(14, 30), slice(28, 40))):
-        np.testing.assert_array_equal(layers.region("emission", rows, cols), full[:, rows, cols])
+                       (slice(0, 11), slice(0, 21)), (slice(0, 5), slice(0, 5)), (slice(14, 30), slice(28, 40)),
+                       (slice(10, 15), slice(30, 40)), (slice(20, 30), slice(20, 29))):  # beyond it on one axis
+        got = layers.region("emission", rows, cols)
+        assert got.dtype == np.float32
+        np.testing.assert_array_equal(got, full[:, rows, cols])
         np.testing.assert_array_equal(layers.region("plain", rows, cols), layers["plain"][:, rows, cols])
     assert layers.windows("emission") is not None
     layers["emission"]  # stacked: the region from the cube now
