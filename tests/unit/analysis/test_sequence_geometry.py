@@ -181,3 +181,26 @@ def test_an_engagement_that_needs_too_many_blocks_is_refused_before_any_work():
     ok = Q.load_spec({**closing, "geometry_tolerance_px": 5.0})
     n = len(geometry_blocks(engagement_geometry(ok, DEFAULT), DEFAULT, 5.0, 0.25))
     assert 10 <= n <= MAX_GEOMETRY_BLOCKS
+
+
+def test_a_trajectory_file_is_read_relative_to_the_specs_folder(tmp_path):
+    """A spec file with ``trajectory: {file: track.csv}`` beside it: the frames' engagement is the CSV's (a target
+    at 13.9 km receding from 15 to 16 km of ground range over the dwell, the missile vertical)."""
+    import math
+
+    from mitsuba_ir.physics.trajectory import CSV_COLUMNS
+
+    rows = [",".join(CSV_COLUMNS)]
+    for t, ground in ((0.0, 15e3), (4.0, 16e3)):
+        rows.append(f"{t},0,0,0,0,{ground},13900,0,90")
+    (tmp_path / "track.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "spec.yaml").write_text("frames: 40\ndwell_s: 4.0\ndt_s: 0.1\nspacing_m: 0.02\nlength_m: 0.6\n"
+                                        "estimate_every: 0\ncheck_frames: []\ngeometry_tolerance_px: 10\n"
+                                        "trajectory:\n  file: track.csv\n")
+    spec = Q.load_spec(tmp_path / "spec.yaml")
+    assert spec.trajectory["file"] == str(tmp_path / "track.csv")
+    g = engagement_geometry(spec, DEFAULT)
+    t = spec.frame_times()
+    np.testing.assert_allclose(g.range_m, np.hypot(15e3 + 250.0 * t, 13900.0), rtol=1e-12)
+    np.testing.assert_allclose(g.aspect_deg, g.elevation_deg, atol=1e-9)
+    assert g.elevation_deg[0] == pytest.approx(math.degrees(math.atan2(13900.0, 15e3 + 25.0)), abs=1e-9)
