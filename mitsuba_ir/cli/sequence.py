@@ -23,8 +23,10 @@ def sequence(spec: Path = typer.Argument(None, help="sequence spec (YAML: fields
                                                       "error it makes (power_fit.json: systematics)")) -> None:
     """The laser heats the skin (mitsuba-ir heat's model); every frame is the fixed-geometry forward map of one
     render per band through the camera, with independent seeded noise; some frames are also rendered in full and
-    compared; the parametric and inverse retrievals run on every estimate_every-th frame. Writes sequence.nc (time x
-    band window: signal, noisy frame, SNR; peak temperature; the retrievals), summary.csv, checks.csv, estimates.csv,
+    compared; the parametric and inverse retrievals run on every estimate_every-th frame. A spec's trajectory: (range,
+    altitude over the dwell, or a CSV) moves the engagement: a render per band and geometry block at its path's
+    LOWTRAN7 atmosphere (docs/moving.md). Writes sequence.nc (time x band window: signal, noisy frame, SNR; peak
+    temperature; the retrievals; range, elevation, aspect per frame), summary.csv, checks.csv, estimates.csv,
     frames_<band>.gif, frames_<band>.mp4 and T_peak.png."""
     from rich.progress import TimeRemainingColumn  # lazy: loaded when the command runs, not for --help
 
