@@ -42,6 +42,8 @@ from mitsuba_ir.analysis.sequence_geometry import (
     engagement_geometry,
     frame_coordinates,
     geometry_blocks,
+    los_rate_fpa,
+    smear_px,
     spec_trajectory,
 )
 from mitsuba_ir.camera import temporal
@@ -208,6 +210,9 @@ class SequenceSpec:
     # [deg] (mitsuba_ir.analysis.sequence_geometry)
     geometry_tolerance_px: float = GEOMETRY_TOLERANCE_PX
     geometry_tolerance_deg: float = GEOMETRY_TOLERANCE_DEG
+    # with a trajectory: the camera's line of sight follows the target (tracking: no smear of it), or holds during
+    # each exposure and re-points between frames (step_stare: the target smears by its line-of-sight rate)
+    camera_pointing: str = "tracking"
 
     def band_readout(self, band: str):
         """The band's real camera: its preset (``presets``) with the spec's ``readout`` fields on top.
@@ -295,10 +300,12 @@ class SequenceSpec:
             canonical_atmosphere_source(self.atmosphere)
         except ValueError as exc:
             raise ValueError(f"sequence atmosphere: {exc}") from None
-        g = engagement_geometry(self, DEFAULT)  # ValueError naming what is wrong
+        if self.camera_pointing not in CAMERA_POINTING:
+            raise ValueError(f"sequence camera_pointing must be one of {list(CAMERA_POINTING)}, got "
+                             f"{self.camera_pointing!r}")
+        _, blocks = sequence_blocks(self, DEFAULT)  # the trajectory read and checked (ValueError naming it)
         beam_elevation(self, DEFAULT)  # the laser's direction over the whole dwell
-        n = 0 if g is None else len(geometry_blocks(g, DEFAULT, self.geometry_tolerance_px,
-                                                    self.geometry_tolerance_deg, self.estimated_frames()))
+        n = 0 if blocks is None else len(blocks)
         if n > MAX_GEOMETRY_BLOCKS:
             raise ValueError(f"sequence trajectory: {n} geometry blocks (a render per band each, ~35 MB a band held); "
                              f"at most {MAX_GEOMETRY_BLOCKS}: raise geometry_tolerance_px (now "
@@ -478,7 +485,8 @@ def _motion_fields(d: SequenceSpec, f) -> dict:
     """The moving engagement's fields of the spec's model: name -> (type, default or field with its limits)."""
     return {"trajectory": (dict | None, d.trajectory), "atmosphere": (str, d.atmosphere),
             "geometry_tolerance_px": (float, f("geometry_tolerance_px", gt=0)),
-            "geometry_tolerance_deg": (float, f("geometry_tolerance_deg", gt=0))}
+            "geometry_tolerance_deg": (float, f("geometry_tolerance_deg", gt=0)),
+            "camera_pointing": (Literal[CAMERA_POINTING], d.camera_pointing)}
 
 
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
@@ -965,10 +973,9 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     cpu["heat"] = time.process_time() - t0
 
     t0 = time.process_time()  # 2. one render per band and geometry block: the skin at the start temperature
-    geom = engagement_geometry(spec, sc)
-    blocks = None if geom is None else geometry_blocks(geom, sc, spec.geometry_tolerance_px,
-                                                       spec.geometry_tolerance_deg, spec.estimated_frames())
-    setups, scenarios, segments = _render_blocks(spec, sc, work, heat, tick, geom, blocks)
+    geom, blocks = sequence_blocks(spec, sc)
+    motions = block_motions(spec, sc, blocks)
+    setups, scenarios, segments = _render_blocks(spec, sc, work, heat, tick, geom, blocks, motions)
     bands = setups[0]
     block_of = np.zeros(int(spec.frames), int) if blocks is None else blocks.block
     cpu["render"] = time.process_time() - t0
@@ -988,7 +995,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     cpu["frames"] = time.process_time() - t0
 
     t0 = time.process_time()  # 4. full renders of some frames through the camera: the fast frames' check
-    checks = _full_render_checks(spec, scenarios, setups, block_of, frames, textures, frame_k, tick)
+    checks = _full_render_checks(spec, scenarios, setups, block_of, frames, textures, frame_k, tick, motions)
     cpu["checks"] = time.process_time() - t0
 
     res = SequenceResult(spec.frame_times(), heat.peak_temperature_k[frame_k], frames, bands, checks, cpu, heat,
@@ -1021,12 +1028,66 @@ def n_steps(spec: SequenceSpec, scenario=None) -> int:
     -------
     int
     """
-    sc = scenario or DEFAULT
-    geom = engagement_geometry(spec, sc)
-    n_blocks = 1 if geom is None else len(geometry_blocks(geom, sc, spec.geometry_tolerance_px,
-                                                           spec.geometry_tolerance_deg, spec.estimated_frames()))
+    blocks = sequence_blocks(spec, scenario or DEFAULT)[1]
+    n_blocks = 1 if blocks is None else len(blocks)
     return (1 + (n_blocks + 1) * len(spec.bands) + len({int(i) % spec.frames for i in spec.check_frames})
             + len(spec.estimated_frames()) * len(spec.estimate_methods))
+
+
+#: how the camera points during a moving engagement (the spec's ``camera_pointing``)
+CAMERA_POINTING = ("tracking", "step_stare")
+
+
+def sequence_blocks(spec: SequenceSpec, sc) -> tuple:
+    """(each frame's engagement, its geometry blocks), (None, None) still: the blocks by the image's length and the
+    elevation (:func:`~mitsuba_ir.analysis.sequence_geometry.geometry_blocks`), a step-staring camera's also by its
+    smear, the estimated frames their references.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    tuple
+        (EngagementGeometry or None, GeometryBlocks or None).
+    """
+    geom = engagement_geometry(spec, sc)
+    if geom is None:
+        return None, None
+    smear = smear_px(los_rate_fpa(spec, sc), spec.integration_time_s, sc) if spec.camera_pointing == "step_stare" \
+        else None
+    return geom, geometry_blocks(geom, sc, spec.geometry_tolerance_px, spec.geometry_tolerance_deg,
+                                 spec.estimated_frames(), smear)
+
+
+def block_motions(spec: SequenceSpec, sc, blocks) -> list:
+    """Each geometry block's line-of-sight motion during a frame (:class:`~mitsuba_ir.config.motion.Motion` or
+    None): the spec's jitter PSD, and with ``camera_pointing: step_stare`` the block's reference frame's
+    line-of-sight rate (:func:`~mitsuba_ir.analysis.sequence_geometry.los_rate_fpa`).
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The scenario.
+    blocks : GeometryBlocks or None
+        The blocks (None: still, one).
+
+    Returns
+    -------
+    list
+    """
+    base = spec.motion()
+    if blocks is None or spec.camera_pointing != "step_stare":
+        return [base] * (1 if blocks is None else len(blocks))
+    rate = los_rate_fpa(spec, sc)
+    return [dataclasses.replace(base, los_rate_rad_s=tuple(rate[r])) if base is not None
+            else Motion(los_rate_rad_s=tuple(float(v) for v in rate[r])) for r in blocks.reference]
 
 
 def _block_estimates(res: SequenceResult, spec: SequenceSpec, scenarios: list, block_of, tick) -> FrameEstimates:
@@ -1076,7 +1137,8 @@ def merge_estimates(parts: list) -> FrameEstimates:
     return out
 
 
-def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks) -> tuple[list, list, int]:
+def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks, motions) -> tuple[list, list, int]:
+    # size: the spec, the scenario, where and what to render (the heating, the blocks and their motions), progress
     """([{band: its :class:`BandSetup`} per geometry block], [each block's scenario], the mesh's segments): one render
     per band and block with the skin at the start temperature; still (``geom`` None): one block, the scenario's
     engagement and atmosphere. A moving sequence's blocks share one FPA window per band (the union of their own)."""
@@ -1096,15 +1158,15 @@ def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks)
     if spec.los_jitter_urad or spec.los_jitter_psd:  # the frames' largest offset [render px]: the kernels reach it
         img = next(iter(renders[0].values()))[0]
         reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
-    setups = [{band: _band_setup(img, xml, band, spec, s, reach) for band, (img, xml) in r.items()}
-              for r, s in zip(renders, scenarios)]
+    setups = [{band: _band_setup(img, xml, band, spec, s, reach, motion=m) for band, (img, xml) in r.items()}
+              for r, s, m in zip(renders, scenarios, motions)]
     if len(setups) > 1:  # one window per band for every block: the union of the blocks' own
         for band in setups[0]:
             w = [st[band].op.window for st in setups]
             union = (min(x[0] for x in w), max(x[1] for x in w), min(x[2] for x in w), max(x[3] for x in w))
-            for st, s in zip(setups, scenarios):
+            for st, s, m in zip(setups, scenarios, motions):
                 if st[band].op.window != union:
-                    st[band] = _band_setup(st[band].img, st[band].xml, band, spec, s, reach, union)
+                    st[band] = _band_setup(st[band].img, st[band].xml, band, spec, s, reach, union, m)
     return setups, scenarios, segments
 
 
@@ -1124,11 +1186,14 @@ def _render_images(spec: SequenceSpec, sc, work: Path, heat, atmosphere, tick) -
     return out, cfg.segments
 
 
-def _band_setup(img, xml: Path, band: str, spec: SequenceSpec, sc, reach: int, window=None) -> BandSetup:
+def _band_setup(img, xml: Path, band: str, spec: SequenceSpec, sc, reach: int, window=None,
+                motion=None) -> BandSetup:
+    # size: one band's render, its scene, the spec and scenario, and the operator's reach, window and motion
     """One band's :class:`BandSetup` of its render: the target geometry, the camera operator (on ``window``, default
-    its own), the fixed radiance above the background and the constant and reflected signals."""
+    its own; ``motion`` the block's line-of-sight motion), the fixed radiance above the background and the constant
+    and reflected signals."""
     g = TargetGeometry.from_image(img, scene_xml=xml, n_sub=spec.n_sub)
-    op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, window=window, motion=spec.motion(),
+    op = CameraOperator(img, BAND_DETECTOR[band], spec.integration_time_s, sc, window=window, motion=motion,
                         kernel_margin_px=reach)
     cov = g.coverage()
     lp_t = np.asarray(img.header.path_radiance_target, float)
@@ -1203,7 +1268,7 @@ def _real_frames(cam, S: np.ndarray, spec: SequenceSpec, ib: int, setup: BandSet
 
 
 def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block_of, frames: dict, textures: dict,
-                        frame_k, tick) -> list:
+                        frame_k, tick, motions=None) -> list:
     # size: the spec, each geometry block's scenario and set-ups, the frames and their textures
     """Full renders of ``spec.check_frames`` through the camera (each frame's geometry block's scene), CHECK_SEEDS
     seeds at CHECK_SPP_FACTOR x the spp: per frame and band, the fast frame's hot pixel and bright pixels against the
@@ -1213,6 +1278,7 @@ def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block
     for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
         k = frame_k[i]
         bands, sc = setups[int(block_of[i])], scenarios[int(block_of[i])]
+        motion = spec.motion() if motions is None else motions[int(block_of[i])]
         np.save(bands[next(iter(bands))].xml.parent / f"skin_{i}.npy", textures[k])
         for band, b in bands.items():
             rs, cs = window_slices(b.op)
@@ -1221,7 +1287,7 @@ def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block
                 img = render_scene(b.xml, None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
                                    bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
                 cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s,
-                                 motion=spec.motion())
+                                 motion=motion)
                 full.append(cam.signal_e[rs, cs])
             # the fast frame on the render's own line of sight (the full renders have no jitter)
             moved = spec.los_jitter_urad or spec.los_jitter_psd

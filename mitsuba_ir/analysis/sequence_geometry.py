@@ -110,6 +110,61 @@ def spec_trajectory(spec, sc) -> Trajectory | None:
         raise ValueError(f"sequence {exc}") from None
 
 
+def los_rate_fpa(spec, sc) -> np.ndarray:
+    """(n_frames, 2) the line of sight's angular rate at each frame on the focal plane's axes, (x along a row, y down
+    a column) [rad s-1] (:class:`~mitsuba_ir.config.motion.Motion`'s convention): the rate of the unit vector from
+    the observer to the target, on the image's horizontal (the line of sight x the vertical) and its up (the scene's
+    missile stands along the columns); zeros without a trajectory. What a camera that holds its line of sight during
+    each exposure (``camera_pointing: step_stare``) smears the target by.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The linear form's defaults.
+
+    Returns
+    -------
+    ndarray, shape (n_frames, 2)
+        [rad s-1].
+    """
+    tr = spec_trajectory(spec, sc)
+    t = spec.frame_times()
+    if tr is None:
+        return np.zeros((len(t), 2))
+    obs, tgt, _, vo, vt = tr.at(t)
+    d = tgt - obs
+    rng = np.linalg.norm(d, axis=1, keepdims=True)
+    u = d / rng
+    vrel = vt - vo
+    du = (vrel - np.sum(vrel * u, axis=1, keepdims=True) * u) / rng  # d u / dt
+    right = np.cross(u, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right, axis=1, keepdims=True)
+    up = np.cross(right, u)
+    return np.column_stack([np.sum(du * right, axis=1), -np.sum(du * up, axis=1)])
+
+
+def smear_px(rate_rad_s, integration_time_s: float, sc) -> np.ndarray:
+    """The smear's length [FPA px] of a line-of-sight rate (n, 2) [rad s-1] over an exposure [s].
+
+    Parameters
+    ----------
+    rate_rad_s : ndarray, shape (n, 2)
+        [rad s-1].
+    integration_time_s : float
+        [s].
+    sc : Scenario
+        The camera (its IFOV).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        [FPA px].
+    """
+    return np.hypot(*np.asarray(rate_rad_s, float).T) * float(integration_time_s) / float(sc.ifov_rad)
+
+
 def image_length_px(range_m, sc) -> np.ndarray:
     """The target's length in FPA pixels at ``range_m`` [m] (unforeshortened: L / (IFOV R)).
 
@@ -129,10 +184,11 @@ def image_length_px(range_m, sc) -> np.ndarray:
 
 
 def geometry_blocks(geom: EngagementGeometry, sc, tolerance_px: float = GEOMETRY_TOLERANCE_PX,
-                    tolerance_deg: float = GEOMETRY_TOLERANCE_DEG, references=()) -> GeometryBlocks:
+                    tolerance_deg: float = GEOMETRY_TOLERANCE_DEG, references=(), smear=None) -> GeometryBlocks:
     """The frames' geometry blocks: ``references`` (e.g. the estimated frames) are blocks' references; every frame
-    joins the nearest reference in time whose image length and elevation are within the tolerances of its own, and
-    a frame that has none becomes a reference (in time order).
+    joins the nearest reference in time whose image length and elevation (and, given ``smear``, its smear's length
+    [FPA px] per frame) are within the tolerances of its own, and a frame that has none becomes a reference (in time
+    order).
 
     Parameters
     ----------
@@ -146,6 +202,8 @@ def geometry_blocks(geom: EngagementGeometry, sc, tolerance_px: float = GEOMETRY
         [deg].
     references : sequence of int
         Frames that must be references.
+    smear : ndarray, shape (n_frames,), optional
+        Each frame's smear [FPA px] (a step-staring camera's: :func:`smear_px`).
 
     Returns
     -------
@@ -156,8 +214,11 @@ def geometry_blocks(geom: EngagementGeometry, sc, tolerance_px: float = GEOMETRY
     el = np.asarray(geom.elevation_deg, float)
     refs = {int(i) % n for i in references}
 
+    sm = np.zeros(n) if smear is None else np.asarray(smear, float)
+
     def near(i, r):
-        return abs(length[i] - length[r]) <= tolerance_px and abs(el[i] - el[r]) <= tolerance_deg
+        return (abs(length[i] - length[r]) <= tolerance_px and abs(el[i] - el[r]) <= tolerance_deg
+                and abs(sm[i] - sm[r]) <= tolerance_px)
 
     for i in range(n):  # in time order: a frame no reference is near becomes one
         if not any(near(i, r) for r in refs):

@@ -125,3 +125,29 @@ def test_the_power_fit_over_a_moving_sequence_uses_each_frames_block(tmp_path):
     assert abs(fit.power_w / fit.true_power_w - 1) < 0.05, fit
     assert abs(fit.power_w - fit.true_power_w) < 4 * fit.power_sigma_w, fit
     assert abs(fit.chi2_per_pixel - 1) < 0.1, fit
+
+
+@pytest.mark.slow
+def test_a_step_staring_camera_smears_the_target_by_its_line_of_sight_rate(tmp_path):
+    """A climbing target (the line of sight rises ~10 mrad/s: a 2.4 px smear in 1 ms): with ``camera_pointing:
+    step_stare`` each block's camera carries its reference frame's rate; every frame's excess over the background,
+    summed over the window, is the tracking camera's (a smear moves light, it does not make or lose it) within
+    1e-3, and the hot pixel is dimmer."""
+    from mitsuba_ir.analysis.sequence_geometry import los_rate_fpa
+
+    base = {**SMALL, "bands": ["mwir"], "frame_exrs": False, "geometry_tolerance_px": 1.0,
+            "trajectory": {"range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3]}}
+    track = Q.run_sequence(Q.load_spec(base), tmp_path / "t")
+    spec = Q.load_spec({**base, "camera_pointing": "step_stare"})
+    stare = Q.run_sequence(spec, tmp_path / "s")
+    rate = los_rate_fpa(spec, DEFAULT)
+    for j, r in enumerate(stare.blocks.reference):
+        op = stare.block_bands[j]["mwir"].op
+        assert op.model.motion.los_rate_rad_s == pytest.approx(tuple(rate[r]), rel=1e-12)
+        assert track.block_bands[0]["mwir"].op.model.motion is None
+    a, b = track.frames["mwir"].signal, stare.frames["mwir"].signal
+    bg = track.block_bands[0]["mwir"].op.s_bg
+    assert a.shape == b.shape
+    for i in range(len(a)):
+        assert np.sum(b[i] - bg) == pytest.approx(np.sum(a[i] - bg), rel=1e-3), i
+        assert b[i].max() < 0.99 * a[i].max(), i

@@ -204,3 +204,33 @@ def test_a_trajectory_file_is_read_relative_to_the_specs_folder(tmp_path):
     np.testing.assert_allclose(g.range_m, np.hypot(15e3 + 250.0 * t, 13900.0), rtol=1e-12)
     np.testing.assert_allclose(g.aspect_deg, g.elevation_deg, atol=1e-9)
     assert g.elevation_deg[0] == pytest.approx(math.degrees(math.atan2(13900.0, 15e3 + 25.0)), abs=1e-9)
+
+
+def test_the_line_of_sights_rate_on_the_focal_plane():
+    """Its magnitude is the engagement's line-of-sight rate (|d u / dt|, computed apart in the trajectory's
+    geometry); a target climbing in the line of sight's vertical plane moves along the columns (y) only, one
+    crossing the line of sight horizontally mostly along the rows (x); a step-staring camera's smear is rate x tau /
+    IFOV; still: zeros."""
+    from mitsuba_ir.analysis.sequence_geometry import los_rate_fpa, smear_px
+    from mitsuba_ir.physics.trajectory import CSV_COLUMNS
+
+    climb = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0,
+                         "trajectory": {"range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3]}})
+    g = engagement_geometry(climb, DEFAULT)
+    r = los_rate_fpa(climb, DEFAULT)
+    np.testing.assert_allclose(np.hypot(r[:, 0], r[:, 1]), g.los_rate_rad_s, rtol=1e-9)
+    assert np.max(np.abs(r[:, 0])) < 1e-12 * np.max(np.abs(r[:, 1])) and np.all(np.abs(r[:, 1]) > 0)
+    np.testing.assert_allclose(smear_px(r, 1e-3, DEFAULT), g.los_rate_rad_s * 1e-3 / DEFAULT.ifov_rad, rtol=1e-12)
+    assert np.all(los_rate_fpa(Q.load_spec(SMALL), DEFAULT) == 0)
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        rows = [",".join(CSV_COLUMNS)] + [f"{t},0,0,0,{200.0 * t},15000,13900,0,90" for t in (0.0, 4.0)]
+        (Path(d) / "cross.csv").write_text("\n".join(rows) + "\n")
+        cross = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0, "trajectory": {"file": str(Path(d) / "cross.csv")}})
+        rc = los_rate_fpa(cross, DEFAULT)
+        gc = engagement_geometry(cross, DEFAULT)
+    np.testing.assert_allclose(np.hypot(rc[:, 0], rc[:, 1]), gc.los_rate_rad_s, rtol=1e-9)
+    # mostly along the rows (the elevation falls a little as the target moves off: |y| ~ 4 % of |x|)
+    assert np.all(np.abs(rc[:, 1]) < 0.1 * np.abs(rc[:, 0]))
