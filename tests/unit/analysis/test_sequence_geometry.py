@@ -234,3 +234,29 @@ def test_the_line_of_sights_rate_on_the_focal_plane():
     np.testing.assert_allclose(np.hypot(rc[:, 0], rc[:, 1]), gc.los_rate_rad_s, rtol=1e-9)
     # mostly along the rows (the elevation falls a little as the target moves off: |y| ~ 4 % of |x|)
     assert np.all(np.abs(rc[:, 1]) < 0.1 * np.abs(rc[:, 0]))
+
+
+def test_each_blocks_motion_is_its_reference_frames_rate_when_step_staring():
+    """step_stare: one Motion per block, the reference frame's line-of-sight rate (with the spec's jitter PSD kept);
+    tracking or still: the spec's own motion (None without a PSD) for every block; the blocks split by the smear."""
+    from mitsuba_ir.analysis.sequence_geometry import los_rate_fpa
+
+    traj = {"range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3]}
+    stare = Q.load_spec({**SMALL, "geometry_tolerance_px": 1.0, "camera_pointing": "step_stare", "trajectory": traj})
+    geom, blocks = Q.sequence_blocks(stare, DEFAULT)
+    motions = Q.block_motions(stare, DEFAULT, blocks)
+    rate = los_rate_fpa(stare, DEFAULT)
+    assert len(motions) == len(blocks)
+    for m, r in zip(motions, blocks.reference):
+        assert m.los_rate_rad_s == pytest.approx(tuple(rate[r]), rel=1e-15) and m.jitter_psd_hz is None
+    track = Q.load_spec({**SMALL, "geometry_tolerance_px": 1.0, "trajectory": traj})
+    _, tb = Q.sequence_blocks(track, DEFAULT)
+    assert Q.block_motions(track, DEFAULT, tb) == [None] * len(tb)
+    assert Q.block_motions(Q.load_spec(SMALL), DEFAULT, None) == [None]
+    assert Q.sequence_blocks(Q.load_spec(SMALL), DEFAULT) == (None, None)
+    # at a fixed range climbing 1 km/s (the elevation's tolerance opened): the image keeps its length, one block for a
+    # tracking camera; the step-staring camera's smear grows from 13.9 to 16.8 px: 3 blocks at a 1 px tolerance
+    climb = {"range_m": 20e3, "target_altitude_m": [10e3, 14e3]}
+    kw = {**SMALL, "trajectory": climb, "geometry_tolerance_px": 1.0, "geometry_tolerance_deg": 90.0}
+    assert len(Q.sequence_blocks(Q.load_spec(kw), DEFAULT)[1]) == 1
+    assert len(Q.sequence_blocks(Q.load_spec({**kw, "camera_pointing": "step_stare"}), DEFAULT)[1]) == 3
