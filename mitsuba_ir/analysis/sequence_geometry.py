@@ -137,8 +137,7 @@ def los_rate_fpa(spec, sc) -> np.ndarray:
     d = tgt - obs
     rng = np.linalg.norm(d, axis=1, keepdims=True)
     u = d / rng
-    vrel = vt - vo
-    du = (vrel - np.sum(vrel * u, axis=1, keepdims=True) * u) / rng  # d u / dt
+    du = (vt - vo) / rng  # d u / dt on the axes across the line of sight (its part along u projects to 0)
     right = np.cross(u, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right, axis=1, keepdims=True)
     up = np.cross(right, u)

@@ -220,20 +220,33 @@ def test_the_line_of_sights_rate_on_the_focal_plane():
     r = los_rate_fpa(climb, DEFAULT)
     np.testing.assert_allclose(np.hypot(r[:, 0], r[:, 1]), g.los_rate_rad_s, rtol=1e-9)
     assert np.max(np.abs(r[:, 0])) < 1e-12 * np.max(np.abs(r[:, 1])) and np.all(np.abs(r[:, 1]) > 0)
+    assert np.all(r[:, 1] < 0)  # the line of sight rises: the image moves up the columns (y runs down them)
     np.testing.assert_allclose(smear_px(r, 1e-3, DEFAULT), g.los_rate_rad_s * 1e-3 / DEFAULT.ifov_rad, rtol=1e-12)
-    assert np.all(los_rate_fpa(Q.load_spec(SMALL), DEFAULT) == 0)
+    still = los_rate_fpa(Q.load_spec(SMALL), DEFAULT)
+    assert still.shape == (40, 2) and np.all(still == 0)
+    high = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0, "trajectory": {
+        "range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3], "observer_altitude_m": 2000.0}})
+    np.testing.assert_allclose(np.hypot(*los_rate_fpa(high, DEFAULT).T), engagement_geometry(high, DEFAULT)
+                               .los_rate_rad_s, rtol=1e-9)  # an observer off the origin
     import tempfile
     from pathlib import Path
 
     with tempfile.TemporaryDirectory() as d:
         rows = [",".join(CSV_COLUMNS)] + [f"{t},0,0,0,{200.0 * t},15000,13900,0,90" for t in (0.0, 4.0)]
         (Path(d) / "cross.csv").write_text("\n".join(rows) + "\n")
+        # the observer flying west at 50 m/s while the target flies east at 200: their relative motion counts
+        fly = [",".join(CSV_COLUMNS)] + [f"{t},{-50.0 * t},0,0,{200.0 * t},15000,13900,0,90" for t in (0.0, 4.0)]
+        (Path(d) / "fly.csv").write_text("\n".join(fly) + "\n")
         cross = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0, "trajectory": {"file": str(Path(d) / "cross.csv")}})
-        rc = los_rate_fpa(cross, DEFAULT)
-        gc = engagement_geometry(cross, DEFAULT)
+        both = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0, "trajectory": {"file": str(Path(d) / "fly.csv")}})
+        rc, rb = los_rate_fpa(cross, DEFAULT), los_rate_fpa(both, DEFAULT)
+        gc, gb = engagement_geometry(cross, DEFAULT), engagement_geometry(both, DEFAULT)
     np.testing.assert_allclose(np.hypot(rc[:, 0], rc[:, 1]), gc.los_rate_rad_s, rtol=1e-9)
-    # mostly along the rows (the elevation falls a little as the target moves off: |y| ~ 4 % of |x|)
-    assert np.all(np.abs(rc[:, 1]) < 0.1 * np.abs(rc[:, 0]))
+    np.testing.assert_allclose(np.hypot(rb[:, 0], rb[:, 1]), gb.los_rate_rad_s, rtol=1e-9)
+    assert rb[0, 0] == pytest.approx(250.0 / gb.range_m[0], rel=1e-4)  # 0.1 s in, the line of sight ~north
+    # mostly along the rows, eastward = +x (the line of sight x the vertical); the elevation falls a little as the
+    # target moves off: |y| ~ 4 % of |x|
+    assert np.all(rc[:, 0] > 0) and np.all(np.abs(rc[:, 1]) < 0.1 * np.abs(rc[:, 0]))
 
 
 def test_each_blocks_motion_is_its_reference_frames_rate_when_step_staring():
@@ -260,3 +273,11 @@ def test_each_blocks_motion_is_its_reference_frames_rate_when_step_staring():
     kw = {**SMALL, "trajectory": climb, "geometry_tolerance_px": 1.0, "geometry_tolerance_deg": 90.0}
     assert len(Q.sequence_blocks(Q.load_spec(kw), DEFAULT)[1]) == 1
     assert len(Q.sequence_blocks(Q.load_spec({**kw, "camera_pointing": "step_stare"}), DEFAULT)[1]) == 3
+    from mitsuba_ir.analysis.sequence_geometry import smear_px
+
+    s = Q.load_spec({**kw, "camera_pointing": "step_stare"})
+    sm = smear_px(los_rate_fpa(s, DEFAULT), s.integration_time_s, DEFAULT)
+    g = engagement_geometry(s, DEFAULT)
+    exact = float(abs(sm[10] - sm[0]))  # the smear's tolerance is inclusive too
+    assert 10 not in geometry_blocks(g, DEFAULT, exact, 90.0, [0], sm).reference
+    assert 10 in geometry_blocks(g, DEFAULT, 0.999 * exact, 90.0, [0], sm).reference
