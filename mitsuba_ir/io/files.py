@@ -67,11 +67,17 @@ def atomic_output(path, suffix: str | None = None):
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part" + (suffix if suffix is not None else path.suffix),
-                               dir=path.parent)
+    held = _interrupt.block()  # a signal between the temporary's creation and the try below would leave it
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.",
+                                   suffix=".part" + (suffix if suffix is not None else path.suffix), dir=path.parent)
+    except BaseException:
+        _interrupt.unblock(held)
+        raise
     os.close(fd)
     tmp = Path(tmp)
     try:
+        _interrupt.unblock(held)  # a signal held since the temporary's creation raises here: the finally removes it
         yield tmp
         # mkstemp creates 0600; a finished output gets what a plain open() would give it under the
         # umask (0644 under 022), so colleagues, web servers and Dask workers can read it
@@ -235,16 +241,20 @@ def probe_writable(folder: Path) -> str | None:
     str or None
         None, or why not.
     """
+    held = _interrupt.block()  # created and removed in one step: a Ctrl-C between them would leave the probe behind
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".mitsuba-ir-probe-", dir=folder)
-    except OSError as exc:
-        return exc.strerror or type(exc).__name__
-    os.close(fd)
-    try:
-        os.unlink(tmp)
-    except OSError:
-        pass
-    return None
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=".mitsuba-ir-probe-", dir=folder)
+        except OSError as exc:
+            return exc.strerror or type(exc).__name__
+        os.close(fd)
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        return None
+    finally:
+        _interrupt.unblock(held)  # a signal held meanwhile raises now, the probe removed
 
 
 def nearest_existing(path: Path) -> Path:

@@ -72,6 +72,33 @@ def exception(signum: int) -> KeyboardInterrupt:
     return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
 
 
+def block():
+    """Hold the signals of :data:`SIGNALS` for this thread (they stay pending) around a step that must not be cut in
+    two, such as creating and removing a file; returns what :func:`unblock` restores. Where the platform has no
+    signal mask, nothing is held.
+
+    Returns
+    -------
+    object
+        The previous mask (or None).
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, set(SIGNALS))
+
+
+def unblock(previous) -> None:
+    """Restore the mask :func:`block` returned: a signal held meanwhile is delivered now (its handler raises here).
+
+    Parameters
+    ----------
+    previous : object
+        :func:`block`'s result.
+    """
+    if previous is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def handler(signum, frame) -> None:
     """Signal handler of the CLI (SIGINT, SIGTERM, SIGHUP): record the signal and raise its exception.
 
