@@ -311,21 +311,31 @@ def replace_folder(target, write, subfolder: str | None = None) -> Path:
 
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    holder = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent))
+    held = _interrupt.block()  # a signal between the temporary folder's creation and the try below would leave it
+    try:
+        holder = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent))
+    except BaseException:
+        _interrupt.unblock(held)
+        raise
     olds, done = [], False
     try:
+        _interrupt.unblock(held)  # a signal held since the folder's creation raises here: the finally removes it
         write(holder)
         tmp = holder / subfolder if subfolder else holder
         _interrupt.check()
         os.chmod(tmp, 0o777 & ~umask())
         for _ in range(100):
             if target.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+                held = _interrupt.block()  # the aside folder created and recorded in one step
                 try:
-                    os.replace(target, old / "x")
-                    olds.append(old)
-                except FileNotFoundError:  # another writer moved it first
-                    shutil.rmtree(old, ignore_errors=True)
+                    old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+                    try:
+                        os.replace(target, old / "x")
+                        olds.append(old)
+                    except FileNotFoundError:  # another writer moved it first
+                        shutil.rmtree(old, ignore_errors=True)
+                finally:
+                    _interrupt.unblock(held)
             try:
                 os.rename(tmp, target)
                 done = True

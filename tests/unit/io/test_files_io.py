@@ -127,31 +127,35 @@ def test_an_output_path_is_checked_by_its_folder_and_named_as_output_by_default(
     assert str(e.value).startswith("output folder /proc is not writable (creating a file there: ")
 
 
-@pytest.mark.parametrize("what", ["probe", "atomic_output"])
+@pytest.mark.parametrize("what", ["probe", "atomic_output", "replace_folder"])
 def test_a_ctrl_c_right_after_a_temporary_is_created_leaves_nothing(tmp_path, monkeypatch, what):
-    """SIGINT delivered the moment mkstemp has created its file (the race a slow machine hit: a Ctrl-C during
-    ``demo``'s output probe left ``.mitsuba-ir-probe-*``): the signal is held until the file is removed or inside the
-    clean-up's reach, then raises; nothing is left in the folder."""
+    """SIGINT delivered the moment mkstemp / mkdtemp has created its file or folder (the race a slow machine hit: a
+    Ctrl-C during ``demo``'s output probe left ``.mitsuba-ir-probe-*``): the signal is held until it is removed or
+    inside the clean-up's reach, then raises; nothing is left in the folder."""
     import signal
     import tempfile
 
+    from mitsuba_ir.io.outputs import replace_folder
 
-    real = tempfile.mkstemp
-
-    def mkstemp_then_sigint(*a, **k):
-        out = real(*a, **k)
-        signal.raise_signal(signal.SIGINT)
-        return out
+    def then_sigint(real):
+        def make(*a, **k):
+            out = real(*a, **k)
+            signal.raise_signal(signal.SIGINT)
+            return out
+        return make
 
     old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_sigint)
+    monkeypatch.setattr(tempfile, "mkstemp", then_sigint(tempfile.mkstemp))
+    monkeypatch.setattr(tempfile, "mkdtemp", then_sigint(tempfile.mkdtemp))
     try:
         with pytest.raises(KeyboardInterrupt):
             if what == "probe":
                 F.probe_writable(tmp_path)
-            else:
+            elif what == "atomic_output":
                 with F.atomic_output(tmp_path / "out.csv") as tmp:
                     tmp.write_text("a\n")
+            else:
+                replace_folder(tmp_path / "frames", lambda d: (d / "a.txt").write_text("a\n"))
     finally:
         signal.signal(signal.SIGINT, old)
     assert list(tmp_path.iterdir()) == []
