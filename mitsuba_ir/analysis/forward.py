@@ -226,6 +226,29 @@ def _touched_window(crop: tuple, os_: int, shift: int, nh: int, nw: int, margin:
             max(0, (x0 - shift) // os_ - margin), min(nw, -(-(x0 + cw - shift) // os_) + margin))
 
 
+def operator_window(image, margin: int = 8, alignment: str = "edge_center") -> tuple:
+    """(r0, r1, c0, c1), half-open: the FPA window a :class:`CameraOperator` of ``image`` takes by default (every
+    FPA pixel the render's crop touches, grown by ``margin``), known before the operator is built.
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+    margin : int
+        [FPA px].
+    alignment : str
+        As in :func:`~mitsuba_ir.camera.pipeline.fpa_layout`.
+
+    Returns
+    -------
+    tuple of int
+        [FPA px].
+    """
+    _, H, W = image.radiance.shape
+    os_, shift, nh, nw = fpa_layout((H, W), image.header.oversampling, alignment)
+    return _touched_window(_crop(image.header), os_, shift, nh, nw, margin)
+
+
 class CameraOperator:
     """The camera's linear map from radiance above the background on the target crop to FPA electrons in a
     window (see the module docstring).  ``window``: (r0, r1, c0, c1) FPA rows/cols (half-open); default: every
@@ -263,7 +286,7 @@ class CameraOperator:
         self.s_bg = float(np.sum(self.c * self.bg)) * os_ * os_  # uniform background per FPA pixel
         x0, y0, cw, ch = _crop(hdr)
         self.crop = (x0, y0, cw, ch)
-        self.window = tuple(int(v) for v in (window or _touched_window(self.crop, os_, shift, nh, nw, margin)))
+        self.window = tuple(int(v) for v in (window or operator_window(image, margin, alignment)))
         r0, r1, c0, c1 = self.window
         self.os, self.shift, self.K = os_, shift, K
         # the camera's periodised PSF on its 2x padded grid, summed over an FPA pixel: Hbox(d) = sum_ab psf(d + ab)
@@ -535,5 +558,5 @@ def reflected_on_crop(image) -> np.ndarray:
     return out
 
 
-__all__ = ["BandPlanck", "TargetGeometry", "CameraOperator", "crop_layer", "crop_of", "reflected_on_crop",
-           "window_slices"]
+__all__ = ["BandPlanck", "TargetGeometry", "CameraOperator", "crop_layer", "crop_of", "operator_window",
+           "reflected_on_crop", "window_slices"]

@@ -29,7 +29,13 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from mitsuba_ir.analysis.forward import CameraOperator, TargetGeometry, reflected_on_crop, window_slices
+from mitsuba_ir.analysis.forward import (
+    CameraOperator,
+    TargetGeometry,
+    operator_window,
+    reflected_on_crop,
+    window_slices,
+)
 from mitsuba_ir.analysis.heat import resolved, run_heat
 from mitsuba_ir.analysis.retrieval import BandModel, fit_thesis
 from mitsuba_ir.analysis.sequence_estimates import ESTIMATE_METHODS, FrameEstimates, estimate_frames
@@ -152,7 +158,12 @@ class SequenceResult:
     @property
     def block_of(self) -> np.ndarray:
         """Each frame's geometry block (zeros when still)."""
-        return np.zeros(len(self.times_s), int) if self.blocks is None else np.asarray(self.blocks.block)
+        return _block_of(self.blocks, len(self.times_s))
+
+
+def _block_of(blocks, n: int) -> np.ndarray:
+    """Each of ``n`` frames' geometry block (zeros when still: one block)."""
+    return np.zeros(n, int) if blocks is None else np.asarray(blocks.block)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -977,7 +988,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
     motions = block_motions(spec, sc, blocks)
     setups, scenarios, segments = _render_blocks(spec, sc, work, heat, tick, geom, blocks, motions)
     bands = setups[0]
-    block_of = np.zeros(int(spec.frames), int) if blocks is None else blocks.block
+    block_of = _block_of(blocks, int(spec.frames))
     cpu["render"] = time.process_time() - t0
 
     t0 = time.process_time()  # 3. the frames (each frame's texture, as a full render would read it)
@@ -1158,15 +1169,13 @@ def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks,
     if spec.los_jitter_urad or spec.los_jitter_psd:  # the frames' largest offset [render px]: the kernels reach it
         img = next(iter(renders[0].values()))[0]
         reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
-    setups = [{band: _band_setup(img, xml, band, spec, s, reach, motion=m) for band, (img, xml) in r.items()}
+    windows = {band: None for band in spec.bands}
+    if len(renders) > 1:  # one window per band for every block: the union of the blocks' own
+        for band in windows:
+            w = [operator_window(r[band][0]) for r in renders]
+            windows[band] = (min(x[0] for x in w), max(x[1] for x in w), min(x[2] for x in w), max(x[3] for x in w))
+    setups = [{band: _band_setup(img, xml, band, spec, s, reach, windows[band], m) for band, (img, xml) in r.items()}
               for r, s, m in zip(renders, scenarios, motions)]
-    if len(setups) > 1:  # one window per band for every block: the union of the blocks' own
-        for band in setups[0]:
-            w = [st[band].op.window for st in setups]
-            union = (min(x[0] for x in w), max(x[1] for x in w), min(x[2] for x in w), max(x[3] for x in w))
-            for st, s, m in zip(setups, scenarios, motions):
-                if st[band].op.window != union:
-                    st[band] = _band_setup(st[band].img, st[band].xml, band, spec, s, reach, union, m)
     return setups, scenarios, segments
 
 

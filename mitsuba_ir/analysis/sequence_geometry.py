@@ -39,20 +39,6 @@ class GeometryBlocks:
     def __len__(self) -> int:
         return len(self.reference)
 
-    def frames(self, b: int) -> np.ndarray:
-        """The frames of block ``b`` (indices, increasing).
-
-        Parameters
-        ----------
-        b : int
-            The block.
-
-        Returns
-        -------
-        ndarray of int
-        """
-        return np.flatnonzero(self.block == b)
-
 
 def engagement_geometry(spec, sc) -> EngagementGeometry | None:
     """Each frame's engagement (:class:`~mitsuba_ir.physics.trajectory.EngagementGeometry` at the frame times) from
