@@ -135,7 +135,7 @@ class BandRender:
     band: str
     geometry: str  # "cylinder" or "flat"
     image: object  # SpectralImage at BASE_RHO
-    units: dict  # component -> (K, H, W) float32 radiance per unit eps / rho_d / rho_s; "path" as is
+    units: dict  # component -> UnitLayer: radiance per unit eps / rho_d / rho_s on its bounding box
     background: np.ndarray  # (K,) uniform radiance removed before blurring
     seconds: float = 0.0
     #: component -> (K,) radiance per unit coverage: the components that are ``coverage[name][k] * A`` (+ the
@@ -159,15 +159,89 @@ class BandRender:
             [W m-2 sr-1 nm-1].
         """
         if name in self.units:
-            return np.asarray(self.units[name][:, row, col], np.float64)
+            return self.units[name].at(row, col)
         a = float(self.image.extra["A"][row, col])
         return self.coverage[name] * a + (self.background if name == "path" else 0.0)
 
 
+@dataclass(frozen=True)
+class UnitLayer:
+    """A component's per-unit radiance on its bounding box, zero outside it: the render's layer there divided by the
+    render's reflectivity (or emissivity), never made on the whole frame."""
+
+    box: tuple  # (y0, y1, x0, x1) [px]
+    data: np.ndarray  # (K, y1 - y0, x1 - x0) float32 [W m-2 sr-1 nm-1 per unit eps / rho_d / rho_s]
+    shape: tuple  # the frame's (H, W) [px]
+
+    def at(self, row: int, col: int) -> np.ndarray:
+        """The radiance at a frame pixel.
+
+        Parameters
+        ----------
+        row, col : int
+            The pixel [px].
+
+        Returns
+        -------
+        ndarray, shape (K,)
+            float64 [W m-2 sr-1 nm-1].
+        """
+        y0, y1, x0, x1 = self.box
+        if y0 <= row < y1 and x0 <= col < x1:
+            return np.asarray(self.data[:, row - y0, col - x0], np.float64)
+        return np.zeros(self.data.shape[0])
+
+    def full(self) -> np.ndarray:
+        """The layer on the whole frame.
+
+        Returns
+        -------
+        ndarray, shape (K, H, W)
+            float32 [W m-2 sr-1 nm-1].
+        """
+        y0, y1, x0, x1 = self.box
+        out = np.zeros((self.data.shape[0], *self.shape), np.float32)
+        out[:, y0:y1, x0:x1] = self.data
+        return out
+
+
+def unit_layer(image, name: str, scale: float) -> UnitLayer:
+    """Layer ``name`` of a render divided by ``scale`` (float32, as the EXR), on the bounding box of its nonzero
+    pixels: read from the layer's windows where it has them (:meth:`~mitsuba_ir.io.spectral_exr._Layers.region`).
+
+    Parameters
+    ----------
+    image : SpectralImage
+        The render.
+    name : str
+        The layer.
+    scale : float
+        The render's reflectivity or emissivity for it [1].
+
+    Returns
+    -------
+    UnitLayer
+    """
+    L = image.layers
+    K, H, W = image.shape
+    box = L.box(name) if hasattr(L, "box") else None
+    if box is None:
+        cube = np.asarray(L[name], np.float32)
+        y0, y1, x0, x1 = source_window(cube != 0)
+        data = cube[:, y0:y1, x0:x1]
+    else:
+        b0, b1, c0, c1 = box
+        data = L.region(name, slice(b0, b1), slice(c0, c1))
+        y0, y1, x0, x1 = source_window(data != 0)
+        data = data[:, y0:y1, x0:x1]
+        y0, y1, x0, x1 = y0 + b0, y1 + b0, x0 + c0, x1 + c0
+    return UnitLayer((y0, y1, x0, x1), data / np.float32(scale), (H, W))
+
+
 def unit_components(image, base_rho=BASE_RHO) -> dict:
-    """Split a render made at ``base_rho`` into per-unit layers (see module docstring); a reflection component
-    whose reflectivity is 0 in the render is left out, and the path, ``A L_p,target + (1 - A) L_p,space``, is not a
-    layer (:func:`coverage_coefficients`).
+    """Split a render made at ``base_rho`` into per-unit layers (see module docstring), each on its bounding box
+    (:class:`UnitLayer`); a reflection component whose reflectivity is 0 in the render is left out, and the path,
+    ``A L_p,target + (1 - A) L_p,space``, is not a layer (:func:`coverage_coefficients`).
 
     Parameters
     ----------
@@ -178,18 +252,15 @@ def unit_components(image, base_rho=BASE_RHO) -> dict:
 
     Returns
     -------
-    dict of str to ndarray
+    dict of str to UnitLayer
         Per-unit layers [W m-2 sr-1 nm-1].
     """
     rs, rd = base_rho
-    eps = 1.0 - rs - rd
-    L = image.layers
-    f32 = np.float32  # the layers' own precision (the EXR is float32); halves memory traffic
-    out = {"emission": np.asarray(L["emission"], f32) / f32(eps)}
+    out = {"emission": unit_layer(image, "emission", 1.0 - rs - rd)}
     if rd > 0:
-        out["diffuse"] = np.asarray(L["diffuse"], f32) / f32(rd)
+        out["diffuse"] = unit_layer(image, "diffuse", rd)
     if rs > 0:
-        out["specular"] = np.asarray(L["specular"], f32) / f32(rs)
+        out["specular"] = unit_layer(image, "specular", rs)
     return out
 
 
@@ -345,7 +416,7 @@ def _blur_rates(br: BandRender, camera, alignment: str, pad: tuple) -> dict:
     lam = np.asarray(img.wavelength_m, float)
     h = img.header
     os_ = h.oversampling
-    K, H, W = img.radiance.shape
+    K, H, W = img.shape
     _, _, nh, nw = fpa_layout((H, W), os_, alignment)
     gq = camera.image_gain(lam) * camera.photon_rate(lam, h.bin_widths_nm, h.image_plane_pixel_m)
     ky, my, mx, fx, fy = kept_band(pad, h.image_plane_pixel_m, 1.0 / (float(lam.min()) * camera.optics.f_number))
@@ -356,16 +427,16 @@ def _blur_rates(br: BandRender, camera, alignment: str, pad: tuple) -> dict:
     def fpa(spec):  # one bin's kept band -> its FPA sums (os^2 float32 values each: 1e-7)
         return blurred_fpa_sum(spec[None], pad, (H, W), os_, alignment, rows=ky)[0]
 
-    boxes = {name: source_window(L != 0) for name, L in br.units.items()}
     A = np.asarray(img.extra["A"], np.float32)
     (y0, y1, x0, x1) = source_window(A[None] != 0)
     spec_a = pruned_spectrum(A[y0:y1, x0:x1], y0, x0, pad, my, mx) if br.coverage and y1 > y0 else None
     for k in range(K):
         g = np.float32(gq[k])
         m32 = {False: mtf[k].astype(np.float32), True: (mtf[k] * pix).astype(np.float32)}
-        for name, (y0, y1, x0, x1) in boxes.items():
+        for name, u in br.units.items():
+            y0, y1, x0, x1 = u.box
             if y1 > y0:
-                spec = pruned_spectrum(br.units[name][k, y0:y1, x0:x1] * g, y0, x0, pad, my, mx)
+                spec = pruned_spectrum(u.data[k] * g, y0, x0, pad, my, mx)
                 for v, m in m32.items():
                     out[v][name][k] = fpa(spec * m)
         if spec_a is not None:  # the coverage's components: coefficient x the blurred A
@@ -729,29 +800,43 @@ class Study:
             if not sw.flat_target:  # our geometry: the background pixel is chosen by the system PSF
                 pix["background"] = psf_background(pix, comp, self.sc)
             pix_all[band] = pix
-            for tau in taus:
-                for rs, rd in configs:
-                    eps = 1.0 - rs - rd
-                    S = tau * (comp["path"] + ts * (eps * comp["emission"] + rd * comp["diffuse"] + rs * comp["specular"]))
-                    is_map = maps_at is not None and abs(rs - maps_at[0]) < 1e-9 and abs(rd - maps_at[1]) < 1e-9
-                    S_eval = S if is_map else np.array([S[p.rc] for p in pix.values()])
-                    nz = cam.with_integration_time(tau).noise(S_eval, sw.table_cutoffs)
-                    snr = S_eval / nz["total"]
-                    if is_map:
-                        maps[(band, tau)] = snr
-                    for i, (name, p) in enumerate(pix.items()):
-                        j = p.rc if is_map else i
-                        row = {"band": band, "detector": det_name, "integration_time_s": tau, "rho_spec": rs,
-                               "rho_diff": rd, "pixel": name, "row": p.row, "col": p.col,
-                               "snr": float(snr[j]), "signal_e": float(S_eval[j]), "noise_e": float(np.asarray(nz["total"])[j] if np.ndim(nz["total"]) else nz["total"]),
-                               # the target's light (emitted and reflected, through the PSF) over the path's
-                               "target_light_fraction": float(1.0 - tau * comp["path"][p.rc] / S[p.rc])
-                               if S[p.rc] > 0 else 0.0}
-                        for k in NOISE_NAMES:
-                            v = nz[k]
-                            row[f"{k}_e"] = float(np.asarray(v)[j]) if np.ndim(v) else float(v)
-                        rows.append(row)
+            rows += _config_rows(band, det_name, cam, comp, pix, configs, taus, ts, sw.table_cutoffs, maps_at, maps)
         return ModeResult(sw, rows, pix_all, maps)
+
+
+def _config_rows(band, det_name, cam, comp, pix, configs, taus, ts, table_cutoffs, maps_at, maps) -> list:
+    # size: one table row per (integration time, configuration, named pixel), its seven noise terms as columns
+    """The rows of :meth:`Study.evaluate` for one band: every configuration's signal at the named pixels as one
+    (configurations, pixels) array per integration time (one noise evaluation each); the map configuration's SNR
+    on the whole FPA into ``maps[(band, tau)]``."""
+    names = list(pix)
+    rr = np.array([pix[n].row for n in names])
+    cc = np.array([pix[n].col for n in names])
+    at = {k: v[rr, cc] for k, v in comp.items()}  # (n_pix,) e-/s
+    rs = np.array([c[0] for c in configs], float)[:, None]
+    rd = np.array([c[1] for c in configs], float)[:, None]
+    eps = 1.0 - rs - rd
+    rows = []
+    for tau in taus:
+        S = tau * (at["path"] + ts * (eps * at["emission"] + rd * at["diffuse"] + rs * at["specular"]))
+        nz = {k: np.broadcast_to(v, S.shape) for k, v in cam.with_integration_time(tau).noise(S, table_cutoffs).items()}
+        snr = S / nz["total"]
+        frac = np.where(S > 0, 1.0 - tau * at["path"] / np.where(S > 0, S, 1.0), 0.0)
+        for i, (c_rs, c_rd) in enumerate(configs):
+            if maps_at is not None and abs(c_rs - maps_at[0]) < 1e-9 and abs(c_rd - maps_at[1]) < 1e-9:
+                e = 1.0 - c_rs - c_rd
+                full = tau * (comp["path"] + ts * (e * comp["emission"] + c_rd * comp["diffuse"] + c_rs * comp["specular"]))
+                maps[(band, tau)] = full / cam.with_integration_time(tau).noise(full, table_cutoffs)["total"]
+            for j, name in enumerate(names):
+                row = {"band": band, "detector": det_name, "integration_time_s": tau, "rho_spec": c_rs,
+                       "rho_diff": c_rd, "pixel": name, "row": int(rr[j]), "col": int(cc[j]),
+                       "snr": float(snr[i, j]), "signal_e": float(S[i, j]), "noise_e": float(nz["total"][i, j]),
+                       # the target's light (emitted and reflected, through the PSF) over the path's
+                       "target_light_fraction": float(frac[i, j])}
+                for k in NOISE_NAMES:
+                    row[f"{k}_e"] = float(nz[k][i, j])
+                rows.append(row)
+    return rows
 
 
 #: the most target light (any reflectivity, through the PSF) a clear-sky background pixel may hold, relative to

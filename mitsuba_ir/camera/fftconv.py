@@ -120,7 +120,7 @@ def support_padding(image) -> tuple:
     tuple of int
         The FFT size (Py, Px) [px].
     """
-    K, H, W = image.radiance.shape
+    K, H, W = image.shape
     crop = list(image.header.crop or (0, 0, W, H))
     cw, ch = (crop[2], crop[3]) if crop[2] > 0 else (W, H)
     return (min(sfft.next_fast_len(H + ch + SUPPORT_MARGIN_PX, real=True), sfft.next_fast_len(2 * H, real=True)),

@@ -158,6 +158,43 @@ class _Layers(MutableMapping):
                     c.pixels[r0 - c.rows.start:r1 - c.rows.start, c0 - c.cols.start:c1 - c.cols.start]
         return out
 
+    def shape(self, name) -> tuple:
+        """(K, H, W) of layer ``name``, without stacking its channels.
+
+        Parameters
+        ----------
+        name : str
+            The layer.
+
+        Returns
+        -------
+        tuple of int
+        """
+        v = self._parts[name]
+        if not isinstance(v, list):
+            return tuple(np.shape(v))
+        c = v[0]
+        return (len(v), *(c.shape if isinstance(c, _Window) else np.shape(c)))
+
+    def box(self, name):
+        """(y0, y1, x0, x1): the union of the layer's windows (zero outside it) while it has not been stacked, else
+        None.
+
+        Parameters
+        ----------
+        name : str
+            The layer.
+
+        Returns
+        -------
+        tuple of int or None
+        """
+        win = self.windows(name)
+        if win is None:
+            return None
+        return (min(c.rows.start for c in win), max(c.rows.stop for c in win),
+                min(c.cols.start for c in win), max(c.cols.stop for c in win))
+
     def windows(self, name):
         """The layer's channels as :class:`_Window` (K of them) while it has not been stacked, else None."""
         v = self._parts[name]
@@ -241,6 +278,13 @@ class SpectralImage:
     def radiance(self) -> np.ndarray:
         """Main layer, (K, H, W), W/(m^2 sr nm)."""
         return self.layers[""]
+
+    @property
+    def shape(self) -> tuple:
+        """(K, H, W) of the main layer [bins, px, px], without stacking its channels."""
+        if isinstance(self.layers, _Layers):
+            return self.layers.shape("")
+        return tuple(np.shape(self.layers[""]))
 
     def to_xarray(self):
         """xarray Dataset: each layer as ``radiance`` / ``radiance_<layer>`` (wavelength, y, x) in W/(m^2 sr nm),

@@ -143,12 +143,56 @@ def profile_at(zenith_deg, profile_zenith_deg, profiles, interpolate: bool = Tru
     z = np.atleast_1d(np.asarray(zenith_deg, float))
     P = np.asarray(profiles, float)
     if interpolate:
-        pz = np.asarray(profile_zenith_deg, float)
-        idx = np.clip(np.searchsorted(pz, z, side="left") - 1, 0, len(pz) - 2)
-        w = np.clip((z - pz[idx]) / (pz[idx + 1] - pz[idx]), 0, 1)
+        idx, w = _interpolation_nodes(z, profile_zenith_deg)
         return P[idx] * (1 - w)[:, None] + P[idx + 1] * w[:, None]
+    return P[_band_index(z, edges_deg)]
+
+
+def _interpolation_nodes(z, profile_zenith_deg) -> tuple:
+    """(lower profile index, weight of the upper one) of :func:`profile_at`'s linear interpolation at zeniths
+    ``z`` [deg] (clamped to the profiles' range)."""
+    pz = np.asarray(profile_zenith_deg, float)
+    idx = np.clip(np.searchsorted(pz, z, side="left") - 1, 0, len(pz) - 2)
+    return idx, np.clip((z - pz[idx]) / (pz[idx + 1] - pz[idx]), 0, 1)
+
+
+def _band_index(z, edges_deg) -> np.ndarray:
+    """The flat band of each zenith ``z`` [deg] between ``edges_deg`` (default the thesis')."""
     e = np.asarray(edges_deg if edges_deg is not None else THESIS_EDGES_DEG, float)
-    return P[np.searchsorted(e, z, side="right")]
+    return np.searchsorted(e, z, side="right")
+
+
+def profile_weights(weights, zenith_deg, n_profiles: int, profile_zenith_deg, interpolate: bool = True,
+                    edges_deg=None) -> np.ndarray:
+    """sum_i weights_i profile_at(zenith_i) = profile_weights(...) @ profiles: the weight each profile gets in a
+    weighted sum of :func:`profile_at` (linear in the profiles), without forming the (n_z, n_lambda) radiances.
+
+    Parameters
+    ----------
+    weights : ndarray, shape (n_z,)
+        The sum's weights [any unit].
+    zenith_deg : ndarray, shape (n_z,)
+        The zeniths [deg].
+    n_profiles : int
+        The number of profiles [1].
+    profile_zenith_deg : sequence of float
+        As in :func:`profile_at` [deg].
+    interpolate : bool
+        As in :func:`profile_at`.
+    edges_deg : sequence of float, optional
+        As in :func:`profile_at` [deg].
+
+    Returns
+    -------
+    ndarray, shape (n_profiles,)
+        [the weights' unit].
+    """
+    z = np.atleast_1d(np.asarray(zenith_deg, float))
+    wt = np.broadcast_to(np.asarray(weights, float), z.shape)
+    if not interpolate:
+        return np.bincount(_band_index(z, edges_deg), wt, minlength=n_profiles)
+    idx, w = _interpolation_nodes(z, profile_zenith_deg)
+    return np.bincount(idx, wt * (1 - w), minlength=n_profiles) + np.bincount(idx + 1, wt * w, minlength=n_profiles)
 
 
 def irradiance(profile_zenith_deg, profiles, normal_zenith_deg: float = 90.0, interpolate: bool = True,
@@ -196,8 +240,9 @@ def irradiance(profile_zenith_deg, profiles, normal_zenith_deg: float = 90.0, in
             ws.append(0.5 * (b - a) * w)
     z, wq = np.concatenate(zs), np.concatenate(ws)
     K = _azimuth_kernel(z, tilt) * np.sin(z)
-    L = profile_at(np.degrees(z), profile_zenith_deg, profiles, interpolate, edges_deg)
-    return np.tensordot(wq * K, L, axes=1)
+    P = np.asarray(profiles, float)
+    c = profile_weights(wq * K, np.degrees(z), P.shape[0], profile_zenith_deg, interpolate, edges_deg)
+    return np.tensordot(c, P, axes=1)
 
 
 def thesis_background_irradiance(band_radiances) -> np.ndarray:

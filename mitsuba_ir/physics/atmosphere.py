@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import math
 import re
@@ -457,7 +458,18 @@ def default(table: str = "maritime23") -> Atmosphere:
     """
     if table not in SHIPPED_TABLES:
         raise AtmosphereError(f"shipped atmosphere must be one of {sorted(SHIPPED_TABLES)}, got {table!r}")
-    return from_csv_dir(data_dir(), SHIPPED_TABLES[table][2])
+    return _shipped(table)
+
+
+@functools.cache
+def _shipped(table: str) -> Atmosphere:
+    """A shipped table, read once per process (the study asks for it ~50 times: 0.5 CPU s of CSV parsing); its
+    arrays are read-only, so no caller can change what the next one gets."""
+    atm = from_csv_dir(data_dir(), SHIPPED_TABLES[table][2])
+    for v in vars(atm).values():
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    return atm
 
 
 def shipped_table_name(aerosol: str, visibility_m: float) -> str:

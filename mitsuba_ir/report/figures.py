@@ -25,12 +25,28 @@ def subplots(*args, figsize=None, **kw):
     fig : matplotlib.figure.Figure
     axes : Axes or array of Axes
     """
+    fig = figure(figsize)
+    return fig, fig.subplots(*args, **kw)
+
+
+def figure(figsize=None):
+    """An empty matplotlib ``Figure`` on a private Agg canvas (for a layout of one's own: ``fig.add_gridspec``).
+
+    Parameters
+    ----------
+    figsize : tuple of float, optional
+        [inch].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only where a figure is made
     from matplotlib.figure import Figure  # lazy: matplotlib only where a figure is made
 
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
-    return fig, fig.subplots(*args, **kw)
+    return fig
 
 
 def save_png(fig, path, dpi: int = 90) -> Path:

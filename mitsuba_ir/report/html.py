@@ -18,7 +18,7 @@ from mitsuba_ir.camera import mtf as M
 from mitsuba_ir.camera.pipeline import system_mtf
 from mitsuba_ir.io.files import write_text
 from mitsuba_ir.physics import atmosphere as atm_mod
-from mitsuba_ir.report.figures import save_png, subplots
+from mitsuba_ir.report.figures import figure, save_png, subplots
 
 
 def _save(fig, path: Path) -> Path:
@@ -80,27 +80,41 @@ def _snr_maps(res, main: str, out: Path) -> Path:
 
 
 def _table_maps(res, pixel: str, out: Path) -> Path:
-    """One pixel's tables as heat maps: rows = band x integration time, columns = ours / thesis / ratio."""
+    """One pixel's tables as heat maps: rows = band x integration time, columns = ours / thesis / ratio; ours and
+    the thesis' share a row's colour scale (one bar), the ratios one scale and bar for the figure.  Three fixed ticks
+    per axis and a fixed grid: matplotlib's automatic ticks and tight layout were most of the figure's cost."""
     tabs = [t for t in TABLES if t[3] == pixel]
-    fig, axes = subplots(len(tabs), 3, figsize=(11, 3.2 * len(tabs)), squeeze=False)
+    n = len(tabs)
+    height = 3.0 * n
+    fig = figure((11, height))
+    # columns: ours, thesis, the row's SNR bar, a gap for its labels, ratio, the ratio bar; margins in inches
+    gs = fig.add_gridspec(n, 6, width_ratios=(1, 1, 0.05, 0.12, 1, 0.05), left=0.06, right=0.93,
+                          bottom=0.5 / height, top=1 - 0.3 / height, wspace=0.25, hspace=0.55 / 3.0 * 1.2)
+    ticks = (0.0, 0.5, 1.0)
     for i, (band, det, tau, _) in enumerate(tabs):
         num, th = thesis_table(band, tau, pixel)
         ours = res.table(band, tau, pixel)
         vmax = np.nanmax([np.nanmax(ours), np.nanmax(th)])
-        for j, (a, title, kw) in enumerate(((ours, "ours", dict(vmin=0, vmax=vmax, cmap="viridis")),
-                                           (th, "thesis", dict(vmin=0, vmax=vmax, cmap="viridis")),
-                                           (ours / th, "ours / thesis", dict(vmin=0.5, vmax=1.5, cmap="RdBu_r")))):
-            ax = axes[i, j]
+        for col, (a, title, kw) in zip((0, 1, 4), ((ours, "ours", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                                   (th, "thesis", dict(vmin=0, vmax=vmax, cmap="viridis")),
+                                                   (ours / th, "ours / thesis", dict(vmin=0.5, vmax=1.5, cmap="RdBu_r")))):
+            ax = fig.add_subplot(gs[i, col])
             im = ax.imshow(a, origin="upper", extent=(-0.05, 1.05, 1.05, -0.05), **kw)
             ax.set_title(f"Table {num} {det} {tau * 1e3:g} ms: {title}", fontsize=8)
-            ax.set_xlabel("rho_spec")
-            ax.set_ylabel("rho_diff")
-            fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
-    # fixed margins (inches) for the grid's fixed labels: tight_layout measured every text by drawing the figure
-    # once more, 40 % of the figure's cost
-    height = 3.2 * len(tabs)
-    fig.subplots_adjust(left=0.06, right=0.95, bottom=0.55 / height, top=1 - 0.3 / height, wspace=0.45,
-                        hspace=0.75 / 3.2 * 1.2)
+            ax.set_xticks(ticks)
+            ax.set_yticks(ticks)
+            ax.tick_params(labelsize=7)
+            if i == n - 1:
+                ax.set_xlabel("rho_spec", fontsize=8)
+            if col == 0:
+                ax.set_ylabel("rho_diff", fontsize=8)
+            if col == 1:
+                cb = fig.colorbar(im, cax=fig.add_subplot(gs[i, 2]), ticks=np.linspace(0, vmax, 4))
+                cb.set_label("SNR", fontsize=8)
+                cb.ax.tick_params(labelsize=7)
+    cb = fig.colorbar(im, cax=fig.add_subplot(gs[:, 5]), ticks=(0.5, 0.75, 1.0, 1.25, 1.5))
+    cb.set_label("ours / thesis", fontsize=8)
+    cb.ax.tick_params(labelsize=7)
     return _save(fig, out / f"fig_tables_{pixel.replace(' ', '_')}.png")
 
 

@@ -410,7 +410,7 @@ def test_blurred_components_match_the_whole_frame_route(study, geometry):
     padded grid in float64 with the MTF evaluated there in closed form, summed to FPA pixels in space."""
     import scipy.fft as sfft
 
-    from mitsuba_ir.analysis.study import _support_padding, flat_reflection_units, fold_padding
+    from mitsuba_ir.analysis.study import BASE_RHO, _support_padding, flat_reflection_units, fold_padding
     from mitsuba_ir.camera import mtf as M
     from mitsuba_ir.camera.fftconv import rfft_frequencies
     from mitsuba_ir.camera.model import CameraModel
@@ -429,11 +429,15 @@ def test_blurred_components_match_the_whole_frame_route(study, geometry):
     A = np.asarray(img.extra["A"], np.float64)
     lp_t, lp_s = np.asarray(h.path_radiance_target), np.asarray(h.path_radiance_space)
     names = ["path", "emission", "diffuse", "specular"]
-    refl = flat_reflection_units(img, study.sc) if geometry == "flat" else br.units
+    # the per-unit layers from the render's own whole-frame layers (not the study's crops of them)
+    rs, rd = (0.0, 0.0) if geometry == "flat" else BASE_RHO
+    refl = flat_reflection_units(img, study.sc) if geometry == "flat" else \
+        {"diffuse": np.asarray(img.layers["diffuse"]) / rd, "specular": np.asarray(img.layers["specular"]) / rs}
+    emission = np.asarray(img.layers["emission"]) / (1.0 - rs - rd)
     for k in (0, K - 1):
         otf = M.system_mtf(lam[k], fx, fy, study.optics)
         whole = {"path": A * lp_t[k] + (1 - A) * lp_s[k],
-                 "emission": np.asarray(br.units["emission"][k], np.float64),
+                 "emission": np.asarray(emission[k], np.float64),
                  "diffuse": np.asarray(refl["diffuse"][k], np.float64),
                  "specular": np.asarray(refl["specular"][k], np.float64)}
         for v in (False, True):

@@ -52,3 +52,26 @@ def test_the_fpa_sum_from_a_band_of_the_spectrum_is_the_spatial_one(alignment, p
     got = blurred_fpa_sum(spec[:, ky, :mx + 1], pad, (H, W), os_, alignment, rows=ky)
     assert got.shape == want.shape
     np.testing.assert_allclose(got, want, rtol=0, atol=2e-6 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("windowed", [True, False])
+def test_a_unit_layer_is_the_layer_over_its_reflectivity_on_the_box_of_its_nonzero_pixels(windowed):
+    """The study's per-unit layers (analysis.study.unit_layer) on their bounding box, from a render's windowed layer
+    or a stacked cube: the whole frame divided by the render's reflectivity, the box the nonzero pixels' own."""
+    from mitsuba_ir.analysis.study import unit_layer
+    from mitsuba_ir.io.spectral_exr import SpectralImage, lazy_layers, windowed_layer
+
+    rng = np.random.default_rng(5)
+    H, W = 40, 50
+    frame = np.zeros((3, H, W), np.float32)
+    frame[0, 12:20, 9:30] = rng.random((8, 21)) + 0.1  # bins with different supports: the box is their union
+    frame[2, 15:27, 20:33] = rng.random((12, 13)) + 0.1
+    win = frame[:, 5:35, 4:45]  # the render's crop window: wider than the nonzero pixels
+    layer = windowed_layer(win, slice(5, 35), slice(4, 45), (H, W)) if windowed else frame
+    img = SpectralImage(np.array([4e-6, 4.1e-6, 4.2e-6]), lazy_layers({"": frame + 1, "diffuse": layer}))
+    u = unit_layer(img, "diffuse", 0.3)
+    assert u.box == (12, 27, 9, 33) and u.shape == (H, W)
+    want = frame / np.float32(0.3)
+    np.testing.assert_array_equal(u.full(), want)
+    for r, c in ((12, 9), (26, 32), (11, 9), (20, 40), (0, 0)):
+        np.testing.assert_array_equal(u.at(r, c), want[:, r, c].astype(np.float64))
