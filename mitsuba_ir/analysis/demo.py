@@ -11,7 +11,7 @@ from mitsuba_ir.camera.pixels import film_pixel, named_pixels
 from mitsuba_ir.config.scenario import BAND_DETECTOR, DEFAULT, Scenario
 from mitsuba_ir.io.spectral_exr import read
 from mitsuba_ir.physics.radiometry import band_radiance
-from mitsuba_ir.render.core import RenderResult, n_steps, render_scene
+from mitsuba_ir.render.core import RenderResult, n_steps, render_scene, reuse_traces
 from mitsuba_ir.scene.shipped import path as scene_path
 
 #: the demo's bands, in the order it renders them
@@ -190,11 +190,13 @@ def run_demo(out_dir, spp: int | None = None, bins: int = 16, quick: bool = Fals
         spp, bins = spp or 4, 4
     defines = {"film_size": str(2 * sc.fpa_pixels)} if quick else {}
     renders = {}
-    for band in DEMO_BANDS:
-        label = f"render {band.upper()}"
-        renders[band] = render_scene(scene_path(f"detec_{band}.xml"), out / f"detec_{band}.exr", defines, spp=spp,
-                                     bins=bins, closed_form_diffuse=True, closed_form_specular=True,
-                                     progress=(lambda n, d, lab=label: progress(n, f"{lab}: {d}")) if progress else None)
+    with reuse_traces():  # the bands' scenes: one geometry, traced once
+        for band in DEMO_BANDS:
+            label = f"render {band.upper()}"
+            renders[band] = render_scene(scene_path(f"detec_{band}.xml"), out / f"detec_{band}.exr", defines, spp=spp,
+                                         bins=bins, closed_form_diffuse=True, closed_form_specular=True,
+                                         progress=(lambda n, d, lab=label: progress(n, f"{lab}: {d}")) if progress
+                                         else None)
     cameras = []
     for band, det in BAND_DETECTOR.items():
         img = read(renders[band].path)

@@ -60,7 +60,7 @@ from mitsuba_ir.physics import atmosphere as atm_mod
 from mitsuba_ir.physics.bins import Bins
 from mitsuba_ir.physics.lowtran7 import Lowtran7Error
 from mitsuba_ir.physics.sun import thesis_noon
-from mitsuba_ir.render.core import render_scene
+from mitsuba_ir.render.core import render_scene, reuse_traces
 from mitsuba_ir.scene.builder import PROFILE_ZENITH_DEG, write_flat_scene
 from mitsuba_ir.scene.shipped import path as scene_path
 
@@ -1156,6 +1156,10 @@ def run_study(cache_dir, thesis: bool = False, sc: Scenario = DEFAULT, spp=None,
     """
     t0 = time.perf_counter()
     st = Study(Path(cache_dir), sc, spp, bins, film_size, progress=progress)
+    with reuse_traces():  # the two bands' cylinders: one geometry, traced once
+        for geometry in ("cylinder", "flat"):
+            for band, _ in STUDY_BANDS:
+                st.render(band, geometry)
     results = {name: st.evaluate(sw) for name, sw in ledger_modes()}
     t_eval = time.perf_counter() - t0
     led = ledger(results)

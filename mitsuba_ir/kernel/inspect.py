@@ -381,6 +381,46 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
     return TracedCrop(pix[hit], _hits(si.p, hit), _hits(si.n, hit), si, hit, weight[hit], int(outline.sum()))
 
 
+def geometry_key(mi, scene, sensor) -> str:
+    """A digest of what :func:`trace_crop`'s rays see: every shape's own parameters (its type, transform and mesh
+    buffers: ``mi.traverse``'s names without a dot, so not its BSDF or emitter) and the sensor's. Two scenes with the
+    same key trace the same hits (a study's or a sequence block's bands: one geometry, other spectra).
+
+    Parameters
+    ----------
+    mi : module
+        Mitsuba.
+    scene : mitsuba.Scene
+        The scene.
+    sensor : mitsuba.Sensor
+        The sensor the rays come from.
+
+    Returns
+    -------
+    str
+        SHA-256 hex digest.
+    """
+    import hashlib  # lazy: only where a render reuses its traces
+
+    h = hashlib.sha256()
+
+    def add(obj):
+        h.update(type(obj).__name__.encode())
+        params = mi.traverse(obj)
+        for k in sorted(k for k in params.keys() if "." not in k):
+            v = params[k]
+            h.update(k.encode())
+            try:
+                h.update(np.ascontiguousarray(np.asarray(v, dtype=np.float64)).tobytes())
+            except (TypeError, ValueError):  # a value with no numeric form: its text
+                h.update(repr(v).encode())
+
+    for shape in scene.shapes():
+        add(shape)
+    add(sensor)
+    return h.hexdigest()
+
+
 def _hits(v, hit) -> np.ndarray:
     """(n_hit, 3) float64 of a traced Dr.Jit 3-vector at the hits: its float32 rows masked, then widened (the same
     numbers as widening all of it and masking the transposed copy, at a third of the cost)."""

@@ -33,6 +33,7 @@ single convex mesh, and only the crop window around the target (plus a
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 import signal
@@ -49,7 +50,7 @@ from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.io.interrupt import SIGNALS
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.io.spectral_exr import SpectralImage, lazy_layers, windowed_layer
-from mitsuba_ir.kernel.inspect import env_is_black, has_sun, scene_flags, single_convex, suns, trace_crop
+from mitsuba_ir.kernel.inspect import env_is_black, geometry_key, has_sun, scene_flags, single_convex, suns, trace_crop
 from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import (
@@ -457,8 +458,7 @@ def _closed_forms(fr: _Frame, opts: RenderOptions, plan, probe, crop) -> tuple:
             use.append((name, i, mod))
     if not use:
         return out, how
-    traced = trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS,
-                        frames=any(name == "specular" for name, _, _ in use))
+    traced = _traced_crop(fr, probe, crop, frames=any(name == "specular" for name, _, _ in use))
     for name, i, mod in use:
         out[name] = getattr(mod, f"{name}_layer")(fr.mi, fr.scene, probe, crop, fr.size, fr.B, fr.tau_grid,
                                                   traced=traced)
@@ -469,6 +469,44 @@ def _closed_forms(fr: _Frame, opts: RenderOptions, plan, probe, crop) -> tuple:
 
 #: rays per pixel and axis of the closed-form layers (inside the body; the outline gets the finer net)
 CLOSED_FORM_SUBPIXELS = 8
+
+#: within :func:`reuse_traces`: the last traced crop, {key: TracedCrop}, until a render of the same geometry takes it
+_TRACES: dict | None = None
+
+
+@contextlib.contextmanager
+def reuse_traces():
+    """Within the block, a render whose geometry, film and crop are those of the render before it (the other band of
+    a study or of a sequence's geometry block: one geometry, other spectra) takes that render's traced rays for its
+    closed-form layers instead of tracing them again (the trace is ~1.3 of a render's ~5.6 CPU s; the same hits, so
+    the same layers). One traced crop is held at a time (~250 MB at the default 1024^2 film) and dropped when the
+    block ends.
+
+    Yields
+    ------
+    None
+    """
+    global _TRACES
+    outer, _TRACES = _TRACES, {}
+    try:
+        yield
+    finally:
+        _TRACES = outer
+
+
+def _traced_crop(fr: _Frame, probe, crop, frames: bool):
+    """The crop's rays for the closed-form layers: :func:`~mitsuba_ir.kernel.inspect.trace_crop`, or the last
+    render's within :func:`reuse_traces` where its geometry key, film, crop and frames are this one's."""
+    if _TRACES is None:
+        return trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS, frames=frames)
+    key = (geometry_key(fr.mi, fr.scene, probe), tuple(int(v) for v in crop), int(fr.size), CLOSED_FORM_SUBPIXELS,
+           bool(frames))
+    traced = _TRACES.pop(key, None)
+    _TRACES.clear()  # one held at a time
+    if traced is None:
+        traced = trace_crop(fr.mi, fr.scene, probe, crop, fr.size, CLOSED_FORM_SUBPIXELS, frames=frames)
+    _TRACES[key] = traced
+    return traced
 
 
 #: independent renders of the emission pass (each at the pass's spp) whose scatter measures its pixels' variance

@@ -75,7 +75,7 @@ def _snr_maps(res, main: str, out: Path) -> Path:
         ax.set_ylabel("FPA row (0-based)")
         fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="SNR")
     fig.suptitle(f"SNR maps, rho_spec 0.2, rho_diff 0.5 (cf. thesis figs. 4.6-4.7), mode {main}", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.05, right=0.97, bottom=0.13, top=0.86, wspace=0.4)  # fixed: see _table_maps
     return _save(fig, out / "fig_snr_maps.png")
 
 
@@ -83,6 +83,8 @@ def _table_maps(res, pixel: str, out: Path) -> Path:
     """One pixel's tables as heat maps: rows = band x integration time, columns = ours / thesis / ratio; ours and
     the thesis' share a row's colour scale (one bar), the ratios one scale and bar for the figure.  Three fixed ticks
     per axis and a fixed grid: matplotlib's automatic ticks and tight layout were most of the figure's cost."""
+    from matplotlib.ticker import MaxNLocator  # lazy: matplotlib only where a figure is made
+
     tabs = [t for t in TABLES if t[3] == pixel]
     n = len(tabs)
     height = 3.0 * n
@@ -109,7 +111,7 @@ def _table_maps(res, pixel: str, out: Path) -> Path:
             if col == 0:
                 ax.set_ylabel("rho_diff", fontsize=8)
             if col == 1:
-                cb = fig.colorbar(im, cax=fig.add_subplot(gs[i, 2]), ticks=np.linspace(0, vmax, 4))
+                cb = fig.colorbar(im, cax=fig.add_subplot(gs[i, 2]), ticks=MaxNLocator(4))
                 cb.set_label("SNR", fontsize=8)
                 cb.ax.tick_params(labelsize=7)
     cb = fig.colorbar(im, cax=fig.add_subplot(gs[:, 5]), ticks=(0.5, 0.75, 1.0, 1.25, 1.5))
@@ -136,7 +138,7 @@ def _mtfs(st, out: Path) -> Path:
         ax.set_ylabel("MTF")
         ax.set_title(f"{band.upper()} (cf. thesis figs. 3.6, 3.10)", fontsize=9)
         ax.legend(fontsize=6)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.92, wspace=0.22)  # fixed: see _table_maps
     return _save(fig, out / "fig_mtf.png")
 
 
@@ -158,7 +160,7 @@ def _spectra(st, res, out: Path) -> Path:
         ax.set_ylabel("at-aperture radiance [W/(m^2 sr um)]")
         ax.set_title(f"{band.upper()} hot spot, rho_s 0.2, rho_d 0.3 (cf. figs. 4.10-4.11)", fontsize=9)
         ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.92, wspace=0.28)  # fixed: see _table_maps
     return _save(fig, out / "fig_spectra.png")
 
 
