@@ -393,9 +393,10 @@ def render_band(band: str, geometry: str, workdir: Path, sc: Scenario = DEFAULT,
             {"rho_spec": BASE_RHO[0], "rho_diff": BASE_RHO[1]}
         if film_size:
             ov["film_size"] = int(film_size)
-        res = render_scene(xml, exr, ov, spp=spp, bins=bins, seed=seed, **STUDY_RENDER,
+        res = render_scene(xml, None, ov, spp=spp, bins=bins, seed=seed, **STUDY_RENDER,
                            progress=(lambda n, d: progress(n, f"{band} {geometry}: {d}")) if progress else None)
         img = res.image
+        img.write(exr, compression="zstd")  # the cache is read back by the study alone
 
     # the flat plane's reflections are in closed form, coefficients of its coverage (flat_reflection_units)
     cov = coverage_coefficients(img, geometry, sc)

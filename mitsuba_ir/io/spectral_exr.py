@@ -251,6 +251,10 @@ def lazy_layers(layers: dict) -> MutableMapping:
     return _Layers(layers)
 
 
+#: SpectralImage.write's compressions: name -> OpenEXR's constant
+COMPRESSIONS = {"zip": "ZIP_COMPRESSION", "zstd": "ZSTD_COMPRESSION"}
+
+
 @dataclass
 class SpectralImage:
     """Spectral layers on one pixel grid.
@@ -316,14 +320,18 @@ class SpectralImage:
                   "x": ("x", np.arange(W), {"units": "1", "long_name": "render pixel column (0-based)", "axis": "X"})}
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
-    def write(self, path) -> Path:
-        """Write this image as a spectral EXR (ZIP, float32 channels; the header's attributes, every value finite),
+    def write(self, path, compression: str = "zip") -> Path:
+        """Write this image as a spectral EXR (float32 channels; the header's attributes, every value finite),
         atomically: one part, or two with layers (the module docstring).
 
         Parameters
         ----------
         path : path-like
             The EXR.
+        compression : {"zip", "zstd"}
+            ZIP, which every EXR reader opens (the default), or ZSTD (OpenEXR >= 3.3: 40 % less CPU to write, 25 % to
+            read; ``mi.Bitmap`` and older readers cannot open it), for a file only this project reads back (the
+            study's render cache).
 
         Returns
         -------
@@ -331,9 +339,12 @@ class SpectralImage:
         """
         OpenEXR = openexr()
 
+        if compression not in COMPRESSIONS:
+            raise SpectralExrError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
         path = Path(path)
         chans, wins = self._channels()
         hdr = self._exr_header(OpenEXR, path)
+        hdr["compression"] = getattr(OpenEXR, COMPRESSIONS[compression])
         for n, ch in chans.items():
             require_finite(f"{path}: channel {n}", ch)
         for n, w in wins.items():

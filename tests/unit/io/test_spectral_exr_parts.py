@@ -146,3 +146,18 @@ def test_a_region_of_a_windowed_layer_is_the_whole_frames_slice_and_stacks_nothi
     assert layers.windows("emission") is not None
     layers["emission"]  # stacked: the region from the cube now
     np.testing.assert_array_equal(layers.region("emission", slice(8, 17), slice(18, 31)), full[:, 8:17, 18:31])
+
+
+def test_a_zstd_file_reads_back_bit_for_bit_and_an_unknown_compression_is_refused(tmp_path):
+    img = _image(np.random.default_rng(4))
+    p = img.write(tmp_path / "z.exr", compression="zstd")
+    f = OpenEXR.File(str(p))
+    assert [q.header["compression"] for q in f.parts] == [OpenEXR.ZSTD_COMPRESSION] * 2
+    back = S.read(p)
+    for k in img.layers:
+        np.testing.assert_array_equal(back.layers[k], img.layers[k])
+    np.testing.assert_array_equal(back.extra["A"], img.extra["A"])
+    assert OpenEXR.File(str(img.write(tmp_path / "d.exr"))).parts[0].header["compression"] == OpenEXR.ZIP_COMPRESSION
+    with pytest.raises(S.SpectralExrError, match="compression must be one of zip, zstd, got 'piz'"):
+        img.write(tmp_path / "x.exr", compression="piz")
+    assert not (tmp_path / "x.exr").exists()
