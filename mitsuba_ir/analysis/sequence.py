@@ -71,7 +71,7 @@ from mitsuba_ir.io.jitter_psd import read_jitter_psd
 from mitsuba_ir.physics import heating as H
 from mitsuba_ir.physics import mesh_uv as UV
 from mitsuba_ir.physics.heating import MATERIALS
-from mitsuba_ir.render.core import render_scene, reuse_traces
+from mitsuba_ir.render.core import render_scene
 from mitsuba_ir.scene.builder import DetecConfig, write_scene_files
 
 #: full renders per checked frame (different seeds) and their samples per pixel per pass relative to the sequence's
@@ -1161,11 +1161,10 @@ def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks,
         atmospheres = [None if source == "shipped" else atmosphere_for(source, s) for s in scenarios]
         dirs = [work / f"block_{j:03d}" for j in range(len(scenarios))]
     renders, segments = [], 0
-    with reuse_traces():  # a block's bands: one geometry, traced once
-        for s, atm, d in zip(scenarios, atmospheres, dirs):
-            d.mkdir(parents=True, exist_ok=True)
-            r, segments = _render_images(spec, s, d, heat, atm, tick)
-            renders.append(r)
+    for s, atm, d in zip(scenarios, atmospheres, dirs):
+        d.mkdir(parents=True, exist_ok=True)
+        r, segments = _render_images(spec, s, d, heat, atm, tick)
+        renders.append(r)
     reach = 0
     if spec.los_jitter_urad or spec.los_jitter_psd:  # the frames' largest offset [render px]: the kernels reach it
         img = next(iter(renders[0].values()))[0]
@@ -1285,26 +1284,25 @@ def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block
     renders' mean and its standard error (the Monte Carlo error)."""
     times = spec.frame_times()
     checks = []
-    with reuse_traces():  # every check render of a block sees one geometry: traced once
-        for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
-            k = frame_k[i]
-            bands, sc = setups[int(block_of[i])], scenarios[int(block_of[i])]
-            motion = spec.motion() if motions is None else motions[int(block_of[i])]
-            np.save(bands[next(iter(bands))].xml.parent / f"skin_{i}.npy", textures[k])
-            for band, b in bands.items():
-                rs, cs = window_slices(b.op)
-                full = []
-                for s in range(CHECK_SEEDS):
-                    img = render_scene(b.xml, None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
-                                       bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
-                    cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s,
-                                     motion=motion)
-                    full.append(cam.signal_e[rs, cs])
-                # the fast frame on the render's own line of sight (the full renders have no jitter)
-                moved = spec.los_jitter_urad or spec.los_jitter_psd
-                fast = frame_signals(b, textures, [k])[0] if moved else frames[band].signal[i]
-                checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
-            tick(1, f"check frame {i}")
+    for i in sorted({int(i) % spec.frames for i in spec.check_frames}):
+        k = frame_k[i]
+        bands, sc = setups[int(block_of[i])], scenarios[int(block_of[i])]
+        motion = spec.motion() if motions is None else motions[int(block_of[i])]
+        np.save(bands[next(iter(bands))].xml.parent / f"skin_{i}.npy", textures[k])
+        for band, b in bands.items():
+            rs, cs = window_slices(b.op)
+            full = []
+            for s in range(CHECK_SEEDS):
+                img = render_scene(b.xml, None, {"temperature_map": f"skin_{i}.npy"}, spp=CHECK_SPP_FACTOR * spec.spp,
+                                   bins=spec.bins, seed=spec.seed + 101 * (s + 1)).image
+                cam = run_camera(img, BAND_DETECTOR[band], spec.integration_time_s, scenario=sc, seed=s,
+                                 motion=motion)
+                full.append(cam.signal_e[rs, cs])
+            # the fast frame on the render's own line of sight (the full renders have no jitter)
+            moved = spec.los_jitter_urad or spec.los_jitter_psd
+            fast = frame_signals(b, textures, [k])[0] if moved else frames[band].signal[i]
+            checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
+        tick(1, f"check frame {i}")
     return checks
 
 

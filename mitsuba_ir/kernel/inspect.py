@@ -384,7 +384,7 @@ def trace_crop(mi, scene, sensor, crop, size: int, n_sub: int = 2, refine: int =
 def geometry_key(mi, scene, sensor) -> str:
     """A digest of what :func:`trace_crop`'s rays see: every shape's own parameters (its type, transform and mesh
     buffers: ``mi.traverse``'s names without a dot, so not its BSDF or emitter) and the sensor's. Two scenes with the
-    same key trace the same hits (a study's or a sequence block's bands: one geometry, other spectra).
+    same key trace the same hits (a study's two bands: one geometry, other spectra).
 
     Parameters
     ----------

@@ -477,7 +477,7 @@ _TRACES: dict | None = None
 @contextlib.contextmanager
 def reuse_traces():
     """Within the block, a render whose geometry, film and crop are those of the render before it (the other band of
-    a study or of a sequence's geometry block: one geometry, other spectra) takes that render's traced rays for its
+    a study or a demo: one geometry, other spectra) takes that render's traced rays for its
     closed-form layers instead of tracing them again (the trace is ~1.3 of a render's ~5.6 CPU s; the same hits, so
     the same layers). One traced crop is held at a time (~250 MB at the default 1024^2 film) and dropped when the
     block ends.
