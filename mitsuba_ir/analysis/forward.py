@@ -39,7 +39,7 @@ from mitsuba_ir.camera.model import CameraModel
 from mitsuba_ir.camera.pipeline import background_radiance, fpa_layout
 from mitsuba_ir.io.header import RenderHeader
 from mitsuba_ir.kernel.inspect import REFINE_POINTS, hotspot_truth, trace_crop
-from mitsuba_ir.kernel.runtime import attach_scene, default_variant
+from mitsuba_ir.kernel.runtime import default_variant, load_scene
 from mitsuba_ir.kernel.runtime import dr as _drjit
 from mitsuba_ir.kernel.runtime import mi as _mi
 from mitsuba_ir.kernel.sensors import named_film_positions as _named_film_positions
@@ -184,7 +184,7 @@ class TargetGeometry:
         mi = _mi()
         mi.set_variant(hdr.variant if hdr.variant in mi.variants() else default_variant())
         dr = _drjit()
-        scene = attach_scene(mi.load_file(str(scene_xml), parallel=False, **ov))
+        scene = load_scene(mi, scene_xml, **ov)
         info = scene_info(scene_xml, ov)
         sensor = scene.sensors()[0]
         named = {RenderHeader.attribute(k): v for k, v in _named_film_positions(mi, sensor, info, W).items()}

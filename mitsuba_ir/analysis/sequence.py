@@ -51,6 +51,7 @@ from mitsuba_ir.analysis.sequence_geometry import (
     los_rate_fpa,
     smear_px,
     spec_trajectory,
+    tracking_offsets,
 )
 from mitsuba_ir.camera import temporal
 from mitsuba_ir.camera.display import AGC_MODES
@@ -224,6 +225,11 @@ class SequenceSpec:
     # with a trajectory: the camera's line of sight follows the target (tracking: no smear of it), or holds during
     # each exposure and re-points between frames (step_stare: the target smears by its line-of-sight rate)
     camera_pointing: str = "tracking"
+    # the tracker's error: it points where the target was tracking_lag_s ago (the target's image leads the boresight
+    # by its line-of-sight rate x the lag; with a trajectory) [s], and off it by a constant tracking_bias_urad (the
+    # target's angle from the boresight, x along a row and y down a column) [urad]; the frames move by both
+    tracking_lag_s: float = 0.0
+    tracking_bias_urad: tuple = (0.0, 0.0)
 
     def band_readout(self, band: str):
         """The band's real camera: its preset (``presets``) with the spec's ``readout`` fields on top.
@@ -311,6 +317,12 @@ class SequenceSpec:
             canonical_atmosphere_source(self.atmosphere)
         except ValueError as exc:
             raise ValueError(f"sequence atmosphere: {exc}") from None
+        if not (isinstance(self.tracking_lag_s, (int, float)) and math.isfinite(self.tracking_lag_s)
+                and self.tracking_lag_s >= 0):
+            raise ValueError(f"sequence tracking_lag_s must be finite and >= 0, got {self.tracking_lag_s!r}")
+        b = tuple(self.tracking_bias_urad)
+        if len(b) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in b):
+            raise ValueError(f"sequence tracking_bias_urad must be two finite angles [x, y] in urad, got {list(b)!r}")
         if self.camera_pointing not in CAMERA_POINTING:
             raise ValueError(f"sequence camera_pointing must be one of {list(CAMERA_POINTING)}, got "
                              f"{self.camera_pointing!r}")
@@ -321,6 +333,17 @@ class SequenceSpec:
             raise ValueError(f"sequence trajectory: {n} geometry blocks (a render per band each, ~35 MB a band held); "
                              f"at most {MAX_GEOMETRY_BLOCKS}: raise geometry_tolerance_px (now "
                              f"{self.geometry_tolerance_px:g}) or geometry_tolerance_deg, or take fewer frames")
+
+    def los_moves(self) -> bool:
+        """Whether the image moves on the focal plane from frame to frame: line-of-sight jitter, a constant tracking
+        bias, or a tracking lag on a trajectory (:func:`los_shifts`).
+
+        Returns
+        -------
+        bool
+        """
+        return bool(self.los_jitter_urad or self.los_jitter_psd or any(self.tracking_bias_urad)
+                    or (self.tracking_lag_s and self.trajectory))
 
     def heat_spec(self) -> HeatSpec:
         """The heating set-up of this sequence (its HeatSpec fields; the time step as given: :func:`heat_frames`
@@ -497,7 +520,9 @@ def _motion_fields(d: SequenceSpec, f) -> dict:
     return {"trajectory": (dict | None, d.trajectory), "atmosphere": (str, d.atmosphere),
             "geometry_tolerance_px": (float, f("geometry_tolerance_px", gt=0)),
             "geometry_tolerance_deg": (float, f("geometry_tolerance_deg", gt=0)),
-            "camera_pointing": (Literal[CAMERA_POINTING], d.camera_pointing)}
+            "camera_pointing": (Literal[CAMERA_POINTING], d.camera_pointing),
+            "tracking_lag_s": (float, f("tracking_lag_s", ge=0)),
+            "tracking_bias_urad": (tuple[float, float], d.tracking_bias_urad)}
 
 
 def texture_coordinates(points, length_m: float, spot_height_m: float, segments: int, shape) -> tuple:
@@ -743,8 +768,9 @@ def los_shifts(spec, sc, image) -> np.ndarray:
     """(n_frames, 2) line-of-sight offsets [render pixels] (rows, cols): independent Gaussian draws per frame and
     axis of ``spec.los_jitter_urad`` rms [urad] (seeded), or with ``spec.los_jitter_psd`` the exposure averages of
     a seeded record with that PSD at the frame times (correlated from frame to frame:
-    :func:`~mitsuba_ir.camera.temporal.los_series`), an angle x range / the render's object-plane pixel; zeros
-    without jitter.
+    :func:`~mitsuba_ir.camera.temporal.los_series`), plus the tracker's error
+    (:func:`~mitsuba_ir.analysis.sequence_geometry.tracking_offsets`), an angle x range / the render's object-plane
+    pixel; zeros without either.
 
     Parameters
     ----------
@@ -763,15 +789,16 @@ def los_shifts(spec, sc, image) -> np.ndarray:
     n = int(spec.frames)
     px_per_rad = float(image.header.range_m) / float(image.header.object_plane_pixel_m)
     seed = (spec.seed * 7919 + 104729) % 2**32
+    tracker = tracking_offsets(spec, sc)[:, ::-1] * px_per_rad  # (x, y) -> (rows, cols)
     mo = spec.motion()
     if mo is not None:  # the exposure-averaged angle of a record with the PSD, at the frame times; (x, y) -> (rows, cols)
         ang = temporal.los_series(mo.jitter_psd_hz, mo.jitter_psd_rad2_hz, spec.frame_times(),
                                   float(spec.integration_time_s), seed)
-        return ang[:, ::-1] * px_per_rad
+        return ang[:, ::-1] * px_per_rad + tracker
     if not spec.los_jitter_urad:
-        return np.zeros((n, 2))
+        return tracker
     rms_px = spec.los_jitter_urad * 1e-6 * px_per_rad
-    return np.random.default_rng(seed).normal(0.0, rms_px, (n, 2))
+    return np.random.default_rng(seed).normal(0.0, rms_px, (n, 2)) + tracker
 
 
 @dataclasses.dataclass
@@ -993,7 +1020,7 @@ def run_sequence(spec: SequenceSpec, out_dir, scenario=None, progress=None) -> S
 
     t0 = time.process_time()  # 3. the frames (each frame's texture, as a full render would read it)
     textures = frame_textures(heat, frame_k, sc, segments)
-    moved = bool(spec.los_jitter_urad or spec.los_jitter_psd)
+    moved = spec.los_moves()
     shifts = los_shifts(spec, sc, next(iter(bands.values())).img)  # one line of sight for both bands
     frames = {}
     for ib, band in enumerate(bands):
@@ -1166,7 +1193,7 @@ def _render_blocks(spec: SequenceSpec, sc, work: Path, heat, tick, geom, blocks,
         r, segments = _render_images(spec, s, d, heat, atm, tick)
         renders.append(r)
     reach = 0
-    if spec.los_jitter_urad or spec.los_jitter_psd:  # the frames' largest offset [render px]: the kernels reach it
+    if spec.los_moves():  # the frames' largest offset [render px]: the kernels reach it
         img = next(iter(renders[0].values()))[0]
         reach = int(math.ceil(float(np.max(np.abs(los_shifts(spec, sc, img)), initial=0.0)))) + 1
     windows = {band: None for band in spec.bands}
@@ -1299,7 +1326,7 @@ def _full_render_checks(spec: SequenceSpec, scenarios: list, setups: list, block
                                  motion=motion)
                 full.append(cam.signal_e[rs, cs])
             # the fast frame on the render's own line of sight (the full renders have no jitter)
-            moved = spec.los_jitter_urad or spec.los_jitter_psd
+            moved = spec.los_moves()
             fast = frame_signals(b, textures, [k])[0] if moved else frames[band].signal[i]
             checks.append({"frame": i, "time_s": float(times[i]), "band": band, **_check_row(fast, np.array(full))})
         tick(1, f"check frame {i}")

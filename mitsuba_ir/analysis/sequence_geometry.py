@@ -130,6 +130,30 @@ def los_rate_fpa(spec, sc) -> np.ndarray:
     return np.column_stack([np.sum(du * right, axis=1), -np.sum(du * up, axis=1)])
 
 
+def tracking_offsets(spec, sc) -> np.ndarray:
+    """(n_frames, 2) the target's angle from the camera's boresight at each frame (x along a row, y down a column)
+    [rad] by the tracker's error: it points where the target was ``spec.tracking_lag_s`` ago, so the target leads
+    the boresight by its line-of-sight rate (:func:`los_rate_fpa`) x the lag (first order in the lag: the rate
+    changes by far less over a tracker's lag than over a frame), plus the constant ``spec.tracking_bias_urad``.
+
+    Parameters
+    ----------
+    spec : SequenceSpec
+        The sequence.
+    sc : Scenario
+        The linear form's defaults.
+
+    Returns
+    -------
+    ndarray, shape (n_frames, 2)
+        [rad].
+    """
+    bias = np.asarray(spec.tracking_bias_urad, float) * 1e-6
+    n = len(spec.frame_times())
+    lag = float(spec.tracking_lag_s)
+    return (los_rate_fpa(spec, sc) * lag if lag else np.zeros((n, 2))) + bias[None, :]
+
+
 def smear_px(rate_rad_s, integration_time_s: float, sc) -> np.ndarray:
     """The smear's length [FPA px] of a line-of-sight rate (n, 2) [rad s-1] over an exposure [s].
 

@@ -65,6 +65,28 @@ def interrupted_by(exc: BaseException):
     return None
 
 
+def signal_behind(exc: BaseException):
+    """The interrupt behind a failure: :func:`interrupted_by`'s, or, where the exception lost it, that of the signal
+    recorded and not yet raised (:func:`~mitsuba_ir.io.interrupt.pending`): C++ code that calls back into Python (a
+    Mitsuba plugin's constructor, Dr.Jit's tracing) turns the handler's exception into a RuntimeError of its own text,
+    so a SIGTERM there once ended a command with a traceback and exit 1 instead of 143; None when no signal came.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The failure.
+
+    Returns
+    -------
+    KeyboardInterrupt or None
+    """
+    found = interrupted_by(exc)
+    if found is not None:
+        return found
+    s = _interrupt.pending()
+    return None if s is None else _interrupt.exception(s)
+
+
 def _stopped(exc: BaseException) -> SystemExit:
     """One line for a signal's exception, and the exit 128 + its number (130 SIGINT, 143 SIGTERM, 129 SIGHUP)."""
     s = _interrupt.signum_of(exc)
@@ -86,29 +108,29 @@ def main() -> None:
     except KeyboardInterrupt as exc:
         raise _stopped(exc) from None
     except (CliError, ValueError, LibLLVMNotFoundError) as exc:  # one clear line, exit 2
-        if interrupted_by(exc) is not None:
-            raise _stopped(interrupted_by(exc)) from None
+        if signal_behind(exc) is not None:
+            raise _stopped(signal_behind(exc)) from None
         typer.echo(f"mitsuba-ir: error: {one_line(exc)}", err=True)
         raise SystemExit(2) from None
     except typer.Exit as exc:  # --version, --help; typer's Exit(130) for an interrupt it caught (its cause)
-        if interrupted_by(exc) is not None:
-            raise _stopped(interrupted_by(exc)) from None
+        if signal_behind(exc) is not None:
+            raise _stopped(signal_behind(exc)) from None
         raise SystemExit(exc.exit_code) from None
     except typer.Abort as exc:
-        if interrupted_by(exc) is not None:
-            raise _stopped(interrupted_by(exc)) from None
+        if signal_behind(exc) is not None:
+            raise _stopped(signal_behind(exc)) from None
         raise SystemExit(1) from None
     except typer.TyperException as exc:  # usage errors (typer's public base class of its click errors)
         raise _usage_exit(exc) from None
     except OSError as exc:  # a file the command could not read or write after its checks (a disk full, a race)
-        if interrupted_by(exc) is not None:
-            raise _stopped(interrupted_by(exc)) from None
+        if signal_behind(exc) is not None:
+            raise _stopped(signal_behind(exc)) from None
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
         typer.echo(f"mitsuba-ir: error:{where}: {exc.strerror or exc}", err=True)
         raise SystemExit(2) from None
     except Exception as exc:  # Ctrl-C inside a lazy import (or any C extension) arrives wrapped
-        if interrupted_by(exc) is not None:
-            raise _stopped(interrupted_by(exc)) from None
+        if signal_behind(exc) is not None:
+            raise _stopped(signal_behind(exc)) from None
         raise
     if isinstance(rv, int) and rv:  # typer returns 130 for an interrupt it caught itself (SIGTERM's too)
         if rv == 130:

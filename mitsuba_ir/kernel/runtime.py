@@ -102,6 +102,36 @@ def default_variant() -> str:
     return "cuda_ad_spectral" if has_cuda() else "llvm_ad_spectral"
 
 
+def load_scene(mi, xml_path, **defines):
+    """``mi.load_file(xml_path, parallel=False, **defines)`` with the project's environment emitters attached
+    (:func:`attach_scene`); a signal that arrived while a Python plugin's constructor ran (its handler's exception
+    comes back as Mitsuba's RuntimeError) raises as the signal's own exception (:func:`mitsuba_ir.io.interrupt.check`),
+    so that its clean-up runs. ``parallel=False``: Mitsuba 3.9's parallel instantiation once failed in CI on the
+    shipped scene ("failed to instantiate film plugin of type specfilm"); one thread costs ~1 ms.
+
+    Parameters
+    ----------
+    mi : module
+        Mitsuba, its variant set.
+    xml_path : path-like
+        The scene.
+    **defines
+        Its ``$name`` values.
+
+    Returns
+    -------
+    mitsuba.Scene
+    """
+    from mitsuba_ir.io import interrupt  # lazy: as the module's other imports
+
+    try:
+        scene = mi.load_file(str(xml_path), parallel=False, **defines)
+    except Exception:
+        interrupt.check()
+        raise
+    return attach_scene(scene)
+
+
 def attach_scene(scene):
     """Give the project's environment emitters the scene's bounding sphere (needed by their ``sample_ray`` for light
     tracing; Python emitters cannot hook ``set_scene``).  Returns the scene.

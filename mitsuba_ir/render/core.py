@@ -51,7 +51,7 @@ from mitsuba_ir.io.interrupt import SIGNALS
 from mitsuba_ir.io.provenance import provenance
 from mitsuba_ir.io.spectral_exr import SpectralImage, lazy_layers, windowed_layer
 from mitsuba_ir.kernel.inspect import env_is_black, geometry_key, has_sun, scene_flags, single_convex, suns, trace_crop
-from mitsuba_ir.kernel.runtime import KernelCompiles, attach_scene, default_variant
+from mitsuba_ir.kernel.runtime import KernelCompiles, default_variant, load_scene
 from mitsuba_ir.kernel.runtime import mi as mi_
 from mitsuba_ir.kernel.sensors import (
     SAMPLER,
@@ -299,10 +299,7 @@ def _load_scene(xml_path: Path, overrides: dict, opts: RenderOptions):
         raise RenderError(f"variant {want!r} is not spectral; mitsuba-ir needs a *_spectral variant")
     mi.set_variant(want)
     try:
-        # parallel=False: Mitsuba 3.9's parallel instantiation once failed in CI on this scene
-        # ("failed to instantiate film plugin of type specfilm: basic_string::_M_create", not
-        # reproducible in 30 runs here); loading one thread costs ~1 ms, so take no chance of a race.
-        scene = mi.load_file(str(xml_path), parallel=False, **overrides)
+        scene = load_scene(mi, xml_path, **overrides)  # a signal during the load raises as itself
     except Exception as exc:
         # Mitsuba's messages span lines ("[parser.cpp:111] Found unused parameters:\n  - $x=1"): keep them all,
         # on one line, without the source-location prefixes
@@ -313,7 +310,6 @@ def _load_scene(xml_path: Path, overrides: dict, opts: RenderOptions):
             lines.append(text.splitlines()[-1].strip())
         msg = " ".join(ln for ln in lines if ln) or repr(exc)
         raise RenderError(f"{xml_path}: {msg}") from None
-    attach_scene(scene)
     return mi, scene, info, atmosphere, B
 
 

@@ -341,7 +341,8 @@ def figure(path: Path, res, fit=None) -> Path:
     """
     times, peak_k, frames, estimates, th = res.times_s, res.peak_temperature_k, res.frames, res.estimates, res.thesis
 
-    fig, ax = subplots(1, 2, figsize=(11, 4))
+    moving = getattr(res, "geometry", None) is not None
+    fig, ax = subplots(1, 3 if moving else 2, figsize=(16.5 if moving else 11, 4))
     ax[0].plot(times, peak_k, "C3-", label="truth: the heating model's peak")
     if fit is not None:
         est, sig = np.asarray(fit.peak_temperature_k), np.asarray(fit.peak_temperature_sigma_k)
@@ -364,7 +365,25 @@ def figure(path: Path, res, fit=None) -> Path:
     ax[1].set_xlabel("time [s]")
     ax[1].set_ylabel("hot-spot pixel SNR")
     ax[1].legend()
+    if moving:
+        _engagement_panel(ax[2], times, res)
     for a in ax:
         a.grid(True, alpha=0.3)
     fig.tight_layout()
     return save_png(fig, Path(path))
+
+
+def _engagement_panel(ax, times, res) -> None:
+    """A moving sequence's range [km] and elevation [deg] against time, the geometry blocks' first frames marked."""
+    g = res.geometry
+    ax.plot(times, np.asarray(g.range_m) * 1e-3, "C0-", label="range")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("range [km]", color="C0")
+    el = ax.twinx()
+    el.plot(times, g.elevation_deg, "C1-", label="elevation")
+    el.set_ylabel("elevation [deg]", color="C1")
+    block = np.asarray(res.blocks.block)
+    starts = np.flatnonzero(np.r_[True, block[1:] != block[:-1]])
+    for i in starts:
+        ax.axvline(times[i], color="0.6", lw=0.6, ls=":")
+    ax.set_title(f"engagement: {len(np.unique(block))} geometry blocks (dotted: a block's first frame)", fontsize=9)

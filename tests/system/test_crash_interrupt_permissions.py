@@ -309,3 +309,47 @@ def test_ctrl_c_inside_a_lazy_import_is_an_interrupt(monkeypatch, capsys):
     with pytest.raises(ImportError, match="foo"):
         M.main()
     assert M.interrupted_by(ValueError("x")) is None
+
+
+def test_a_signal_whose_exception_cpp_code_replaced_still_exits_by_the_signal(monkeypatch, capsys, tmp_path):
+    """SIGTERM while a Python plugin's constructor runs inside Mitsuba's scene loader: the handler records it and
+    raises, Mitsuba turns that into a RuntimeError of its own text (seen: a sequence's band set-up, exit 1 with a
+    traceback instead of 143). kernel.runtime.load_scene raises the recorded signal's own exception, and the CLI
+    exits by a recorded signal behind any failure (cli.main.signal_behind); with none recorded a RuntimeError stays
+    an error."""
+    import typer.main as typer_main
+
+    from mitsuba_ir.cli import main as M
+    from mitsuba_ir.io import interrupt as _interrupt
+    from mitsuba_ir.kernel import runtime
+
+    class FakeMi:
+        @staticmethod
+        def load_file(*a, **k):
+            try:
+                _interrupt.handler(signal.SIGTERM, None)
+            except KeyboardInterrupt:
+                raise RuntimeError("[xml.cpp:1234] Error while loading: Terminated: 15") from None
+
+    with pytest.raises(_interrupt.Terminated):
+        runtime.load_scene(FakeMi, tmp_path / "scene.xml")
+    assert _interrupt.pending() is None  # raised once
+
+    def lost(*a, **k):
+        _interrupt.request(signal.SIGTERM)
+        raise RuntimeError("Terminated: 15")
+
+    monkeypatch.setattr(typer_main, "get_command", lambda app: lost)
+    monkeypatch.setattr("sys.argv", ["mitsuba-ir", "scenes"])
+    monkeypatch.setattr("signal.signal", lambda *a: None)  # (main() would install its handler in pytest)
+    with pytest.raises(SystemExit) as e:
+        M.main()
+    assert e.value.code == 143 and capsys.readouterr().err.strip() == "mitsuba-ir: terminated (SIGTERM)"
+    monkeypatch.setattr(_interrupt, "_requested", None)  # (the CLI exited: nothing recorded stays)
+
+    def plain(*a, **k):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(typer_main, "get_command", lambda app: plain)
+    with pytest.raises(RuntimeError, match="a bug"):
+        M.main()

@@ -122,3 +122,33 @@ def test_offsets_beyond_the_registrations_search_are_warned_of(jittered):
     far = dataclasses.replace(res, los_shift_px=np.asarray(res.los_shift_px) * 0 + 6.0)
     with pytest.warns(RuntimeWarning, match=r"reach 6.0 FPA pixels, beyond the registered retrieval's \+-4"):
         E.estimate_frames(far, dataclasses.replace(spec, estimate_every=10), ["parametric"])
+
+
+@pytest.mark.slow
+def test_registered_retrievals_follow_a_lagging_and_biased_tracker(tmp_path):
+    """A target climbing at constant range (4.5e-3 rad/s of line-of-sight rate) tracked 1 ms late and 4 / -3 urad off:
+    the frames move by the tracker's offset (the rate x the lag ahead, plus the bias: ~2 FPA px) and the registered
+    fits find it within 0.01 FPA pixel, the peaks within 2.5 % and 3 of their stated 1-sigma."""
+    from mitsuba_ir.analysis.sequence_geometry import los_rate_fpa
+
+    spec = Q.load_spec({**{k: v for k, v in JITTER.items() if k != "los_jitter_urad"}, "atmosphere": "shipped",
+                        "trajectory": {"target_altitude_m": [13900.0, 14000.0]}, "tracking_lag_s": 1e-3,
+                        "tracking_bias_urad": [4.0, -3.0]})
+    res = Q.run_sequence(spec, tmp_path)
+    h = res.bands["mwir"].img.header
+    os_ = float(h.oversampling)
+    ifov = float(h.object_plane_pixel_m) * os_ / float(h.range_m)  # [rad per FPA px]
+    rate = los_rate_fpa(spec, Q.DEFAULT)
+    assert np.all(np.abs(rate[:, 1]) > 4e-3)
+    e, p = res.estimates, res.estimates.parametric
+    truth = res.peak_temperature_k[e.frames]
+    for j, i in enumerate(e.frames):
+        want = (rate[i] * 1e-3 + [4e-6, -3e-6])[::-1] / ifov  # (rows, cols) [FPA px]
+        np.testing.assert_allclose(np.asarray(res.los_shift_px[i]) / os_, want, rtol=1e-9)
+        assert np.hypot(*want) > 1.0
+        assert abs(p["los_row_fpa_px"][j] - want[0]) < 0.01 and abs(p["los_col_fpa_px"][j] - want[1]) < 0.01, (
+            p["los_row_fpa_px"][j], p["los_col_fpa_px"][j], want)
+    err = np.array(p["peak_temperature_k"]) - truth
+    assert np.all(np.abs(err) < 0.025 * truth) and np.all(np.abs(err) <= 3 * np.array(p["peak_sigma_k"])), (
+        err, p["peak_sigma_k"])
+    assert all(0.8 < c < 1.25 for c in p["chi2_per_dof"]), p["chi2_per_dof"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from mitsuba_ir.analysis.inversion.problem import TwoBandProblem, refl_factor
-from mitsuba_ir.kernel.runtime import attach_scene, jit_backend
+from mitsuba_ir.kernel.runtime import jit_backend, load_scene
 from mitsuba_ir.kernel.runtime import mi as _mi
 from mitsuba_ir.kernel.sensors import make_sensor as _make_sensor
 from mitsuba_ir.kernel.sensors import sampler_spp
@@ -57,8 +57,7 @@ def ad_misfit(problem: TwoBandProblem, values: dict | None = None, spp: int = 16
         xml = HERE / str(b.image.header.scene)
         ov = b.image.header.defines_dict
         ov.setdefault("film_size", str(W))
-        scene = mi.load_file(str(xml), parallel=False, **ov)
-        attach_scene(scene)
+        scene = load_scene(mi, xml, **ov)
         info = scene_info(xml, ov)
         atm = scene_atmosphere(info)
         bins = Bins(info.lo_m, info.hi_m, K)

@@ -281,3 +281,88 @@ def test_each_blocks_motion_is_its_reference_frames_rate_when_step_staring():
     exact = float(abs(sm[10] - sm[0]))  # the smear's tolerance is inclusive too
     assert 10 not in geometry_blocks(g, DEFAULT, exact, 90.0, [0], sm).reference
     assert 10 in geometry_blocks(g, DEFAULT, 0.999 * exact, 90.0, [0], sm).reference
+
+
+def _boresight_offset(spec, lag_s):
+    """The target's angle from a boresight pointed at where the target was ``lag_s`` before each frame, from the
+    trajectory's positions alone (no rate): the unit vectors' difference on the image's axes (x = the line of sight
+    x the vertical, y down a column)."""
+    from mitsuba_ir.analysis.sequence_geometry import spec_trajectory
+
+    tr = spec_trajectory(spec, DEFAULT)
+    t = spec.frame_times()
+
+    def unit(tt):
+        obs, tgt = tr.at(tt)[:2]
+        d = tgt - obs
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    u, u0 = unit(t), unit(t - lag_s)
+    right = np.cross(u, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right, axis=1, keepdims=True)
+    up = np.cross(right, u)
+    du = u - u0
+    return np.column_stack([np.sum(du * right, axis=1), -np.sum(du * up, axis=1)])
+
+
+def test_a_lagging_tracker_leaves_the_target_ahead_of_its_boresight_by_the_angle_it_moved():
+    """tracking_offsets against the angle the line of sight turned over the lag (from positions, not rates), for a
+    climbing and a crossing target, plus the constant bias on both axes; without a trajectory only the bias."""
+    from mitsuba_ir.analysis.sequence_geometry import tracking_offsets
+    from mitsuba_ir.physics.trajectory import CSV_COLUMNS
+
+    lag = 4e-3
+    climb = Q.load_spec({**SMALL, "dwell_s": 5.0, "geometry_tolerance_px": 10.0, "tracking_lag_s": lag,
+                         "tracking_bias_urad": [3.0, -2.0],
+                         "trajectory": {"range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3]}})
+    want = _boresight_offset(climb, lag) + np.array([3e-6, -2e-6])
+    got = tracking_offsets(climb, DEFAULT)
+    assert got.shape == (40, 2)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-3 * np.max(np.abs(want - [3e-6, -2e-6])))
+    assert np.all(got[:, 1] - (-2e-6) < 0)  # the target rises ahead of the boresight: up the columns
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        rows = [",".join(CSV_COLUMNS)] + [f"{t},0,0,0,{200.0 * t},15000,13900,0,90" for t in (-1.0, 5.0)]
+        (Path(d) / "cross.csv").write_text("\n".join(rows) + "\n")
+        cross = Q.load_spec({**SMALL, "geometry_tolerance_px": 10.0, "tracking_lag_s": lag,
+                             "trajectory": {"file": str(Path(d) / "cross.csv")}})
+        want = _boresight_offset(cross, lag)
+        got = tracking_offsets(cross, DEFAULT)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-3 * np.max(np.abs(want)))
+    assert np.all(got[:, 0] > 0)  # eastward, ahead along the rows
+    still = Q.load_spec({**SMALL, "tracking_lag_s": lag, "tracking_bias_urad": [1.5, 0.0]})
+    np.testing.assert_array_equal(tracking_offsets(still, DEFAULT), np.tile([1.5e-6, 0.0], (40, 1)))
+    assert not Q.load_spec({**SMALL, "tracking_lag_s": lag}).los_moves()  # no trajectory: a lag moves nothing
+    assert still.los_moves() and climb.los_moves() and not Q.load_spec(SMALL).los_moves()
+
+
+@pytest.mark.parametrize("bad, needle", [
+    ({"tracking_lag_s": -1e-3}, "tracking_lag_s: Input should be greater than or equal to 0"),
+    ({"tracking_lag_s": float("inf")}, "tracking_lag_s: Input should be a finite number"),
+    ({"tracking_bias_urad": [1.0]}, "tracking_bias_urad"),
+    ({"tracking_bias_urad": [1.0, float("nan")]}, "tracking_bias_urad must be two finite angles [x, y] in urad"),
+    ({"tracking_bias_urad": [1.0, 2.0, 3.0]}, "tracking_bias_urad"),
+])
+def test_a_bad_tracker_error_is_one_line_naming_its_key(bad, needle):
+    with pytest.raises(ValueError) as e:
+        Q.load_spec({**SMALL, **bad})
+    assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_the_frames_offsets_are_the_jitter_plus_the_trackers_error_in_render_pixels():
+    """los_shifts: the tracker's angle x range / the object-plane pixel added to the same seeded jitter draws."""
+    from types import SimpleNamespace
+
+    from mitsuba_ir.analysis.sequence_geometry import tracking_offsets
+
+    img = SimpleNamespace(header=SimpleNamespace(range_m=15794.0, object_plane_pixel_m=0.033))
+    base = {**SMALL, "los_jitter_urad": 4.0, "geometry_tolerance_px": 10.0,
+            "trajectory": {"range_m": [15e3, 16e3], "target_altitude_m": [13.0e3, 14.5e3]}}
+    plain = Q.los_shifts(Q.load_spec(base), DEFAULT, img)
+    spec = Q.load_spec({**base, "tracking_lag_s": 3e-3, "tracking_bias_urad": [2.0, 1.0]})
+    ang = tracking_offsets(spec, DEFAULT)
+    np.testing.assert_allclose(Q.los_shifts(spec, DEFAULT, img) - plain, ang[:, ::-1] * 15794.0 / 0.033, rtol=1e-12)
+    alone = Q.los_shifts(Q.load_spec({**SMALL, "tracking_bias_urad": [2.0, 1.0]}), DEFAULT, img)
+    np.testing.assert_allclose(alone, np.tile([1e-6, 2e-6], (40, 1)) * 15794.0 / 0.033, rtol=1e-12)
