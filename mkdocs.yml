@@ -47,6 +47,7 @@ nav:
   - The atmosphere and the sun: atmosphere.md
   - Laser heating and sequences: heating.md
   - A moving engagement: moving.md
+  - An example engagement: engagement.md
   - A real camera: real_camera.md
   - Plugins, errata, limits: plugins.md
   - Retrieval study: retrieval.md

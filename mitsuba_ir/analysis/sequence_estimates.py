@@ -304,21 +304,35 @@ def estimate_frames(res, spec, methods=ESTIMATE_METHODS, scenario=None, progress
         warnings.warn(f"the frames' line-of-sight offsets reach {reach:.1f} FPA pixels, beyond the registered "
                       f"retrieval's +-{REGISTRATION_LIMIT_FPA_PX} FPA pixel search: those frames' retrievals are "
                       "not trustworthy", RuntimeWarning, stacklevel=2)
+    failed = {}  # frame -> why its retrieval failed (a frame whose fit fails is left out, not the sequence's)
+    par = inv = None
     if "parametric" in methods:
         t0 = time.process_time()
-        out.parametric, thetas = _parametric_rows(sequence_problem(res, scenario, True) if register else P0, res, idx,
-                                                  tick)
+        par, thetas = _parametric_rows(sequence_problem(res, scenario, True) if register else P0, res, idx, tick,
+                                       failed)
         out.cpu_s["parametric"] = time.process_time() - t0
     if "inverse" in methods:
         t0 = time.process_time()
         offsets = None
         if register:  # each frame's offset: the registered parametric fit's (made here if the method did not run)
-            par = out.parametric if out.parametric is not None else \
-                _parametric_rows(sequence_problem(res, scenario, True), res, idx, tick)[0]
-            offsets = [(r * os_, c * os_) for r, c in zip(par["los_row_fpa_px"], par["los_col_fpa_px"])]
-        out.inverse = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick,
-                                    offsets)
+            rows = par if par is not None else \
+                _parametric_rows(sequence_problem(res, scenario, True), res, idx, tick, failed)[0]
+            offsets = [None if r is None else (r["los_row_fpa_px"] * os_, r["los_col_fpa_px"] * os_) for r in rows]
+        inv, texel_m = _inverse_rows(P0, res, spec, idx, float((scenario or DEFAULT).target_radius_m), thetas, tick,
+                                     offsets, failed)
         out.cpu_s["inverse"] = time.process_time() - t0
+    keep = [j for j, i in enumerate(idx) if i not in failed]
+    if failed and not keep:
+        raise ValueError(f"every estimated frame's retrieval failed; frame {next(iter(failed))}: "
+                         f"{next(iter(failed.values()))}")
+    for i, why in failed.items():
+        warnings.warn(f"frame {i} ({float(res.times_s[i]):g} s): {why}; its retrievals are left out of the estimates",
+                      RuntimeWarning, stacklevel=2)
+    out.frames, out.time_s = [idx[j] for j in keep], [out.time_s[j] for j in keep]
+    if par is not None:
+        out.parametric = _columns([par[j] for j in keep])
+    if inv is not None:
+        out.inverse = {**_columns([inv[j] for j in keep]), "texel_m": texel_m}
     return out
 
 
@@ -351,62 +365,94 @@ def _columns(rows: list) -> dict:
     return {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
 
 
-def _parametric_rows(P0, res, idx, tick) -> tuple:
-    """(the parametric method's columns, each frame's parameters in the law's order)."""
+#: what a frame's fit raises when it cannot be made (a temperature outside the radiance tables, a singular system):
+#: that frame is left out of the estimates (:func:`estimate_frames`)
+FIT_FAILURES = (ValueError, np.linalg.LinAlgError)
+
+
+def _parametric_rows(P0, res, idx, tick, failed: dict) -> tuple:
+    """(the parametric method's row per frame, each frame's parameters in the law's order); None for a frame whose
+    fit failed (its reason into ``failed``)."""
     rows, prev, thetas = [], None, []
     reg = isinstance(P0, RegisteredProblem)
     os_ = float(P0.bands[0].image.header.oversampling)
     n_law = len(P0.law.params) - (len(REGISTRATION_PARAMS) if reg else 0)
     for i in idx:
-        P = with_frame(P0, res, i)
-        # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
-        # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
-        x0 = None if prev is None else prev[:n_law]
-        if x0 is None:
-            x0 = P.initial_guess()
-            x0[3] = x0[4] = 0.0
-        if reg:  # the frame's own offset, not the previous frame's (the jitter is independent per frame)
-            x0 = np.concatenate([x0, P.coarse_offset(x0, os_)])
-        fit = fit_parametric(P, x0=x0)
-        ok = fit.success and fit.x[0] > fit.x[1] + 1.0 and fit.x[0] > BOUNDS[0][0] + 1.0
-        prev = fit.x if ok else None
-        th, sg = fit.theta, stated_uncertainty(P, fit, None, render_noise=False)["total"]
-        thetas.append([th[k] for k in P.law.params[:n_law]])
-        rows.append({"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
-                     "peak_camera_sigma_k": fit.sigma["peak_temperature_k"],
-                     "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
-                     "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
-                     "chi2_per_dof": fit.chi2_per_dof})
-        if reg:  # the fitted line-of-sight offset [FPA px] (no 1-sigma stated: the camera noise's, 1e-3 FPA px,
-            # is below the spot law's own misfit, measured 2e-3; docs/heating.md)
-            for k, ax in zip(REGISTRATION_PARAMS, ("row", "col")):
-                rows[-1][f"los_{ax}_fpa_px"] = th[k] / os_
+        try:
+            row, fit = _parametric_row(P0, res, i, prev, reg, os_, n_law)
+        except FIT_FAILURES as exc:
+            failed.setdefault(i, f"parametric retrieval failed ({str(exc).splitlines()[0]})")
+            rows.append(None)
+            thetas.append(None)
+            prev = None
+        else:
+            ok = fit.success and fit.x[0] > fit.x[1] + 1.0 and fit.x[0] > BOUNDS[0][0] + 1.0
+            prev = fit.x if ok else None
+            rows.append(row)
+            thetas.append([fit.theta[k] for k in P0.law.params[:n_law]])
         tick(1, f"parametric fit, frame {i}")
-    return _columns(rows), thetas
+    return rows, thetas
 
 
-def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick, offsets=None) -> dict:
-    # size: the problem, the sequence and its spec, the frames, and what the parametric fits found (spot, offsets)
-    """The inverse method's columns (texels on the heated stretch, the smoothness by the evidence, warm-started from
-    the previous frame); with the parametric fits' ``thetas``, the texels' resolution bound per frame; with
-    ``offsets`` (per frame, (rows, cols) [render px]) each frame registered: its texel map built for the shifted
-    operator (:func:`shifted_problem`)."""
+def _parametric_row(P0, res, i, prev, reg, os_, n_law) -> tuple:
+    """(frame ``i``'s parametric row, its fit), started from ``prev`` (the previous frame's estimate) if any."""
+    P = with_frame(P0, res, i)
+    # start: the previous frame's estimate where it found a spot, else the data-driven guess centred on the
+    # beam's aim point (the brightest pixel of a faint early spot can be a reflection elsewhere)
+    x0 = None if prev is None else prev[:n_law]
+    if x0 is None:
+        x0 = P.initial_guess()
+        x0[3] = x0[4] = 0.0
+    if reg:  # the frame's own offset, not the previous frame's (the jitter is independent per frame)
+        x0 = np.concatenate([x0, P.coarse_offset(x0, os_)])
+    fit = fit_parametric(P, x0=x0)
+    th, sg = fit.theta, stated_uncertainty(P, fit, None, render_noise=False)["total"]
+    row = {"peak_temperature_k": th["peak_temperature_k"], "peak_sigma_k": sg["peak_temperature_k"],
+           "peak_camera_sigma_k": fit.sigma["peak_temperature_k"],
+           "emissivity": th["emissivity"], "emissivity_sigma": sg["emissivity"], "sigma_m": th["sigma_m"],
+           "sigma_lateral_m": th["sigma_lateral_m"], "kappa": float(np.exp(th["log_kappa"])),
+           "chi2_per_dof": fit.chi2_per_dof}
+    if reg:  # the fitted line-of-sight offset [FPA px] (no 1-sigma stated: the camera noise's, 1e-3 FPA px,
+        # is below the spot law's own misfit, measured 2e-3; docs/heating.md)
+        for k, ax in zip(REGISTRATION_PARAMS, ("row", "col")):
+            row[f"los_{ax}_fpa_px"] = th[k] / os_
+    return row, fit
+
+
+def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick, offsets=None, failed=None) -> tuple:
+    # size: the problem, the sequence and its spec, the frames, what the parametric fits found (spot, offsets), failures
+    """(the inverse method's row per frame, the texel size [m]) (texels on the heated stretch, the smoothness by the
+    evidence, warm-started from the previous frame); with the parametric fits' ``thetas``, the texels' resolution
+    bound per frame; with ``offsets`` (per frame, (rows, cols) [render px]) each frame registered: its texel map built
+    for the shifted operator (:func:`shifted_problem`). None for a frame whose fit failed, or whose offset is
+    unknown (its registering fit failed); the reason into ``failed``."""
+    failed = {} if failed is None else failed
     half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
     grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
     ops = texel_operator(P0, grid) if offsets is None else None
     rows, start = [], None
     for j, i in enumerate(idx):
-        if offsets is None:
-            P, ops_i = with_frame(P0, res, i), ops
-        else:
-            P = with_frame(shifted_problem(P0, res, offsets[j]), res, i)
-            ops_i = texel_operator(P, grid)
-        fit = choose_smoothness(P, grid=grid, ops=ops_i, start=start)
+        if offsets is not None and offsets[j] is None:
+            rows.append(None)
+            tick(1, f"inverse fit, frame {i}")
+            continue
+        try:
+            if offsets is None:
+                P, ops_i = with_frame(P0, res, i), ops
+            else:
+                P = with_frame(shifted_problem(P0, res, offsets[j]), res, i)
+                ops_i = texel_operator(P, grid)
+            fit = choose_smoothness(P, grid=grid, ops=ops_i, start=start)
+        except FIT_FAILURES as exc:
+            failed.setdefault(i, f"inverse retrieval failed ({str(exc).splitlines()[0]})")
+            rows.append(None)
+            tick(1, f"inverse fit, frame {i}")
+            continue
         start = (fit.t_texel_k, fit.t_rest_k, fit.emissivity)
         rows.append({"peak_temperature_k": fit.peak_temperature_k, "peak_sigma_k": fit.peak_sigma_k,
                      "emissivity": fit.emissivity, "emissivity_sigma": fit.sigma_emissivity,
                      "smoothness_k": fit.smoothness_k, "chi2_data_per_pixel": fit.chi2_data / fit.n_data})
-        if thetas is not None:  # the texels' resolution, for the spot the parametric fit found
+        if thetas is not None and thetas[j] is not None:  # the texels' resolution, for the spot the fit found
             rows[-1]["resolution_deficit_k"] = texel_deficit(P0.law, thetas[j], grid.dz, grid.dphi * grid.radius_m)
         tick(1, f"inverse fit, frame {i}")
-    return {**_columns(rows), "texel_m": float(grid.dz)}
+    return rows, float(grid.dz)

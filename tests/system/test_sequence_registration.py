@@ -152,3 +152,35 @@ def test_registered_retrievals_follow_a_lagging_and_biased_tracker(tmp_path):
     assert np.all(np.abs(err) < 0.025 * truth) and np.all(np.abs(err) <= 3 * np.array(p["peak_sigma_k"])), (
         err, p["peak_sigma_k"])
     assert all(0.8 < c < 1.25 for c in p["chi2_per_dof"]), p["chi2_per_dof"]
+
+
+@pytest.mark.slow
+def test_a_frame_whose_fit_fails_is_left_out_and_the_others_are_kept(jittered, monkeypatch):
+    """A fit that raises (seen: a faint frame at 36 km whose start left the radiance tables' range) drops its frame
+    from every method's estimates with a warning naming it; the other frames' estimates are those of the whole run;
+    when every frame fails the retrievals fail as one."""
+    _, spec, res = jittered
+    real, calls = E.fit_parametric, []
+
+    def flaky(P, x0=None, **k):
+        calls.append(1)
+        if len(calls) == 2:  # the second estimated frame's
+            raise ValueError("temperature outside (20.0, 6000.0) K (or not finite): 14.4 .. 904.2")
+        return real(P, x0=x0, **k)
+
+    monkeypatch.setattr(E, "fit_parametric", flaky)
+    with pytest.warns(RuntimeWarning, match=r"frame 9 \(3 s\): parametric retrieval failed \(temperature outside"):
+        e = E.estimate_frames(res, spec)
+    assert e.frames == [4] and e.time_s == [float(res.times_s[4])]
+    for m in ("parametric", "inverse"):
+        got, whole = e.method(m), res.estimates.method(m)
+        assert all(len(v) == 1 for k, v in got.items() if k != "texel_m"), (m, got)
+        np.testing.assert_allclose(got["peak_temperature_k"][0], whole["peak_temperature_k"][0], rtol=1e-6)
+
+    def broken(*a, **k):
+        raise np.linalg.LinAlgError("singular matrix")
+
+    monkeypatch.setattr(E, "fit_parametric", broken)
+    with pytest.raises(ValueError, match=r"every estimated frame's retrieval failed; frame 4: parametric retrieval "
+                                         r"failed \(singular matrix\)"):
+        E.estimate_frames(res, spec, ["parametric"])

@@ -42,7 +42,9 @@ def _band(rng, variance=True, calibration=False):
     mask = rng.random((NY, NX)) > 0.25
     layers = {"emission_variance": rng.uniform(0.5, 2.0, (K, H, W))} if variance else {}
     image = SimpleNamespace(layers=layers, header=SimpleNamespace(crop=(0, 0, W, H)))
-    b = SimpleNamespace(mask=mask, var=rng.uniform(1.0, 3.0, (NY, NX)), data=rng.uniform(50.0, 150.0, (NY, NX)),
+    data = rng.uniform(50.0, 150.0, (NY, NX))
+    data[:2] = rng.uniform(-1.0, 1.0, (2, NX))  # dark pixels: below one DN, some below zero (clipped at 0)
+    b = SimpleNamespace(mask=mask, var=rng.uniform(1.0, 3.0, (NY, NX)), data=data,
                         tau_scale=0.6, op=_Op(rng.normal(size=(NY * NX, K * H * W))), image=image)
     if calibration:
         b.radiometric = _Calibration()
@@ -50,7 +52,7 @@ def _band(rng, variance=True, calibration=False):
 
 
 def _problem(rng, **kw):
-    bands = [_band(rng, **kw), _band(rng, **kw)]
+    bands = [_band(rng, **kw) for _ in range(3)]  # three: each band's slice of the residuals in its place
     n = sum(int(b.mask.sum()) for b in bands)
     J = rng.normal(size=(n, P))
     law = SimpleNamespace(params=tuple(f"p{i}" for i in range(P)))
@@ -84,7 +86,7 @@ def test_the_render_noise_term_is_the_scatter_of_the_estimate_under_the_emission
     n = 40000
     d = sum(M @ (np.sqrt(v)[:, None] * rng.normal(size=(v.size, n))) for M, v in maps)
     np.testing.assert_allclose(d.std(axis=1), got, rtol=0.025)
-    problem.bands[1].image.layers.clear()  # a render that measured no variance: unknown
+    problem.bands[2].image.layers.clear()  # a render that measured no variance: unknown
     assert U.render_noise_sigma(problem, fit) is None
 
 
@@ -95,14 +97,14 @@ def test_the_calibration_term_is_the_scatter_under_the_levels_errors_common_to_a
     n = 40000
     d = np.zeros((P, n))
     for b, A in zip(problem.bands, _linear_response(problem, fit)):
-        sens = b.radiometric.level_sensitivity(b.data[b.mask])  # (3, n_pix) per DN
+        sens = b.radiometric.level_sensitivity(np.clip(b.data[b.mask], 0.0, None))  # (3, n_pix) per DN
         for j, sig in enumerate(b.radiometric.level_sigma_dn):
             dn = sig * rng.normal(size=n)  # one error for the whole band per draw
             d -= (A @ (sens[j] / np.sqrt(b.var[b.mask])))[:, None] * dn[None, :]
     np.testing.assert_allclose(d.std(axis=1), got, rtol=0.025)
     ideal, fit0 = _problem(np.random.default_rng(12))
     assert np.all(U.calibration_sigma(ideal, fit0) == 0)
-    # one band real, the other ideal: the ideal one adds nothing
+    # one band ideal: it adds nothing
     del problem.bands[1].radiometric
     part = U.calibration_sigma(problem, fit)
     assert np.all(part < got) and np.all(part > 0)
@@ -140,32 +142,41 @@ def test_the_stated_total_is_the_terms_in_quadrature_with_the_misfit_inflating_t
 
 class _Quadrature:
     """A linear problem whose quadrature at n_sub adds c / n_sub^2 to the residuals (Gauss-Legendre's error falls
-    faster; the loop only needs it to fall): residuals(x) = J x - y + c / n^2."""
+    faster; the loop only needs it to fall): residuals(x) = J x - y + c / n^2; n None: a problem that does not say
+    (the default rule, 2)."""
 
     def __init__(self, J, y, c, n):
-        self.J, self.y, self.c, self.meta = J, y, c, {"n_sub": n}
+        self.J, self.y, self.c, self.meta = J, y, c, ({} if n is None else {"n_sub": n})
 
     def residuals(self, x):
-        return self.J @ x - self.y + self.c / self.meta["n_sub"] ** 2
+        return self.J @ x - self.y + self.c / self.meta.get("n_sub", 2) ** 2
 
     def with_n_sub(self, n):
         return _Quadrature(self.J, self.y, self.c, n)
 
     def fit(self, x0=None, progress=None):
-        x = np.linalg.lstsq(self.J, self.y - self.c / self.meta["n_sub"] ** 2, rcond=None)[0]
+        x = np.linalg.lstsq(self.J, self.y - self.c / self.meta.get("n_sub", 2) ** 2, rcond=None)[0]
         return SimpleNamespace(x=x, jac=self.J, cov=np.linalg.inv(self.J.T @ self.J), chi2_per_dof=1.0)
 
 
-@pytest.mark.parametrize("scale", [1.0, 30.0, 1e4])
-def test_the_quadrature_is_refined_until_a_doubling_moves_no_parameter_by_more_than_the_tolerance(monkeypatch, scale):
+@pytest.mark.parametrize("scale, n0", [(1.0, 2), (30.0, None), (1e4, 2)])
+def test_the_quadrature_is_refined_until_a_doubling_moves_no_parameter_by_more_than_the_tolerance(monkeypatch, scale,
+                                                                                                n0):
     rng = np.random.default_rng(14)
     J = rng.normal(size=(80, P))
     c = scale * rng.normal(size=80)
-    prob = _Quadrature(J, rng.normal(size=80), c, 2)
-    monkeypatch.setattr(U, "fit_parametric", lambda p, x0=None, progress=None: p.fit(x0))
+    prob = _Quadrature(J, rng.normal(size=80), c, n0)
+    refits = []
+
+    def refit(p, x0=None, progress=None):  # each refit starts from the step's prediction, with the caller's progress
+        refits.append((p.meta["n_sub"], np.array(x0), progress))
+        return p.fit(x0)
+
+    monkeypatch.setattr(U, "fit_parametric", refit)
     fit = prob.fit()
     sigma = np.sqrt(np.diag(fit.cov))
-    out_p, out_fit, info = U.converge_quadrature(prob, fit, tol=0.25, n_max=16)
+    tick = object()
+    out_p, out_fit, info = U.converge_quadrature(prob, fit, tol=0.25, n_max=16, progress=tick)
     # what each doubling n -> 2n moves: the least-squares answer's change (exact: the problem is linear)
     expected, n = [], 2
     while 2 * n <= 16:
@@ -190,6 +201,30 @@ def test_the_quadrature_is_refined_until_a_doubling_moves_no_parameter_by_more_t
     np.testing.assert_allclose(out_fit.x, out_p.fit().x, rtol=1e-8, atol=1e-12 * scale)
     if scale == 1e4:
         assert not info["converged"]  # 1/n^2 falls too slowly for this error within 16
+    # a refit after every comparison that moved too much, at the finer rule, from theta + dtheta (the exact answer
+    # for this linear problem), with the caller's progress
+    moved = expected[:-1] if done else expected
+    assert [r[0] for r in refits] == [2 * e[0] for e in moved]
+    x = fit.x
+    for (n2, x0, prog), (_, shift) in zip(refits, moved):
+        np.testing.assert_allclose(x0, x + shift, rtol=1e-8, atol=1e-12 * scale)
+        assert prog is tick
+        x = _Quadrature(J, prob.y, c, n2).fit().x
+        np.testing.assert_allclose(x0, x, rtol=1e-8, atol=1e-10 * scale)  # linear: the prediction is the answer
+
+
+def test_the_refinements_move_is_the_finer_rules_and_not_the_fits_remaining_gradient():
+    """dtheta = -(J^T J)^-1 J^T (r_2n - r_n) at the given estimate: a fit that stopped short of its optimum (J^T r_n
+    != 0) still reports the refinement's move alone."""
+    rng = np.random.default_rng(15)
+    J = rng.normal(size=(60, P))
+    c = rng.normal(size=60)
+    prob = _Quadrature(J, rng.normal(size=60), c, 4)
+    fit = prob.fit()
+    fit.x = fit.x + 0.5 * rng.normal(size=P)  # not at the optimum
+    _, _, info = U.converge_quadrature(prob, fit, tol=1e9, n_max=8)
+    want = -(fit.cov @ (J.T @ (c / 64 - c / 16)))
+    np.testing.assert_allclose(info["steps"][0]["shift"], want, rtol=1e-10)
 
 
 def test_no_refinement_past_the_finest_rule():
