@@ -5,7 +5,7 @@ shipped atmosphere, 2 spp, 2 bins, oversampling 1; per-frame retrievals on frame
 renders' and the frames' noise), and prints each estimate's (est - truth) / sigma and the pooled 1- and 2-sigma
 coverage (68 % and 95 % if the sigma holds).
 
-    python benchmarks/sequence_coverage.py [--seeds 12] [--lag-s 0.001] [--bias-urad 4 -3]
+    python benchmarks/sequence_coverage.py [--seeds 12] [--lag-s 0.001] [--bias-urad 4 -3] [--still]
 """
 import argparse
 import tempfile
@@ -27,11 +27,13 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=12)
     ap.add_argument("--lag-s", type=float, default=0.0)
     ap.add_argument("--bias-urad", type=float, nargs=2, default=(0.0, 0.0))
+    ap.add_argument("--still", action="store_true", help="no trajectory: the scenario's engagement")
     a = ap.parse_args(argv)
     z, t0 = [], time.process_time()
     print("| seed | frame | truth [K] | estimate [K] | sigma [K] | (est - truth) / sigma | chi^2/dof |\n|---|---|---|---|---|---|---|")
     for seed in range(a.seeds):
-        spec = Q.load_spec({**SPEC, "seed": seed, "tracking_lag_s": a.lag_s, "tracking_bias_urad": list(a.bias_urad)})
+        base = {k: v for k, v in SPEC.items() if not (a.still and k in ("trajectory", "atmosphere"))}
+        spec = Q.load_spec({**base, "seed": seed, "tracking_lag_s": a.lag_s, "tracking_bias_urad": list(a.bias_urad)})
         with tempfile.TemporaryDirectory() as d, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             res = Q.run_sequence(spec, Path(d))
