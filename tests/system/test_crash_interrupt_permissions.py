@@ -323,6 +323,14 @@ def test_a_signal_whose_exception_cpp_code_replaced_still_exits_by_the_signal(mo
     from mitsuba_ir.io import interrupt as _interrupt
     from mitsuba_ir.kernel import runtime
 
+    saved = _interrupt._requested, _interrupt._last
+    try:
+        _signal_lost_in_cpp(monkeypatch, capsys, tmp_path, typer_main, M, _interrupt, runtime)
+    finally:  # nothing recorded may outlive the test: a later check() would raise in this process
+        _interrupt._requested, _interrupt._last = saved
+
+
+def _signal_lost_in_cpp(monkeypatch, capsys, tmp_path, typer_main, M, _interrupt, runtime):
     class FakeMi:
         @staticmethod
         def load_file(*a, **k):
@@ -345,7 +353,7 @@ def test_a_signal_whose_exception_cpp_code_replaced_still_exits_by_the_signal(mo
     with pytest.raises(SystemExit) as e:
         M.main()
     assert e.value.code == 143 and capsys.readouterr().err.strip() == "mitsuba-ir: terminated (SIGTERM)"
-    monkeypatch.setattr(_interrupt, "_requested", None)  # (the CLI exited: nothing recorded stays)
+    _interrupt._requested = None  # (the CLI exited: nothing recorded stays)
 
     def plain(*a, **k):
         raise RuntimeError("a bug")
