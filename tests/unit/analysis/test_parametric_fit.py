@@ -5,6 +5,7 @@ optimum, the Fisher information of central differences, the truth and the Cramer
 state restored."""
 from __future__ import annotations
 
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -80,14 +81,19 @@ def test_a_linear_problem_is_the_least_squares_closed_form():
     np.testing.assert_allclose(fit.cov, np.linalg.inv(A.T @ A), rtol=1e-6)
 
 
-def test_a_bound_holds_the_optimum_and_a_start_outside_is_clipped_in():
+def test_a_bound_holds_the_optimum_and_a_start_outside_is_moved_inside():
+    # (no "cli" in this test's name: `make mutation` deselects -k "not cli")
     truth = np.array([3.0, 0.7, 1.3])
     law = SpotLaw("b", ("a", "b", "c"), ([0.0, -5.0, 0.1], [2.5, 5.0, 3.0]), (1.0, 1.0, 0.1), (1e-4, 1e-4, 1e-5))
     p = _Problem(truth, law=law)
-    fit = PF.fit_parametric(p, x0=[7.0, 0.7, 1.3])
-    assert fit.x0["a"] == pytest.approx(2.5 - 1e-9, abs=1e-12) and fit.x0["a"] < 2.5  # just inside the bound
+    t0 = time.perf_counter()
+    fit = PF.fit_parametric(p, x0=[7.0, 0.7, -4.0])
+    elapsed = time.perf_counter() - t0
+    assert fit.x0["a"] == pytest.approx(2.5 - 1e-9, abs=1e-12) and fit.x0["a"] < 2.5  # just inside the bounds
+    assert fit.x0["c"] == pytest.approx(0.1 + 1e-9, abs=1e-12) and fit.x0["c"] > 0.1
     assert fit.x[0] == pytest.approx(2.5, abs=1e-9)  # the optimum beyond it: held at it
     assert fit.chi2 > 1.0
+    assert 0.0 < fit.seconds <= elapsed  # the fit's own wall time
 
 
 def test_the_fisher_information_is_j_transpose_j_of_central_differences():
@@ -143,7 +149,8 @@ def test_the_cramer_rao_bound_uses_the_noise_free_signals_variances_and_restores
 
 def test_the_truth_is_the_scenes_hot_spot_and_a_texture_without_one_is_refused():
     p, _, _ = _rao_problem()
-    with pytest.raises(ValueError, match="not a gaussian_hotspot: no truth to compare with"):
+    with pytest.raises(ValueError, match="^the scene's temperature texture is not a gaussian_hotspot: no truth to "
+                                         "compare with$"):
         PF.truth_theta(p)
     p.bands[0].geometry.spot_truth = {"peak_temperature_k": 812.0, "body_temperature_k": 301.0, "sigma_m": 0.15}
     np.testing.assert_array_equal(PF.truth_theta(p), [812.0, 301.0, 0.15, 0.0, 0.0, 0.5])
