@@ -81,3 +81,14 @@ def test_coverage_refuses_a_bad_method_or_too_few_draws_before_any_work():
         C.coverage(None, None, 10, 1e-3, method="bayes")
     with pytest.raises(ValueError, match=r"^coverage needs at least 2 draws, got 1$"):
         C.coverage(None, None, 1, 1e-3)
+
+
+def test_the_edges_an_error_of_exactly_k_sigma_two_draws_and_what_the_summary_leaves_out():
+    c = C.Coverage("parametric", 600.0, np.array([1, 3]), np.array([604.0, 596.0]), np.array([4.0, 4.0]))
+    assert c.within(1.0) == 1.0 and c.within(0.999) == 0.0  # |z| = 1 exactly is within 1 sigma
+    s = c.summary()
+    assert s["scatter_k"] == pytest.approx(np.std([4.0, -4.0], ddof=1), rel=1e-12)  # two draws: a scatter
+    assert c.quadrature_converged()  # a case that says nothing (the inverse method's) converged
+    p = C.pooled([c, _case(3, 1.0, 10, quadrature_converged=True)])
+    assert "parts" not in p.summary()  # JSON-ready: the parts stay in extra
+    assert p.quadrature_converged()
