@@ -419,14 +419,13 @@ def _parametric_row(P0, res, i, prev, reg, os_, n_law) -> tuple:
     return row, fit
 
 
-def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick, offsets=None, failed=None) -> tuple:
+def _inverse_rows(P0, res, spec, idx, radius_m: float, thetas, tick, offsets, failed: dict) -> tuple:
     # size: the problem, the sequence and its spec, the frames, what the parametric fits found (spot, offsets), failures
     """(the inverse method's row per frame, the texel size [m]) (texels on the heated stretch, the smoothness by the
     evidence, warm-started from the previous frame); with the parametric fits' ``thetas``, the texels' resolution
     bound per frame; with ``offsets`` (per frame, (rows, cols) [render px]) each frame registered: its texel map built
     for the shifted operator (:func:`shifted_problem`). None for a frame whose fit failed, or whose offset is
     unknown (its registering fit failed); the reason into ``failed``."""
-    failed = {} if failed is None else failed
     half = 0.5 * spec.length_m + 2 * spec.spacing_m  # texels on the heated stretch; the rest is one temperature
     grid = texel_grid(P0, spec.texel_m, (-half, half), phi_max_rad=half / radius_m)
     ops = texel_operator(P0, grid) if offsets is None else None

@@ -149,9 +149,7 @@ def tracking_offsets(spec, sc) -> np.ndarray:
         [rad].
     """
     bias = np.asarray(spec.tracking_bias_urad, float) * 1e-6
-    n = len(spec.frame_times())
-    lag = float(spec.tracking_lag_s)
-    return (los_rate_fpa(spec, sc) * lag if lag else np.zeros((n, 2))) + bias[None, :]
+    return los_rate_fpa(spec, sc) * float(spec.tracking_lag_s) + bias[None, :]
 
 
 def smear_px(rate_rad_s, integration_time_s: float, sc) -> np.ndarray:
